@@ -1,0 +1,149 @@
+cmake_minimum_required(VERSION 3.20)
+project(graft VERSION 0.1.0 LANGUAGES C CXX)
+
+# Options, each with its default.
+option(GRAFT_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(GRAFT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(GRAFT_BUILD_TESTS "Build the GoogleTest suite" ON)
+set(GRAFT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared folder beside the project (PSB data, design); tests skip when it is absent")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# ---------------------------------------------------------------- dependencies
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMesh CONFIG REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CGAL REQUIRED)
+include(CGAL_Eigen3_support)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(glfw3 3.3 REQUIRED)
+find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+add_library(graft_warnings INTERFACE)
+target_compile_options(graft_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(GRAFT_WERROR)
+  target_compile_options(graft_warnings INTERFACE -Werror)
+endif()
+if(GRAFT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------- graft_core
+# Every room of core/ is globbed so that a new file needs no edit here.
+file(GLOB_RECURSE GRAFT_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
+add_library(graft_core STATIC ${GRAFT_CORE_SOURCES})
+target_include_directories(graft_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(graft_core
+  PUBLIC Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json spdlog::spdlog
+         TBB::tbb Threads::Threads
+  PRIVATE graft_warnings NLopt::nlopt CGAL::CGAL CGAL::Eigen3_support)
+# OpenMesh headers define M_PI on their own; keep its math constants available.
+target_compile_definitions(graft_core PUBLIC _USE_MATH_DEFINES)
+
+# ---------------------------------------------------------------- glad (OpenGL 3.3 core loader)
+# Generated at build time by Debian's python3-glad; --reproducible keeps it offline.
+find_program(GLAD_PROGRAM glad REQUIRED)
+set(GLAD_DIR "${CMAKE_BINARY_DIR}/glad")
+add_custom_command(
+  OUTPUT "${GLAD_DIR}/src/gl.c" "${GLAD_DIR}/include/glad/gl.h"
+  COMMAND "${GLAD_PROGRAM}" --api gl:core=3.3 --out-path "${GLAD_DIR}" --reproducible --quiet c
+  COMMENT "Generating the glad OpenGL 3.3 core loader")
+add_library(graft_glad STATIC "${GLAD_DIR}/src/gl.c")
+target_include_directories(graft_glad SYSTEM PUBLIC "${GLAD_DIR}/include")
+
+# ---------------------------------------------------------------- graft_render
+file(GLOB_RECURSE GRAFT_SHADERS CONFIGURE_DEPENDS shaders/*.glsl)
+set(GRAFT_SHADER_HEADER "${CMAKE_BINARY_DIR}/generated/graft_shaders.hpp")
+add_custom_command(
+  OUTPUT "${GRAFT_SHADER_HEADER}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GRAFT_SHADER_HEADER} -DSHADER_DIR=${CMAKE_SOURCE_DIR}/shaders
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  DEPENDS ${GRAFT_SHADERS} ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  COMMENT "Embedding GLSL shaders")
+file(GLOB_RECURSE GRAFT_RENDER_SOURCES CONFIGURE_DEPENDS render/*.cpp)
+add_library(graft_render STATIC ${GRAFT_RENDER_SOURCES} "${GRAFT_SHADER_HEADER}")
+target_include_directories(graft_render PUBLIC ${CMAKE_SOURCE_DIR} PRIVATE "${CMAKE_BINARY_DIR}/generated")
+target_link_libraries(graft_render PUBLIC graft_glad glm::glm Eigen3::Eigen PkgConfig::OSMESA PkgConfig::STB
+                                   PRIVATE graft_warnings)
+
+# ---------------------------------------------------------------- Dear ImGui OpenGL3 backend
+# Debian's libimgui.a carries an OpenGL3 backend that loads GL through GLX and fails under
+# OSMesa; compile the installed backend source against glad instead (see PLATFORM.md).
+set(IMGUI_GL3_BACKEND /usr/share/doc/libimgui-dev/examples/backends/imgui_impl_opengl3.cpp)
+if(NOT EXISTS ${IMGUI_GL3_BACKEND})
+  message(FATAL_ERROR "${IMGUI_GL3_BACKEND} is missing: install Debian's libimgui-dev")
+endif()
+add_library(graft_imgui_gl3 STATIC ${IMGUI_GL3_BACKEND})
+target_compile_definitions(graft_imgui_gl3 PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM)
+target_compile_options(graft_imgui_gl3 PRIVATE -include glad/gl.h -w)
+target_include_directories(graft_imgui_gl3 PRIVATE /usr/include/imgui/backends)
+target_link_libraries(graft_imgui_gl3 PUBLIC graft_glad PkgConfig::IMGUI)
+
+# ---------------------------------------------------------------- the graft executable
+file(GLOB_RECURSE GRAFT_APP_SOURCES CONFIGURE_DEPENDS app/*.cpp bench/*.cpp)
+add_executable(graft ${GRAFT_APP_SOURCES})
+target_include_directories(graft PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_definitions(graft PRIVATE
+  GRAFT_VERSION="${PROJECT_VERSION}"
+  GRAFT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  GRAFT_SHARED_DIR="${GRAFT_SHARED_DIR}")
+# The ImGui backend objects go first so that they win over the copies inside libimgui.a.
+target_link_libraries(graft PRIVATE graft_imgui_gl3 graft_core graft_render glfw PkgConfig::IMGUI
+                                    NLopt::nlopt CLI11::CLI11 graft_warnings)
+
+# ---------------------------------------------------------------- the default database
+# Generated by the freshly built executable so the data always matches the generator.
+set(GRAFT_DEFAULT_DB "${CMAKE_BINARY_DIR}/assets/default_db")
+if(EXISTS "${CMAKE_SOURCE_DIR}/app/cli/generate.cpp")
+add_custom_command(
+  OUTPUT "${GRAFT_DEFAULT_DB}/.complete"
+  COMMAND $<TARGET_FILE:graft> generate --out "${GRAFT_DEFAULT_DB}" --seed 1
+  COMMAND ${CMAKE_COMMAND} -E touch "${GRAFT_DEFAULT_DB}/.complete"
+  DEPENDS graft
+  COMMENT "Generating the default database")
+add_custom_target(default_db ALL DEPENDS "${GRAFT_DEFAULT_DB}/.complete")
+else()
+  add_custom_target(default_db)
+endif()
+target_compile_definitions(graft PRIVATE GRAFT_DEFAULT_DB="${GRAFT_DEFAULT_DB}")
+
+# ---------------------------------------------------------------- tests
+if(GRAFT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB_RECURSE GRAFT_TEST_SOURCES CONFIGURE_DEPENDS tests/*_test.cpp tests/support/*.cpp)
+  add_executable(graft_tests ${GRAFT_TEST_SOURCES})
+  target_include_directories(graft_tests PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(graft_tests PRIVATE graft_core graft_render GTest::gtest_main GTest::gmock graft_warnings)
+  target_compile_definitions(graft_tests PRIVATE
+    GRAFT_EXE="$<TARGET_FILE:graft>"
+    GRAFT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    GRAFT_SHARED_DIR="${GRAFT_SHARED_DIR}"
+    GRAFT_DEFAULT_DB="${GRAFT_DEFAULT_DB}")
+  add_dependencies(graft_tests graft default_db)
+  gtest_discover_tests(graft_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()

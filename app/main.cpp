@@ -1,0 +1,70 @@
+// The `graft` executable: one front door for the desktop application and every subcommand.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+#include <map>
+
+#include "app/cli/command.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+
+std::vector<Command>& registry() {
+  static std::vector<Command> commands;
+  return commands;
+}
+
+std::string default_database_dir() {
+  if (const char* env = std::getenv("GRAFT_DEFAULT_DB"); env && *env) return env;
+  return GRAFT_DEFAULT_DB;
+}
+
+}  // namespace graft::cli
+
+int main(int argc, char** argv) {
+  using namespace graft::cli;
+  spdlog::set_pattern("%^%l%$: %v");
+  spdlog::set_level(spdlog::level::warn);
+  if (const char* lvl = std::getenv("GRAFT_LOG"); lvl) spdlog::set_level(spdlog::level::from_str(lvl));
+
+  CLI::App app{"Graft: example-based mesh modeling by semantic correspondence"};
+  app.set_version_flag("--version", std::string(GRAFT_VERSION));
+  app.require_subcommand(0, 1);
+
+  auto& commands = registry();
+  std::sort(commands.begin(), commands.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
+  std::map<CLI::App*, Action> actions;
+  for (const auto& command : commands) {
+    CLI::App* sub = app.add_subcommand(command.name, command.description);
+    actions[sub] = command.setup(*sub);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  try {
+    for (auto& [sub, action] : actions) {
+      if (sub->parsed()) return action();
+    }
+    // No subcommand: the desktop application on the default database.
+    for (auto& [sub, action] : actions) {
+      if (sub->get_name() == "gui") return action();
+    }
+    std::cerr << "error: this build has no desktop application\n";
+    return 1;
+  } catch (const graft::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,13 @@
+# Writes every shaders/*.glsl into one header as raw string literals: graft::shaders::<name>.
+file(GLOB SHADERS "${SHADER_DIR}/*.glsl")
+list(SORT SHADERS)
+set(CONTENT "// Generated from shaders/*.glsl by cmake/embed_shaders.cmake. Do not edit.\n#pragma once\nnamespace graft::shaders {\n")
+foreach(SHADER ${SHADERS})
+  get_filename_component(NAME "${SHADER}" NAME_WE)
+  string(MAKE_C_IDENTIFIER "${NAME}" IDENT)
+  file(READ "${SHADER}" SRC)
+  string(APPEND CONTENT "inline constexpr const char* ${IDENT} = R\"GLSL(${SRC})GLSL\";\n")
+endforeach()
+string(APPEND CONTENT "}  // namespace graft::shaders\n")
+file(WRITE "${OUT}.tmp" "${CONTENT}")
+file(RENAME "${OUT}.tmp" "${OUT}")
