@@ -42,7 +42,10 @@ pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 add_library(graft_warnings INTERFACE)
-target_compile_options(graft_warnings INTERFACE -Wall -Wextra -Wpedantic)
+target_compile_options(graft_warnings INTERFACE -Wall -Wextra -Wpedantic
+  # GCC 12 reports OpenMesh's property push_back (inlined into std::vector) as maybe-uninitialized:
+  # a false positive inside system headers that the SYSTEM include cannot silence.
+  -Wno-maybe-uninitialized)
 if(GRAFT_WERROR)
   target_compile_options(graft_warnings INTERFACE -Werror)
 endif()

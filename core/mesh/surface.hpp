@@ -2,6 +2,7 @@
 // A triangle surface as plain arrays: the form geometry solvers (geodesics, CGAL adapters,
 // renderers) consume. The editable Mesh (core/mesh/mesh.hpp) converts to it.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <vector>
 

@@ -1,0 +1,88 @@
+#include "tests/support/test_support.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace graft::test {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("graft_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path psb_dir() {
+  const fs::path dir = fs::path(GRAFT_SHARED_DIR) / "data" / "psb";
+  std::error_code ec;
+  return fs::is_directory(dir, ec) ? dir : fs::path();
+}
+
+Surface octahedron() {
+  Surface s;
+  s.vertices = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  s.faces = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  return s;
+}
+
+Surface midpoint_subdivide(const Surface& s, std::vector<int>* face_parent) {
+  Surface out;
+  out.vertices = s.vertices;
+  std::map<std::pair<int, int>, int> mid;
+  auto midpoint = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    auto [it, inserted] = mid.try_emplace({key.first, key.second}, out.num_vertices());
+    if (inserted) out.vertices.push_back(0.5 * (s.vertices[a] + s.vertices[b]));
+    return it->second;
+  };
+  if (face_parent) face_parent->clear();
+  for (int f = 0; f < s.num_faces(); ++f) {
+    const Tri& t = s.faces[f];
+    const int ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+    out.faces.push_back({t[0], ab, ca});
+    out.faces.push_back({ab, t[1], bc});
+    out.faces.push_back({ca, bc, t[2]});
+    out.faces.push_back({ab, bc, ca});
+    if (face_parent) face_parent->insert(face_parent->end(), 4, f);
+  }
+  return out;
+}
+
+Surface icosphere(int subdivisions, double radius) {
+  Surface s = octahedron();
+  for (int i = 0; i < subdivisions; ++i) s = midpoint_subdivide(s);
+  for (Vec3& p : s.vertices) p = p.normalized() * radius;
+  return s;
+}
+
+RunResult run_graft(const std::string& args) {
+  const fs::path dir = temp_dir("run_graft_io");
+  const fs::path out = dir / "out.txt", err = dir / "err.txt";
+  const std::string cmd = std::string("'") + GRAFT_EXE + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(out);
+  r.err = read_file(err);
+  return r;
+}
+
+}  // namespace graft::test

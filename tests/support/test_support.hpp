@@ -1,0 +1,37 @@
+#pragma once
+// Shared helpers for tests: temporary folders, small meshes, the shared data folder, and
+// running the real `graft` executable.
+#include <filesystem>
+#include <string>
+
+#include "core/mesh/mesh.hpp"
+
+namespace graft::test {
+
+namespace fs = std::filesystem;
+
+// A fresh, empty folder under the system temp dir, unique to this test process and name.
+fs::path temp_dir(const std::string& name);
+
+void write_file(const fs::path& path, const std::string& text);
+std::string read_file(const fs::path& path);
+
+// The PSB folder of ../shared, or empty when it is absent (tests then GTEST_SKIP()).
+fs::path psb_dir();
+
+// A closed octahedron (6 vertices, 8 faces) and a UV-free icosphere of `subdivisions` levels.
+Surface octahedron();
+Surface icosphere(int subdivisions, double radius = 1.0);
+// 1-to-4 midpoint subdivision: the same surface with more vertices; original vertices keep their
+// indices, and `face_parent` (if given) receives the original face of each new face.
+Surface midpoint_subdivide(const Surface& s, std::vector<int>* face_parent = nullptr);
+
+// Runs `graft <args>` (the build's executable), capturing stdout and stderr.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+RunResult run_graft(const std::string& args);
+
+}  // namespace graft::test
