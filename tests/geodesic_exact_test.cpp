@@ -1,0 +1,110 @@
+// ExactSolver against analytic distances, against itself (multi-source, refinement) and
+// against CGAL's exact solver.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "core/geodesic/geodesic.hpp"
+#include "core/util/error.hpp"
+#include "tests/support/geodesic_fixtures.hpp"
+
+namespace geo = graft::geodesic;
+using graft::testing::compare;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+TEST(GeodesicExact, SphereMatchesArcLength) {
+  const graft::Surface sphere = graft::testing::icosphere(5, 0.3, 7);  // 10242 vertices, radius 1
+  const std::vector<double> d = geo::ExactSolver(sphere).distance({0});
+  std::vector<double> arc(d.size());
+  for (std::size_t v = 0; v < d.size(); ++v)
+    arc[v] = std::acos(std::clamp(sphere.vertices[0].dot(sphere.vertices[v]), -1.0, 1.0));
+  const auto e = compare(d, arc);
+  std::printf("sphere %zu vertices: mean error %.3g, max %.3g of the largest distance %.4f\n", d.size(),
+              e.mean / e.largest, e.max / e.largest, e.largest);
+  EXPECT_EQ(d[0], 0.0);
+  EXPECT_LT(e.mean, 1e-3 * e.largest);
+  EXPECT_LT(e.max, 5e-3 * e.largest);
+}
+
+TEST(GeodesicExact, IrregularPlaneMatchesEuclideanWhereDijkstraDoesNot) {
+  const graft::Surface plane = graft::testing::jittered_plane(40, 0.35, 3);  // 1681 vertices
+  const int source = 20 * 41 + 20;                                           // the center
+  const std::vector<double> d = geo::ExactSolver(plane).distance({source});
+  const std::vector<double> graph = graft::testing::edge_dijkstra(plane, {source});
+  std::vector<double> euclid(d.size());
+  for (std::size_t v = 0; v < d.size(); ++v) euclid[v] = (plane.vertices[v] - plane.vertices[source]).norm();
+  const auto e = compare(d, euclid), g = compare(graph, euclid);
+  std::printf("plane %zu vertices: exact mean %.3g max %.3g; Dijkstra mean %.3g max %.3g (of %.4f)\n", d.size(),
+              e.mean / e.largest, e.max / e.largest, g.mean / g.largest, g.max / g.largest, e.largest);
+  EXPECT_LT(e.mean, 1e-3 * e.largest);
+  EXPECT_LT(e.max, 1e-6 * e.largest);  // a plane has no curvature: window propagation is exact
+  EXPECT_GT(g.mean, 2e-2 * g.largest);  // the edge graph is several percent off
+}
+
+TEST(GeodesicExact, MultiSourceIsMinimumOfSingleSources) {
+  const graft::Surface sphere = graft::testing::icosphere(3, 0.4, 11);
+  const geo::ExactSolver solver(sphere);
+  const std::vector<int> sources = {3, 100, 257, 400, 641};
+  const std::vector<double> multi = solver.distance(sources);
+  std::vector<double> lowest(multi.size(), kInf);
+  for (int s : sources) {
+    const auto d = solver.distance({s});
+    for (std::size_t v = 0; v < d.size(); ++v) lowest[v] = std::min(lowest[v], d[v]);
+  }
+  const auto e = compare(multi, lowest);
+  std::printf("multi-source on %zu vertices: max difference %.3g\n", multi.size(), e.max);
+  EXPECT_LT(e.max, 1e-12 * e.largest + 1e-14);
+  for (int s : sources) EXPECT_EQ(multi[s], 0.0);
+}
+
+TEST(GeodesicExact, SameOnMidpointSubdivision) {
+  graft::Surface surface;
+  std::vector<int> face_label;
+  std::string what;
+  if (const std::string psb = graft::testing::psb_dir(); !psb.empty()) {
+    auto labeled = graft::testing::read_psb(psb + "/Human/1.off", psb + "/Human/1_labels.txt");
+    surface = labeled.surface;
+    const int head = static_cast<int>(std::find(labeled.names.begin(), labeled.names.end(), "head") -
+                                      labeled.names.begin());
+    for (int l : labeled.face_label) face_label.push_back(l == head ? 1 : 0);
+    what = "PSB Human 1 head";
+  } else {  // a cap of the sphere plays the label
+    surface = graft::testing::icosphere(3, 0.4, 5);
+    for (const auto& t : surface.faces) face_label.push_back(surface.vertices[t[0]].z() > 0.6 ? 1 : 0);
+    what = "sphere cap";
+  }
+  const graft::Surface fine = graft::testing::midpoint_subdivide(surface);
+  std::vector<int> fine_label;
+  for (int l : face_label) fine_label.insert(fine_label.end(), 4, l);
+  const auto coarse_d = geo::ExactSolver(surface).distance(graft::testing::label_vertices(surface, face_label, 1));
+  auto fine_d = geo::ExactSolver(fine).distance(graft::testing::label_vertices(fine, fine_label, 1));
+  fine_d.resize(coarse_d.size());  // the original vertices come first
+  const auto e = compare(fine_d, coarse_d);
+  std::printf("%s: %zu -> %zu vertices, mean difference %.3g, max %.3g of the largest %.4f\n", what.c_str(),
+              coarse_d.size(), fine.vertices.size(), e.mean / e.largest, e.max / e.largest, e.largest);
+  EXPECT_LT(e.max, 1e-2 * e.largest);
+  EXPECT_LT(e.mean, 1e-4 * e.largest);
+}
+
+TEST(GeodesicExact, MatchesCgalOnPsbHuman) {
+  const std::string psb = graft::testing::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data under GRAFT_SHARED_DIR=" << GRAFT_SHARED_DIR;
+  const auto labeled = graft::testing::read_psb(psb + "/Human/1.off", psb + "/Human/1_labels.txt");
+  const auto sources = graft::testing::label_vertices(labeled.surface, labeled.face_label, 0);
+  const auto ours = geo::ExactSolver(labeled.surface).distance(sources);
+  const auto cgal = geo::ExactReferenceSolver(labeled.surface).distance(sources);
+  const auto e = compare(ours, cgal);
+  std::printf("PSB Human 1 (%d vertices), label %s (%zu sources): max |ours - CGAL| %.3g of %.4f, mean %.3g\n",
+              labeled.surface.num_vertices(), labeled.names[0].c_str(), sources.size(), e.max / e.largest,
+              e.largest, e.mean / e.largest);
+  EXPECT_LT(e.max, 1e-6 * e.largest);
+  for (std::size_t v = 0; v < ours.size(); ++v) ASSERT_EQ(std::isinf(ours[v]), std::isinf(cgal[v])) << "vertex " << v;
+}
+
+}  // namespace
