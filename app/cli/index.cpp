@@ -1,0 +1,69 @@
+// `graft index --db DIR [--method exact|heat] [--threads N] [--json FILE]`
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "app/cli/command.hpp"
+#include "app/cli/options.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+namespace {
+
+struct Args {
+  std::string db;
+  std::string json;
+  IndexingFlags flags;
+};
+
+int run(const Args& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto db = semantic::Database::open(a.db, database_options(a.flags, "index"));
+  const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json meshes = nlohmann::json::array();
+  int broken = 0;
+  for (const auto& e : db.entries()) {
+    nlohmann::json m{{"mesh", e.path.string()}};
+    if (!e.error.empty()) {
+      ++broken;
+      m["error"] = e.error;
+      std::cerr << "warning: skipped " << e.error << "\n";
+    } else {
+      m["vertex_count"] = e.mesh->num_vertices();
+      m["face_count"] = e.mesh->num_faces();
+      m["labeled"] = e.labeled();
+      m["labels"] = e.labeled() ? e.descriptor->labels : std::vector<std::string>{};
+      m["timings_ms"] = {{"load", e.load_ms}, {"descriptor", e.descriptor_ms}};
+      m["from_cache"] = e.from_cache;
+      if (!e.warnings.empty()) m["warnings"] = e.warnings;
+      if (!e.labeled()) std::cerr << "warning: " << e.path.string() << " has no labels: listed as unlabeled\n";
+    }
+    meshes.push_back(m);
+  }
+  const nlohmann::json out{{"db", a.db},
+                           {"method", a.flags.method},
+                           {"label_space", db.label_space()},
+                           {"meshes", meshes},
+                           {"labeled", db.num_labeled()},
+                           {"unlabeled", static_cast<int>(db.entries().size()) - db.num_labeled() - broken},
+                           {"broken", broken},
+                           {"timings_ms", {{"total", total_ms}}}};
+  if (!a.json.empty()) write_text_atomically(a.json, out.dump(2) + "\n");
+  std::printf("indexed %zu meshes (%d labeled, %d broken) with %zu labels in %.0f ms\n", db.entries().size(),
+              db.num_labeled(), broken, db.label_space().size(), total_ms);
+  return 0;
+}
+
+const Registration reg{"index", "computes and caches every descriptor of a database", [](CLI::App& cmd) {
+                         auto a = std::make_shared<Args>();
+                         cmd.add_option("--db", a->db, "database folder (scanned recursively)")->required();
+                         cmd.add_option("--json", a->json, "write per-mesh vertex counts, labels and timings");
+                         add_indexing_flags(cmd, a->flags);
+                         return [a] { return run(*a); };
+                       }};
+
+}  // namespace
+}  // namespace graft::cli

@@ -1,0 +1,32 @@
+#include "app/cli/options.hpp"
+
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+
+void add_indexing_flags(CLI::App& cmd, IndexingFlags& flags) {
+  cmd.add_option("--method", flags.method, "geodesics: exact (window propagation) or heat (fast)")
+      ->check(CLI::IsMember({"exact", "heat"}))
+      ->capture_default_str();
+  cmd.add_option("--cache-dir", flags.cache_dir, "descriptor cache folder (default: $GRAFT_CACHE_DIR or ~/.cache/graft)");
+  cmd.add_flag("--no-cache", flags.no_cache, "neither read nor write the descriptor cache");
+  cmd.add_option("--threads", flags.threads, "worker threads (0: every core)")->capture_default_str();
+}
+
+geodesic::Method parse_method(const std::string& name) {
+  if (name == "exact") return geodesic::Method::Exact;
+  if (name == "heat") return geodesic::Method::Heat;
+  throw InputError("unknown geodesic method '" + name + "' (use exact or heat)");
+}
+
+semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std::string& task) {
+  semantic::DatabaseOptions o;
+  o.method = parse_method(flags.method);
+  o.use_cache = !flags.no_cache;
+  o.cache_dir = flags.cache_dir;
+  o.threads = flags.threads;
+  o.progress = stderr_progress(task);
+  return o;
+}
+
+}  // namespace graft::cli

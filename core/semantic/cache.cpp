@@ -1,0 +1,144 @@
+#include "core/semantic/cache.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+#include "core/util/atomic_file.hpp"
+
+namespace graft::semantic {
+namespace {
+
+constexpr char kMagic[8] = {'G', 'R', 'F', 'T', 'D', 'S', 'C', '\n'};
+
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= b[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <class T>
+  void value(const T& v) { bytes(&v, sizeof v); }
+};
+
+template <class T>
+void put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+template <class T>
+bool get(const std::string& in, std::size_t& pos, T& v) {
+  if (pos + sizeof v > in.size()) return false;
+  std::memcpy(&v, in.data() + pos, sizeof v);
+  pos += sizeof v;
+  return true;
+}
+
+}  // namespace
+
+std::uint64_t descriptor_key(const Mesh& mesh, geodesic::Method method) {
+  Fnv f;
+  f.value(kCacheFormatVersion);
+  f.value(static_cast<int>(method));
+  const TriMesh& tri = mesh.tri();
+  f.value(tri.n_vertices());
+  for (auto vh : tri.vertices()) f.value(tri.point(vh));
+  f.value(tri.n_faces());
+  for (auto fh : tri.faces()) {
+    for (auto vh : tri.fv_range(fh)) f.value(vh.idx());
+    f.value(mesh.face_label(fh.idx()));
+  }
+  for (const auto& name : mesh.label_names()) {
+    f.bytes(name.data(), name.size());
+    f.value('\0');
+  }
+  return f.h;
+}
+
+fs::path default_cache_dir() {
+  if (const char* env = std::getenv("GRAFT_CACHE_DIR"); env && *env) return env;
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "graft" / "descriptors";
+  if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache" / "graft" / "descriptors";
+  return fs::temp_directory_path() / "graft-cache" / "descriptors";
+}
+
+DescriptorCache::DescriptorCache(fs::path dir) : dir_(std::move(dir)) {}
+
+fs::path DescriptorCache::file_for(std::uint64_t key) const {
+  char name[32];
+  std::snprintf(name, sizeof name, "%016llx.gdsc", static_cast<unsigned long long>(key));
+  return dir_ / name;
+}
+
+std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_vertices) const {
+  std::ifstream in(file_for(key), std::ios::binary);
+  if (!in) return std::nullopt;
+  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t pos = 0;
+  auto reject = [&](const char* why) {
+    spdlog::info("descriptor cache {}: {}; recomputing", file_for(key).string(), why);
+    return std::nullopt;
+  };
+  if (data.size() < sizeof kMagic + 8 || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0) return reject("not a cache file");
+  pos = sizeof kMagic;
+  std::uint32_t version = 0;
+  std::uint64_t stored_key = 0;
+  std::int32_t rows = 0, cols = 0;
+  double area = 0;
+  if (!get(data, pos, version) || version != kCacheFormatVersion) return reject("another format version");
+  if (!get(data, pos, stored_key) || stored_key != key) return reject("another key");
+  if (!get(data, pos, rows) || !get(data, pos, cols) || !get(data, pos, area) || rows != num_vertices || cols < 0) {
+    return reject("wrong size");
+  }
+  Descriptor d;
+  d.area = area;
+  for (int l = 0; l < cols; ++l) {
+    std::uint32_t len = 0;
+    if (!get(data, pos, len) || pos + len > data.size()) return reject("truncated");
+    d.labels.emplace_back(data.data() + pos, len);
+    pos += len;
+  }
+  const std::size_t payload = static_cast<std::size_t>(rows) * cols * sizeof(double);
+  if (pos + payload + sizeof(std::uint64_t) != data.size()) return reject("truncated");
+  d.distance.resize(rows, cols);
+  std::memcpy(d.distance.data(), data.data() + pos, payload);
+  Fnv check;
+  check.bytes(data.data(), pos + payload);
+  std::uint64_t sum = 0;
+  pos += payload;
+  get(data, pos, sum);
+  if (sum != check.h) return reject("checksum mismatch (corrupt)");
+  return d;
+}
+
+void DescriptorCache::store(std::uint64_t key, const Descriptor& d) const {
+  std::string out;
+  out.append(kMagic, sizeof kMagic);
+  put(out, kCacheFormatVersion);
+  put(out, key);
+  put(out, static_cast<std::int32_t>(d.num_vertices()));
+  put(out, static_cast<std::int32_t>(d.num_labels()));
+  put(out, d.area);
+  for (const auto& name : d.labels) {
+    put(out, static_cast<std::uint32_t>(name.size()));
+    out += name;
+  }
+  out.append(reinterpret_cast<const char*>(d.distance.data()), d.distance.size() * sizeof(double));
+  Fnv check;
+  check.bytes(out.data(), out.size());
+  put(out, check.h);
+  try {
+    std::error_code ec;
+    fs::create_directories(dir_, ec);
+    write_file_atomically(file_for(key), [&](std::ostream& o) { o.write(out.data(), static_cast<std::streamsize>(out.size())); }, true);
+  } catch (const std::exception& e) {
+    spdlog::warn("cannot write the descriptor cache: {}", e.what());
+  }
+}
+
+}  // namespace graft::semantic

@@ -1,0 +1,160 @@
+#include "core/semantic/database.hpp"
+
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <limits>
+#include <set>
+
+#include "core/mesh/io.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::semantic {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::unique_ptr<tbb::global_control> limit_threads(int threads) {
+  if (threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(threads));
+}
+
+}  // namespace
+
+std::shared_ptr<const Descriptor> cached_descriptor(const Mesh& mesh, const DatabaseOptions& options, bool* from_cache) {
+  if (from_cache) *from_cache = false;
+  const DescriptorCache cache(options.cache_dir.empty() ? default_cache_dir() : options.cache_dir);
+  const std::uint64_t key = descriptor_key(mesh, options.method);
+  if (options.use_cache) {
+    if (auto d = cache.load(key, mesh.num_vertices())) {
+      if (d->labels == mesh.label_names()) {
+        if (from_cache) *from_cache = true;
+        return std::make_shared<const Descriptor>(std::move(*d));
+      }
+    }
+  }
+  DescriptorOptions dopt;
+  dopt.method = options.method;
+  auto d = std::make_shared<const Descriptor>(compute_descriptor(mesh, dopt));
+  if (options.use_cache) cache.store(key, *d);
+  return d;
+}
+
+std::vector<fs::path> Database::scan(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir.string() + ": not a folder");
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    if (it->is_regular_file(ec) && is_mesh_file(it->path()) && it->path().filename().string()[0] != '.') {
+      files.push_back(it->path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+Database Database::open(const fs::path& dir, const DatabaseOptions& options) {
+  Database db;
+  db.dir_ = dir;
+  const auto files = scan(dir);
+  if (files.empty()) throw InputError(dir.string() + ": no mesh files (.off .obj .ply .stl) in this folder");
+  db.entries_.resize(files.size());
+  const auto guard = limit_threads(options.threads);
+  std::atomic<std::size_t> done{0};
+  // One task per mesh; each descriptor parallelizes over its labels inside (TBB nests them).
+  tbb::parallel_for(std::size_t{0}, files.size(), [&](std::size_t i) {
+    DatabaseEntry& e = db.entries_[i];
+    e.path = files[i];
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      auto mesh = std::make_shared<Mesh>(load_mesh(files[i]));
+      e.load_ms = ms_since(t0);
+      e.warnings = mesh->warnings;
+      if (mesh->has_labels()) {
+        const auto t1 = std::chrono::steady_clock::now();
+        e.descriptor = cached_descriptor(*mesh, options, &e.from_cache);
+        e.descriptor_ms = e.from_cache ? 0.0 : ms_since(t1);
+      } else {
+        e.warnings.push_back("no labels: listed as unlabeled and skipped by queries");
+      }
+      e.mesh = std::move(mesh);
+    } catch (const std::exception& ex) {
+      e.error = ex.what();
+    }
+    const std::size_t n = ++done;
+    if (options.progress) options.progress(n, files.size(), e.path.filename().string());
+  });
+  for (const auto& e : db.entries_) {
+    if (!e.error.empty()) spdlog::warn("skipping {}", e.error);
+  }
+  db.rebuild_label_space();
+  return db;
+}
+
+const DatabaseEntry& Database::add(std::shared_ptr<const Mesh> mesh, const DatabaseOptions& options) {
+  DatabaseEntry e;
+  e.path = mesh->origin;
+  if (mesh->has_labels()) e.descriptor = cached_descriptor(*mesh, options, &e.from_cache);
+  e.mesh = std::move(mesh);
+  entries_.push_back(std::move(e));
+  rebuild_label_space();
+  return entries_.back();
+}
+
+void Database::rebuild_label_space() {
+  std::set<std::string> keys;
+  for (const auto& e : entries_) {
+    if (e.descriptor) for (const auto& n : e.descriptor->labels) keys.insert(label_key(n));
+  }
+  label_space_.assign(keys.begin(), keys.end());
+  for (auto& e : entries_) {
+    e.label_index.clear();
+    if (!e.descriptor) continue;
+    for (const auto& n : e.descriptor->labels) {
+      e.label_index.push_back(static_cast<int>(std::lower_bound(label_space_.begin(), label_space_.end(), label_key(n)) -
+                                               label_space_.begin()));
+    }
+  }
+}
+
+int Database::num_labeled() const {
+  return static_cast<int>(std::count_if(entries_.begin(), entries_.end(), [](const DatabaseEntry& e) { return e.labeled(); }));
+}
+
+long Database::total_labeled_vertices() const {
+  long n = 0;
+  for (const auto& e : entries_) if (e.labeled()) n += e.mesh->num_vertices();
+  return n;
+}
+
+const DatabaseEntry* Database::find(const fs::path& path) const {
+  std::error_code ec;
+  const fs::path want = fs::weakly_canonical(path, ec);
+  for (const auto& e : entries_) {
+    if (fs::weakly_canonical(e.path, ec) == want) return &e;
+  }
+  return nullptr;
+}
+
+Eigen::MatrixXd aligned_descriptor(const Descriptor& d, const std::vector<std::string>& space, Normalization normalization) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(d.num_vertices(), static_cast<int>(space.size()),
+                                                  std::numeric_limits<double>::infinity());
+  const Eigen::VectorXd s = d.scale(normalization);
+  for (int l = 0; l < d.num_labels(); ++l) {
+    const auto it = std::lower_bound(space.begin(), space.end(), label_key(d.labels[l]));
+    if (it == space.end() || *it != label_key(d.labels[l])) continue;
+    out.col(static_cast<int>(it - space.begin())) = d.distance.col(l) / s[l];
+  }
+  return out;
+}
+
+}  // namespace graft::semantic
