@@ -1,0 +1,114 @@
+// `graft eval retrieval --db DIR [--json FILE]`: the retrieval evaluation of METHOD §5.
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <set>
+
+#include "app/cli/command.hpp"
+#include "app/cli/options.hpp"
+#include "core/select/evaluate.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Args {
+  std::string db, json;
+  std::vector<std::string> normalizations{"max", "area"};
+  std::vector<std::string> groups;  // only these categories
+  int k_ring = 3;
+  IndexingFlags flags;
+};
+
+int run_retrieval(const Args& a) {
+  const auto options = database_options(a.flags, "index");
+  const semantic::Database db = semantic::Database::open(a.db, options);
+  if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
+  // A mesh's category is its folder relative to the database (PSB: Human, FourLeg, ...).
+  std::vector<std::string> group;
+  for (const auto& e : db.entries()) {
+    const auto rel = fs::relative(e.path.parent_path(), a.db).string();
+    group.push_back(rel == "." ? fs::path(a.db).filename().string() : rel);
+  }
+  if (!a.groups.empty()) {
+    for (auto& g : group) {
+      if (std::find(a.groups.begin(), a.groups.end(), g) == a.groups.end()) g = "";
+    }
+  }
+  select::FitOptions fit;
+  fit.k_ring = a.k_ring;
+  nlohmann::json out{{"db", a.db}, {"protocol", "part retrieval (METHOD §5)"}, {"method", a.flags.method}};
+  std::set<std::string> categories;
+  for (const auto& n : a.normalizations) {
+    const select::QueryIndex index(db, semantic::parse_normalization(n));
+    select::ScoreTable scores;
+    select::evaluate_part_retrieval(index, group, select::default_retrievers(), fit, scores);
+    for (auto& [retriever, by_group] : scores) {
+      for (auto& [g, by_label] : by_group) {
+        if (g.empty()) continue;
+        categories.insert(g);
+        double sum = 0;
+        for (auto& [label, sc] : by_label) {
+          out["scores"][n][retriever][g]["labels"][label] = sc.mean();
+          sum += sc.mean();
+        }
+        out["scores"][n][retriever][g]["mean"] = by_label.empty() ? 0.0 : sum / by_label.size();
+      }
+    }
+  }
+  // The table: one row per category, one column per normalization x retriever.
+  std::printf("%-12s", "category");
+  std::vector<std::pair<std::string, std::string>> columns;
+  for (const auto& n : a.normalizations) {
+    for (const auto& r : select::default_retrievers()) {
+      if (r.same_label && n != a.normalizations.front()) continue;
+      columns.emplace_back(n, r.name);
+      std::printf(" %22s", (r.same_label ? r.name : r.name + "/" + n).c_str());
+    }
+  }
+  std::printf("\n");
+  std::map<std::pair<std::string, std::string>, std::pair<double, int>> overall;
+  for (const auto& g : categories) {
+    std::printf("%-12s", g.c_str());
+    for (const auto& c : columns) {
+      const auto& cell = out["scores"][c.first][c.second][g]["mean"];
+      const double v = cell.is_number() ? cell.get<double>() : 0.0;
+      overall[c].first += v;
+      overall[c].second += 1;
+      std::printf(" %22.3f", v);
+    }
+    std::printf("\n");
+  }
+  std::printf("%-12s", "mean");
+  for (const auto& c : columns) {
+    const double m = overall[c].second ? overall[c].first / overall[c].second : 0.0;
+    out["mean"][c.first][c.second] = m;
+    std::printf(" %22.3f", m);
+  }
+  std::printf("\n");
+  if (!a.json.empty()) write_text_atomically(a.json, out.dump(2) + "\n");
+  return 0;
+}
+
+const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::App& cmd) {
+                         auto a = std::make_shared<Args>();
+                         cmd.require_subcommand(1);
+                         CLI::App* r = cmd.add_subcommand("retrieval", "part retrieval IoU per category and label, baselines beside");
+                         r->add_option("--db", a->db, "labeled database; categories are its sub-folders")->required();
+                         r->add_option("--json", a->json, "write every score here");
+                         r->add_option("--normalization", a->normalizations, "normalizations to compare (max, area, none)")
+                             ->capture_default_str();
+                         r->add_option("--category", a->groups, "only these categories (sub-folder names)");
+                         r->add_option("--k-ring", a->k_ring, "rings of negatives")->capture_default_str();
+                         add_indexing_flags(*r, a->flags);
+                         return [a, r]() -> int {
+                           if (r->parsed()) return run_retrieval(*a);
+                           return 2;
+                         };
+                       }};
+
+}  // namespace
+}  // namespace graft::cli

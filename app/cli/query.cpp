@@ -1,0 +1,121 @@
+// `graft query --db DIR --mesh MESH [--labels FILE] --selection SEL [--k-ring K] [--json FILE]`
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <iostream>
+
+#include "app/cli/command.hpp"
+#include "app/cli/options.hpp"
+#include "core/mesh/io.hpp"
+#include "core/select/query.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+namespace {
+
+struct Args {
+  std::string db, mesh, labels, selection, json;
+  int k_ring = 3;
+  std::string energy = "code";
+  std::string normalization = semantic::to_string(semantic::kDefaultNormalization);
+  IndexingFlags flags;
+};
+
+double ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int run(const Args& a) {
+  LoadOptions lo;
+  if (!a.labels.empty()) lo.labels = a.labels;
+  auto mesh = std::make_shared<Mesh>(load_mesh(a.mesh, lo));
+  if (!mesh->has_labels()) {
+    throw InputError(a.mesh + ": the mesh has no labels, so a selection on it has no semantic descriptor "
+                     "(give --labels, or label it with `graft label apply`)");
+  }
+  const std::vector<int> selection = read_selection(a.selection, mesh->num_vertices());
+  if (selection.empty()) throw InputError(a.selection + ": the selection is empty");
+  if (a.k_ring < 0) throw InputError("--k-ring must be 0 or more");
+
+  const auto options = database_options(a.flags, "index");
+  semantic::Database db = semantic::Database::open(a.db, options);
+  if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
+  int source = -1;
+  if (const auto* e = db.find(a.mesh); e && a.labels.empty()) {
+    source = static_cast<int>(e - db.entries().data());
+  } else {
+    db.add(mesh, options);
+    source = static_cast<int>(db.entries().size()) - 1;
+  }
+  const select::QueryIndex index(db, semantic::parse_normalization(a.normalization));
+
+  select::FitOptions fit;
+  fit.k_ring = a.k_ring;
+  fit.energy = select::parse_energy(a.energy);
+  const auto t0 = std::chrono::steady_clock::now();
+  const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*db.entries()[source].mesh, index.descriptor(source), selection, fit);
+  const double fit_ms = ms(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto results = index.query(ellipsoid);
+  const double query_ms = ms(t1);
+
+  nlohmann::json center = nlohmann::json::array(), axes = nlohmann::json::array();
+  for (int i = 0; i < ellipsoid.dims(); ++i) {
+    center.push_back(ellipsoid.center[i]);
+    // JSON has no infinity: an unconstrained axis is written as null.
+    axes.push_back(std::isfinite(ellipsoid.axes[i]) ? nlohmann::json(ellipsoid.axes[i]) : nlohmann::json());
+  }
+  nlohmann::json out{{"source", a.mesh},
+                     {"labels", db.label_space()},
+                     {"ellipsoid", {{"center", center}, {"axes", axes}, {"evaluations", ellipsoid.evaluations},
+                                    {"energy", ellipsoid.energy}}},
+                     {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
+                     {"selection_size", selection.size()},
+                     {"normalization", a.normalization},
+                     {"energy", a.energy}};
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& r : results) {
+    const auto& e = db.entries()[r.entry];
+    // The source added for this query is reported under its own path like any other mesh.
+    nlohmann::json regions = nlohmann::json::array();
+    for (const auto& g : r.regions) regions.push_back({{"vertices", g.vertices}, {"area", g.area}, {"mean_q", g.mean_q}});
+    list.push_back({{"mesh", e.path.string()}, {"vertex_count", r.vertex_count}, {"selected", r.selected},
+                    {"regions", regions}, {"is_source", r.entry == source}});
+  }
+  out["results"] = list;
+  const std::string text = out.dump(2) + "\n";
+  if (a.json.empty()) {
+    std::cout << text;
+  } else {
+    write_text_atomically(a.json, text);
+    std::size_t found = 0;
+    for (const auto& r : results) found += r.regions.size();
+    std::cerr << "query: " << found << " regions on " << results.size() << " meshes (fit " << fit_ms << " ms, query "
+              << query_ms << " ms)\n";
+  }
+  return 0;
+}
+
+const Registration reg{"query", "fits the ellipsoid to a selection and queries the database", [](CLI::App& cmd) {
+                         auto a = std::make_shared<Args>();
+                         cmd.add_option("--db", a->db, "database folder")->required();
+                         cmd.add_option("--mesh", a->mesh, "the mesh the selection was painted on")->required();
+                         cmd.add_option("--labels", a->labels, "label file of --mesh (default: found next to it)");
+                         cmd.add_option("--selection", a->selection, "selection file: one 0-based vertex index per line")
+                             ->required();
+                         cmd.add_option("--k-ring", a->k_ring, "rings of negative examples around the selection")
+                             ->capture_default_str();
+                         cmd.add_option("--energy", a->energy, "reading of Eq. 3-4: code or paper")
+                             ->check(CLI::IsMember({"code", "paper"}))
+                             ->capture_default_str();
+                         cmd.add_option("--normalization", a->normalization, "descriptor scaling: max, area or none")
+                             ->check(CLI::IsMember({"max", "area", "none"}))
+                             ->capture_default_str();
+                         cmd.add_option("--json", a->json, "write the result here (default: stdout)");
+                         add_indexing_flags(cmd, a->flags);
+                         return [a] { return run(*a); };
+                       }};
+
+}  // namespace
+}  // namespace graft::cli

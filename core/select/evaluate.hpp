@@ -1,0 +1,48 @@
+#pragma once
+// The retrieval evaluation of METHOD §5: how well the ellipsoid finds the region of the same
+// meaning on other meshes, scored by area-weighted IoU, beside baselines.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/select/query.hpp"
+
+namespace graft::select {
+
+// Area-weighted intersection over union of two sorted vertex sets (1 when both are empty).
+double weighted_iou(const std::vector<int>& a, const std::vector<int>& b, const std::vector<double>& area);
+
+// One way of turning a selection into retrieved vertices on a target.
+struct Retriever {
+  std::string name;            // e.g. "ellipsoid/code/max"
+  bool hypersphere = false;    // stop at the initialization (Eq. 2)
+  Energy energy = Energy::Code;
+  bool same_label = false;     // baseline: every target vertex of the selection's majority label
+};
+
+// The default set compared: hypersphere, both energy readings, and the same-label baseline.
+std::vector<Retriever> default_retrievers();
+
+struct Score {
+  double sum = 0.0;
+  int count = 0;
+  double mean() const { return count ? sum / count : 0.0; }
+};
+
+// scores[retriever][group][label]
+using ScoreTable = std::map<std::string, std::map<std::string, std::map<std::string, Score>>>;
+
+// Part retrieval: for every source mesh and label l, select the vertices of l's faces, fit, query
+// every other mesh of the same group (category), score against that mesh's vertices of l.
+// `group_of_entry` names each entry's category (e.g. its folder).
+void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
+                             const std::vector<Retriever>& retrievers, const FitOptions& fit, ScoreTable& scores);
+
+// The vertices of `mesh` with the most common label of `selection` (the same-label baseline
+// source side) as a label key, or "" for an unlabeled selection.
+std::string majority_label(const Mesh& mesh, const std::vector<int>& selection);
+
+// Vertices of the faces whose label's key is `key` (empty when the mesh lacks it).
+std::vector<int> vertices_with_label(const Mesh& mesh, const std::string& key);
+
+}  // namespace graft::select
