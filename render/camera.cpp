@@ -1,0 +1,89 @@
+#include "render/camera.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "core/util/error.hpp"
+
+namespace graft::render {
+
+View parse_view(const std::string& name) {
+  if (name == "front") return View::front;
+  if (name == "side") return View::side;
+  if (name == "top") return View::top;
+  if (name == "iso") return View::iso;
+  throw InputError("unknown view '" + name + "' (expected front, side, top or iso)");
+}
+
+void OrbitCamera::frame(const Bounds& bounds, float aspect, float margin) {
+  if (bounds.empty) {
+    target = glm::vec3(0.0f);
+    scene_radius = 1.0f;
+  } else {
+    target = bounds.center();
+    scene_radius = std::max(bounds.radius(), 1e-6f);
+  }
+  const float half_y = 0.5f * fov_y;
+  const float half_x = std::atan(std::tan(half_y) * std::max(aspect, 1e-3f));
+  const float half = std::min(half_x, half_y);
+  distance = margin * scene_radius / std::sin(half);
+}
+
+void OrbitCamera::set_view(View view) {
+  switch (view) {
+    case View::front: yaw = 0.0f; pitch = 0.0f; break;
+    case View::side: yaw = glm::radians(90.0f); pitch = 0.0f; break;
+    case View::top: yaw = 0.0f; pitch = glm::radians(90.0f); break;
+    case View::iso: yaw = glm::radians(45.0f); pitch = std::atan(1.0f / std::sqrt(2.0f)); break;
+  }
+}
+
+void OrbitCamera::orbit(float dx, float dy) {
+  yaw += dx;
+  pitch = std::clamp(pitch + dy, -glm::half_pi<float>(), glm::half_pi<float>());
+}
+
+void OrbitCamera::pan(float dx_pixels, float dy_pixels, float viewport_height) {
+  const float units_per_pixel = 2.0f * distance * std::tan(0.5f * fov_y) / std::max(viewport_height, 1.0f);
+  const glm::vec3 forward = glm::normalize(target - eye());
+  const glm::vec3 right = glm::normalize(glm::cross(forward, up()));
+  target += (-dx_pixels * right + dy_pixels * up()) * units_per_pixel;
+}
+
+void OrbitCamera::zoom(float factor) {
+  distance = std::clamp(distance * factor, 1e-4f * scene_radius, 1e3f * scene_radius);
+}
+
+glm::vec3 OrbitCamera::eye() const {
+  const glm::vec3 dir(std::cos(pitch) * std::sin(yaw), std::sin(pitch), std::cos(pitch) * std::cos(yaw));
+  return target + distance * dir;
+}
+
+glm::vec3 OrbitCamera::up() const {
+  // d(eye direction)/d(pitch): orthogonal to the view direction and defined at the poles too.
+  return glm::vec3(-std::sin(pitch) * std::sin(yaw), std::cos(pitch), -std::sin(pitch) * std::cos(yaw));
+}
+
+glm::mat4 OrbitCamera::view_matrix() const { return glm::lookAt(eye(), target, up()); }
+
+float OrbitCamera::near_plane() const { return std::max(distance - 2.0f * scene_radius, distance * 0.01f); }
+float OrbitCamera::far_plane() const { return distance + 2.0f * scene_radius; }
+
+glm::mat4 OrbitCamera::projection_matrix(float aspect) const {
+  return glm::perspective(fov_y, std::max(aspect, 1e-3f), near_plane(), far_plane());
+}
+
+Ray OrbitCamera::ray_through(float x, float y, int width, int height) const {
+  const float aspect = static_cast<float>(width) / static_cast<float>(std::max(height, 1));
+  const glm::mat4 inverse = glm::inverse(projection_matrix(aspect) * view_matrix());
+  const float ndc_x = 2.0f * x / static_cast<float>(width) - 1.0f;
+  const float ndc_y = 1.0f - 2.0f * y / static_cast<float>(height);
+  glm::vec4 a = inverse * glm::vec4(ndc_x, ndc_y, -1.0f, 1.0f);
+  glm::vec4 b = inverse * glm::vec4(ndc_x, ndc_y, 1.0f, 1.0f);
+  a /= a.w;
+  b /= b.w;
+  return {glm::vec3(a), glm::normalize(glm::vec3(b - a))};
+}
+
+}  // namespace graft::render

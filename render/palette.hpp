@@ -1,0 +1,24 @@
+#pragma once
+// Colors with a fixed meaning on screen: the label palette and the overlay colors.
+#include <string>
+
+#include "render/mesh_data.hpp"
+
+namespace graft::render {
+
+// Soft, mutually distinct colors for label k (0-based). The first 12 are hand-picked; after
+// that hues follow the golden angle at the same softness.
+Rgb8 label_color(int k);
+
+// The color of faces or vertices without a label.
+inline constexpr Rgb8 kUnlabeledColor{205, 205, 200};
+// The default mesh color when nothing else is chosen: a light warm clay.
+inline constexpr Rgb8 kClayColor{214, 206, 194};
+// Overlays: bright and saturated so that they stand out of the soft label palette.
+inline constexpr Rgba8 kSelectionOverlay{255, 64, 32, 220};
+inline constexpr Rgba8 kRetrievedOverlay{32, 120, 255, 200};
+
+// "#rrggbb" or "rrggbb" -> color; throws InputError naming the text otherwise.
+Rgb8 parse_hex_color(const std::string& text);
+
+}  // namespace graft::render

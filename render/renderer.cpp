@@ -1,0 +1,194 @@
+#include "render/renderer.hpp"
+
+#include <cmath>
+#include <glm/gtc/type_ptr.hpp>
+#include <stdexcept>
+
+#include "graft_shaders.hpp"
+
+namespace graft::render {
+namespace {
+
+glm::vec3 srgb(const Rgb8& c) { return glm::vec3(c[0], c[1], c[2]) / 255.0f; }
+
+GLint loc(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
+
+}  // namespace
+
+Renderer::Renderer() {
+  if (!gl_loaded()) throw std::runtime_error("Renderer needs a current OpenGL context loaded through glad");
+  mesh_program_ = link_program(shaders::mesh_vs, shaders::mesh_fs, "mesh");
+  background_program_ = link_program(shaders::background_vs, shaders::background_fs, "background");
+  pick_program_ = link_program(shaders::mesh_vs, shaders::pick_fs, "pick");
+  glGenVertexArrays(1, &empty_vao_);
+  check_gl("Renderer setup");
+}
+
+Renderer::~Renderer() {
+  glDeleteProgram(mesh_program_);
+  glDeleteProgram(background_program_);
+  glDeleteProgram(pick_program_);
+  glDeleteVertexArrays(1, &empty_vao_);
+  if (pick_fbo_) glDeleteFramebuffers(1, &pick_fbo_);
+  GLuint rbs[] = {pick_face_rb_, pick_bary_rb_, pick_depth_rb_};
+  for (GLuint rb : rbs) {
+    if (rb) glDeleteRenderbuffers(1, &rb);
+  }
+}
+
+Rgb8 Renderer::background_at(int row, int height) const {
+  // The fragment shader interpolates from the bottom edge (0) to the top edge (1) at pixel centers.
+  const float t = 1.0f - (static_cast<float>(row) + 0.5f) / static_cast<float>(height > 0 ? height : 1);
+  Rgb8 out;
+  for (int i = 0; i < 3; ++i) {
+    const float v = (1.0f - t) * background_bottom[i] + t * background_top[i];
+    out[i] = static_cast<std::uint8_t>(std::lround(v));
+  }
+  return out;
+}
+
+void Renderer::draw_background(const Viewport& vp) {
+  glViewport(vp.x, vp.y, vp.width, vp.height);
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glUseProgram(background_program_);
+  glUniform3fv(loc(background_program_, "u_top"), 1, glm::value_ptr(srgb(background_top)));
+  glUniform3fv(loc(background_program_, "u_bottom"), 1, glm::value_ptr(srgb(background_bottom)));
+  glBindVertexArray(empty_vao_);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthMask(GL_TRUE);
+}
+
+void Renderer::set_matrices(GLuint program, const OrbitCamera& camera, float aspect) {
+  const glm::mat4 model_view = camera.view_matrix();
+  const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(model_view)));
+  const glm::mat4 projection = camera.projection_matrix(aspect);
+  glUniformMatrix4fv(loc(program, "u_model_view"), 1, GL_FALSE, glm::value_ptr(model_view));
+  glUniformMatrix4fv(loc(program, "u_projection"), 1, GL_FALSE, glm::value_ptr(projection));
+  glUniformMatrix3fv(loc(program, "u_normal_matrix"), 1, GL_FALSE, glm::value_ptr(normal_matrix));
+}
+
+void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const Viewport& vp,
+                    const DrawOptions& options) {
+  glViewport(vp.x, vp.y, vp.width, vp.height);
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(vp.x, vp.y, vp.width, vp.height);
+  glClearDepth(1.0);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glDisable(GL_SCISSOR_TEST);
+  if (options.background) draw_background(vp);
+  if (!mesh.valid() || mesh.face_count() == 0) return;
+
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_BLEND);
+  glUseProgram(mesh_program_);
+  set_matrices(mesh_program_, camera, vp.aspect());
+
+  int color_mode = 0;
+  if (options.color_mode == ColorMode::colors && mesh.has_colors()) color_mode = 1;
+  if (options.color_mode == ColorMode::scalar && mesh.has_scalar()) color_mode = 2;
+  const glm::vec2 range = options.scalar_range.value_or(glm::vec2(mesh.scalar_min(), mesh.scalar_max()));
+  glUniform1i(loc(mesh_program_, "u_flat"), options.shading == Shading::flat ? 1 : 0);
+  glUniform1i(loc(mesh_program_, "u_color_mode"), color_mode);
+  glUniform3fv(loc(mesh_program_, "u_base_color"), 1, glm::value_ptr(srgb(options.base_color)));
+  glUniform2f(loc(mesh_program_, "u_scalar_range"), range.x, range.y);
+  glUniform1i(loc(mesh_program_, "u_show_overlay"), options.show_overlay && mesh.has_overlay() ? 1 : 0);
+  glUniform1i(loc(mesh_program_, "u_wireframe"), options.wireframe ? 1 : 0);
+  glUniform3fv(loc(mesh_program_, "u_wire_color"), 1, glm::value_ptr(srgb(options.wire_color)));
+  glUniform1f(loc(mesh_program_, "u_wire_width"), options.wire_width);
+
+  mesh.bind();
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * mesh.face_count()));
+  glBindVertexArray(0);
+  check_gl("Renderer::draw");
+}
+
+void Renderer::ensure_pick_target(int width, int height) {
+  if (pick_fbo_ && width == pick_width_ && height == pick_height_) return;
+  if (!pick_fbo_) {
+    glGenFramebuffers(1, &pick_fbo_);
+    glGenRenderbuffers(1, &pick_face_rb_);
+    glGenRenderbuffers(1, &pick_bary_rb_);
+    glGenRenderbuffers(1, &pick_depth_rb_);
+  }
+  glBindRenderbuffer(GL_RENDERBUFFER, pick_face_rb_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_R32UI, width, height);
+  glBindRenderbuffer(GL_RENDERBUFFER, pick_bary_rb_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA32F, width, height);
+  glBindRenderbuffer(GL_RENDERBUFFER, pick_depth_rb_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+  glBindFramebuffer(GL_FRAMEBUFFER, pick_fbo_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, pick_face_rb_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, pick_bary_rb_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, pick_depth_rb_);
+  const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+  glDrawBuffers(2, buffers);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    throw std::runtime_error("picking framebuffer is incomplete");
+  }
+  pick_width_ = width;
+  pick_height_ = height;
+}
+
+PickResult Renderer::pick(const DrawableMesh& mesh, const OrbitCamera& camera, int width, int height, int x, int y) {
+  PickResult result;
+  if (!mesh.valid() || mesh.face_count() == 0 || x < 0 || y < 0 || x >= width || y >= height) return result;
+
+  GLint previous_fbo = 0;
+  GLint previous_viewport[4] = {0, 0, 0, 0};
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &previous_fbo);
+  glGetIntegerv(GL_VIEWPORT, previous_viewport);
+
+  ensure_pick_target(width, height);
+  glBindFramebuffer(GL_FRAMEBUFFER, pick_fbo_);
+  glViewport(0, 0, width, height);
+  const int gl_y = height - 1 - y;
+  // Only the pixel under the cursor is rasterized: picking costs one pixel's worth of shading.
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(x, gl_y, 1, 1);
+  const GLuint zero[4] = {0, 0, 0, 0};
+  const GLfloat none[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+  glClearBufferuiv(GL_COLOR, 0, zero);
+  glClearBufferfv(GL_COLOR, 1, none);
+  glClearDepth(1.0);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDisable(GL_BLEND);
+  glUseProgram(pick_program_);
+  set_matrices(pick_program_, camera, static_cast<float>(width) / static_cast<float>(height));
+  mesh.bind();
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * mesh.face_count()));
+  glBindVertexArray(0);
+  glDisable(GL_SCISSOR_TEST);
+
+  GLuint face = 0;
+  GLfloat bary[4] = {0, 0, 0, 1};
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(x, gl_y, 1, 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &face);
+  glReadBuffer(GL_COLOR_ATTACHMENT1);
+  glReadPixels(x, gl_y, 1, 1, GL_RGBA, GL_FLOAT, bary);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previous_fbo));
+  glViewport(previous_viewport[0], previous_viewport[1], previous_viewport[2], previous_viewport[3]);
+  check_gl("Renderer::pick");
+
+  if (face == 0 || face > mesh.face_count()) return result;
+  result.hit = true;
+  result.face = static_cast<int>(face) - 1;
+  result.barycentric = glm::vec3(bary[0], bary[1], bary[2]);
+  const float aspect = static_cast<float>(width) / static_cast<float>(height);
+  const glm::mat4 inverse = glm::inverse(camera.projection_matrix(aspect) * camera.view_matrix());
+  const glm::vec4 ndc(2.0f * (static_cast<float>(x) + 0.5f) / static_cast<float>(width) - 1.0f,
+                      2.0f * (static_cast<float>(gl_y) + 0.5f) / static_cast<float>(height) - 1.0f,
+                      2.0f * bary[3] - 1.0f, 1.0f);
+  const glm::vec4 world = inverse * ndc;
+  result.point = glm::vec3(world) / world.w;
+  return result;
+}
+
+}  // namespace graft::render
