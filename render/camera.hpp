@@ -30,7 +30,7 @@ class OrbitCamera {
 
   // Centers on the box and backs off so that its bounding sphere fits the narrower field of
   // view of an image of the given aspect (width / height), with `margin` (1 = touching).
-  void frame(const Bounds& bounds, float aspect = 1.0f, float margin = 1.08f);
+  void frame(const Bounds& bounds, float aspect = 1.0f, float margin = 1.2f);
   // Sets yaw and pitch to a standard view; keeps target and distance.
   void set_view(View view);
 

@@ -13,7 +13,7 @@ struct OffscreenSettings {
   int width = 800;           // pixels, default 800
   int height = 600;          // pixels, default 600
   View view = View::iso;     // default iso
-  float margin = 1.08f;      // framing margin around the bounding sphere (1 = touching), default 1.08
+  float margin = 1.2f;       // framing margin around the bounding sphere (1 = touching), default 1.2
   int samples = 4;           // multisampling, default 4 (0 = off)
   DrawOptions draw;          // shading, colors, overlay, wireframe
 };

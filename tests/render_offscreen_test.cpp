@@ -10,7 +10,7 @@
 #include "render/offscreen.hpp"
 #include "render/palette.hpp"
 #include "tests/support/golden.hpp"
-#include "tests/support/shapes.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace graft::render {
 namespace {
@@ -248,7 +248,7 @@ TEST(OrbitCamera, StandardViewsAndFraming) {
   camera.frame(box, 1.0f);
   EXPECT_NEAR(camera.target.x, 1.0f, 1e-6f);
   const float r = box.radius();
-  EXPECT_NEAR(camera.distance * std::sin(0.5f * camera.fov_y), 1.08f * r, 1e-4f);
+  EXPECT_NEAR(camera.distance * std::sin(0.5f * camera.fov_y), 1.2f * r, 1e-4f);
   camera.set_view(View::front);
   EXPECT_GT(camera.eye().z, camera.target.z + 1.0f);
   camera.set_view(View::side);
