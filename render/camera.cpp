@@ -30,6 +30,34 @@ void OrbitCamera::frame(const Bounds& bounds, float aspect, float margin) {
   distance = margin * scene_radius / std::sin(half);
 }
 
+void OrbitCamera::frame_points(const std::vector<glm::vec3>& points, float aspect, float margin) {
+  const Bounds bounds = bounds_of(points);
+  frame(bounds, aspect, margin);  // target, radius, and the fallback distance
+  if (bounds.empty) return;
+  const glm::vec3 to_eye = glm::normalize(eye() - target);
+  const glm::vec3 u = up();
+  const glm::vec3 r = glm::cross(u, to_eye);
+  glm::vec2 lo(1e30f), hi(-1e30f);
+  for (const glm::vec3& p : points) {
+    const glm::vec3 d = p - target;
+    const glm::vec2 q(glm::dot(d, r), glm::dot(d, u));
+    lo = glm::min(lo, q);
+    hi = glm::max(hi, q);
+  }
+  const glm::vec2 mid = 0.5f * (lo + hi);
+  target += mid.x * r + mid.y * u;
+  const float tan_y = std::tan(0.5f * fov_y) / margin;
+  const float tan_x = std::tan(0.5f * fov_y) * std::max(aspect, 1e-3f) / margin;
+  float needed = 0.0f;
+  for (const glm::vec3& p : points) {
+    const glm::vec3 d = p - target;
+    const float z = glm::dot(d, to_eye);  // toward the eye
+    needed = std::max(needed, z + std::max(std::fabs(glm::dot(d, r)) / tan_x, std::fabs(glm::dot(d, u)) / tan_y));
+  }
+  scene_radius += glm::length(mid);  // everything is within this of the moved target
+  distance = std::max(needed, 1e-3f * scene_radius);
+}
+
 void OrbitCamera::set_view(View view) {
   switch (view) {
     case View::front: yaw = 0.0f; pitch = 0.0f; break;

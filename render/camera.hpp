@@ -4,6 +4,7 @@
 #include <glm/glm.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "render/mesh_data.hpp"
 
@@ -31,6 +32,9 @@ class OrbitCamera {
   // Centers on the box and backs off so that its bounding sphere fits the narrower field of
   // view of an image of the given aspect (width / height), with `margin` (1 = touching).
   void frame(const Bounds& bounds, float aspect = 1.0f, float margin = 1.2f);
+  // Tighter: for the current yaw and pitch, centers the points' projection and comes as close
+  // as the perspective allows with every point inside the picture (margin 1 = touching).
+  void frame_points(const std::vector<glm::vec3>& points, float aspect = 1.0f, float margin = 1.2f);
   // Sets yaw and pitch to a standard view; keeps target and distance.
   void set_view(View view);
 

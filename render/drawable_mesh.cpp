@@ -44,6 +44,7 @@ DrawableMesh::DrawableMesh(const MeshData& data) {
   triangles_ = data.triangles;
   vertex_count_ = data.positions.size();
   bounds_ = bounds_of(data.positions);
+  positions_ = data.positions;
 
   glGenVertexArrays(1, &vao_);
   glGenBuffers(5, buffers_);
@@ -79,6 +80,7 @@ DrawableMesh& DrawableMesh::operator=(DrawableMesh&& other) noexcept {
     for (int i = 0; i < 5; ++i) buffers_[i] = std::exchange(other.buffers_[i], 0);
     triangles_ = std::move(other.triangles_);
     vertex_count_ = other.vertex_count_;
+    positions_ = std::move(other.positions_);
     bounds_ = other.bounds_;
     has_colors_ = other.has_colors_;
     has_overlay_ = other.has_overlay_;

@@ -29,6 +29,7 @@ class DrawableMesh {
   std::size_t face_count() const { return triangles_.size(); }
   std::size_t vertex_count() const { return vertex_count_; }
   const Bounds& bounds() const { return bounds_; }
+  const std::vector<glm::vec3>& positions() const { return positions_; }  // CPU copy, for framing
   bool has_colors() const { return has_colors_; }
   bool has_overlay() const { return has_overlay_; }
   bool has_scalar() const { return has_scalar_; }
@@ -48,6 +49,7 @@ class DrawableMesh {
   GLuint buffers_[5] = {0, 0, 0, 0, 0};  // position, normal, color, overlay, scalar
   std::vector<std::array<std::uint32_t, 3>> triangles_;  // kept to expand later updates
   std::size_t vertex_count_ = 0;
+  std::vector<glm::vec3> positions_;
   Bounds bounds_;
   bool has_colors_ = false, has_overlay_ = false, has_scalar_ = false;
   float scalar_min_ = 0.0f, scalar_max_ = 1.0f;

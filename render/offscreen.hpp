@@ -41,8 +41,9 @@ class OffscreenRenderer {
   std::unique_ptr<RenderTarget> target_;
 };
 
-// The camera `graft render` uses: the standard view, framed for width x height.
-OrbitCamera framed_camera(const Bounds& bounds, const OffscreenSettings& settings);
+// The camera `graft render` uses: the standard view, framed for width x height around the
+// mesh's points.
+OrbitCamera framed_camera(const DrawableMesh& mesh, const OffscreenSettings& settings);
 
 // One picture of one mesh, with a context of its own (created and destroyed here).
 // Throws InputError for an invalid mesh, std::runtime_error when OpenGL fails.

@@ -150,7 +150,7 @@ TEST_F(Offscreen, PickingFindsTheFaceUnderThePixel) {
   settings.width = 120;
   settings.height = 100;
   settings.view = View::front;
-  const OrbitCamera camera = framed_camera(mesh.bounds(), settings);
+  const OrbitCamera camera = framed_camera(mesh, settings);
   const PickResult hit = offscreen_->renderer().pick(mesh, camera, 120, 100, 60, 50);
   ASSERT_TRUE(hit.hit);
   ASSERT_GE(hit.face, 0);
@@ -262,6 +262,34 @@ TEST(OrbitCamera, StandardViewsAndFraming) {
   EXPECT_NEAR(d.y, d.z, 1e-5f);
   EXPECT_THROW(parse_view("diagonal"), InputError);
   EXPECT_EQ(parse_view("top"), View::top);
+}
+
+TEST(OrbitCamera, FramePointsKeepsEveryPointInsideThePicture) {
+  // A long thin box seen from the side: the bounding sphere would leave it tiny.
+  std::vector<glm::vec3> points;
+  for (int i = 0; i <= 20; ++i) {
+    const float t = static_cast<float>(i) / 20.0f;
+    points.emplace_back(4.0f * t - 1.0f, 0.3f * t, 0.2f);
+    points.emplace_back(4.0f * t - 1.0f, -0.1f, -0.2f);
+  }
+  for (View view : {View::front, View::side, View::top, View::iso}) {
+    OrbitCamera camera;
+    camera.set_view(view);
+    const float aspect = 1.6f;
+    camera.frame_points(points, aspect, 1.0f);
+    const glm::mat4 pv = camera.projection_matrix(aspect) * camera.view_matrix();
+    float extent = 0.0f;
+    for (const glm::vec3& p : points) {
+      glm::vec4 c = pv * glm::vec4(p, 1.0f);
+      c /= c.w;
+      EXPECT_LE(std::fabs(c.x), 1.0f + 1e-4f);
+      EXPECT_LE(std::fabs(c.y), 1.0f + 1e-4f);
+      EXPECT_GT(c.z, -1.0f);
+      EXPECT_LT(c.z, 1.0f);
+      extent = std::max({extent, std::fabs(c.x), std::fabs(c.y)});
+    }
+    EXPECT_GT(extent, 0.99f) << "margin 1 touches the edge";
+  }
 }
 
 TEST(Palette, LabelColorsAreDistinct) {
