@@ -1,0 +1,22 @@
+#pragma once
+// The desktop application: a GLFW window with Dear ImGui panels around the 3D view.
+#include <filesystem>
+#include <memory>
+#include <string>
+
+namespace graft::gui {
+
+struct GuiOptions {
+  std::filesystem::path database;     // folder listed in the left panel
+  std::filesystem::path mesh;         // shown at start if not empty
+  int quit_after_frames = 0;          // > 0: close by itself after this many frames (tests)
+  std::filesystem::path screenshot;   // if set: the last frame is written there as PNG
+  int width = 1280;                   // window size in screen coordinates (default 1280 x 800)
+  int height = 800;
+};
+
+// Opens the window and runs until it is closed. Returns the exit code. Throws
+// std::runtime_error("cannot open a window (no display): ...") when there is no display.
+int run_gui(const GuiOptions& options);
+
+}  // namespace graft::gui
