@@ -26,6 +26,7 @@ struct Args {
 int run_retrieval(const Args& a) {
   const auto options = database_options(a.flags, "index");
   const semantic::Database db = semantic::Database::open(a.db, options);
+  warn_about_entries(db);
   if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
   // A mesh's category is its folder relative to the database (PSB: Human, FourLeg, ...).
   std::vector<std::string> group;

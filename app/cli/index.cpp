@@ -23,6 +23,7 @@ int run(const Args& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto db = semantic::Database::open(a.db, database_options(a.flags, "index"));
   const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  warn_about_entries(db);
   nlohmann::json meshes = nlohmann::json::array();
   int broken = 0;
   for (const auto& e : db.entries()) {
@@ -30,7 +31,6 @@ int run(const Args& a) {
     if (!e.error.empty()) {
       ++broken;
       m["error"] = e.error;
-      std::cerr << "warning: skipped " << e.error << "\n";
     } else {
       m["vertex_count"] = e.mesh->num_vertices();
       m["face_count"] = e.mesh->num_faces();
@@ -39,7 +39,6 @@ int run(const Args& a) {
       m["timings_ms"] = {{"load", e.load_ms}, {"descriptor", e.descriptor_ms}};
       m["from_cache"] = e.from_cache;
       if (!e.warnings.empty()) m["warnings"] = e.warnings;
-      if (!e.labeled()) std::cerr << "warning: " << e.path.string() << " has no labels: listed as unlabeled\n";
     }
     meshes.push_back(m);
   }

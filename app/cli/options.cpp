@@ -1,5 +1,7 @@
 #include "app/cli/options.hpp"
 
+#include <iostream>
+
 #include "core/util/error.hpp"
 
 namespace graft::cli {
@@ -27,6 +29,16 @@ semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std
   o.threads = flags.threads;
   o.progress = stderr_progress(task);
   return o;
+}
+
+void warn_about_entries(const semantic::Database& db) {
+  for (const auto& e : db.entries()) {
+    if (!e.error.empty()) {
+      std::cerr << "warning: skipped " << e.error << "\n";
+    } else if (!e.labeled()) {
+      std::cerr << "warning: " << e.path.string() << " has no labels: listed as unlabeled, skipped by queries\n";
+    }
+  }
 }
 
 }  // namespace graft::cli

@@ -21,4 +21,7 @@ geodesic::Method parse_method(const std::string& name);
 // The database options the flags describe, with progress on stderr.
 semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std::string& task);
 
+// Prints one `warning:` line per broken or unlabeled database entry on stderr.
+void warn_about_entries(const semantic::Database& db);
+
 }  // namespace graft::cli

@@ -40,6 +40,7 @@ int run(const Args& a) {
 
   const auto options = database_options(a.flags, "index");
   semantic::Database db = semantic::Database::open(a.db, options);
+  warn_about_entries(db);
   if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
   int source = -1;
   if (const auto* e = db.find(a.mesh); e && a.labels.empty()) {

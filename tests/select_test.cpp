@@ -1,0 +1,205 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
+#include "core/select/brush.hpp"
+#include "core/select/ellipsoid.hpp"
+#include "core/select/evaluate.hpp"
+#include "core/select/query.hpp"
+#include "core/util/error.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft::select {
+namespace {
+
+// A sphere labeled in four bands by height: the descriptor then varies smoothly with height.
+Mesh banded(int sub, double squash = 1.0) {
+  Surface s = test::icosphere(sub);
+  for (auto& p : s.vertices) p.z() *= squash;
+  Mesh m = Mesh::from_surface(s, "banded");
+  Labels l;
+  l.names = {"cap", "upper", "lower", "base"};
+  for (const Tri& t : s.faces) {
+    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / (3 * squash);
+    l.face.push_back(z > 0.6 ? 0 : z > 0 ? 1 : z > -0.6 ? 2 : 3);
+  }
+  m.set_labels(l);
+  return m;
+}
+
+TEST(SelectBrush, DiskStaysOnTheSurfaceAndIsRound) {
+  const Mesh m = Mesh::from_surface(test::icosphere(4), "sphere");
+  SurfacePoint p;
+  p.face = 0;
+  const Vec3 c = position(m, p);
+  const auto disk = brush_disk(m, p, 0.3);
+  ASSERT_FALSE(disk.empty());
+  const Surface s = m.to_surface();
+  for (int v : disk) EXPECT_LT((s.vertices[v] - c).norm(), 0.3);
+  // Every vertex within 0.25 is inside (the rim is round, not an edge-graph polygon).
+  Selection sel(disk);
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    if ((s.vertices[v] - c).norm() < 0.25) {
+      EXPECT_TRUE(sel.contains(v)) << v;
+    }
+  }
+  // A tiny radius still paints the nearest corner.
+  EXPECT_EQ(brush_disk(m, p, 1e-9).size(), 1u);
+  EXPECT_THROW(brush_disk(m, SurfacePoint{m.num_faces(), {}}, 0.1), InputError);
+}
+
+TEST(SelectBrush, AddAndErase) {
+  Selection s({5, 1, 3});
+  s.add({2, 3});
+  EXPECT_EQ(s.vertices(), (std::vector<int>{1, 2, 3, 5}));
+  s.erase({1, 5, 9});
+  EXPECT_EQ(s.vertices(), (std::vector<int>{2, 3}));
+}
+
+TEST(SelectEllipsoid, HypersphereEnclosesTheSelection) {
+  Eigen::MatrixXd d(4, 2);
+  d << 0, 0, 2, 0, 0, 2, 9, 9;
+  const Ellipsoid e = hypersphere(d, {0, 1, 2});
+  EXPECT_NEAR(e.center[0], 2.0 / 3, 1e-12);
+  const double r = std::sqrt(std::pow(2 - 2.0 / 3, 2) + std::pow(2.0 / 3, 2));
+  EXPECT_NEAR(e.axes[0], r, 1e-12);
+  EXPECT_NEAR(e.axes[1], r, 1e-12);
+  for (int v : {0, 1, 2}) EXPECT_LE(e.q(d.data() + v, d.rows()), 1.0 + 1e-12);
+  EXPECT_GT(e.q(d.data() + 3, d.rows()), 1.0);
+  EXPECT_THROW(hypersphere(d, {}), InputError);
+  EXPECT_THROW(hypersphere(d, {7}), InputError);
+}
+
+TEST(SelectEllipsoid, InfiniteDimensionsAreUnconstrained) {
+  Eigen::MatrixXd d(3, 2);
+  const double inf = std::numeric_limits<double>::infinity();
+  d << 0, inf, 1, inf, 5, inf;
+  const Ellipsoid e = hypersphere(d, {0, 1});
+  EXPECT_TRUE(std::isinf(e.axes[1]));
+  // The farthest selected vertex lies on the sphere (q = 1), the nearer one inside.
+  EXPECT_NEAR(e.q(d.data(), d.rows()), 1.0, 1e-12);
+  EXPECT_LT(e.q(d.data() + 2, d.rows()), e.q(d.data() + 1, d.rows()) + 100);
+  Eigen::MatrixXd all_inf = Eigen::MatrixXd::Constant(2, 2, inf);
+  EXPECT_THROW(hypersphere(all_inf, {0}), InputError);
+}
+
+// The fitted ellipsoid separates the selection from its ring better than the hypersphere.
+TEST(SelectEllipsoid, FitKeepsABeltSeparatedFromItsRing) {
+  const Mesh m = banded(4);
+  semantic::Database db;
+  const auto& entry = db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
+  (void)entry;
+  const QueryIndex index(db);
+  // A belt across the border between "upper" and "lower": on a sphere banded by height the
+  // descriptor depends on height alone, so a belt (not a disk) is what it can separate.
+  const Surface s = m.to_surface();
+  std::vector<int> selection;
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    if (std::abs(s.vertices[v].z()) < 0.2) selection.push_back(v);
+  }
+  const auto ring = k_ring(m, selection, 3);
+  const auto& d = index.descriptor(0);
+  // On a sphere banded by height the descriptor depends on height alone, so only ring vertices
+  // above or below the selection's heights can be told apart from it.
+  double zlo = 1, zhi = -1;
+  for (int v : selection) {
+    zlo = std::min(zlo, s.vertices[v].z());
+    zhi = std::max(zhi, s.vertices[v].z());
+  }
+  std::vector<int> separable;
+  for (int v : ring) {
+    if (s.vertices[v].z() < zlo - 1e-9 || s.vertices[v].z() > zhi + 1e-9) separable.push_back(v);
+  }
+  ASSERT_GT(separable.size(), 10u);
+  auto errors = [&](const Ellipsoid& e) {
+    int wrong = 0;
+    for (int v : selection) wrong += e.q(d.data() + v, d.rows()) >= 1.0;
+    for (int v : separable) wrong += e.q(d.data() + v, d.rows()) < 1.0;
+    return wrong;
+  };
+  const Ellipsoid h = hypersphere(d, selection);
+  const Ellipsoid e = fit_ellipsoid(m, d, selection);
+  EXPECT_GT(e.evaluations, 0);
+  EXPECT_LE(errors(e), errors(h)) << "ellipsoid " << errors(e) << " vs hypersphere " << errors(h);
+  EXPECT_LE(errors(e), static_cast<int>(selection.size() + separable.size()) / 10)
+      << errors(e) << " of " << selection.size() << " selected + " << separable.size() << " separable ring vertices";
+  EXPECT_EQ(separable.size(), ring.size());
+}
+
+TEST(SelectQuery, FindsTheSameBandOnAnotherMeshAndRejectsByBoundingBox) {
+  const auto cache = test::temp_dir("select_query_cache");
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = cache;
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(banded(4)), opt);
+  db.add(std::make_shared<Mesh>(banded(3, 1.3)), opt);  // another resolution and shape
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const auto selection = vertices_with_label(source, "cap");
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(0), selection);
+  const auto results = index.query(e);
+  ASSERT_EQ(results.size(), 2u);
+  const Mesh& target = *db.entries()[1].mesh;
+  const double iou = weighted_iou(results[1].selected, vertices_with_label(target, "cap"), index.vertex_areas(1));
+  EXPECT_GT(iou, 0.8);
+  ASSERT_EQ(results[1].regions.size(), 1u);
+  EXPECT_GT(results[1].regions[0].area, 0.0);
+  // An ellipsoid far from every descriptor: both meshes rejected by the box test.
+  Ellipsoid far = e;
+  for (int i = 0; i < far.dims(); ++i) far.center[i] += 50.0;
+  for (const auto& r : index.query(far)) {
+    EXPECT_TRUE(r.rejected);
+    EXPECT_TRUE(r.selected.empty());
+  }
+}
+
+// The discriminating test: on real PSB Humans, part retrieval with the fitted ellipsoid is
+// clearly better than with the hypersphere it starts from (METHOD §5, §6).
+TEST(SelectEvaluate, EllipsoidBeatsHypersphereOnPsbHumans) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "../shared/data/psb is absent";
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_eval_cache");
+  const auto db = semantic::Database::open(psb / "Human", opt);
+  const QueryIndex index(db);
+  std::vector<std::string> group(db.entries().size(), "Human");
+  ScoreTable scores;
+  evaluate_part_retrieval(index, group, default_retrievers(), FitOptions{}, scores);
+  auto mean = [&](const std::string& r) {
+    double sum = 0;
+    int n = 0;
+    for (auto& [label, sc] : scores[r]["Human"]) {
+      sum += sc.mean();
+      ++n;
+    }
+    return sum / n;
+  };
+  const double sphere = mean("hypersphere"), ellipsoid = mean("ellipsoid/code");
+  std::printf("PSB Human part retrieval IoU: hypersphere %.3f, ellipsoid %.3f, paper reading %.3f\n", sphere, ellipsoid,
+              mean("ellipsoid/paper"));
+  EXPECT_GT(ellipsoid, sphere + 0.05);
+  EXPECT_GT(ellipsoid, 0.75);
+  EXPECT_NEAR(mean("same-label"), 1.0, 1e-12);
+}
+
+TEST(SelectQuery, DatabaseWithoutLabeledMeshIsAnError) {
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(Mesh::from_surface(test::icosphere(1))));
+  const QueryIndex index(db);
+  Ellipsoid e;
+  EXPECT_THROW(index.query(e), InputError);
+}
+
+TEST(SelectEvaluate, WeightedIou) {
+  const std::vector<double> area = {1, 1, 2, 4};
+  EXPECT_DOUBLE_EQ(weighted_iou({0, 1}, {0, 1}, area), 1.0);
+  EXPECT_DOUBLE_EQ(weighted_iou({0, 2}, {2, 3}, area), 2.0 / 7.0);
+  EXPECT_DOUBLE_EQ(weighted_iou({}, {3}, area), 0.0);
+}
+
+}  // namespace
+}  // namespace graft::select
