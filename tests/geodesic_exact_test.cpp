@@ -92,19 +92,36 @@ TEST(GeodesicExact, SameOnMidpointSubdivision) {
   EXPECT_LT(e.mean, 1e-4 * e.largest);
 }
 
-TEST(GeodesicExact, MatchesCgalOnPsbHuman) {
+TEST(GeodesicExact, MatchesCgalOnPsbHumanEveryLabel) {
   const std::string psb = graft::testing::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data under GRAFT_SHARED_DIR=" << GRAFT_SHARED_DIR;
   const auto labeled = graft::testing::read_psb(psb + "/Human/1.off", psb + "/Human/1_labels.txt");
-  const auto sources = graft::testing::label_vertices(labeled.surface, labeled.face_label, 0);
-  const auto ours = geo::ExactSolver(labeled.surface).distance(sources);
-  const auto cgal = geo::ExactReferenceSolver(labeled.surface).distance(sources);
-  const auto e = compare(ours, cgal);
-  std::printf("PSB Human 1 (%d vertices), label %s (%zu sources): max |ours - CGAL| %.3g of %.4f, mean %.3g\n",
-              labeled.surface.num_vertices(), labeled.names[0].c_str(), sources.size(), e.max / e.largest,
-              e.largest, e.mean / e.largest);
-  EXPECT_LT(e.max, 1e-6 * e.largest);
-  for (std::size_t v = 0; v < ours.size(); ++v) ASSERT_EQ(std::isinf(ours[v]), std::isinf(cgal[v])) << "vertex " << v;
+  const geo::ExactSolver ours(labeled.surface);
+  const geo::ExactReferenceSolver cgal(labeled.surface);
+  for (int l = 0; l < static_cast<int>(labeled.names.size()); ++l) {
+    const auto sources = graft::testing::label_vertices(labeled.surface, labeled.face_label, l);
+    const auto a = ours.distance(sources), b = cgal.distance(sources);
+    const auto e = compare(a, b);
+    std::printf("PSB Human 1 (%d vertices), %-8s (%4zu sources): max |ours - CGAL| %.3g of %.4f\n",
+                labeled.surface.num_vertices(), labeled.names[l].c_str(), sources.size(), e.max / e.largest, e.largest);
+    EXPECT_LT(e.max, 1e-6 * e.largest) << labeled.names[l];
+    for (std::size_t v = 0; v < a.size(); ++v) ASSERT_EQ(std::isinf(a[v]), std::isinf(b[v])) << "vertex " << v;
+  }
+}
+
+TEST(GeodesicExact, MatchesCgalOnGeneratedMeshes) {
+  // A jittered sphere (single and many sources) and a plane with a boundary.
+  const graft::Surface sphere = graft::testing::icosphere(3, 0.4, 2);
+  const graft::Surface plane = graft::testing::jittered_plane(24, 0.4, 9);
+  for (const auto& [surface, sources] :
+       {std::pair{sphere, std::vector<int>{5}}, std::pair{sphere, std::vector<int>{1, 2, 3, 50, 51, 300}},
+        std::pair{plane, std::vector<int>{0}}, std::pair{plane, std::vector<int>{30, 400, 624}}}) {
+    const auto e = compare(geo::ExactSolver(surface).distance(sources),
+                           geo::ExactReferenceSolver(surface).distance(sources));
+    std::printf("%d vertices, %zu sources: max |ours - CGAL| %.3g of %.4f\n", surface.num_vertices(),
+                sources.size(), e.max / e.largest, e.largest);
+    EXPECT_LT(e.max, 1e-9 * e.largest);
+  }
 }
 
 }  // namespace

@@ -18,7 +18,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
 
 #include "core/geodesic/geodesic.hpp"
 #include "core/geodesic/mesh_topology.hpp"
@@ -30,14 +29,98 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 thread_local long long t_window_count = 0;
 
+inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
+
+// The x where sigma + |s - x| = dq + |q - x| (x on the edge line, s = (sx, sy)), strictly inside
+// (lo, hi), ascending; returns how many (a superset of the true zeros: squaring twice adds some).
+// With k = sigma - dq, alpha = 2 (sx - qx), beta = |q|^2 - |s|^2 - k^2 the zeros satisfy
+// 2 k |s - x| = alpha x + beta, i.e. (4k^2 - alpha^2) x^2 - (8 k^2 sx + 2 alpha beta) x
+// + 4 k^2 |s|^2 - beta^2 = 0, whose discriminant factors as
+// 16 k^2 ((beta + alpha sx)^2 + sy^2 (alpha^2 - 4 k^2)): computed that way, a double root near
+// k = 0 is not lost to cancellation.
+int equal_distance_points(double sx, double sy, double qx, double qy, double k, double lo, double hi, double out[2]) {
+  const double alpha = 2.0 * (sx - qx);
+  const double beta = qx * qx + qy * qy - sx * sx - sy * sy - k * k;
+  double r[2];
+  int n = 0;
+  if (k == 0.0) {
+    if (alpha != 0.0) r[n++] = -beta / alpha;
+  } else {
+    const double a2 = 4.0 * k * k - alpha * alpha;
+    const double a1 = -(8.0 * k * k * sx + 2.0 * alpha * beta);
+    const double a0 = 4.0 * k * k * (sx * sx + sy * sy) - beta * beta;
+    const double reduced = (beta + alpha * sx) * (beta + alpha * sx) + sy * sy * (alpha * alpha - 4.0 * k * k);
+    if (reduced >= 0.0) {
+      const double root = 4.0 * std::abs(k) * std::sqrt(reduced);
+      const double q = -0.5 * (a1 + std::copysign(root, a1));
+      if (a2 != 0.0) r[n++] = q / a2;
+      if (q != 0.0) r[n++] = a0 / q;
+    }
+  }
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (std::isfinite(r[i]) && r[i] > lo && r[i] < hi) out[m++] = r[i];
+  if (m == 2 && out[0] > out[1]) std::swap(out[0], out[1]);
+  return m;
+}
+
 struct Window {
   double key;     // sigma + the distance from s to the nearest point of [b0, b1]
   double b0, b1;  // the interval, as distances from the edge's start vertex
   double sx, sy;  // the unfolded source in the edge frame (start at 0, end at (len, 0)); sy <= 0
   double sigma;   // the source's own distance
   int code;       // 3f + k: propagate into face f across its local edge k; -1 - v: vertex event
-  bool operator>(const Window& o) const { return key > o.key; }
 };
+
+// Drops from w the parts of [lo, hi] (inside w) where a path of length dq + |q - x| (q a point in
+// w's edge frame) is shorter than w's sigma + |s - x|; w stays one interval (the hull of what is
+// kept). With `ties`, a window that equals the other everywhere on [lo, hi] counts as dominated
+// (the other was propagated first). False when nothing is left.
+bool trim_by_point(Window& w, double qx, double qy, double dq, double lo, double hi, double L, bool ties) {
+  const double sx = w.sx, sy = w.sy;
+  auto h = [&](double x) { return w.sigma + norm2(x - sx, sy) - dq - norm2(x - qx, qy); };
+  const double hlo = h(lo), hhi = h(hi);
+  const double tol = 1e-12 * (std::abs(w.sigma) + L + std::abs(sx) + std::abs(sy));
+  if (hlo < -tol && hhi < -tol) {
+    // Both ends better; the middle can still be worse, but only when the window would need to
+    // split in two there, which this representation cannot do: keep it all.
+    return true;
+  }
+  double r[2] = {0.0, 0.0};
+  const int m = equal_distance_points(sx, sy, qx, qy, w.sigma - dq, lo, hi, r);
+  double cuts[4] = {lo, r[0], r[1], hi};
+  if (m < 2) cuts[m + 1] = hi;
+  // Kept: [b0, lo) and (hi, b1] and the pieces of [lo, hi] where h <= 0.
+  double keep0 = kInf, keep1 = -kInf;
+  auto keep_outside = [&] {
+    if (lo > w.b0) keep0 = w.b0, keep1 = std::max(keep1, lo);
+    if (hi < w.b1) keep0 = std::min(keep0, hi), keep1 = w.b1;
+  };
+  keep_outside();
+  bool all_tied = ties;
+  for (int i = 0; i <= m; ++i) {
+    const double hm = h(0.5 * (cuts[i] + cuts[i + 1]));
+    if (std::abs(hm) > tol) all_tied = false;
+    // A piece counts as dominated only if its ends agree (they are zeros, or lo / hi): a zero
+    // lost to rounding then keeps the piece instead of dropping a part where w is shorter.
+    const double guard = 1e-9 * (std::abs(w.sigma) + L + std::abs(sx) + std::abs(sy));
+    if (hm <= 0.0 || h(cuts[i]) < -guard || h(cuts[i + 1]) < -guard) {
+      keep0 = std::min(keep0, cuts[i]);
+      keep1 = std::max(keep1, cuts[i + 1]);
+    }
+  }
+  if (all_tied && std::abs(hlo) <= tol && std::abs(hhi) <= tol) {  // the same paths twice
+    if (lo > w.b0 && hi < w.b1) return true;  // covered in the middle only: keep it all
+    keep0 = kInf;
+    keep1 = -kInf;
+    keep_outside();
+  }
+  if (lo > w.b0 && hi < w.b1 && keep0 == w.b0 && keep1 == w.b1) return true;
+  if (!(keep1 - keep0 > 1e-12 * L)) return false;
+  w.b0 = std::max(w.b0, keep0);
+  w.b1 = std::min(w.b1, keep1);
+  return true;
+}
 }  // namespace
 
 struct ExactSolver::Impl {
@@ -108,13 +191,44 @@ ExactSolver::Impl::Impl(const Surface& s) : surface(s) {
 std::vector<double> ExactSolver::Impl::solve(const std::vector<int>& sources) const {
   detail::validate_sources(sources, surface.num_vertices());
   std::vector<double> dist(surface.num_vertices(), kInf);
-  std::priority_queue<Window, std::vector<Window>, std::greater<Window>> queue;
+  // Windows live in a pool (recycled through a free list); the heap orders (key, slot) pairs.
+  // Scratch reused across calls on the same thread (clear() keeps the capacity): fresh
+  // allocations of this size cost more in page faults than the propagation itself.
+  using Entry = std::pair<double, int>;
+  thread_local std::vector<Window> pool;
+  thread_local std::vector<int> free_slots;
+  thread_local std::vector<Entry> heap;
+  pool.clear();
+  free_slots.clear();
+  heap.clear();
+  auto push = [&](const Window& w) {
+    int slot;
+    if (free_slots.empty()) {
+      slot = static_cast<int>(pool.size());
+      pool.push_back(w);
+    } else {
+      slot = free_slots.back();
+      free_slots.pop_back();
+      pool[slot] = w;
+    }
+    heap.emplace_back(w.key, slot);
+    std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
+  };
+  // Per face edge code, the windows already propagated through it (a linked list in `done`).
+  struct Done {
+    Window w;
+    int next;
+  };
+  thread_local std::vector<Done> done;
+  thread_local std::vector<int> done_head;
+  done.clear();
+  done_head.assign(len.size(), -1);
   long long windows = 0;
 
   auto relax = [&](int v, double d) {
     if (d < dist[v]) {
       dist[v] = d;
-      if (pseudo[v]) queue.push({d, 0, 0, 0, 0, d, -1 - v});
+      if (pseudo[v]) push({d, 0, 0, 0, 0, d, -1 - v});
     }
   };
   // Trims w against the distances of its edge's end vertices; false when nothing is left.
@@ -122,7 +236,7 @@ std::vector<double> ExactSolver::Impl::solve(const std::vector<int>& sources) co
     const int f = w.code / 3, k = w.code % 3;
     const double L = len[w.code];
     const double dA = dist[surface.faces[f][k]], dB = dist[surface.faces[f][(k + 1) % 3]];
-    auto r = [&](double x) { return std::hypot(x - w.sx, w.sy); };
+    auto r = [&](double x) { return norm2(x - w.sx, w.sy); };
     if (dB < kInf) {  // sigma + r(x) - dB - (L - x) is nondecreasing in x
       if (w.sigma + r(w.b0) > dB + (L - w.b0)) return false;
       if (w.sigma + r(w.b1) > dB + (L - w.b1)) {
@@ -157,18 +271,21 @@ std::vector<double> ExactSolver::Impl::solve(const std::vector<int>& sources) co
         w.b1 = L - b0;
         w.sx = L - sx;
       }
-      if (trim(w)) queue.push(w);
+      if (trim(w)) push(w);
     }
   };
 
   for (int s : sources) {
-    if (dist[s] > 0.0) queue.push({0, 0, 0, 0, 0, 0, -1 - s});
+    if (dist[s] > 0.0) push({0, 0, 0, 0, 0, 0, -1 - s});
     dist[s] = 0.0;
   }
 
-  while (!queue.empty()) {
-    Window w = queue.top();
-    queue.pop();
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
+    const int slot = heap.back().second;
+    heap.pop_back();
+    Window w = pool[slot];
+    free_slots.push_back(slot);
     if (w.code < 0) {  // a vertex becomes a pseudo-source
       const int v = -1 - w.code;
       if (dist[v] < w.sigma) continue;
@@ -189,10 +306,23 @@ std::vector<double> ExactSolver::Impl::solve(const std::vector<int>& sources) co
     const int A = t[k], C = t[(k + 2) % 3];
     const double L = len[w.code], px = cx[w.code], py = cy[w.code];
     const double sx = w.sx, sy = w.sy;
+    // Trim against the opposite vertex C, then against the windows already propagated through
+    // this edge into this face (their paths exist; where one is shorter, w carries nothing).
+    if (const double dC = dist[C]; dC < kInf && !trim_by_point(w, px, py, dC, w.b0, w.b1, L, false)) continue;
+    bool alive = true;
+    for (int i = done_head[w.code]; i >= 0 && alive; i = done[i].next) {
+      const Window& o = done[i].w;
+      const double lo = std::max(w.b0, o.b0), hi = std::min(w.b1, o.b1);
+      if (hi <= lo) continue;
+      alive = trim_by_point(w, o.sx, o.sy, o.sigma, lo, hi, L, true);
+    }
+    if (!alive) continue;
+    done.push_back({w, done_head[w.code]});
+    done_head[w.code] = static_cast<int>(done.size()) - 1;
     // Where the ray from s through C crosses the edge line.
     const double xc = sx + (px - sx) * (-sy) / (py - sy);
     const double tol = 1e-10 * L;
-    if (w.b0 - tol <= xc && xc <= w.b1 + tol) relax(C, w.sigma + std::hypot(px - sx, py - sy));
+    if (w.b0 - tol <= xc && xc <= w.b1 + tol) relax(C, w.sigma + norm2(px - sx, py - sy));
     auto cross = [](double ax, double ay, double bx, double by) { return ax * by - ay * bx; };
     if (w.b0 < xc) {  // child on edge A -> C
       const double lac = len[3 * f + (k + 2) % 3];
