@@ -419,40 +419,11 @@ SurfaceCheck check_surface(const Surface& s) {
   return out;
 }
 
-Creature make_creature(const CreatureParams& params, const MeshingOptions& options) {
-  if (options.target_vertices < 100 || options.target_vertices > 2000000)
-    throw InputError("target vertex count " + std::to_string(options.target_vertices) + " is outside 100..2000000");
-  Creature c;
-  c.params = params;
-  c.skeleton = build_skeleton(params);
-  const SkeletonField field(c.skeleton, options.blend);
+namespace {
 
-  // Surface area from a coarse extraction sets the edge length that gives the vertex count.
-  Vec3 lo, hi;
-  c.skeleton.bounds(lo, hi, 0.05);
-  const auto extract = [&](double spacing) {
-    Grid grid;
-    grid.spacing = spacing;
-    grid.origin = lo;
-    const Vec3 size = (hi - lo) / spacing;
-    grid.nx = static_cast<int>(std::ceil(size.x())) + 2;
-    grid.ny = static_cast<int>(std::ceil(size.y())) + 2;
-    grid.nz = static_cast<int>(std::ceil(size.z())) + 2;
-    return marching_tetrahedra(grid, [&](const Vec3& x) { return field.value(x); });
-  };
-  // A 0.02 grid resolves the thinnest parts (ear tips, wrists: radius >= 0.018) and keeps the
-  // remesher's work small; should it still lose a part, a finer grid is tried.
-  Surface raw = extract(0.02);
-  if (const SurfaceCheck k = check_surface(raw); k.components != 1 || k.euler != 2) raw = extract(0.012);
-  double area = 0;
-  for (const Tri& t : raw.faces)
-    area += 0.5 * (raw.vertices[t[1]] - raw.vertices[t[0]]).cross(raw.vertices[t[2]] - raw.vertices[t[0]]).norm();
-  // CGAL's isotropic meshes of target edge L carry about area / (0.75 L^2) vertices (measured
-  // on these creatures: within 5%).
-  const double edge = std::sqrt(area / (0.75 * options.target_vertices));
-  Surface surface = isotropic_remesh(raw, edge, options.remesh_iterations);
-
-  // Onto the smooth surface itself (the remesher projected onto the piecewise-linear one).
+// Moves every vertex onto the smooth surface itself (the remesher projects onto its
+// piecewise-linear input): two Newton steps along the field gradient, each at most 0.3 edge.
+void project_onto(Surface& surface, const SkeletonField& field, double edge) {
   for (Vec3& x : surface.vertices) {
     for (int it = 0; it < 2; ++it) {
       const double f = field.value(x);
@@ -464,9 +435,81 @@ Creature make_creature(const CreatureParams& params, const MeshingOptions& optio
       x -= step;
     }
   }
-  c.surface = std::move(surface);
-  const Surface& s = c.surface;
+}
 
+double surface_area(const Surface& s) {
+  double area = 0;
+  for (const Tri& t : s.faces)
+    area += 0.5 * (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]).norm();
+  return area;
+}
+
+void annotate(Creature& c, const SkeletonField& field);
+
+}  // namespace
+
+Creature make_creature(const CreatureParams& params, const MeshingOptions& options) {
+  return std::move(make_creature_resolutions(params, {options.target_vertices}, options).front());
+}
+
+std::vector<Creature> make_creature_resolutions(const CreatureParams& params, const std::vector<int>& targets,
+                                                const MeshingOptions& options) {
+  if (targets.empty()) throw InputError("make_creature_resolutions: no target vertex count");
+  for (int target : targets)
+    if (target < 100 || target > 2000000)
+      throw InputError("target vertex count " + std::to_string(target) + " is outside 100..2000000");
+  const Skeleton skeleton = build_skeleton(params);
+  const SkeletonField field(skeleton, options.blend);
+
+  Vec3 lo, hi;
+  skeleton.bounds(lo, hi, 0.05);
+  const auto extract = [&](double spacing) {
+    Grid grid;
+    grid.spacing = spacing;
+    grid.origin = lo;
+    const Vec3 size = (hi - lo) / spacing;
+    grid.nx = static_cast<int>(std::ceil(size.x())) + 2;
+    grid.ny = static_cast<int>(std::ceil(size.y())) + 2;
+    grid.nz = static_cast<int>(std::ceil(size.z())) + 2;
+    return marching_tetrahedra(grid, [&](const Vec3& x) { return field.value(x); });
+  };
+  // The grid only has to catch the topology and the rough shape (the result is projected onto
+  // the smooth surface): a spacing of 1.25 times the thinnest radius (ear tips, wrists) keeps
+  // every part, and a coarse grid keeps the remesher's collapsing work small (it dominates the
+  // cost). Should a part still break off, a finer grid is tried.
+  double thinnest = std::numeric_limits<double>::infinity();
+  for (const Bone& bone : skeleton.bones) thinnest = std::min({thinnest, bone.rx0, bone.ry0, bone.rx1, bone.ry1});
+  Surface raw = extract(std::clamp(1.25 * thinnest, 0.02, 0.03));
+  if (const SurfaceCheck k = check_surface(raw); k.components != 1 || k.euler != 2) raw = extract(0.012);
+  const double area = surface_area(raw);
+
+  // Coarsest first; each finer mesh refines the previous one (cheaper than collapsing the
+  // dense grid surface again), and is then projected onto the smooth surface.
+  std::vector<int> order(targets.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int i, int j) { return targets[i] < targets[j]; });
+  std::vector<Creature> out(targets.size());
+  const Surface* source = &raw;
+  for (int i : order) {
+    // CGAL's isotropic meshes of target edge L carry about area / (0.75 L^2) vertices (measured
+    // on these creatures: within 5%).
+    const double edge = std::sqrt(area / (0.75 * targets[i]));
+    Creature& c = out[i];
+    c.params = params;
+    c.skeleton = skeleton;
+    c.surface = isotropic_remesh(*source, edge, options.remesh_iterations);
+    project_onto(c.surface, field, edge);
+    annotate(c, field);
+    source = &c.surface;
+  }
+  return out;
+}
+
+namespace {
+
+void annotate(Creature& c, const SkeletonField& field) {
+  const Surface& s = c.surface;
+  const CreatureParams& params = c.params;
   // Labels: the dominant capsule per vertex, a face takes its vertices' majority.
   const int bones = static_cast<int>(c.skeleton.bones.size());
   std::vector<int> vertex_bone(s.vertices.size());
@@ -526,7 +569,8 @@ Creature make_creature(const CreatureParams& params, const MeshingOptions& optio
                      " boundary edges, " + std::to_string(check.components) + " components, Euler characteristic " +
                      std::to_string(check.euler) + ", " +
                      std::to_string(check.degenerate_faces) + " degenerate faces)");
-  return c;
 }
+
+}  // namespace
 
 }  // namespace graft::synth

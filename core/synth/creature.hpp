@@ -67,6 +67,10 @@ struct Creature {
 // Meshes the creature. Throws InputError if the parameters give an invalid mesh (overlapping
 // limbs, several components); random_params only draws parameters that pass.
 Creature make_creature(const CreatureParams& params, const MeshingOptions& options = {});
+// The same creature at several resolutions (options.target_vertices is ignored): one grid
+// extraction, then the coarsest is remeshed from it and each finer one from the previous.
+std::vector<Creature> make_creature_resolutions(const CreatureParams& params, const std::vector<int>& targets,
+                                                const MeshingOptions& options = {});
 
 // Smallest gap between two bones that keep clear of each other in the rest pose (the pair in
 // `worst`). Negative when two limbs overlap.
