@@ -20,8 +20,9 @@ uniform float u_wire_width;  // pixels
 
 out vec4 o_color;
 
-vec3 to_linear(vec3 c) { return pow(c, vec3(2.2)); }
-vec3 to_srgb(vec3 c) { return pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)); }
+// Gamma 2 instead of 2.2: the same look, and far cheaper per fragment on llvmpipe.
+vec3 to_linear(vec3 c) { return c * c; }
+vec3 to_srgb(vec3 c) { return sqrt(clamp(c, 0.0, 1.0)); }
 
 // Viridis, sampled at ten evenly spaced stops and interpolated linearly.
 vec3 viridis(float t) {
@@ -81,6 +82,9 @@ void main() {
     vec3 edge = v_barycentric / max(d, vec3(1e-6));
     float closest = min(min(edge.x, edge.y), edge.z);
     float coverage = 1.0 - smoothstep(u_wire_width - 0.5, u_wire_width + 0.5, closest);
+    // Triangles only a few pixels across would turn into a solid dark mesh: fade their edges out.
+    float triangle_pixels = 1.0 / max(max(d.x, d.y), 1e-6);
+    coverage *= clamp((triangle_pixels - 3.0) / 6.0, 0.0, 1.0);
     lit = mix(lit, to_linear(u_wire_color), coverage * 0.7);
   }
   o_color = vec4(to_srgb(lit), 1.0);

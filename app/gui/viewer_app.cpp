@@ -374,7 +374,8 @@ class WindowSession {
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-    glfwWindowHint(GLFW_SAMPLES, 4);
+    // No multisampling in the window: on llvmpipe 4x costs about 2x the frame time (bench/render_bench.cpp).
+    glfwWindowHint(GLFW_SAMPLES, 0);
     window_ = glfwCreateWindow(options.width, options.height, "Graft", nullptr, nullptr);
     if (!window_) {
       throw std::runtime_error("cannot open a window: " +
