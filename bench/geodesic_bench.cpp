@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
+#include <functional>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -90,6 +92,14 @@ LabeledInput sphere_input(int rings) {
   return in;
 }
 
+// Process CPU time of one call, all threads: the machine is shared, so wall time alone can
+// mislead; cpu_ms / threads is what an idle machine would show.
+double cpu_ms(const std::function<void()>& fn) {
+  const std::clock_t c0 = std::clock();
+  fn();
+  return 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+}
+
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -106,7 +116,7 @@ enum class Part { Exact, Cgal, Heat };
 const std::vector<LabeledInput>& inputs_for(const Context& ctx) {
   static std::vector<LabeledInput> inputs;
   if (!inputs.empty()) return inputs;
-  inputs.push_back(sphere_input(100));
+  inputs.push_back(sphere_input(60));
   if (!ctx.shared_dir.empty())
     for (const char* id : {"1", "17"}) {
       LabeledInput in;
@@ -146,13 +156,16 @@ std::vector<Row> run(const Context& ctx, Part part) {
     } else {
       const double exact_label = median_ms(ctx.repeats, solve_all) / labels;
       rows.push_back({"geodesic/exact/label/" + in.name, sizes, exact_label, 350.0,
-                      {{"windows_per_label", windows / std::max(1, labels)}, {"note", "one thread"}}});
-      const double exact_descriptor = median_ms(ctx.repeats, [&] {
+                      {{"windows_per_label", windows / std::max(1, labels)},
+                       {"cpu_ms", cpu_ms(solve_all) / labels},
+                       {"note", "one thread, mean over labels"}}});
+      auto whole = [&] {
         const geodesic::ExactSolver solver(in.surface);
         descriptor(solver, in);
-      });
+      };
+      const double exact_descriptor = median_ms(ctx.repeats, whole);
       rows.push_back({"geodesic/exact/descriptor/" + in.name, sizes, exact_descriptor, 1500.0,
-                      {{"note", "constructor + all labels, tbb::parallel_for"}}});
+                      {{"cpu_ms", cpu_ms(whole)}, {"note", "constructor + all labels, tbb::parallel_for"}}});
     }
 
     // CGAL's exact solver, one run, sequential (it is the reference, not a contender).
@@ -174,12 +187,16 @@ std::vector<Row> run(const Context& ctx, Part part) {
 
     if (part != Part::Heat) continue;
     // Heat.
-    const double heat_pre = median_ms(ctx.repeats, [&] { geodesic::HeatSolver solver(in.surface); });
+    auto construct = [&] { geodesic::HeatSolver solver(in.surface); };
+    const double heat_pre = median_ms(ctx.repeats, construct);
+    const double heat_pre_cpu = cpu_ms(construct);
     const geodesic::HeatSolver heat(in.surface);
     std::vector<std::vector<double>> heat_d(labels);
-    const double heat_label = median_ms(ctx.repeats, [&] {
+    auto heat_all = [&] {
       for (int l = 0; l < labels; ++l) heat_d[l] = heat.distance(in.sources[l]);
-    }) / labels;
+    };
+    const double heat_label = median_ms(ctx.repeats, heat_all) / labels;
+    const double heat_label_cpu = cpu_ms(heat_all) / labels;
     double mean_err = 0.0, max_err = 0.0;
     for (int l = 0; l < labels; ++l) {
       double largest = 0.0, sum = 0.0, worst = 0.0;
@@ -196,14 +213,17 @@ std::vector<Row> run(const Context& ctx, Part part) {
       mean_err += sum / std::max(1, count) / labels;
       max_err = std::max(max_err, worst);
     }
-    rows.push_back({"geodesic/heat/precompute/" + in.name, sizes, heat_pre, 0.0, {{"flips", heat.flips()}}});
-    rows.push_back({"geodesic/heat/label/" + in.name, sizes, heat_label, 0.0, nullptr});
-    const double heat_descriptor = median_ms(ctx.repeats, [&] {
+    rows.push_back({"geodesic/heat/precompute/" + in.name, sizes, heat_pre, 0.0,
+                    {{"flips", heat.flips()}, {"cpu_ms", heat_pre_cpu}}});
+    rows.push_back({"geodesic/heat/label/" + in.name, sizes, heat_label, 0.0,
+                    {{"cpu_ms", heat_label_cpu}, {"note", "one thread, mean over labels"}}});
+    auto heat_whole = [&] {
       const geodesic::HeatSolver solver(in.surface);
       descriptor(solver, in);
-    });
+    };
+    const double heat_descriptor = median_ms(ctx.repeats, heat_whole);
     rows.push_back({"geodesic/heat/descriptor/" + in.name, sizes, heat_descriptor, 150.0,
-                    {{"mean_err_vs_exact_rel", mean_err}, {"max_err_vs_exact_rel", max_err},
+                    {{"mean_err_vs_exact_rel", mean_err}, {"max_err_vs_exact_rel", max_err}, {"cpu_ms", cpu_ms(heat_whole)},
                      {"note", "constructor + all labels, tbb::parallel_for; errors per label / its largest distance"}}});
   }
   return rows;

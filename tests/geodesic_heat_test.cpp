@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "core/geodesic/geodesic.hpp"
+#include "core/geodesic/intrinsic_triangulation.hpp"
 #include "tests/support/geodesic_fixtures.hpp"
 
 namespace geo = graft::geodesic;
@@ -76,6 +77,41 @@ TEST(GeodesicHeat, IntrinsicDelaunayHelpsOnSlivers) {
               without.mean / without.largest);
   EXPECT_LT(with.mean, without.mean);
   EXPECT_LT(with.mean, 2e-2 * with.largest);
+}
+
+TEST(GeodesicHeat, IntrinsicDelaunayKeepsAreaAndEndsDelaunay) {
+  graft::Surface plane = graft::testing::jittered_plane(20, 0.45, 6);
+  for (auto& v : plane.vertices) v.x() *= 6.0;
+  const auto adjacency = graft::geodesic::detail::build_face_adjacency(plane);
+  graft::geodesic::detail::IntrinsicTriangulation tri(plane, adjacency);
+  auto area = [&] {
+    double sum = 0.0;
+    for (const auto& f : tri.faces) sum += 0.5 * graft::geodesic::detail::twice_area(f.len[0], f.len[1], f.len[2]);
+    return sum;
+  };
+  const double before = area();
+  tri.make_delaunay();
+  EXPECT_GT(tri.flips, 100);
+  EXPECT_NEAR(area(), before, 1e-9 * before);
+  // Every interior edge: the two opposite angles sum to at most pi (cotangents sum >= 0).
+  auto cot = [](double a, double b, double c) {
+    return (b * b + c * c - a * a) / (2.0 * graft::geodesic::detail::twice_area(a, b, c));
+  };
+  int interior = 0;
+  for (int f = 0; f < static_cast<int>(tri.faces.size()); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int t = tri.faces[f].twin[k];
+      if (t < 0) continue;
+      const auto& F = tri.faces[f];
+      const auto& G = tri.faces[t / 3];
+      const int kk = t % 3;
+      ASSERT_EQ(G.twin[kk], 3 * f + k);
+      EXPECT_NEAR(G.len[kk], F.len[k], 1e-12);
+      EXPECT_GE(cot(F.len[k], F.len[(k + 1) % 3], F.len[(k + 2) % 3]) + cot(G.len[kk], G.len[(kk + 1) % 3], G.len[(kk + 2) % 3]),
+                -1e-9);
+      ++interior;
+    }
+  EXPECT_GT(interior, 1000);
 }
 
 }  // namespace

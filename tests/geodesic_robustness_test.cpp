@@ -109,6 +109,17 @@ TEST(GeodesicRobustness, DegenerateFacesAndHolesDoNotBreakIt) {
   EXPECT_LT(e.max, 1e-9 * e.largest);
 }
 
+TEST(GeodesicRobustness, FaceOrientationDoesNotMatter) {
+  const graft::Surface s = graft::testing::icosphere(3, 0.3, 12);
+  graft::Surface mixed = s;
+  for (std::size_t f = 0; f < mixed.faces.size(); f += 3) std::swap(mixed.faces[f][1], mixed.faces[f][2]);
+  for (geo::Method m : kMethods) {
+    if (m == geo::Method::ExactCgal) continue;  // CGAL's halfedge mesh refuses mixed orientation
+    const auto e = graft::testing::compare(geo::distance(mixed, {4, 90}, m), geo::distance(s, {4, 90}, m));
+    EXPECT_LT(e.max, m == geo::Method::Exact ? 1e-12 : 2e-2 * e.largest) << name(m);
+  }
+}
+
 TEST(GeodesicRobustness, SolversAreSafeToShareAcrossThreads) {
   const graft::Surface s = graft::testing::icosphere(3, 0.3, 8);
   const geo::ExactSolver exact(s);

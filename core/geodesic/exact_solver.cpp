@@ -2,19 +2,24 @@
 //
 // No exact window-propagation solver (MMP, Surazhsky-Kirsanov, Chen-Han, ICH, VTP) is packaged
 // in Debian 12; CGAL's Surface_mesh_shortest_path is, but it is several times too slow for a
-// whole descriptor. So this is our own, in the Chen-Han / Xin-Wang (ICH) family:
+// whole descriptor. So this is our own, in the Chen-Han / Xin-Wang (ICH) family, with MMP's
+// window-against-window trimming:
 //   - A window is an interval [b0, b1] of one edge, seen from an unfolded (pseudo-)source s at
 //     distance sigma; it propagates into the face across that edge and splits into at most two
-//     children on the face's other two edges. Windows never intersect one another (unlike MMP).
-//   - Every window carries real paths, so every vertex distance it gives is an upper bound.
-//     Windows are trimmed and pruned against those bounds (the part of a window where going
-//     through an edge endpoint A or B is shorter can never carry a shortest path; along the edge
-//     the difference is monotone, so the cut point solves a linear equation).
-//   - Saddle vertices (angle sum >= 2 pi), boundary and non-manifold vertices, and sources become
-//     pseudo-sources: geodesics may bend around them, so they emit full-edge windows.
-//   - Windows are processed in order of their nearest point (Dijkstra-like); the order only
-//     affects speed, never the result, since pruning uses upper bounds only.
-// Many sources make this cheap: windows from the nearest source quickly prune the others.
+//     children on the face's other two edges.
+//   - Every window carries real paths, so every distance it gives is an upper bound. A part of a
+//     window where some other real path is strictly shorter can carry no shortest path, so it is
+//     cut off: against the edge's end vertices A, B (the difference is monotone along the edge;
+//     the cut solves a linear equation), against the face's third vertex C, and against every
+//     window already propagated through the same edge into the same face (the difference of two
+//     distance functions changes sign only at the roots of a quadratic). A window stays one
+//     interval: a dominated middle part is kept, which costs time, never accuracy.
+//   - Saddle vertices (angle sum >= 2 pi - 1e-6), boundary and non-manifold vertices, and sources
+//     become pseudo-sources: geodesics may bend around them, so they emit full-edge windows.
+//   - Windows are processed in order of their nearest point (Dijkstra-like). The order affects
+//     speed only: every cut compares against real paths, so the shortest path to each point
+//     always survives (up to ties, where an equally short path does).
+// Many sources make this cheap: windows from the nearest source prune the others early.
 #include <algorithm>
 #include <cmath>
 #include <limits>
