@@ -38,4 +38,12 @@ std::vector<NamedCase>& cases();
 // Median wall time in milliseconds of `repeats` calls of fn (after one warm-up call).
 double median_ms(int repeats, const std::function<void()>& fn);
 
+// Median wall time and median process CPU time (all threads) of `repeats` calls. CPU time
+// stays meaningful on a loaded machine, where wall time mostly measures the other processes.
+struct Timing {
+  double wall_ms = 0.0;
+  double cpu_ms = 0.0;
+};
+Timing measure(int repeats, const std::function<void()>& fn);
+
 }  // namespace graft::bench

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "app/cli/command.hpp"
 #include "bench/bench.hpp"
 #include "core/mesh/io.hpp"
 #include "core/semantic/descriptor.hpp"
@@ -18,8 +19,8 @@ std::vector<Row> descriptor_rows(const std::string& name, const Mesh& mesh, cons
   const nlohmann::json sizes{{"vertices", mesh.num_vertices()}, {"faces", mesh.num_faces()},
                              {"labels", mesh.label_names().size()}};
   semantic::Descriptor exact, heat;
-  const double exact_ms = median_ms(ctx.repeats, [&] { exact = compute_descriptor(mesh, {geodesic::Method::Exact}); });
-  const double heat_ms = median_ms(ctx.repeats, [&] { heat = compute_descriptor(mesh, {geodesic::Method::Heat}); });
+  const Timing exact_t = measure(ctx.repeats, [&] { exact = compute_descriptor(mesh, {geodesic::Method::Exact}); });
+  const Timing heat_t = measure(ctx.repeats, [&] { heat = compute_descriptor(mesh, {geodesic::Method::Heat}); });
   double largest = 0, sum = 0, worst = 0;
   long n = 0;
   for (int l = 0; l < exact.num_labels(); ++l) {
@@ -33,9 +34,9 @@ std::vector<Row> descriptor_rows(const std::string& name, const Mesh& mesh, cons
       ++n;
     }
   }
-  Row re{"descriptor/exact/" + name, sizes, exact_ms, 1500.0, {}};
-  Row rh{"descriptor/heat/" + name, sizes, heat_ms, 150.0,
-         {{"mean_error_vs_exact", n ? sum / n / largest : 0.0}, {"max_error_vs_exact", largest > 0 ? worst / largest : 0.0},
+  Row re{"descriptor/exact/" + name, sizes, exact_t.wall_ms, 1500.0, {{"cpu_ms", exact_t.cpu_ms}}};
+  Row rh{"descriptor/heat/" + name, sizes, heat_t.wall_ms, 150.0,
+         {{"cpu_ms", heat_t.cpu_ms}, {"mean_error_vs_exact", n ? sum / n / largest : 0.0}, {"max_error_vs_exact", largest > 0 ? worst / largest : 0.0},
           {"error_unit", "largest exact distance"}}};
   rows.push_back(re);
   rows.push_back(rh);
@@ -44,6 +45,11 @@ std::vector<Row> descriptor_rows(const std::string& name, const Mesh& mesh, cons
 
 const Registration reg{"descriptor", [](const Context& ctx) {
                          std::vector<Row> rows;
+                         // A generated creature of the default database (always there after a build).
+                         const fs::path gen = fs::path(cli::default_database_dir()) / "biped" / "biped_00_hi.off";
+                         if (fs::exists(gen)) {
+                           for (auto& r : descriptor_rows("generated-biped-00-hi", load_mesh(gen), ctx)) rows.push_back(r);
+                         }
                          if (ctx.shared_dir.empty()) return rows;
                          const fs::path human = fs::path(ctx.shared_dir) / "data" / "psb" / "Human" / "19.off";
                          if (fs::exists(human)) {
