@@ -15,6 +15,7 @@
 
 #include "bench/bench.hpp"
 #include "core/geodesic/geodesic.hpp"
+#include "core/mesh/io.hpp"
 
 namespace graft::bench {
 namespace {
@@ -26,35 +27,16 @@ struct LabeledInput {
   std::vector<std::vector<int>> sources;  // per label: the vertices of its faces
 };
 
-// A private PSB reader until core/mesh I/O lands: ASCII OFF (triangles) + "<id>_labels.txt".
+// A PSB mesh with its labels through the core loader; false when the files are absent.
 bool read_psb(const std::string& off_path, const std::string& labels_path, LabeledInput& out) {
-  std::ifstream off(off_path), labels(labels_path);
-  if (!off || !labels) return false;
-  std::string magic;
-  int nv = 0, nf = 0, ne = 0;
-  off >> magic >> nv >> nf >> ne;
-  out.surface.vertices.resize(nv);
-  for (auto& v : out.surface.vertices) off >> v.x() >> v.y() >> v.z();
-  out.surface.faces.resize(nf);
-  for (auto& f : out.surface.faces) {
-    int count = 0;
-    off >> count >> f[0] >> f[1] >> f[2];
-  }
-  if (!off) return false;
-  std::string name, line;
-  while (std::getline(labels, name)) {
-    if (!name.empty() && name.back() == '\r') name.pop_back();
-    if (name.empty()) continue;
-    std::getline(labels, line);
-    std::istringstream faces(line);
-    std::vector<int> vs;
-    for (int f; faces >> f;)
-      if (f >= 1 && f <= nf) vs.insert(vs.end(), out.surface.faces[f - 1].begin(), out.surface.faces[f - 1].end());
-    std::sort(vs.begin(), vs.end());
-    vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
-    out.labels.push_back(name);
-    out.sources.push_back(std::move(vs));
-  }
+  if (!std::filesystem::exists(off_path) || !std::filesystem::exists(labels_path)) return false;
+  LoadOptions options;
+  options.labels = labels_path;
+  const Mesh mesh = load_mesh(off_path, options);
+  out.surface = mesh.to_surface();
+  out.labels = mesh.label_names();
+  out.sources.clear();
+  for (int l = 0; l < static_cast<int>(out.labels.size()); ++l) out.sources.push_back(mesh.label_vertices(l));
   return true;
 }
 

@@ -12,30 +12,10 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace graft::testing {
+#include "core/mesh/io.hpp"
+#include "tests/support/test_support.hpp"
 
-Surface midpoint_subdivide(const Surface& s) {
-  Surface out;
-  out.vertices = s.vertices;
-  std::map<std::pair<int, int>, int> midpoint;
-  auto mid = [&](int a, int b) {
-    const auto key = std::minmax(a, b);
-    auto it = midpoint.find(key);
-    if (it != midpoint.end()) return it->second;
-    out.vertices.push_back(0.5 * (s.vertices[a] + s.vertices[b]));
-    const int id = static_cast<int>(out.vertices.size()) - 1;
-    midpoint.emplace(key, id);
-    return id;
-  };
-  for (const Tri& t : s.faces) {
-    const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
-    out.faces.push_back({t[0], ab, ca});
-    out.faces.push_back({ab, t[1], bc});
-    out.faces.push_back({ca, bc, t[2]});
-    out.faces.push_back({ab, bc, ca});
-  }
-  return out;
-}
+namespace graft::testing {
 
 Surface icosphere(int levels, double jitter, unsigned seed) {
   const double p = (1.0 + std::sqrt(5.0)) / 2.0;
@@ -116,34 +96,13 @@ std::vector<double> edge_dijkstra(const Surface& s, const std::vector<int>& sour
 }
 
 LabeledSurface read_psb(const std::string& off_path, const std::string& labels_path) {
+  LoadOptions options;
+  options.labels = labels_path;
+  const Mesh mesh = load_mesh(off_path, options);
   LabeledSurface out;
-  std::ifstream off(off_path);
-  if (!off) throw std::runtime_error("cannot open " + off_path);
-  std::string magic;
-  int nv = 0, nf = 0, ne = 0;
-  off >> magic >> nv >> nf >> ne;
-  out.surface.vertices.resize(nv);
-  for (auto& v : out.surface.vertices) off >> v.x() >> v.y() >> v.z();
-  out.surface.faces.resize(nf);
-  for (auto& f : out.surface.faces) {
-    int count = 0;
-    off >> count >> f[0] >> f[1] >> f[2];
-  }
-  if (!off) throw std::runtime_error("bad OFF " + off_path);
-  std::ifstream labels(labels_path);
-  if (!labels) throw std::runtime_error("cannot open " + labels_path);
-  out.face_label.assign(nf, -1);
-  std::string name, line;
-  while (std::getline(labels, name)) {
-    if (!name.empty() && name.back() == '\r') name.pop_back();
-    if (name.empty()) continue;
-    std::getline(labels, line);
-    std::istringstream faces(line);
-    const int label = static_cast<int>(out.names.size());
-    out.names.push_back(name);
-    for (int f; faces >> f;)
-      if (f >= 1 && f <= nf) out.face_label[f - 1] = label;
-  }
+  out.surface = mesh.to_surface();
+  out.names = mesh.label_names();
+  out.face_label = mesh.labels().face;
   return out;
 }
 
@@ -156,10 +115,7 @@ std::vector<int> label_vertices(const Surface& s, const std::vector<int>& face_l
   return vs;
 }
 
-std::string psb_dir() {
-  const std::filesystem::path dir = std::filesystem::path(GRAFT_SHARED_DIR) / "data" / "psb";
-  return std::filesystem::is_directory(dir) ? dir.string() : std::string();
-}
+std::string psb_dir() { return graft::test::psb_dir().string(); }
 
 ErrorStats compare(const std::vector<double>& a, const std::vector<double>& reference) {
   ErrorStats e;

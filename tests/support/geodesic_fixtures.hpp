@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/mesh/surface.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace graft::testing {
 
@@ -16,14 +17,13 @@ Surface icosphere(int levels, double jitter, unsigned seed);
 // steps in x and y (seeded), each cell split along a random diagonal. z = 0.
 Surface jittered_plane(int n, double jitter, unsigned seed);
 
-// 1-to-4 midpoint subdivision: the original vertices keep their indices, edge midpoints follow;
-// face 4f..4f+3 of the result lie in face f of the input.
-Surface midpoint_subdivide(const Surface& surface);
+// 1-to-4 midpoint subdivision (shared with the other tests): face 4f..4f+3 lie in face f.
+inline Surface midpoint_subdivide(const Surface& surface) { return graft::test::midpoint_subdivide(surface); }
 
 // Shortest paths along edges (the baseline exact geodesics must beat).
 std::vector<double> edge_dijkstra(const Surface& surface, const std::vector<int>& sources);
 
-// A PSB mesh with its face labels (label index per face, names in file order).
+// A PSB mesh with its face labels (label index per face, names in file order), read by core/mesh.
 struct LabeledSurface {
   Surface surface;
   std::vector<std::string> names;
