@@ -39,7 +39,10 @@ OffscreenContext::OffscreenContext() : impl_(std::make_unique<Impl>()) {
 }
 
 OffscreenContext::~OffscreenContext() {
-  if (impl_->context) OSMesaDestroyContext(impl_->context);
+  if (!impl_->context) return;
+  // Unbind first: OSMesa frees the framebuffer it made for MakeCurrent only on unbinding.
+  if (OSMesaGetCurrentContext() == impl_->context) OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  OSMesaDestroyContext(impl_->context);
 }
 
 void OffscreenContext::make_current() {
@@ -57,3 +60,4 @@ std::string OffscreenContext::description() const {
 }
 
 }  // namespace graft::render
+

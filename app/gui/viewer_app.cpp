@@ -8,6 +8,11 @@
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#include <link.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,6 +33,34 @@ std::string g_glfw_error;  // the last message GLFW reported
 void on_glfw_error(int code, const char* message) {
   g_glfw_error = std::string(message ? message : "unknown") + " (GLFW error " + std::to_string(code) + ")";
 }
+
+#if defined(__SANITIZE_ADDRESS__)
+// Sanitized builds: Mesa's DRI driver (swrast_dri.so) leaks a little and is unloaded by
+// glfwTerminate, after which LeakSanitizer cannot name it and so cannot apply the suppression
+// below. Pinning the already loaded driver keeps its name in the report.
+void pin_gl_driver() {
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void*) {
+        const std::string name = info->dlpi_name ? info->dlpi_name : "";
+        if (name.find("_dri.so") != std::string::npos) dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+        return 0;
+      },
+      nullptr);
+}
+#else
+void pin_gl_driver() {}
+#endif
+
+}  // namespace
+}  // namespace graft::gui
+
+// Read by LeakSanitizer's runtime in sanitized builds; an unused function otherwise.
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libOSMesa.so\nleak:swrast_dri.so\nleak:libGLX_mesa.so\nleak:libX11.so\n";
+}
+
+namespace graft::gui {
+namespace {
 
 constexpr float kPanelWidth = 320.0f;
 constexpr float kStatusHeight = 26.0f;
@@ -382,6 +415,7 @@ class WindowSession {
                                (g_glfw_error.empty() ? std::string("no OpenGL 3.3 core context") : g_glfw_error));
     }
     glfwMakeContextCurrent(window_);
+    pin_gl_driver();
     glfwSwapInterval(1);
     render::load_gl(glfwGetProcAddress, "GLFW");
     IMGUI_CHECKVERSION();
