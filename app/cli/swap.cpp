@@ -1,0 +1,164 @@
+// `graft swap --mesh MESH [--labels FILE] --selection SEL --target MESH2 [--target-labels FILE]
+//  [--region SEL2] [--db DIR] [--elasticity E] [--iterations N] [--overlap S] --out FILE [--json FILE]`
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <iostream>
+
+#include "app/cli/command.hpp"
+#include "app/cli/options.hpp"
+#include "core/mesh/io.hpp"
+#include "core/select/query.hpp"
+#include "core/transfer/swap.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+namespace {
+
+struct Args {
+  std::string mesh, labels, selection, target, target_labels, region, db, out, json;
+  int k_ring = 3;
+  bool no_scale = false, no_remesh = false;
+  transfer::SwapOptions swap;
+  IndexingFlags flags;
+};
+
+double ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::shared_ptr<Mesh> load_labeled(const std::string& path, const std::string& labels, const char* flag) {
+  LoadOptions lo;
+  if (!labels.empty()) lo.labels = labels;
+  auto mesh = std::make_shared<Mesh>(load_mesh(path, lo));
+  if (!mesh->has_labels()) {
+    throw InputError(path + ": the mesh has no labels, so it has no semantic descriptor (give " + flag +
+                     ", or label it with `graft label apply`)");
+  }
+  return mesh;
+}
+
+// The entry of `path` in the database, or a new one for `mesh` (explicit labels always add).
+int entry_of(semantic::Database& db, const std::shared_ptr<Mesh>& mesh, const std::string& path, bool explicit_labels,
+             const semantic::DatabaseOptions& options) {
+  if (const auto* e = db.find(path); e && !explicit_labels && e->labeled()) return static_cast<int>(e - db.entries().data());
+  db.add(mesh, options);
+  return static_cast<int>(db.entries().size()) - 1;
+}
+
+int run(Args a) {
+  if (a.swap.fuse.elasticity < 0 || a.swap.fuse.elasticity > 1) throw InputError("--elasticity must be within [0, 1]");
+  if (a.swap.fuse.iterations < 0) throw InputError("--iterations must be 0 or more");
+  if (a.swap.overlap < 0) throw InputError("--overlap must be 0 or more");
+  auto mesh = load_labeled(a.mesh, a.labels, "--labels");
+  auto target = load_labeled(a.target, a.target_labels, "--target-labels");
+  const std::vector<int> selection = read_selection(a.selection, mesh->num_vertices());
+  if (selection.empty()) throw InputError(a.selection + ": the selection is empty");
+  std::vector<int> region;
+  if (!a.region.empty()) {
+    region = read_selection(a.region, target->num_vertices());
+    if (region.empty()) throw InputError(a.region + ": the region is empty");
+  }
+
+  const auto options = database_options(a.flags, "index");
+  semantic::Database db = a.db.empty() ? semantic::Database() : semantic::Database::open(a.db, options);
+  if (!a.db.empty()) warn_about_entries(db);
+  const int source = entry_of(db, mesh, a.mesh, !a.labels.empty(), options);
+  const int goal = entry_of(db, target, a.target, !a.target_labels.empty(), options);
+  const select::QueryIndex index(db);
+  const Mesh& in_mesh = *db.entries()[source].mesh;
+  const Mesh& tg_mesh = *db.entries()[goal].mesh;
+
+  double fit_ms = 0.0, query_ms = 0.0;
+  if (region.empty()) {
+    select::FitOptions fit;
+    fit.k_ring = a.k_ring;
+    const auto t0 = std::chrono::steady_clock::now();
+    const select::Ellipsoid ellipsoid = select::fit_ellipsoid(in_mesh, index.descriptor(source), selection, fit);
+    fit_ms = ms(t0);
+    const auto t1 = std::chrono::steady_clock::now();
+    region = index.query_entry(ellipsoid, goal);
+    query_ms = ms(t1);
+    if (region.empty()) {
+      throw InputError(a.target + ": no region of the target matches the selection (the ellipsoid query is empty)");
+    }
+  }
+  a.swap.align.scale = !a.no_scale;
+  a.swap.fuse.remesh = !a.no_remesh;
+  a.swap.fuse.weights = a.swap.align.weights;
+  const auto result =
+      transfer::swap_region(in_mesh, index.descriptor(source), selection, tg_mesh, index.descriptor(goal), region, a.swap);
+  const auto check = transfer::check_surface(result.mesh);
+  const auto& r = result.report;
+
+  save_mesh(result.mesh, a.out);
+  save_psb_labels(result.mesh.labels(), psb_labels_path(a.out));
+
+  nlohmann::json seams = nlohmann::json::array();
+  for (std::size_t h = 0; h < r.seams.size(); ++h) {
+    const auto& s = r.seams[h];
+    const auto& al = r.alignments[h];
+    seams.push_back({{"hole", s.hole}, {"patch", r.patch_of_hole[h]}, {"loop_vertices", s.loop_vertices},
+                     {"ring", s.ring}, {"gap_before", s.gap_before}, {"max_gap", s.max_gap},
+                     {"band_width", s.band_width}, {"bridge_faces", s.bridge_faces},
+                     {"icp_iterations", al.iterations}, {"icp_rms", al.rms}, {"scale", al.transform.scale}});
+  }
+  nlohmann::json out{
+      {"out", a.out},
+      {"labels_out", psb_labels_path(a.out).string()},
+      {"vertices", result.mesh.num_vertices()},
+      {"faces", result.mesh.num_faces()},
+      {"components", check.components},
+      {"boundary_loops", check.boundary_loops},
+      {"manifold", check.manifold},
+      {"self_intersections", check.self_intersections},
+      {"holes", r.components},
+      {"region_vertices", region.size()},
+      {"seam", {{"max_gap", r.max_gap}, {"rings", r.rings}, {"per_hole", seams}}},
+      {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}, {"align", r.align_ms}, {"fuse", r.fuse_ms}}}};
+  const std::string text = out.dump(2) + "\n";
+  if (a.json.empty()) {
+    std::cout << text;
+  } else {
+    write_text_atomically(a.json, text);
+  }
+  std::cerr << "swap: " << r.components << " hole(s) filled, " << result.mesh.num_vertices() << " vertices, max gap "
+            << r.max_gap << ", " << check.self_intersections << " self-intersections (align " << r.align_ms
+            << " ms, fuse " << r.fuse_ms << " ms)\n";
+  return 0;
+}
+
+const Registration reg{
+    "swap", "replaces the selected region of a mesh by the corresponding region of another", [](CLI::App& cmd) {
+      auto a = std::make_shared<Args>();
+      auto& w = a->swap.align.weights;
+      cmd.add_option("--mesh", a->mesh, "the mesh the selection was painted on")->required();
+      cmd.add_option("--labels", a->labels, "label file of --mesh (default: found next to it)");
+      cmd.add_option("--selection", a->selection, "selection file: one 0-based vertex index per line")->required();
+      cmd.add_option("--target", a->target, "the mesh the new part comes from")->required();
+      cmd.add_option("--target-labels", a->target_labels, "label file of --target (default: found next to it)");
+      cmd.add_option("--region", a->region, "the target's region (vertex file); default: the ellipsoid query");
+      cmd.add_option("--db", a->db, "database giving the label space (default: the two meshes)");
+      cmd.add_option("--elasticity", a->swap.fuse.elasticity, "soft ICP: support shrink per iteration, 0..1")
+          ->capture_default_str();
+      cmd.add_option("--iterations", a->swap.fuse.iterations, "soft ICP iterations")->capture_default_str();
+      cmd.add_option("--overlap", a->swap.overlap, "target region growth beyond the match, as an area fraction")
+          ->capture_default_str();
+      cmd.add_option("--out", a->out, "the fused mesh (.off .obj .ply .stl); labels go to <stem>_labels.txt")
+          ->required();
+      cmd.add_option("--json", a->json, "write the report here (default: stdout)");
+      cmd.add_option("--k-ring", a->k_ring, "rings of negative examples for the ellipsoid fit")->capture_default_str();
+      cmd.add_option("--position-weight", w.position, "Eq. 8 a1")->capture_default_str();
+      cmd.add_option("--normal-weight", w.normal, "Eq. 8 a2")->capture_default_str();
+      cmd.add_option("--curvature-weight", w.curvature, "Eq. 8 a3")->capture_default_str();
+      cmd.add_option("--semantic-weight", w.semantic, "Eq. 8 a4 (0: the purely geometric variant)")
+          ->capture_default_str();
+      cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");
+      cmd.add_flag("--no-remesh", a->no_remesh, "skip the seam re-meshing and fairing");
+      add_indexing_flags(cmd, a->flags);
+      return [a] { return run(*a); };
+    }};
+
+}  // namespace
+}  // namespace graft::cli

@@ -1,0 +1,83 @@
+// Geometry transfer timings (METHOD §7: paper 17.9 ms alignment and 6.36 s stitching; Graft's
+// targets 2 ms and 300 ms) on PSB Human sizes: a head swapped between two 15k-vertex humans.
+#include <filesystem>
+
+#include "bench/bench.hpp"
+#include "core/mesh/io.hpp"
+#include "core/select/query.hpp"
+#include "core/transfer/swap.hpp"
+
+namespace graft::bench {
+namespace {
+
+std::vector<Row> run(const Context& ctx) {
+  if (ctx.shared_dir.empty()) return {};
+  const std::filesystem::path psb = std::filesystem::path(ctx.shared_dir) / "data" / "psb";
+  struct Case {
+    const char* name;
+    const char* input;
+    const char* target;
+    const char* label;
+  };
+  const Case cases[] = {{"human-head", "Human/17.off", "Human/19.off", "head"},
+                        {"human-hands", "Human/17.off", "Human/5.off", "hand"}};
+  std::vector<Row> rows;
+  for (const auto& c : cases) {
+    if (!std::filesystem::exists(psb / c.input) || !std::filesystem::exists(psb / c.target)) continue;
+    auto input = std::make_shared<Mesh>(load_mesh(psb / c.input));
+    auto target = std::make_shared<Mesh>(load_mesh(psb / c.target));
+    semantic::DatabaseOptions o;
+    o.method = geodesic::Method::Heat;
+    semantic::Database db;
+    db.add(input, o);
+    db.add(target, o);
+    const select::QueryIndex index(db);
+    const auto selection = input->label_vertices(input->labels().find(c.label));
+    const auto region = target->label_vertices(target->labels().find(c.label));
+    const transfer::SwapOptions options;
+    const transfer::Features fin = transfer::compute_features(*input, index.descriptor(0));
+    const transfer::Features ftg = transfer::compute_features(*target, index.descriptor(1));
+
+    // Alignment: cut, patches, pairing, ring choice and ICP for every component.
+    transfer::Cut cut;
+    std::vector<transfer::Patch> patches;
+    std::vector<transfer::Part> parts;
+    auto align = [&] {
+      cut = transfer::cut_selection(*input, selection);
+      patches = transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
+      const auto pairing = transfer::pair_patches(cut, patches);
+      parts.clear();
+      for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
+        transfer::Part p;
+        p.hole = h;
+        p.patch = &patches[pairing[h]];
+        p.alignment = transfer::align_patch(fin, cut, h, ftg, *p.patch, options.align);
+        parts.push_back(p);
+      }
+    };
+    const double align_ms = median_ms(ctx.repeats, align);
+    // ICP alone (ring choice included), the step the paper's 17.9 ms stands for.
+    const double icp_ms = median_ms(ctx.repeats, [&] {
+      for (auto& p : parts) p.alignment = transfer::align_patch(fin, cut, p.hole, ftg, *p.patch, options.align);
+    });
+    transfer::Fused fused;
+    const double fuse_ms = median_ms(ctx.repeats, [&] { fused = transfer::fuse(cut, fin, ftg, parts, options.fuse); });
+    double gap = 0.0;
+    for (const auto& s : fused.seams) gap = std::max(gap, s.max_gap);
+    nlohmann::json sizes{{"input_vertices", input->num_vertices()},
+                         {"target_vertices", target->num_vertices()},
+                         {"selection", selection.size()},
+                         {"holes", cut.holes.size()},
+                         {"loop_vertices", cut.holes.empty() ? 0 : cut.holes[0].loop.size()}};
+    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_ms, 2.0,
+                    {{"ring_choice_and_icp_ms", icp_ms}, {"paper_ms", 17.9}}});
+    rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_ms, 300.0,
+                    {{"max_gap", gap}, {"result_vertices", fused.mesh.num_vertices()}, {"paper_ms", 6360.0}}});
+  }
+  return rows;
+}
+
+const Registration reg{"transfer", run};
+
+}  // namespace
+}  // namespace graft::bench

@@ -1,0 +1,608 @@
+#include "core/transfer/align.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <string>
+
+#include "core/mesh/topology.hpp"
+#include "core/transfer/detail.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::transfer {
+
+namespace detail {
+
+namespace {
+int find_root(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+}  // namespace
+
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<int> parent(tri.n_faces());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (auto eh : tri.edges()) {
+    const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
+    const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
+    if (!f0.is_valid() || !f1.is_valid() || !in[f0.idx()] || !in[f1.idx()]) continue;
+    parent[find_root(parent, f0.idx())] = find_root(parent, f1.idx());
+  }
+  std::vector<int> slot(tri.n_faces(), -1);
+  std::vector<std::vector<int>> out;
+  for (int f = 0; f < static_cast<int>(tri.n_faces()); ++f) {
+    if (!in[f]) continue;
+    const int r = find_root(parent, f);
+    if (slot[r] < 0) {
+      slot[r] = static_cast<int>(out.size());
+      out.emplace_back();
+    }
+    out[slot[r]].push_back(f);
+  }
+  return out;
+}
+
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
+  const TriMesh& tri = mesh.tri();
+  const Components comp = connected_components(mesh);
+  const char target = grow ? 1 : 0;
+  for (bool changed = true; changed;) {
+    changed = false;
+    // Pinched vertices: `in` forms several fans around them.
+    std::vector<int> state;
+    for (auto vh : tri.vertices()) {
+      state.clear();
+      for (auto heh : tri.voh_range(vh)) {
+        const auto fh = tri.face_handle(heh);
+        state.push_back(fh.is_valid() && in[fh.idx()] ? 1 : 0);
+      }
+      int arcs = 0;
+      for (std::size_t k = 0; k < state.size(); ++k) arcs += state[k] == 1 && state[(k + 1) % state.size()] == 0;
+      if (arcs <= 1) continue;
+      for (auto fh : tri.vf_range(vh)) {
+        if (in[fh.idx()] != target) {
+          in[fh.idx()] = target;
+          changed = true;
+        }
+      }
+    }
+    // Ears: a face with two or three edges on the border.
+    for (auto fh : tri.faces()) {
+      if (in[fh.idx()] == target) continue;
+      int across = 0;
+      for (auto heh : tri.fh_range(fh)) {
+        const auto g = tri.opposite_face_handle(heh);
+        const char other = g.is_valid() ? in[g.idx()] : 0;
+        across += other != in[fh.idx()];
+      }
+      if (across >= 2) {
+        in[fh.idx()] = target;
+        changed = true;
+      }
+    }
+    // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
+    std::vector<char> out(in.size());
+    for (std::size_t f = 0; f < in.size(); ++f) out[f] = !in[f];
+    const auto pieces = face_components(mesh, out);
+    std::vector<int> best(comp.count, -1);
+    auto comp_of = [&](const std::vector<int>& piece) {
+      return comp.of_vertex[tri.cfv_begin(TriMesh::FaceHandle(piece[0]))->idx()];
+    };
+    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+      int& b = best[comp_of(pieces[p])];
+      if (b < 0 || pieces[p].size() > pieces[b].size()) b = p;
+    }
+    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+      if (best[comp_of(pieces[p])] == p) continue;
+      for (int f : pieces[p]) in[f] = 1;
+      changed = true;
+    }
+  }
+}
+
+Mesh sub_mesh(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* source) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<int> local(tri.n_vertices(), -1);
+  Surface s;
+  std::vector<int> src;
+  for (int f : faces) {
+    Tri t{};
+    int k = 0;
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
+      int& l = local[vh.idx()];
+      if (l < 0) {
+        l = static_cast<int>(src.size());
+        src.push_back(vh.idx());
+        const auto& p = tri.point(vh);
+        s.vertices.emplace_back(p[0], p[1], p[2]);
+      }
+      t[k++] = l;
+    }
+    s.faces.push_back(t);
+  }
+  Mesh out = Mesh::from_surface(s, mesh.origin);
+  if (mesh.has_labels()) {
+    Labels labels;
+    labels.names = mesh.label_names();
+    for (int f : faces) labels.face.push_back(mesh.face_label(f));
+    out.set_labels(labels);
+  }
+  if (source) *source = std::move(src);
+  return out;
+}
+
+void edge_dijkstra(const Mesh& mesh, const std::vector<int>& sources, std::vector<double>& dist,
+                   std::vector<int>& nearest, double limit) {
+  const TriMesh& tri = mesh.tri();
+  dist.assign(tri.n_vertices(), std::numeric_limits<double>::infinity());
+  nearest.assign(tri.n_vertices(), -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
+    dist[sources[i]] = 0.0;
+    nearest[sources[i]] = i;
+    queue.push({0.0, sources[i]});
+  }
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[v] || d > limit) continue;
+    const auto vh = TriMesh::VertexHandle(v);
+    for (auto heh : tri.voh_range(vh)) {
+      const int w = tri.to_vertex_handle(heh).idx();
+      const double nd = d + tri.calc_edge_length(heh);
+      if (nd < dist[w]) {
+        dist[w] = nd;
+        nearest[w] = nearest[v];
+        queue.push({nd, w});
+      }
+    }
+  }
+}
+
+std::vector<int> rings_from(const Mesh& mesh, const std::vector<int>& loop) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<int> ring(tri.n_vertices(), -1);
+  std::deque<int> queue;
+  for (int v : loop) {
+    ring[v] = 0;
+    queue.push_back(v);
+  }
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (auto w : tri.vv_range(TriMesh::VertexHandle(v))) {
+      if (ring[w.idx()] >= 0) continue;
+      ring[w.idx()] = ring[v] + 1;
+      queue.push_back(w.idx());
+    }
+  }
+  return ring;
+}
+
+}  // namespace detail
+
+namespace {
+
+Vec3 point(const TriMesh& tri, int v) {
+  const auto& p = tri.point(TriMesh::VertexHandle(v));
+  return {p[0], p[1], p[2]};
+}
+
+void face_area_centroid(const TriMesh& tri, int f, double& area, Vec3& centroid) {
+  Vec3 p[3];
+  int k = 0;
+  for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) p[k++] = point(tri, vh.idx());
+  area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+  centroid = (p[0] + p[1] + p[2]) / 3.0;
+}
+
+Vec3 mean_of(const std::vector<Vec3>& pts) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : pts) c += p;
+  return pts.empty() ? c : Vec3(c / static_cast<double>(pts.size()));
+}
+
+Similarity from_matrix(const Eigen::Matrix4d& m) {
+  Similarity s;
+  const Eigen::Matrix3d a = m.topLeftCorner<3, 3>();
+  s.scale = std::cbrt(std::max(a.determinant(), 1e-300));
+  s.rotation = a / s.scale;
+  s.translation = m.topRightCorner<3, 1>();
+  return s;
+}
+
+}  // namespace
+
+Features compute_features(const Mesh& mesh, const Eigen::MatrixXd& descriptor) {
+  const TriMesh& tri = mesh.tri();
+  const int n = mesh.num_vertices();
+  if (descriptor.rows() != n) {
+    throw InputError(mesh.origin + ": descriptor has " + std::to_string(descriptor.rows()) + " rows for " +
+                     std::to_string(n) + " vertices");
+  }
+  Features f;
+  f.descriptor = &descriptor;
+  f.position.resize(n);
+  f.normal.assign(n, Vec3::Zero());
+  f.curvature.assign(n, 0.0);
+  for (int v = 0; v < n; ++v) f.position[v] = point(tri, v);
+  std::vector<double> angle(n, 0.0), area(n, 0.0);
+  for (auto fh : tri.faces()) {
+    int idx[3];
+    int k = 0;
+    for (auto vh : tri.fv_range(fh)) idx[k++] = vh.idx();
+    const Vec3 cross = (f.position[idx[1]] - f.position[idx[0]]).cross(f.position[idx[2]] - f.position[idx[0]]);
+    for (int j = 0; j < 3; ++j) {
+      const int v = idx[j];
+      f.normal[v] += cross;  // |cross| = twice the area: area weighting
+      area[v] += cross.norm() / 6.0;
+      const Vec3 a = f.position[idx[(j + 1) % 3]] - f.position[v];
+      const Vec3 b = f.position[idx[(j + 2) % 3]] - f.position[v];
+      angle[v] += std::atan2(a.cross(b).norm(), a.dot(b));
+    }
+  }
+  for (int v = 0; v < n; ++v) {
+    const double len = f.normal[v].norm();
+    if (len > 0) f.normal[v] /= len;
+    const double full = tri.is_boundary(TriMesh::VertexHandle(v)) ? M_PI : 2.0 * M_PI;
+    f.curvature[v] = area[v] > 0 ? (full - angle[v]) / area[v] : 0.0;
+  }
+  return f;
+}
+
+double descriptor_distance(const Eigen::MatrixXd& a, int ra, const Eigen::MatrixXd& b, int rb) {
+  double sum = 0.0;
+  for (Eigen::Index c = 0; c < a.cols(); ++c) {
+    const double x = a(ra, c), y = b(rb, c);
+    if (std::isfinite(x) && std::isfinite(y)) sum += (x - y) * (x - y);
+  }
+  return std::sqrt(sum);
+}
+
+double match_cost(const MatchWeights& w, double radius, const Features& fa, int a, const Vec3& pa, const Vec3& na,
+                  const Features& fb, int b, const Vec3& pb, const Vec3& nb) {
+  double cost = 0.0;
+  if (w.position != 0) cost += w.position * (pa - pb).norm() / radius;
+  if (w.normal != 0) cost += w.normal * std::acos(std::clamp(na.dot(nb), -1.0, 1.0)) / M_PI;
+  if (w.curvature != 0) cost += w.curvature * std::abs(fa.curvature[a] - fb.curvature[b]) * radius * radius;
+  if (w.semantic != 0) cost += w.semantic * descriptor_distance(*fa.descriptor, a, *fb.descriptor, b);
+  return cost;
+}
+
+Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
+  const TriMesh& tri = input.tri();
+  if (selection.empty()) throw InputError(input.origin + ": the selection is empty");
+  std::vector<char> selected(tri.n_vertices(), 0);
+  for (int v : selection) {
+    if (v < 0 || v >= input.num_vertices()) {
+      throw InputError(input.origin + ": selected vertex " + std::to_string(v) + " does not exist");
+    }
+    selected[v] = 1;
+  }
+  std::vector<char> gone(tri.n_faces(), 0);
+  for (auto fh : tri.faces()) {
+    for (auto vh : tri.fv_range(fh)) gone[fh.idx()] |= selected[vh.idx()];
+  }
+  detail::clean_face_set(input, gone, /*grow=*/true);
+  for (auto fh : tri.faces()) {
+    if (!gone[fh.idx()]) continue;
+    for (auto vh : tri.fv_range(fh)) {
+      if (tri.is_boundary(vh)) {
+        throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
+                         std::to_string(vh.idx()) + "; the hole would merge with it (select away from open borders)");
+      }
+    }
+  }
+  // Every component must keep something: a part needs a rim to be attached to.
+  const Components comp = connected_components(input);
+  std::vector<int> kept_in(comp.count, 0), gone_in(comp.count, 0);
+  for (auto fh : tri.faces()) {
+    const int c = comp.of_vertex[tri.cfv_begin(fh)->idx()];
+    (gone[fh.idx()] ? gone_in : kept_in)[c]++;
+  }
+  for (int c = 0; c < comp.count; ++c) {
+    if (gone_in[c] > 0 && kept_in[c] == 0) {
+      throw InputError(input.origin + (comp.count == 1 ? std::string(": the selection covers the whole mesh")
+                                                       : ": the selection covers a whole connected component") +
+                       "; there is no rim left to attach the new part to");
+    }
+  }
+  std::vector<int> kept_faces;
+  for (int f = 0; f < input.num_faces(); ++f) {
+    if (!gone[f]) kept_faces.push_back(f);
+  }
+  Cut cut;
+  cut.kept = detail::sub_mesh(input, kept_faces, &cut.source);
+
+  // Removed pieces: faces joined through shared vertices.
+  const auto pieces = detail::face_components(input, gone);
+  std::vector<int> piece_of(tri.n_faces(), -1);
+  for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+    for (int f : pieces[p]) piece_of[f] = p;
+  }
+  std::vector<int> hole_of_piece(pieces.size(), -1);
+  for (auto& loop : boundary_loops(cut.kept)) {
+    const auto vh = TriMesh::VertexHandle(cut.source[loop[0]]);
+    if (tri.is_boundary(vh)) continue;  // an open border the input already had
+    int piece = -1;
+    for (auto fh : tri.vf_range(vh)) {
+      if (gone[fh.idx()]) piece = piece_of[fh.idx()];
+    }
+    if (piece < 0) continue;
+    if (hole_of_piece[piece] >= 0) {
+      // Edge-connected pieces meeting at a vertex would have been merged by the cleaning; this
+      // is a selection that is not a disk (a band around a handle).
+      throw InputError(input.origin + ": a connected component of the selection (near vertex " +
+                       std::to_string(vh.idx()) + ") leaves a hole with several boundary loops; select disk-like regions");
+    }
+    hole_of_piece[piece] = static_cast<int>(cut.holes.size());
+    Hole hole;
+    hole.loop = std::move(loop);
+    for (int f : pieces[piece]) {
+      double a;
+      Vec3 c;
+      face_area_centroid(tri, f, a, c);
+      hole.faces.push_back(f);
+      hole.area += a;
+      hole.centroid += a * c;
+    }
+    if (hole.area > 0) hole.centroid /= hole.area;
+    cut.holes.push_back(std::move(hole));
+  }
+  // Pieces touching each other only through a vertex share a loop: merge their faces.
+  for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+    if (hole_of_piece[p] >= 0) continue;
+    // Find the hole whose loop borders this piece.
+    for (int f : pieces[p]) {
+      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
+        for (auto fh : tri.vf_range(vh)) {
+          const int q = piece_of[fh.idx()];
+          if (q >= 0 && hole_of_piece[q] >= 0 && hole_of_piece[p] < 0) {
+            hole_of_piece[p] = hole_of_piece[q];
+            Hole& h = cut.holes[hole_of_piece[q]];
+            for (int g : pieces[p]) h.faces.push_back(g);
+          }
+        }
+      }
+    }
+  }
+  if (cut.holes.empty()) throw InputError(input.origin + ": the selection removes no face");
+  return cut;
+}
+
+std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& region, int min_faces) {
+  const TriMesh& tri = target.tri();
+  if (region.empty()) throw InputError(target.origin + ": the target region is empty (no part of it matches the selection)");
+  std::vector<char> inside(tri.n_vertices(), 0);
+  for (int v : region) {
+    if (v < 0 || v >= target.num_vertices()) {
+      throw InputError(target.origin + ": region vertex " + std::to_string(v) + " does not exist");
+    }
+    inside[v] = 1;
+  }
+  std::vector<char> in(tri.n_faces(), 0);
+  for (auto fh : tri.faces()) {
+    bool all = true;
+    for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
+    in[fh.idx()] = all;
+  }
+  detail::clean_face_set(target, in, /*grow=*/false);
+  std::vector<Patch> patches;
+  for (auto& faces : detail::face_components(target, in)) {
+    if (static_cast<int>(faces.size()) < min_faces) continue;
+    Patch p;
+    p.mesh = detail::sub_mesh(target, faces, &p.source);
+    auto loops = boundary_loops(p.mesh);
+    if (loops.empty()) {
+      throw InputError(target.origin + ": the target region covers a whole closed component (" +
+                       std::to_string(faces.size()) + " faces); it has no rim to attach");
+    }
+    if (loops.size() > 1) {
+      // A region touching an open border of the target: keep the longest loop as the rim only if
+      // the others are the target's own borders, which cannot be sewn; refuse instead.
+      throw InputError(target.origin + ": a component of the target region has " + std::to_string(loops.size()) +
+                       " boundary loops (it touches an open border or is not a disk)");
+    }
+    p.loop = std::move(loops[0]);
+    p.ring = detail::rings_from(p.mesh, p.loop);
+    for (int f = 0; f < p.mesh.num_faces(); ++f) {
+      double a;
+      Vec3 c;
+      face_area_centroid(p.mesh.tri(), f, a, c);
+      p.area += a;
+      p.centroid += a * c;
+    }
+    if (p.area > 0) p.centroid /= p.area;
+    patches.push_back(std::move(p));
+  }
+  if (patches.empty()) {
+    throw InputError(target.origin + ": the target region holds no usable piece (at least " + std::to_string(min_faces) +
+                     " faces forming a disk)");
+  }
+  return patches;
+}
+
+std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches) {
+  double area_s = 0, area_r = 0;
+  Vec3 cs = Vec3::Zero(), cr = Vec3::Zero();
+  for (const auto& h : cut.holes) {
+    area_s += h.area;
+    cs += h.area * h.centroid;
+  }
+  for (const auto& p : patches) {
+    area_r += p.area;
+    cr += p.area * p.centroid;
+  }
+  cs /= std::max(area_s, 1e-300);
+  cr /= std::max(area_r, 1e-300);
+  const double scale = std::sqrt(area_s / std::max(area_r, 1e-300));
+  struct Pair {
+    double d;
+    int h, p;
+  };
+  std::vector<Pair> pairs;
+  for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
+    for (int p = 0; p < static_cast<int>(patches.size()); ++p) {
+      const Vec3 c = cs + scale * (patches[p].centroid - cr);
+      pairs.push_back({(c - cut.holes[h].centroid).norm(), h, p});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+  std::vector<int> of_hole(cut.holes.size(), -1);
+  std::vector<char> used(patches.size(), 0);
+  for (const auto& pr : pairs) {
+    if (of_hole[pr.h] < 0 && !used[pr.p]) {
+      of_hole[pr.h] = pr.p;
+      used[pr.p] = 1;
+    }
+  }
+  for (const auto& pr : pairs) {
+    if (of_hole[pr.h] < 0) of_hole[pr.h] = pr.p;
+  }
+  return of_hole;
+}
+
+namespace {
+
+struct IcpRun {
+  Similarity transform;
+  int iterations = 0;
+  double residual = std::numeric_limits<double>::infinity();
+  double rms = 0.0;
+};
+
+// ICP from `start`: each hole-boundary vertex takes the ring vertex of least wd (Eq. 7), then
+// Umeyama fits the transform to those pairs; stops when the pairs repeat.
+IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Features& target,
+               const std::vector<int>& ring_tg, double radius, double coarse_scale, const Similarity& start,
+               const AlignOptions& o) {
+  IcpRun run;
+  run.transform = start;
+  std::vector<int> match(loop_in.size(), -1), previous;
+  const int n = static_cast<int>(loop_in.size());
+  Eigen::Matrix3Xd src(3, n), dst(3, n);
+  std::vector<Vec3> moved(ring_tg.size()), turned(ring_tg.size());
+  for (int it = 0; it < std::max(1, o.max_iterations); ++it) {
+    for (std::size_t k = 0; k < ring_tg.size(); ++k) {
+      moved[k] = run.transform.apply(target.position[ring_tg[k]]);
+      turned[k] = run.transform.rotation * target.normal[ring_tg[k]];
+    }
+    double total = 0.0, sq = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const int v = loop_in[i];
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < ring_tg.size(); ++k) {
+        const double c = match_cost(o.weights, radius, input, v, input.position[v], input.normal[v], target,
+                                    ring_tg[k], moved[k], turned[k]);
+        if (c < best) {
+          best = c;
+          match[i] = static_cast<int>(k);
+        }
+      }
+      total += best;
+      sq += (moved[match[i]] - input.position[v]).squaredNorm();
+    }
+    run.residual = total / n;
+    run.rms = std::sqrt(sq / n);
+    run.iterations = it;
+    if (match == previous) break;
+    previous = match;
+    for (int i = 0; i < n; ++i) {
+      src.col(i) = coarse_scale * target.position[ring_tg[match[i]]];
+      dst.col(i) = input.position[loop_in[i]];
+    }
+    Similarity t = from_matrix(Eigen::umeyama(src, dst, o.scale));
+    t.scale *= coarse_scale;
+    run.transform = t;
+    run.iterations = it + 1;
+  }
+  return run;
+}
+
+}  // namespace
+
+Alignment align_patch(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
+                      const AlignOptions& o) {
+  const Hole& h = cut.holes.at(hole);
+  std::vector<int> loop_in;
+  std::vector<Vec3> loop_pts;
+  for (int v : h.loop) {
+    loop_in.push_back(cut.source[v]);
+    loop_pts.push_back(input.position[cut.source[v]]);
+  }
+  const Vec3 loop_center = mean_of(loop_pts);
+  double radius = 0.0;
+  for (const auto& p : loop_pts) radius += (p - loop_center).norm();
+  radius = std::max(radius / static_cast<double>(loop_pts.size()), 1e-12);
+
+  Alignment out;
+  // Eq. 5-6: the ring whose descriptors are closest to the hole boundary's.
+  const int depth = *std::max_element(patch.ring.begin(), patch.ring.end());
+  const int last = std::max(0, static_cast<int>(std::floor(o.max_ring_depth * depth)));
+  std::vector<std::vector<int>> rings(depth + 1);
+  for (int v = 0; v < patch.mesh.num_vertices(); ++v) {
+    if (patch.ring[v] >= 0) rings[patch.ring[v]].push_back(patch.source[v]);
+  }
+  if (o.ring >= 0) {
+    out.ring = std::min(o.ring, last);
+  } else if (o.weights.semantic > 0) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= last; ++i) {
+      if (rings[i].size() < 3) break;
+      double cost = 0.0;
+      for (int v : loop_in) {
+        double m = std::numeric_limits<double>::infinity();
+        for (int x : rings[i]) m = std::min(m, descriptor_distance(*input.descriptor, v, *target.descriptor, x));
+        cost += m;
+      }
+      out.ring_cost.push_back(cost);
+      if (cost < best) {
+        best = cost;
+        out.ring = i;
+      }
+    }
+  }
+  const std::vector<int>& ring = rings[out.ring];
+
+  // Coarse: scale by the areas the selection and the patch inside the chosen ring cover,
+  // translate the ring's centroid onto the hole boundary's.
+  double inner_area = 0.0;
+  const TriMesh& pt = patch.mesh.tri();
+  for (auto fh : pt.faces()) {
+    bool inner = true;
+    for (auto vh : pt.fv_range(fh)) inner = inner && patch.ring[vh.idx()] >= out.ring;
+    if (inner) inner_area += pt.calc_face_area(fh);
+  }
+  const double coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
+  std::vector<Vec3> ring_pts;
+  for (int x : ring) ring_pts.push_back(target.position[x]);
+  Similarity coarse;
+  coarse.scale = coarse_scale;
+  coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
+
+  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o);
+  if (o.weights.semantic > 0) {
+    // A second start whose first pairs come from the descriptors alone: it finds the rotation
+    // when the coarse start is far off (a target in another pose or orientation).
+    AlignOptions semantic_only = o;
+    semantic_only.weights = {0.0, 0.0, 0.0, 1.0};
+    semantic_only.max_iterations = 1;
+    const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only);
+    const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o);
+    if (other.residual < best.residual) best = other;
+  }
+  out.transform = best.transform;
+  out.iterations = best.iterations;
+  out.residual = best.residual;
+  out.rms = best.rms;
+  return out;
+}
+
+}  // namespace graft::transfer

@@ -1,0 +1,430 @@
+#include "core/transfer/fuse.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+
+#include "core/mesh/topology.hpp"
+#include "core/transfer/detail.hpp"
+#include "core/transfer/seam_cgal.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::transfer {
+
+namespace {
+
+double smooth(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+double point_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+// Largest distance from a vertex of one loop to the polyline of the other, both ways.
+double loop_gap(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  auto one_way = [](const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
+    double worst = 0.0;
+    for (const Vec3& p : from) {
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < to.size(); ++k) best = std::min(best, point_segment(p, to[k], to[(k + 1) % to.size()]));
+      worst = std::max(worst, best);
+    }
+    return worst;
+  };
+  return std::max(one_way(a, b), one_way(b, a));
+}
+
+// A point pair of the soft ICP: `src` on the moving part, `dst` its match on the other part,
+// `anchor` the seam vertex (index along the moving part's loop) whose transform it informs.
+struct Pair {
+  Vec3 src, dst;
+  int anchor;
+};
+
+// One rigid transform per seam vertex, fitted (Umeyama, no scale) to the pairs anchored within
+// `window` seam vertices of it. Windows overlap, so neighbouring transforms vary smoothly: the
+// local rigid pieces of SnapPaste's deformation, indexed by the seam.
+std::vector<Similarity> local_transforms(const std::vector<Pair>& pairs, int loop_size, int window) {
+  std::vector<std::vector<int>> by_anchor(loop_size);
+  for (int k = 0; k < static_cast<int>(pairs.size()); ++k) by_anchor[pairs[k].anchor].push_back(k);
+  std::vector<Similarity> out(loop_size);
+  std::vector<int> chosen;
+  for (int j = 0; j < loop_size; ++j) {
+    chosen.clear();
+    for (int o = -window; o <= window; ++o) {
+      const int a = ((j + o) % loop_size + loop_size) % loop_size;
+      chosen.insert(chosen.end(), by_anchor[a].begin(), by_anchor[a].end());
+      if (2 * window + 1 >= loop_size && o >= loop_size - window - 1) break;
+    }
+    if (chosen.empty()) continue;
+    const int n = static_cast<int>(chosen.size());
+    Eigen::Matrix3Xd s(3, n), d(3, n);
+    for (int i = 0; i < n; ++i) {
+      s.col(i) = pairs[chosen[i]].src;
+      d.col(i) = pairs[chosen[i]].dst;
+    }
+    if (n >= 4) {
+      const Eigen::Matrix4d m = Eigen::umeyama(s, d, false);
+      out[j].rotation = m.topLeftCorner<3, 3>();
+      out[j].translation = m.topRightCorner<3, 1>();
+    } else {
+      out[j].translation = (d.rowwise().mean() - s.rowwise().mean());
+    }
+  }
+  return out;
+}
+
+// The side of one seam: a part's vertices, its loop, distances from it, and what Eq. 8 needs.
+struct Side {
+  std::vector<Vec3>* pos = nullptr;  // positions being moved (shared with the output)
+  std::vector<Vec3> normal;          // per vertex, in input coordinates
+  std::vector<int> feature;          // per vertex, index into the Features of its mesh
+  const Features* features = nullptr;
+  std::vector<int> loop;             // seam loop (vertex indices of this side)
+  std::vector<double> dist;          // edge distance from the loop, input units
+  std::vector<int> nearest;          // nearest loop position
+  std::vector<int> band;             // vertices that take part in the snapping
+  std::vector<int> overlap;          // vertices past the seam that overlay the other part
+  std::vector<char> is_overlap;
+};
+
+int best_match(const MatchWeights& w, double radius, const Side& from, int u, const Side& to,
+               const std::vector<int>& candidates) {
+  double best = std::numeric_limits<double>::infinity();
+  int arg = -1;
+  for (int x : candidates) {
+    const double c = match_cost(w, radius, *from.features, from.feature[u], (*from.pos)[u], from.normal[u],
+                                *to.features, to.feature[x], (*to.pos)[x], to.normal[x]);
+    if (c < best) {
+      best = c;
+      arg = x;
+    }
+  }
+  return arg;
+}
+
+// One soft-ICP step moving `mover` toward `other`.
+void snap_step(Side& mover, const Side& other, const MatchWeights& w, double radius, double support, double alpha,
+               int window, double max_pair) {
+  std::vector<Pair> pairs;
+  for (int i = 0; i < static_cast<int>(mover.loop.size()); ++i) {
+    const int u = mover.loop[i];
+    const int x = best_match(w, radius, mover, u, other, other.loop);
+    pairs.push_back({(*mover.pos)[u], (*other.pos)[x], i});
+  }
+  // The overlap: the mover's vertices that lie over the other part (its band, or its part past
+  // the seam) pair with the other side's vertices there.
+  const std::vector<int>& mine = mover.overlap.empty() ? mover.band : mover.overlap;
+  const std::vector<int>& theirs = other.overlap.empty() ? other.band : other.overlap;
+  if (!mover.overlap.empty() || !other.overlap.empty()) {
+    for (int u : mine) {
+      if (mover.dist[u] == 0.0 && !mover.is_overlap[u]) continue;  // seam vertices paired above
+      const int x = best_match(w, radius, mover, u, other, theirs);
+      if (x < 0 || ((*mover.pos)[u] - (*other.pos)[x]).norm() > max_pair) continue;
+      pairs.push_back({(*mover.pos)[u], (*other.pos)[x], mover.nearest[u]});
+    }
+  }
+  const auto transforms = local_transforms(pairs, static_cast<int>(mover.loop.size()), window);
+  std::vector<Vec3>& pos = *mover.pos;
+  for (int u = 0; u < static_cast<int>(pos.size()); ++u) {
+    if (mover.nearest[u] < 0) continue;
+    double weight;
+    if (mover.is_overlap[u]) {
+      weight = 1.0;
+    } else if (mover.dist[u] <= support) {
+      weight = smooth(1.0 - mover.dist[u] / support);
+    } else {
+      continue;
+    }
+    const Similarity& t = transforms[mover.nearest[u]];
+    pos[u] += alpha * weight * (t.apply(pos[u]) - pos[u]);
+  }
+}
+
+}  // namespace
+
+std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>& b, const std::vector<Vec3>& positions) {
+  std::vector<Tri> out;
+  if (a.size() < 2 || b.size() < 2) return out;
+  std::vector<int> r(b.rbegin(), b.rend());  // runs along `a`
+  std::size_t start = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t j = 0; j < r.size(); ++j) {
+    const double d = (positions[r[j]] - positions[a[0]]).squaredNorm();
+    if (d < best) {
+      best = d;
+      start = j;
+    }
+  }
+  std::rotate(r.begin(), r.begin() + static_cast<long>(start), r.end());
+  const std::size_t n = a.size(), m = r.size();
+  std::size_t i = 0, j = 0;
+  auto A = [&](std::size_t k) { return a[k % n]; };
+  auto B = [&](std::size_t k) { return r[k % m]; };
+  while (i < n || j < m) {
+    bool advance_a;
+    if (i == n) {
+      advance_a = false;
+    } else if (j == m) {
+      advance_a = true;
+    } else {
+      const double da = (positions[A(i + 1)] - positions[B(j)]).squaredNorm();
+      const double db = (positions[A(i)] - positions[B(j + 1)]).squaredNorm();
+      advance_a = da <= db;
+    }
+    if (advance_a) {
+      out.push_back({A(i), A(i + 1), B(j)});
+      ++i;
+    } else {
+      out.push_back({A(i), B(j + 1), B(j)});
+      ++j;
+    }
+  }
+  return out;
+}
+
+Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
+           const FuseOptions& o) {
+  Fused result;
+  const TriMesh& kt = cut.kept.tri();
+  std::vector<Vec3> kpos(cut.kept.num_vertices());
+  for (int v = 0; v < cut.kept.num_vertices(); ++v) kpos[v] = input.position[cut.source[v]];
+  const double edge = mean_edge_length(cut.kept);
+
+  // Labels of the result: the input's names, then the target's that the input lacks.
+  Labels labels;
+  labels.names = cut.kept.label_names();
+  auto label_index = [&](const std::string& name) {
+    for (std::size_t k = 0; k < labels.names.size(); ++k) {
+      if (label_key(labels.names[k]) == label_key(name)) return static_cast<int>(k);
+    }
+    labels.names.push_back(name);
+    return static_cast<int>(labels.names.size()) - 1;
+  };
+
+  Surface out;
+  out.vertices = kpos;  // replaced after the snapping
+  for (auto fh : kt.faces()) {
+    Tri t{};
+    int k = 0;
+    for (auto vh : kt.fv_range(fh)) t[k++] = vh.idx();
+    out.faces.push_back(t);
+    labels.face.push_back(cut.kept.has_labels() ? cut.kept.face_label(fh.idx()) : Labels::kNone);
+  }
+  std::vector<char> bridge_face(out.faces.size(), 0);
+  std::vector<std::vector<Vec3>> part_pos(parts.size());
+  std::vector<std::vector<int>> part_offset_vertices(parts.size());
+
+  Side kside;
+  kside.pos = &kpos;
+  kside.features = &input;
+  kside.feature = cut.source;
+  for (int v = 0; v < cut.kept.num_vertices(); ++v) kside.normal.push_back(input.normal[cut.source[v]]);
+
+  for (std::size_t pi = 0; pi < parts.size(); ++pi) {
+    const Part& part = parts[pi];
+    const Patch& patch = *part.patch;
+    const Hole& hole = cut.holes.at(part.hole);
+    const Similarity& tr = part.alignment.transform;
+    SeamReport report;
+    report.hole = part.hole;
+    report.ring = part.alignment.ring;
+    report.loop_vertices = static_cast<int>(hole.loop.size());
+
+    // The patch inside the chosen ring: what fills the hole. The rings outside overlay the input.
+    std::vector<char> inner(patch.mesh.num_faces(), 0);
+    for (auto fh : patch.mesh.tri().faces()) {
+      bool all = true;
+      for (auto vh : patch.mesh.tri().fv_range(fh)) all = all && patch.ring[vh.idx()] >= part.alignment.ring;
+      inner[fh.idx()] = all;
+    }
+    detail::clean_face_set(patch.mesh, inner, false);
+    auto comps = detail::face_components(patch.mesh, inner);
+    std::vector<int> keep_faces;
+    for (const auto& c : comps) {
+      if (c.size() > keep_faces.size()) keep_faces = c;
+    }
+    std::vector<int> pc_source;
+    Mesh pc;
+    std::vector<std::vector<int>> pc_loops;
+    if (!keep_faces.empty()) {
+      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      pc_loops = boundary_loops(pc);
+    }
+    if (pc_loops.size() != 1) {  // the ring did not give a disk: use the whole patch
+      keep_faces.resize(patch.mesh.num_faces());
+      for (int f = 0; f < patch.mesh.num_faces(); ++f) keep_faces[f] = f;
+      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      pc_loops = boundary_loops(pc);
+      report.ring = 0;
+    }
+
+    // The patch side, in patch-vertex indices, positions aligned into the input's frame.
+    std::vector<Vec3>& ppos = part_pos[pi];
+    ppos.resize(patch.mesh.num_vertices());
+    Side pside;
+    pside.pos = &ppos;
+    pside.features = &target;
+    pside.feature = patch.source;
+    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+      ppos[u] = tr.apply(target.position[patch.source[u]]);
+      pside.normal.push_back(tr.rotation * target.normal[patch.source[u]]);
+    }
+    for (int v : pc_loops[0]) pside.loop.push_back(pc_source[v]);
+    std::vector<char> in_pc(patch.mesh.num_vertices(), 0);
+    for (int u : pc_source) in_pc[u] = 1;
+    detail::edge_dijkstra(patch.mesh, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
+    pside.is_overlap.assign(patch.mesh.num_vertices(), 0);
+    double overlap_width = 0.0;
+    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+      pside.dist[u] *= tr.scale;
+      if (!in_pc[u]) {
+        pside.is_overlap[u] = 1;
+        pside.overlap.push_back(u);
+        overlap_width = std::max(overlap_width, pside.dist[u]);
+      }
+    }
+    std::vector<Vec3> hole_pts;
+    for (int v : hole.loop) hole_pts.push_back(kpos[v]);
+    Vec3 center = Vec3::Zero();
+    for (const auto& p : hole_pts) center += p;
+    center /= static_cast<double>(hole_pts.size());
+    double radius = 0.0;
+    for (const auto& p : hole_pts) radius += (p - center).norm();
+    radius = std::max(radius / static_cast<double>(hole_pts.size()), 1e-12);
+    const double width =
+        o.band > 0 ? o.band : std::clamp(overlap_width, 3.0 * edge, std::max(3.0 * edge, radius));
+    report.band_width = width;
+
+    kside.loop = hole.loop;
+    detail::edge_dijkstra(cut.kept, kside.loop, kside.dist, kside.nearest, width);
+    kside.is_overlap.assign(cut.kept.num_vertices(), 0);
+    kside.band.clear();
+    for (int v = 0; v < cut.kept.num_vertices(); ++v) {
+      if (kside.dist[v] <= width) {
+        kside.band.push_back(v);
+      } else {
+        kside.nearest[v] = -1;  // outside this seam's reach
+      }
+    }
+    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+      if (in_pc[u] && pside.dist[u] <= width) pside.band.push_back(u);
+    }
+
+    auto loop_points = [](const std::vector<Vec3>& pos, const std::vector<int>& loop) {
+      std::vector<Vec3> pts;
+      for (int v : loop) pts.push_back(pos[v]);
+      return pts;
+    };
+    report.gap_before = loop_gap(loop_points(kpos, kside.loop), loop_points(ppos, pside.loop));
+
+    // Soft ICP: the parts move alternately, each half-way (all the way on the last step), by
+    // local rigid transforms whose weight decays from the seam over a shrinking support.
+    MatchWeights w = o.weights;
+    for (int it = 0; it < o.iterations; ++it) {
+      const double support = std::max(width * std::pow(1.0 - std::clamp(o.elasticity, 0.0, 1.0), it), edge);
+      const double alpha = it + 1 == o.iterations ? 1.0 : 0.5;
+      const bool move_patch = it % 2 == 0;
+      Side& mover = move_patch ? pside : kside;
+      const Side& other = move_patch ? kside : pside;
+      const int window = o.window > 0 ? o.window : std::max(2, static_cast<int>(mover.loop.size()) / 12);
+      snap_step(mover, other, w, radius, support, alpha, window, width);
+    }
+    report.max_gap = loop_gap(loop_points(kpos, kside.loop), loop_points(ppos, pside.loop));
+
+    // Append the patch inside the seam and the bridge.
+    const int offset = static_cast<int>(out.vertices.size());
+    std::vector<int> local(patch.mesh.num_vertices(), -1);
+    for (std::size_t k = 0; k < pc_source.size(); ++k) local[pc_source[k]] = offset + static_cast<int>(k);
+    part_offset_vertices[pi] = pc_source;
+    out.vertices.resize(offset + pc_source.size());  // filled below
+    // The two loops bound one surface only if they run opposite ways; a target oriented the other
+    // way round (faces inward) is flipped here.
+    auto vector_area = [](const std::vector<Vec3>& pts) {
+      Vec3 a = Vec3::Zero();
+      for (std::size_t k = 0; k < pts.size(); ++k) a += pts[k].cross(pts[(k + 1) % pts.size()]);
+      return a;
+    };
+    const bool flip = vector_area(loop_points(kpos, kside.loop)).dot(vector_area(loop_points(ppos, pside.loop))) > 0;
+    const TriMesh& pt = pc.tri();
+    int seam_label = Labels::kNone;
+    for (auto fh : pt.faces()) {
+      Tri t{};
+      int k = 0;
+      for (auto vh : pt.fv_range(fh)) t[k++] = offset + vh.idx();
+      if (flip) std::swap(t[1], t[2]);
+      out.faces.push_back(t);
+      const int l = pc.has_labels() ? pc.face_label(fh.idx()) : Labels::kNone;
+      const int mapped = l == Labels::kNone ? Labels::kNone : label_index(pc.label_names()[l]);
+      labels.face.push_back(mapped);
+      bridge_face.push_back(0);
+      if (seam_label == Labels::kNone) seam_label = mapped;
+    }
+    std::vector<int> b;
+    for (int v : pc_loops[0]) b.push_back(offset + v);
+    if (flip) std::reverse(b.begin(), b.end());
+    // Positions for the bridge choice: the kept part's and this patch's current ones.
+    std::vector<Vec3> tmp(out.vertices.size());
+    for (int v = 0; v < cut.kept.num_vertices(); ++v) tmp[v] = kpos[v];
+    for (std::size_t k = 0; k < pc_source.size(); ++k) tmp[offset + k] = ppos[pc_source[k]];
+    const auto strip = bridge_loops(hole.loop, b, tmp);
+    for (const Tri& t : strip) {
+      out.faces.push_back(t);
+      labels.face.push_back(seam_label);
+      bridge_face.push_back(1);
+    }
+    report.bridge_faces = static_cast<int>(strip.size());
+    result.seams.push_back(report);
+  }
+  // Final positions: the kept part as snapped, then each patch's.
+  for (int v = 0; v < cut.kept.num_vertices(); ++v) out.vertices[v] = kpos[v];
+  {
+    int offset = cut.kept.num_vertices();
+    for (std::size_t pi = 0; pi < parts.size(); ++pi) {
+      for (int u : part_offset_vertices[pi]) out.vertices[offset++] = part_pos[pi][u];
+    }
+  }
+
+  Mesh joined = Mesh::from_surface(out, "fused mesh");
+  if (o.remesh) {
+    // The band: the bridge and `seam_rings` rings on either side.
+    std::vector<int> seeds;
+    for (std::size_t f = 0; f < out.faces.size(); ++f) {
+      if (bridge_face[f]) seeds.insert(seeds.end(), out.faces[f].begin(), out.faces[f].end());
+    }
+    std::sort(seeds.begin(), seeds.end());
+    seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
+    std::vector<char> near(out.vertices.size(), 0);
+    for (int v : seeds) near[v] = 1;
+    for (int v : k_ring(joined, seeds, std::max(0, o.seam_rings))) near[v] = 1;
+    std::vector<char> band(out.faces.size(), 0);
+    double length = 0.0;
+    int edges = 0;
+    for (std::size_t f = 0; f < out.faces.size(); ++f) {
+      const Tri& t = out.faces[f];
+      band[f] = bridge_face[f] || (near[t[0]] && near[t[1]] && near[t[2]]);
+      if (band[f] && !bridge_face[f]) {
+        for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
+        edges += 3;
+      }
+    }
+    SeamRemeshOptions ro;
+    ro.edge_length = edges > 0 ? length / edges : edge;
+    ro.iterations = o.remesh_iterations;
+    result.faired_vertices = remesh_seam(out, labels.face, band, ro);
+    joined = Mesh::from_surface(out, "fused mesh");
+  }
+  if (!labels.names.empty()) joined.set_labels(labels);
+  result.mesh = std::move(joined);
+  return result;
+}
+
+}  // namespace graft::transfer

@@ -1,0 +1,56 @@
+#pragma once
+// Fusion of aligned patches into the holes (seed 002, Sec. 6.2 after SnapPaste, Sharf et al.
+// 2006; METHOD §4): a soft ICP over the overlap bands moves the two parts alternately onto each
+// other by partial rigid transforms whose weight decays with the distance from the seam and
+// whose support shrinks with the iterations; then the hole boundary and the patch boundary are
+// bridged into one manifold surface and the seam band is re-meshed and faired with CGAL.
+#include <vector>
+
+#include "core/transfer/align.hpp"
+
+namespace graft::transfer {
+
+struct FuseOptions {
+  double elasticity = 0.5;   // 0..1: support of the partial transforms shrinks by (1 - e) per iteration
+  int iterations = 5;        // soft ICP iterations, the two parts moving alternately (author's code: 5)
+  double band = 0.0;         // snapping band width in mesh units; 0: the measured overlap width
+  int window = 0;            // seam vertices each local rigid transform is fitted over; 0: loop / 6
+  MatchWeights weights;      // Eq. 8 for the snapping correspondences
+  bool remesh = true;        // isotropic re-meshing + fairing of the seam band (CGAL)
+  int remesh_iterations = 3; // CGAL isotropic_remeshing iterations
+  int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side
+};
+
+// One hole and the aligned patch that fills it.
+struct Part {
+  int hole = 0;
+  const Patch* patch = nullptr;
+  Alignment alignment;
+};
+
+struct SeamReport {
+  int hole = 0;
+  int ring = 0;               // the ring of Eq. 5-6 the patch was cut at
+  double gap_before = 0.0;    // largest distance between the two boundary loops after alignment
+  double max_gap = 0.0;       // the same after the soft ICP, just before bridging
+  double band_width = 0.0;    // snapping band width used, mesh units
+  int bridge_faces = 0;
+  int loop_vertices = 0;      // hole boundary vertices
+};
+
+struct Fused {
+  Mesh mesh;                  // one surface: the input outside the holes, the patches inside
+  std::vector<SeamReport> seams;
+  int faired_vertices = 0;
+};
+
+// `target` holds the features of the mesh the patches were cut from.
+Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
+           const FuseOptions& options = {});
+
+// Triangle strip joining two boundary loops that face each other: `a` and `b` in their own
+// boundary-halfedge order (so they run opposite ways), vertex indices into `positions`. Marches
+// both loops choosing the shorter diagonal each step.
+std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>& b, const std::vector<Vec3>& positions);
+
+}  // namespace graft::transfer

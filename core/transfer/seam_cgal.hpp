@@ -1,0 +1,26 @@
+#pragma once
+// The CGAL side of the transfer room (CGAL translation units compile slowly: this is the only
+// one here): local re-meshing and fairing of the seam band, and the self-intersection check.
+#include <vector>
+
+#include "core/mesh/surface.hpp"
+
+namespace graft::transfer {
+
+struct SeamRemeshOptions {
+  double edge_length = 0.0;  // target edge length of isotropic_remeshing, mesh units
+  int iterations = 3;        // isotropic_remeshing iterations
+  bool fair = true;          // fair (tangent continuity) the vertices inside the band afterwards
+};
+
+// Re-meshes the faces marked in `band` (the rest is untouched apart from faces beside split
+// border edges), fairs the band's inner vertices, and carries `face_label` to new faces (the
+// label of the nearest old band face). Returns the number of faired vertices (0 when fairing
+// is off or failed, in which case the re-meshed geometry stays).
+int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
+                const SeamRemeshOptions& options);
+
+// Number of pairs of faces that intersect (CGAL::Polygon_mesh_processing::self_intersections).
+int count_self_intersections(const Surface& surface);
+
+}  // namespace graft::transfer

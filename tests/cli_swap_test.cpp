@@ -1,0 +1,122 @@
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+#include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A labeled sphere ("head" cap, "body" below) written as OFF + PSB labels.
+fs::path write_sphere(const fs::path& dir, const std::string& stem, bool open = false) {
+  Surface s = test::icosphere(3);
+  Mesh m = Mesh::from_surface(s, stem);
+  Labels l;
+  l.names = {"head", "body"};
+  for (const Tri& t : s.faces) {
+    l.face.push_back((s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3 > 0.5 ? 0 : 1);
+  }
+  if (open) {  // without its lowest faces: an open border at the bottom
+    Surface cut;
+    cut.vertices = s.vertices;
+    Labels kept{l.names, {}};
+    for (std::size_t f = 0; f < s.faces.size(); ++f) {
+      const Tri& t = s.faces[f];
+      if ((s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3 < -0.9) continue;
+      cut.faces.push_back(t);
+      kept.face.push_back(l.face[f]);
+    }
+    m = Mesh::from_surface(cut, stem);
+    l = kept;
+  }
+  m.set_labels(l);
+  const fs::path path = dir / (stem + ".off");
+  save_mesh(m, path);
+  save_psb_labels(l, psb_labels_path(path));
+  return path;
+}
+
+std::string selection_file(const fs::path& dir, const std::string& name, const std::vector<int>& v) {
+  save_selection(v, dir / name);
+  return (dir / name).string();
+}
+
+TEST(CliSwap, HumanHeadThroughTheExecutableWritesMeshLabelsAndJson) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const fs::path dir = test::temp_dir("cli_swap_human");
+  const Mesh input = load_mesh(psb / "Human/9.off");
+  const std::string sel = selection_file(dir, "head.txt", input.label_vertices(input.labels().find("head")));
+  const fs::path out = dir / "swapped.off", json = dir / "swap.json";
+  const auto r = test::run_graft("swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel +
+                                 " --target " + (psb / "Human/1.off").string() + " --method heat --cache-dir " +
+                                 (dir / "cache").string() + " --out " + out.string() + " --json " + json.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(json));
+  for (const char* key : {"out", "vertices", "faces", "components", "boundary_loops", "manifold", "self_intersections",
+                          "seam", "timings_ms"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  for (const char* key : {"max_gap", "rings"}) EXPECT_TRUE(j["seam"].contains(key)) << key;
+  for (const char* key : {"fit", "query", "align", "fuse"}) EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
+  EXPECT_EQ(j["out"], out.string());
+  EXPECT_EQ(j["components"], 1);
+  EXPECT_EQ(j["boundary_loops"], 0);
+  EXPECT_EQ(j["manifold"], true);
+  EXPECT_EQ(j["self_intersections"], 0);
+  EXPECT_LT(j["seam"]["max_gap"].get<double>(), 0.05 * bounding_diagonal(input));
+  // The written mesh and its labels load back, every face labeled, a head among the labels.
+  const Mesh back = load_mesh(out, {true, std::nullopt, true});
+  EXPECT_EQ(back.num_vertices(), j["vertices"].get<int>());
+  EXPECT_GE(back.labels().find("head"), 0);
+}
+
+TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
+  const fs::path dir = test::temp_dir("cli_swap_bad");
+  const fs::path a = write_sphere(dir, "a"), b = write_sphere(dir, "b"), open = write_sphere(dir, "open", true);
+  const Mesh ma = load_mesh(a);
+  std::vector<int> all(ma.num_vertices());
+  for (int v = 0; v < ma.num_vertices(); ++v) all[v] = v;
+  const Mesh mo = load_mesh(open);
+  const std::vector<int> rim = boundary_loops(mo).at(0);
+  const fs::path out = dir / "out.off";
+  const std::string common = " --method heat --cache-dir " + (dir / "cache").string() + " --out " + out.string();
+  struct Bad {
+    const char* what;
+    std::string args;
+    const char* message;
+  };
+  const Bad cases[] = {
+      {"empty selection", "--mesh " + a.string() + " --selection " + selection_file(dir, "empty.txt", {}) +
+                              " --target " + b.string(), "empty"},
+      {"whole mesh", "--mesh " + a.string() + " --selection " + selection_file(dir, "all.txt", all) + " --target " +
+                         b.string(), "whole mesh"},
+      {"target without a matching region", "--mesh " + open.string() + " --selection " +
+                                               selection_file(dir, "rim.txt", {rim[0]}) + " --target " + b.string(),
+       "no region of the target matches"},
+      {"touches a border", "--mesh " + open.string() + " --selection " + (dir / "rim.txt").string() + " --target " +
+                               b.string() + " --region " + selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}),
+       "boundary"},
+      {"empty region", "--mesh " + a.string() + " --selection " + selection_file(dir, "one.txt", {0, 1, 2}) +
+                           " --target " + b.string() + " --region " + (dir / "empty.txt").string(), "empty"},
+      {"region is a whole closed mesh", "--mesh " + a.string() + " --selection " + (dir / "one.txt").string() +
+                                            " --target " + b.string() + " --region " + (dir / "all.txt").string(),
+       "whole closed component"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run_graft("swap " + c.args + common);
+    EXPECT_EQ(r.exit_code, 1) << c.what << ": " << r.err;
+    EXPECT_NE(r.err.find("error:"), std::string::npos) << c.what << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.what;
+    EXPECT_FALSE(fs::exists(psb_labels_path(out))) << c.what;
+  }
+}
+
+}  // namespace
+}  // namespace graft

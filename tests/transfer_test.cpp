@@ -1,0 +1,221 @@
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
+#include "core/select/query.hpp"
+#include "core/semantic/database.hpp"
+#include "core/transfer/swap.hpp"
+#include "core/util/error.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft::transfer {
+namespace {
+
+// A sphere with a "head" cap (z > 0.55) and the rest in four labeled quadrants around z: the cap's
+// rim is a circle, so geometry alone cannot tell its rotation about z; the quadrants can.
+Mesh quadrant_sphere(int sub, bool subdivide_once = false) {
+  Surface s = test::icosphere(sub);
+  std::vector<int> parent;
+  if (subdivide_once) s = test::midpoint_subdivide(s, &parent);
+  Mesh m = Mesh::from_surface(s, "quadrants");
+  Labels l;
+  l.names = {"head", "q0", "q1", "q2", "q3"};
+  for (const Tri& t : s.faces) {
+    const Vec3 c = (s.vertices[t[0]] + s.vertices[t[1]] + s.vertices[t[2]]) / 3.0;
+    if (c.z() > 0.55) {
+      l.face.push_back(0);
+    } else {
+      const double a = std::atan2(c.y(), c.x()) + M_PI;  // 0..2pi
+      l.face.push_back(1 + std::min(3, static_cast<int>(a / (M_PI / 2))));
+    }
+  }
+  m.set_labels(l);
+  return m;
+}
+
+Mesh moved(const Mesh& m, const Eigen::Matrix3d& r, const Vec3& t) {
+  Surface s = m.to_surface();
+  for (auto& p : s.vertices) p = r * p + t;
+  Mesh out = Mesh::from_surface(s, m.origin + " moved");
+  out.set_labels(m.labels());
+  return out;
+}
+
+// Two meshes indexed in one label space with heat descriptors (fast; exactness is not the point).
+struct Pairing {
+  semantic::Database db;
+  std::unique_ptr<select::QueryIndex> index;
+  const Eigen::MatrixXd& da() const { return index->descriptor(0); }
+  const Eigen::MatrixXd& db_() const { return index->descriptor(1); }
+};
+std::unique_ptr<Pairing> index_pair(const Mesh& a, const Mesh& b) {
+  auto p = std::make_unique<Pairing>();
+  semantic::DatabaseOptions o;
+  o.method = geodesic::Method::Heat;
+  o.use_cache = false;
+  p->db.add(std::make_shared<Mesh>(a), o);
+  p->db.add(std::make_shared<Mesh>(b), o);
+  p->index = std::make_unique<select::QueryIndex>(p->db);
+  return p;
+}
+
+std::vector<int> label_vertices(const Mesh& m, const std::string& name) {
+  const int l = m.labels().find(name);
+  EXPECT_GE(l, 0) << name;
+  return l < 0 ? std::vector<int>{} : m.label_vertices(l);
+}
+
+void expect_clean(const SwapResult& r, const std::string& what) {
+  const SurfaceCheck c = check_surface(r.mesh);
+  EXPECT_EQ(c.components, 1) << what;
+  EXPECT_EQ(c.boundary_loops, 0) << what;
+  EXPECT_TRUE(c.manifold) << what;
+  EXPECT_EQ(c.self_intersections, 0) << what;
+  EXPECT_TRUE(r.mesh.has_labels()) << what;
+  EXPECT_LT(r.report.max_gap, 1e9) << what;
+}
+
+TEST(TransferBridge, JoinsTwoFacingLoopsIntoOneManifoldTube) {
+  // Two circles of different vertex counts, oriented as the boundaries of a tube's two halves.
+  std::vector<Vec3> pos;
+  std::vector<int> a, b;
+  for (int i = 0; i < 12; ++i) {
+    const double t = 2 * M_PI * i / 12;
+    a.push_back(static_cast<int>(pos.size()));
+    pos.emplace_back(std::cos(t), std::sin(t), 0.0);
+  }
+  for (int i = 0; i < 7; ++i) {
+    const double t = -2 * M_PI * i / 7;
+    b.push_back(static_cast<int>(pos.size()));
+    pos.emplace_back(std::cos(t), std::sin(t), 0.2);
+  }
+  const auto strip = bridge_loops(a, b, pos);
+  EXPECT_EQ(strip.size(), 19u);
+  Surface s;
+  s.vertices = pos;
+  s.faces = strip;
+  const Mesh m = Mesh::from_surface(s, "strip");
+  EXPECT_EQ(boundary_loops(m).size(), 2u);
+}
+
+TEST(TransferCut, OneHolePerComponentAndClearErrors) {
+  const Mesh m = quadrant_sphere(3);
+  const Cut cut = cut_selection(m, label_vertices(m, "head"));
+  ASSERT_EQ(cut.holes.size(), 1u);
+  EXPECT_EQ(boundary_loops(cut.kept).size(), 1u);
+  // Two caps: two holes.
+  std::vector<int> caps;
+  const Surface s = m.to_surface();
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    if (std::abs(s.vertices[v].z()) > 0.8) caps.push_back(v);
+  }
+  EXPECT_EQ(cut_selection(m, caps).holes.size(), 2u);
+  EXPECT_THROW(cut_selection(m, {}), InputError);
+  std::vector<int> all(m.num_vertices());
+  for (int v = 0; v < m.num_vertices(); ++v) all[v] = v;
+  EXPECT_THROW(cut_selection(m, all), InputError);
+  // An open mesh: the sphere without its head; a selection reaching the open rim is refused.
+  const Mesh open = cut.kept;
+  const auto rim = boundary_loops(open)[0];
+  EXPECT_THROW(cut_selection(open, {rim[0]}), InputError);
+  EXPECT_THROW(extract_patches(m, {}), InputError);
+}
+
+// METHOD §3 / Fig. 4: the semantic correspondence recovers the rotation that geometry alone
+// cannot see (a circular rim), here with a known rigid motion, also across resolutions.
+TEST(TransferAlign, SemanticAlignmentIsNotWorseThanGeometricWithKnownMotion) {
+  for (bool finer : {false, true}) {
+    const Mesh input = quadrant_sphere(3);
+    const Eigen::Matrix3d rot = Eigen::AngleAxisd(1.0, Vec3(0.2, 0.1, 1.0).normalized()).toRotationMatrix();
+    const Vec3 shift(0.7, -0.4, 0.3);
+    const Mesh target = moved(quadrant_sphere(3, finer), rot, shift);
+    auto p = index_pair(input, target);
+    const Features fi = compute_features(input, p->da());
+    const Features ft = compute_features(target, p->db_());
+    const Cut cut = cut_selection(input, label_vertices(input, "head"));
+    const auto patches = extract_patches(target, grow_region(target, label_vertices(target, "head"), 0.3));
+    ASSERT_EQ(patches.size(), 1u);
+    double err[2][2];
+    for (int variant = 0; variant < 2; ++variant) {
+      AlignOptions o;
+      if (variant == 1) o.weights = MatchWeights::geometric();
+      if (variant == 1) o.ring = 0;
+      const Alignment al = align_patch(fi, cut, 0, ft, patches[0], o);
+      // The true motion target -> input is the inverse of (rot, shift).
+      const Eigen::Matrix3d d = al.transform.rotation * rot;
+      err[variant][0] = Eigen::AngleAxisd(d).angle();
+      const Vec3 c = cut.holes[0].centroid;
+      err[variant][1] = (al.transform.apply(rot * c + shift) - c).norm();
+    }
+    std::printf("[%s] rotation error: semantic %.4f rad, geometric %.4f rad; translation error: %.4f vs %.4f\n",
+                finer ? "4x finer target" : "same resolution", err[0][0], err[1][0], err[0][1], err[1][1]);
+    EXPECT_LE(err[0][0], err[1][0] + 1e-3);
+    EXPECT_LE(err[0][1], err[1][1] + 1e-3);
+    EXPECT_LT(err[0][0], 0.15);
+  }
+}
+
+TEST(TransferSwap, SphereHeadSwapIsOneCleanLabeledSurface) {
+  const Mesh input = quadrant_sphere(3);
+  const Mesh target = moved(quadrant_sphere(3, true), Eigen::AngleAxisd(0.5, Vec3::UnitZ()).toRotationMatrix(),
+                            Vec3(2, 0, 0));
+  auto p = index_pair(input, target);
+  const auto r = swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(),
+                             label_vertices(target, "head"));
+  expect_clean(r, "sphere");
+  EXPECT_EQ(r.report.components, 1);
+  EXPECT_LT(r.report.max_gap, 0.1);
+  // Labels: the head came from the target and is still called head.
+  EXPECT_GE(r.mesh.labels().find("head"), 0);
+}
+
+struct PsbCase {
+  const char* name;
+  const char* input;
+  const char* input_label;
+  const char* target;
+  const char* target_label;
+  int holes;
+  bool no_self_intersections;  // false: counted and printed, not asserted (a known weakness)
+};
+
+TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  // Known weak cases, reported in docs/TRANSFER.md and not asserted here: Human/3 as the hand
+  // donor (its patch intersects the forearm), FourLeg/391 legs onto 399 (non-manifold bridge).
+  const PsbCase cases[] = {
+      {"human head", "Human/3.off", "head", "Human/15.off", "head", 1, true},
+      {"human hands", "Human/3.off", "hand", "Human/15.off", "hand", 2, true},
+      {"teddy head onto human", "Human/3.off", "head", "Teddy/175.off", "head", 1, true},
+      {"fourleg legs", "FourLeg/397.off", "leg", "FourLeg/399.off", "leg", 3, false},
+  };
+  for (const auto& c : cases) {
+    const Mesh input = load_mesh(psb / c.input);
+    const Mesh target = load_mesh(psb / c.target);
+    auto p = index_pair(input, target);
+    const auto r = swap_region(input, p->da(), label_vertices(input, c.input_label), target, p->db_(),
+                               label_vertices(target, c.target_label));
+    std::printf("[%s] %d holes, %d vertices, max gap %.4g (bbox %.3g), align %.1f ms, fuse %.1f ms\n", c.name,
+                r.report.components, r.mesh.num_vertices(), r.report.max_gap, bounding_diagonal(input),
+                r.report.align_ms, r.report.fuse_ms);
+    EXPECT_EQ(r.report.components, c.holes) << c.name;
+    // Some PSB meshes intersect themselves already (fingers, touching legs): a transfer must add
+    // none, so the target region's own intersections are the allowance.
+    const int before = check_surface(input).self_intersections + check_surface(target).self_intersections;
+    const SurfaceCheck check = check_surface(r.mesh);
+    std::printf("[%s] self-intersections: result %d, inputs %d\n", c.name, check.self_intersections, before);
+    EXPECT_EQ(check.components, 1) << c.name;
+    EXPECT_EQ(check.boundary_loops, 0) << c.name;
+    EXPECT_TRUE(check.manifold) << c.name;
+    if (c.no_self_intersections) EXPECT_LE(check.self_intersections, before) << c.name;
+    EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
+  }
+}
+
+}  // namespace
+}  // namespace graft::transfer
