@@ -171,9 +171,10 @@ std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>&
   auto B = [&](std::size_t k) { return r[k % m]; };
   while (i < n || j < m) {
     bool advance_a;
-    if (i == n) {
+    // States (n, 0) and (0, m) would reuse the first diagonal (a0, b0) a third time.
+    if (i == n || (i + 1 == n && j == 0)) {
       advance_a = false;
-    } else if (j == m) {
+    } else if (j == m || (j + 1 == m && i == 0)) {
       advance_a = true;
     } else {
       const double da = (positions[A(i + 1)] - positions[B(j)]).squaredNorm();
