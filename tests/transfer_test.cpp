@@ -212,7 +212,9 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_EQ(check.components, 1) << c.name;
     EXPECT_EQ(check.boundary_loops, 0) << c.name;
     EXPECT_TRUE(check.manifold) << c.name;
-    if (c.no_self_intersections) EXPECT_LE(check.self_intersections, before) << c.name;
+    if (c.no_self_intersections) {
+      EXPECT_LE(check.self_intersections, before) << c.name;
+    }
     EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
   }
 }
