@@ -1,0 +1,169 @@
+// `graft label train|apply|pair|eval`: learned labeling of seed 000 (core/label).
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "app/cli/command.hpp"
+#include "core/label/evaluate.hpp"
+#include "core/label/model.hpp"
+#include "core/mesh/io.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Args {
+  std::string db, out, model, mesh, json;
+  std::vector<std::string> categories;
+  int rounds = label::BoostOptions{}.rounds;
+  int faces_per_mesh = label::TrainOptions{}.max_faces_per_mesh;
+  int splits = 5;
+  double train_fraction = 0.6;
+  bool unary_only = false;
+};
+
+void print_warnings(const label::Dataset& d) {
+  for (const auto& w : d.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+}
+
+label::TrainOptions train_options(const Args& a) {
+  label::TrainOptions o;
+  o.boost.rounds = a.rounds;
+  o.max_faces_per_mesh = a.faces_per_mesh;
+  return o;
+}
+
+int run_train(const Args& a) {
+  const auto o = train_options(a);
+  const label::Dataset data = label::load_dataset(a.db, o.features, stderr_progress("features"), a.categories);
+  print_warnings(data);
+  std::vector<const label::LabeledMesh*> meshes;
+  for (const auto& m : data.meshes) meshes.push_back(&m);
+  const auto names = label::label_space(meshes);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto to = o;
+  to.progress = stderr_progress("training");
+  const label::Model model = label::train(names, label::examples(meshes, names), to);
+  label::save_model(model, a.out);
+  std::printf("trained %zu classifiers on %zu meshes in %.1f s (lambda %g, mu %g, held-out accuracy %.3f): %s\n",
+              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.params.lambda, model.params.mu,
+              model.info.value("holdout_accuracy", -1.0), a.out.c_str());
+  return 0;
+}
+
+int run_apply(const Args& a) {
+  label::Model model = label::load_model(a.model);
+  if (a.unary_only) model.params = {0.0, 0.0};
+  const Mesh mesh = load_mesh(a.mesh);
+  // A mesh that already carries labels must be labeled in the same label space.
+  if (mesh.has_labels()) label::model_labels_of(model, mesh.labels(), a.mesh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const label::PreparedMesh p = label::prepare(mesh.to_surface(), model.features);
+  const auto t1 = std::chrono::steady_clock::now();
+  const label::LabelResult r = label::apply(model, p);
+  const double label_ms = ms_since(t1);
+  save_psb_labels(label::to_labels(model, r.labels), a.out);
+  std::printf("labeled %d faces in %.0f ms (features %.0f ms, classifiers + graph cut %.0f ms): %s\n",
+              mesh.num_faces(), ms_since(t0), p.feature_ms, label_ms, a.out.c_str());
+  return 0;
+}
+
+void print_table(const label::Evaluation& ev, bool cross) {
+  // Seed 000, Table 1.
+  const std::map<std::string, double> paper{{"human", 90}, {"fourleg", 82}, {"hand", 80}, {"octopus", 96},
+                                            {"ant", 96},   {"bird", 86},    {"fish", 92}, {"airplane", 92}};
+  std::printf("%-12s %6s %8s %8s %10s %10s %10s %8s%s\n", "category", "meshes", "faces", "eq5", "eq5_unary",
+              "face_acc", "acc_unary", "paper", cross ? "  train_s" : "");
+  double sum = 0, sumu = 0;
+  for (const auto& c : ev.categories) {
+    const auto it = paper.find(label_key(c.category));
+    char p[16] = "-";
+    if (it != paper.end()) std::snprintf(p, sizeof p, "%.0f%%", it->second);
+    std::printf("%-12s %6d %8.0f %7.1f%% %9.1f%% %9.1f%% %9.1f%% %8s", c.category.c_str(), c.meshes, c.faces_mean,
+                100 * c.eq5, 100 * c.eq5_unary, 100 * c.accuracy, 100 * c.accuracy_unary, p);
+    if (cross) std::printf("  %7.1f", c.train_ms / 1000.0);
+    std::printf("\n");
+    sum += c.eq5;
+    sumu += c.eq5_unary;
+  }
+  if (!ev.categories.empty())
+    std::printf("%-12s %6s %8s %7.1f%% %9.1f%%\n", "mean", "", "", 100 * sum / ev.categories.size(),
+                100 * sumu / ev.categories.size());
+}
+
+int run_eval(const Args& a) {
+  label::Evaluation ev;
+  nlohmann::json out{{"db", a.db}, {"protocol", "seed 000 Eq. 5 per pair of meshes, mean per category"}};
+  if (!a.model.empty()) {
+    const label::Model model = label::load_model(a.model);
+    const label::Dataset data = label::load_dataset(a.db, model.features, stderr_progress("features"), a.categories);
+    print_warnings(data);
+    ev = label::evaluate(model, data);
+    out["model"] = a.model;
+  } else {
+    label::SplitOptions so;
+    so.splits = a.splits;
+    so.train_fraction = a.train_fraction;
+    so.train = train_options(a);
+    const label::Dataset data = label::load_dataset(a.db, so.train.features, stderr_progress("features"), a.categories);
+    print_warnings(data);
+    ev = label::cross_validate(data, so, stderr_progress("splits"));
+    out["splits"] = a.splits;
+    out["train_fraction"] = a.train_fraction;
+  }
+  print_table(ev, a.model.empty());
+  if (!a.json.empty()) {
+    out.update(ev.to_json());
+    write_text_atomically(a.json, out.dump(2) + "\n");
+  }
+  return 0;
+}
+
+const Registration reg{
+    "label", "learned labeling of unlabeled meshes (seed 000)", [](CLI::App& cmd) {
+      auto a = std::make_shared<Args>();
+      cmd.require_subcommand(1);
+      CLI::App* train = cmd.add_subcommand("train", "learns a labeling model from the labeled meshes of DIR");
+      train->add_option("--db", a->db, "folder of labeled meshes (recursive)")->required();
+      train->add_option("--out", a->out, "model file to write")->required();
+      train->add_option("--category", a->categories, "only these sub-folders");
+      train->add_option("--rounds", a->rounds, "boosting rounds per label")->capture_default_str();
+      train->add_option("--faces-per-mesh", a->faces_per_mesh, "training faces drawn per mesh")->capture_default_str();
+
+      CLI::App* apply = cmd.add_subcommand("apply", "labels a mesh; writes PSB _labels.txt");
+      apply->add_option("--model", a->model, "model from `graft label train`")->required();
+      apply->add_option("mesh", a->mesh, "mesh to label")->required();
+      apply->add_option("--out", a->out, "labels file to write (PSB format)")->required();
+      apply->add_flag("--unary-only", a->unary_only, "most probable label per face, no graph cut");
+
+      CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy of seed 000 per pair and per category");
+      eval->add_option("--model", a->model, "model to evaluate; without it, train and test on splits of each category");
+      eval->add_option("--db", a->db, "folder of labeled meshes; categories are its sub-folders")->required();
+      eval->add_option("--json", a->json, "write every score here");
+      eval->add_option("--category", a->categories, "only these sub-folders");
+      eval->add_option("--splits", a->splits, "without --model: random splits per category")->capture_default_str();
+      eval->add_option("--train-fraction", a->train_fraction, "without --model: training share of each category")
+          ->capture_default_str();
+      eval->add_option("--rounds", a->rounds, "without --model: boosting rounds per label")->capture_default_str();
+      eval->add_option("--faces-per-mesh", a->faces_per_mesh, "without --model: training faces drawn per mesh")
+          ->capture_default_str();
+      return [a, train, apply, eval]() -> int {
+        if (train->parsed()) return run_train(*a);
+        if (apply->parsed()) return run_apply(*a);
+        if (eval->parsed()) return run_eval(*a);
+        return 2;
+      };
+    }};
+
+}  // namespace
+}  // namespace graft::cli

@@ -1,0 +1,79 @@
+#pragma once
+// Labeled folders as training and test data, and the accuracy protocol of METHOD §5 / seed 000
+// Sec. 6: Eq. 5 per pair of test meshes of a category, its mean per category, beside the
+// area-weighted per-mesh accuracy, for the graph-cut labeling and for the unary term alone.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/label/model.hpp"
+
+namespace graft::label {
+
+struct LabeledMesh {
+  fs::path path;
+  std::string category;  // folder relative to the dataset root (PSB: Human, FourLeg, ...)
+  Labels labels;         // the mesh's own names
+  PreparedMesh prepared;
+};
+
+struct Dataset {
+  fs::path dir;
+  std::vector<LabeledMesh> meshes;    // sorted by path
+  std::vector<std::string> warnings;  // unlabeled or broken files, skipped
+};
+
+// Loads every labeled mesh under `dir` (recursively) and computes its features, one mesh after
+// another (each in parallel inside). Throws InputError if nothing labeled is found.
+Dataset load_dataset(const fs::path& dir, const FeatureOptions& options, const ProgressFn& progress = {},
+                     const std::vector<std::string>& only_categories = {});
+
+// Label names over the meshes given (first spelling of each case-insensitive name), sorted by
+// key so that the model's label order is stable.
+std::vector<std::string> label_space(const std::vector<const LabeledMesh*>& meshes);
+// Training examples in the space of `names`.
+std::vector<Example> examples(const std::vector<const LabeledMesh*>& meshes, const std::vector<std::string>& names);
+
+struct MeshScore {
+  std::string path, category;
+  int faces = 0;
+  double accuracy = 0, accuracy_unary = 0;  // area-weighted fraction of correct faces
+  double label_ms = 0;                      // classifiers + graph cut (features excluded)
+  double feature_ms = 0;
+  std::vector<int> labels, unary, truth;    // in the model's label space
+};
+
+struct CategoryScore {
+  std::string category;
+  int meshes = 0, pairs = 0;
+  double faces_mean = 0;
+  double eq5 = 0, eq5_unary = 0;            // mean over test pairs (and splits)
+  double accuracy = 0, accuracy_unary = 0;  // mean over test meshes (and splits)
+  double train_ms = 0;                      // mean per split
+};
+
+struct Evaluation {
+  std::vector<MeshScore> meshes;
+  std::vector<CategoryScore> categories;
+  nlohmann::json to_json() const;
+};
+
+// Labels every mesh of the dataset with the model and scores it. A mesh with labels the model
+// lacks is an InputError naming both.
+Evaluation evaluate(const Model& model, const Dataset& data);
+
+struct SplitOptions {
+  int splits = 5;               // repetitions, each a fresh random split
+  double train_fraction = 0.6;  // of each category's meshes (seed 000: 60 % / 40 %)
+  unsigned seed = 1;
+  TrainOptions train;
+};
+
+// Seed 000's protocol inside each category: train on a random 60 % (the model itself keeps a
+// quarter of those aside for its grid search), label the other 40 %, Eq. 5 over the test pairs;
+// repeated `splits` times. Categories with fewer than three meshes are skipped.
+Evaluation cross_validate(const Dataset& data, const SplitOptions& options, const ProgressFn& progress = {});
+
+}  // namespace graft::label

@@ -1,0 +1,45 @@
+#pragma once
+// Per-face shape descriptors for learned labeling (seed 000, Sec. 4, after Kalogerakis et al.
+// 2010): principal components and curvature of neighbourhoods at several scales, the shape
+// diameter function, average geodesic distance and coarse geodesic shape contexts. Every value
+// is scale-invariant: lengths are divided by sqrt(surface area) or by a mesh statistic, so a
+// mesh scaled by 3 gets the same features.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/label/face_graph.hpp"
+#include "core/mesh/surface.hpp"
+
+namespace graft::label {
+
+// faces x features, column-major (the classifier scans one feature over all faces at a time).
+using FeatureMatrix = Eigen::MatrixXf;
+
+struct FeatureOptions {
+  // Neighbourhood radii for PCA and curvature, as fractions of sqrt(surface area).
+  std::vector<double> scales{0.025, 0.05, 0.1, 0.2};
+  int geodesic_sources = 64;     // farthest-point sources for average geodesic distance and contexts
+  int sdf_rays = 24;             // rays per face for the shape diameter function
+  double sdf_cone_degrees = 60;  // full opening angle of the ray cone (Shapira et al. use 120)
+
+  bool operator==(const FeatureOptions& o) const {
+    return scales == o.scales && geodesic_sources == o.geodesic_sources && sdf_rays == o.sdf_rays &&
+           sdf_cone_degrees == o.sdf_cone_degrees;
+  }
+};
+
+// Column names, in order (e.g. "pca.l2/l1@0.05", "sdf/sqrtA", "gsc.d2.a1").
+std::vector<std::string> feature_names(const FeatureOptions& options);
+
+// Features of every face. Parallel over faces (oneTBB). Accepts boundaries, several components
+// and degenerate faces (their values are finite, just uninformative).
+FeatureMatrix face_features(const Surface& surface, const FaceGraph& graph, const FeatureOptions& options);
+FeatureMatrix face_features(const Surface& surface, const FeatureOptions& options = {});
+
+// Shape diameter per face in mesh units (median length of the rays cast inward in a cone around
+// the inverted normal that leave through the back of a face). Implemented with CGAL's AABB tree
+// in its own translation unit. Faces whose rays all miss get the mesh's median.
+std::vector<double> shape_diameter(const Surface& surface, const FaceGraph& graph, int rays, double cone_degrees);
+
+}  // namespace graft::label

@@ -1,0 +1,391 @@
+#include "core/label/model.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::label {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Cost of a crease for the dihedral term: full along convex or flat edges, falling off quickly
+// with the fold angle along concave ones (parts meet at concave creases: the minima rule).
+double crease(double angle, bool concave) { return concave ? std::exp(-angle / 0.35) : 1.0; }
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+// L(l, l') from how often two labels meet across an edge of a training mesh: 0 on the
+// diagonal, 1 for the most frequent pair, growing with the log of rarity, capped at 4 for
+// pairs never seen adjacent.
+Eigen::MatrixXd compatibility(int K, const std::vector<Example>& examples) {
+  Eigen::MatrixXd count = Eigen::MatrixXd::Zero(K, K);
+  for (const auto& ex : examples) {
+    const auto& g = ex.mesh->graph;
+    for (std::size_t k = 0; k < g.arcs.size(); ++k) {
+      const int a = ex.labels[g.arcs[k][0]], b = ex.labels[g.arcs[k][1]];
+      if (a < 0 || b < 0 || a == b) continue;
+      count(a, b) += g.length[k];
+      count(b, a) += g.length[k];
+    }
+  }
+  const double mx = count.maxCoeff();
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(K, K);
+  for (int a = 0; a < K; ++a)
+    for (int b = 0; b < K; ++b)
+      if (a != b) L(a, b) = count(a, b) > 0 ? std::min(4.0, 1.0 + std::log(mx / count(a, b)) / 3.0) : 4.0;
+  return L;
+}
+
+std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Example*>& examples,
+                                           const TrainOptions& o) {
+  // Training faces: up to max_faces_per_mesh drawn at random from each mesh, weighted by area
+  // so that every mesh weighs the same.
+  std::mt19937 rng(o.seed);
+  std::vector<std::pair<const Example*, int>> rows;
+  std::vector<double> area_weight;
+  for (const Example* ex : examples) {
+    std::vector<int> faces;
+    for (int f = 0; f < static_cast<int>(ex->labels.size()); ++f)
+      if (ex->labels[f] >= 0) faces.push_back(f);
+    std::shuffle(faces.begin(), faces.end(), rng);
+    if (static_cast<int>(faces.size()) > o.max_faces_per_mesh) faces.resize(o.max_faces_per_mesh);
+    double total = 0;
+    for (int f : faces) total += ex->mesh->graph.area[f];
+    for (int f : faces) {
+      rows.emplace_back(ex, f);
+      area_weight.push_back(total > 0 ? ex->mesh->graph.area[f] / total : 1.0 / faces.size());
+    }
+  }
+  const int n = static_cast<int>(rows.size());
+  const int d = static_cast<int>(examples.front()->mesh->features.cols());
+  FeatureMatrix X(n, d);
+  std::vector<int> y(n);
+  for (int i = 0; i < n; ++i) {
+    X.row(i) = rows[i].first->mesh->features.row(rows[i].second);
+    y[i] = rows[i].first->labels[rows[i].second];
+  }
+  const BinnedFeatures binned = bin_features(X, o.boost.bins);
+  std::vector<GentleBoost> out(K);
+  tbb::parallel_for(0, K, [&](int l) {
+    // One-vs-all with the two classes given equal total weight (labels like "hand" cover a few
+    // percent of the area: unweighted, the classifier would learn "never").
+    std::vector<float> yl(n);
+    std::vector<double> w(n);
+    double pos = 0, neg = 0;
+    for (int i = 0; i < n; ++i) {
+      yl[i] = y[i] == l ? 1.0f : -1.0f;
+      (y[i] == l ? pos : neg) += area_weight[i];
+    }
+    for (int i = 0; i < n; ++i) {
+      const double total = y[i] == l ? pos : neg;
+      w[i] = total > 0 ? area_weight[i] / total : 0.0;
+    }
+    out[l] = GentleBoost::train(binned, yl, std::move(w), o.boost);
+  });
+  return out;
+}
+
+nlohmann::json to_json(const FeatureOptions& f) {
+  return {{"scales", f.scales}, {"geodesic_sources", f.geodesic_sources}, {"sdf_rays", f.sdf_rays},
+          {"sdf_cone_degrees", f.sdf_cone_degrees}};
+}
+
+}  // namespace
+
+PreparedMesh prepare(const Surface& surface, const FeatureOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PreparedMesh p;
+  p.surface = surface;
+  p.graph = face_graph(surface);
+  p.features = face_features(surface, p.graph, options);
+  p.feature_ms = ms_since(t0);
+  return p;
+}
+
+int Model::find(const std::string& name) const {
+  const std::string key = label_key(name);
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    if (label_key(labels[i]) == key) return static_cast<int>(i);
+  return -1;
+}
+
+Eigen::MatrixXd probabilities(const Model& m, const FeatureMatrix& X) {
+  const int n = static_cast<int>(X.rows()), K = static_cast<int>(m.labels.size());
+  Eigen::MatrixXd P(n, K);
+  tbb::parallel_for(0, n, [&](int i) {
+    double mx = -1e300;
+    for (int l = 0; l < K; ++l) {
+      P(i, l) = 2.0 * m.classifiers[l].score(X, i);
+      mx = std::max(mx, P(i, l));
+    }
+    double sum = 0;
+    for (int l = 0; l < K; ++l) sum += (P(i, l) = std::exp(P(i, l) - mx));
+    P.row(i) /= sum;
+  });
+  return P;
+}
+
+LabelingEnergy labeling_energy(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P,
+                               const EnergyParams& params) {
+  const FaceGraph& g = mesh.graph;
+  const int n = static_cast<int>(P.rows()), K = static_cast<int>(P.cols());
+  const double A = std::max(g.total_area, 1e-300), sqrtA = std::sqrt(A);
+  LabelingEnergy E;
+  E.unary.resize(n, K);
+  for (int i = 0; i < n; ++i)
+    for (int l = 0; l < K; ++l) E.unary(i, l) = g.area[i] / A * -std::log(std::max(P(i, l), 1e-6));
+  E.arcs = g.arcs;
+  E.weight.resize(g.arcs.size());
+  for (std::size_t k = 0; k < g.arcs.size(); ++k) {
+    const double len = g.length[k] / sqrtA;
+    E.weight[k] = params.lambda * len * crease(g.angle[k], g.concave[k]) + params.mu * len;
+  }
+  E.compat = m.compat;
+  return E;
+}
+
+LabelResult apply(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P, const EnergyParams& params) {
+  LabelResult r;
+  r.prob = P;
+  r.unary = unary_labels(-P);
+  if (params.lambda <= 0 && params.mu <= 0) {
+    r.labels = r.unary;
+    return r;
+  }
+  const LabelingEnergy E = labeling_energy(m, mesh, P, params);
+  SwapResult s = alpha_beta_swap(E, r.unary);
+  r.labels = std::move(s.labels);
+  r.energy = s.energies.back();
+  r.sweeps = s.sweeps;
+  return r;
+}
+
+LabelResult apply(const Model& m, const PreparedMesh& mesh) {
+  if (mesh.features.cols() != static_cast<int>(feature_names(m.features).size()))
+    throw InputError("the mesh's features do not match the model's feature options");
+  return apply(m, mesh, probabilities(m, mesh.features), m.params);
+}
+
+Model train(const std::vector<std::string>& names, const std::vector<Example>& examples, const TrainOptions& o) {
+  if (examples.empty()) throw InputError("label train: no labeled training mesh");
+  if (names.size() < 2) throw InputError("label train: the training meshes have fewer than two labels");
+  const auto t0 = std::chrono::steady_clock::now();
+  const int K = static_cast<int>(names.size());
+  Model m;
+  m.labels = names;
+  m.features = o.features;
+  m.boost = o.boost;
+  m.compat = compatibility(K, examples);
+
+  // Grid search of lambda and mu on a held-out part of the training meshes (Sec. 6: learn the
+  // classifiers on 3/4, choose the parameters on the other 1/4).
+  std::vector<const Example*> all;
+  for (const auto& e : examples) all.push_back(&e);
+  std::vector<const Example*> order = all;
+  std::mt19937 rng(o.seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  const int held = order.size() >= 2 ? std::max(1, static_cast<int>(std::lround(o.holdout_fraction * order.size()))) : 0;
+  nlohmann::json grid = nlohmann::json::array();
+  double best_score = -1;
+  EnergyParams best;
+  if (held > 0 && held < static_cast<int>(order.size())) {
+    const std::vector<const Example*> learn(order.begin() + held, order.end());
+    const std::vector<const Example*> holdout(order.begin(), order.begin() + held);
+    Model probe = m;
+    probe.classifiers = train_classifiers(K, learn, o);
+    if (o.progress) o.progress(1, 3, "holdout classifiers");
+    std::vector<Eigen::MatrixXd> P;
+    for (const Example* e : holdout) P.push_back(probabilities(probe, e->mesh->features));
+    std::vector<EnergyParams> cand;
+    for (double l : o.lambdas)
+      for (double mu : o.mus)
+        if (!(l <= 0 && mu > 0 && o.lambdas.size() > 1)) cand.push_back({l, mu});
+    std::vector<double> score(cand.size() * holdout.size());
+    tbb::parallel_for(std::size_t{0}, score.size(), [&](std::size_t k) {
+      const std::size_t c = k / holdout.size(), h = k % holdout.size();
+      const LabelResult r = apply(probe, *holdout[h]->mesh, P[h], cand[c]);
+      score[k] = labeling_accuracy(holdout[h]->mesh->graph.area, holdout[h]->labels, r.labels);
+    });
+    for (std::size_t c = 0; c < cand.size(); ++c) {
+      double s = 0;
+      for (std::size_t h = 0; h < holdout.size(); ++h) s += score[c * holdout.size() + h];
+      s /= holdout.size();
+      grid.push_back({{"lambda", cand[c].lambda}, {"mu", cand[c].mu}, {"accuracy", s}});
+      // Ties go to the first (smaller) candidate.
+      if (s > best_score + 1e-9) {
+        best_score = s;
+        best = cand[c];
+      }
+    }
+    if (o.progress) o.progress(2, 3, "grid search");
+    m.params = best;
+  }
+  // Final classifiers on every training mesh.
+  m.classifiers = train_classifiers(K, all, o);
+  if (o.progress) o.progress(3, 3, "classifiers");
+  nlohmann::json meshes = nlohmann::json::array();
+  for (const auto& e : examples) meshes.push_back(e.name);
+  m.info = {{"training_meshes", meshes}, {"holdout_meshes", held}, {"grid", grid},
+            {"holdout_accuracy", best_score}, {"train_ms", ms_since(t0)}};
+  return m;
+}
+
+void save_model(const Model& m, const fs::path& path) {
+  nlohmann::json j;
+  j["format"] = kModelFormat;
+  j["version"] = kModelVersion;
+  j["labels"] = m.labels;
+  j["features"] = to_json(m.features);
+  j["feature_names"] = feature_names(m.features);
+  j["boost"] = {{"rounds", m.boost.rounds}, {"bins", m.boost.bins}};
+  j["energy"] = {{"lambda", m.params.lambda}, {"mu", m.params.mu}};
+  nlohmann::json compat = nlohmann::json::array();
+  for (int a = 0; a < m.compat.rows(); ++a) {
+    std::vector<double> row(m.compat.cols());
+    for (int b = 0; b < m.compat.cols(); ++b) row[b] = m.compat(a, b);
+    compat.push_back(row);
+  }
+  j["compat"] = compat;
+  nlohmann::json cls = nlohmann::json::array();
+  for (const auto& c : m.classifiers) {
+    nlohmann::json stumps = nlohmann::json::array();
+    for (const Stump& s : c.stumps()) stumps.push_back({s.feature, s.threshold, s.left, s.right});
+    cls.push_back(stumps);
+  }
+  j["classifiers"] = cls;
+  j["info"] = m.info;
+  write_text_atomically(path, j.dump() + "\n");
+}
+
+Model load_model(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot read the labeling model");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const std::exception&) {
+    throw InputError(path.string() + ": not a labeling model (not valid JSON; the file is corrupt or of another kind)");
+  }
+  if (!j.is_object() || j.value("format", std::string()) != kModelFormat)
+    throw InputError(path.string() + ": not a labeling model (no \"format\": \"" + kModelFormat + "\")");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kModelVersion)
+    throw InputError(path.string() + ": labeling model version " + (j.contains("version") ? j["version"].dump() : "?") +
+                     " is not supported (this graft reads version " + std::to_string(kModelVersion) +
+                     "); train the model again");
+  Model m;
+  try {
+    m.labels = j.at("labels").get<std::vector<std::string>>();
+    const auto& f = j.at("features");
+    m.features.scales = f.at("scales").get<std::vector<double>>();
+    m.features.geodesic_sources = f.at("geodesic_sources").get<int>();
+    m.features.sdf_rays = f.at("sdf_rays").get<int>();
+    m.features.sdf_cone_degrees = f.at("sdf_cone_degrees").get<double>();
+    m.boost.rounds = j.at("boost").at("rounds").get<int>();
+    m.boost.bins = j.at("boost").at("bins").get<int>();
+    m.params.lambda = j.at("energy").at("lambda").get<double>();
+    m.params.mu = j.at("energy").at("mu").get<double>();
+    const int K = static_cast<int>(m.labels.size());
+    const auto& compat = j.at("compat");
+    if (static_cast<int>(compat.size()) != K) throw InputError("compat is not labels x labels");
+    m.compat.resize(K, K);
+    for (int a = 0; a < K; ++a) {
+      if (static_cast<int>(compat[a].size()) != K) throw InputError("compat is not labels x labels");
+      for (int b = 0; b < K; ++b) m.compat(a, b) = compat[a][b].get<double>();
+    }
+    const auto& cls = j.at("classifiers");
+    if (static_cast<int>(cls.size()) != K) throw InputError("one classifier per label expected");
+    const int d = static_cast<int>(feature_names(m.features).size());
+    for (const auto& c : cls) {
+      std::vector<Stump> stumps;
+      for (const auto& s : c) {
+        Stump st{s.at(0).get<int>(), s.at(1).get<float>(), s.at(2).get<float>(), s.at(3).get<float>()};
+        if (st.feature < 0 || st.feature >= d) throw InputError("a stump uses feature " + std::to_string(st.feature));
+        stumps.push_back(st);
+      }
+      m.classifiers.emplace_back(std::move(stumps));
+    }
+    if (j.contains("info")) m.info = j["info"];
+  } catch (const InputError& e) {
+    throw InputError(path.string() + ": corrupt labeling model: " + e.what());
+  } catch (const std::exception& e) {
+    throw InputError(path.string() + ": corrupt labeling model: " + e.what());
+  }
+  return m;
+}
+
+std::vector<int> model_labels_of(const Model& m, const Labels& labels, const std::string& origin) {
+  std::vector<int> map(labels.names.size(), -1);
+  std::vector<std::string> missing;
+  std::set<int> used(labels.face.begin(), labels.face.end());
+  for (std::size_t i = 0; i < labels.names.size(); ++i) {
+    map[i] = m.find(labels.names[i]);
+    if (map[i] < 0 && used.count(static_cast<int>(i))) missing.push_back(labels.names[i]);
+  }
+  if (!missing.empty())
+    throw InputError(origin + ": the model was trained for other labels: it lacks " + join(missing) +
+                     " (model labels: " + join(m.labels) + ")");
+  std::vector<int> out(labels.face.size(), -1);
+  for (std::size_t f = 0; f < labels.face.size(); ++f)
+    out[f] = labels.face[f] >= 0 ? map[labels.face[f]] : -1;
+  return out;
+}
+
+Labels to_labels(const Model& m, const std::vector<int>& face) {
+  Labels l;
+  l.names = m.labels;
+  l.face = face;
+  return l;
+}
+
+double labeling_accuracy(const std::vector<double>& area, const std::vector<int>& truth, const std::vector<int>& pred) {
+  double good = 0, total = 0;
+  for (std::size_t f = 0; f < truth.size(); ++f) {
+    if (truth[f] < 0) continue;
+    total += area[f];
+    if (pred[f] == truth[f]) good += area[f];
+  }
+  return total > 0 ? good / total : 0.0;
+}
+
+double pair_accuracy(const std::vector<double>& as, const std::vector<int>& ts, const std::vector<int>& ps,
+                     const std::vector<double>& at, const std::vector<int>& tt, const std::vector<int>& pt) {
+  // Face pairs agree when (same predicted label) == (same true label); with the area of each
+  // (predicted, true) cell of both meshes this is a sum over cell pairs, not face pairs.
+  auto cells = [](const std::vector<double>& a, const std::vector<int>& t, const std::vector<int>& p) {
+    std::map<std::pair<int, int>, double> c;
+    for (std::size_t f = 0; f < t.size(); ++f)
+      if (t[f] >= 0) c[{p[f], t[f]}] += a[f];
+    return c;
+  };
+  const auto cs = cells(as, ts, ps), ct = cells(at, tt, pt);
+  double good = 0, total = 0;
+  for (const auto& [ks, ws] : cs) {
+    for (const auto& [kt, wt] : ct) {
+      total += ws * wt;
+      if ((ks.first == kt.first) == (ks.second == kt.second)) good += ws * wt;
+    }
+  }
+  return total > 0 ? good / total : 0.0;
+}
+
+}  // namespace graft::label

@@ -1,0 +1,157 @@
+// `graft label train|apply|eval` through the real executable.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "core/label/model.hpp"
+#include "core/mesh/io.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft {
+namespace {
+
+using test::run_graft;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Lopsided creatures (a thin head with a tip on a fat body), written as OFF + PSB labels.
+Mesh creature(int variant) {
+  Surface s = test::icosphere(3);
+  std::mt19937 rng(variant);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  const double stretch = 1.0 + u(rng), neck = 0.55 + u(rng);
+  Labels l;
+  l.names = {"tip", "head", "body"};
+  for (const Tri& t : s.faces) {
+    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3;
+    l.face.push_back(z > 0.8 ? 0 : z > 0 ? 1 : 2);
+  }
+  for (auto& p : s.vertices) {
+    const double t = std::clamp((p.z() + 0.2) / 0.4, 0.0, 1.0);
+    const double r = 1.0 - (1.0 - neck) * t * t * (3 - 2 * t);
+    p = Vec3(p.x() * r, p.y() * r, p.z() * (p.z() > 0 ? 1.4 * stretch : 1.0));
+  }
+  Mesh m = Mesh::from_surface(s, "creature");
+  m.set_labels(l);
+  return m;
+}
+
+void write_labeled(const Mesh& m, const fs::path& p) {
+  fs::create_directories(p.parent_path());
+  save_mesh(m, p);
+  save_psb_labels(m.labels(), psb_labels_path(p));
+}
+
+double accuracy(const Mesh& truth, const fs::path& labels_file) {
+  const Labels got = read_psb_labels(labels_file, truth.num_faces());
+  const Labels want = truth.labels();
+  const Surface s = truth.to_surface();
+  double good = 0, total = 0;
+  for (int f = 0; f < truth.num_faces(); ++f) {
+    const Tri& t = s.faces[f];
+    const double a = 0.5 * (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]).norm();
+    total += a;
+    if (label_key(got.names[got.face[f]]) == label_key(want.names[want.face[f]])) good += a;
+  }
+  return good / total;
+}
+
+TEST(CliLabel, TrainApplyEval) {
+  const auto dir = test::temp_dir("cli_label");
+  for (int i = 0; i < 3; ++i) write_labeled(creature(20 + i), dir / "train" / "Creature" / ("c" + std::to_string(i) + ".off"));
+  for (int i = 0; i < 2; ++i) write_labeled(creature(30 + i), dir / "test" / "Creature" / ("t" + std::to_string(i) + ".off"));
+  save_mesh(creature(40), dir / "train" / "Creature" / "unlabeled.off");
+
+  auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "model.json") + " --rounds 60");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("unlabeled.off: no labels"), std::string::npos) << r.err;
+  const auto model = nlohmann::json::parse(test::read_file(dir / "model.json"));
+  EXPECT_EQ(model["format"], "graft-label-model");
+  EXPECT_EQ(model["version"], 1);
+  EXPECT_EQ(model["labels"], (std::vector<std::string>{"body", "head", "tip"}));
+
+  // An unlabeled mesh gets labels.
+  const Mesh plain = creature(41);
+  save_mesh(plain, dir / "plain.off");
+  r = run_graft("label apply --model " + q(dir / "model.json") + " " + q(dir / "plain.off") + " --out " +
+                q(dir / "plain_labels.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("labeled " + std::to_string(plain.num_faces()) + " faces"), std::string::npos) << r.out;
+  EXPECT_GT(accuracy(plain, dir / "plain_labels.txt"), 0.85);
+  // The written labels make the mesh a labeled one.
+  EXPECT_TRUE(load_mesh(dir / "plain.off").has_labels());
+
+  r = run_graft("label eval --model " + q(dir / "model.json") + " --db " + q(dir / "test") + " --json " +
+                q(dir / "eval.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Creature"), std::string::npos) << r.out;
+  const auto ev = nlohmann::json::parse(test::read_file(dir / "eval.json"));
+  EXPECT_EQ(ev["categories"]["Creature"]["pairs"], 1);
+  EXPECT_GT(ev["categories"]["Creature"]["eq5"].get<double>(), 0.8);
+  EXPECT_EQ(ev["meshes"].size(), 2u);
+
+  // Cross-validation inside the category (no model).
+  r = run_graft("label eval --db " + q(dir / "train") + " --splits 1 --rounds 30");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("eq5"), std::string::npos) << r.out;
+}
+
+TEST(CliLabel, ClearErrors) {
+  const auto dir = test::temp_dir("cli_label_errors");
+  for (int i = 0; i < 2; ++i) write_labeled(creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
+  auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") + " --rounds 20");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  test::write_file(dir / "corrupt.json", "{\"format\": \"graft-label-model\", \"version\": 1, \"labels\": [");
+  r = run_graft("label apply --model " + q(dir / "corrupt.json") + " " + q(dir / "db" / "c0.off") + " --out " +
+                q(dir / "x.txt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("error:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("corrupt.json"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "x.txt"));
+
+  // A mesh whose labels the model does not know.
+  Mesh other = creature(60);
+  Labels l = other.labels();
+  l.names = {"tentacle", "head", "body"};
+  other.set_labels(l);
+  write_labeled(other, dir / "other" / "o.off");
+  r = run_graft("label eval --model " + q(dir / "model.json") + " --db " + q(dir / "other"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("other labels"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tentacle"), std::string::npos) << r.err;
+  r = run_graft("label apply --model " + q(dir / "model.json") + " " + q(dir / "other" / "o.off") + " --out " +
+                q(dir / "o_labels.txt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("tentacle"), std::string::npos) << r.err;
+}
+
+// Real data: two PSB birds (the smallest category) train a model that labels another one.
+TEST(CliLabel, LabelsAPsbBird) {
+  const fs::path psb = test::psb_dir();
+  if (psb.empty() || !fs::is_directory(psb / "Bird")) GTEST_SKIP() << "no PSB data in ../shared/data/psb";
+  const auto dir = test::temp_dir("cli_label_psb");
+  std::vector<fs::path> meshes;
+  for (const auto& e : fs::directory_iterator(psb / "Bird"))
+    if (e.path().extension() == ".off") meshes.push_back(e.path());
+  std::sort(meshes.begin(), meshes.end());
+  ASSERT_GE(meshes.size(), 4u);
+  for (int i = 0; i < 2; ++i) {
+    fs::create_directories(dir / "train");
+    fs::copy_file(meshes[i], dir / "train" / meshes[i].filename());
+    fs::copy_file(psb_labels_path(meshes[i]), dir / "train" / psb_labels_path(meshes[i]).filename());
+  }
+  auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "bird.json") +
+                     " --rounds 60 --faces-per-mesh 1000");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  fs::copy_file(meshes[2], dir / "query.off");
+  r = run_graft("label apply --model " + q(dir / "bird.json") + " " + q(dir / "query.off") + " --out " +
+                q(dir / "query_labels.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(accuracy(load_mesh(meshes[2]), dir / "query_labels.txt"), 0.6);
+}
+
+}  // namespace
+}  // namespace graft
