@@ -92,6 +92,17 @@ TEST(CliLabel, TrainApplyEval) {
   EXPECT_GT(ev["categories"]["Creature"]["eq5"].get<double>(), 0.8);
   EXPECT_EQ(ev["meshes"].size(), 2u);
 
+  // Joint labeling of a pair: both label files and the part correspondence.
+  r = run_graft("label pair --model " + q(dir / "model.json") + " " + q(dir / "test" / "Creature" / "t0.off") + " " +
+                q(dir / "plain.off") + " --out-dir " + q(dir / "pair"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(accuracy(load_mesh(dir / "test" / "Creature" / "t0.off"), dir / "pair" / "t0_labels.txt"), 0.85);
+  EXPECT_GT(accuracy(plain, dir / "pair" / "plain_labels.txt"), 0.85);
+  const auto corr = nlohmann::json::parse(test::read_file(dir / "pair" / "correspondence.json"));
+  EXPECT_GT(corr["inter_mesh_arcs"].get<int>(), 0);
+  ASSERT_EQ(corr["parts"].size(), 3u);
+  for (const auto& p : corr["parts"]) EXPECT_TRUE(p["matched"].get<bool>()) << p.dump();
+
   // Cross-validation inside the category (no model).
   r = run_graft("label eval --db " + q(dir / "train") + " --splits 1 --rounds 30");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -8,6 +8,7 @@
 
 #include "app/cli/command.hpp"
 #include "core/label/evaluate.hpp"
+#include "core/label/joint.hpp"
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/atomic_file.hpp"
@@ -23,7 +24,8 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }
 
 struct Args {
-  std::string db, out, model, mesh, json;
+  std::string db, out, model, mesh, mesh_b, json;
+  double nu = label::JointOptions{}.nu;
   std::vector<std::string> categories;
   int rounds = label::BoostOptions{}.rounds;
   int faces_per_mesh = label::TrainOptions{}.max_faces_per_mesh;
@@ -75,6 +77,46 @@ int run_apply(const Args& a) {
   save_psb_labels(label::to_labels(model, r.labels), a.out);
   std::printf("labeled %d faces in %.0f ms (features %.0f ms, classifiers + graph cut %.0f ms): %s\n",
               mesh.num_faces(), ms_since(t0), p.feature_ms, label_ms, a.out.c_str());
+  return 0;
+}
+
+int run_pair(const Args& a) {
+  const label::Model model = label::load_model(a.model);
+  const Mesh ma = load_mesh(a.mesh), mb = load_mesh(a.mesh_b);
+  if (ma.has_labels()) label::model_labels_of(model, ma.labels(), a.mesh);
+  if (mb.has_labels()) label::model_labels_of(model, mb.labels(), a.mesh_b);
+  const auto t0 = std::chrono::steady_clock::now();
+  const label::PreparedMesh pa = label::prepare(ma.to_surface(), model.features);
+  const label::PreparedMesh pb = label::prepare(mb.to_surface(), model.features);
+  label::JointOptions jo;
+  jo.nu = a.nu;
+  const label::JointResult r = label::label_pair(model, pa, pb, jo);
+  fs::create_directories(a.out);
+  std::string sa = fs::path(a.mesh).stem().string(), sb = fs::path(a.mesh_b).stem().string();
+  if (sa == sb) sa += "_a", sb += "_b";
+  const fs::path la = fs::path(a.out) / (sa + "_labels.txt"), lb = fs::path(a.out) / (sb + "_labels.txt");
+  save_psb_labels(label::to_labels(model, r.a.labels), la);
+  save_psb_labels(label::to_labels(model, r.b.labels), lb);
+  // The part correspondence: the segments of one label on both meshes.
+  nlohmann::json parts = nlohmann::json::array();
+  for (int l = 0; l < static_cast<int>(model.labels.size()); ++l) {
+    double area_a = 0, area_b = 0;
+    int fa = 0, fb = 0;
+    for (std::size_t f = 0; f < r.a.labels.size(); ++f)
+      if (r.a.labels[f] == l) area_a += pa.graph.area[f], ++fa;
+    for (std::size_t f = 0; f < r.b.labels.size(); ++f)
+      if (r.b.labels[f] == l) area_b += pb.graph.area[f], ++fb;
+    if (fa == 0 && fb == 0) continue;
+    parts.push_back({{"label", model.labels[l]}, {"faces_a", fa}, {"faces_b", fb},
+                     {"area_fraction_a", area_a / pa.graph.total_area}, {"area_fraction_b", area_b / pb.graph.total_area},
+                     {"matched", fa > 0 && fb > 0}});
+  }
+  const nlohmann::json out{{"mesh_a", a.mesh}, {"mesh_b", a.mesh_b}, {"labels_a", la.string()},
+                           {"labels_b", lb.string()}, {"inter_mesh_arcs", r.inter_arcs}, {"nu", a.nu},
+                           {"parts", parts}};
+  write_text_atomically(fs::path(a.out) / "correspondence.json", out.dump(2) + "\n");
+  std::printf("jointly labeled %d + %d faces in %.0f ms (%d inter-mesh arcs): %s\n", ma.num_faces(), mb.num_faces(),
+              ms_since(t0), r.inter_arcs, a.out.c_str());
   return 0;
 }
 
@@ -146,6 +188,13 @@ const Registration reg{
       apply->add_option("--out", a->out, "labels file to write (PSB format)")->required();
       apply->add_flag("--unary-only", a->unary_only, "most probable label per face, no graph cut");
 
+      CLI::App* pair = cmd.add_subcommand("pair", "joint labeling of two meshes: both label files and the part correspondence");
+      pair->add_option("--model", a->model, "model from `graft label train`")->required();
+      pair->add_option("mesh_a", a->mesh, "first mesh")->required();
+      pair->add_option("mesh_b", a->mesh_b, "second mesh")->required();
+      pair->add_option("--out-dir", a->out, "folder for <stem>_labels.txt of both and correspondence.json")->required();
+      pair->add_option("--nu", a->nu, "weight of the inter-mesh term (Eq. 4)")->capture_default_str();
+
       CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy of seed 000 per pair and per category");
       eval->add_option("--model", a->model, "model to evaluate; without it, train and test on splits of each category");
       eval->add_option("--db", a->db, "folder of labeled meshes; categories are its sub-folders")->required();
@@ -157,9 +206,10 @@ const Registration reg{
       eval->add_option("--rounds", a->rounds, "without --model: boosting rounds per label")->capture_default_str();
       eval->add_option("--faces-per-mesh", a->faces_per_mesh, "without --model: training faces drawn per mesh")
           ->capture_default_str();
-      return [a, train, apply, eval]() -> int {
+      return [a, train, apply, pair, eval]() -> int {
         if (train->parsed()) return run_train(*a);
         if (apply->parsed()) return run_apply(*a);
+        if (pair->parsed()) return run_pair(*a);
         if (eval->parsed()) return run_eval(*a);
         return 2;
       };
