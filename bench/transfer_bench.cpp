@@ -56,6 +56,10 @@ std::vector<Row> run(const Context& ctx) {
       }
     };
     const double align_ms = median_ms(ctx.repeats, align);
+    const double cut_ms = median_ms(ctx.repeats, [&] { (void)transfer::cut_selection(*input, selection); });
+    const double patch_ms = median_ms(ctx.repeats, [&] {
+      (void)transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
+    });
     // ICP alone (ring choice included), the step the paper's 17.9 ms stands for.
     const double icp_ms = median_ms(ctx.repeats, [&] {
       for (auto& p : parts) p.alignment = transfer::align_patch(fin, cut, p.hole, ftg, *p.patch, options.align);
@@ -70,7 +74,7 @@ std::vector<Row> run(const Context& ctx) {
                          {"holes", cut.holes.size()},
                          {"loop_vertices", cut.holes.empty() ? 0 : cut.holes[0].loop.size()}};
     rows.push_back({std::string("transfer/align/") + c.name, sizes, align_ms, 2.0,
-                    {{"ring_choice_and_icp_ms", icp_ms}, {"paper_ms", 17.9}}});
+                    {{"ring_choice_and_icp_ms", icp_ms}, {"cut_ms", cut_ms}, {"patches_ms", patch_ms}, {"paper_ms", 17.9}}});
     rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_ms, 300.0,
                     {{"max_gap", gap}, {"result_vertices", fused.mesh.num_vertices()}, {"paper_ms", 6360.0}}});
   }

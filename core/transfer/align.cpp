@@ -54,9 +54,20 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
   const char target = grow ? 1 : 0;
   for (bool changed = true; changed;) {
     changed = false;
+    // Only vertices on the border between the two sets can be pinched or carry an ear.
+    std::vector<char> border(tri.n_vertices(), 0);
+    for (auto eh : tri.edges()) {
+      const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
+      const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
+      const char s0 = f0.is_valid() ? in[f0.idx()] : 0, s1 = f1.is_valid() ? in[f1.idx()] : 0;
+      if (s0 == s1) continue;
+      border[tri.from_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
+      border[tri.to_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
+    }
     // Pinched vertices: `in` forms several fans around them.
     std::vector<int> state;
     for (auto vh : tri.vertices()) {
+      if (!border[vh.idx()]) continue;
       state.clear();
       for (auto heh : tri.voh_range(vh)) {
         const auto fh = tri.face_handle(heh);
@@ -75,6 +86,9 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
     // Ears: a face with two or three edges on the border.
     for (auto fh : tri.faces()) {
       if (in[fh.idx()] == target) continue;
+      bool near = false;
+      for (auto vh : tri.fv_range(fh)) near = near || border[vh.idx()];
+      if (!near) continue;
       int across = 0;
       for (auto heh : tri.fh_range(fh)) {
         const auto g = tri.opposite_face_handle(heh);
@@ -478,17 +492,35 @@ struct IcpRun {
   double rms = 0.0;
 };
 
+// The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
+// (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and start.
+Eigen::MatrixXd static_costs(const MatchWeights& w, double radius, const Features& input, const std::vector<int>& loop_in,
+                             const Features& target, const std::vector<int>& ring_tg) {
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring_tg.size()));
+  MatchWeights fixed{0.0, 0.0, w.curvature, w.semantic};
+  if (fixed.curvature == 0 && fixed.semantic == 0) return c;
+  const Vec3 zero = Vec3::Zero();
+  for (std::size_t i = 0; i < loop_in.size(); ++i) {
+    for (std::size_t k = 0; k < ring_tg.size(); ++k) {
+      c(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) =
+          match_cost(fixed, radius, input, loop_in[i], zero, zero, target, ring_tg[k], zero, zero);
+    }
+  }
+  return c;
+}
+
 // ICP from `start`: each hole-boundary vertex takes the ring vertex of least wd (Eq. 7), then
-// Umeyama fits the transform to those pairs; stops when the pairs repeat.
+// Umeyama fits the transform to those pairs; stops when the pairs repeat (or alternate).
 IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Features& target,
                const std::vector<int>& ring_tg, double radius, double coarse_scale, const Similarity& start,
-               const AlignOptions& o) {
+               const AlignOptions& o, const Eigen::MatrixXd& fixed) {
   IcpRun run;
   run.transform = start;
-  std::vector<int> match(loop_in.size(), -1), previous;
+  std::vector<int> match(loop_in.size(), -1), previous, before_previous;
   const int n = static_cast<int>(loop_in.size());
   Eigen::Matrix3Xd src(3, n), dst(3, n);
   std::vector<Vec3> moved(ring_tg.size()), turned(ring_tg.size());
+  const double wp = o.weights.position / radius, wn = o.weights.normal / M_PI;
   for (int it = 0; it < std::max(1, o.max_iterations); ++it) {
     for (std::size_t k = 0; k < ring_tg.size(); ++k) {
       moved[k] = run.transform.apply(target.position[ring_tg[k]]);
@@ -497,22 +529,26 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
     double total = 0.0, sq = 0.0;
     for (int i = 0; i < n; ++i) {
       const int v = loop_in[i];
+      const Vec3& p = input.position[v];
+      const Vec3& nv = input.normal[v];
       double best = std::numeric_limits<double>::infinity();
       for (std::size_t k = 0; k < ring_tg.size(); ++k) {
-        const double c = match_cost(o.weights, radius, input, v, input.position[v], input.normal[v], target,
-                                    ring_tg[k], moved[k], turned[k]);
+        double c = fixed(i, static_cast<Eigen::Index>(k));
+        if (wp != 0) c += wp * (p - moved[k]).norm();
+        if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
         if (c < best) {
           best = c;
           match[i] = static_cast<int>(k);
         }
       }
       total += best;
-      sq += (moved[match[i]] - input.position[v]).squaredNorm();
+      sq += (moved[match[i]] - p).squaredNorm();
     }
     run.residual = total / n;
     run.rms = std::sqrt(sq / n);
     run.iterations = it;
-    if (match == previous) break;
+    if (match == previous || match == before_previous) break;
+    before_previous = std::move(previous);
     previous = match;
     for (int i = 0; i < n; ++i) {
       src.col(i) = coarse_scale * target.position[ring_tg[match[i]]];
@@ -587,15 +623,17 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.scale = coarse_scale;
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
-  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o);
+  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring);
+  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   if (o.weights.semantic > 0) {
     // A second start whose first pairs come from the descriptors alone: it finds the rotation
     // when the coarse start is far off (a target in another pose or orientation).
     AlignOptions semantic_only = o;
     semantic_only.weights = {0.0, 0.0, 0.0, 1.0};
     semantic_only.max_iterations = 1;
-    const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only);
-    const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o);
+    const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only,
+                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring));
+    const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o, fixed);
     if (other.residual < best.residual) best = other;
   }
   out.transform = best.transform;
