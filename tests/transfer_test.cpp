@@ -180,19 +180,18 @@ struct PsbCase {
   const char* target;
   const char* target_label;
   int holes;
-  bool no_self_intersections;  // false: counted and printed, not asserted (a known weakness)
 };
 
 TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) {
   const auto psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data";
-  // Known weak cases, reported in docs/TRANSFER.md and not asserted here: Human/3 as the hand
-  // donor (its patch intersects the forearm), FourLeg/391 legs onto 399 (non-manifold bridge).
+  // A known weak case, reported in docs/TRANSFER.md and not tested here: Human/3 as the hand
+  // donor (its hand crosses the forearm even after the widened seam re-meshing).
   const PsbCase cases[] = {
-      {"human head", "Human/3.off", "head", "Human/15.off", "head", 1, true},
-      {"human hands", "Human/3.off", "hand", "Human/15.off", "hand", 2, true},
-      {"teddy head onto human", "Human/3.off", "head", "Teddy/175.off", "head", 1, true},
-      {"fourleg legs", "FourLeg/397.off", "leg", "FourLeg/399.off", "leg", 3, false},
+      {"human head", "Human/3.off", "head", "Human/15.off", "head", 1},
+      {"human hands", "Human/3.off", "hand", "Human/15.off", "hand", 2},
+      {"teddy head onto human", "Human/3.off", "head", "Teddy/175.off", "head", 1},
+      {"fourleg legs", "FourLeg/397.off", "leg", "FourLeg/399.off", "leg", 3},
   };
   for (const auto& c : cases) {
     const Mesh input = load_mesh(psb / c.input);
@@ -212,7 +211,7 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_EQ(check.components, 1) << c.name;
     EXPECT_EQ(check.boundary_loops, 0) << c.name;
     EXPECT_TRUE(check.manifold) << c.name;
-    if (c.no_self_intersections) EXPECT_LE(check.self_intersections, before) << c.name;
+    EXPECT_LE(check.self_intersections, before) << c.name;
     EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
   }
 }

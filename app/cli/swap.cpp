@@ -115,7 +115,7 @@ int run(Args a) {
       {"self_intersections", check.self_intersections},
       {"holes", r.components},
       {"region_vertices", region.size()},
-      {"seam", {{"max_gap", r.max_gap}, {"rings", r.rings}, {"per_hole", seams}}},
+      {"seam", {{"max_gap", r.max_gap}, {"rings", r.rings}, {"remeshed_rings", r.seam_rings}, {"per_hole", seams}}},
       {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}, {"align", r.align_ms}, {"fuse", r.fuse_ms}}}};
   const std::string text = out.dump(2) + "\n";
   if (a.json.empty()) {
@@ -153,6 +153,8 @@ const Registration reg{
       cmd.add_option("--normal-weight", w.normal, "Eq. 8 a2")->capture_default_str();
       cmd.add_option("--curvature-weight", w.curvature, "Eq. 8 a3")->capture_default_str();
       cmd.add_option("--semantic-weight", w.semantic, "Eq. 8 a4 (0: the purely geometric variant)")
+          ->capture_default_str();
+      cmd.add_option("--seam-rings", a->swap.fuse.seam_rings, "rings on each side of the bridge that are re-meshed and faired")
           ->capture_default_str();
       cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");
       cmd.add_flag("--no-remesh", a->no_remesh, "skip the seam re-meshing and fairing");

@@ -396,31 +396,40 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
   Mesh joined = Mesh::from_surface(out, "fused mesh");
   if (o.remesh) {
-    // The band: the bridge and `seam_rings` rings on either side.
+    // The band: the bridge and `rings` rings on either side. A band too narrow to undo a fold
+    // (faces crossing near the seam) is widened, twice at most, from the un-remeshed surface.
     std::vector<int> seeds;
     for (std::size_t f = 0; f < out.faces.size(); ++f) {
       if (bridge_face[f]) seeds.insert(seeds.end(), out.faces[f].begin(), out.faces[f].end());
     }
     std::sort(seeds.begin(), seeds.end());
     seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
-    std::vector<char> near(out.vertices.size(), 0);
-    for (int v : seeds) near[v] = 1;
-    for (int v : k_ring(joined, seeds, std::max(0, o.seam_rings))) near[v] = 1;
-    std::vector<char> band(out.faces.size(), 0);
-    double length = 0.0;
-    int edges = 0;
-    for (std::size_t f = 0; f < out.faces.size(); ++f) {
-      const Tri& t = out.faces[f];
-      band[f] = bridge_face[f] || (near[t[0]] && near[t[1]] && near[t[2]]);
-      if (band[f] && !bridge_face[f]) {
-        for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
-        edges += 3;
+    const Surface joined_surface = out;
+    const std::vector<int> joined_labels = labels.face;
+    for (int rings = std::max(0, o.seam_rings), attempt = 0;; rings *= 2, ++attempt) {
+      out = joined_surface;
+      labels.face = joined_labels;
+      std::vector<char> near(out.vertices.size(), 0);
+      for (int v : seeds) near[v] = 1;
+      for (int v : k_ring(joined, seeds, rings)) near[v] = 1;
+      std::vector<char> band(out.faces.size(), 0);
+      double length = 0.0;
+      int edges = 0;
+      for (std::size_t f = 0; f < out.faces.size(); ++f) {
+        const Tri& t = out.faces[f];
+        band[f] = bridge_face[f] || (near[t[0]] && near[t[1]] && near[t[2]]);
+        if (band[f] && !bridge_face[f]) {
+          for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
+          edges += 3;
+        }
       }
+      SeamRemeshOptions ro;
+      ro.edge_length = edges > 0 ? length / edges : edge;
+      ro.iterations = o.remesh_iterations;
+      result.faired_vertices = remesh_seam(out, labels.face, band, ro);
+      result.seam_rings = rings;
+      if (attempt >= 2 || rings == 0 || count_self_intersections(out) == 0) break;
     }
-    SeamRemeshOptions ro;
-    ro.edge_length = edges > 0 ? length / edges : edge;
-    ro.iterations = o.remesh_iterations;
-    result.faired_vertices = remesh_seam(out, labels.face, band, ro);
     joined = Mesh::from_surface(out, "fused mesh");
   }
   if (!labels.names.empty()) joined.set_labels(labels);

@@ -18,7 +18,8 @@ struct FuseOptions {
   MatchWeights weights;      // Eq. 8 for the snapping correspondences
   bool remesh = true;        // isotropic re-meshing + fairing of the seam band (CGAL)
   int remesh_iterations = 3; // CGAL isotropic_remeshing iterations
-  int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side
+  int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side; doubled
+                             // (twice at most) while the result intersects itself
 };
 
 // One hole and the aligned patch that fills it.
@@ -42,6 +43,7 @@ struct Fused {
   Mesh mesh;                  // one surface: the input outside the holes, the patches inside
   std::vector<SeamReport> seams;
   int faired_vertices = 0;
+  int seam_rings = 0;         // rings re-meshed on each side (widened when the seam folded)
 };
 
 // `target` holds the features of the mesh the patches were cut from.

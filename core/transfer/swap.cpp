@@ -62,6 +62,7 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   Fused fused = fuse(cut, fin, ftg, parts, options.fuse);
   report.fuse_ms = ms_since(t1);
   report.seams = fused.seams;
+  report.seam_rings = fused.seam_rings;
   for (const auto& s : fused.seams) report.max_gap = std::max(report.max_gap, s.max_gap);
   result.mesh = std::move(fused.mesh);
   result.mesh.origin = input.origin;

@@ -27,6 +27,7 @@ struct SwapReport {
   int rings = 0;                      // the largest ring index chosen by Eq. 5-6
   double align_ms = 0.0;              // cut, patches, pairing, ring choice and ICP
   double fuse_ms = 0.0;               // soft ICP, bridge, re-meshing and fairing
+  int seam_rings = 0;                 // rings re-meshed on each side of the bridges
 };
 
 struct SwapResult {
