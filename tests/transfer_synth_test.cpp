@@ -1,0 +1,98 @@
+// Transfer on generated creatures (core/synth): the same creature at two resolutions with a known
+// rigid motion between them, and a swap between two different creatures.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdio>
+
+#include "core/select/query.hpp"
+#include "core/semantic/database.hpp"
+#include "core/synth/creature.hpp"
+#include "core/transfer/swap.hpp"
+
+namespace graft::transfer {
+namespace {
+
+Mesh to_mesh(const synth::Creature& c, const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity(),
+             const Vec3& t = Vec3::Zero()) {
+  Surface s = c.surface;
+  for (auto& p : s.vertices) p = r * p + t;
+  Mesh m = Mesh::from_surface(s, "creature");
+  m.set_labels(Labels{c.label_names, c.face_label});
+  return m;
+}
+
+struct Indexed {
+  semantic::Database db;
+  std::unique_ptr<select::QueryIndex> index;
+};
+std::unique_ptr<Indexed> index_pair(const Mesh& a, const Mesh& b) {
+  auto p = std::make_unique<Indexed>();
+  semantic::DatabaseOptions o;
+  o.method = geodesic::Method::Heat;
+  o.use_cache = false;
+  p->db.add(std::make_shared<Mesh>(a), o);
+  p->db.add(std::make_shared<Mesh>(b), o);
+  p->index = std::make_unique<select::QueryIndex>(p->db);
+  return p;
+}
+
+TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
+  synth::Rng rng(7);
+  const auto params = synth::random_valid_params("biped", rng);
+  const auto levels = synth::make_creature_resolutions(params, {1500, 4000});
+  ASSERT_EQ(levels.size(), 2u);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.8, Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  const Vec3 shift(0.5, 0.2, -0.3);
+  const Mesh input = to_mesh(levels[0]);
+  const Mesh target = to_mesh(levels[1], rot, shift);
+  auto p = index_pair(input, target);
+  const Features fi = compute_features(input, p->index->descriptor(0));
+  const Features ft = compute_features(target, p->index->descriptor(1));
+  for (const char* label : {"head", "hand"}) {
+    const Cut cut = cut_selection(input, input.label_vertices(input.labels().find(label)));
+    const auto patches =
+        extract_patches(target, grow_region(target, target.label_vertices(target.labels().find(label)), 0.3));
+    const auto pairing = pair_patches(cut, patches);
+    double err[2][2] = {{0, 0}, {0, 0}};
+    for (int variant = 0; variant < 2; ++variant) {
+      AlignOptions o;
+      if (variant == 1) {
+        o.weights = MatchWeights::geometric();
+        o.ring = 0;
+      }
+      for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
+        const Alignment al = align_patch(fi, cut, h, ft, patches[pairing[h]], o);
+        const Vec3 c = cut.holes[h].centroid;
+        err[variant][0] = std::max(err[variant][0], Eigen::AngleAxisd(al.transform.rotation * rot).angle());
+        err[variant][1] = std::max(err[variant][1], (al.transform.apply(rot * c + shift) - c).norm());
+      }
+    }
+    std::printf("[creature %s, 1.5k -> 4k vertices] rotation error: semantic %.4f rad, geometric %.4f rad; "
+                "translation error: %.4f vs %.4f\n",
+                label, err[0][0], err[1][0], err[0][1], err[1][1]);
+    EXPECT_LE(err[0][0], err[1][0] + 0.02) << label;
+    EXPECT_LE(err[0][1], err[1][1] + 0.005) << label;
+  }
+}
+
+TEST(TransferSynth, HeadSwapBetweenTwoCreaturesIsOneCleanSurface) {
+  synth::Rng rng(11);
+  const auto a = synth::make_creature(synth::random_valid_params("biped", rng));
+  const auto b = synth::make_creature(synth::random_valid_params("biped", rng), {3000});
+  const Mesh input = to_mesh(a), target = to_mesh(b);
+  auto p = index_pair(input, target);
+  const auto r = swap_region(input, p->index->descriptor(0), input.label_vertices(input.labels().find("head")),
+                             target, p->index->descriptor(1), target.label_vertices(target.labels().find("head")));
+  const SurfaceCheck c = check_surface(r.mesh);
+  std::printf("[creature head swap] %d vertices, max gap %.4g, self-intersections %d\n", r.mesh.num_vertices(),
+              r.report.max_gap, c.self_intersections);
+  EXPECT_EQ(c.components, 1);
+  EXPECT_EQ(c.boundary_loops, 0);
+  EXPECT_TRUE(c.manifold);
+  EXPECT_EQ(c.self_intersections, 0);
+  EXPECT_LT(r.report.max_gap, 0.05);
+}
+
+}  // namespace
+}  // namespace graft::transfer
