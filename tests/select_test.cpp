@@ -178,12 +178,106 @@ TEST(SelectEvaluate, EllipsoidBeatsHypersphereOnPsbHumans) {
     }
     return sum / n;
   };
-  const double sphere = mean("hypersphere"), ellipsoid = mean("ellipsoid/code");
-  std::printf("PSB Human part retrieval IoU: hypersphere %.3f, ellipsoid %.3f, paper reading %.3f\n", sphere, ellipsoid,
-              mean("ellipsoid/paper"));
+  const double sphere = mean("hypersphere"), ellipsoid = mean("ellipsoid/code"), balanced = mean("ellipsoid/balanced");
+  std::printf("PSB Human part retrieval IoU: hypersphere %.3f, code reading %.3f, paper reading %.3f, balanced %.3f\n",
+              sphere, ellipsoid, mean("ellipsoid/paper"), balanced);
   EXPECT_GT(ellipsoid, sphere + 0.05);
   EXPECT_GT(ellipsoid, 0.75);
+  // Graft's energy clearly beats the author's (docs/RETRIEVAL.md).
+  EXPECT_GT(balanced, ellipsoid + 0.05);
   EXPECT_NEAR(mean("same-label"), 1.0, 1e-12);
+}
+
+// The balanced energy: zero when every selected vertex is within the inner margin and every ring
+// vertex beyond the outer one; each class weighs the same whatever its vertex count.
+TEST(SelectEllipsoid, BalancedEnergyHingesAndBalancesTheClasses) {
+  Eigen::MatrixXd d(3, 1);
+  d << 0.2, 0.4, 3.0;  // two selected vertices, one ring vertex
+  Eigen::VectorXd w(3);
+  w << 0.5, 0.5, 1.0;
+  const Eigen::VectorXd p = Eigen::VectorXd::Zero(1), a = Eigen::VectorXd::Ones(1);
+  // sqrt(q) = 0.2, 0.4 <= 1 - 0.5 and 3 >= 1 + 0.5: nothing to pay.
+  EXPECT_DOUBLE_EQ(balanced_energy(d, w, 2, p, a, 0.5, 0.0, 1.0), 0.0);
+  // margin 0.7: the second selected vertex pays (0.4 - 0.3)^2 with its weight 0.5.
+  EXPECT_NEAR(balanced_energy(d, w, 2, p, a, 0.7, 0.0, 1.0), 0.5 * 0.01, 1e-12);
+  // A ring vertex inside pays (1 + m - sqrt(q))^2 with the ring's whole weight.
+  d(2, 0) = 0.5;
+  EXPECT_NEAR(balanced_energy(d, w, 2, p, a, 0.5, 0.0, 1.0), 1.0, 1e-12);
+  // Duplicating the ring vertex with the weights renormalized changes nothing.
+  Eigen::MatrixXd d2(4, 1);
+  d2 << 0.2, 0.4, 0.5, 0.5;
+  Eigen::VectorXd w2(4);
+  w2 << 0.5, 0.5, 0.5, 0.5;
+  EXPECT_NEAR(balanced_energy(d2, w2, 2, p, a, 0.5, 0.0, 1.0), 1.0, 1e-12);
+  // The growth reward lowers the energy of larger axes.
+  EXPECT_LT(balanced_energy(d, w, 2, p, 2 * a, 0.0, 0.1, 1.0), balanced_energy(d, w, 2, p, 2 * a, 0.0, 0.0, 1.0));
+}
+
+// Balanced fit on a belt: every selected vertex ends inside, and the fit is cheap.
+TEST(SelectEllipsoid, BalancedFitSeparatesABeltInFewEvaluations) {
+  const Mesh m = banded(4);
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
+  const QueryIndex index(db);
+  const Surface s = m.to_surface();
+  std::vector<int> selection;
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    if (std::abs(s.vertices[v].z() - 0.3) < 0.15) selection.push_back(v);
+  }
+  const auto& d = index.descriptor(0);
+  FitOptions opt;
+  opt.energy = Energy::Balanced;
+  const Ellipsoid e = fit_ellipsoid(m, d, selection, opt);
+  int outside = 0;
+  for (int v : selection) outside += e.q(d.data() + v, d.rows()) >= 1.0;
+  EXPECT_LE(outside, static_cast<int>(selection.size()) / 20);
+  int ring_inside = 0;
+  const auto ring = k_ring(m, selection, 3);
+  for (int v : ring) ring_inside += e.q(d.data() + v, d.rows()) < 1.0;
+  EXPECT_LT(ring_inside, static_cast<int>(ring.size()) / 2);
+  EXPECT_GT(e.evaluations, 0);
+  EXPECT_LT(e.evaluations, 1500);
+  EXPECT_EQ(parse_energy("balanced"), Energy::Balanced);
+  EXPECT_THROW(parse_energy("nope"), InputError);
+}
+
+// A target without one of the ellipsoid's labels: Skip leaves the dimension out, Far counts it as
+// far away; a target with none of the ellipsoid's labels retrieves nothing either way.
+TEST(SelectQuery, AbsentLabelsSkipOrFar) {
+  auto relabel = [](Mesh m, std::vector<std::string> names) {
+    Labels l = m.labels();
+    l.names = std::move(names);
+    m.set_labels(l);
+    return m;
+  };
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.use_cache = false;
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(banded(3)), opt);
+  // The same sphere whose "base" band is called something else: "base" is absent on it.
+  db.add(std::make_shared<Mesh>(relabel(banded(3), {"cap", "upper", "lower", "foot"})), opt);
+  // And one sharing no label at all.
+  db.add(std::make_shared<Mesh>(relabel(banded(3), {"a", "b", "c", "d"})), opt);
+  const Mesh& source = *db.entries()[0].mesh;
+  const auto cap = vertices_with_label(source, "cap");
+  const QueryIndex skip(db, semantic::kDefaultNormalization, AbsentLabel::Skip);
+  const QueryIndex far(db, semantic::kDefaultNormalization, AbsentLabel::Far);
+  const Ellipsoid e = fit_ellipsoid(source, skip.descriptor(0), cap);
+  const auto truth = vertices_with_label(*db.entries()[1].mesh, "cap");
+  // The cap is far from the base on the source, so counting the absent base as far still finds it.
+  EXPECT_GT(weighted_iou(skip.query_entry(e, 1), truth, skip.vertex_areas(1)), 0.8);
+  EXPECT_GT(weighted_iou(far.query_entry(e, 1), truth, far.vertex_areas(1)), 0.8);
+  // An ellipsoid hugging the base: Far finds nothing where the base is absent, Skip falls back on
+  // the other labels.
+  const auto base = vertices_with_label(source, "base");
+  const Ellipsoid b = fit_ellipsoid(source, skip.descriptor(0), base);
+  EXPECT_TRUE(far.query_entry(b, 1).empty());
+  EXPECT_FALSE(skip.query_entry(b, 1).empty());
+  EXPECT_TRUE(skip.query_entry(e, 2).empty());
+  EXPECT_TRUE(far.query_entry(e, 2).empty());
+  EXPECT_EQ(parse_absent("far"), AbsentLabel::Far);
+  EXPECT_THROW(parse_absent("nope"), InputError);
 }
 
 TEST(SelectQuery, DatabaseWithoutLabeledMeshIsAnError) {

@@ -1,6 +1,7 @@
 // `graft eval retrieval --db DIR [--json FILE]`: the retrieval evaluation of METHOD §5.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <set>
 
@@ -19,7 +20,10 @@ struct Args {
   std::string db, json;
   std::vector<std::string> normalizations{"max", "area"};
   std::vector<std::string> groups;  // only these categories
+  std::vector<std::string> energies{"code", "paper", "balanced"};
+  std::string absent = select::to_string(select::kDefaultAbsent);
   int k_ring = 3;
+  select::FitOptions fit;
   IndexingFlags flags;
 };
 
@@ -39,14 +43,29 @@ int run_retrieval(const Args& a) {
       if (std::find(a.groups.begin(), a.groups.end(), g) == a.groups.end()) g = "";
     }
   }
-  select::FitOptions fit;
+  select::FitOptions fit = a.fit;
   fit.k_ring = a.k_ring;
-  nlohmann::json out{{"db", a.db}, {"protocol", "part retrieval (METHOD §5)"}, {"method", a.flags.method}};
+  // The retrievers compared: the hypersphere, the chosen energies, the same-label bound.
+  std::vector<select::Retriever> retrievers;
+  for (const auto& r : select::default_retrievers()) {
+    if (r.hypersphere || r.same_label) {
+      retrievers.push_back(r);
+      continue;
+    }
+    if (std::find(a.energies.begin(), a.energies.end(), select::to_string(r.energy)) != a.energies.end()) {
+      retrievers.push_back(r);
+    }
+  }
+  for (const auto& e : a.energies) select::parse_energy(e);  // an unknown name is an error
+  const select::AbsentLabel absent = select::parse_absent(a.absent);
+  nlohmann::json out{{"db", a.db},       {"protocol", "part retrieval (METHOD §5)"}, {"method", a.flags.method},
+                     {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
+                     {"fit_center", fit.fit_center}};
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
-    const select::QueryIndex index(db, semantic::parse_normalization(n));
+    const select::QueryIndex index(db, semantic::parse_normalization(n), absent);
     select::ScoreTable scores;
-    select::evaluate_part_retrieval(index, group, select::default_retrievers(), fit, scores);
+    select::evaluate_part_retrieval(index, group, retrievers, fit, scores);
     for (auto& [retriever, by_group] : scores) {
       for (auto& [g, by_label] : by_group) {
         if (g.empty()) continue;
@@ -64,7 +83,7 @@ int run_retrieval(const Args& a) {
   std::printf("%-12s", "category");
   std::vector<std::pair<std::string, std::string>> columns;
   for (const auto& n : a.normalizations) {
-    for (const auto& r : select::default_retrievers()) {
+    for (const auto& r : retrievers) {
       if (r.same_label && n != a.normalizations.front()) continue;
       columns.emplace_back(n, r.name);
       std::printf(" %22s", (r.same_label ? r.name : r.name + "/" + n).c_str());
@@ -104,6 +123,16 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                              ->capture_default_str();
                          r->add_option("--category", a->groups, "only these categories (sub-folder names)");
                          r->add_option("--k-ring", a->k_ring, "rings of negatives")->capture_default_str();
+                         r->add_option("--energy", a->energies, "energies to compare (balanced, code, paper)")
+                             ->capture_default_str();
+                         r->add_option("--absent", a->absent, "what a label the target lacks means (far, skip)")
+                             ->capture_default_str();
+                         r->add_option("--margin", a->fit.margin, "balanced energy: margin around q = 1")
+                             ->capture_default_str();
+                         r->add_option("--growth", a->fit.growth, "balanced energy: reward for larger axes")
+                             ->capture_default_str();
+                         r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")
+                             ->capture_default_str();
                          add_indexing_flags(*r, a->flags);
                          return [a, r]() -> int {
                            if (r->parsed()) return run_retrieval(*a);

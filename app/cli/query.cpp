@@ -17,7 +17,7 @@ namespace {
 struct Args {
   std::string db, mesh, labels, selection, json;
   int k_ring = 3;
-  std::string energy = "code";
+  std::string energy = select::to_string(select::kDefaultEnergy);
   std::string normalization = semantic::to_string(semantic::kDefaultNormalization);
   IndexingFlags flags;
 };
@@ -107,7 +107,7 @@ const Registration reg{"query", "fits the ellipsoid to a selection and queries t
                              ->required();
                          cmd.add_option("--k-ring", a->k_ring, "rings of negative examples around the selection")
                              ->capture_default_str();
-                         cmd.add_option("--energy", a->energy, "reading of Eq. 3-4: code or paper")
+                         cmd.add_option("--energy", a->energy, "energy of the fit: balanced (default), code or paper")
                              ->check(CLI::IsMember({"code", "paper"}))
                              ->capture_default_str();
                          cmd.add_option("--normalization", a->normalization, "descriptor scaling: max, area or none")

@@ -11,12 +11,20 @@
 
 namespace graft::select {
 
-const char* to_string(Energy e) { return e == Energy::Code ? "code" : "paper"; }
+const char* to_string(Energy e) {
+  switch (e) {
+    case Energy::Code: return "code";
+    case Energy::Paper: return "paper";
+    case Energy::Balanced: return "balanced";
+  }
+  return "?";
+}
 
 Energy parse_energy(const std::string& name) {
   if (name == "code") return Energy::Code;
   if (name == "paper") return Energy::Paper;
-  throw InputError("unknown energy reading '" + name + "' (use code or paper)");
+  if (name == "balanced") return Energy::Balanced;
+  throw InputError("unknown energy '" + name + "' (use balanced, code or paper)");
 }
 
 double Ellipsoid::q(const double* d, long stride) const {
@@ -72,6 +80,7 @@ Ellipsoid hypersphere(const Eigen::MatrixXd& descriptor, const std::vector<int>&
 
 namespace {
 
+// Code and Paper readings: the author's parametrization (linear axes, center fixed at the mean).
 struct Problem {
   Eigen::MatrixXd sq;        // (d_i(s) - p_i)^2 for s in S_hat (rows) and the fitted dimensions
   int positives = 0;         // the first `positives` rows are S, the rest its k-ring
@@ -80,7 +89,7 @@ struct Problem {
   Eigen::VectorXd inv2;      // scratch: 1 / a_i^2
   Eigen::VectorXd q;         // scratch
 
-  double operator()(const std::vector<double>& a) {
+  double operator()(const double* a) {
     ++evaluations;
     for (int i = 0; i < inv2.size(); ++i) inv2[i] = 1.0 / (a[i] * a[i]);
     q.noalias() = sq * inv2;
@@ -99,11 +108,93 @@ struct Problem {
 };
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
   (void)grad;  // COBYLA is derivative-free
-  return (*static_cast<Problem*>(data))(std::vector<double>(x, x + n));
+  return (*static_cast<Problem*>(data))(x);
+}
+
+// Balanced: x = [log(a_k / r0) for each fitted dimension, then (p_k - p0_k) / r0 if the center
+// is fitted]. Rows hold raw descriptors so that the center can move.
+struct BalancedProblem {
+  Eigen::MatrixXd d;         // rows x fitted dimensions
+  Eigen::VectorXd w;         // per-row weight, each class summing to 1
+  Eigen::VectorXd p0;        // the hypersphere's center
+  int positives = 0;
+  double r0 = 1.0, margin = 0.1, growth = 0.01;
+  bool fit_center = true;
+  int evaluations = 0;
+  Eigen::VectorXd a, p;      // scratch
+  Eigen::ArrayXd q;          // scratch
+
+  void decode(const double* x) {
+    const long n = d.cols();
+    for (long k = 0; k < n; ++k) {
+      a[k] = r0 * std::exp(x[k]);
+      p[k] = fit_center ? p0[k] + r0 * x[n + k] : p0[k];
+    }
+  }
+  double operator()(const double* x) {
+    ++evaluations;
+    decode(x);
+    return energy_of(a, p);
+  }
+  double energy_of(const Eigen::VectorXd& axes, const Eigen::VectorXd& center) {
+    q.setZero(d.rows());
+    double log_sum = 0.0;
+    for (long k = 0; k < d.cols(); ++k) {
+      q += (d.col(k).array() - center[k]).square() * (1.0 / (axes[k] * axes[k]));
+      log_sum += std::log(axes[k] / r0);
+    }
+    double e = 0.0;
+    const double in = 1.0 - margin, out = 1.0 + margin;
+    for (long s = 0; s < q.size(); ++s) {
+      const double r = std::sqrt(q[s]);
+      const double t = s < positives ? r - in : out - r;
+      if (t > 0) e += w[s] * t * t;
+    }
+    return e - growth * log_sum / static_cast<double>(d.cols());
+  }
+};
+
+double balanced_objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  (void)grad;
+  return (*static_cast<BalancedProblem*>(data))(x);
+}
+
+// A third of the incident faces' areas, for the listed vertices only (the fit touches a few).
+std::vector<double> vertex_areas_of(const Mesh& mesh, const std::vector<int>& vertices) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<double> area(vertices.size(), 0.0);
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(vertices[i]))) area[i] += tri.calc_face_area(fh) / 3.0;
+  }
+  return area;
+}
+
+double run_cobyla(nlopt::opt& opt, std::vector<double>& x) {
+  double best = 0.0;
+  try {
+    opt.optimize(x, best);
+  } catch (const std::exception&) {
+    // nlopt throws on roundoff-limited stops; `x` then holds the best point found.
+  }
+  return best;
 }
 
 }  // namespace
+
+double balanced_energy(const Eigen::MatrixXd& d, const Eigen::VectorXd& w, int positives, const Eigen::VectorXd& p,
+                       const Eigen::VectorXd& a, double margin, double growth, double r0) {
+  BalancedProblem b;
+  b.d = d;
+  b.w = w;
+  b.positives = positives;
+  b.margin = margin;
+  b.growth = growth;
+  b.r0 = r0;
+  return b.energy_of(a, p);
+}
 
 Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection,
                         const FitOptions& options) {
@@ -116,6 +207,7 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
   for (int i = 0; i < e.dims(); ++i) {
     if (std::isfinite(e.axes[i])) dims.push_back(i);
   }
+  const long nd = static_cast<long>(dims.size());
   std::vector<int> rows = selection;
   const std::vector<int> ring = k_ring(mesh, selection, options.k_ring);
   // Ring vertices with an infinite fitted dimension cannot be placed; they are left out.
@@ -124,24 +216,81 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
     for (int i : dims) finite = finite && std::isfinite(descriptor(v, i));
     if (finite) rows.push_back(v);
   }
-  Problem problem;
-  problem.energy = options.energy;
-  problem.positives = static_cast<int>(selection.size());
-  problem.sq.resize(static_cast<long>(rows.size()), static_cast<long>(dims.size()));
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    for (std::size_t k = 0; k < dims.size(); ++k) {
-      const double t = descriptor(rows[r], dims[k]) - e.center[dims[k]];
-      problem.sq(static_cast<long>(r), static_cast<long>(k)) = t * t;
-    }
-  }
-  problem.inv2.resize(static_cast<long>(dims.size()));
+  const int positives = static_cast<int>(selection.size());
   const double r0 = std::max(e.axes[dims[0]], options.min_axis);
-  std::vector<double> a(dims.size(), r0);
-  if (ring.empty() && options.energy == Energy::Code) {
+  if (static_cast<int>(rows.size()) == positives && options.energy != Energy::Paper) {
     // Nothing to separate from (the selection covers its component): the hypersphere stands.
     e.axes = e.axes.cwiseMax(options.min_axis);
     return e;
   }
+
+  if (options.energy == Energy::Balanced) {
+    BalancedProblem b;
+    b.positives = positives;
+    b.r0 = r0;
+    b.margin = options.margin;
+    b.growth = options.growth;
+    b.fit_center = options.fit_center;
+    b.d.resize(static_cast<long>(rows.size()), nd);
+    b.p0.resize(nd);
+    for (long k = 0; k < nd; ++k) {
+      b.p0[k] = e.center[dims[k]];
+      for (std::size_t r = 0; r < rows.size(); ++r) b.d(static_cast<long>(r), k) = descriptor(rows[r], dims[k]);
+    }
+    // Area weights, each class summing to 1: the fit is independent of the mesh's resolution and
+    // of how many ring vertices there are per selected vertex.
+    const std::vector<double> area = vertex_areas_of(mesh, rows);
+    b.w.resize(static_cast<long>(rows.size()));
+    double sum_pos = 0.0, sum_neg = 0.0;
+    for (std::size_t r = 0; r < rows.size(); ++r) (static_cast<int>(r) < positives ? sum_pos : sum_neg) += area[r];
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const double total = static_cast<int>(r) < positives ? sum_pos : sum_neg;
+      b.w[static_cast<long>(r)] = total > 0 ? area[r] / total : 0.0;
+    }
+    b.a.resize(nd);
+    b.p.resize(nd);
+    const unsigned n = static_cast<unsigned>(options.fit_center ? 2 * nd : nd);
+    std::vector<double> lo(n), hi(n), step(n), x(n, 0.0);
+    for (long k = 0; k < nd; ++k) {
+      lo[k] = std::log(options.min_axis / r0);
+      hi[k] = std::log(std::max(options.max_axis_factor, 1.0));
+      step[k] = 0.5;
+      if (options.fit_center) {
+        lo[nd + k] = -2.0;
+        hi[nd + k] = 2.0;
+        step[nd + k] = 0.1;
+      }
+    }
+    nlopt::opt opt(nlopt::LN_COBYLA, n);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_min_objective(balanced_objective, &b);
+    opt.set_xtol_abs(std::vector<double>(n, options.xtol_rel));
+    opt.set_maxeval(options.max_evaluations);
+    opt.set_initial_step(step);
+    run_cobyla(opt, x);
+    b.decode(x.data());
+    for (long k = 0; k < nd; ++k) {
+      e.axes[dims[k]] = b.a[k];
+      e.center[dims[k]] = b.p[k];
+    }
+    e.evaluations = b.evaluations;
+    e.energy = b.energy_of(b.a, b.p);
+    return e;
+  }
+
+  Problem problem;
+  problem.energy = options.energy;
+  problem.positives = positives;
+  problem.sq.resize(static_cast<long>(rows.size()), nd);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    for (long k = 0; k < nd; ++k) {
+      const double t = descriptor(rows[r], dims[k]) - e.center[dims[k]];
+      problem.sq(static_cast<long>(r), k) = t * t;
+    }
+  }
+  problem.inv2.resize(nd);
+  std::vector<double> a(dims.size(), r0);
   nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(dims.size()));
   opt.set_lower_bounds(std::vector<double>(dims.size(), options.min_axis));
   opt.set_upper_bounds(std::vector<double>(dims.size(), std::max(4.0 * r0, 10 * options.min_axis)));
@@ -149,15 +298,10 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
   opt.set_xtol_rel(options.xtol_rel);
   opt.set_maxeval(options.max_evaluations);
   opt.set_initial_step(std::vector<double>(dims.size(), 0.25 * r0));
-  double best = problem(a);
-  try {
-    opt.optimize(a, best);
-  } catch (const std::exception&) {
-    // nlopt throws on roundoff-limited stops; `a` then holds the best point found.
-  }
+  run_cobyla(opt, a);
   for (std::size_t k = 0; k < dims.size(); ++k) e.axes[dims[k]] = a[k];
   e.evaluations = problem.evaluations;
-  e.energy = problem(a);
+  e.energy = problem(a.data());
   return e;
 }
 

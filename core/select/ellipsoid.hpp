@@ -1,8 +1,9 @@
 #pragma once
 // The axis-aligned ellipsoid in descriptor space that stands for a painted region (seed 002,
-// Sec. 5; METHOD §2): centered on the selection's mean descriptor, its semi-axes fitted with
+// Sec. 5; METHOD §2): initialized on the selection's mean descriptor (Eq. 2), then fitted with
 // COBYLA so that the selected vertices fall inside and their k-ring falls outside.
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "core/mesh/mesh.hpp"
@@ -17,24 +18,36 @@ struct Ellipsoid {
 
   int dims() const { return static_cast<int>(center.size()); }
   // q = sum_i (d_i - p_i)^2 / a_i^2 over the constrained dimensions where d_i is finite (a
-  // label the mesh lacks gives no evidence either way, as in the author's code).
+  // label the mesh lacks gives no evidence either way, as in the author's code). The database
+  // query decides what absent labels mean on a target (QueryIndex, AbsentLabel).
   double q(const double* d, long stride = 1) const;
 };
 
-// Which reading of Eq. 3-4 to minimize (METHOD §2).
+// Which energy the fit minimizes (METHOD §2; docs/RETRIEVAL.md compares them).
 enum class Energy {
-  Code,   // (sqrt(q) - 1)^2 for each misclassified vertex (the author's code): separates the sets
-  Paper,  // (sqrt(q) - 1)^2 for each correctly classified vertex (the paper's text)
+  Code,      // (sqrt(q) - 1)^2 for each misclassified vertex (the author's code): separates the sets
+  Paper,     // (sqrt(q) - 1)^2 for each correctly classified vertex (the paper's text)
+  Balanced,  // Graft's: area-weighted, class-balanced squared hinge with a wide margin (selected
+             // vertices pulled towards the center, ring vertices pushed beyond 1 + margin, so the
+             // boundary settles midway between them), axes in log scale
 };
+// The energy `graft query` and the GUI use, chosen by `graft eval retrieval` (docs/RETRIEVAL.md).
+inline constexpr Energy kDefaultEnergy = Energy::Balanced;
 const char* to_string(Energy e);
-Energy parse_energy(const std::string& name);  // "code" | "paper"; throws InputError
+Energy parse_energy(const std::string& name);  // "code" | "paper" | "balanced"; throws InputError
 
 struct FitOptions {
-  int k_ring = 3;               // rings of negatives around the selection
-  Energy energy = Energy::Code; // the reading of Eq. 3-4
-  double xtol_rel = 1e-3;       // COBYLA's relative tolerance on the axes (the author's value)
-  double min_axis = 1e-4;       // lower bound of every axis, in descriptor units
-  int max_evaluations = 5000;   // COBYLA's budget
+  int k_ring = 3;                 // rings of negatives around the selection
+  Energy energy = kDefaultEnergy; // what to minimize
+  double xtol_rel = 1e-3;         // COBYLA's relative tolerance on the axes (the author's value);
+                                  // in log scale (Balanced) the same number is an absolute tolerance
+  double min_axis = 1e-4;         // lower bound of every axis, in descriptor units
+  int max_evaluations = 5000;     // COBYLA's budget
+  // Balanced only.
+  double margin = 0.9;            // selected vertices should reach sqrt(q) <= 1 - margin, ring ones >= 1 + margin
+  double growth = 0.0;            // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
+  bool fit_center = false;        // optimize the center too (measured: the selection's mean is better)
+  double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor
@@ -45,5 +58,11 @@ Ellipsoid hypersphere(const Eigen::MatrixXd& descriptor, const std::vector<int>&
 // The fitted ellipsoid. `descriptor` is the source mesh's (vertices x label space), normalized.
 Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection,
                         const FitOptions& options = {});
+
+// The Balanced energy of axes `a` and center `p` (fitted dimensions only) on rows of squared
+// descriptors: `d` (rows x dims) holds descriptors of the selection first (`positives` rows),
+// then of its ring; `w` the per-row weights (each class summing to 1). Exposed for tests.
+double balanced_energy(const Eigen::MatrixXd& d, const Eigen::VectorXd& w, int positives, const Eigen::VectorXd& p,
+                       const Eigen::VectorXd& a, double margin, double growth, double r0);
 
 }  // namespace graft::select

@@ -27,6 +27,7 @@ std::vector<Retriever> default_retrievers() {
   return {{"hypersphere", true, Energy::Code, false},
           {"ellipsoid/code", false, Energy::Code, false},
           {"ellipsoid/paper", false, Energy::Paper, false},
+          {"ellipsoid/balanced", false, Energy::Balanced, false},
           {"same-label", false, Energy::Code, true}};
 }
 

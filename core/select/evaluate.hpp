@@ -20,7 +20,7 @@ struct Retriever {
   bool same_label = false;     // baseline: every target vertex of the selection's majority label
 };
 
-// The default set compared: hypersphere, both energy readings, and the same-label baseline.
+// The default set compared: hypersphere, the three energies, and the same-label baseline.
 std::vector<Retriever> default_retrievers();
 
 struct Score {

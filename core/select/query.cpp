@@ -11,8 +11,16 @@
 
 namespace graft::select {
 
-QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization)
-    : db_(db), normalization_(normalization) {
+const char* to_string(AbsentLabel a) { return a == AbsentLabel::Skip ? "skip" : "far"; }
+
+AbsentLabel parse_absent(const std::string& name) {
+  if (name == "skip") return AbsentLabel::Skip;
+  if (name == "far") return AbsentLabel::Far;
+  throw InputError("unknown absent-label policy '" + name + "' (use far or skip)");
+}
+
+QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent)
+    : db_(db), normalization_(normalization), absent_(absent) {
   const auto& entries = db.entries();
   slot_of_entry_.assign(entries.size(), -1);
   for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -26,14 +34,27 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     const auto& e = entries[p.entry];
     p.descriptor = semantic::aligned_descriptor(*e.descriptor, db.label_space(), normalization);
     const int dims = static_cast<int>(p.descriptor.cols());
+    const long n = p.descriptor.rows();
+    double far = 0.0;
+    p.present.assign(dims, 0);
+    for (int i = 0; i < dims; ++i) {
+      for (long v = 0; v < n; ++v) {
+        const double x = p.descriptor(v, i);
+        if (!std::isfinite(x)) continue;
+        p.present[i] = 1;
+        far = std::max(far, x);
+      }
+    }
+    if (far <= 0.0) far = 1.0;
+    p.values = p.descriptor.cast<float>();
     p.lo = Eigen::VectorXd::Constant(dims, std::numeric_limits<double>::infinity());
     p.hi = Eigen::VectorXd::Constant(dims, -std::numeric_limits<double>::infinity());
     for (int i = 0; i < dims; ++i) {
-      for (int v = 0; v < p.descriptor.rows(); ++v) {
-        const double x = p.descriptor(v, i);
-        if (!std::isfinite(x)) continue;
-        p.lo[i] = std::min(p.lo[i], x);
-        p.hi[i] = std::max(p.hi[i], x);
+      float* col = p.values.col(i).data();
+      for (long v = 0; v < n; ++v) {
+        if (!std::isfinite(col[v])) col[v] = static_cast<float>(far);
+        p.lo[i] = std::min(p.lo[i], static_cast<double>(col[v]));
+        p.hi[i] = std::max(p.hi[i], static_cast<double>(col[v]));
       }
     }
     p.areas = graft::vertex_areas(*e.mesh);
@@ -52,35 +73,78 @@ const std::vector<double>& QueryIndex::vertex_areas(int entry) const {
   return prepared_[s].areas;
 }
 
-// The box of a mesh's descriptors misses the ellipsoid if even its closest point to the center
-// has q >= 1: nothing inside, skip the mesh. Dimensions where the whole mesh is infinite (a
-// missing label) are ignored like in q().
-bool QueryIndex::may_intersect(const Prepared& p, const Ellipsoid& e) const {
-  double q = 0.0;
+QueryIndex::Terms QueryIndex::terms(const Prepared& p, const Ellipsoid& e) const {
+  Terms t;
   for (int i = 0; i < e.dims(); ++i) {
-    if (!std::isfinite(e.axes[i]) || !(p.lo[i] <= p.hi[i])) continue;
-    const double c = std::clamp(e.center[i], p.lo[i], p.hi[i]);
-    const double t = (c - e.center[i]) / e.axes[i];
-    q += t * t;
+    if (!std::isfinite(e.axes[i])) continue;
+    if (!p.present[i] && absent_ == AbsentLabel::Skip) continue;
+    t.dims.push_back(i);
+    t.center.push_back(static_cast<float>(e.center[i]));
+    t.inv2.push_back(static_cast<float>(1.0 / (e.axes[i] * e.axes[i])));
+  }
+  return t;
+}
+
+// The box of a mesh's descriptors misses the ellipsoid if even its closest point to the center
+// has q >= 1: nothing inside, skip the mesh.
+bool QueryIndex::may_intersect(const Prepared& p, const Terms& t) const {
+  if (t.dims.empty()) return false;  // no constrained label on this mesh: no evidence, nothing retrieved
+  double q = 0.0;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const int i = t.dims[k];
+    const double c = std::clamp(static_cast<double>(t.center[k]), p.lo[i], p.hi[i]);
+    const double d = c - t.center[k];
+    q += d * d * t.inv2[k];
   }
   return q < 1.0;
 }
 
-std::vector<int> QueryIndex::inside(const Prepared& p, const Ellipsoid& e) const {
-  const long n = p.descriptor.rows();
-  // Column by column: each pass is one contiguous, vectorizable sweep over the vertices.
-  Eigen::ArrayXd q = Eigen::ArrayXd::Zero(n);
-  for (int i = 0; i < e.dims(); ++i) {
-    if (!std::isfinite(e.axes[i])) continue;
-    const auto col = p.descriptor.col(i).array();
-    const double inv = 1.0 / e.axes[i];
-    // An infinite value (label absent or unreachable) contributes nothing, as in Ellipsoid::q.
-    q += col.isFinite().select(((col - e.center[i]) * inv).square(), 0.0);
+double QueryIndex::q_of(const Prepared& p, const Terms& t, int v) const {
+  double q = 0.0;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const double d = static_cast<double>(p.values(v, t.dims[k])) - t.center[k];
+    q += d * d * t.inv2[k];
   }
+  return q;
+}
+
+// Blocks of rows: each block's q lives in L1 while the scanned columns stream through it once,
+// in float, vectorized; large meshes split their blocks over the threads.
+std::vector<int> QueryIndex::inside(const Prepared& p, const Terms& t) const {
+  constexpr long kBlock = 512;
+  constexpr long kChunk = 32 * kBlock;  // rows per parallel task
+  const long n = p.values.rows();
+  const long chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::vector<int>> found(static_cast<std::size_t>(chunks));
+  const std::size_t nt = t.dims.size();
+  auto scan = [&](long chunk) {
+    std::vector<int>& out = found[static_cast<std::size_t>(chunk)];
+    alignas(64) float q[kBlock];
+    const long end = std::min(n, (chunk + 1) * kChunk);
+    for (long b = chunk * kChunk; b < end; b += kBlock) {
+      const long len = std::min(kBlock, end - b);
+      for (long j = 0; j < len; ++j) q[j] = 0.0f;
+      for (std::size_t k = 0; k < nt; ++k) {
+        const float* col = p.values.col(t.dims[k]).data() + b;
+        const float c = t.center[k], w = t.inv2[k];
+        for (long j = 0; j < len; ++j) {
+          const float d = col[j] - c;
+          q[j] += d * d * w;
+        }
+      }
+      for (long j = 0; j < len; ++j) {
+        if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
+      }
+    }
+  };
+  if (chunks <= 1) {
+    if (chunks == 1) scan(0);
+  } else {
+    tbb::parallel_for(long{0}, chunks, scan);
+  }
+  if (chunks == 1) return std::move(found[0]);
   std::vector<int> out;
-  for (long v = 0; v < n; ++v) {
-    if (q[v] < 1.0) out.push_back(static_cast<int>(v));
-  }
+  for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
   return out;
 }
 
@@ -88,8 +152,9 @@ std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry) const {
   const int s = slot_of_entry_.at(entry);
   if (s < 0) return {};
   const Prepared& p = prepared_[s];
-  if (!may_intersect(p, e)) return {};
-  return inside(p, e);
+  const Terms t = terms(p, e);
+  if (!may_intersect(p, t)) return {};
+  return inside(p, t);
 }
 
 std::vector<MeshResult> QueryIndex::query(const Ellipsoid& e, bool with_regions) const {
@@ -104,18 +169,19 @@ std::vector<MeshResult> QueryIndex::query(const Ellipsoid& e, bool with_regions)
     MeshResult& r = results[k];
     r.entry = p.entry;
     r.vertex_count = static_cast<int>(p.descriptor.rows());
-    if (!may_intersect(p, e)) {
+    const Terms t = terms(p, e);
+    if (!may_intersect(p, t)) {
       r.rejected = true;
       return;
     }
-    r.selected = inside(p, e);
+    r.selected = inside(p, t);
     if (!with_regions) return;
     const Mesh& mesh = *db_.entries()[p.entry].mesh;
     for (auto& verts : connected_regions(mesh, r.selected)) {
       Region region;
       for (int v : verts) {
         region.area += p.areas[v];
-        region.mean_q += e.q(p.descriptor.data() + v, p.descriptor.rows());
+        region.mean_q += q_of(p, t, v);
       }
       region.mean_q /= static_cast<double>(verts.size());
       region.vertices = std::move(verts);
