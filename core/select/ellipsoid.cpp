@@ -231,21 +231,35 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
     b.margin = options.margin;
     b.growth = options.growth;
     b.fit_center = options.fit_center;
-    b.d.resize(static_cast<long>(rows.size()), nd);
+    // Area weights, each class summing to 1: the fit is independent of the mesh's resolution and
+    // of how many ring vertices there are per selected vertex. A class with more rows than
+    // max_rows_per_class keeps every k-th row, which carries the area of the k rows it stands for.
+    const std::vector<double> area = vertex_areas_of(mesh, rows);
+    std::vector<int> kept;
+    std::vector<double> weight;
+    int kept_positives = 0;
+    for (int cls = 0; cls < 2; ++cls) {
+      const int begin = cls == 0 ? 0 : positives, end = cls == 0 ? positives : static_cast<int>(rows.size());
+      const int count = end - begin;
+      const int cap = options.max_rows_per_class;
+      const int stride = cap > 0 && count > cap ? (count + cap - 1) / cap : 1;
+      double total = 0.0;
+      for (int r = begin; r < end; ++r) total += area[r];
+      for (int r = begin; r < end; r += stride) {
+        double w = 0.0;
+        for (int j = r; j < std::min(end, r + stride); ++j) w += area[j];
+        kept.push_back(rows[r]);
+        weight.push_back(total > 0 ? w / total : 0.0);
+      }
+      if (cls == 0) kept_positives = static_cast<int>(kept.size());
+    }
+    b.positives = kept_positives;
+    b.d.resize(static_cast<long>(kept.size()), nd);
+    b.w = Eigen::Map<const Eigen::VectorXd>(weight.data(), static_cast<long>(weight.size()));
     b.p0.resize(nd);
     for (long k = 0; k < nd; ++k) {
       b.p0[k] = e.center[dims[k]];
-      for (std::size_t r = 0; r < rows.size(); ++r) b.d(static_cast<long>(r), k) = descriptor(rows[r], dims[k]);
-    }
-    // Area weights, each class summing to 1: the fit is independent of the mesh's resolution and
-    // of how many ring vertices there are per selected vertex.
-    const std::vector<double> area = vertex_areas_of(mesh, rows);
-    b.w.resize(static_cast<long>(rows.size()));
-    double sum_pos = 0.0, sum_neg = 0.0;
-    for (std::size_t r = 0; r < rows.size(); ++r) (static_cast<int>(r) < positives ? sum_pos : sum_neg) += area[r];
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      const double total = static_cast<int>(r) < positives ? sum_pos : sum_neg;
-      b.w[static_cast<long>(r)] = total > 0 ? area[r] / total : 0.0;
+      for (std::size_t r = 0; r < kept.size(); ++r) b.d(static_cast<long>(r), k) = descriptor(kept[r], dims[k]);
     }
     b.a.resize(nd);
     b.p.resize(nd);
@@ -265,7 +279,8 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
     opt.set_lower_bounds(lo);
     opt.set_upper_bounds(hi);
     opt.set_min_objective(balanced_objective, &b);
-    opt.set_xtol_abs(std::vector<double>(n, options.xtol_rel));
+    opt.set_xtol_abs(std::vector<double>(n, options.xtol_log));
+    opt.set_ftol_rel(options.ftol_rel);
     opt.set_maxeval(options.max_evaluations);
     opt.set_initial_step(step);
     run_cobyla(opt, x);

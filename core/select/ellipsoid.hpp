@@ -39,8 +39,7 @@ Energy parse_energy(const std::string& name);  // "code" | "paper" | "balanced";
 struct FitOptions {
   int k_ring = 3;                 // rings of negatives around the selection
   Energy energy = kDefaultEnergy; // what to minimize
-  double xtol_rel = 1e-3;         // COBYLA's relative tolerance on the axes (the author's value);
-                                  // in log scale (Balanced) the same number is an absolute tolerance
+  double xtol_rel = 1e-3;         // COBYLA's relative tolerance on the axes (the author's value)
   double min_axis = 1e-4;         // lower bound of every axis, in descriptor units
   int max_evaluations = 5000;     // COBYLA's budget
   // Balanced only.
@@ -48,6 +47,10 @@ struct FitOptions {
   double growth = 0.0;            // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
   bool fit_center = false;        // optimize the center too (measured: the selection's mean is better)
   double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
+  double xtol_log = 1e-3;         // COBYLA's tolerance on the log axes (0.1% of each axis; 1e-2 stops early: Human 0.97 -> 0.83)
+  double ftol_rel = 0.0;          // and on the energy (0 = off: a relative stop ends far from the optimum)
+  int max_rows_per_class = 0;     // larger selections / rings are subsampled evenly (the weights of the
+                                  // skipped rows go to the kept ones); 0 = every row
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor
