@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -11,6 +12,7 @@
 #include "core/synth/canonical.hpp"
 #include "core/synth/creature.hpp"
 #include "core/synth/database.hpp"
+#include "core/synth/remesh.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -54,6 +56,25 @@ void check_database(const fs::path& dir, int count) {
     for (const auto& other : m["same_creature_as"]) EXPECT_TRUE(fs::exists(dir / other.get<std::string>()));
   }
   EXPECT_EQ(static_cast<int>(creatures.size()), 2 * count);
+}
+
+// Every mesh of a generated database is what geodesics and transfer need: closed, 2-manifold,
+// one component of genus 0, no degenerate faces and no faces crossing each other (CGAL).
+int check_every_surface(const fs::path& dir) {
+  const auto manifest = nlohmann::json::parse(test::read_file(dir / "manifest.json"));
+  int checked = 0;
+  for (const auto& m : manifest["meshes"]) {
+    SCOPED_TRACE(dir.string() + ": " + m["name"].get<std::string>());
+    const Surface s = load_mesh(dir / m["files"]["mesh"].get<std::string>()).to_surface();
+    const SurfaceCheck k = check_surface(s);
+    EXPECT_TRUE(k.closed_manifold()) << k.boundary_edges << " " << k.nonmanifold_edges << " " << k.nonmanifold_vertices;
+    EXPECT_EQ(k.components, 1);
+    EXPECT_EQ(k.euler, 2);
+    EXPECT_EQ(k.degenerate_faces, 0);
+    EXPECT_EQ(count_self_intersections(s), 0);
+    ++checked;
+  }
+  return checked;
 }
 
 TEST(SynthDatabase, WritesCleanFilesAndIsByteIdenticalForOneSeed) {
@@ -151,6 +172,26 @@ TEST(SynthDefaultDatabase, HasAtLeastTwelveCreaturesWithTwinResolutions) {
   }
   EXPECT_GE(creatures.size(), 12u);
   EXPECT_GE(twins, 4);
+}
+
+TEST(SynthDefaultDatabase, EveryMeshIsCleanAndFreeOfSelfIntersections) {
+  const fs::path dir = GRAFT_DEFAULT_DB;
+  ASSERT_TRUE(fs::exists(dir / "manifest.json")) << "the build generates " << dir;
+  EXPECT_EQ(check_every_surface(dir), 16);  // 12 creatures, 4 of them also at high resolution
+}
+
+// Other seeds: creature 0 of each family at both resolutions (the high-resolution meshes are
+// where folds used to appear). Fewer seeds under the sanitizers, which make meshing slow.
+TEST(SynthDatabase, OtherSeedsGiveCleanMeshesAtBothResolutions) {
+  const int last = std::getenv("GRAFT_SANITIZED") ? 2 : 5;
+  for (int seed = 2; seed <= last; ++seed) {
+    const auto dir = test::temp_dir("synth_db_seed_" + std::to_string(seed));
+    DatabaseOptions options;
+    options.seed = static_cast<std::uint64_t>(seed);
+    options.count = 1;
+    generate_database(dir, options);
+    EXPECT_EQ(check_every_surface(dir), 4);
+  }
 }
 
 }  // namespace

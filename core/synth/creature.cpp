@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
 #include <unordered_map>
 
 #include "core/synth/marching_tetrahedra.hpp"
@@ -421,20 +422,135 @@ SurfaceCheck check_surface(const Surface& s) {
 
 namespace {
 
-// Moves every vertex onto the smooth surface itself (the remesher projects onto its
-// piecewise-linear input): two Newton steps along the field gradient, each at most 0.3 edge.
-void project_onto(Surface& surface, const SkeletonField& field, double edge) {
-  for (Vec3& x : surface.vertices) {
-    for (int it = 0; it < 2; ++it) {
-      const double f = field.value(x);
-      const Vec3 g = field.gradient(x, 1e-5);
-      const double g2 = g.squaredNorm();
-      if (g2 < 1e-12) break;
-      Vec3 step = f * g / g2;
-      if (step.norm() > 0.3 * edge) step *= 0.3 * edge / step.norm();
-      x -= step;
+// Faces around each vertex, and each vertex's neighbours (both in face order).
+struct Adjacency {
+  std::vector<std::vector<int>> faces;
+  std::vector<std::vector<int>> neighbors;
+  explicit Adjacency(const Surface& s) : faces(s.vertices.size()), neighbors(s.vertices.size()) {
+    for (int f = 0; f < s.num_faces(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const int v = s.faces[f][k];
+        faces[v].push_back(f);
+        for (int j : {s.faces[f][(k + 1) % 3], s.faces[f][(k + 2) % 3]})
+          if (std::find(neighbors[v].begin(), neighbors[v].end(), j) == neighbors[v].end()) neighbors[v].push_back(j);
+      }
+  }
+};
+
+// Whether moving vertex v to `to` keeps every face around it close to its current normal
+// (turned by less than 60 degrees) and free of slivers (no angle below 5 degrees).
+bool move_keeps_faces(const Surface& s, const Adjacency& adj, int v, const Vec3& to) {
+  constexpr double kMinCos = 0.5, kMinSin = 0.0872;  // cos 60 degrees, sin 5 degrees
+  for (int f : adj.faces[v]) {
+    const Tri& t = s.faces[f];
+    Vec3 p[3];
+    for (int k = 0; k < 3; ++k) p[k] = t[k] == v ? to : s.vertices[t[k]];
+    const Vec3 n_old = (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]);
+    const Vec3 n_new = (p[1] - p[0]).cross(p[2] - p[0]);
+    const double nn = n_new.norm();
+    if (n_new.dot(n_old) <= kMinCos * nn * n_old.norm()) return false;
+    // sin of an angle = |n| / (product of its two edges); the smallest angle has the smallest sin.
+    for (int k = 0; k < 3; ++k) {
+      const double e1 = (p[(k + 1) % 3] - p[k]).norm(), e2 = (p[(k + 2) % 3] - p[k]).norm();
+      if (nn <= kMinSin * e1 * e2) return false;
     }
   }
+  return true;
+}
+
+// Moves vertices onto the smooth surface itself (the remesher projects onto its piecewise-
+// linear input, which cuts corners by a good part of the grid spacing). Newton steps along the
+// field gradient, each at most 0.3 edge; a step that would fold or squeeze a face around the
+// vertex is halved, and dropped after three halvings. Unguarded, these steps folded thin
+// parts and creases of the finer meshes into themselves: a vertex far off the smooth surface
+// moves by more than its edges are long, past its neighbours. Gauss-Seidel over `which` in
+// order (deterministic); all vertices when `which` is empty.
+void project_onto(Surface& surface, const SkeletonField& field, double edge, const Adjacency& adj,
+                  const std::vector<int>& which = {}) {
+  const int n = which.empty() ? surface.num_vertices() : static_cast<int>(which.size());
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int i = 0; i < n; ++i) {
+      const int v = which.empty() ? i : which[i];
+      Vec3& x = surface.vertices[v];
+      const double f = field.value(x);
+      if (std::abs(f) < 1e-4 * edge) continue;
+      const Vec3 g = field.gradient(x, 1e-5);
+      const double g2 = g.squaredNorm();
+      if (g2 < 1e-12) continue;
+      Vec3 step = f * g / g2;
+      if (step.norm() > 0.3 * edge) step *= 0.3 * edge / step.norm();
+      for (int halving = 0; halving < 4; ++halving, step *= 0.5)
+        if (move_keeps_faces(surface, adj, v, x - step)) {
+          x -= step;
+          break;
+        }
+    }
+  }
+}
+
+// Unfolds the faces that cross others: their vertices and a few rings around them move to the
+// mean of their neighbours (umbrella smoothing), then back onto the surface (guarded) in the
+// first rounds. Throws InputError if crossings remain after eight rounds.
+void untangle(Surface& surface, const SkeletonField& field, double edge, const Adjacency& adj,
+              const std::string& family) {
+  for (int round = 0;; ++round) {
+    const std::vector<int> bad = self_intersecting_faces(surface);
+    if (bad.empty()) return;
+    if (round == 8)
+      throw InputError(family + ": meshing gave " + std::to_string(bad.size()) + " self-intersecting faces");
+    std::vector<char> in(surface.vertices.size(), 0);
+    std::vector<int> region;
+    for (int f : bad)
+      for (int v : surface.faces[f])
+        if (!in[v]) in[v] = 1, region.push_back(v);
+    for (int ring = 0; ring < 1 + round; ++ring) {
+      const std::size_t end = region.size();
+      for (std::size_t i = 0; i < end; ++i)
+        for (int w : adj.neighbors[region[i]])
+          if (!in[w]) in[w] = 1, region.push_back(w);
+    }
+    std::sort(region.begin(), region.end());
+    for (int it = 0; it < 3; ++it) {
+      std::vector<Vec3> moved(region.size());
+      for (std::size_t i = 0; i < region.size(); ++i) {
+        Vec3 mean = Vec3::Zero();
+        for (int w : adj.neighbors[region[i]]) mean += surface.vertices[w];
+        moved[i] = mean / static_cast<double>(adj.neighbors[region[i]].size());
+      }
+      for (std::size_t i = 0; i < region.size(); ++i) surface.vertices[region[i]] = moved[i];
+    }
+    // Later rounds leave the smoothed region where it is: projecting it again can rebuild the
+    // fold (a tip thinner than the edges), and a region an edge off the surface is harmless.
+    if (round < 3) project_onto(surface, field, edge, adj, region);
+  }
+}
+
+// 1-to-4 midpoint subdivision with the new vertices projected onto the smooth surface: a finer
+// mesh's source that follows the smooth surface closely. Remeshing the coarser mesh itself
+// left the finer one up to an edge and a half off the surface at thin tips (ears, tail, paws),
+// where the coarse faces cut across; projecting from there folded faces into each other.
+Surface subdivide_onto(const Surface& s, const SkeletonField& field, double edge) {
+  Surface out;
+  out.vertices = s.vertices;
+  std::unordered_map<std::uint64_t, int> midpoint;
+  midpoint.reserve(s.faces.size() * 2);
+  const auto mid = [&](int a, int b) {
+    auto [it, fresh] = midpoint.emplace(EdgeKey::of(a, b), out.num_vertices());
+    if (fresh) out.vertices.push_back(0.5 * (s.vertices[a] + s.vertices[b]));
+    return it->second;
+  };
+  out.faces.reserve(4 * s.faces.size());
+  for (const Tri& t : s.faces) {
+    const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
+    out.faces.push_back({t[0], ab, ca});
+    out.faces.push_back({ab, t[1], bc});
+    out.faces.push_back({ca, bc, t[2]});
+    out.faces.push_back({ab, bc, ca});
+  }
+  std::vector<int> fresh(out.vertices.size() - s.vertices.size());
+  std::iota(fresh.begin(), fresh.end(), s.num_vertices());
+  project_onto(out, field, 0.5 * edge, Adjacency(out), fresh);
+  return out;
 }
 
 double surface_area(const Surface& s) {
@@ -490,6 +606,7 @@ std::vector<Creature> make_creature_resolutions(const CreatureParams& params, co
   std::stable_sort(order.begin(), order.end(), [&](int i, int j) { return targets[i] < targets[j]; });
   std::vector<Creature> out(targets.size());
   const Surface* source = &raw;
+  double source_edge = 0;  // 0: the grid surface
   for (int i : order) {
     // CGAL's isotropic meshes of target edge L carry about area / (0.75 L^2) vertices (measured
     // on these creatures: within 5%).
@@ -497,10 +614,26 @@ std::vector<Creature> make_creature_resolutions(const CreatureParams& params, co
     Creature& c = out[i];
     c.params = params;
     c.skeleton = skeleton;
-    c.surface = isotropic_remesh(*source, edge, options.remesh_iterations);
-    project_onto(c.surface, field, edge);
+    Surface refined;
+    bool subdivided = false;
+    for (; source_edge > 1.4 * edge; source_edge *= 0.5, subdivided = true) {
+      refined = subdivide_onto(*source, field, source_edge);
+      source = &refined;
+    }
+    // A subdivision whose edges are about the target is as isotropic as the coarser mesh and
+    // needs no remeshing, which also was what folded the thin tips of the finer meshes: CGAL
+    // projects its relaxed vertices onto the nearest input face, and around a tip a few edges
+    // round that can be a face of the far side.
+    if (subdivided && source_edge < 1.2 * edge)
+      c.surface = std::move(refined);
+    else
+      c.surface = isotropic_remesh(*source, edge, options.remesh_iterations);
+    const Adjacency adjacency(c.surface);
+    project_onto(c.surface, field, edge, adjacency);
+    untangle(c.surface, field, edge, adjacency, params.family);
     annotate(c, field);
     source = &c.surface;
+    source_edge = edge;
   }
   return out;
 }

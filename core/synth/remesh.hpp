@@ -1,6 +1,8 @@
 #pragma once
 // CGAL's Polygon_mesh_processing behind plain arrays: the only translation unit of core/synth
 // that includes CGAL (one CGAL unit takes about 30 s to compile).
+#include <vector>
+
 #include "core/mesh/surface.hpp"
 
 namespace graft::synth {
@@ -14,5 +16,7 @@ Surface isotropic_remesh(const Surface& surface, double target_edge, int iterati
 // Number of pairs of faces that intersect other than along their shared edge or vertex
 // (CGAL::Polygon_mesh_processing::self_intersections).
 int count_self_intersections(const Surface& surface);
+// The faces that take part in those pairs, sorted, each once.
+std::vector<int> self_intersecting_faces(const Surface& surface);
 
 }  // namespace graft::synth

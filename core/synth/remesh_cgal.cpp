@@ -3,6 +3,7 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
 #include <iterator>
 #include <string>
 #include <utility>
@@ -61,11 +62,29 @@ Surface isotropic_remesh(const Surface& surface, double target_edge, int iterati
   return from_cgal(mesh);
 }
 
-int count_self_intersections(const Surface& surface) {
+namespace {
+
+// Faces are added in order, so CGAL's face index is the Surface's face index.
+std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> intersecting_pairs(const Surface& surface) {
   const SurfaceMesh mesh = to_cgal(surface);
   std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
   PMP::self_intersections(faces(mesh), mesh, std::back_inserter(pairs));
-  return static_cast<int>(pairs.size());
+  return pairs;
+}
+
+}  // namespace
+
+int count_self_intersections(const Surface& surface) { return static_cast<int>(intersecting_pairs(surface).size()); }
+
+std::vector<int> self_intersecting_faces(const Surface& surface) {
+  std::vector<int> out;
+  for (const auto& [f, g] : intersecting_pairs(surface)) {
+    out.push_back(static_cast<int>(f.idx()));
+    out.push_back(static_cast<int>(g.idx()));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 }  // namespace graft::synth
