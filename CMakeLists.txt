@@ -139,7 +139,8 @@ if(GRAFT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB_RECURSE GRAFT_TEST_SOURCES CONFIGURE_DEPENDS tests/*_test.cpp tests/support/*.cpp)
-  add_executable(graft_tests ${GRAFT_TEST_SOURCES})
+  # The GUI's session (no UI, no OpenGL) is tested directly.
+  add_executable(graft_tests ${GRAFT_TEST_SOURCES} app/gui/session.cpp)
   target_include_directories(graft_tests PRIVATE ${CMAKE_SOURCE_DIR})
   target_link_libraries(graft_tests PRIVATE graft_core graft_render GTest::gtest_main GTest::gmock graft_warnings)
   target_compile_definitions(graft_tests PRIVATE

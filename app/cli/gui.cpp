@@ -14,6 +14,9 @@ struct GuiArgs {
   std::string mesh;
   int quit_after_frames = 0;
   std::string screenshot;
+  std::string replay, screenshot_dir, session_out;
+  bool headless = false;
+  int width = 1280, height = 800;
 };
 
 const Registration reg{"gui", "the desktop application (also the default)", [](CLI::App& cmd) {
@@ -26,6 +29,14 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                              ->check(CLI::NonNegativeNumber);
                          cmd.add_option("--screenshot", a->screenshot,
                                         "with --quit-after-frames: write the last frame to this PNG");
+                         cmd.add_option("--replay", a->replay,
+                                        "run a script of actions (open, view, paint, stroke, query, pick_result, "
+                                        "swap, accept, undo, redo, screenshot, save_session, quit), then exit");
+                         cmd.add_option("--screenshot-dir", a->screenshot_dir, "where `screenshot NAME` writes");
+                         cmd.add_flag("--headless", a->headless, "with --replay: render through OSMesa, no window");
+                         cmd.add_option("--save-session", a->session_out, "write the session here on exit");
+                         cmd.add_option("--size", a->width, "window width (height follows 1280x800 unless --height)");
+                         cmd.add_option("--height", a->height, "window height");
                          return [a] {
                            gui::GuiOptions options;
                            options.database = a->db.empty() ? default_database_dir() : a->db;
@@ -37,6 +48,12 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                              }
                            }
                            options.screenshot = a->screenshot;
+                           options.replay = a->replay;
+                           options.screenshot_dir = a->screenshot_dir;
+                           options.headless = a->headless;
+                           options.session_out = a->session_out;
+                           options.width = a->width;
+                           options.height = a->height;
                            return gui::run_gui(options);
                          };
                        }};

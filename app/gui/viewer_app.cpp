@@ -20,7 +20,16 @@
 #include <stdexcept>
 #include <vector>
 
+#include <cfloat>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
 #include "app/gui/database_scan.hpp"
+#include "app/gui/session.hpp"
+#include "core/util/error.hpp"
+#include "render/offscreen_context.hpp"
+#include "render/render_target.hpp"
 #include "app/scene/render_mesh.hpp"
 #include "core/mesh/io.hpp"
 #include "render/image.hpp"
@@ -63,35 +72,62 @@ namespace graft::gui {
 namespace {
 
 constexpr float kPanelWidth = 320.0f;
+constexpr float kRightWidth = 300.0f;
 constexpr float kStatusHeight = 26.0f;
+constexpr render::Rgba8 kBrushPreview{255, 210, 40, 150};
 
 ImVec4 imgui_color(const render::Rgb8& c) { return ImVec4(c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f, 1.0f); }
 
-// The loaded mesh and everything derived from it.
-struct LoadedMesh {
-  Mesh mesh;
-  render::DrawableMesh drawable;
-  std::filesystem::path path;
+// Where frames go: a GLFW window, or an OSMesa framebuffer of a fixed size (headless).
+struct RenderSurface {
+  GLFWwindow* window = nullptr;
+  render::RenderTarget* target = nullptr;  // headless
+  int width = 1280, height = 800;          // headless size
+
+  void window_size(int& w, int& h) const {
+    if (window) {
+      glfwGetWindowSize(window, &w, &h);
+    } else {
+      w = width;
+      h = height;
+    }
+  }
+  void framebuffer_size(int& w, int& h) const {
+    if (window) {
+      glfwGetFramebufferSize(window, &w, &h);
+    } else {
+      w = width;
+      h = height;
+    }
+  }
 };
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
 
 class ViewerApp {
  public:
-  ViewerApp(GLFWwindow* window, const GuiOptions& options) : window_(window), options_(options) {
+  ViewerApp(RenderSurface surface, const GuiOptions& options) : surface_(surface), options_(options) {
     renderer_ = std::make_unique<render::Renderer>();
     database_text_ = options.database.string();
     rescan();
-    if (!options.mesh.empty()) load(options.mesh);
+    if (!options.mesh.empty()) open(options.mesh);
   }
 
   ~ViewerApp() {
-    loaded_.reset();  // GL objects go while the context is still current
+    source_.reset();  // GL objects go while the context is still current
+    target_.reset();
     renderer_.reset();
   }
 
   int run() {
+    if (!options_.replay.empty()) return run_replay();
     int frame = 0;
-    while (!glfwWindowShouldClose(window_)) {
-      if (options_.quit_after_frames > 0) {
+    while (!glfwWindowShouldClose(surface_.window)) {
+      if (options_.quit_after_frames > 0 || session_.database().running() || session_.query_running()) {
         glfwPollEvents();
       } else {
         glfwWaitEventsTimeout(1.0 / 30.0);  // idle without spinning; input wakes it at once
@@ -100,13 +136,189 @@ class ViewerApp {
       ++frame;
       const bool last = options_.quit_after_frames > 0 && frame >= options_.quit_after_frames;
       if (last && !options_.screenshot.empty()) save_screenshot(options_.screenshot);
-      glfwSwapBuffers(window_);
+      glfwSwapBuffers(surface_.window);
       if (last) break;
     }
+    if (!options_.session_out.empty()) save_session(options_.session_out);
     return 0;
   }
 
+  // One frame, timed (benchmarks).
+  void frame() { draw_frame(); }
+
  private:
+  // ------------------------------------------------------------ scripted runs
+  int run_replay() {
+    std::ifstream in(options_.replay);
+    if (!in) throw InputError(options_.replay.string() + ": cannot read the script");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    int failures = 0;
+    draw_frames(2);
+    for (std::size_t i = 0; i < lines.size() && !quit_; ++i) {
+      const std::string line = trim(lines[i]);
+      if (line.empty() || line[0] == '#') continue;
+      try {
+        run_action(line);
+      } catch (const std::exception& e) {
+        ++failures;
+        set_status(e.what(), true);
+        std::cerr << "replay: " << options_.replay.string() << ":" << (i + 1) << ": " << e.what() << "\n";
+      }
+      if (surface_.window && glfwWindowShouldClose(surface_.window)) break;
+    }
+    return failures > 0 ? 1 : 0;
+  }
+
+  void draw_frames(int n) {
+    for (int k = 0; k < n; ++k) {
+      if (surface_.window) glfwPollEvents();
+      draw_frame();
+      if (surface_.window) glfwSwapBuffers(surface_.window);
+    }
+  }
+
+  fs::path resolve(const std::string& name) const {
+    const fs::path p(name);
+    if (p.is_absolute() || fs::exists(p)) return p;
+    if (fs::exists(options_.replay.parent_path() / p)) return options_.replay.parent_path() / p;
+    if (fs::exists(fs::path(database_text_) / p)) return fs::path(database_text_) / p;
+    return p;
+  }
+
+  void run_action(const std::string& line) {
+    std::istringstream s(line);
+    std::string verb;
+    s >> verb;
+    auto need = [&](auto& value, const char* what) {
+      if (!(s >> value)) throw InputError("`" + verb + "` needs " + what);
+    };
+    if (verb == "open") {
+      std::string rest;
+      std::getline(s, rest);
+      open(resolve(trim(rest)));
+      if (!session_.has_mesh()) throw InputError(status_);
+    } else if (verb == "view") {
+      std::string v;
+      need(v, "front|side|top|iso");
+      reset_camera(render::parse_view(v));
+    } else if (verb == "paint" || verb == "erase") {
+      float x = 0, y = 0;
+      need(x, "X Y");
+      need(y, "X Y");
+      double radius = 0;
+      if (s >> radius && radius > 0) session_.brush_radius = radius;
+      draw_frames(1);
+      const auto hit = pick_at(x, y);
+      if (!hit) throw InputError("paint: nothing under pixel " + std::to_string(int(x)) + "," + std::to_string(int(y)));
+      session_.paint(*hit, session_.brush_radius, verb == "erase");
+      after_stroke();
+    } else if (verb == "stroke") {  // stroke X0 Y0 X1 Y1 [RADIUS]: a drag in dabs
+      float x0, y0, x1, y1;
+      need(x0, "X0 Y0 X1 Y1");
+      need(y0, "X0 Y0 X1 Y1");
+      need(x1, "X0 Y0 X1 Y1");
+      need(y1, "X0 Y0 X1 Y1");
+      double radius = 0;
+      if (s >> radius && radius > 0) session_.brush_radius = radius;
+      draw_frames(1);
+      session_.begin_stroke(false);
+      const int steps = 12;
+      for (int k = 0; k <= steps; ++k) {
+        const float t = float(k) / steps;
+        if (const auto hit = pick_at(x0 + t * (x1 - x0), y0 + t * (y1 - y0))) session_.dab(*hit, session_.brush_radius);
+      }
+      session_.end_stroke();
+      after_stroke();
+    } else if (verb == "paint_vertex") {
+      int v = 0;
+      need(v, "V");
+      double radius = 0;
+      if (s >> radius && radius > 0) session_.brush_radius = radius;
+      if (!session_.has_mesh() || v < 0 || v >= session_.mesh().num_vertices()) throw InputError("no vertex " + std::to_string(v));
+      const Mesh& m = session_.mesh();
+      const auto vh = m.tri().vertex_handle(static_cast<unsigned>(v));
+      for (auto fh : m.tri().vf_range(vh)) {
+        select::SurfacePoint p;
+        p.face = fh.idx();
+        int corner = 0;
+        for (auto fv : m.tri().fv_range(fh)) {
+          if (fv == vh) break;
+          ++corner;
+        }
+        p.bary = Vec3::Zero();
+        p.bary[corner] = 1.0;
+        session_.paint(p, session_.brush_radius, false);
+        break;
+      }
+      after_stroke();
+    } else if (verb == "clear") {
+      session_.clear_selection();
+    } else if (verb == "wait_index") {
+      session_.database().wait();
+    } else if (verb == "query") {
+      session_.database().wait();
+      session_.start_query();
+      session_.wait_query();
+      if (session_.results() && !session_.results()->error.empty()) throw InputError(session_.results()->error);
+    } else if (verb == "pick_result") {
+      int n = 0;
+      need(n, "N");
+      session_.pick_result(n);
+    } else if (verb == "swap") {
+      s >> swap_params_.elasticity >> swap_params_.iterations >> swap_params_.overlap;
+      compute_swap();
+      if (!session_.swap_preview()) throw InputError(status_);
+    } else if (verb == "accept") {
+      session_.accept_swap();
+    } else if (verb == "cancel") {
+      session_.cancel_swap();
+    } else if (verb == "undo") {
+      if (!undo()) throw InputError("nothing to undo");
+    } else if (verb == "redo") {
+      if (!redo()) throw InputError("nothing to redo");
+    } else if (verb == "help") {
+      show_help_ = !show_help_;
+    } else if (verb == "heatmap") {
+      int d = -1;
+      need(d, "DIMENSION (-1: off)");
+      heat_dim_ = d;
+    } else if (verb == "frames") {
+      int n = 1;
+      need(n, "N");
+      draw_frames(std::max(0, n));
+    } else if (verb == "screenshot") {
+      std::string name;
+      need(name, "NAME");
+      if (fs::path(name).extension().empty()) name += ".png";
+      draw_frames(2);
+      fs::path dir = options_.screenshot_dir.empty() ? fs::path(".") : options_.screenshot_dir;
+      fs::create_directories(dir);
+      save_screenshot(dir / name);
+    } else if (verb == "save_session") {
+      std::string file;
+      need(file, "FILE");
+      int times = 1;
+      s >> times;
+      for (int k = 0; k < std::max(1, times); ++k) session_.save(file);
+    } else if (verb == "load_session") {
+      std::string file;
+      need(file, "FILE");
+      session_.restore(resolve(file));
+      reset_camera(render::View::iso);
+    } else if (verb == "export") {
+      std::string file;
+      need(file, "FILE");
+      session_.export_mesh(file);
+    } else if (verb == "quit") {
+      quit_ = true;
+    } else {
+      throw InputError("unknown action `" + verb + "`");
+    }
+    draw_frames(1);
+  }
+
+  // ------------------------------------------------------------ state
   void set_status(std::string text, bool error) {
     status_ = std::move(text);
     status_is_error_ = error;
@@ -116,109 +328,323 @@ class ViewerApp {
     scan_ = scan_database(database_text_);
     if (!scan_.error.empty()) {
       set_status(scan_.error, true);
-    } else {
-      set_status(std::to_string(scan_.entries.size()) + " meshes in " + database_text_, false);
+      return;
     }
+    set_status(std::to_string(scan_.entries.size()) + " meshes in " + database_text_, false);
+    if (!scan_.entries.empty()) session_.database().start(database_text_);
   }
 
-  void load(const std::filesystem::path& path) {
+  void open(const fs::path& path) {
     try {
-      const auto t0 = std::chrono::steady_clock::now();
-      auto next = std::make_unique<LoadedMesh>();
-      next->mesh = load_mesh(path);
-      next->path = path;
-      rebuild_drawable(*next);
-      loaded_ = std::move(next);
-      hover_.reset();
+      session_.open(path);
       reset_camera(render::View::iso);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      std::string text = path.filename().string() + ": " + std::to_string(loaded_->mesh.num_vertices()) +
-                         " vertices, " + std::to_string(loaded_->mesh.num_faces()) + " faces, " +
-                         (loaded_->mesh.has_labels() ? std::to_string(loaded_->mesh.label_names().size()) + " labels"
-                                                     : std::string("unlabeled")) +
-                         " (" + std::to_string(static_cast<int>(ms)) + " ms)";
-      if (!loaded_->mesh.warnings.empty()) text += "; warning: " + loaded_->mesh.warnings.front();
+      const Mesh& m = session_.mesh();
+      std::string text = path.filename().string() + ": " + std::to_string(m.num_vertices()) + " vertices, " +
+                         std::to_string(m.num_faces()) + " faces, " +
+                         (m.has_labels() ? std::to_string(m.label_names().size()) + " labels" : std::string("unlabeled"));
+      if (!m.warnings.empty()) text += "; warning: " + m.warnings.front();
       set_status(text, false);
     } catch (const std::exception& e) {
       set_status("cannot show " + path.string() + ": " + e.what(), true);
     }
   }
 
-  void rebuild_drawable(LoadedMesh& m) {
-    scene::RenderMeshOptions options;
-    options.label_colors = label_colors_;
-    options.up = kUpAxes[up_axis_];
-    m.drawable = render::DrawableMesh(scene::render_mesh_data(m.mesh, options));
+  // Fit + query in the background after each stroke (scripts ask with `query` instead, so
+  // that their screenshots do not depend on when the worker finishes).
+  void after_stroke() {
+    if (!options_.replay.empty()) return;
+    query_now();
+  }
+  void query_now() {
+    if (session_.selection().empty() || !session_.database().ready()) return;
+    try {
+      session_.start_query();
+    } catch (const std::exception& e) {
+      set_status(e.what(), true);
+    }
+  }
+
+  bool undo() {
+    const std::string what = session_.history().empty() ? "" : session_.history().current().action;
+    if (!session_.undo()) return false;
+    set_status("undid " + what, false);
+    return true;
+  }
+  bool redo() {
+    if (!session_.redo()) return false;
+    set_status("redid " + session_.history().current().action, false);
+    return true;
+  }
+
+  void compute_swap() {
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      session_.compute_swap(swap_params_);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      set_status("swap preview: " + std::to_string(session_.swap_preview()->mesh.num_vertices()) + " vertices (" +
+                     std::to_string(int(ms)) + " ms); accept or cancel",
+                 false);
+    } catch (const std::exception& e) {
+      set_status(std::string("swap: ") + e.what(), true);
+    }
+  }
+
+  void save_session(const fs::path& file) {
+    try {
+      session_.save(file);
+      set_status("session saved to " + file.string(), false);
+    } catch (const std::exception& e) {
+      set_status(e.what(), true);
+    }
+  }
+
+  // Keeps the drawables in step with the session.
+  void sync_drawables() {
+    if (!session_.has_mesh()) {
+      source_.reset();
+      return;
+    }
+    const auto mesh = session_.mesh_ptr();
+    if (!source_ || source_mesh_ != mesh.get() || source_up_ != up_axis_ || source_labels_ != label_colors_) {
+      scene::RenderMeshOptions o;
+      o.label_colors = label_colors_;
+      o.up = kUpAxes[up_axis_];
+      source_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(*mesh, o));
+      const bool fresh = source_mesh_ == nullptr || source_up_ != up_axis_;
+      source_mesh_ = mesh.get();
+      source_up_ = up_axis_;
+      source_labels_ = label_colors_;
+      overlay_key_.clear();
+      heat_key_ = -2;
+      if (fresh) reset_camera(render::View::iso);
+    }
+    // Selection plus the brush preview under the cursor.
+    const auto& sel = session_.live_selection();
+    std::string key = std::to_string(sel.size()) + ":" + std::to_string(sel.empty() ? 0 : sel.front() + 7 * sel.back()) +
+                      ":" + std::to_string(session_.history().position()) + ":" +
+                      std::to_string(brush_preview_.size()) + ":" +
+                      std::to_string(brush_preview_.empty() ? -1 : brush_preview_.front());
+    if (key != overlay_key_) {
+      auto overlay = scene::selection_overlay(mesh->num_vertices(), sel);
+      for (int v : brush_preview_) {
+        auto& o = overlay[static_cast<std::size_t>(v)];
+        if (o[3] == 0) o = kBrushPreview;
+      }
+      source_->set_overlay(overlay);
+      overlay_key_ = key;
+    }
+    if (heat_dim_ != heat_key_) {
+      heat_key_ = heat_dim_;
+      std::vector<float> scalar;
+      if (heat_dim_ >= 0) {
+        try {
+          const auto* index = session_.database().index();
+          const auto* e = index ? index->database().find(session_.mesh_path()) : nullptr;
+          if (e && e->labeled() && heat_dim_ < index->dims()) {
+            const auto& d = index->descriptor(static_cast<int>(e - index->database().entries().data()));
+            scalar.resize(static_cast<std::size_t>(d.rows()));
+            for (int v = 0; v < d.rows(); ++v) {
+              const double x = d(v, heat_dim_);
+              scalar[static_cast<std::size_t>(v)] = std::isfinite(x) ? float(x) : 0.0f;
+            }
+          }
+        } catch (const std::exception& e) {
+          set_status(e.what(), true);
+        }
+      }
+      source_->set_scalar(scalar);
+      draw_.color_mode = scalar.empty() ? render::ColorMode::colors : render::ColorMode::scalar;
+    }
+    // The picked result's target mesh, or the swap preview, beside the source.
+    const void* want = nullptr;
+    std::string want_key;
+    const auto& results = session_.results();
+    if (session_.swap_preview()) {
+      want = &session_.swap_preview()->mesh;
+      want_key = "swap";
+    } else if (results && session_.picked() >= 0) {
+      want = &results->hits[static_cast<std::size_t>(session_.picked())];
+      want_key = "hit" + std::to_string(session_.picked());
+    }
+    const bool had_target = target_ != nullptr;
+    if (!want) {
+      target_.reset();
+      target_key_.clear();
+      if (had_target) {
+        // Back to the whole view: the camera from before the split, so undo looks the same.
+        if (saved_camera_) camera_ = *saved_camera_;
+        else reframe_source();
+        saved_camera_.reset();
+      }
+      return;
+    }
+    if (target_key_ == want_key && target_ptr_ == want) return;
+    target_key_ = want_key;
+    target_ptr_ = want;
+    scene::RenderMeshOptions o;
+    o.label_colors = label_colors_;
+    o.up = kUpAxes[up_axis_];
+    try {
+      if (session_.swap_preview()) {
+        target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(session_.swap_preview()->mesh, o));
+      } else {
+        const auto& hit = results->hits[static_cast<std::size_t>(session_.picked())];
+        const auto& entry = session_.database().database()->entries()[static_cast<std::size_t>(hit.entry)];
+        target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(*entry.mesh, o));
+        std::vector<render::Rgba8> overlay(static_cast<std::size_t>(entry.mesh->num_vertices()), render::Rgba8{0, 0, 0, 0});
+        for (int v : hit.vertices) overlay[static_cast<std::size_t>(v)] = render::kRetrievedOverlay;
+        target_->set_overlay(overlay);
+      }
+      target_camera_ = render::OrbitCamera();
+      target_camera_.yaw = camera_.yaw;
+      target_camera_.pitch = camera_.pitch;
+      float x, y, w, h;
+      view_rect(x, y, w, h);
+      target_camera_.frame_points(target_->positions(), (w * 0.5f) / h, 1.15f);
+      if (!had_target) {
+        saved_camera_ = camera_;
+        reframe_source();
+      }
+    } catch (const std::exception& e) {
+      target_.reset();
+      set_status(e.what(), true);
+    }
+  }
+
+  // Keeps the view direction, frames the source for its (new) part of the view.
+  void reframe_source() {
+    if (!source_) return;
+    float x, y, w, h;
+    source_rect(x, y, w, h);
+    camera_.frame_points(source_->positions(), w / h, 1.15f);
   }
 
   void reset_camera(render::View view) {
     camera_ = render::OrbitCamera();
     camera_.set_view(view);
-    if (loaded_) camera_.frame_points(loaded_->drawable.positions(), view_aspect(), 1.15f);
+    sync_drawables();
+    float x, y, w, h;
+    view_rect(x, y, w, h);
+    if (source_) camera_.frame_points(source_->positions(), (target_ ? w * 0.5f : w) / h, 1.15f);
+    target_key_.clear();
+    saved_camera_.reset();
   }
 
-  float view_aspect() const {
-    int w = 0, h = 0;
-    glfwGetWindowSize(window_, &w, &h);
-    const float vw = std::max(1.0f, static_cast<float>(w) - kPanelWidth);
-    const float vh = std::max(1.0f, static_cast<float>(h) - kStatusHeight);
-    return vw / vh;
-  }
-
-  // The 3D view in window coordinates (y down), to the right of the panel, above the status bar.
+  // The 3D view in window coordinates (y down), between the panels, above the status bar.
   void view_rect(float& x, float& y, float& w, float& h) const {
     int ww = 0, wh = 0;
-    glfwGetWindowSize(window_, &ww, &wh);
+    surface_.window_size(ww, wh);
     x = kPanelWidth;
     y = 0.0f;
-    w = std::max(1.0f, static_cast<float>(ww) - kPanelWidth);
+    w = std::max(1.0f, static_cast<float>(ww) - kPanelWidth - kRightWidth);
     h = std::max(1.0f, static_cast<float>(wh) - kStatusHeight);
+  }
+  // The source's part of it: all, or its left half when a target is shown beside.
+  void source_rect(float& x, float& y, float& w, float& h) const {
+    view_rect(x, y, w, h);
+    if (target_) w *= 0.5f;
+  }
+
+  std::optional<select::SurfacePoint> pick_at(float mx, float my) {
+    if (!source_) return std::nullopt;
+    float vx, vy, vw, vh;
+    source_rect(vx, vy, vw, vh);
+    if (mx < vx || my < vy || mx >= vx + vw || my >= vy + vh) return std::nullopt;
+    int fw = 0, fh = 0, ww = 0, wh = 0;
+    surface_.framebuffer_size(fw, fh);
+    surface_.window_size(ww, wh);
+    const float sx = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
+    const float sy = static_cast<float>(fh) / static_cast<float>(std::max(wh, 1));
+    const render::PickResult pick = renderer_->pick(*source_, camera_, int(vw * sx), int(vh * sy), int((mx - vx) * sx),
+                                                    int((my - vy) * sy));
+    if (!pick.hit) return std::nullopt;
+    select::SurfacePoint p;
+    p.face = pick.face;
+    p.bary = Vec3(pick.barycentric.x, pick.barycentric.y, pick.barycentric.z);
+    hover_face_ = pick.face;
+    return p;
+  }
+
+  // ------------------------------------------------------------ input
+  void handle_keys() {
+    ImGuiIO& io = ImGui::GetIO();
+    if (io.WantTextInput) return;
+    const bool ctrl = io.KeyCtrl;
+    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Z, false)) {
+      if (io.KeyShift) redo();
+      else undo();
+    }
+    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Y, false)) redo();
+    if (ImGui::IsKeyPressed(GLFW_KEY_LEFT_BRACKET)) session_.brush_radius /= 1.15;
+    if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT_BRACKET)) session_.brush_radius *= 1.15;
+    if (ImGui::IsKeyPressed(GLFW_KEY_F1, false) || (io.KeyShift && ImGui::IsKeyPressed(GLFW_KEY_SLASH, false))) {
+      show_help_ = !show_help_;
+    }
+    if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_E, false)) erase_mode_ = !erase_mode_;
+    if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) reset_camera(render::View::iso);
+    if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) session_.cancel_swap();
+    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false) && surface_.window) glfwSetWindowShouldClose(surface_.window, 1);
   }
 
   void handle_mouse() {
     ImGuiIO& io = ImGui::GetIO();
     float vx, vy, vw, vh;
-    view_rect(vx, vy, vw, vh);
+    source_rect(vx, vy, vw, vh);
     const ImVec2 m = io.MousePos;
     const bool inside = m.x >= vx && m.y >= vy && m.x < vx + vw && m.y < vy + vh;
     if (!io.WantCaptureMouse && inside) {
       for (int b = 0; b < 3; ++b) {
         if (ImGui::IsMouseClicked(b)) drag_button_ = b;
       }
-      if (io.MouseWheel != 0.0f) camera_.zoom(std::pow(0.88f, io.MouseWheel));
-    }
-    if (drag_button_ >= 0 && !ImGui::IsMouseDown(drag_button_)) drag_button_ = -1;
-    if (drag_button_ >= 0) {
-      const ImVec2 d = io.MouseDelta;
-      const bool pan = drag_button_ == 1 || drag_button_ == 2 || io.KeyShift;
-      if (pan) {
-        camera_.pan(d.x, d.y, vh);
-      } else {
-        camera_.orbit(-d.x * 0.008f, d.y * 0.008f);
+      if (io.MouseWheel != 0.0f) {
+        if (io.KeyCtrl) {
+          session_.brush_radius *= std::pow(1.1, double(io.MouseWheel));
+        } else {
+          camera_.zoom(std::pow(0.88f, io.MouseWheel));
+        }
       }
     }
-    // What lies under the cursor (the brush will use this).
-    hover_.reset();
-    if (loaded_ && inside && !io.WantCaptureMouse && drag_button_ < 0) {
-      int fw = 0, fh = 0, ww = 0, wh = 0;
-      glfwGetFramebufferSize(window_, &fw, &fh);
-      glfwGetWindowSize(window_, &ww, &wh);
-      const float sx = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
-      const float sy = static_cast<float>(fh) / static_cast<float>(std::max(wh, 1));
-      const int pw = static_cast<int>(vw * sx), ph = static_cast<int>(vh * sy);
-      const int px = static_cast<int>((m.x - vx) * sx), py = static_cast<int>((m.y - vy) * sy);
-      const render::PickResult pick = renderer_->pick(loaded_->drawable, camera_, pw, ph, px, py);
-      if (pick.hit) hover_ = pick;
+    hover_face_ = -1;
+    std::optional<select::SurfacePoint> under;
+    if (source_ && inside && !io.WantCaptureMouse) under = pick_at(m.x, m.y);
+    // Left drag on the surface paints (erases with shift or in erase mode); right drag erases;
+    // left drag off the surface orbits, middle drag or alt-drag pans.
+    if (drag_button_ >= 0 && ImGui::IsMouseClicked(drag_button_)) {
+      painting_ = (drag_button_ == 0 || drag_button_ == 1) && under.has_value() && !io.KeyAlt;
+      if (painting_) session_.begin_stroke(drag_button_ == 1 || io.KeyShift || erase_mode_);
     }
+    if (drag_button_ >= 0 && !ImGui::IsMouseDown(drag_button_)) {
+      drag_button_ = -1;
+      if (painting_) {
+        painting_ = false;
+        session_.end_stroke();
+        after_stroke();
+      }
+    }
+    if (drag_button_ >= 0) {
+      if (painting_) {
+        if (under) session_.dab(*under, session_.brush_radius);
+      } else {
+        const ImVec2 d = io.MouseDelta;
+        if (drag_button_ == 2 || io.KeyAlt || drag_button_ == 1) {
+          camera_.pan(d.x, d.y, vh);
+        } else {
+          camera_.orbit(-d.x * 0.008f, d.y * 0.008f);
+        }
+      }
+    }
+    brush_preview_.clear();
+    if (under && session_.has_mesh()) brush_preview_ = select::brush_disk(session_.mesh(), *under, session_.brush_radius);
   }
 
+  // ------------------------------------------------------------ panels
   void draw_panel() {
     ImGuiIO& io = ImGui::GetIO();
     ImGui::SetNextWindowPos(ImVec2(0, 0));
     ImGui::SetNextWindowSize(ImVec2(kPanelWidth, io.DisplaySize.y - kStatusHeight));
     ImGui::Begin("Graft", nullptr,
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                     ImGuiWindowFlags_NoTitleBar);
+                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings);
     ImGui::TextUnformatted("Database");
     char buffer[1024];
     std::snprintf(buffer, sizeof buffer, "%s", database_text_.c_str());
@@ -231,20 +657,29 @@ class ViewerApp {
     }
     ImGui::SameLine();
     if (ImGui::Button("Rescan")) rescan();
+    const auto& db = session_.database();
+    if (db.running()) {
+      ImGui::ProgressBar(db.progress(), ImVec2(-1, 0), "indexing...");
+    } else if (!db.error().empty()) {
+      ImGui::TextColored(ImVec4(0.78f, 0.1f, 0.08f, 1.0f), "index failed");
+    } else if (db.ready()) {
+      ImGui::TextDisabled("indexed: %d labeled meshes, %zu labels", db.database()->num_labeled(),
+                          db.database()->label_space().size());
+    }
 
-    const float list_height = std::max(120.0f, ImGui::GetContentRegionAvail().y - 330.0f);
+    const float list_height = std::max(100.0f, ImGui::GetContentRegionAvail().y - 380.0f);
     ImGui::BeginChild("meshes", ImVec2(0, list_height), true);
     for (std::size_t i = 0; i < scan_.entries.size(); ++i) {
       const DatabaseEntry& e = scan_.entries[i];
-      const bool current = loaded_ && loaded_->path == e.path;
+      const bool current = session_.has_mesh() && !session_.mesh_path().empty() &&
+                           fs::absolute(e.path) == session_.mesh_path();
       std::string label = e.display_name + (e.labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
-      if (ImGui::Selectable(label.c_str(), current)) load(e.path);
+      if (ImGui::Selectable(label.c_str(), current)) open(e.path);
     }
     if (scan_.entries.empty()) ImGui::TextDisabled("no meshes (.off .obj .ply .stl)");
     ImGui::EndChild();
 
     ImGui::Separator();
-    ImGui::TextUnformatted("View");
     if (ImGui::Button("Front")) reset_camera(render::View::front);
     ImGui::SameLine();
     if (ImGui::Button("Side")) reset_camera(render::View::side);
@@ -253,32 +688,63 @@ class ViewerApp {
     ImGui::SameLine();
     if (ImGui::Button("Iso")) reset_camera(render::View::iso);
     bool flat = draw_.shading == render::Shading::flat;
-    if (ImGui::Checkbox("Flat shading", &flat)) draw_.shading = flat ? render::Shading::flat : render::Shading::smooth;
+    if (ImGui::Checkbox("Flat", &flat)) draw_.shading = flat ? render::Shading::flat : render::Shading::smooth;
     ImGui::SameLine();
-    ImGui::Checkbox("Wireframe", &draw_.wireframe);
-    bool rebuild = ImGui::Checkbox("Label colors", &label_colors_);
-    ImGui::SetNextItemWidth(80.0f);
+    ImGui::Checkbox("Wire", &draw_.wireframe);
+    ImGui::SameLine();
+    ImGui::Checkbox("Labels", &label_colors_);
+    ImGui::SetNextItemWidth(60.0f);
     const char* up_names[] = {"y", "z", "x"};
-    ImGui::SameLine();
-    if (ImGui::Combo("Up axis", &up_axis_, up_names, 3)) {
-      rebuild = true;
-    }
-    if (rebuild && loaded_) {
-      try {
-        rebuild_drawable(*loaded_);
-        reset_camera(render::View::iso);
-      } catch (const std::exception& e) {
-        set_status(e.what(), true);
+    ImGui::Combo("Up axis", &up_axis_, up_names, 3);
+    if (db.ready()) {
+      const auto& space = db.database()->label_space();
+      std::string preview = heat_dim_ < 0 || heat_dim_ >= int(space.size()) ? "off" : space[std::size_t(heat_dim_)];
+      ImGui::SetNextItemWidth(150.0f);
+      if (ImGui::BeginCombo("Descriptor", preview.c_str())) {
+        if (ImGui::Selectable("off", heat_dim_ < 0)) heat_dim_ = -1;
+        for (int d = 0; d < int(space.size()); ++d) {
+          if (ImGui::Selectable(space[std::size_t(d)].c_str(), heat_dim_ == d)) heat_dim_ = d;
+        }
+        ImGui::EndCombo();
       }
     }
-    ImGui::TextDisabled("drag: orbit, right or shift-drag: pan,");
-    ImGui::TextDisabled("wheel: zoom");
 
     ImGui::Separator();
-    if (loaded_) {
-      const Mesh& mesh = loaded_->mesh;
-      ImGui::Text("%s", loaded_->path.filename().string().c_str());
+    ImGui::TextUnformatted("Brush");
+    float radius = float(session_.brush_radius);
+    ImGui::SetNextItemWidth(160.0f);
+    if (ImGui::SliderFloat("Radius", &radius, 0.001f, 0.5f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
+      session_.brush_radius = radius;
+    }
+    ImGui::Checkbox("Erase mode (E)", &erase_mode_);
+    ImGui::SameLine();
+    if (ImGui::Button("Clear")) session_.clear_selection();
+    if (session_.has_mesh()) {
+      ImGui::Text("%d selected vertices", int(session_.live_selection().size()));
+      if (ImGui::Button("Query now")) query_now();
+      if (session_.query_running()) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("querying...");
+      }
+    }
+
+    ImGui::Separator();
+    if (session_.has_mesh()) {
+      const Mesh& mesh = session_.mesh();
+      ImGui::Text("%s", session_.mesh_path().empty() ? "(swap result)" : session_.mesh_path().filename().string().c_str());
       ImGui::Text("%d vertices, %d faces", mesh.num_vertices(), mesh.num_faces());
+      static char export_path[512] = "graft_export.off";
+      ImGui::SetNextItemWidth(180.0f);
+      ImGui::InputText("##export", export_path, sizeof export_path);
+      ImGui::SameLine();
+      if (ImGui::Button("Export")) {
+        try {
+          session_.export_mesh(export_path);
+          set_status(std::string("exported ") + export_path, false);
+        } catch (const std::exception& e) {
+          set_status(e.what(), true);
+        }
+      }
       if (mesh.has_labels()) {
         ImGui::BeginChild("labels", ImVec2(0, 0), false);
         const auto& names = mesh.label_names();
@@ -289,11 +755,94 @@ class ViewerApp {
           ImGui::TextUnformatted(names[k].c_str());
         }
         ImGui::EndChild();
-      } else {
-        ImGui::TextDisabled("no labels");
       }
     } else {
       ImGui::TextDisabled("click a mesh to show it");
+    }
+    ImGui::End();
+  }
+
+  void draw_right_panel() {
+    ImGuiIO& io = ImGui::GetIO();
+    ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x - kRightWidth, 0));
+    ImGui::SetNextWindowSize(ImVec2(kRightWidth, io.DisplaySize.y - kStatusHeight));
+    ImGui::Begin("Results", nullptr,
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings);
+    ImGui::TextUnformatted("Retrieved regions");
+    const auto& results = session_.results();
+    ImGui::BeginChild("results", ImVec2(0, ImGui::GetContentRegionAvail().y * 0.45f), true);
+    if (results) {
+      if (!results->error.empty()) ImGui::TextColored(ImVec4(0.78f, 0.1f, 0.08f, 1.0f), "%s", results->error.c_str());
+      for (std::size_t i = 0; i < results->hits.size(); ++i) {
+        const auto& h = results->hits[i];
+        char text[256];
+        std::snprintf(text, sizeof text, "%2zu  %-17s %5zu v  %.3f##r%zu", i + 1, h.name.c_str(), h.vertices.size(), h.area, i);
+        if (ImGui::Selectable(text, session_.picked() == int(i))) session_.pick_result(int(i));
+      }
+      if (results->hits.empty() && results->error.empty()) ImGui::TextDisabled("nothing matches");
+    } else {
+      ImGui::TextDisabled("paint on the mesh to query");
+    }
+    ImGui::EndChild();
+
+    ImGui::Separator();
+    ImGui::TextUnformatted("Swap");
+    float e = float(swap_params_.elasticity), o = float(swap_params_.overlap);
+    ImGui::SetNextItemWidth(150.0f);
+    if (ImGui::SliderFloat("Elasticity", &e, 0.0f, 1.0f)) swap_params_.elasticity = e;
+    ImGui::SetNextItemWidth(150.0f);
+    ImGui::SliderInt("Iterations", &swap_params_.iterations, 0, 50);
+    ImGui::SetNextItemWidth(150.0f);
+    if (ImGui::SliderFloat("Overlap", &o, 0.0f, 1.0f)) swap_params_.overlap = o;
+    if (ImGui::Button("Swap")) compute_swap();
+    if (session_.swap_preview()) {
+      ImGui::SameLine();
+      if (ImGui::Button("Accept")) {
+        session_.accept_swap();
+        set_status("swap accepted", false);
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Cancel")) session_.cancel_swap();
+    }
+
+    ImGui::Separator();
+    ImGui::TextUnformatted("History");
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Undo")) undo();
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Redo")) redo();
+    ImGui::BeginChild("history", ImVec2(0, 0), true);
+    const auto& entries = session_.history().entries();
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const bool current = int(i) == session_.history().position();
+      const bool future = int(i) > session_.history().position();
+      if (future) ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(0.55f, 0.55f, 0.55f, 1.0f));
+      std::string text = std::to_string(i + 1) + ". " + entries[i].action + " (" +
+                         std::to_string(entries[i].selection.size()) + " v)##h" + std::to_string(i);
+      if (ImGui::Selectable(text.c_str(), current)) session_.goto_history(int(i));
+      if (future) ImGui::PopStyleColor();
+    }
+    ImGui::EndChild();
+    ImGui::End();
+  }
+
+  void draw_help() {
+    if (!show_help_) return;
+    ImGuiIO& io = ImGui::GetIO();
+    ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, io.DisplaySize.y * 0.4f), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
+    ImGui::Begin("Shortcuts", &show_help_, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
+    const char* rows[][2] = {{"left drag on mesh", "paint"},        {"shift / right drag", "erase"},
+                             {"E", "toggle erase mode"},             {"[  ]  or ctrl+wheel", "brush radius"},
+                             {"left drag off mesh", "orbit"},        {"middle / alt drag", "pan"},
+                             {"wheel", "zoom"},                      {"F", "frame the mesh"},
+                             {"Ctrl+Z", "undo"},                     {"Ctrl+Shift+Z, Ctrl+Y", "redo"},
+                             {"Esc", "cancel the swap preview"},     {"F1 or ?", "this help"},
+                             {"Ctrl+Q", "quit"}};
+    for (const auto& r : rows) {
+      ImGui::TextUnformatted(r[0]);
+      ImGui::SameLine(170.0f);
+      ImGui::TextDisabled("%s", r[1]);
     }
     ImGui::End();
   }
@@ -310,10 +859,11 @@ class ViewerApp {
     } else {
       ImGui::TextUnformatted(status_.c_str());
     }
-    if (hover_ && loaded_) {
-      const int label = loaded_->mesh.has_labels() ? loaded_->mesh.face_label(hover_->face) : -1;
-      std::string text = "face " + std::to_string(hover_->face);
-      if (label >= 0) text += "  " + loaded_->mesh.label_names()[static_cast<std::size_t>(label)];
+    if (hover_face_ >= 0 && session_.has_mesh() && hover_face_ < session_.mesh().num_faces()) {
+      const Mesh& m = session_.mesh();
+      const int label = m.has_labels() ? m.face_label(hover_face_) : -1;
+      std::string text = "face " + std::to_string(hover_face_);
+      if (label >= 0) text += "  " + m.label_names()[static_cast<std::size_t>(label)];
       ImGui::SameLine(std::max(ImGui::GetCursorPosX() + 20.0f, io.DisplaySize.x - 260.0f));
       ImGui::TextDisabled("%s", text.c_str());
     }
@@ -321,21 +871,79 @@ class ViewerApp {
     ImGui::PopStyleVar();
   }
 
-  void draw_frame() {
+  void new_frame() {
     ImGui_ImplOpenGL3_NewFrame();
-    ImGui_ImplGlfw_NewFrame();
+    if (surface_.window) {
+      ImGui_ImplGlfw_NewFrame();
+      // ImGui 1.86's GLFW backend reads the cursor only while the window has the focus; hover
+      // and painting should follow the cursor anyway (also without a window manager).
+      if (!glfwGetWindowAttrib(surface_.window, GLFW_FOCUSED)) {
+        double cx = 0, cy = 0;
+        glfwGetCursorPos(surface_.window, &cx, &cy);
+        int ww = 0, wh = 0;
+        glfwGetWindowSize(surface_.window, &ww, &wh);
+        if (cx >= 0 && cy >= 0 && cx < ww && cy < wh) ImGui::GetIO().MousePos = ImVec2(float(cx), float(cy));
+      }
+    } else {
+      ImGuiIO& io = ImGui::GetIO();
+      io.DisplaySize = ImVec2(float(surface_.width), float(surface_.height));
+      io.DisplayFramebufferScale = ImVec2(1.0f, 1.0f);
+      io.DeltaTime = 1.0f / 60.0f;
+      io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);
+    }
     ImGui::NewFrame();
-    handle_mouse();
+  }
+
+  void draw_frame() {
+    if (session_.database().poll()) {
+      set_status("database indexed: " + std::to_string(session_.database().database()->num_labeled()) + " labeled meshes",
+                 false);
+      heat_key_ = -2;
+    }
+    if (!session_.database().error().empty() && !index_error_shown_) {
+      index_error_shown_ = true;
+      set_status(session_.database().error(), true);
+    }
+    if (session_.poll_query()) {
+      const auto& r = *session_.results();
+      if (r.error.empty()) {
+        set_status(std::to_string(r.hits.size()) + " regions retrieved (" + std::to_string(int(r.ms)) + " ms)", false);
+      } else {
+        set_status("query: " + r.error, true);
+      }
+    }
+    // With --save-session the session is saved after every change of the history (atomic).
+    if (!options_.session_out.empty() && session_.has_mesh()) {
+      const std::string key = std::to_string(session_.history().entries().size()) + ":" +
+                              std::to_string(session_.history().position());
+      if (key != autosave_key_) {
+        autosave_key_ = key;
+        save_session(options_.session_out);
+      }
+    }
+    sync_drawables();
+    new_frame();
+    if (surface_.window) {
+      handle_keys();
+      handle_mouse();
+    }
     draw_panel();
+    draw_right_panel();
+    draw_help();
     draw_status_bar();
     ImGui::Render();
+    sync_drawables();
 
     int fw = 0, fh = 0, ww = 0, wh = 0;
-    glfwGetFramebufferSize(window_, &fw, &fh);
-    glfwGetWindowSize(window_, &ww, &wh);
+    surface_.framebuffer_size(fw, fh);
+    surface_.window_size(ww, wh);
     const float sx = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
     const float sy = static_cast<float>(fh) / static_cast<float>(std::max(wh, 1));
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    if (surface_.target) {
+      surface_.target->bind();
+    } else {
+      glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    }
     glViewport(0, 0, fw, fh);
     glDisable(GL_SCISSOR_TEST);
     glClearColor(0.9f, 0.9f, 0.92f, 1.0f);
@@ -348,8 +956,17 @@ class ViewerApp {
     vp.width = std::max(1, static_cast<int>(vw * sx));
     vp.height = std::max(1, static_cast<int>(vh * sy));
     try {
-      if (loaded_) {
-        renderer_->draw(loaded_->drawable, camera_, vp, draw_);
+      if (source_ && target_) {
+        render::Viewport left = vp, right = vp;
+        left.width = vp.width / 2;
+        right.x = vp.x + left.width;
+        right.width = vp.width - left.width;
+        renderer_->draw(*source_, camera_, left, draw_);
+        render::DrawOptions o = draw_;
+        o.color_mode = render::ColorMode::colors;
+        renderer_->draw(*target_, target_camera_, right, o);
+      } else if (source_) {
+        renderer_->draw(*source_, camera_, vp, draw_);
       } else {
         renderer_->draw_background(vp);
       }
@@ -359,9 +976,11 @@ class ViewerApp {
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   }
 
-  void save_screenshot(const std::filesystem::path& path) {
+ public:
+  render::Image read_frame() {
     int fw = 0, fh = 0;
-    glfwGetFramebufferSize(window_, &fw, &fh);
+    surface_.framebuffer_size(fw, fh);
+    if (surface_.target) return surface_.target->read_image();
     render::Image image;
     image.width = fw;
     image.height = fh;
@@ -372,25 +991,72 @@ class ViewerApp {
     glReadPixels(0, 0, fw, fh, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
     render::flip_rows(image);
     for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;
-    render::write_png(image, path);
+    return image;
   }
+
+ private:
+  void save_screenshot(const fs::path& path) { render::write_png(read_frame(), path); }
 
   static constexpr char kUpAxes[3] = {'y', 'z', 'x'};
 
-  GLFWwindow* window_;
+  RenderSurface surface_;
   GuiOptions options_;
+  Session session_;
   std::unique_ptr<render::Renderer> renderer_;
-  std::unique_ptr<LoadedMesh> loaded_;
-  render::OrbitCamera camera_;
+  std::unique_ptr<render::DrawableMesh> source_, target_;
+  const Mesh* source_mesh_ = nullptr;
+  int source_up_ = -1;
+  bool source_labels_ = true;
+  std::string overlay_key_, target_key_, autosave_key_;
+  const void* target_ptr_ = nullptr;
+  int heat_dim_ = -1, heat_key_ = -2;
+  render::OrbitCamera camera_, target_camera_;
+  std::optional<render::OrbitCamera> saved_camera_;
   render::DrawOptions draw_;
+  SwapParams swap_params_;
   bool label_colors_ = true;
   int up_axis_ = 0;
   int drag_button_ = -1;
-  std::optional<render::PickResult> hover_;
+  bool painting_ = false, erase_mode_ = false, show_help_ = false, quit_ = false, index_error_shown_ = false;
+  int hover_face_ = -1;
+  std::vector<int> brush_preview_;
   std::string database_text_;
   DatabaseScan scan_;
   std::string status_;
   bool status_is_error_ = false;
+};
+
+void setup_imgui_style() {
+  ImGui::StyleColorsLight();
+  ImGuiStyle& style = ImGui::GetStyle();
+  style.WindowRounding = 0.0f;
+  style.FrameRounding = 3.0f;
+  style.WindowBorderSize = 0.0f;
+}
+
+// Headless: an OSMesa context, a framebuffer of the window's size and ImGui without GLFW.
+class HeadlessSession {
+ public:
+  explicit HeadlessSession(const GuiOptions& options) {
+    context_ = std::make_unique<render::OffscreenContext>();
+    target_ = std::make_unique<render::RenderTarget>();
+    target_->resize(options.width, options.height, 0);
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    setup_imgui_style();
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+  }
+  ~HeadlessSession() {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui::DestroyContext();
+    target_.reset();
+  }
+  render::RenderTarget* target() { return target_.get(); }
+
+ private:
+  std::unique_ptr<render::OffscreenContext> context_;
+  std::unique_ptr<render::RenderTarget> target_;
 };
 
 // Owns GLFW, the window and ImGui; tears them down in order whatever happens.
@@ -421,11 +1087,7 @@ class WindowSession {
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
     ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the working folder
-    ImGui::StyleColorsLight();
-    ImGuiStyle& style = ImGui::GetStyle();
-    style.WindowRounding = 0.0f;
-    style.FrameRounding = 3.0f;
-    style.WindowBorderSize = 0.0f;
+    setup_imgui_style();
     imgui_ = true;
     ImGui_ImplGlfw_InitForOpenGL(window_, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
@@ -452,9 +1114,38 @@ class WindowSession {
 }  // namespace
 
 int run_gui(const GuiOptions& options) {
+  if (options.headless) {
+    if (options.replay.empty()) throw InputError("--headless needs --replay SCRIPT");
+    HeadlessSession session(options);
+    RenderSurface surface;
+    surface.target = session.target();
+    surface.width = options.width;
+    surface.height = options.height;
+    ViewerApp app(surface, options);
+    return app.run();
+  }
   WindowSession session(options);
-  ViewerApp app(session.window(), options);
+  RenderSurface surface;
+  surface.window = session.window();
+  ViewerApp app(surface, options);
   return app.run();
+}
+
+double bench_frame_ms(const GuiOptions& options, int frames) {
+  HeadlessSession session(options);
+  RenderSurface surface;
+  surface.target = session.target();
+  surface.width = options.width;
+  surface.height = options.height;
+  ViewerApp app(surface, options);
+  for (int k = 0; k < 3; ++k) app.frame();
+  glFinish();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < frames; ++k) {
+    app.frame();
+    glFinish();
+  }
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
 }
 
 }  // namespace graft::gui

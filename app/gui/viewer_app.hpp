@@ -13,10 +13,17 @@ struct GuiOptions {
   std::filesystem::path screenshot;   // if set: the last frame is written there as PNG
   int width = 1280;                   // window size in screen coordinates (default 1280 x 800)
   int height = 800;
+  std::filesystem::path replay;          // a script of high-level actions, one per line (CLI.md)
+  std::filesystem::path screenshot_dir;  // where the script's `screenshot NAME` goes (default .)
+  bool headless = false;                 // render through OSMesa, no window (needs replay)
+  std::filesystem::path session_out;     // written when the window closes (tests)
 };
 
 // Opens the window and runs until it is closed. Returns the exit code. Throws
 // std::runtime_error("cannot open a window (no display): ...") when there is no display.
 int run_gui(const GuiOptions& options);
+
+// Headless: the mean time of one frame (UI and 3D view) over `frames` frames, in ms (benchmarks).
+double bench_frame_ms(const GuiOptions& options, int frames);
 
 }  // namespace graft::gui

@@ -1,0 +1,365 @@
+#include "app/gui/session.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "core/mesh/io.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::gui {
+
+// ---------------------------------------------------------------- History
+
+void History::push(Snapshot s) {
+  if (position_ + 1 < static_cast<int>(entries_.size())) entries_.resize(static_cast<std::size_t>(position_ + 1));
+  entries_.push_back(std::move(s));
+  position_ = static_cast<int>(entries_.size()) - 1;
+}
+
+bool History::undo() {
+  if (!can_undo()) return false;
+  --position_;
+  return true;
+}
+
+bool History::redo() {
+  if (!can_redo()) return false;
+  ++position_;
+  return true;
+}
+
+void History::set_position(int p) {
+  if (p < 0 || p >= static_cast<int>(entries_.size())) throw InputError("history position " + std::to_string(p) + " out of range");
+  position_ = p;
+}
+
+// ---------------------------------------------------------------- BackgroundIndex
+
+BackgroundIndex::~BackgroundIndex() { join(); }
+
+void BackgroundIndex::join() {
+  if (thread_.joinable()) thread_.join();
+}
+
+void BackgroundIndex::start(const fs::path& dir, semantic::DatabaseOptions options) {
+  join();
+  finished_ = false;
+  done_ = 0;
+  total_ = 1;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    error_.clear();
+  }
+  options.progress = [this](std::size_t done, std::size_t total, const std::string&) {
+    done_ = static_cast<int>(done);
+    total_ = static_cast<int>(std::max<std::size_t>(total, 1));
+  };
+  thread_ = std::thread([this, dir, options] {
+    try {
+      auto db = std::make_unique<semantic::Database>(semantic::Database::open(dir, options));
+      auto index = std::make_unique<select::QueryIndex>(*db);
+      std::lock_guard<std::mutex> lock(mutex_);
+      pending_db_ = std::move(db);
+      pending_index_ = std::move(index);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      error_ = std::string("indexing ") + dir.string() + ": " + e.what();
+    }
+    finished_ = true;
+  });
+}
+
+bool BackgroundIndex::poll() {
+  if (!finished_.load()) return false;
+  join();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!pending_index_) return false;
+  index_.reset();  // refers to db_
+  db_ = std::move(pending_db_);
+  index_ = std::move(pending_index_);
+  return true;
+}
+
+void BackgroundIndex::wait() {
+  join();
+  poll();
+}
+
+float BackgroundIndex::progress() const {
+  if (ready() && !running()) return 1.0f;
+  return static_cast<float>(done_.load()) / static_cast<float>(std::max(1, total_.load()));
+}
+
+std::string BackgroundIndex::error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return error_;
+}
+
+// ---------------------------------------------------------------- Session
+
+Session::Session() = default;
+Session::~Session() {
+  if (query_.valid()) query_.wait();
+}
+
+void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection) {
+  history_.push(Snapshot{std::move(action), std::move(mesh), std::move(path), std::move(selection)});
+}
+
+void Session::open(const fs::path& path) {
+  auto mesh = std::make_shared<const Mesh>(load_mesh(path));
+  history_.clear();
+  stroke_.reset();
+  results_.reset();
+  picked_ = -1;
+  swap_.reset();
+  // A brush of 4% of the bounding box diagonal.
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (const auto& vh : mesh->tri().vertices()) {
+    const auto p = mesh->tri().point(vh);
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], double(p[k]));
+      hi[k] = std::max(hi[k], double(p[k]));
+    }
+  }
+  if (mesh->num_vertices() > 0) brush_radius = 0.04 * (hi - lo).norm();
+  push("open", mesh, fs::absolute(path), {});
+}
+
+void Session::begin_stroke(bool erase) {
+  if (!has_mesh()) return;
+  stroke_ = select::Selection(selection());
+  stroke_erase_ = erase;
+  stroke_view_ = stroke_->vertices();
+}
+
+void Session::dab(const select::SurfacePoint& p, double radius) {
+  if (!stroke_ || p.face < 0 || p.face >= mesh().num_faces()) return;
+  const std::vector<int> disk = select::brush_disk(mesh(), p, radius);
+  if (stroke_erase_) {
+    stroke_->erase(disk);
+  } else {
+    stroke_->add(disk);
+  }
+  stroke_view_ = stroke_->vertices();
+}
+
+void Session::end_stroke() {
+  if (!stroke_) return;
+  std::vector<int> result = stroke_->vertices();
+  stroke_.reset();
+  if (result == selection()) return;
+  push(stroke_erase_ ? "erase" : "paint", mesh_ptr(), mesh_path(), std::move(result));
+}
+
+const std::vector<int>& Session::live_selection() const { return stroke_ ? stroke_view_ : selection(); }
+
+void Session::paint(const select::SurfacePoint& p, double radius, bool erase) {
+  begin_stroke(erase);
+  dab(p, radius);
+  end_stroke();
+}
+
+void Session::clear_selection() {
+  if (!has_mesh() || selection().empty()) return;
+  push("clear", mesh_ptr(), mesh_path(), {});
+}
+
+bool Session::undo() {
+  stroke_.reset();
+  swap_.reset();
+  return history_.undo();
+}
+
+bool Session::redo() {
+  stroke_.reset();
+  swap_.reset();
+  return history_.redo();
+}
+
+void Session::goto_history(int position) {
+  stroke_.reset();
+  swap_.reset();
+  history_.set_position(position);
+}
+
+Eigen::MatrixXd Session::source_descriptor(int* entry) const {
+  const select::QueryIndex* index = db_.index();
+  if (!index) throw InputError("the database is not indexed yet");
+  const semantic::Database& db = index->database();
+  if (!mesh_path().empty()) {
+    if (const auto* e = db.find(mesh_path()); e && e->labeled()) {
+      const int k = static_cast<int>(e - db.entries().data());
+      if (entry) *entry = k;
+      return index->descriptor(k);
+    }
+  }
+  if (entry) *entry = -1;
+  if (!mesh().has_labels()) throw InputError("the mesh has no labels, so no semantic descriptor");
+  semantic::DatabaseOptions options;
+  const auto d = semantic::cached_descriptor(mesh(), options);
+  return semantic::aligned_descriptor(*d, db.label_space(), index->normalization());
+}
+
+void Session::start_query() {
+  if (!has_mesh()) throw InputError("no mesh is open");
+  if (selection().empty()) throw InputError("paint a selection first");
+  if (!db_.index()) throw InputError("the database is not indexed yet");
+  if (query_.valid()) query_.wait();
+  int entry = -1;
+  Eigen::MatrixXd descriptor = source_descriptor(&entry);
+  auto mesh = mesh_ptr();
+  std::vector<int> sel = selection();
+  const select::QueryIndex* index = db_.index();
+  query_ = std::async(std::launch::async, [mesh, sel, index, entry, descriptor = std::move(descriptor)] {
+    QueryOutcome out;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      out.ellipsoid = select::fit_ellipsoid(*mesh, descriptor, sel);
+      const auto results = index->query(out.ellipsoid);
+      const auto& entries = index->database().entries();
+      for (const auto& r : results) {
+        if (r.entry == entry) continue;  // the source itself
+        for (std::size_t k = 0; k < r.regions.size(); ++k) {
+          QueryOutcome::Hit h;
+          h.entry = r.entry;
+          h.name = entries[static_cast<std::size_t>(r.entry)].path.stem().string();
+          h.region = static_cast<int>(k);
+          h.area = r.regions[k].area;
+          h.mean_q = r.regions[k].mean_q;
+          h.vertices = r.regions[k].vertices;
+          out.hits.push_back(std::move(h));
+        }
+      }
+      // Largest first: the main match of each mesh before its crumbs.
+      std::stable_sort(out.hits.begin(), out.hits.end(),
+                       [](const QueryOutcome::Hit& a, const QueryOutcome::Hit& b) { return a.area > b.area; });
+    } catch (const std::exception& e) {
+      out.error = e.what();
+    }
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  });
+}
+
+bool Session::poll_query() {
+  if (!query_.valid() || query_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+  results_ = query_.get();
+  picked_ = results_->hits.empty() ? -1 : 0;
+  swap_.reset();
+  return true;
+}
+
+void Session::wait_query() {
+  if (query_.valid()) query_.wait();
+  poll_query();
+}
+
+void Session::pick_result(int n) {
+  if (!results_ || n < 0 || n >= static_cast<int>(results_->hits.size())) {
+    picked_ = -1;
+    if (n >= 0) throw InputError("no result " + std::to_string(n));
+    return;
+  }
+  picked_ = n;
+  swap_.reset();
+}
+
+void Session::compute_swap(const SwapParams& params) {
+  if (!results_ || picked_ < 0) throw InputError("pick a retrieved region first");
+  if (params.elasticity < 0 || params.elasticity > 1) throw InputError("elasticity must be within [0, 1]");
+  const select::QueryIndex* index = db_.index();
+  if (!index) throw InputError("the database is not indexed yet");
+  const auto& hit = results_->hits[static_cast<std::size_t>(picked_)];
+  const auto& target = index->database().entries()[static_cast<std::size_t>(hit.entry)];
+  transfer::SwapOptions options;
+  options.fuse.elasticity = params.elasticity;
+  options.fuse.iterations = params.iterations;
+  options.overlap = params.overlap;
+  options.fuse.weights = options.align.weights;
+  const Eigen::MatrixXd source = source_descriptor(nullptr);
+  swap_ = transfer::swap_region(mesh(), source, selection(), *target.mesh, index->descriptor(hit.entry), hit.vertices,
+                                options);
+}
+
+void Session::accept_swap() {
+  if (!swap_) throw InputError("no swap to accept");
+  auto mesh = std::make_shared<const Mesh>(std::move(swap_->mesh));
+  swap_.reset();
+  results_.reset();
+  picked_ = -1;
+  push("swap", std::move(mesh), {}, {});
+}
+
+void Session::export_mesh(const fs::path& path) const {
+  if (!has_mesh()) throw InputError("no mesh to export");
+  save_mesh(mesh(), path);
+  if (mesh().has_labels()) save_psb_labels(mesh().labels(), psb_labels_path(path));
+}
+
+void Session::save(const fs::path& file) const {
+  nlohmann::json entries = nlohmann::json::array();
+  const auto& all = history_.entries();
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Snapshot& s = all[i];
+    fs::path path = s.mesh_path;
+    if (path.empty()) {
+      // A swap result lives only in memory: it goes beside the session file.
+      path = file.parent_path() / (file.stem().string() + "_mesh" + std::to_string(i) + ".ply");
+      if (i == 0 || all[i - 1].mesh != s.mesh) save_mesh(*s.mesh, path);
+      else path = entries.back()["mesh"].get<std::string>();
+    }
+    entries.push_back({{"action", s.action}, {"mesh", path.string()}, {"selection", s.selection},
+                       {"swapped", s.mesh_path.empty()}});
+  }
+  const nlohmann::json j{{"graft_session", 1},
+                         {"mesh", has_mesh() ? mesh_path().string() : std::string()},
+                         {"selection", has_mesh() ? selection() : std::vector<int>()},
+                         {"history_position", history_.position()},
+                         {"brush_radius", brush_radius},
+                         {"history", entries}};
+  write_text_atomically(file, j.dump(1) + "\n");
+}
+
+void Session::restore(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string() + ": cannot read the session");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    throw InputError(file.string() + ": not a session file (" + e.what() + ")");
+  }
+  if (!j.contains("graft_session") || !j.contains("history")) throw InputError(file.string() + ": not a session file");
+  History h;
+  std::shared_ptr<const Mesh> last;
+  std::string last_path;
+  for (const auto& e : j["history"]) {
+    const std::string path = e.at("mesh").get<std::string>();
+    if (!last || path != last_path) {
+      last = std::make_shared<const Mesh>(load_mesh(path));
+      last_path = path;
+    }
+    std::vector<int> sel = e.at("selection").get<std::vector<int>>();
+    for (int v : sel) {
+      if (v < 0 || v >= last->num_vertices()) throw InputError(file.string() + ": selection vertex out of range");
+    }
+    const bool swapped = e.value("swapped", false);
+    h.push(Snapshot{e.at("action").get<std::string>(), last, swapped ? fs::path() : fs::path(path), std::move(sel)});
+  }
+  if (h.empty()) throw InputError(file.string() + ": the session has no history");
+  h.set_position(j.value("history_position", static_cast<int>(h.entries().size()) - 1));
+  history_ = std::move(h);
+  brush_radius = j.value("brush_radius", brush_radius);
+  stroke_.reset();
+  results_.reset();
+  picked_ = -1;
+  swap_.reset();
+}
+
+}  // namespace graft::gui

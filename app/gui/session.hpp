@@ -1,0 +1,176 @@
+#pragma once
+// The working state of the desktop application, apart from any UI or OpenGL: the current mesh,
+// the painted selection, an undo/redo history of every edit, the background database index,
+// the fitted ellipsoid with its query results, and the swap preview. The UI reads it and calls
+// its edits; the replay scripts and the tests drive it the same way.
+#include <atomic>
+#include <filesystem>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/mesh/mesh.hpp"
+#include "core/select/brush.hpp"
+#include "core/select/ellipsoid.hpp"
+#include "core/select/query.hpp"
+#include "core/semantic/database.hpp"
+#include "core/transfer/swap.hpp"
+
+namespace graft::gui {
+
+namespace fs = std::filesystem;
+
+// One state of the document: what undo returns to.
+struct Snapshot {
+  std::string action;                  // "open", "paint", "erase", "clear", "swap"
+  std::shared_ptr<const Mesh> mesh;    // shared between snapshots until a swap replaces it
+  fs::path mesh_path;                  // the file the mesh came from (empty after a swap)
+  std::vector<int> selection;          // sorted vertex indices
+};
+
+// A linear history: edits after the current position are dropped by a new edit.
+class History {
+ public:
+  void push(Snapshot s);
+  bool can_undo() const { return position_ > 0; }
+  bool can_redo() const { return position_ + 1 < static_cast<int>(entries_.size()); }
+  bool undo();
+  bool redo();
+  bool empty() const { return entries_.empty(); }
+  const Snapshot& current() const { return entries_.at(static_cast<std::size_t>(position_)); }
+  const std::vector<Snapshot>& entries() const { return entries_; }
+  int position() const { return position_; }
+  void set_position(int p);
+  void clear() { entries_.clear(); position_ = -1; }
+
+ private:
+  std::vector<Snapshot> entries_;
+  int position_ = -1;
+};
+
+// Database::open on a worker thread, with progress the UI polls.
+class BackgroundIndex {
+ public:
+  BackgroundIndex() = default;
+  ~BackgroundIndex();
+  void start(const fs::path& dir, semantic::DatabaseOptions options = {});
+  bool running() const { return thread_.joinable() && !finished_.load(); }
+  bool ready() const { return index_ != nullptr; }
+  // Moves a finished result in; call once per frame. True when it just became ready.
+  bool poll();
+  void wait();  // blocks until the worker is done (scripts)
+  float progress() const;  // 0..1
+  std::string error() const;
+  const semantic::Database* database() const { return db_.get(); }
+  const select::QueryIndex* index() const { return index_.get(); }
+
+ private:
+  void join();
+  std::thread thread_;
+  std::atomic<bool> finished_{false};
+  std::atomic<int> done_{0}, total_{1};
+  mutable std::mutex mutex_;
+  std::string error_;
+  std::unique_ptr<semantic::Database> pending_db_, db_;
+  std::unique_ptr<select::QueryIndex> pending_index_, index_;
+};
+
+struct QueryOutcome {
+  std::string error;
+  select::Ellipsoid ellipsoid;
+  struct Hit {
+    int entry = -1;
+    std::string name;
+    int region = 0;          // index into the entry's regions
+    double area = 0.0;
+    double mean_q = 0.0;
+    std::vector<int> vertices;
+  };
+  std::vector<Hit> hits;  // every region of every mesh, ranked by depth then area
+  double ms = 0.0;
+};
+
+struct SwapParams {
+  double elasticity = 0.5;
+  int iterations = 10;
+  double overlap = 0.3;
+};
+
+class Session {
+ public:
+  Session();
+  ~Session();
+
+  // Loads a mesh (InputError on failure); starts a fresh history with "open".
+  void open(const fs::path& path);
+  bool has_mesh() const { return !history_.empty(); }
+  const Mesh& mesh() const { return *history_.current().mesh; }
+  std::shared_ptr<const Mesh> mesh_ptr() const { return history_.current().mesh; }
+  const fs::path& mesh_path() const { return history_.current().mesh_path; }
+  const std::vector<int>& selection() const { return history_.current().selection; }
+
+  // A brush stroke: every dab's disk, added (or erased) in one history entry.
+  void begin_stroke(bool erase);
+  void dab(const select::SurfacePoint& p, double radius);
+  void end_stroke();  // pushes the stroke if it changed anything
+  bool stroking() const { return stroke_.has_value(); }
+  const std::vector<int>& live_selection() const;  // during a stroke: with the stroke so far
+  void paint(const select::SurfacePoint& p, double radius, bool erase = false);  // one-dab stroke
+  void clear_selection();
+
+  bool undo();
+  bool redo();
+  const History& history() const { return history_; }
+  void goto_history(int position);
+
+  // The database (indexed in the background).
+  BackgroundIndex& database() { return db_; }
+  const BackgroundIndex& database() const { return db_; }
+
+  // Fit + query on a worker thread; poll_query() each frame collects it.
+  void start_query();
+  bool query_running() const { return query_.valid(); }
+  bool poll_query();   // true when a result just arrived
+  void wait_query();
+  const std::optional<QueryOutcome>& results() const { return results_; }
+  int picked() const { return picked_; }
+  void pick_result(int n);  // -1: none
+
+  // The swap of the selection by the picked region, into a preview.
+  void compute_swap(const SwapParams& params);  // throws InputError
+  const std::optional<transfer::SwapResult>& swap_preview() const { return swap_; }
+  void accept_swap();
+  void cancel_swap() { swap_.reset(); }
+
+  // Export the current mesh with its labels (atomic).
+  void export_mesh(const fs::path& path) const;
+
+  // Session file (JSON, atomic): mesh path, selection, history (paths, selections, position).
+  void save(const fs::path& file) const;
+  void restore(const fs::path& file);  // throws InputError
+
+  double brush_radius = 0.05;  // in mesh units
+  float index_progress() const { return db_.progress(); }
+
+ private:
+  void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection);
+  // The current mesh's descriptor in the database's label space.
+  Eigen::MatrixXd source_descriptor(int* entry) const;
+
+  History history_;
+  std::optional<select::Selection> stroke_;
+  bool stroke_erase_ = false;
+  std::vector<int> stroke_view_;
+  BackgroundIndex db_;
+  std::future<QueryOutcome> query_;
+  std::optional<QueryOutcome> results_;
+  int picked_ = -1;
+  std::optional<transfer::SwapResult> swap_;
+  std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
+};
+
+}  // namespace graft::gui

@@ -1,0 +1,104 @@
+// The GUI's session without any UI: brush strokes, undo/redo, swap-free history, save/restore.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "app/gui/session.hpp"
+#include "core/mesh/io.hpp"
+#include "core/util/error.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path write_sphere(const fs::path& dir) {
+  const Surface s = test::icosphere(3);
+  std::ostringstream off;
+  off << "OFF\n" << s.num_vertices() << " " << s.num_faces() << " 0\n";
+  for (const Vec3& v : s.vertices) off << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const Tri& f : s.faces) off << "3 " << f[0] << " " << f[1] << " " << f[2] << "\n";
+  test::write_file(dir / "ball.off", off.str());
+  return dir / "ball.off";
+}
+
+TEST(GuiHistory, UndoRedoAndANewEditDropsTheFuture) {
+  gui::History h;
+  EXPECT_FALSE(h.can_undo());
+  h.push({"open", nullptr, "a", {}});
+  h.push({"paint", nullptr, "a", {1, 2}});
+  h.push({"paint", nullptr, "a", {1, 2, 3}});
+  EXPECT_TRUE(h.undo());
+  EXPECT_TRUE(h.undo());
+  EXPECT_FALSE(h.undo());
+  EXPECT_TRUE(h.redo());
+  EXPECT_EQ(h.current().selection, (std::vector<int>{1, 2}));
+  h.push({"erase", nullptr, "a", {2}});
+  EXPECT_FALSE(h.can_redo());
+  EXPECT_EQ(h.entries().size(), 3u);
+  EXPECT_EQ(h.current().action, "erase");
+}
+
+TEST(GuiSession, StrokesUndoRedoAndRestore) {
+  const fs::path dir = test::temp_dir("gui_session");
+  const fs::path mesh = write_sphere(dir);
+  gui::Session s;
+  s.open(mesh);
+  ASSERT_TRUE(s.has_mesh());
+  EXPECT_TRUE(s.selection().empty());
+
+  // One stroke of two dabs is one history entry.
+  s.begin_stroke(false);
+  s.dab({0, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.3);
+  s.dab({5, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.3);
+  EXPECT_FALSE(s.live_selection().empty());
+  EXPECT_TRUE(s.selection().empty());  // not committed until the stroke ends
+  s.end_stroke();
+  const std::vector<int> painted = s.selection();
+  ASSERT_FALSE(painted.empty());
+  EXPECT_EQ(s.history().entries().size(), 2u);
+
+  s.paint({0, Vec3(1, 0, 0)}, 0.15, /*erase=*/true);
+  EXPECT_LT(s.selection().size(), painted.size());
+  s.clear_selection();
+  EXPECT_TRUE(s.selection().empty());
+  EXPECT_EQ(s.history().entries().size(), 4u);
+
+  EXPECT_TRUE(s.undo());
+  EXPECT_TRUE(s.undo());
+  EXPECT_EQ(s.selection(), painted);
+  EXPECT_TRUE(s.redo());
+  EXPECT_TRUE(s.undo());
+
+  const fs::path file = dir / "session.json";
+  s.save(file);
+  gui::Session r;
+  r.restore(file);
+  EXPECT_EQ(r.selection(), painted);
+  EXPECT_EQ(r.history().position(), 1);
+  EXPECT_EQ(r.history().entries().size(), 4u);
+  EXPECT_TRUE(r.redo());
+  EXPECT_EQ(r.history().current().action, "erase");
+
+  // Export with labels is atomic and loadable.
+  r.export_mesh(dir / "out.off");
+  EXPECT_EQ(load_mesh(dir / "out.off").num_vertices(), s.mesh().num_vertices());
+}
+
+TEST(GuiSession, ErrorsAreInputErrors) {
+  const fs::path dir = test::temp_dir("gui_session_errors");
+  gui::Session s;
+  EXPECT_THROW(s.open(dir / "missing.off"), InputError);
+  EXPECT_THROW(s.start_query(), InputError);
+  test::write_file(dir / "bad.json", "{ not json");
+  EXPECT_THROW(s.restore(dir / "bad.json"), InputError);
+  EXPECT_THROW(s.accept_swap(), InputError);
+  s.open(write_sphere(dir));
+  EXPECT_THROW(s.start_query(), InputError);  // nothing painted
+  s.paint({0, Vec3(1, 0, 0)}, 0.3);
+  EXPECT_THROW(s.start_query(), InputError);  // no database yet
+}
+
+}  // namespace
+}  // namespace graft
