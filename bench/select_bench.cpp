@@ -79,14 +79,14 @@ const Registration fit_case{"select/fit", [](const Context& ctx) {
       select::FitOptions opt;
       opt.energy = energy;
       select::Ellipsoid e;
-      const double ms = median_ms(ctx.repeats, [&] { e = select::fit_ellipsoid(mesh, index.descriptor(s), sel, opt); });
+      const Timing t = measure(ctx.repeats, [&] { e = select::fit_ellipsoid(mesh, index.descriptor(s), sel, opt); });
       Row r;
       r.name = std::string("select/fit/") + select::to_string(energy) + "/brush" + std::to_string(int(radius));
       r.sizes = {{"selection", sel.size()}, {"ring", k_ring(mesh, sel, opt.k_ring).size()},
                  {"labels", fitted_labels(e)}, {"mesh_vertices", mesh.num_vertices()}};
-      r.median_ms = ms;
+      r.median_ms = t.wall_ms;
       r.target_ms = kFitTargetMs;
-      r.extra = {{"evaluations", e.evaluations}, {"paper_ms", kPaperFitMs}};
+      r.extra = {{"cpu_ms", t.cpu_ms}, {"evaluations", e.evaluations}, {"paper_ms", kPaperFitMs}};
       rows.push_back(r);
     }
   }
@@ -143,16 +143,21 @@ const Registration frame_case{"select/frame", [](const Context& ctx) {
   const Mesh& mesh = *db->entries()[s].mesh;
   const select::QueryIndex index(*db);
   const std::vector<int> sel = brush(mesh, 16.0);
-  const double ms = median_ms(ctx.repeats, [&] {
+  const Timing with = measure(ctx.repeats, [&] {
     const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
     (void)index.query(e);
+  });
+  const Timing without = measure(ctx.repeats, [&] {
+    const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
+    (void)index.query(e, false);
   });
   Row r;
   r.name = "select/frame/refit+requery";
   r.sizes = {{"source_vertices", mesh.num_vertices()}, {"selection", sel.size()},
              {"db_vertices", db->total_labeled_vertices()}};
-  r.median_ms = ms;
+  r.median_ms = with.wall_ms;
   r.target_ms = 16.0;
+  r.extra = {{"cpu_ms", with.cpu_ms}, {"without_regions_ms", without.wall_ms}, {"without_regions_cpu_ms", without.cpu_ms}};
   rows.push_back(r);
   return rows;
 }};

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
@@ -8,6 +9,7 @@
 #include "core/select/ellipsoid.hpp"
 #include "core/select/evaluate.hpp"
 #include "core/select/query.hpp"
+#include "core/synth/canonical.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -293,6 +295,96 @@ TEST(SelectEvaluate, WeightedIou) {
   EXPECT_DOUBLE_EQ(weighted_iou({0, 1}, {0, 1}, area), 1.0);
   EXPECT_DOUBLE_EQ(weighted_iou({0, 2}, {2, 3}, area), 2.0 / 7.0);
   EXPECT_DOUBLE_EQ(weighted_iou({}, {3}, area), 0.0);
+}
+
+// METHOD §5 / issue 3: a selection spanning two labels (the wrist: the end of the lowerarm and the
+// start of the hand) retrieves the wrist regions of the other generated bipeds (both sides: the
+// descriptors cannot tell left from right), not a whole part. Ground truth from the generator's
+// canonical coordinates.
+TEST(SelectSubpart, WristDiskRetrievesTheWristsOfTheOtherBipeds) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(GRAFT_DEFAULT_DB) / "biped";
+  ASSERT_TRUE(fs::is_directory(dir)) << "the build generates " << dir;
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_wrist_cache");
+  const auto db = semantic::Database::open(dir, opt);
+  const QueryIndex index(db);
+  const auto& entries = db.entries();
+  std::vector<synth::CanonicalCoords> canon;
+  int s = -1;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const fs::path& p = entries[i].path;
+    canon.push_back(synth::read_canonical_csv(p.parent_path() / (p.stem().string() + "_canonical.csv")));
+    if (p.stem() == "biped_00_lo") s = static_cast<int>(i);
+  }
+  ASSERT_GE(s, 0);
+  const Mesh& source = *entries[s].mesh;
+  // The wrist: the vertex of the left lowerarm's surface nearest its far end.
+  const auto& names = canon[s].bone_names;
+  const int lowerarm = static_cast<int>(std::find(names.begin(), names.end(), "lowerarm_l") - names.begin());
+  ASSERT_LT(lowerarm, static_cast<int>(names.size()));
+  int wrist = -1;
+  for (int v = 0; v < source.num_vertices(); ++v) {
+    const auto& c = canon[s].vertex[v];
+    if (c.bone == lowerarm && c.radial > 0.8 && (wrist < 0 || c.t > canon[s].vertex[wrist].t)) wrist = v;
+  }
+  ASSERT_GE(wrist, 0);
+  SurfacePoint center;
+  const TriMesh& tri = source.tri();
+  const auto fh = *tri.vf_range(TriMesh::VertexHandle(wrist)).begin();
+  center.face = fh.idx();
+  int corner = 0;
+  for (auto vh : tri.fv_range(fh)) {
+    if (vh.idx() == wrist) break;
+    ++corner;
+  }
+  center.bary = Vec3::Zero();
+  center.bary[corner] = 1.0;
+  const double radius = 0.05 * bounding_diagonal(source);
+  const std::vector<int> disk = brush_disk(source, center, radius);
+  // It spans both labels.
+  const int l_arm = source.labels().find("lowerarm"), l_hand = source.labels().find("hand");
+  ASSERT_GE(l_arm, 0);
+  ASSERT_GE(l_hand, 0);
+  const std::vector<int> arm = source.label_vertices(l_arm), hand = source.label_vertices(l_hand);
+  int in_arm = 0, in_hand = 0;
+  for (int v : disk) {
+    in_arm += std::binary_search(arm.begin(), arm.end(), v);
+    in_hand += std::binary_search(hand.begin(), hand.end(), v);
+  }
+  EXPECT_GT(in_arm, static_cast<int>(disk.size()) / 5) << disk.size();
+  EXPECT_GT(in_hand, static_cast<int>(disk.size()) / 5) << disk.size();
+
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(s), disk);
+  double iou_sum = 0, sphere_sum = 0;
+  int n = 0;
+  const Ellipsoid sphere = hypersphere(index.descriptor(s), disk);
+  for (int t = 0; t < static_cast<int>(entries.size()); ++t) {
+    if (t == s) continue;
+    const Mesh& target = *entries[t].mesh;
+    const auto& area = index.vertex_areas(t);
+    const std::vector<int> truth = subpart_truth(canon[s], disk, canon[t]);
+    const std::vector<int> got = index.query_entry(e, t);
+    const double iou = weighted_iou(got, truth, area);
+    iou_sum += iou;
+    sphere_sum += weighted_iou(index.query_entry(sphere, t), truth, area);
+    ++n;
+    std::vector<int> parts;
+    const std::vector<int> a = vertices_with_label(target, "lowerarm"), h = vertices_with_label(target, "hand");
+    std::set_union(a.begin(), a.end(), h.begin(), h.end(), std::back_inserter(parts));
+    double got_area = 0, parts_area = 0, truth_area = 0;
+    for (int v : got) got_area += area[v];
+    for (int v : parts) parts_area += area[v];
+    for (int v : truth) truth_area += area[v];
+    // Not a whole part: well below lowerarm + hand.
+    EXPECT_LT(got_area, 0.5 * parts_area) << entries[t].path;
+    EXPECT_GT(iou, 0.3) << entries[t].path << " retrieved " << got_area << " truth " << truth_area;
+  }
+  ASSERT_GT(n, 10);
+  std::printf("wrist disk (%zu vertices): mean IoU %.3f over %d bipeds (hypersphere %.3f)\n", disk.size(),
+              iou_sum / n, n, sphere_sum / n);
+  EXPECT_GT(iou_sum / n, 0.5);
 }
 
 }  // namespace

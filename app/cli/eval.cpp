@@ -8,6 +8,7 @@
 #include "app/cli/command.hpp"
 #include "app/cli/options.hpp"
 #include "core/select/evaluate.hpp"
+#include "core/synth/canonical.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
@@ -23,6 +24,8 @@ struct Args {
   std::vector<std::string> energies{"code", "paper", "balanced"};
   std::string absent = select::to_string(select::kDefaultAbsent);
   int k_ring = 3;
+  std::string protocol = "auto";  // part | subpart | auto (subpart when the db has canonical coordinates)
+  select::SubpartOptions subpart;
   select::FitOptions fit;
   IndexingFlags flags;
 };
@@ -58,14 +61,35 @@ int run_retrieval(const Args& a) {
   }
   for (const auto& e : a.energies) select::parse_energy(e);  // an unknown name is an error
   const select::AbsentLabel absent = select::parse_absent(a.absent);
-  nlohmann::json out{{"db", a.db},       {"protocol", "part retrieval (METHOD §5)"}, {"method", a.flags.method},
+  // Sub-part retrieval needs the generator's canonical coordinates next to every mesh.
+  std::vector<synth::CanonicalCoords> canonical(db.entries().size());
+  bool any_canonical = false;
+  for (std::size_t i = 0; i < db.entries().size(); ++i) {
+    const fs::path& p = db.entries()[i].path;
+    const fs::path c = p.parent_path() / (p.stem().string() + "_canonical.csv");
+    if (fs::exists(c)) {
+      canonical[i] = synth::read_canonical_csv(c);
+      any_canonical = true;
+    }
+  }
+  if (a.protocol != "part" && a.protocol != "subpart" && a.protocol != "auto") {
+    throw InputError("unknown protocol '" + a.protocol + "' (use part, subpart or auto)");
+  }
+  const bool subpart = a.protocol == "subpart" || (a.protocol == "auto" && any_canonical);
+  if (subpart && !any_canonical) throw InputError(a.db + ": no <stem>_canonical.csv beside the meshes (sub-part retrieval needs a generated database)");
+  nlohmann::json out{{"db", a.db},
+                     {"protocol", subpart ? "sub-part retrieval (METHOD §5)" : "part retrieval (METHOD §5)"}, {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
     const select::QueryIndex index(db, semantic::parse_normalization(n), absent);
     select::ScoreTable scores;
-    select::evaluate_part_retrieval(index, group, retrievers, fit, scores);
+    if (subpart) {
+      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, a.subpart, scores);
+    } else {
+      select::evaluate_part_retrieval(index, group, retrievers, fit, scores);
+    }
     for (auto& [retriever, by_group] : scores) {
       for (auto& [g, by_label] : by_group) {
         if (g.empty()) continue;
@@ -102,6 +126,35 @@ int run_retrieval(const Args& a) {
     }
     std::printf("\n");
   }
+  if (subpart) {
+    // Per radius, the mean over families.
+    out["radii"] = a.subpart.radii;
+    out["seeds"] = a.subpart.seeds;
+    std::printf("\n%-12s", "radius");
+    for (const auto& c : columns) {
+      std::printf(" %22s", (c.second == "same-label" ? c.second : c.second + "/" + c.first).c_str());
+    }
+    std::printf("\n");
+    for (double r : a.subpart.radii) {
+      const std::string key = select::radius_key(r);
+      std::printf("%-12s", key.c_str());
+      for (const auto& c : columns) {
+        double sum = 0;
+        int count = 0;
+        for (const auto& g : categories) {
+          const auto& cell = out["scores"][c.first][c.second][g]["labels"][key];
+          if (cell.is_number()) {
+            sum += cell.get<double>();
+            ++count;
+          }
+        }
+        const double m = count ? sum / count : 0.0;
+        out["per_radius"][c.first][c.second][key] = m;
+        std::printf(" %22.3f", m);
+      }
+      std::printf("\n");
+    }
+  }
   std::printf("%-12s", "mean");
   for (const auto& c : columns) {
     const double m = overall[c].second ? overall[c].first / overall[c].second : 0.0;
@@ -122,6 +175,13 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                          r->add_option("--normalization", a->normalizations, "normalizations to compare (max, area, none)")
                              ->capture_default_str();
                          r->add_option("--category", a->groups, "only these categories (sub-folder names)");
+                         r->add_option("--protocol", a->protocol,
+                                       "part (PSB labels), subpart (brush disks, generated database), auto")
+                             ->capture_default_str();
+                         r->add_option("--radius", a->subpart.radii, "subpart: disk radii, fractions of the bounding diagonal")
+                             ->capture_default_str();
+                         r->add_option("--seeds", a->subpart.seeds, "subpart: disks per source mesh and radius")
+                             ->capture_default_str();
                          r->add_option("--k-ring", a->k_ring, "rings of negatives")->capture_default_str();
                          r->add_option("--energy", a->energies, "energies to compare (balanced, code, paper)")
                              ->capture_default_str();

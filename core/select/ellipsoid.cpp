@@ -156,6 +156,66 @@ struct BalancedProblem {
   }
 };
 
+// Balanced with the center fixed (the default): rows hold squared centered descriptors as
+// floats, so q is one matrix-vector product per evaluation.
+struct FixedCenterProblem {
+  Eigen::MatrixXf sq;        // rows x fitted dimensions: (d - p)^2
+  Eigen::ArrayXf w;          // per-row weight
+  int positives = 0;
+  double r0 = 1.0, margin = 0.9;
+  int evaluations = 0;
+  Eigen::VectorXf inv2, q;   // scratch
+
+  // The hinge energy of per-row q values.
+  double hinge(const Eigen::VectorXf& qv) const {
+    const float in = static_cast<float>(1.0 - margin), out = static_cast<float>(1.0 + margin);
+    const long n = qv.size();
+    const auto r = qv.array().sqrt();
+    const float pos = ((r.head(positives) - in).max(0.0f).square() * w.head(positives)).sum();
+    const float neg = ((out - r.tail(n - positives)).max(0.0f).square() * w.tail(n - positives)).sum();
+    return static_cast<double>(pos) + static_cast<double>(neg);
+  }
+  double operator()(const double* x) {
+    ++evaluations;
+    for (long k = 0; k < inv2.size(); ++k) inv2[k] = static_cast<float>(std::exp(-2.0 * x[k]) / (r0 * r0));
+    q.noalias() = sq * inv2;
+    return hinge(q);
+  }
+  // Coordinate sweeps: each axis in turn set to the best value of a grid of log axes, the others
+  // fixed (q updated by one column per candidate). Ties go to the larger axis: a dimension that
+  // does not separate the classes should constrain as little as possible.
+  void sweep(std::vector<double>& x, double lo, double hi, double step, int sweeps) {
+    const long nd = sq.cols();
+    for (long k = 0; k < nd; ++k) inv2[k] = static_cast<float>(std::exp(-2.0 * x[k]) / (r0 * r0));
+    q.noalias() = sq * inv2;
+    Eigen::VectorXf base(q.size()), trial(q.size());
+    for (int s = 0; s < sweeps; ++s) {
+      for (long k = 0; k < nd; ++k) {
+        base = q - sq.col(k) * inv2[k];
+        double best = std::numeric_limits<double>::infinity(), best_x = x[k];
+        for (double v = hi; v >= lo - 1e-9; v -= step) {
+          const float c = static_cast<float>(std::exp(-2.0 * v) / (r0 * r0));
+          trial = base + sq.col(k) * c;
+          const double e = hinge(trial);
+          if (e < best - 1e-12) {
+            best = e;
+            best_x = v;
+          }
+        }
+        x[k] = best_x;
+        inv2[k] = static_cast<float>(std::exp(-2.0 * best_x) / (r0 * r0));
+        q = base + sq.col(k) * inv2[k];
+      }
+    }
+  }
+};
+
+double fixed_center_objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  (void)grad;
+  return (*static_cast<FixedCenterProblem*>(data))(x);
+}
+
 double balanced_objective(unsigned n, const double* x, double* grad, void* data) {
   (void)n;
   (void)grad;
@@ -263,6 +323,36 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
     }
     b.a.resize(nd);
     b.p.resize(nd);
+    if (!options.fit_center && options.growth == 0.0) {
+      FixedCenterProblem f;
+      f.positives = b.positives;
+      f.r0 = r0;
+      f.margin = options.margin;
+      f.w = b.w.cast<float>().array();
+      f.sq = (b.d.rowwise() - b.p0.transpose()).array().square().matrix().cast<float>();
+      f.inv2.resize(nd);
+      const double lo = std::log(options.min_axis / r0), hi = std::log(std::max(options.max_axis_factor, 1.0));
+      std::vector<double> x(static_cast<std::size_t>(nd), 0.0);
+      if (options.start_sweeps > 0) f.sweep(x, lo, hi, options.start_grid, options.start_sweeps);
+      const double step = options.start_sweeps > 0 ? options.polish_step : 0.5;
+      nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(nd));
+      opt.set_lower_bounds(std::vector<double>(nd, lo));
+      opt.set_upper_bounds(std::vector<double>(nd, hi));
+      opt.set_min_objective(fixed_center_objective, &f);
+      opt.set_xtol_abs(std::vector<double>(nd, options.xtol_log));
+      opt.set_ftol_rel(options.ftol_rel);
+      opt.set_maxeval(options.max_evaluations);
+      opt.set_initial_step(std::vector<double>(nd, step));  // NLopt keeps the simplex inside the bounds
+      run_cobyla(opt, x);
+      b.decode(x.data());
+      for (long k = 0; k < nd; ++k) {
+        e.axes[dims[k]] = b.a[k];
+        e.center[dims[k]] = b.p[k];
+      }
+      e.evaluations = f.evaluations;
+      e.energy = b.energy_of(b.a, b.p);
+      return e;
+    }
     const unsigned n = static_cast<unsigned>(options.fit_center ? 2 * nd : nd);
     std::vector<double> lo(n), hi(n), step(n), x(n, 0.0);
     for (long k = 0; k < nd; ++k) {

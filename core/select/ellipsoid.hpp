@@ -49,8 +49,12 @@ struct FitOptions {
   double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
   double xtol_log = 1e-3;         // COBYLA's tolerance on the log axes (0.1% of each axis; 1e-2 stops early: Human 0.97 -> 0.83)
   double ftol_rel = 0.0;          // and on the energy (0 = off: a relative stop ends far from the optimum)
-  int max_rows_per_class = 0;     // larger selections / rings are subsampled evenly (the weights of the
+  int max_rows_per_class = 512;   // larger selections / rings are subsampled evenly (the weights of the
                                   // skipped rows go to the kept ones); 0 = every row
+  int start_sweeps = 2;           // balanced, fixed center: coordinate sweeps over a grid of log axes
+                                  // before COBYLA (0 = start COBYLA from the hypersphere)
+  double start_grid = 0.25;       // grid step of the sweeps in log axis units
+  double polish_step = 0.125;     // COBYLA's initial step after the sweeps (0.5 from the hypersphere)
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor

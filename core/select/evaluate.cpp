@@ -1,7 +1,14 @@
 #include "core/select/evaluate.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdio>
 #include <iterator>
+#include <limits>
+#include <map>
+
+#include "core/mesh/topology.hpp"
+#include "core/select/brush.hpp"
 
 namespace graft::select {
 
@@ -84,6 +91,120 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
           Score& sc = scores[r.name][group_of_entry[s]][key];
           sc.sum += weighted_iou(got, truth, index.vertex_areas(static_cast<int>(t)));
           ++sc.count;
+        }
+      }
+    }
+  }
+}
+
+namespace {
+
+std::uint64_t splitmix(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+std::string mirror_name(const std::string& n) {
+  for (const auto& [a, b] : std::vector<std::pair<std::string, std::string>>{
+           {"_fl", "_fr"}, {"_fr", "_fl"}, {"_hl", "_hr"}, {"_hr", "_hl"}, {"_l", "_r"}, {"_r", "_l"}}) {
+    if (n.size() > a.size() && n.compare(n.size() - a.size(), a.size(), a) == 0) return n.substr(0, n.size() - a.size()) + b;
+  }
+  return n;
+}
+
+std::vector<int> union_of(const std::vector<int>& a, const std::vector<int>& b) {
+  std::vector<int> out;
+  std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+std::string radius_key(double r) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "r=%.3g", r);
+  return buf;
+}
+
+synth::CanonicalCoords mirrored(const synth::CanonicalCoords& c) {
+  synth::CanonicalCoords m = c;
+  std::vector<int> to(c.bone_names.size());
+  for (std::size_t b = 0; b < c.bone_names.size(); ++b) {
+    const auto it = std::find(c.bone_names.begin(), c.bone_names.end(), mirror_name(c.bone_names[b]));
+    to[b] = it == c.bone_names.end() ? static_cast<int>(b) : static_cast<int>(it - c.bone_names.begin());
+  }
+  for (auto& p : m.vertex) {
+    if (p.bone >= 0 && p.bone < static_cast<int>(to.size())) p.bone = to[p.bone];
+    p.rest.x() = -p.rest.x();
+  }
+  return m;
+}
+
+std::vector<int> subpart_truth(const synth::CanonicalCoords& from, const std::vector<int>& vertices,
+                               const synth::CanonicalCoords& to) {
+  return union_of(synth::map_vertex_set(from, vertices, to), synth::map_vertex_set(mirrored(from), vertices, to));
+}
+
+void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
+                                const std::vector<synth::CanonicalCoords>& canonical,
+                                const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                                const SubpartOptions& options, ScoreTable& scores) {
+  const auto& entries = index.database().entries();
+  const int n = static_cast<int>(entries.size());
+  auto usable = [&](int e) {
+    return entries[e].labeled() && !group_of_entry[e].empty() && e < static_cast<int>(canonical.size()) &&
+           canonical[e].vertex.size() == static_cast<std::size_t>(entries[e].mesh->num_vertices());
+  };
+  for (int s = 0; s < n; ++s) {
+    if (!usable(s)) continue;
+    const Mesh& source = *entries[s].mesh;
+    const synth::CanonicalCoords mirror = mirrored(canonical[s]);
+    // For every target: its vertex -> nearest source vertex, directly and mirrored (computed once).
+    std::map<int, std::pair<std::vector<int>, std::vector<int>>> nearest;
+    for (int t = 0; t < n; ++t) {
+      if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s]) continue;
+      nearest[t] = {synth::nearest_canonical(canonical[s], canonical[t]), synth::nearest_canonical(mirror, canonical[t])};
+    }
+    if (nearest.empty()) continue;
+    const double diagonal = bounding_diagonal(source);
+    std::uint64_t state = options.seed * 0x100000001B3ull + static_cast<std::uint64_t>(s);
+    std::vector<SurfacePoint> centers;
+    for (int i = 0; i < options.seeds; ++i) {
+      SurfacePoint p;
+      p.face = static_cast<int>(splitmix(state) % static_cast<std::uint64_t>(source.num_faces()));
+      centers.push_back(p);
+    }
+    for (double radius : options.radii) {
+      const std::string key = radius_key(radius);
+      for (const SurfacePoint& c : centers) {
+        const std::vector<int> disk = brush_disk(source, c, radius * diagonal);
+        if (disk.empty()) continue;
+        std::vector<char> in(source.num_vertices(), 0);
+        for (int v : disk) in[v] = 1;
+        const std::string label = majority_label(source, disk);
+        for (const Retriever& r : retrievers) {
+          Ellipsoid e;
+          if (!r.same_label) {
+            e = r.hypersphere ? hypersphere(index.descriptor(s), disk)
+                              : fit_ellipsoid(source, index.descriptor(s), disk, [&] {
+                                  FitOptions f = fit;
+                                  f.energy = r.energy;
+                                  return f;
+                                }());
+          }
+          for (const auto& [t, nn] : nearest) {
+            std::vector<int> truth;
+            for (int v = 0; v < static_cast<int>(nn.first.size()); ++v) {
+              if ((nn.first[v] >= 0 && in[nn.first[v]]) || (nn.second[v] >= 0 && in[nn.second[v]])) truth.push_back(v);
+            }
+            const std::vector<int> got =
+                r.same_label ? vertices_with_label(*entries[t].mesh, label) : index.query_entry(e, t);
+            Score& sc = scores[r.name][group_of_entry[s]][key];
+            sc.sum += weighted_iou(got, truth, index.vertex_areas(t));
+            ++sc.count;
+          }
         }
       }
     }

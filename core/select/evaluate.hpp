@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/select/query.hpp"
+#include "core/synth/canonical.hpp"
 
 namespace graft::select {
 
@@ -37,6 +38,34 @@ using ScoreTable = std::map<std::string, std::map<std::string, std::map<std::str
 // `group_of_entry` names each entry's category (e.g. its folder).
 void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                              const std::vector<Retriever>& retrievers, const FitOptions& fit, ScoreTable& scores);
+
+// Sub-part retrieval (METHOD §5) on a generated database: on every source mesh, brush disks of
+// each radius (a fraction of the source's bounding-box diagonal) around `seeds` deterministic
+// surface points; fit, query every other mesh of the same group (family), score against the
+// disk mapped through the canonical coordinates together with its mirror image (the
+// descriptors cannot tell left from right, the query finds both sides, as in the paper's
+// Fig. 2). Entries with an empty `canonical[entry].vertex` are skipped.
+// scores[retriever][group]["r=<radius>"].
+struct SubpartOptions {
+  std::vector<double> radii{0.05, 0.1, 0.2};
+  int seeds = 6;             // disks per source mesh and radius
+  unsigned long seed = 1;    // of the disk centers
+};
+void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
+                                const std::vector<synth::CanonicalCoords>& canonical,
+                                const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                                const SubpartOptions& options, ScoreTable& scores);
+
+// The mirror image of a creature's canonical coordinates: bones *_l <-> *_r (and _fl <-> _fr,
+// _hl <-> _hr), rest x negated. map_vertex_set(mirrored(a), S, b) is S's mirror image on b.
+synth::CanonicalCoords mirrored(const synth::CanonicalCoords& c);
+
+// The ground truth of a sub-part: `vertices` of `from` mapped to `to`, with its mirror image.
+std::vector<int> subpart_truth(const synth::CanonicalCoords& from, const std::vector<int>& vertices,
+                               const synth::CanonicalCoords& to);
+
+// The radius label of the score table, e.g. "r=0.05".
+std::string radius_key(double r);
 
 // The vertices of `mesh` with the most common label of `selection` (the same-label baseline
 // source side) as a label key, or "" for an unlabeled selection.
