@@ -55,17 +55,17 @@ std::vector<Row> run(const Context& ctx) {
         parts.push_back(p);
       }
     };
-    const double align_ms = median_ms(ctx.repeats, align);
-    const double cut_ms = median_ms(ctx.repeats, [&] { (void)transfer::cut_selection(*input, selection); });
-    const double patch_ms = median_ms(ctx.repeats, [&] {
+    const Timing align_t = measure(ctx.repeats, align);
+    const Timing cut_t = measure(ctx.repeats, [&] { (void)transfer::cut_selection(*input, selection); });
+    const Timing patch_t = measure(ctx.repeats, [&] {
       (void)transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
     });
     // ICP alone (ring choice included), the step the paper's 17.9 ms stands for.
-    const double icp_ms = median_ms(ctx.repeats, [&] {
+    const Timing icp_t = measure(ctx.repeats, [&] {
       for (auto& p : parts) p.alignment = transfer::align_patch(fin, cut, p.hole, ftg, *p.patch, options.align);
     });
     transfer::Fused fused;
-    const double fuse_ms = median_ms(ctx.repeats, [&] { fused = transfer::fuse(cut, fin, ftg, parts, options.fuse); });
+    const Timing fuse_t = measure(ctx.repeats, [&] { fused = transfer::fuse(cut, fin, ftg, parts, options.fuse); });
     double gap = 0.0;
     for (const auto& s : fused.seams) gap = std::max(gap, s.max_gap);
     nlohmann::json sizes{{"input_vertices", input->num_vertices()},
@@ -73,10 +73,24 @@ std::vector<Row> run(const Context& ctx) {
                          {"selection", selection.size()},
                          {"holes", cut.holes.size()},
                          {"loop_vertices", cut.holes.empty() ? 0 : cut.holes[0].loop.size()}};
-    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_ms, 2.0,
-                    {{"ring_choice_and_icp_ms", icp_ms}, {"cut_ms", cut_ms}, {"patches_ms", patch_ms}, {"paper_ms", 17.9}}});
-    rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_ms, 300.0,
-                    {{"max_gap", gap}, {"result_vertices", fused.mesh.num_vertices()}, {"paper_ms", 6360.0}}});
+    // The machine is shared: CPU time is the number to read, wall time stands beside it.
+    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_t.cpu_ms, 2.0,
+                    {{"wall_ms", align_t.wall_ms},
+                     {"ring_choice_and_icp_cpu_ms", icp_t.cpu_ms},
+                     {"ring_choice_and_icp_wall_ms", icp_t.wall_ms},
+                     {"cut_cpu_ms", cut_t.cpu_ms},
+                     {"cut_wall_ms", cut_t.wall_ms},
+                     {"patches_cpu_ms", patch_t.cpu_ms},
+                     {"patches_wall_ms", patch_t.wall_ms},
+                     {"paper_ms", 17.9}}});
+    rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_t.cpu_ms, 300.0,
+                    {{"wall_ms", fuse_t.wall_ms},
+                     {"max_gap", gap},
+                     {"result_vertices", fused.mesh.num_vertices()},
+                     {"seam_rings", fused.seam_rings},
+                     {"self_intersections", fused.self_intersections},
+                     {"seam_max_dihedral_deg", fused.seam_max_dihedral_deg},
+                     {"paper_ms", 6360.0}}});
   }
   return rows;
 }

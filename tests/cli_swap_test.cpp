@@ -76,6 +76,39 @@ TEST(CliSwap, HumanHeadThroughTheExecutableWritesMeshLabelsAndJson) {
   EXPECT_GE(back.labels().find("head"), 0);
 }
 
+// Human/9's hands from Human/3 fold (its hand crosses the coarse forearm) even with the widened
+// seam band: the result is not written unless --allow-self-intersections is given.
+TEST(CliSwap, SelfIntersectingResultIsRefusedUnlessAllowed) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const fs::path dir = test::temp_dir("cli_swap_folded");
+  const Mesh input = load_mesh(psb / "Human/9.off");
+  const std::string sel = selection_file(dir, "hands.txt", input.label_vertices(input.labels().find("hand")));
+  const fs::path out = dir / "swapped.off", json = dir / "swap.json";
+  const std::string args = "swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel + " --target " +
+                           (psb / "Human/3.off").string() + " --method heat --cache-dir " + (dir / "cache").string() +
+                           " --out " + out.string() + " --json " + json.string();
+  const auto r = test::run_graft(args);
+  const auto j = nlohmann::json::parse(test::read_file(json));
+  if (r.exit_code == 0) {  // a clean result is written as usual
+    EXPECT_EQ(j["self_intersections"], 0);
+    EXPECT_TRUE(fs::exists(out));
+  } else {
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("intersects itself"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--allow-self-intersections"), std::string::npos) << r.err;
+    EXPECT_GT(j["self_intersections"].get<int>(), 0);
+    EXPECT_EQ(j["written"], false);
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(psb_labels_path(out)));
+    const auto allowed = test::run_graft(args + " --allow-self-intersections");
+    EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
+    EXPECT_TRUE(fs::exists(out));
+    EXPECT_GT(nlohmann::json::parse(test::read_file(json))["self_intersections"].get<int>(), 0);
+  }
+  for (const char* key : {"max_dihedral_deg", "mean_dihedral_deg"}) EXPECT_TRUE(j["seam"].contains(key)) << key;
+}
+
 TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
   const fs::path dir = test::temp_dir("cli_swap_bad");
   const fs::path a = write_sphere(dir, "a"), b = write_sphere(dir, "b"), open = write_sphere(dir, "open", true);

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <map>
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
@@ -67,6 +68,32 @@ std::vector<int> label_vertices(const Mesh& m, const std::string& name) {
   const int l = m.labels().find(name);
   EXPECT_GE(l, 0) << name;
   return l < 0 ? std::vector<int>{} : m.label_vertices(l);
+}
+
+// Connected patches (faces joined across edges) per label key.
+std::map<std::string, int> label_patches(const Mesh& m) {
+  std::map<std::string, int> out;
+  if (!m.has_labels()) return out;
+  const TriMesh& tri = m.tri();
+  std::vector<char> seen(m.num_faces(), 0);
+  for (int f = 0; f < m.num_faces(); ++f) {
+    if (seen[f]) continue;
+    const int l = m.face_label(f);
+    ++out[l < 0 ? std::string("(none)") : label_key(m.label_names()[l])];
+    std::vector<int> stack{f};
+    seen[f] = 1;
+    while (!stack.empty()) {
+      const int g = stack.back();
+      stack.pop_back();
+      for (auto h : tri.ff_range(TriMesh::FaceHandle(g))) {
+        if (!seen[h.idx()] && m.face_label(h.idx()) == l) {
+          seen[h.idx()] = 1;
+          stack.push_back(h.idx());
+        }
+      }
+    }
+  }
+  return out;
 }
 
 void expect_clean(const SwapResult& r, const std::string& what) {
@@ -213,6 +240,19 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_TRUE(check.manifold) << c.name;
     EXPECT_LE(check.self_intersections, before) << c.name;
     EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
+    // Labels do not speckle along the seam: no label has more patches than the two inputs give
+    // it plus one per hole.
+    const auto in_p = label_patches(input), tg_p = label_patches(target);
+    for (const auto& [name, count] : label_patches(r.mesh)) {
+      const int allowed = (in_p.count(name) ? in_p.at(name) : 0) + (tg_p.count(name) ? tg_p.at(name) : 0) +
+                          r.report.components;
+      EXPECT_LE(count, allowed) << c.name << ": label " << name;
+    }
+    // Seam smoothness is measured.
+    EXPECT_GT(r.report.seam_mean_dihedral_deg, 0.0) << c.name;
+    EXPECT_LE(r.report.seam_mean_dihedral_deg, r.report.seam_max_dihedral_deg) << c.name;
+    std::printf("[%s] seam dihedral mean %.1f max %.1f deg (rest of the surface %.1f)\n", c.name,
+                r.report.seam_mean_dihedral_deg, r.report.seam_max_dihedral_deg, r.report.mean_dihedral_deg);
   }
 }
 

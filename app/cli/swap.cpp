@@ -19,7 +19,7 @@ namespace {
 struct Args {
   std::string mesh, labels, selection, target, target_labels, region, db, out, json;
   int k_ring = 3;
-  bool no_scale = false, no_remesh = false;
+  bool no_scale = false, no_remesh = false, allow_self_intersections = false;
   transfer::SwapOptions swap;
   IndexingFlags flags;
 };
@@ -92,8 +92,12 @@ int run(Args a) {
   const auto check = transfer::check_surface(result.mesh);
   const auto& r = result.report;
 
-  save_mesh(result.mesh, a.out);
-  save_psb_labels(result.mesh.labels(), psb_labels_path(a.out));
+  // A surface that intersects itself is not written unless asked for: the report says why.
+  const bool broken = check.self_intersections > 0 && !a.allow_self_intersections;
+  if (!broken) {
+    save_mesh(result.mesh, a.out);
+    save_psb_labels(result.mesh.labels(), psb_labels_path(a.out));
+  }
 
   nlohmann::json seams = nlohmann::json::array();
   for (std::size_t h = 0; h < r.seams.size(); ++h) {
@@ -115,8 +119,16 @@ int run(Args a) {
       {"self_intersections", check.self_intersections},
       {"holes", r.components},
       {"region_vertices", region.size()},
-      {"seam", {{"max_gap", r.max_gap}, {"rings", r.rings}, {"remeshed_rings", r.seam_rings}, {"per_hole", seams}}},
+      {"seam",
+       {{"max_gap", r.max_gap},
+        {"rings", r.rings},
+        {"remeshed_rings", r.seam_rings},
+        {"max_dihedral_deg", r.seam_max_dihedral_deg},
+        {"mean_dihedral_deg", r.seam_mean_dihedral_deg},
+        {"surface_mean_dihedral_deg", r.mean_dihedral_deg},
+        {"per_hole", seams}}},
       {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}, {"align", r.align_ms}, {"fuse", r.fuse_ms}}}};
+  if (broken) out["written"] = false;
   const std::string text = out.dump(2) + "\n";
   if (a.json.empty()) {
     std::cout << text;
@@ -126,6 +138,12 @@ int run(Args a) {
   std::cerr << "swap: " << r.components << " hole(s) filled, " << result.mesh.num_vertices() << " vertices, max gap "
             << r.max_gap << ", " << check.self_intersections << " self-intersections (align " << r.align_ms
             << " ms, fuse " << r.fuse_ms << " ms)\n";
+  if (broken) {
+    throw InputError("the fused surface intersects itself (" + std::to_string(check.self_intersections) +
+                     " intersecting face pairs, even after widening the re-meshed seam band to " +
+                     std::to_string(r.seam_rings) + " rings); " + a.out +
+                     " was not written (try another --region or --overlap, or pass --allow-self-intersections to keep it)");
+  }
   return 0;
 }
 
@@ -158,6 +176,8 @@ const Registration reg{
           ->capture_default_str();
       cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");
       cmd.add_flag("--no-remesh", a->no_remesh, "skip the seam re-meshing and fairing");
+      cmd.add_flag("--allow-self-intersections", a->allow_self_intersections,
+                   "write the result even if it intersects itself (otherwise: exit 1, nothing written)");
       add_indexing_flags(cmd, a->flags);
       return [a] { return run(*a); };
     }};

@@ -328,12 +328,30 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
                        "; there is no rim left to attach the new part to");
     }
   }
-  std::vector<int> kept_faces;
-  for (int f = 0; f < input.num_faces(); ++f) {
-    if (!gone[f]) kept_faces.push_back(f);
-  }
+  // The kept part: a copy of the input (array copies) with the removed faces deleted in place
+  // and the garbage collected; the tracked vertex handles give the map to the input.
   Cut cut;
-  cut.kept = detail::sub_mesh(input, kept_faces, &cut.source);
+  cut.kept = input;
+  {
+    TriMesh& kt = cut.kept.tri();
+    std::vector<TriMesh::VertexHandle> handles(kt.n_vertices());
+    std::vector<TriMesh::VertexHandle*> track(kt.n_vertices());
+    for (std::size_t v = 0; v < handles.size(); ++v) {
+      handles[v] = TriMesh::VertexHandle(static_cast<int>(v));
+      track[v] = &handles[v];
+    }
+    for (int f = 0; f < input.num_faces(); ++f) {
+      if (gone[f]) kt.delete_face(TriMesh::FaceHandle(f), /*delete_isolated_vertices=*/true);
+    }
+    std::vector<TriMesh::HalfedgeHandle*> no_halfedges;
+    std::vector<TriMesh::FaceHandle*> no_faces;
+    kt.garbage_collection(track, no_halfedges, no_faces);
+    cut.source.assign(kt.n_vertices(), -1);
+    for (std::size_t v = 0; v < handles.size(); ++v) {
+      if (handles[v].is_valid()) cut.source[handles[v].idx()] = static_cast<int>(v);
+    }
+    kt.update_vertex_normals();
+  }
 
   // Removed pieces: faces joined through shared vertices.
   const auto pieces = detail::face_components(input, gone);

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numeric>
+#include <cstdint>
 #include <string>
+#include <unordered_map>
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
@@ -111,6 +114,47 @@ int best_match(const MatchWeights& w, double radius, const Side& from, int u, co
   return arg;
 }
 
+// Uniform grid over a point subset, cell = the query radius: the candidates of a radius query
+// are the points of the 27 cells around it (the overlap pairs are dropped beyond that radius
+// anyway, so only those compete under Eq. 8).
+class PointGrid {
+ public:
+  PointGrid(const std::vector<Vec3>& pos, const std::vector<int>& ids, double cell) : pos_(pos), cell_(cell) {
+    cells_.reserve(ids.size());
+    for (int id : ids) cells_[key(cell_of(pos[id]))].push_back(id);
+  }
+  // Ids within `r` (<= cell) of p, into `out` (cleared).
+  void query(const Vec3& p, double r, std::vector<int>& out) const {
+    out.clear();
+    const Eigen::Vector3i c = cell_of(p);
+    const double r2 = r * r;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells_.end()) continue;
+          for (int id : it->second) {
+            if ((pos_[id] - p).squaredNorm() <= r2) out.push_back(id);
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  Eigen::Vector3i cell_of(const Vec3& p) const {
+    return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
+            static_cast<int>(std::floor(p.z() / cell_))};
+  }
+  static std::int64_t key(const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.x() & 0x1fffff) << 42) | (static_cast<std::int64_t>(c.y() & 0x1fffff) << 21) |
+           static_cast<std::int64_t>(c.z() & 0x1fffff);
+  }
+  const std::vector<Vec3>& pos_;
+  double cell_;
+  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+};
+
 // One soft-ICP step moving `mover` toward `other`.
 void snap_step(Side& mover, const Side& other, const MatchWeights& w, double radius, double support, double alpha,
                int window, double max_pair) {
@@ -124,11 +168,14 @@ void snap_step(Side& mover, const Side& other, const MatchWeights& w, double rad
   // the seam) pair with the other side's vertices there.
   const std::vector<int>& mine = mover.overlap.empty() ? mover.band : mover.overlap;
   const std::vector<int>& theirs = other.overlap.empty() ? other.band : other.overlap;
-  if (!mover.overlap.empty() || !other.overlap.empty()) {
+  if ((!mover.overlap.empty() || !other.overlap.empty()) && max_pair > 0) {
+    const PointGrid grid(*other.pos, theirs, max_pair);
+    std::vector<int> near;
     for (int u : mine) {
       if (mover.dist[u] == 0.0 && !mover.is_overlap[u]) continue;  // seam vertices paired above
-      const int x = best_match(w, radius, mover, u, other, theirs);
-      if (x < 0 || ((*mover.pos)[u] - (*other.pos)[x]).norm() > max_pair) continue;
+      grid.query((*mover.pos)[u], max_pair, near);
+      const int x = best_match(w, radius, mover, u, other, near);
+      if (x < 0) continue;
       pairs.push_back({(*mover.pos)[u], (*other.pos)[x], mover.nearest[u]});
     }
   }
@@ -147,6 +194,107 @@ void snap_step(Side& mover, const Side& other, const MatchWeights& w, double rad
     const Similarity& t = transforms[mover.nearest[u]];
     pos[u] += alpha * weight * (t.apply(pos[u]) - pos[u]);
   }
+}
+
+// Label patches (faces joined across edges with equal labels) lying wholly in the seam band,
+// while their label has a patch reaching outside it (or a larger one), take the label their
+// border shares most edges with: the band's labels continue the two sides' instead of speckling.
+void merge_stray_labels(const Mesh& mesh, std::vector<int>& label, const std::vector<char>& band) {
+  const TriMesh& tri = mesh.tri();
+  const int nf = mesh.num_faces();
+  for (int round = 0; round < 8; ++round) {
+    std::vector<int> parent(nf);
+    std::iota(parent.begin(), parent.end(), 0);
+    auto root = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (auto eh : tri.edges()) {
+      const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
+      const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
+      if (!f0.is_valid() || !f1.is_valid() || label[f0.idx()] != label[f1.idx()]) continue;
+      parent[root(f0.idx())] = root(f1.idx());
+    }
+    std::vector<int> size(nf, 0);
+    std::vector<char> outside(nf, 0);
+    for (int f = 0; f < nf; ++f) {
+      const int r = root(f);
+      ++size[r];
+      outside[r] |= !band[f];
+    }
+    // Per label: does a patch reach outside the band; the largest patch.
+    std::map<int, std::pair<bool, int>> best;  // label -> (has outside patch, largest size)
+    for (int f = 0; f < nf; ++f) {
+      if (root(f) != f) continue;
+      auto& b = best[label[f]];
+      b.first = b.first || outside[f];
+      b.second = std::max(b.second, size[f]);
+    }
+    std::vector<char> stray(nf, 0);
+    bool any = false;
+    for (int f = 0; f < nf; ++f) {
+      if (root(f) != f || outside[f]) continue;
+      const auto& b = best[label[f]];
+      if (b.first || size[f] < b.second) stray[f] = any = 1;
+    }
+    if (!any) return;
+    // Votes across each stray patch's border.
+    std::map<int, std::map<int, int>> votes;  // root -> label -> shared edges
+    for (auto eh : tri.edges()) {
+      const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
+      const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
+      if (!f0.is_valid() || !f1.is_valid() || label[f0.idx()] == label[f1.idx()]) continue;
+      const int r0 = root(f0.idx()), r1 = root(f1.idx());
+      if (stray[r0]) ++votes[r0][label[f1.idx()]];
+      if (stray[r1]) ++votes[r1][label[f0.idx()]];
+    }
+    std::map<int, int> to;
+    for (const auto& [r, v] : votes) {
+      int arg = label[r], most = -1;
+      for (const auto& [l, n] : v) {
+        if (n > most) {
+          most = n;
+          arg = l;
+        }
+      }
+      to[r] = arg;
+    }
+    bool changed = false;
+    for (int f = 0; f < nf; ++f) {
+      const auto it = to.find(root(f));
+      if (it != to.end() && label[f] != it->second) {
+        label[f] = it->second;
+        changed = true;
+      }
+    }
+    if (!changed) return;
+  }
+}
+
+// METHOD §5's seam smoothness: dihedral angles (between face normals) across the edges of the
+// seam band, beside the rest of the surface's mean for comparison.
+void measure_seam(const Mesh& mesh, const std::vector<char>& band, Fused& result) {
+  const TriMesh& tri = mesh.tri();
+  double seam_sum = 0.0, rest_sum = 0.0, seam_max = 0.0;
+  int seam_n = 0, rest_n = 0;
+  for (auto eh : tri.edges()) {
+    const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
+    const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
+    if (!f0.is_valid() || !f1.is_valid()) continue;
+    const auto n0 = tri.calc_face_normal(f0), n1 = tri.calc_face_normal(f1);
+    const double deg = std::acos(std::clamp(OpenMesh::dot(n0, n1), -1.0, 1.0)) * 180.0 / M_PI;
+    if (band[f0.idx()] || band[f1.idx()]) {
+      seam_sum += deg;
+      seam_max = std::max(seam_max, deg);
+      ++seam_n;
+    } else {
+      rest_sum += deg;
+      ++rest_n;
+    }
+  }
+  result.seam_max_dihedral_deg = seam_max;
+  result.seam_mean_dihedral_deg = seam_n > 0 ? seam_sum / seam_n : 0.0;
+  result.mean_dihedral_deg = rest_n > 0 ? rest_sum / rest_n : 0.0;
 }
 
 }  // namespace
@@ -394,7 +542,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     }
   }
 
-  Mesh joined = Mesh::from_surface(out, "fused mesh");
+  std::vector<char> seam_face = bridge_face;  // the band of the result (re-meshed, or the bridge)
   if (o.remesh) {
     // The band: the bridge and `rings` rings on either side. A band too narrow to undo a fold
     // (faces crossing near the seam) is widened, twice at most, from the un-remeshed surface.
@@ -404,20 +552,52 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     }
     std::sort(seeds.begin(), seeds.end());
     seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
+    // Vertex rings through faces (vertex -> faces, CSR), without building a mesh.
+    const int nv = static_cast<int>(out.vertices.size());
+    std::vector<int> first(nv + 1, 0), incident(3 * out.faces.size());
+    for (const Tri& t : out.faces) {
+      for (int v : t) ++first[v + 1];
+    }
+    for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
+    {
+      std::vector<int> fill(first.begin(), first.end() - 1);
+      for (int f = 0; f < static_cast<int>(out.faces.size()); ++f) {
+        for (int v : out.faces[f]) incident[fill[v]++] = f;
+      }
+    }
+    std::vector<int> ring_of(nv, -1);
+    std::vector<int> frontier = seeds;
+    for (int v : seeds) ring_of[v] = 0;
+    int reached = 0;
+    auto grow_to = [&](int rings) {
+      for (; reached < rings; ++reached) {
+        std::vector<int> next;
+        for (int v : frontier) {
+          for (int k = first[v]; k < first[v + 1]; ++k) {
+            for (int w : out.faces[incident[k]]) {
+              if (ring_of[w] < 0) {
+                ring_of[w] = reached + 1;
+                next.push_back(w);
+              }
+            }
+          }
+        }
+        frontier = std::move(next);
+      }
+    };
     const Surface joined_surface = out;
     const std::vector<int> joined_labels = labels.face;
     for (int rings = std::max(0, o.seam_rings), attempt = 0;; rings *= 2, ++attempt) {
       out = joined_surface;
       labels.face = joined_labels;
-      std::vector<char> near(out.vertices.size(), 0);
-      for (int v : seeds) near[v] = 1;
-      for (int v : k_ring(joined, seeds, rings)) near[v] = 1;
+      grow_to(rings);
       std::vector<char> band(out.faces.size(), 0);
       double length = 0.0;
       int edges = 0;
       for (std::size_t f = 0; f < out.faces.size(); ++f) {
         const Tri& t = out.faces[f];
-        band[f] = bridge_face[f] || (near[t[0]] && near[t[1]] && near[t[2]]);
+        auto near = [&](int v) { return ring_of[v] >= 0 && ring_of[v] <= rings; };
+        band[f] = bridge_face[f] || (near(t[0]) && near(t[1]) && near(t[2]));
         if (band[f] && !bridge_face[f]) {
           for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
           edges += 3;
@@ -426,13 +606,18 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       SeamRemeshOptions ro;
       ro.edge_length = edges > 0 ? length / edges : edge;
       ro.iterations = o.remesh_iterations;
-      result.faired_vertices = remesh_seam(out, labels.face, band, ro);
+      result.faired_vertices = remesh_seam(out, labels.face, band, ro, &seam_face);
       result.seam_rings = rings;
-      if (attempt >= 2 || rings == 0 || count_self_intersections(out) == 0) break;
+      result.self_intersections = count_self_intersections(out);
+      if (attempt >= 2 || rings == 0 || result.self_intersections == 0) break;
     }
-    joined = Mesh::from_surface(out, "fused mesh");
   }
-  if (!labels.names.empty()) joined.set_labels(labels);
+  Mesh joined = Mesh::from_surface(out, "fused mesh");
+  if (!labels.names.empty()) {
+    merge_stray_labels(joined, labels.face, seam_face);
+    joined.set_labels(labels);
+  }
+  measure_seam(joined, seam_face, result);
   result.mesh = std::move(joined);
   return result;
 }

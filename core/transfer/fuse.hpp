@@ -44,6 +44,12 @@ struct Fused {
   std::vector<SeamReport> seams;
   int faired_vertices = 0;
   int seam_rings = 0;         // rings re-meshed on each side (widened when the seam folded)
+  int self_intersections = -1;  // intersecting face pairs after the last re-meshing (-1: not re-meshed)
+  // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed
+  // faces, or the bridge without re-meshing), and the mean over the rest of the surface.
+  double seam_max_dihedral_deg = 0.0;
+  double seam_mean_dihedral_deg = 0.0;
+  double mean_dihedral_deg = 0.0;
 };
 
 // `target` holds the features of the mesh the patches were cut from.

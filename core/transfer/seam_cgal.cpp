@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 
+#include "core/mesh/mesh.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::transfer {
@@ -44,22 +45,81 @@ Vec3 centroid(const SurfaceMesh& sm, FaceIndex f) {
 }  // namespace
 
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
-                const SeamRemeshOptions& options) {
-  SurfaceMesh sm = to_cgal(surface);
-  auto patch = sm.add_property_map<FaceIndex, int>("f:patch", 0).first;
-  auto label = sm.add_property_map<FaceIndex, int>("f:label", -1).first;
-  std::vector<FaceIndex> faces;
-  std::vector<Vec3> old_centroid;
-  std::vector<int> old_label;
-  for (FaceIndex f : sm.faces()) {
-    label[f] = face_label[f.idx()];
-    if (!band[f.idx()]) continue;
-    patch[f] = 1;
-    faces.push_back(f);
-    old_centroid.push_back(centroid(sm, f));
-    old_label.push_back(face_label[f.idx()]);
+                const SeamRemeshOptions& options, std::vector<char>* band_out) {
+  // Only the band and the ring of faces around it go to CGAL: the band is re-meshed, the ring
+  // absorbs the splits of the band's border edges, the rest of the surface is not touched.
+  const int nv = surface.num_vertices(), nf = surface.num_faces();
+  std::vector<char> band_vertex(nv, 0);
+  for (int f = 0; f < nf; ++f) {
+    if (band[f]) {
+      for (int v : surface.faces[f]) band_vertex[v] = 1;
+    }
   }
-  if (faces.empty()) return 0;
+  std::vector<char> local_face(nf, 0);
+  bool any_band = false;
+  for (int f = 0; f < nf; ++f) {
+    const Tri& t = surface.faces[f];
+    local_face[f] = band[f] || band_vertex[t[0]] || band_vertex[t[1]] || band_vertex[t[2]];
+    any_band = any_band || band[f];
+  }
+  if (!any_band) {
+    if (band_out) band_out->assign(nf, 0);
+    return 0;
+  }
+  SurfaceMesh sm;
+  constexpr int kUnset = -2;  // Labels::kNone is -1
+  std::vector<FaceIndex> faces;
+  std::vector<Vec3> band_centroid, ring_centroid;
+  std::vector<int> band_label, ring_label;
+  auto orig = sm.add_property_map<VertexIndex, int>("v:orig", -1).first;
+  auto patch = sm.add_property_map<FaceIndex, int>("f:patch", 0).first;
+  auto label = sm.add_property_map<FaceIndex, int>("f:label", kUnset).first;
+  // The local faces may pinch a vertex on their outer border, which CGAL can refuse: then the
+  // whole surface goes to CGAL, as a fallback.
+  auto build = [&]() {
+    sm.clear_without_removing_property_maps();
+    faces.clear();
+    band_centroid.clear();
+    ring_centroid.clear();
+    band_label.clear();
+    ring_label.clear();
+    std::vector<int> to_local(nv, -1);
+    for (int f = 0; f < nf; ++f) {
+      if (!local_face[f]) continue;
+      VertexIndex vi[3];
+      for (int k = 0; k < 3; ++k) {
+        const int v = surface.faces[f][k];
+        if (to_local[v] < 0) {
+          const Vec3& p = surface.vertices[v];
+          const VertexIndex nvh = sm.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z()));
+          orig[nvh] = v;
+          to_local[v] = static_cast<int>(nvh.idx());
+        }
+        vi[k] = VertexIndex(to_local[v]);
+      }
+      const FaceIndex fh = sm.add_face(vi[0], vi[1], vi[2]);
+      if (fh == SurfaceMesh::null_face()) return f;
+      label[fh] = face_label[f];
+      patch[fh] = 0;
+      const Vec3 c = centroid(sm, fh);
+      if (band[f]) {
+        patch[fh] = 1;
+        faces.push_back(fh);
+        band_centroid.push_back(c);
+        band_label.push_back(face_label[f]);
+      } else {
+        ring_centroid.push_back(c);
+        ring_label.push_back(face_label[f]);
+      }
+    }
+    return -1;
+  };
+  if (build() >= 0) {
+    std::fill(local_face.begin(), local_face.end(), 1);
+    if (const int f = build(); f >= 0) {
+      throw InputError("seam re-meshing: face " + std::to_string(f) + " makes the fused mesh non-manifold");
+    }
+  }
   // The patch map keeps the band's border in place and tells which faces are the band's after
   // the re-meshing (CGAL gives new faces their neighbour's patch id).
   PMP::isotropic_remeshing(faces, options.edge_length, sm,
@@ -79,36 +139,79 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
     }
     if (!inner.empty() && PMP::fair(sm, inner)) faired = static_cast<int>(inner.size());
   }
-  // New faces: inside the band, and beside border edges the re-meshing split (those keep the
-  // outside's patch id but no label yet).
-  for (FaceIndex f : sm.faces()) {
-    if (patch[f] != 1 && label[f] >= 0) continue;
-    const Vec3 c = centroid(sm, f);
+  // New faces take the label of the nearest old face of their own kind: inside the band a band
+  // face, beside split border edges a ring face. fuse() then merges stray label patches.
+  auto nearest_label = [](const std::vector<Vec3>& cs, const std::vector<int>& ls, const Vec3& c) {
     double best = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < old_centroid.size(); ++k) {
-      const double d = (old_centroid[k] - c).squaredNorm();
+    int out = Labels::kNone;
+    for (std::size_t k = 0; k < cs.size(); ++k) {
+      const double d = (cs[k] - c).squaredNorm();
       if (d < best) {
         best = d;
-        label[f] = old_label[k];
+        out = ls[k];
       }
     }
+    return out;
+  };
+  for (FaceIndex f : sm.faces()) {
+    if (patch[f] != 1 && label[f] != kUnset) continue;
+    const Vec3 c = centroid(sm, f);
+    label[f] = patch[f] == 1 || ring_centroid.empty() ? nearest_label(band_centroid, band_label, c)
+                                                      : nearest_label(ring_centroid, ring_label, c);
   }
   sm.collect_garbage();
-  Surface out;
-  out.vertices.reserve(sm.number_of_vertices());
+  // Reassemble: the untouched faces in their order, then the local ones; old vertices keep
+  // their index (moved ones take their new position), new ones are appended, and vertices the
+  // re-meshing collapsed away are compacted out.
+  std::vector<Vec3> vertices = surface.vertices;
+  std::vector<int> of_local(sm.number_of_vertices(), -1);
   for (VertexIndex v : sm.vertices()) {
     const auto& p = sm.point(v);
-    out.vertices.emplace_back(p.x(), p.y(), p.z());
+    int g = orig[v];
+    if (g < 0) {
+      g = static_cast<int>(vertices.size());
+      vertices.emplace_back(p.x(), p.y(), p.z());
+    } else {
+      vertices[g] = Vec3(p.x(), p.y(), p.z());
+    }
+    of_local[v.idx()] = g;
   }
-  face_label.clear();
+  std::vector<Tri> out_faces;
+  std::vector<int> out_labels;
+  std::vector<char> out_band;
+  out_faces.reserve(nf + sm.number_of_faces());
+  for (int f = 0; f < nf; ++f) {
+    if (local_face[f]) continue;
+    out_faces.push_back(surface.faces[f]);
+    out_labels.push_back(face_label[f]);
+    out_band.push_back(0);
+  }
   for (FaceIndex f : sm.faces()) {
     Tri t{};
     int k = 0;
-    for (VertexIndex v : sm.vertices_around_face(sm.halfedge(f))) t[k++] = static_cast<int>(v.idx());
-    out.faces.push_back(t);
-    face_label.push_back(label[f]);
+    for (VertexIndex v : sm.vertices_around_face(sm.halfedge(f))) t[k++] = of_local[v.idx()];
+    out_faces.push_back(t);
+    out_labels.push_back(label[f]);
+    out_band.push_back(patch[f] == 1);
   }
+  std::vector<int> remap(vertices.size(), -1);
+  for (const Tri& t : out_faces) {
+    for (int v : t) remap[v] = 0;
+  }
+  Surface out;
+  out.vertices.reserve(vertices.size());
+  for (std::size_t v = 0; v < vertices.size(); ++v) {
+    if (remap[v] < 0) continue;
+    remap[v] = static_cast<int>(out.vertices.size());
+    out.vertices.push_back(vertices[v]);
+  }
+  for (Tri& t : out_faces) {
+    for (int& v : t) v = remap[v];
+  }
+  out.faces = std::move(out_faces);
   surface = std::move(out);
+  face_label = std::move(out_labels);
+  if (band_out) *band_out = std::move(out_band);
   return faired;
 }
 

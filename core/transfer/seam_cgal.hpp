@@ -15,10 +15,13 @@ struct SeamRemeshOptions {
 
 // Re-meshes the faces marked in `band` (the rest is untouched apart from faces beside split
 // border edges), fairs the band's inner vertices, and carries `face_label` to new faces (the
-// label of the nearest old band face). Returns the number of faired vertices (0 when fairing
-// is off or failed, in which case the re-meshed geometry stays).
+// label of the nearest old band face; beside split border edges, of the nearest old face next
+// to the band). Only the band and the faces touching it are converted to CGAL. Face order
+// changes (untouched faces first, in order); `band_out`, if given, marks the re-meshed band's
+// faces of the result. Returns the number of faired vertices (0 when fairing is off or failed,
+// in which case the re-meshed geometry stays).
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
-                const SeamRemeshOptions& options);
+                const SeamRemeshOptions& options, std::vector<char>* band_out = nullptr);
 
 // Number of pairs of faces that intersect (CGAL::Polygon_mesh_processing::self_intersections).
 int count_self_intersections(const Surface& surface);

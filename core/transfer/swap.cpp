@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/seam_cgal.hpp"
+#include "core/util/error.hpp"
 
 namespace graft::transfer {
 
@@ -12,6 +15,64 @@ namespace {
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
+// The region split by the nearest hole (its centroid and loop) after the global coarse
+// translate + scale of pair_patches; each share cut into patches.
+std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::vector<int>& region) {
+  const TriMesh& tri = target.tri();
+  auto point = [&](int v) {
+    const auto& p = tri.point(TriMesh::VertexHandle(v));
+    return Vec3(p[0], p[1], p[2]);
+  };
+  // Region area and centroid from its vertices (the patches' faces are not known yet).
+  const auto area = vertex_areas(target);
+  double area_r = 0.0, area_s = 0.0;
+  Vec3 cr = Vec3::Zero(), cs = Vec3::Zero();
+  for (int v : region) {
+    area_r += area[v];
+    cr += area[v] * point(v);
+  }
+  for (const auto& h : cut.holes) {
+    area_s += h.area;
+    cs += h.area * h.centroid;
+  }
+  cr /= std::max(area_r, 1e-300);
+  cs /= std::max(area_s, 1e-300);
+  const double scale = std::sqrt(area_s / std::max(area_r, 1e-300));
+  // Sample points of each hole: its area centroid and its boundary loop.
+  std::vector<Vec3> sample;
+  std::vector<int> sample_hole;
+  for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
+    sample.push_back(cut.holes[h].centroid);
+    sample_hole.push_back(h);
+    const TriMesh& kt = cut.kept.tri();
+    for (int v : cut.holes[h].loop) {
+      const auto& p = kt.point(TriMesh::VertexHandle(v));
+      sample.emplace_back(p[0], p[1], p[2]);
+      sample_hole.push_back(h);
+    }
+  }
+  std::vector<std::vector<int>> share(cut.holes.size());
+  for (int v : region) {
+    const Vec3 q = cs + scale * (point(v) - cr);
+    double best = std::numeric_limits<double>::infinity();
+    int arg = 0;
+    for (std::size_t k = 0; k < sample.size(); ++k) {
+      const double d = (sample[k] - q).squaredNorm();
+      if (d < best) {
+        best = d;
+        arg = sample_hole[k];
+      }
+    }
+    share[arg].push_back(v);
+  }
+  std::vector<Patch> out;
+  for (const auto& s : share) {
+    if (s.empty()) continue;
+    for (auto& p : extract_patches(target, s)) out.push_back(std::move(p));
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, double overlap, int max_rings) {
@@ -42,7 +103,19 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   const Features fin = compute_features(input, input_descriptor);
   const Features ftg = compute_features(target, target_descriptor);
   const Cut cut = cut_selection(input, selection);
-  const auto patches = extract_patches(target, grow_region(target, region, options.overlap));
+  const std::vector<int> grown = grow_region(target, region, options.overlap);
+  auto patches = extract_patches(target, grown);
+  if (patches.size() < cut.holes.size()) {
+    // Fewer pieces than holes: a region component may span several holes' worth (a query that
+    // joins two legs near the belly). Split it: each region vertex goes to the hole nearest to
+    // it after the global coarse alignment, and each hole's share is cut into patches again.
+    try {
+      auto split = split_region(cut, target, grown);
+      if (split.size() > patches.size()) patches = std::move(split);
+    } catch (const InputError&) {
+      // A share that is no usable disk: keep the unsplit patches.
+    }
+  }
   report.components = static_cast<int>(cut.holes.size());
   report.patches = static_cast<int>(patches.size());
   report.patch_of_hole = pair_patches(cut, patches);
@@ -63,6 +136,10 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   report.fuse_ms = ms_since(t1);
   report.seams = fused.seams;
   report.seam_rings = fused.seam_rings;
+  report.self_intersections = fused.self_intersections;
+  report.seam_max_dihedral_deg = fused.seam_max_dihedral_deg;
+  report.seam_mean_dihedral_deg = fused.seam_mean_dihedral_deg;
+  report.mean_dihedral_deg = fused.mean_dihedral_deg;
   for (const auto& s : fused.seams) report.max_gap = std::max(report.max_gap, s.max_gap);
   result.mesh = std::move(fused.mesh);
   result.mesh.origin = input.origin;

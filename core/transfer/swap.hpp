@@ -28,6 +28,10 @@ struct SwapReport {
   double align_ms = 0.0;              // cut, patches, pairing, ring choice and ICP
   double fuse_ms = 0.0;               // soft ICP, bridge, re-meshing and fairing
   int seam_rings = 0;                 // rings re-meshed on each side of the bridges
+  int self_intersections = -1;        // after the last re-meshing (-1: not re-meshed)
+  double seam_max_dihedral_deg = 0.0;   // seam smoothness: dihedral angles across the seam band's edges
+  double seam_mean_dihedral_deg = 0.0;
+  double mean_dihedral_deg = 0.0;       // the same mean over the rest of the surface, for comparison
 };
 
 struct SwapResult {
