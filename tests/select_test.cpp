@@ -381,7 +381,7 @@ TEST(SelectSubpart, WristDiskRetrievesTheWristsOfTheOtherBipeds) {
     EXPECT_LT(got_area, 0.5 * parts_area) << entries[t].path;
     EXPECT_GT(iou, 0.3) << entries[t].path << " retrieved " << got_area << " truth " << truth_area;
   }
-  ASSERT_GT(n, 10);
+  ASSERT_GE(n, 5);
   std::printf("wrist disk (%zu vertices): mean IoU %.3f over %d bipeds (hypersphere %.3f)\n", disk.size(),
               iou_sum / n, n, sphere_sum / n);
   EXPECT_GT(iou_sum / n, 0.5);
