@@ -339,9 +339,10 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
       opt.set_lower_bounds(std::vector<double>(nd, lo));
       opt.set_upper_bounds(std::vector<double>(nd, hi));
       opt.set_min_objective(fixed_center_objective, &f);
-      opt.set_xtol_abs(std::vector<double>(nd, options.xtol_log));
+      const bool swept = options.start_sweeps > 0;
+      opt.set_xtol_abs(std::vector<double>(nd, swept ? options.polish_xtol : options.xtol_log));
       opt.set_ftol_rel(options.ftol_rel);
-      opt.set_maxeval(options.max_evaluations);
+      opt.set_maxeval(swept ? options.polish_evaluations : options.max_evaluations);
       opt.set_initial_step(std::vector<double>(nd, step));  // NLopt keeps the simplex inside the bounds
       run_cobyla(opt, x);
       b.decode(x.data());

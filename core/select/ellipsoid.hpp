@@ -55,6 +55,8 @@ struct FitOptions {
                                   // before COBYLA (0 = start COBYLA from the hypersphere)
   double start_grid = 0.25;       // grid step of the sweeps in log axis units
   double polish_step = 0.125;     // COBYLA's initial step after the sweeps (0.5 from the hypersphere)
+  double polish_xtol = 1e-2;      // and its tolerance on the log axes (xtol_log without the sweeps)
+  int polish_evaluations = 600;   // and its budget (max_evaluations without the sweeps)
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor
