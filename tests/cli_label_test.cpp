@@ -18,21 +18,7 @@ std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 // Lopsided creatures (a thin head with a tip on a fat body), written as OFF + PSB labels.
 Mesh creature(int variant) {
-  Surface s = test::icosphere(3);
-  std::mt19937 rng(variant);
-  std::uniform_real_distribution<double> u(-0.1, 0.1);
-  const double stretch = 1.0 + u(rng), neck = 0.55 + u(rng);
-  Labels l;
-  l.names = {"tip", "head", "body"};
-  for (const Tri& t : s.faces) {
-    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3;
-    l.face.push_back(z > 0.8 ? 0 : z > 0 ? 1 : 2);
-  }
-  for (auto& p : s.vertices) {
-    const double t = std::clamp((p.z() + 0.2) / 0.4, 0.0, 1.0);
-    const double r = 1.0 - (1.0 - neck) * t * t * (3 - 2 * t);
-    p = Vec3(p.x() * r, p.y() * r, p.z() * (p.z() > 0 ? 1.4 * stretch : 1.0));
-  }
+  auto [s, l] = test::lopsided_creature(variant);
   Mesh m = Mesh::from_surface(s, "creature");
   m.set_labels(l);
   return m;

@@ -17,22 +17,7 @@ using namespace graft::label;
 // A lopsided creature: a thin "head" on top of a fat "body", with a "tip" on the head, so that
 // intrinsic features (thickness, geodesic context) tell the parts apart. `variant` stretches it.
 std::pair<Surface, Labels> creature(int variant, int subdivisions = 3) {
-  Surface s = test::icosphere(subdivisions);
-  std::mt19937 rng(variant);
-  std::uniform_real_distribution<double> u(-0.1, 0.1);
-  const double stretch = 1.0 + u(rng), neck = 0.55 + u(rng);
-  Labels l;
-  l.names = {"tip", "head", "body"};
-  for (const Tri& t : s.faces) {
-    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3;
-    l.face.push_back(z > 0.8 ? 0 : z > 0 ? 1 : 2);
-  }
-  for (auto& p : s.vertices) {
-    const double t = std::clamp((p.z() + 0.2) / 0.4, 0.0, 1.0);
-    const double r = 1.0 - (1.0 - neck) * t * t * (3 - 2 * t);
-    p = Vec3(p.x() * r, p.y() * r, p.z() * (p.z() > 0 ? 1.4 * stretch : 1.0));
-  }
-  return {s, l};
+  return test::lopsided_creature(variant, subdivisions);
 }
 
 TEST(LabelFeatures, AreScaleInvariant) {

@@ -5,7 +5,9 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <algorithm>
 #include <map>
+#include <random>
 #include <sstream>
 
 namespace graft::test {
@@ -71,6 +73,25 @@ Surface icosphere(int subdivisions, double radius) {
   for (int i = 0; i < subdivisions; ++i) s = midpoint_subdivide(s);
   for (Vec3& p : s.vertices) p = p.normalized() * radius;
   return s;
+}
+
+std::pair<Surface, Labels> lopsided_creature(int variant, int subdivisions) {
+  Surface s = test::icosphere(subdivisions);
+  std::mt19937 rng(variant);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  const double stretch = 1.0 + u(rng), neck = 0.55 + u(rng);
+  Labels l;
+  l.names = {"tip", "head", "body"};
+  for (const Tri& t : s.faces) {
+    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / 3;
+    l.face.push_back(z > 0.8 ? 0 : z > 0 ? 1 : 2);
+  }
+  for (auto& p : s.vertices) {
+    const double t = std::clamp((p.z() + 0.2) / 0.4, 0.0, 1.0);
+    const double r = 1.0 - (1.0 - neck) * t * t * (3 - 2 * t);
+    p = Vec3(p.x() * r, p.y() * r, p.z() * (p.z() > 0 ? 1.4 * stretch : 1.0));
+  }
+  return {s, l};
 }
 
 RunResult run_graft(const std::string& args) {

@@ -3,6 +3,7 @@
 // running the real `graft` executable.
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include "core/mesh/mesh.hpp"
 
@@ -25,6 +26,10 @@ Surface icosphere(int subdivisions, double radius = 1.0);
 // 1-to-4 midpoint subdivision: the same surface with more vertices; original vertices keep their
 // indices, and `face_parent` (if given) receives the original face of each new face.
 Surface midpoint_subdivide(const Surface& s, std::vector<int>* face_parent = nullptr);
+
+// A lopsided labeled creature ("tip", "head", "body" by height; a thin head on a fat body) whose
+// parts intrinsic features can tell apart; `variant` seeds its proportions.
+std::pair<Surface, Labels> lopsided_creature(int variant, int subdivisions = 3);
 
 // Runs `graft <args>` (the build's executable), capturing stdout and stderr.
 struct RunResult {
