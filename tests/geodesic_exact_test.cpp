@@ -82,8 +82,16 @@ TEST(GeodesicExact, SameOnMidpointSubdivision) {
   const graft::Surface fine = graft::testing::midpoint_subdivide(surface);
   std::vector<int> fine_label;
   for (int l : face_label) fine_label.insert(fine_label.end(), 4, l);
-  const auto coarse_d = geo::ExactSolver(surface).distance(graft::testing::label_vertices(surface, face_label, 1));
-  auto fine_d = geo::ExactSolver(fine).distance(graft::testing::label_vertices(fine, fine_label, 1));
+  const std::vector<int> coarse_sources = graft::testing::label_vertices(surface, face_label, 1);
+  // On PSB the label's vertices are the sources on both meshes, as the descriptor uses them (the
+  // fine mesh adds the midpoints of the label's edges, 1/4 of an edge from the coarse sources on
+  // a 4.7k-vertex Human). The sphere cap is coarse (642 vertices): there those midpoints move the
+  // source set by itself by 1e-2 of the largest distance, so it keeps the coarse sources (the
+  // original vertices keep their indices in the fine mesh) and tests the solver alone.
+  const std::vector<int> fine_sources =
+      what == "sphere cap" ? coarse_sources : graft::testing::label_vertices(fine, fine_label, 1);
+  const auto coarse_d = geo::ExactSolver(surface).distance(coarse_sources);
+  auto fine_d = geo::ExactSolver(fine).distance(fine_sources);
   fine_d.resize(coarse_d.size());  // the original vertices come first
   const auto e = compare(fine_d, coarse_d);
   std::printf("%s: %zu -> %zu vertices, mean difference %.3g, max %.3g of the largest %.4f\n", what.c_str(),

@@ -268,8 +268,19 @@ TEST(SelectQuery, AbsentLabelsSkipOrFar) {
   const Ellipsoid e = fit_ellipsoid(source, skip.descriptor(0), cap);
   const auto truth = vertices_with_label(*db.entries()[1].mesh, "cap");
   // The cap is far from the base on the source, so counting the absent base as far still finds it.
-  EXPECT_GT(weighted_iou(skip.query_entry(e, 1), truth, skip.vertex_areas(1)), 0.8);
   EXPECT_GT(weighted_iou(far.query_entry(e, 1), truth, far.vertex_areas(1)), 0.8);
+  // Skip leaves the base out of q: on the same geometry it retrieves exactly what the ellipsoid
+  // without its base axis retrieves on the source. (How much that costs depends on how much the
+  // fit leans on the base: IoU 0.72 with the default margin 0.2, which uses every separating
+  // label, 0.8+ with the margin 0.9 that leaned on d_cap = 0 alone; docs/RETRIEVAL.md.)
+  const auto& space = db.label_space();
+  const long base_dim = std::find(space.begin(), space.end(), "base") - space.begin();
+  ASSERT_LT(base_dim, static_cast<long>(space.size()));
+  ASSERT_TRUE(std::isfinite(e.axes[base_dim]));
+  Ellipsoid without_base = e;
+  without_base.axes[base_dim] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(skip.query_entry(e, 1), skip.query_entry(without_base, 0));
+  std::printf("cap with the base skipped: IoU %.3f\n", weighted_iou(skip.query_entry(e, 1), truth, skip.vertex_areas(1)));
   // An ellipsoid hugging the base: Far finds nothing where the base is absent, Skip falls back on
   // the other labels.
   const auto base = vertices_with_label(source, "base");

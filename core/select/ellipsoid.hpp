@@ -43,7 +43,8 @@ struct FitOptions {
   double min_axis = 1e-4;         // lower bound of every axis, in descriptor units
   int max_evaluations = 5000;     // COBYLA's budget
   // Balanced only.
-  double margin = 0.9;            // selected vertices should reach sqrt(q) <= 1 - margin, ring ones >= 1 + margin
+  double margin = 0.2;            // selected vertices should reach sqrt(q) <= 1 - margin, ring ones >= 1 + margin
+                                  // (0.2 chosen on the sub-part protocol, docs/RETRIEVAL.md)
   double growth = 0.0;            // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
   bool fit_center = false;        // optimize the center too (measured: the selection's mean is better)
   double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
