@@ -16,7 +16,7 @@ inline constexpr Rgb8 kUnlabeledColor{205, 205, 200};
 inline constexpr Rgb8 kClayColor{214, 206, 194};
 // Overlays: bright and saturated so that they stand out of the soft label palette.
 inline constexpr Rgba8 kSelectionOverlay{255, 64, 32, 220};
-inline constexpr Rgba8 kRetrievedOverlay{32, 120, 255, 200};
+inline constexpr Rgba8 kRetrievedOverlay{240, 0, 210, 235};  // magenta: no label color is near it
 
 // "#rrggbb" or "rrggbb" -> color; throws InputError naming the text otherwise.
 Rgb8 parse_hex_color(const std::string& text);

@@ -53,7 +53,7 @@ render::Image crop(const render::Image& im, int x0, int y0, int w, int h) {
 // The selection overlay (255, 64, 32) blended over a shaded label color: clearly red.
 bool is_selection_red(const std::uint8_t* p) { return p[0] > 170 && p[0] - p[1] > 90 && p[0] - p[2] > 90; }
 // The retrieved overlay (32, 120, 255): clearly blue.
-bool is_retrieved_blue(const std::uint8_t* p) { return p[0] < 90 && p[2] > 170 && p[2] - p[1] > 40; }
+bool is_retrieved_magenta(const std::uint8_t* p) { return p[0] > 150 && p[2] > 120 && p[0] - p[1] > 100 && p[2] - p[1] > 70; }
 
 long count(const render::Image& im, int x0, int x1, bool (*pred)(const std::uint8_t*)) {
   long n = 0;
@@ -123,8 +123,8 @@ TEST_F(GuiReplay, ResultsBrowserAndThePickedRegion) {
   // The source on the left half keeps its selection; the picked target on the right half shows
   // the retrieved region in blue; the browser (right panel) lists the regions.
   EXPECT_GT(count(im, 320, 650, is_selection_red), 200);
-  EXPECT_GT(count(im, 650, 980, is_retrieved_blue), 1000);
-  EXPECT_EQ(count(shot("painted"), 320, 980, is_retrieved_blue), 0);
+  EXPECT_GT(count(im, 650, 980, is_retrieved_magenta), 1000);
+  EXPECT_EQ(count(shot("painted"), 320, 980, is_retrieved_magenta), 0);
   const auto j = nlohmann::json::parse(test::read_file(*dir_ / "session.json"));
   EXPECT_EQ(j["history"].size(), 2u);
   EXPECT_EQ(j["history"][1]["action"], "paint");
