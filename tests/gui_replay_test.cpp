@@ -231,37 +231,44 @@ TEST(GuiSessionFile, SigkillWhileSavingLeavesAParsableFile) {
 
 bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
 
-// The real window under Xvfb, driven by xdotool: a click and a drag paint, ctrl+z undoes the
-// drag, ctrl+q quits; the saved session shows it.
+// The real window under Xvfb, driven by xdotool: a click paints a dab on the chest (the query
+// then splits the view, the source on the left), a drag paints a stroke down the torso, ctrl+z
+// undoes the drag, ctrl+q quits; the saved session shows it. Keys reach the app through GLFW's
+// key callback queue (ImGui 1.86 alone drops a press and release within one frame).
 TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
   if (!have("xvfb-run") || !have("xdotool")) GTEST_SKIP() << "needs xvfb-run and xdotool";
-  // Known gap: under Xvfb without a window manager the synthetic pointer does not reach the
-  // window reliably yet (no paint is recorded); opt in while that is being fixed.
-  if (!std::getenv("GRAFT_XDOTOOL_TEST")) GTEST_SKIP() << "set GRAFT_XDOTOOL_TEST=1 (known gap, see the test)";
   if (!have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_xdotool");
   const fs::path session = dir / "session.json";
   const fs::path db = GRAFT_DEFAULT_DB;
-  // Keys go to the focused window through XTEST (GLFW ignores XSendEvent); `timeout` keeps a
-  // lost key from hanging the test.
+  // Pixel positions for the 1280x800 window and the default camera on biped_00_lo: the chest
+  // at (720, 260) in the whole view, the torso at x = 525-530 in the split view.
   const std::string drive =
       "timeout 60 '" + std::string(GRAFT_EXE) + "' gui --db '" + db.string() + "' --mesh '" +
       (db / "biped" / "biped_00_lo.off").string() + "' --save-session '" + session.string() +
-      "' & app=$!\n"
+      "' 2>'" + (dir / "app.log").string() + "' & app=$!\n"
+      // Waits (at most 60 s) for a line of the app's status log: indexing and querying run in
+      // the background and take longer on a loaded machine or under sanitizers.
+      "wait_for() { for i in $(seq 600); do grep -q \"$1\" '" + (dir / "app.log").string() +
+      "' && return 0; sleep 0.1; done; return 1; }\n"
       "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
-      "sleep 2\n"
-      "xdotool windowfocus --sync $w 2>/dev/null || true\n"
-      "xdotool mousemove --window $w 650 330 sleep 0.3 click 1 sleep 0.5\n"
-      "xdotool mousemove --window $w 640 450 sleep 0.3 mousedown 1 sleep 0.3\n"
-      "for y in 460 470 480 490 500; do xdotool mousemove --window $w 645 $y sleep 0.1; done\n"
-      "xdotool sleep 0.3 mouseup 1 sleep 0.5 key ctrl+z sleep 0.5 key ctrl+q\n"
+      "wait_for 'database indexed' || exit 3\n"
+      "sleep 0.5\n"
+      "xdotool windowfocus --sync $w\n"
+      "xdotool mousemove --window $w 720 260 sleep 0.5 click 1\n"
+      "wait_for 'regions retrieved' || exit 4\n"
+      "sleep 0.5\n"
+      "xdotool mousemove --window $w 525 300 sleep 0.5 mousedown 1 sleep 0.3\n"
+      "for y in 310 320 330 340 350; do xdotool mousemove --window $w 530 $y sleep 0.1; done\n"
+      "xdotool sleep 0.3 mouseup 1 sleep 1 key ctrl+z sleep 0.5 key ctrl+q\n"
       "wait $app\n";
   test::write_file(dir / "drive.sh", drive);
   const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + ::getpid() % 800) +
                           " -s '-screen 0 1280x800x24' sh '" + (dir / "drive.sh").string() + "' >'" +
                           (dir / "out.txt").string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << test::read_file(dir / "out.txt");
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "exit " << WEXITSTATUS(status) << "\n" << test::read_file(dir / "out.txt") << test::read_file(dir / "app.log");
   ASSERT_TRUE(fs::exists(session)) << test::read_file(dir / "out.txt");
   const auto j = nlohmann::json::parse(test::read_file(session));
   ASSERT_EQ(j["history"].size(), 3u) << j.dump(1).substr(0, 400);

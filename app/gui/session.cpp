@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
@@ -223,8 +225,17 @@ void Session::start_query() {
       out.ellipsoid = select::fit_ellipsoid(*mesh, descriptor, sel);
       const auto results = index->query(out.ellipsoid);
       const auto& entries = index->database().entries();
+      // The painted region's share of its mesh's area: a region that matches it covers about the
+      // same share of its own mesh (the meshes differ in size, so absolute areas do not compare).
+      const std::vector<double> source_area = vertex_areas(*mesh);
+      double selected = 0.0, total = 0.0;
+      for (double a : source_area) total += a;
+      for (int v : sel) selected += source_area[static_cast<std::size_t>(v)];
+      const double source_share = std::max(selected / std::max(total, 1e-300), 1e-12);
       for (const auto& r : results) {
         if (r.entry == entry) continue;  // the source itself
+        double entry_total = 0.0;
+        for (double a : index->vertex_areas(r.entry)) entry_total += a;
         for (std::size_t k = 0; k < r.regions.size(); ++k) {
           QueryOutcome::Hit h;
           h.entry = r.entry;
@@ -232,13 +243,19 @@ void Session::start_query() {
           h.region = static_cast<int>(k);
           h.area = r.regions[k].area;
           h.mean_q = r.regions[k].mean_q;
+          h.share = h.area / std::max(entry_total, 1e-300);
           h.vertices = r.regions[k].vertices;
           out.hits.push_back(std::move(h));
         }
       }
-      // Largest first: the main match of each mesh before its crumbs.
-      std::stable_sort(out.hits.begin(), out.hits.end(),
-                       [](const QueryOutcome::Hit& a, const QueryOutcome::Hit& b) { return a.area > b.area; });
+      // Closest share of the mesh first (a whole quadruped is no match for a painted chest even
+      // when the ellipsoid takes it in), then the deeper region (lower mean q).
+      auto mismatch = [&](const QueryOutcome::Hit& h) { return std::abs(std::log(std::max(h.share, 1e-12) / source_share)); };
+      std::stable_sort(out.hits.begin(), out.hits.end(), [&](const QueryOutcome::Hit& a, const QueryOutcome::Hit& b) {
+        const double ma = mismatch(a), mb = mismatch(b);
+        if (ma != mb) return ma < mb;
+        return a.mean_q < b.mean_q;
+      });
     } catch (const std::exception& e) {
       out.error = e.what();
     }

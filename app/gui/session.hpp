@@ -88,9 +88,10 @@ struct QueryOutcome {
     int region = 0;          // index into the entry's regions
     double area = 0.0;
     double mean_q = 0.0;
+    double share = 0.0;      // area / the mesh's area
     std::vector<int> vertices;
   };
-  std::vector<Hit> hits;  // every region of every mesh, ranked by depth then area
+  std::vector<Hit> hits;  // every region of every mesh, the closest share of its mesh first, then by depth
   double ms = 0.0;
 };
 

@@ -108,6 +108,19 @@ std::string trim(const std::string& s) {
   return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
 }
 
+// Key presses as GLFW reports them, consumed once per frame. ImGui 1.86 (Debian 12) only keeps
+// the key state, so a press and release within one frame (a quick tap, or xdotool's `key`) would
+// never be seen by IsKeyPressed; the queue keeps every press.
+struct KeyPress {
+  int key = 0;
+  int mods = 0;
+  bool repeat = false;
+};
+std::vector<KeyPress> g_key_presses;
+void on_key(GLFWwindow*, int key, int, int action, int mods) {
+  if (action == GLFW_PRESS || action == GLFW_REPEAT) g_key_presses.push_back({key, mods, action == GLFW_REPEAT});
+}
+
 class ViewerApp {
  public:
   ViewerApp(RenderSurface surface, const GuiOptions& options) : surface_(surface), options_(options) {
@@ -319,7 +332,9 @@ class ViewerApp {
   }
 
   // ------------------------------------------------------------ state
+  // The status bar, echoed to stderr (a terminal that started graft keeps the log; scripts wait on it).
   void set_status(std::string text, bool error) {
+    if (text != status_) std::cerr << (error ? "graft: error: " : "graft: ") << text << std::endl;
     status_ = std::move(text);
     status_is_error_ = error;
   }
@@ -568,22 +583,25 @@ class ViewerApp {
   // ------------------------------------------------------------ input
   void handle_keys() {
     ImGuiIO& io = ImGui::GetIO();
+    std::vector<KeyPress> presses;
+    presses.swap(g_key_presses);
     if (io.WantTextInput) return;
-    const bool ctrl = io.KeyCtrl;
-    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Z, false)) {
-      if (io.KeyShift) redo();
-      else undo();
+    for (const KeyPress& k : presses) {
+      const bool ctrl = (k.mods & GLFW_MOD_CONTROL) != 0, shift = (k.mods & GLFW_MOD_SHIFT) != 0;
+      const bool first = !k.repeat;
+      if (ctrl && k.key == GLFW_KEY_Z && first) {
+        if (shift) redo();
+        else undo();
+      }
+      if (ctrl && k.key == GLFW_KEY_Y && first) redo();
+      if (k.key == GLFW_KEY_LEFT_BRACKET) session_.brush_radius /= 1.15;
+      if (k.key == GLFW_KEY_RIGHT_BRACKET) session_.brush_radius *= 1.15;
+      if (first && (k.key == GLFW_KEY_F1 || (shift && k.key == GLFW_KEY_SLASH))) show_help_ = !show_help_;
+      if (!ctrl && first && k.key == GLFW_KEY_E) erase_mode_ = !erase_mode_;
+      if (!ctrl && first && k.key == GLFW_KEY_F) reset_camera(render::View::iso);
+      if (first && k.key == GLFW_KEY_ESCAPE) session_.cancel_swap();
+      if (ctrl && first && k.key == GLFW_KEY_Q && surface_.window) glfwSetWindowShouldClose(surface_.window, 1);
     }
-    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Y, false)) redo();
-    if (ImGui::IsKeyPressed(GLFW_KEY_LEFT_BRACKET)) session_.brush_radius /= 1.15;
-    if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT_BRACKET)) session_.brush_radius *= 1.15;
-    if (ImGui::IsKeyPressed(GLFW_KEY_F1, false) || (io.KeyShift && ImGui::IsKeyPressed(GLFW_KEY_SLASH, false))) {
-      show_help_ = !show_help_;
-    }
-    if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_E, false)) erase_mode_ = !erase_mode_;
-    if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) reset_camera(render::View::iso);
-    if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) session_.cancel_swap();
-    if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Q, false) && surface_.window) glfwSetWindowShouldClose(surface_.window, 1);
   }
 
   void handle_mouse() {
@@ -777,7 +795,7 @@ class ViewerApp {
       for (std::size_t i = 0; i < results->hits.size(); ++i) {
         const auto& h = results->hits[i];
         char text[256];
-        std::snprintf(text, sizeof text, "%2zu  %-17s %5zu v  %.3f##r%zu", i + 1, h.name.c_str(), h.vertices.size(), h.area, i);
+        std::snprintf(text, sizeof text, "%2zu  %-17s %5zu v %5.1f%%##r%zu", i + 1, h.name.c_str(), h.vertices.size(), 100.0 * h.share, i);
         if (ImGui::Selectable(text, session_.picked() == int(i))) session_.pick_result(int(i));
       }
       if (results->hits.empty() && results->error.empty()) ImGui::TextDisabled("nothing matches");
@@ -1089,6 +1107,7 @@ class WindowSession {
     ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the working folder
     setup_imgui_style();
     imgui_ = true;
+    glfwSetKeyCallback(window_, on_key);  // before ImGui's own, which chains to it
     ImGui_ImplGlfw_InitForOpenGL(window_, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
     backends_ = true;
