@@ -278,5 +278,43 @@ TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
   EXPECT_GT(j["history"][2]["selection"].size(), j["history"][1]["selection"].size());
 }
 
+// Settings persist between runs of the real window: the first run (1000x700, the brush grown
+// twice with `]`, quit with ctrl+q) writes them; the second, given neither --size nor keys,
+// starts from them and writes them back unchanged.
+TEST(GuiXvfb, SettingsPersistBetweenRuns) {
+  if (!have("xvfb-run") || !have("xdotool")) GTEST_SKIP() << "needs xvfb-run and xdotool";
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_settings_runs");
+  const fs::path config = dir / "config";
+  const fs::path db = GRAFT_DEFAULT_DB;
+  const std::string app = "GRAFT_CONFIG_DIR='" + config.string() + "' timeout 60 '" + std::string(GRAFT_EXE) +
+                          "' gui --db '" + db.string() + "' --mesh '" + (db / "biped" / "biped_00_lo.off").string() + "'";
+  const std::string drive =
+      app + " --size 1000 --height 700 2>'" + (dir / "app1.log").string() + "' & pid=$!\n"
+      "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
+      "sleep 1\n"
+      "xdotool windowfocus --sync $w\n"
+      "xdotool key bracketright sleep 0.3 key bracketright sleep 0.3 key ctrl+q\n"
+      "wait $pid || exit 3\n"
+      "cp '" + (config / "settings.json").string() + "' '" + (dir / "first.json").string() + "' || exit 4\n" +
+      app + " --quit-after-frames 5 2>'" + (dir / "app2.log").string() + "' || exit 5\n";
+  test::write_file(dir / "drive.sh", drive);
+  const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + (::getpid() + 400) % 800) +
+                          " -s '-screen 0 1280x800x24' sh '" + (dir / "drive.sh").string() + "' >'" +
+                          (dir / "out.txt").string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "exit " << WEXITSTATUS(status) << "\n" << test::read_file(dir / "out.txt") << test::read_file(dir / "app1.log");
+  const auto first = nlohmann::json::parse(test::read_file(dir / "first.json"));
+  EXPECT_EQ(first["window"]["width"], 1000);
+  EXPECT_EQ(first["window"]["height"], 700);
+  EXPECT_NEAR(first["brush_fraction"].get<double>(), 0.04 * 1.15 * 1.15, 1e-9);
+  EXPECT_EQ(fs::path(first["database"].get<std::string>()), fs::absolute(db).lexically_normal());
+  const auto second = nlohmann::json::parse(test::read_file(config / "settings.json"));
+  EXPECT_EQ(second["window"]["width"], 1000);  // no --size: the remembered size
+  EXPECT_EQ(second["window"]["height"], 700);
+  EXPECT_NEAR(second["brush_fraction"].get<double>(), first["brush_fraction"].get<double>(), 1e-9);
+}
+
 }  // namespace
 }  // namespace graft

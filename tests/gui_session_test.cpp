@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "app/gui/session.hpp"
+#include "app/gui/settings.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
@@ -98,6 +99,67 @@ TEST(GuiSession, ErrorsAreInputErrors) {
   EXPECT_THROW(s.start_query(), InputError);  // nothing painted
   s.paint({0, Vec3(1, 0, 0)}, 0.3);
   EXPECT_THROW(s.start_query(), InputError);  // no database yet
+}
+
+}  // namespace
+}  // namespace graft
+
+namespace graft {
+namespace {
+
+TEST(GuiSettings, RoundTripMissingAndBrokenFiles) {
+  const fs::path dir = test::temp_dir("gui_settings");
+  const fs::path path = dir / "sub" / "settings.json";
+  std::string warning;
+  gui::Settings d = gui::load_settings(path, &warning);  // missing: the defaults, no warning
+  EXPECT_TRUE(warning.empty());
+  EXPECT_EQ(d.window_width, 1280);
+  gui::Settings s;
+  s.database = "/some/where";
+  s.window_x = 12;
+  s.window_y = 34;
+  s.window_width = 1000;
+  s.window_height = 700;
+  s.brush_fraction = 0.07;
+  s.up_axis = 2;
+  s.flat = true;
+  s.wireframe = true;
+  s.labels = false;
+  s.elasticity = 0.25;
+  s.iterations = 7;
+  s.overlap = 0.5;
+  gui::save_settings(path, s);  // makes the folder
+  const gui::Settings r = gui::load_settings(path, &warning);
+  EXPECT_TRUE(warning.empty());
+  EXPECT_EQ(r.database, s.database);
+  EXPECT_EQ(r.window_x, 12);
+  EXPECT_EQ(r.window_y, 34);
+  EXPECT_EQ(r.window_width, 1000);
+  EXPECT_EQ(r.window_height, 700);
+  EXPECT_DOUBLE_EQ(r.brush_fraction, 0.07);
+  EXPECT_EQ(r.up_axis, 2);
+  EXPECT_TRUE(r.flat);
+  EXPECT_TRUE(r.wireframe);
+  EXPECT_FALSE(r.labels);
+  EXPECT_DOUBLE_EQ(r.elasticity, 0.25);
+  EXPECT_EQ(r.iterations, 7);
+  EXPECT_DOUBLE_EQ(r.overlap, 0.5);
+  // A broken file: the defaults and a warning naming it; the file itself is left alone.
+  test::write_file(path, "{\"window\": {\"width\": 10");
+  const gui::Settings b = gui::load_settings(path, &warning);
+  EXPECT_NE(warning.find(path.string()), std::string::npos) << warning;
+  EXPECT_EQ(b.window_width, 1280);
+  EXPECT_EQ(test::read_file(path), "{\"window\": {\"width\": 10");
+  // Out-of-range values are clamped, wrong types fall back to the defaults.
+  test::write_file(path, "{\"brush_fraction\": 50, \"up_axis\": 9, \"iterations\": \"many\"}");
+  warning.clear();
+  const gui::Settings c = gui::load_settings(path, &warning);
+  EXPECT_FALSE(warning.empty());  // "many" is not a number: the whole file is ignored, with a warning
+  EXPECT_DOUBLE_EQ(c.brush_fraction, 0.04);
+  test::write_file(path, "{\"brush_fraction\": 50, \"up_axis\": 9}");
+  const gui::Settings e = gui::load_settings(path);
+  EXPECT_DOUBLE_EQ(e.brush_fraction, 1.0);
+  EXPECT_EQ(e.up_axis, 2);
 }
 
 }  // namespace

@@ -15,7 +15,7 @@ struct GuiArgs {
   int quit_after_frames = 0;
   std::string screenshot;
   std::string replay, screenshot_dir, session_out;
-  bool headless = false;
+  bool headless = false, no_settings = false;
   int width = 1280, height = 800;
 };
 
@@ -35,9 +35,11 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                          cmd.add_option("--screenshot-dir", a->screenshot_dir, "where `screenshot NAME` writes");
                          cmd.add_flag("--headless", a->headless, "with --replay: render through OSMesa, no window");
                          cmd.add_option("--save-session", a->session_out, "write the session here on exit");
-                         cmd.add_option("--size", a->width, "window width (height follows 1280x800 unless --height)");
-                         cmd.add_option("--height", a->height, "window height");
-                         return [a] {
+                         auto* size = cmd.add_option("--size", a->width, "window width (height follows 1280x800 unless --height)");
+                         auto* height = cmd.add_option("--height", a->height, "window height");
+                         cmd.add_flag("--no-settings", a->no_settings,
+                                      "neither read nor write the remembered settings (window, database, brush, view)");
+                         return [a, size, height] {
                            gui::GuiOptions options;
                            options.database = a->db.empty() ? default_database_dir() : a->db;
                            options.mesh = a->mesh;
@@ -54,6 +56,9 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                            options.session_out = a->session_out;
                            options.width = a->width;
                            options.height = a->height;
+                           options.database_given = !a->db.empty();
+                           options.size_given = size->count() > 0 || height->count() > 0;
+                           options.remember = !a->no_settings && a->replay.empty() && !a->headless;
                            return gui::run_gui(options);
                          };
                        }};

@@ -120,7 +120,7 @@ void Session::open(const fs::path& path) {
   results_.reset();
   picked_ = -1;
   swap_.reset();
-  // A brush of 4% of the bounding box diagonal.
+  // The brush keeps its size relative to the mesh (brush_fraction of the bounding box diagonal).
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   for (const auto& vh : mesh->tri().vertices()) {
     const auto p = mesh->tri().point(vh);
@@ -129,7 +129,8 @@ void Session::open(const fs::path& path) {
       hi[k] = std::max(hi[k], double(p[k]));
     }
   }
-  if (mesh->num_vertices() > 0) brush_radius = 0.04 * (hi - lo).norm();
+  diagonal_ = mesh->num_vertices() > 0 ? (hi - lo).norm() : 0.0;
+  if (diagonal_ > 0.0) brush_radius = brush_fraction * diagonal_;
   push("open", mesh, fs::absolute(path), {});
 }
 

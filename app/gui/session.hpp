@@ -154,7 +154,9 @@ class Session {
   void save(const fs::path& file) const;
   void restore(const fs::path& file);  // throws InputError
 
-  double brush_radius = 0.05;  // in mesh units
+  double brush_radius = 0.05;     // in mesh units
+  double brush_fraction = 0.04;  // the radius a newly opened mesh gets, times its bounding box diagonal
+  double diagonal() const { return diagonal_; }  // of the open mesh (0 without one)
   float index_progress() const { return db_.progress(); }
 
  private:
@@ -171,6 +173,7 @@ class Session {
   std::optional<QueryOutcome> results_;
   int picked_ = -1;
   std::optional<transfer::SwapResult> swap_;
+  double diagonal_ = 0.0;
   std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
 };
 

@@ -27,6 +27,7 @@
 
 #include "app/gui/database_scan.hpp"
 #include "app/gui/session.hpp"
+#include "app/gui/settings.hpp"
 #include "core/util/error.hpp"
 #include "render/offscreen_context.hpp"
 #include "render/render_target.hpp"
@@ -123,8 +124,17 @@ void on_key(GLFWwindow*, int key, int, int action, int mods) {
 
 class ViewerApp {
  public:
-  ViewerApp(RenderSurface surface, const GuiOptions& options) : surface_(surface), options_(options) {
+  ViewerApp(RenderSurface surface, const GuiOptions& options, const Settings& settings = {})
+      : surface_(surface), options_(options), settings_(settings) {
     renderer_ = std::make_unique<render::Renderer>();
+    session_.brush_fraction = settings.brush_fraction;
+    up_axis_ = settings.up_axis;
+    draw_.shading = settings.flat ? render::Shading::flat : render::Shading::smooth;
+    draw_.wireframe = settings.wireframe;
+    label_colors_ = settings.labels;
+    swap_params_.elasticity = settings.elasticity;
+    swap_params_.iterations = settings.iterations;
+    swap_params_.overlap = settings.overlap;
     database_text_ = options.database.string();
     rescan();
     if (!options.mesh.empty()) open(options.mesh);
@@ -153,7 +163,31 @@ class ViewerApp {
       if (last) break;
     }
     if (!options_.session_out.empty()) save_session(options_.session_out);
+    if (options_.remember) remember_settings();
     return 0;
+  }
+
+  // What the next run starts with (the window's place and size, the database, the view, the brush).
+  void remember_settings() {
+    Settings s = settings_;
+    if (scan_.error.empty()) s.database = fs::absolute(database_text_).lexically_normal().string();
+    if (surface_.window && !glfwGetWindowAttrib(surface_.window, GLFW_ICONIFIED)) {
+      glfwGetWindowPos(surface_.window, &s.window_x, &s.window_y);
+      glfwGetWindowSize(surface_.window, &s.window_width, &s.window_height);
+    }
+    if (session_.has_mesh() && session_.diagonal() > 0.0) s.brush_fraction = session_.brush_radius / session_.diagonal();
+    s.up_axis = up_axis_;
+    s.flat = draw_.shading == render::Shading::flat;
+    s.wireframe = draw_.wireframe;
+    s.labels = label_colors_;
+    s.elasticity = swap_params_.elasticity;
+    s.iterations = swap_params_.iterations;
+    s.overlap = swap_params_.overlap;
+    try {
+      save_settings(settings_path(), s);
+    } catch (const std::exception& e) {
+      std::cerr << "graft: warning: settings not saved: " << e.what() << std::endl;
+    }
   }
 
   // One frame, timed (benchmarks).
@@ -1019,6 +1053,7 @@ class ViewerApp {
 
   RenderSurface surface_;
   GuiOptions options_;
+  Settings settings_;
   Session session_;
   std::unique_ptr<render::Renderer> renderer_;
   std::unique_ptr<render::DrawableMesh> source_, target_;
@@ -1143,10 +1178,28 @@ int run_gui(const GuiOptions& options) {
     ViewerApp app(surface, options);
     return app.run();
   }
-  WindowSession session(options);
+  GuiOptions opts = options;
+  Settings settings;
+  if (opts.remember) {
+    std::string warning;
+    settings = load_settings(settings_path(), &warning);
+    if (!warning.empty()) std::cerr << "graft: warning: " << warning << std::endl;
+    std::error_code ec;
+    if (!opts.database_given && !settings.database.empty() && fs::is_directory(settings.database, ec)) {
+      opts.database = settings.database;
+    }
+    if (!opts.size_given) {
+      opts.width = settings.window_width;
+      opts.height = settings.window_height;
+    }
+  }
+  WindowSession session(opts);
+  if (opts.remember && settings.window_x >= 0 && settings.window_y >= 0) {
+    glfwSetWindowPos(session.window(), settings.window_x, settings.window_y);
+  }
   RenderSurface surface;
   surface.window = session.window();
-  ViewerApp app(surface, options);
+  ViewerApp app(surface, opts, settings);
   return app.run();
 }
 

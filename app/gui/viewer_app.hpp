@@ -17,6 +17,9 @@ struct GuiOptions {
   std::filesystem::path screenshot_dir;  // where the script's `screenshot NAME` goes (default .)
   bool headless = false;                 // render through OSMesa, no window (needs replay)
   std::filesystem::path session_out;     // written when the window closes (tests)
+  bool remember = false;                 // read settings at start, write them on exit (settings.hpp)
+  bool database_given = false;           // --db was given: it wins over the remembered one
+  bool size_given = false;               // --size / --height were given
 };
 
 // Opens the window and runs until it is closed. Returns the exit code. Throws

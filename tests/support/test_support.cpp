@@ -11,6 +11,15 @@
 #include <sstream>
 
 namespace graft::test {
+namespace {
+// Every test and every executable it starts reads and writes the application's settings in a
+// folder of its own, never the user's ~/.config/graft (set before main, inherited by children).
+const bool g_config_dir_set = [] {
+  const std::string dir = (fs::temp_directory_path() / ("graft_test_config_" + std::to_string(::getpid()))).string();
+  ::setenv("GRAFT_CONFIG_DIR", dir.c_str(), 1);
+  return true;
+}();
+}  // namespace
 
 fs::path temp_dir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("graft_test_" + std::to_string(::getpid())) / name;
