@@ -6,6 +6,7 @@
 #include "app/gui/session.hpp"
 #include "app/gui/settings.hpp"
 #include "core/mesh/io.hpp"
+#include "core/mesh/mesh.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -160,6 +161,53 @@ TEST(GuiSettings, RoundTripMissingAndBrokenFiles) {
   const gui::Settings e = gui::load_settings(path);
   EXPECT_DOUBLE_EQ(e.brush_fraction, 1.0);
   EXPECT_EQ(e.up_axis, 2);
+}
+
+// The swap runs on a worker: start_swap returns at once, the preview arrives by polling; a
+// result that arrives after the selection changed is dropped with a message, never applied.
+TEST(GuiSession, SwapRunsInTheBackgroundAndAStaleResultIsDropped) {
+  const fs::path db = GRAFT_DEFAULT_DB;
+  if (!fs::exists(db / "biped" / "biped_00_lo.off")) GTEST_SKIP() << "no default database";
+  gui::Session s;
+  semantic::DatabaseOptions options;
+  options.method = geodesic::Method::Heat;
+  s.database().start(db, options);
+  s.database().wait();
+  ASSERT_TRUE(s.database().ready());
+  s.open(db / "biped" / "biped_00_lo.off");
+  // A dab on the top of the head (largest y).
+  const Mesh& m = s.mesh();
+  int top = 0;
+  const TriMesh& tri = m.tri();
+  for (int v = 0; v < m.num_vertices(); ++v) {
+    if (tri.point(TriMesh::VertexHandle(v))[1] > tri.point(TriMesh::VertexHandle(top))[1]) top = v;
+  }
+  int face = -1;
+  for (auto fh : tri.vf_range(TriMesh::VertexHandle(top))) face = fh.idx();
+  ASSERT_GE(face, 0);
+  s.paint({face, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.1 * s.diagonal(), false);
+  ASSERT_FALSE(s.selection().empty());
+  s.start_query();
+  s.wait_query();
+  ASSERT_TRUE(s.results() && !s.results()->hits.empty());
+  ASSERT_EQ(s.picked(), 0);
+
+  gui::SwapParams params;
+  s.start_swap(params);
+  EXPECT_THROW(s.start_swap(params), InputError);  // one at a time
+  s.wait_swap();
+  EXPECT_FALSE(s.swap_running());
+  ASSERT_TRUE(s.swap_error().empty()) << s.swap_error();
+  ASSERT_TRUE(s.swap_preview());
+  EXPECT_GT(s.swap_preview()->mesh.num_vertices(), 0);
+  s.cancel_swap();
+
+  // Paint again while the swap runs: its result belongs to the old selection.
+  s.start_swap(params);
+  s.paint({face, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.2 * s.diagonal(), false);
+  s.wait_swap();
+  EXPECT_FALSE(s.swap_preview());
+  EXPECT_NE(s.swap_error().find("changed"), std::string::npos) << s.swap_error();
 }
 
 }  // namespace

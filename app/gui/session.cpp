@@ -288,7 +288,8 @@ void Session::pick_result(int n) {
   swap_.reset();
 }
 
-void Session::compute_swap(const SwapParams& params) {
+void Session::start_swap(const SwapParams& params) {
+  if (swap_job_.valid()) throw InputError("a swap is already running");
   if (!results_ || picked_ < 0) throw InputError("pick a retrieved region first");
   if (params.elasticity < 0 || params.elasticity > 1) throw InputError("elasticity must be within [0, 1]");
   const select::QueryIndex* index = db_.index();
@@ -300,11 +301,52 @@ void Session::compute_swap(const SwapParams& params) {
   options.fuse.iterations = params.iterations;
   options.overlap = params.overlap;
   options.fuse.weights = options.align.weights;
-  const Eigen::MatrixXd source = source_descriptor(nullptr);
-  swap_ = transfer::swap_region(mesh(), source, selection(), *target.mesh, index->descriptor(hit.entry), hit.vertices,
-                                options);
+  // Everything the worker reads is its own copy or shared ownership: the user may paint, undo or
+  // rescan the database while it runs.
+  Eigen::MatrixXd source = source_descriptor(nullptr);
+  Eigen::MatrixXd target_descriptor = index->descriptor(hit.entry);
+  std::shared_ptr<const Mesh> input = mesh_ptr(), target_mesh = target.mesh;
+  std::vector<int> sel = selection(), region = hit.vertices;
+  swap_key_ = {history_.entries().size(), history_.position()};
+  swap_error_.clear();
+  swap_.reset();
+  swap_job_ = std::async(std::launch::async, [=, source = std::move(source),
+                                              target_descriptor = std::move(target_descriptor)] {
+    SwapOutcome out;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      out.result = transfer::swap_region(*input, source, sel, *target_mesh, target_descriptor, region, options);
+    } catch (const std::exception& e) {
+      out.error = e.what();
+    }
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  });
 }
 
+bool Session::poll_swap() {
+  if (!swap_job_.valid() || swap_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+  SwapOutcome out = swap_job_.get();
+  swap_ms_ = out.ms;
+  if (std::make_pair(history_.entries().size(), history_.position()) != swap_key_) {
+    swap_error_ = "the selection changed while the swap ran; swap again";
+    return true;
+  }
+  swap_error_ = out.error;
+  if (out.result) swap_ = std::move(out.result);
+  return true;
+}
+
+void Session::wait_swap() {
+  if (swap_job_.valid()) swap_job_.wait();
+  poll_swap();
+}
+
+void Session::compute_swap(const SwapParams& params) {
+  start_swap(params);
+  wait_swap();
+  if (!swap_error_.empty()) throw InputError(swap_error_);
+}
 void Session::accept_swap() {
   if (!swap_) throw InputError("no swap to accept");
   auto mesh = std::make_shared<const Mesh>(std::move(swap_->mesh));

@@ -141,8 +141,17 @@ class Session {
   int picked() const { return picked_; }
   void pick_result(int n);  // -1: none
 
-  // The swap of the selection by the picked region, into a preview.
-  void compute_swap(const SwapParams& params);  // throws InputError
+  // The swap of the selection by the picked region, into a preview, on a worker thread (a
+  // swap takes 0.1-0.5 s on PSB sizes): start_swap() checks the inputs (throws InputError) and
+  // returns; poll_swap() each frame collects the preview, or the error in swap_error(). A
+  // result that arrives after the selection or mesh changed is dropped.
+  void start_swap(const SwapParams& params);
+  bool swap_running() const { return swap_job_.valid(); }
+  bool poll_swap();  // true when the job just ended (preview or error)
+  void wait_swap();
+  const std::string& swap_error() const { return swap_error_; }
+  double swap_ms() const { return swap_ms_; }
+  void compute_swap(const SwapParams& params);  // start + wait; throws InputError on failure
   const std::optional<transfer::SwapResult>& swap_preview() const { return swap_; }
   void accept_swap();
   void cancel_swap() { swap_.reset(); }
@@ -173,6 +182,15 @@ class Session {
   std::optional<QueryOutcome> results_;
   int picked_ = -1;
   std::optional<transfer::SwapResult> swap_;
+  struct SwapOutcome {
+    std::optional<transfer::SwapResult> result;
+    std::string error;
+    double ms = 0.0;
+  };
+  std::future<SwapOutcome> swap_job_;
+  std::pair<std::size_t, int> swap_key_{0, -1};  // the history (size, position) the job started from
+  std::string swap_error_;
+  double swap_ms_ = 0.0;
   double diagonal_ = 0.0;
   std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
 };

@@ -150,7 +150,8 @@ class ViewerApp {
     if (!options_.replay.empty()) return run_replay();
     int frame = 0;
     while (!glfwWindowShouldClose(surface_.window)) {
-      if (options_.quit_after_frames > 0 || session_.database().running() || session_.query_running()) {
+      if (options_.quit_after_frames > 0 || session_.database().running() || session_.query_running() ||
+          session_.swap_running()) {
         glfwPollEvents();
       } else {
         glfwWaitEventsTimeout(1.0 / 30.0);  // idle without spinning; input wakes it at once
@@ -425,16 +426,33 @@ class ViewerApp {
     return true;
   }
 
+  // Synchronous (scripts): the preview is there when it returns.
   void compute_swap() {
     try {
-      const auto t0 = std::chrono::steady_clock::now();
       session_.compute_swap(swap_params_);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      set_status("swap preview: " + std::to_string(session_.swap_preview()->mesh.num_vertices()) + " vertices (" +
-                     std::to_string(int(ms)) + " ms); accept or cancel",
-                 false);
+      report_swap();
     } catch (const std::exception& e) {
       set_status(std::string("swap: ") + e.what(), true);
+    }
+  }
+
+  // The Swap button: the work goes to a thread, draw_frame() collects it.
+  void start_swap() {
+    try {
+      session_.start_swap(swap_params_);
+      set_status("swapping...", false);
+    } catch (const std::exception& e) {
+      set_status(std::string("swap: ") + e.what(), true);
+    }
+  }
+
+  void report_swap() {
+    if (!session_.swap_error().empty()) {
+      set_status("swap: " + session_.swap_error(), true);
+    } else if (session_.swap_preview()) {
+      set_status("swap preview: " + std::to_string(session_.swap_preview()->mesh.num_vertices()) + " vertices (" +
+                     std::to_string(int(session_.swap_ms())) + " ms); accept or cancel",
+                 false);
     }
   }
 
@@ -847,7 +865,11 @@ class ViewerApp {
     ImGui::SliderInt("Iterations", &swap_params_.iterations, 0, 50);
     ImGui::SetNextItemWidth(150.0f);
     if (ImGui::SliderFloat("Overlap", &o, 0.0f, 1.0f)) swap_params_.overlap = o;
-    if (ImGui::Button("Swap")) compute_swap();
+    if (session_.swap_running()) {
+      ImGui::TextDisabled("swapping %c", "|/-\\"[int(ImGui::GetTime() * 8.0) % 4]);
+    } else if (ImGui::Button("Swap")) {
+      start_swap();
+    }
     if (session_.swap_preview()) {
       ImGui::SameLine();
       if (ImGui::Button("Accept")) {
@@ -956,6 +978,7 @@ class ViewerApp {
       index_error_shown_ = true;
       set_status(session_.database().error(), true);
     }
+    if (session_.poll_swap()) report_swap();
     if (session_.poll_query()) {
       const auto& r = *session_.results();
       if (r.error.empty()) {
