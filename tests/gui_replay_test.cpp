@@ -231,6 +231,38 @@ TEST(GuiSessionFile, SigkillWhileSavingLeavesAParsableFile) {
 
 bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
 
+// A folder dropped on the window becomes the database (indexed in the background); a dropped
+// mesh file is opened; a dropped path that does not exist is an error in the status bar.
+TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_drop");
+  const fs::path db2 = dir / "other_db";
+  fs::create_directories(db2);
+  for (const char* stem : {"biped_01_lo", "biped_02_lo"}) {
+    for (const char* ext : {".off", "_labels.txt"}) {
+      const fs::path from = fs::path(GRAFT_DEFAULT_DB) / "biped" / (std::string(stem) + ext);
+      if (fs::exists(from)) fs::copy_file(from, db2 / from.filename());
+    }
+  }
+  std::string err;
+  ASSERT_EQ(replay(dir,
+                   "drop " + db2.string() + "\n"
+                   "wait_index\n"
+                   "open biped_02_lo.off\n"
+                   "save_session " + (dir / "s.json").string() + "\n"
+                   "drop " + (db2 / "biped_01_lo.off").string() + "\n"
+                   "save_session " + (dir / "t.json").string() + "\n",
+                   err),
+            0)
+      << err;
+  const auto s = nlohmann::json::parse(test::read_file(dir / "s.json"));
+  EXPECT_EQ(fs::path(s["history"][0]["mesh"].get<std::string>()).parent_path(), fs::absolute(db2));
+  const auto t = nlohmann::json::parse(test::read_file(dir / "t.json"));
+  EXPECT_EQ(fs::path(t["history"].back()["mesh"].get<std::string>()).filename(), "biped_01_lo.off");
+  EXPECT_EQ(replay(dir, "drop " + (dir / "nothing_here").string() + "\n", err), 1);
+  EXPECT_NE(err.find("neither a folder nor a file"), std::string::npos) << err;
+}
+
 // The real window under Xvfb, driven by xdotool: a click paints a dab on the chest (the query
 // then splits the view, the source on the left), a drag paints a stroke down the torso, ctrl+z
 // undoes the drag, ctrl+q quits; the saved session shows it. Keys reach the app through GLFW's

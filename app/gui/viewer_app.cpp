@@ -118,6 +118,11 @@ struct KeyPress {
   bool repeat = false;
 };
 std::vector<KeyPress> g_key_presses;
+// Files and folders dropped on the window, consumed by the next frame.
+std::vector<std::string> g_dropped;
+void on_drop(GLFWwindow*, int count, const char** paths) {
+  for (int i = 0; i < count; ++i) g_dropped.emplace_back(paths[i]);
+}
 void on_key(GLFWwindow*, int key, int, int action, int mods) {
   if (action == GLFW_PRESS || action == GLFW_REPEAT) g_key_presses.push_back({key, mods, action == GLFW_REPEAT});
 }
@@ -246,6 +251,12 @@ class ViewerApp {
       std::getline(s, rest);
       open(resolve(trim(rest)));
       if (!session_.has_mesh()) throw InputError(status_);
+    } else if (verb == "drop") {  // as if the file or folder were dropped on the window
+      std::string rest;
+      std::getline(s, rest);
+      g_dropped.push_back(resolve(trim(rest)).string());
+      handle_drops();
+      if (status_is_error_) throw InputError(status_);
     } else if (verb == "view") {
       std::string v;
       need(v, "front|side|top|iso");
@@ -372,6 +383,58 @@ class ViewerApp {
     if (text != status_) std::cerr << (error ? "graft: error: " : "graft: ") << text << std::endl;
     status_ = std::move(text);
     status_is_error_ = error;
+  }
+
+  // A dropped folder becomes the database; a dropped mesh file is opened.
+  void handle_drops() {
+    std::vector<std::string> dropped;
+    dropped.swap(g_dropped);
+    for (const std::string& path : dropped) {
+      std::error_code ec;
+      if (fs::is_directory(path, ec)) {
+        database_text_ = path;
+        rescan();
+      } else if (fs::is_regular_file(path, ec)) {
+        open(path);
+      } else {
+        set_status("dropped " + path + ": neither a folder nor a file", true);
+      }
+    }
+  }
+
+  // A small folder browser: the sub-folders of picker_dir_, up, and "Use this folder".
+  void draw_folder_picker() {
+    ImGui::SetNextWindowSize(ImVec2(460, 380), ImGuiCond_Appearing);
+    if (!ImGui::BeginPopupModal("Choose a database folder", nullptr, ImGuiWindowFlags_NoSavedSettings)) return;
+    ImGui::TextWrapped("%s", picker_dir_.string().c_str());
+    if (ImGui::Button("Up") && picker_dir_.has_parent_path()) picker_dir_ = picker_dir_.parent_path();
+    ImGui::SameLine();
+    if (ImGui::Button("Use this folder")) {
+      database_text_ = picker_dir_.string();
+      rescan();
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel")) ImGui::CloseCurrentPopup();
+    ImGui::BeginChild("folders", ImVec2(0, 0), true);
+    std::vector<fs::path> folders;
+    std::error_code ec;
+    for (fs::directory_iterator it(picker_dir_, fs::directory_options::skip_permission_denied, ec), end;
+         !ec && it != end; it.increment(ec)) {
+      std::error_code e2;
+      if (it->is_directory(e2) && it->path().filename().string().rfind('.', 0) != 0) folders.push_back(it->path());
+    }
+    std::sort(folders.begin(), folders.end());
+    fs::path next;
+    for (const fs::path& f : folders) {
+      if (ImGui::Selectable((f.filename().string() + "/").c_str(), false, ImGuiSelectableFlags_AllowDoubleClick)) {
+        next = f;
+      }
+    }
+    if (folders.empty()) ImGui::TextDisabled(ec ? "cannot list this folder" : "no sub-folders");
+    ImGui::EndChild();
+    if (!next.empty()) picker_dir_ = next;
+    ImGui::EndPopup();
   }
 
   void rescan() {
@@ -727,6 +790,15 @@ class ViewerApp {
     }
     ImGui::SameLine();
     if (ImGui::Button("Rescan")) rescan();
+    if (ImGui::SmallButton("Browse...")) {
+      std::error_code ec;
+      picker_dir_ = fs::is_directory(database_text_, ec) ? fs::absolute(database_text_).lexically_normal()
+                                                         : fs::current_path(ec);
+      ImGui::OpenPopup("Choose a database folder");
+    }
+    ImGui::SameLine();
+    ImGui::TextDisabled("or drop a folder on the window");
+    draw_folder_picker();
     const auto& db = session_.database();
     if (db.running()) {
       ImGui::ProgressBar(db.progress(), ImVec2(-1, 0), "indexing...");
@@ -978,6 +1050,7 @@ class ViewerApp {
       index_error_shown_ = true;
       set_status(session_.database().error(), true);
     }
+    handle_drops();
     if (session_.poll_swap()) report_swap();
     if (session_.poll_query()) {
       const auto& r = *session_.results();
@@ -1097,6 +1170,7 @@ class ViewerApp {
   int hover_face_ = -1;
   std::vector<int> brush_preview_;
   std::string database_text_;
+  fs::path picker_dir_;
   DatabaseScan scan_;
   std::string status_;
   bool status_is_error_ = false;
@@ -1166,6 +1240,7 @@ class WindowSession {
     setup_imgui_style();
     imgui_ = true;
     glfwSetKeyCallback(window_, on_key);  // before ImGui's own, which chains to it
+    glfwSetDropCallback(window_, on_drop);
     ImGui_ImplGlfw_InitForOpenGL(window_, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
     backends_ = true;
