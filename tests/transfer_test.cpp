@@ -133,7 +133,7 @@ TEST(TransferCut, OneHolePerComponentAndClearErrors) {
   const Mesh m = quadrant_sphere(3);
   const Cut cut = cut_selection(m, label_vertices(m, "head"));
   ASSERT_EQ(cut.holes.size(), 1u);
-  EXPECT_EQ(boundary_loops(cut.kept).size(), 1u);
+  EXPECT_EQ(boundary_loops(kept_mesh(cut)).size(), 1u);
   // Two caps: two holes.
   std::vector<int> caps;
   const Surface s = m.to_surface();
@@ -146,7 +146,7 @@ TEST(TransferCut, OneHolePerComponentAndClearErrors) {
   for (int v = 0; v < m.num_vertices(); ++v) all[v] = v;
   EXPECT_THROW(cut_selection(m, all), InputError);
   // An open mesh: the sphere without its head; a selection reaching the open rim is refused.
-  const Mesh open = cut.kept;
+  const Mesh open = kept_mesh(cut);
   const auto rim = boundary_loops(open)[0];
   EXPECT_THROW(cut_selection(open, {rim[0]}), InputError);
   EXPECT_THROW(extract_patches(m, {}), InputError);

@@ -8,6 +8,7 @@
 #include <numeric>
 #include <queue>
 #include <string>
+#include <unordered_map>
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
@@ -22,52 +23,219 @@ int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
+int local_of(const std::vector<int>& sorted, int f) {
+  const auto it = std::lower_bound(sorted.begin(), sorted.end(), f);
+  return it != sorted.end() && *it == f ? static_cast<int>(it - sorted.begin()) : -1;
+}
+void sort_unique(std::vector<int>& v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
 }  // namespace
 
-std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces) {
   const TriMesh& tri = mesh.tri();
-  std::vector<int> parent(tri.n_faces());
+  std::vector<int> sorted = faces;
+  sort_unique(sorted);
+  const int m = static_cast<int>(sorted.size());
+  std::vector<int> parent(m);
   std::iota(parent.begin(), parent.end(), 0);
-  for (auto eh : tri.edges()) {
-    const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
-    const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
-    if (!f0.is_valid() || !f1.is_valid() || !in[f0.idx()] || !in[f1.idx()]) continue;
-    parent[find_root(parent, f0.idx())] = find_root(parent, f1.idx());
+  for (int i = 0; i < m; ++i) {
+    for (auto heh : tri.fh_range(TriMesh::FaceHandle(sorted[i]))) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (!g.is_valid() || g.idx() < sorted[i]) continue;
+      const int j = local_of(sorted, g.idx());
+      if (j >= 0) parent[find_root(parent, i)] = find_root(parent, j);
+    }
   }
-  std::vector<int> slot(tri.n_faces(), -1);
+  // Components ordered by their first face, faces ascending (as a scan over all faces gives).
+  std::vector<int> slot(m, -1);
   std::vector<std::vector<int>> out;
-  for (int f = 0; f < static_cast<int>(tri.n_faces()); ++f) {
-    if (!in[f]) continue;
-    const int r = find_root(parent, f);
+  for (int i = 0; i < m; ++i) {
+    const int r = find_root(parent, i);
     if (slot[r] < 0) {
       slot[r] = static_cast<int>(out.size());
       out.emplace_back();
     }
-    out[slot[r]].push_back(f);
+    out[slot[r]].push_back(sorted[i]);
   }
   return out;
 }
 
-void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in) {
+  std::vector<int> faces;
+  for (int f = 0; f < static_cast<int>(in.size()); ++f) {
+    if (in[f]) faces.push_back(f);
+  }
+  return face_components(mesh, faces);
+}
+
+namespace {
+
+// The unmarked pieces (edge-connected faces outside `in`) next to the marked faces `members`,
+// of which every one but the largest of each connected component of the mesh is returned (to
+// be absorbed). Only the neighbourhood is visited: the pieces are flooded from the faces beside
+// the marked set one face per piece and round; a piece still growing has at least as many faces
+// as it has claimed, so the flood stops once every component has at most one growing piece,
+// larger than each finished one. Components are told apart by joining marked faces with their
+// edge neighbours (marked or the piece beside them): on a manifold mesh every piece of a
+// component with marked faces borders a marked face.
+std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& members) {
+  std::vector<int> out;
+  const int m = static_cast<int>(members.size());
+  std::unordered_map<int, int> owner;  // unmarked face -> flood
+  std::vector<int> flood_parent, group_parent(m);
+  std::iota(group_parent.begin(), group_parent.end(), 0);
+  struct Flood {
+    std::vector<int> queue;  // faces claimed, not yet expanded (from `head`)
+    std::size_t head = 0;
+    std::vector<int> faces;  // every face claimed
+  };
+  std::vector<Flood> floods;
+  auto flood_root = [&](int k) { return find_root(flood_parent, k); };
+  for (int i = 0; i < m; ++i) {
+    for (auto heh : tri.fh_range(TriMesh::FaceHandle(members[i]))) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (!g.is_valid()) continue;
+      if (in[g.idx()]) {
+        const int j = local_of(members, g.idx());
+        if (j >= 0) group_parent[find_root(group_parent, i)] = find_root(group_parent, j);
+        continue;
+      }
+      auto it = owner.find(g.idx());
+      int k;
+      if (it == owner.end()) {
+        k = static_cast<int>(floods.size());
+        owner.emplace(g.idx(), k);
+        floods.emplace_back();
+        floods[k].queue.push_back(g.idx());
+        floods[k].faces.push_back(g.idx());
+        flood_parent.push_back(k);
+        group_parent.push_back(m + k);
+      } else {
+        k = it->second;
+      }
+      group_parent[find_root(group_parent, i)] = find_root(group_parent, m + k);
+    }
+  }
+  if (floods.empty()) return out;
+  auto merge = [&](int a, int b) {  // roots
+    if (floods[a].faces.size() < floods[b].faces.size()) std::swap(a, b);
+    Flood& fa = floods[a];
+    Flood& fb = floods[b];
+    fa.queue.insert(fa.queue.end(), fb.queue.begin() + static_cast<long>(fb.head), fb.queue.end());
+    fa.faces.insert(fa.faces.end(), fb.faces.begin(), fb.faces.end());
+    fb = Flood();
+    flood_parent[b] = a;
+    group_parent[find_root(group_parent, m + b)] = find_root(group_parent, m + a);
+  };
+  for (;;) {
+    // Stop when each component has at most one growing piece, larger than its finished ones.
+    std::unordered_map<int, std::pair<int, std::size_t>> growing;  // group -> (count, claimed)
+    std::unordered_map<int, std::size_t> finished;                 // group -> largest finished
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      if (flood_root(k) != k) continue;
+      const int g = find_root(group_parent, m + k);
+      const Flood& f = floods[k];
+      if (f.head < f.queue.size()) {
+        auto& e = growing[g];
+        ++e.first;
+        e.second = f.faces.size();
+      } else {
+        auto& e = finished[g];
+        e = std::max(e, f.faces.size());
+      }
+    }
+    bool done = true;
+    for (const auto& [g, e] : growing) {
+      const auto it = finished.find(g);
+      if (e.first > 1 || (it != finished.end() && e.second <= it->second)) done = false;
+    }
+    if (done) break;
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      if (flood_root(k) != k) continue;
+      int r = k;
+      if (floods[r].head >= floods[r].queue.size()) continue;
+      const int f = floods[r].queue[floods[r].head++];
+      for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+        const auto g = tri.opposite_face_handle(heh);
+        if (!g.is_valid() || in[g.idx()]) continue;
+        auto it = owner.find(g.idx());
+        if (it == owner.end()) {
+          owner.emplace(g.idx(), r);
+          floods[r].queue.push_back(g.idx());
+          floods[r].faces.push_back(g.idx());
+        } else {
+          const int other = flood_root(it->second);
+          if (other != r) {
+            merge(r, other);
+            r = flood_root(r);
+          }
+        }
+      }
+    }
+  }
+  // Per component: the growing piece stays; with none growing, the largest finished one (the
+  // first by face index on a tie, as a scan over all faces would pick).
+  std::unordered_map<int, int> keep;  // group -> flood root kept
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k) continue;
+    std::sort(floods[k].faces.begin(), floods[k].faces.end());
+  }
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k) continue;
+    const int g = find_root(group_parent, m + k);
+    const Flood& f = floods[k];
+    auto it = keep.find(g);
+    if (it == keep.end()) {
+      keep.emplace(g, k);
+      continue;
+    }
+    const Flood& b = floods[it->second];
+    const bool f_growing = f.head < f.queue.size(), b_growing = b.head < b.queue.size();
+    bool better;
+    if (f_growing != b_growing) {
+      better = f_growing;
+    } else {
+      better = f.faces.size() > b.faces.size() || (f.faces.size() == b.faces.size() && f.faces[0] < b.faces[0]);
+    }
+    if (better) it->second = k;
+  }
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k) continue;
+    if (keep.at(find_root(group_parent, m + k)) == k) continue;
+    out.insert(out.end(), floods[k].faces.begin(), floods[k].faces.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow) {
   const TriMesh& tri = mesh.tri();
-  const Components comp = connected_components(mesh);
   const char target = grow ? 1 : 0;
+  std::vector<int> verts, border, near, state;
   for (bool changed = true; changed;) {
     changed = false;
-    // Only vertices on the border between the two sets can be pinched or carry an ear.
-    std::vector<char> border(tri.n_vertices(), 0);
-    for (auto eh : tri.edges()) {
-      const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
-      const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
-      const char s0 = f0.is_valid() ? in[f0.idx()] : 0, s1 = f1.is_valid() ? in[f1.idx()] : 0;
-      if (s0 == s1) continue;
-      border[tri.from_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
-      border[tri.to_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
+    members.erase(std::remove_if(members.begin(), members.end(), [&](int f) { return !in[f]; }), members.end());
+    sort_unique(members);
+    // Only vertices on the border between the two sets can be pinched or carry an ear: those of
+    // marked faces with an unmarked face or an open edge beside them.
+    verts.clear();
+    for (int f : members) {
+      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) verts.push_back(vh.idx());
+    }
+    sort_unique(verts);
+    border.clear();
+    for (int v : verts) {
+      const auto vh = TriMesh::VertexHandle(v);
+      bool b = tri.is_boundary(vh);
+      for (auto fh : tri.vf_range(vh)) b = b || !in[fh.idx()];
+      if (b) border.push_back(v);
     }
     // Pinched vertices: `in` forms several fans around them.
-    std::vector<int> state;
-    for (auto vh : tri.vertices()) {
-      if (!border[vh.idx()]) continue;
+    for (int v : border) {
+      const auto vh = TriMesh::VertexHandle(v);
       state.clear();
       for (auto heh : tri.voh_range(vh)) {
         const auto fh = tri.face_handle(heh);
@@ -79,45 +247,49 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
       for (auto fh : tri.vf_range(vh)) {
         if (in[fh.idx()] != target) {
           in[fh.idx()] = target;
+          if (target) members.push_back(fh.idx());
           changed = true;
         }
       }
     }
-    // Ears: a face with two or three edges on the border.
-    for (auto fh : tri.faces()) {
-      if (in[fh.idx()] == target) continue;
-      bool near = false;
-      for (auto vh : tri.fv_range(fh)) near = near || border[vh.idx()];
-      if (!near) continue;
+    // Ears: a face beside the border with two or three edges on it.
+    near.clear();
+    for (int v : border) {
+      for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) near.push_back(fh.idx());
+    }
+    sort_unique(near);
+    for (int f : near) {
+      if (in[f] == target) continue;
       int across = 0;
-      for (auto heh : tri.fh_range(fh)) {
+      for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
         const auto g = tri.opposite_face_handle(heh);
         const char other = g.is_valid() ? in[g.idx()] : 0;
-        across += other != in[fh.idx()];
+        across += other != in[f];
       }
       if (across >= 2) {
-        in[fh.idx()] = target;
+        in[f] = target;
+        if (target) members.push_back(f);
         changed = true;
       }
     }
     // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
-    std::vector<char> out(in.size());
-    for (std::size_t f = 0; f < in.size(); ++f) out[f] = !in[f];
-    const auto pieces = face_components(mesh, out);
-    std::vector<int> best(comp.count, -1);
-    auto comp_of = [&](const std::vector<int>& piece) {
-      return comp.of_vertex[tri.cfv_begin(TriMesh::FaceHandle(piece[0]))->idx()];
-    };
-    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-      int& b = best[comp_of(pieces[p])];
-      if (b < 0 || pieces[p].size() > pieces[b].size()) b = p;
-    }
-    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-      if (best[comp_of(pieces[p])] == p) continue;
-      for (int f : pieces[p]) in[f] = 1;
+    members.erase(std::remove_if(members.begin(), members.end(), [&](int f) { return !in[f]; }), members.end());
+    sort_unique(members);
+    for (int f : enclosed_pieces(tri, in, members)) {
+      in[f] = 1;
+      members.push_back(f);
       changed = true;
     }
   }
+  sort_unique(members);
+}
+
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
+  std::vector<int> members;
+  for (int f = 0; f < static_cast<int>(in.size()); ++f) {
+    if (in[f]) members.push_back(f);
+  }
+  clean_face_set(mesh, in, members, grow);
 }
 
 Mesh sub_mesh(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* source) {
@@ -290,82 +462,178 @@ double match_cost(const MatchWeights& w, double radius, const Features& fa, int 
   return cost;
 }
 
+namespace detail {
+
+std::vector<int> compaction(int n, const std::vector<int>& deleted) {
+  const int nk = n - static_cast<int>(deleted.size());
+  std::vector<int> out(nk);
+  std::iota(out.begin(), out.end(), 0);
+  // OpenMesh's garbage collection: the first deleted slot takes the last kept element, and so on.
+  auto d_back = deleted.rbegin();
+  int last = n - 1;
+  for (int slot : deleted) {
+    if (slot >= nk) break;
+    while (d_back != deleted.rend() && *d_back == last) {
+      ++d_back;
+      --last;
+    }
+    out[slot] = last--;
+  }
+  return out;
+}
+
+int compacted_index(int n, const std::vector<int>& deleted, int old) {
+  const int nk = n - static_cast<int>(deleted.size());
+  if (old < nk) return old;
+  // Kept elements above `old`, counted from the back, pick the deleted slot below nk.
+  const auto above = deleted.end() - std::upper_bound(deleted.begin(), deleted.end(), old);
+  const int rank = (n - 1 - old) - static_cast<int>(above);
+  return deleted[rank];
+}
+
+KeptNumbering kept_numbering(const Cut& cut) {
+  const Mesh& input = *cut.input;
+  const TriMesh& tri = input.tri();
+  KeptNumbering k;
+  k.faces = compaction(input.num_faces(), cut.removed_faces);
+  k.edges = compaction(static_cast<int>(tri.n_edges()), cut.removed_edges);
+  k.vertex.assign(input.num_vertices(), -1);
+  for (int v = 0; v < static_cast<int>(cut.source.size()); ++v) k.vertex[cut.source[v]] = v;
+  return k;
+}
+
+}  // namespace detail
+
+Mesh kept_mesh(const Cut& cut) {
+  const Mesh& input = *cut.input;
+  const TriMesh& tri = input.tri();
+  const auto k = detail::kept_numbering(cut);
+  Surface s;
+  s.vertices.reserve(cut.source.size());
+  for (int v : cut.source) s.vertices.push_back(point(tri, v));
+  s.faces.reserve(k.faces.size());
+  Labels labels;
+  labels.names = input.label_names();
+  for (int f : k.faces) {
+    Tri t{};
+    int j = 0;
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) t[j++] = k.vertex[vh.idx()];
+    s.faces.push_back(t);
+    if (input.has_labels()) labels.face.push_back(input.face_label(f));
+  }
+  Mesh out = Mesh::from_surface(s, input.origin);
+  if (input.has_labels()) out.set_labels(labels);
+  return out;
+}
+
 Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   const TriMesh& tri = input.tri();
   if (selection.empty()) throw InputError(input.origin + ": the selection is empty");
-  std::vector<char> selected(tri.n_vertices(), 0);
   for (int v : selection) {
     if (v < 0 || v >= input.num_vertices()) {
       throw InputError(input.origin + ": selected vertex " + std::to_string(v) + " does not exist");
     }
-    selected[v] = 1;
   }
-  std::vector<char> gone(tri.n_faces(), 0);
-  for (auto fh : tri.faces()) {
-    for (auto vh : tri.fv_range(fh)) gone[fh.idx()] |= selected[vh.idx()];
+  Cut cut;
+  cut.input = &input;
+  std::vector<char>& gone = cut.removed;
+  gone.assign(tri.n_faces(), 0);
+  std::vector<int> members;
+  for (int v : selection) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+      if (!gone[fh.idx()]) {
+        gone[fh.idx()] = 1;
+        members.push_back(fh.idx());
+      }
+    }
   }
-  detail::clean_face_set(input, gone, /*grow=*/true);
-  for (auto fh : tri.faces()) {
-    if (!gone[fh.idx()]) continue;
-    for (auto vh : tri.fv_range(fh)) {
+  detail::clean_face_set(input, gone, members, /*grow=*/true);
+  if (members.empty()) throw InputError(input.origin + ": the selection removes no face");
+  for (int f : members) {
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
       if (tri.is_boundary(vh)) {
         throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
                          std::to_string(vh.idx()) + "; the hole would merge with it (select away from open borders)");
       }
     }
   }
-  // Every component must keep something: a part needs a rim to be attached to.
-  const Components comp = connected_components(input);
-  std::vector<int> kept_in(comp.count, 0), gone_in(comp.count, 0);
-  for (auto fh : tri.faces()) {
-    const int c = comp.of_vertex[tri.cfv_begin(fh)->idx()];
-    (gone[fh.idx()] ? gone_in : kept_in)[c]++;
-  }
-  for (int c = 0; c < comp.count; ++c) {
-    if (gone_in[c] > 0 && kept_in[c] == 0) {
-      throw InputError(input.origin + (comp.count == 1 ? std::string(": the selection covers the whole mesh")
-                                                       : ": the selection covers a whole connected component") +
-                       "; there is no rim left to attach the new part to");
-    }
-  }
-  // The kept part: a copy of the input (array copies) with the removed faces deleted in place
-  // and the garbage collected; the tracked vertex handles give the map to the input.
-  Cut cut;
-  cut.kept = input;
-  {
-    TriMesh& kt = cut.kept.tri();
-    std::vector<TriMesh::VertexHandle> handles(kt.n_vertices());
-    std::vector<TriMesh::VertexHandle*> track(kt.n_vertices());
-    for (std::size_t v = 0; v < handles.size(); ++v) {
-      handles[v] = TriMesh::VertexHandle(static_cast<int>(v));
-      track[v] = &handles[v];
-    }
-    for (int f = 0; f < input.num_faces(); ++f) {
-      if (gone[f]) kt.delete_face(TriMesh::FaceHandle(f), /*delete_isolated_vertices=*/true);
-    }
-    std::vector<TriMesh::HalfedgeHandle*> no_halfedges;
-    std::vector<TriMesh::FaceHandle*> no_faces;
-    kt.garbage_collection(track, no_halfedges, no_faces);
-    cut.source.assign(kt.n_vertices(), -1);
-    for (std::size_t v = 0; v < handles.size(); ++v) {
-      if (handles[v].is_valid()) cut.source[handles[v].idx()] = static_cast<int>(v);
-    }
-    kt.update_vertex_normals();
-  }
-
-  // Removed pieces: faces joined through shared vertices.
-  const auto pieces = detail::face_components(input, gone);
-  std::vector<int> piece_of(tri.n_faces(), -1);
+  // Removed pieces (edge-connected). Every piece must border a kept face: a part needs a rim to
+  // be attached to (a piece with no kept face beside it is a whole connected component).
+  const auto pieces = detail::face_components(input, members);
+  std::unordered_map<int, int> piece_of;
+  piece_of.reserve(members.size());
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-    for (int f : pieces[p]) piece_of[f] = p;
+    for (int f : pieces[p]) piece_of.emplace(f, p);
   }
+  // Boundary halfedges of the kept part: a removed face's halfedges with a kept face opposite.
+  // The kept part numbers vertices, edges and faces as OpenMesh's garbage collection after
+  // deleting the removed faces would (the loops start where a scan over its halfedges would).
+  std::vector<int> dead_vertices;
+  for (int f : members) {
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
+      bool all = true;
+      for (auto fh : tri.vf_range(vh)) all = all && gone[fh.idx()];
+      if (all) dead_vertices.push_back(vh.idx());
+    }
+  }
+  std::sort(dead_vertices.begin(), dead_vertices.end());
+  dead_vertices.erase(std::unique(dead_vertices.begin(), dead_vertices.end()), dead_vertices.end());
+  std::vector<int> dead_edges;
+  std::vector<int> rim;  // boundary halfedges (input indices)
+  std::vector<int> rim_piece_count(pieces.size(), 0);
+  for (int f : members) {
+    for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (g.is_valid() && gone[g.idx()]) {
+        if (g.idx() < f) dead_edges.push_back(tri.edge_handle(heh).idx());
+      } else {
+        rim.push_back(heh.idx());
+        rim_piece_count[piece_of.at(f)]++;
+      }
+    }
+  }
+  std::sort(dead_edges.begin(), dead_edges.end());
+  for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+    if (rim_piece_count[p] > 0) continue;
+    throw InputError(input.origin + (static_cast<int>(pieces[p].size()) == input.num_faces()
+                                         ? std::string(": the selection covers the whole mesh")
+                                         : ": the selection covers a whole connected component") +
+                     "; there is no rim left to attach the new part to");
+  }
+  cut.removed_faces = members;
+  cut.removed_edges = dead_edges;
+  cut.source = detail::compaction(input.num_vertices(), dead_vertices);
+  const int nv = input.num_vertices(), ne = static_cast<int>(tri.n_edges());
+  auto kept_vertex = [&](int v) { return detail::compacted_index(nv, dead_vertices, v); };
+  auto kept_halfedge = [&](int h) { return 2 * detail::compacted_index(ne, dead_edges, h / 2) + (h & 1); };
+  std::vector<std::pair<int, int>> order;  // (kept halfedge, input halfedge)
+  for (int h : rim) order.emplace_back(kept_halfedge(h), h);
+  std::sort(order.begin(), order.end());
+  std::unordered_map<int, char> seen;
+  seen.reserve(rim.size());
+  // The next boundary halfedge after h: out of to(h), removed face on it, kept face opposite.
+  auto next_rim = [&](TriMesh::HalfedgeHandle h) -> TriMesh::HalfedgeHandle {
+    const auto v = tri.to_vertex_handle(h);
+    for (auto g : tri.voh_range(v)) {
+      const auto fg = tri.face_handle(g), fo = tri.opposite_face_handle(g);
+      if (fg.is_valid() && gone[fg.idx()] && fo.is_valid() && !gone[fo.idx()]) return g;
+    }
+    return TriMesh::HalfedgeHandle();
+  };
   std::vector<int> hole_of_piece(pieces.size(), -1);
-  for (auto& loop : boundary_loops(cut.kept)) {
+  for (const auto& [kh, start] : order) {
+    if (seen.count(start)) continue;
+    std::vector<int> loop;
+    auto h = TriMesh::HalfedgeHandle(start);
+    do {
+      seen.emplace(h.idx(), 1);
+      loop.push_back(kept_vertex(tri.from_vertex_handle(h).idx()));
+      h = next_rim(h);
+    } while (h.is_valid() && h.idx() != start && !seen.count(h.idx()));
     const auto vh = TriMesh::VertexHandle(cut.source[loop[0]]);
-    if (tri.is_boundary(vh)) continue;  // an open border the input already had
     int piece = -1;
     for (auto fh : tri.vf_range(vh)) {
-      if (gone[fh.idx()]) piece = piece_of[fh.idx()];
+      if (gone[fh.idx()]) piece = piece_of.at(fh.idx());
     }
     if (piece < 0) continue;
     if (hole_of_piece[piece] >= 0) {
@@ -395,7 +663,8 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     for (int f : pieces[p]) {
       for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
         for (auto fh : tri.vf_range(vh)) {
-          const int q = piece_of[fh.idx()];
+          const auto it = piece_of.find(fh.idx());
+          const int q = it == piece_of.end() ? -1 : it->second;
           if (q >= 0 && hole_of_piece[q] >= 0 && hole_of_piece[p] < 0) {
             hole_of_piece[p] = hole_of_piece[q];
             Hole& h = cut.holes[hole_of_piece[q]];
@@ -419,15 +688,23 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     }
     inside[v] = 1;
   }
+  // The faces with every vertex in the region: found from the region's vertices.
   std::vector<char> in(tri.n_faces(), 0);
-  for (auto fh : tri.faces()) {
-    bool all = true;
-    for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
-    in[fh.idx()] = all;
+  std::vector<int> members;
+  for (int v : region) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+      if (in[fh.idx()]) continue;
+      bool all = true;
+      for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
+      if (all) {
+        in[fh.idx()] = 1;
+        members.push_back(fh.idx());
+      }
+    }
   }
-  detail::clean_face_set(target, in, /*grow=*/false);
+  detail::clean_face_set(target, in, members, /*grow=*/false);
   std::vector<Patch> patches;
-  for (auto& faces : detail::face_components(target, in)) {
+  for (auto& faces : detail::face_components(target, members)) {
     if (static_cast<int>(faces.size()) < min_faces) continue;
     Patch p;
     p.mesh = detail::sub_mesh(target, faces, &p.source);

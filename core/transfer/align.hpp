@@ -63,15 +63,24 @@ struct Hole {
   Vec3 centroid = Vec3::Zero();  // their area-weighted centroid
 };
 struct Cut {
-  Mesh kept;                // the input minus every hole, labels kept
-  std::vector<int> source;  // kept vertex -> input vertex
-  std::vector<Hole> holes;  // one per connected component of the selection
+  const Mesh* input = nullptr;   // the mesh cut (not owned: it must outlive the Cut)
+  std::vector<char> removed;     // per input face: removed by some hole
+  std::vector<int> removed_faces;  // the same faces, ascending
+  std::vector<int> removed_edges;  // input edges with both faces removed, ascending
+  std::vector<int> source;       // kept vertex -> input vertex
+  std::vector<Hole> holes;       // one per connected component of the selection
 };
 // Removes every face touching a selected vertex, grown so that each hole is a disk with one
 // manifold boundary loop (faces at pinched vertices and ears go too; pieces the selection
 // encloses go with it). Throws InputError for an empty selection, one that covers a whole
 // connected component, or one that touches a mesh boundary (the hole would merge with it).
+// Works on the selection's neighbourhood only: the kept part is not built (fuse builds the
+// surface it needs from the input and the removed faces; kept_mesh builds it as a Mesh). Kept
+// vertices are numbered as deleting the removed faces from a copy of the input and collecting
+// the garbage (OpenMesh) would number them.
 Cut cut_selection(const Mesh& input, const std::vector<int>& selection);
+// The input minus every hole, labels kept, as its own mesh (vertices numbered as Cut::source).
+Mesh kept_mesh(const Cut& cut);
 
 // One connected component of the target region, as its own mesh.
 struct Patch {

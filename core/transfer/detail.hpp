@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "core/mesh/mesh.hpp"
+#include "core/transfer/align.hpp"
 
 namespace graft::transfer::detail {
 
@@ -10,13 +11,18 @@ namespace graft::transfer::detail {
 // around a vertex where `in` forms several fans, and ears (a face with two edges on the border),
 // are moved into `in` (grow) or out of it (!grow); unmarked pieces other than the largest of
 // each connected component of the mesh are absorbed into `in`. Repeats until stable.
+// Visits only the neighbourhood of the marked faces (`members`: the marked faces, any order;
+// on return, the marked faces ascending).
 void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow);
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow);
 
 // The marked faces as their own mesh (labels kept), with the map to the original vertices.
 Mesh sub_mesh(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* source);
 
 // Components of a face set, two faces joined when they share an edge.
+// Components ordered by their first face, each ascending.
 std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in);
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces);
 
 // Multi-source Dijkstra along edges: distance and the index (into `sources`) of the nearest.
 void edge_dijkstra(const Mesh& mesh, const std::vector<int>& sources, std::vector<double>& dist,
@@ -24,5 +30,19 @@ void edge_dijkstra(const Mesh& mesh, const std::vector<int>& sources, std::vecto
 
 // Rings: edges from the boundary loop (BFS), -1 for unreachable vertices.
 std::vector<int> rings_from(const Mesh& mesh, const std::vector<int>& loop);
+
+// The kept part of a cut, numbered as OpenMesh's garbage collection numbers a mesh after the
+// removed faces are deleted: kept face / edge -> input face / edge, input vertex -> kept (-1).
+struct KeptNumbering {
+  std::vector<int> faces;
+  std::vector<int> edges;
+  std::vector<int> vertex;
+};
+KeptNumbering kept_numbering(const Cut& cut);
+// Garbage-collection order of n elements less the `deleted` ones (ascending): the first deleted
+// slot takes the last kept element, and so on. New index -> old index.
+std::vector<int> compaction(int n, const std::vector<int>& deleted);
+// The new index of the kept element `old` in that order.
+int compacted_index(int n, const std::vector<int>& deleted, int old);
 
 }  // namespace graft::transfer::detail

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <queue>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -340,17 +341,68 @@ std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>&
   return out;
 }
 
+// detail::edge_dijkstra on the kept part of a cut, in kept vertex indices, without building it:
+// the kept edges of the input, visited in the order the kept mesh's circulators would give
+// (around a hole's loop vertex, from its boundary halfedge on).
+static void kept_dijkstra(const Cut& cut, const detail::KeptNumbering& kn, const std::vector<int>& sources,
+                   std::vector<double>& dist, std::vector<int>& nearest, double limit) {
+  const TriMesh& tri = cut.input->tri();
+  const int n = static_cast<int>(cut.source.size());
+  dist.assign(n, std::numeric_limits<double>::infinity());
+  nearest.assign(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
+    dist[sources[i]] = 0.0;
+    nearest[sources[i]] = i;
+    queue.push({0.0, sources[i]});
+  }
+  auto removed = [&](TriMesh::FaceHandle f) { return !f.is_valid() || cut.removed[f.idx()]; };
+  std::vector<TriMesh::HalfedgeHandle> around;
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[v] || d > limit) continue;
+    const auto vh = TriMesh::VertexHandle(cut.source[v]);
+    around.clear();
+    std::size_t start = 0;
+    for (auto heh : tri.voh_range(vh)) {
+      const bool gone = removed(tri.face_handle(heh));
+      if (gone && !removed(tri.opposite_face_handle(heh))) start = around.size();  // the kept boundary halfedge
+      around.push_back(heh);
+    }
+    for (std::size_t k = 0; k < around.size(); ++k) {
+      const auto heh = around[(start + k) % around.size()];
+      if (removed(tri.face_handle(heh)) && removed(tri.opposite_face_handle(heh))) continue;  // not a kept edge
+      const int w = kn.vertex[tri.to_vertex_handle(heh).idx()];
+      const double nd = d + tri.calc_edge_length(heh);
+      if (nd < dist[w]) {
+        dist[w] = nd;
+        nearest[w] = nearest[v];
+        queue.push({nd, w});
+      }
+    }
+  }
+}
+
 Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
            const FuseOptions& o) {
   Fused result;
-  const TriMesh& kt = cut.kept.tri();
-  std::vector<Vec3> kpos(cut.kept.num_vertices());
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) kpos[v] = input.position[cut.source[v]];
-  const double edge = mean_edge_length(cut.kept);
+  // The kept part is not built as a mesh: its faces, edges and vertices come from the input,
+  // numbered as a copy of the input with the removed faces deleted and collected would be.
+  const Mesh& source_mesh = *cut.input;
+  const TriMesh& st = source_mesh.tri();
+  const detail::KeptNumbering kn = detail::kept_numbering(cut);
+  const int n_kept = static_cast<int>(cut.source.size());
+  std::vector<Vec3> kpos(n_kept);
+  for (int v = 0; v < n_kept; ++v) kpos[v] = input.position[cut.source[v]];
+  double edge = 0.0;
+  for (int e : kn.edges) edge += st.calc_edge_length(TriMesh::EdgeHandle(e));
+  if (!kn.edges.empty()) edge /= static_cast<double>(kn.edges.size());
 
   // Labels of the result: the input's names, then the target's that the input lacks.
   Labels labels;
-  labels.names = cut.kept.label_names();
+  labels.names = source_mesh.label_names();
   auto label_index = [&](const std::string& name) {
     for (std::size_t k = 0; k < labels.names.size(); ++k) {
       if (label_key(labels.names[k]) == label_key(name)) return static_cast<int>(k);
@@ -361,12 +413,12 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
   Surface out;
   out.vertices = kpos;  // replaced after the snapping
-  for (auto fh : kt.faces()) {
+  for (int f : kn.faces) {
     Tri t{};
     int k = 0;
-    for (auto vh : kt.fv_range(fh)) t[k++] = vh.idx();
+    for (auto vh : st.fv_range(TriMesh::FaceHandle(f))) t[k++] = kn.vertex[vh.idx()];
     out.faces.push_back(t);
-    labels.face.push_back(cut.kept.has_labels() ? cut.kept.face_label(fh.idx()) : Labels::kNone);
+    labels.face.push_back(source_mesh.has_labels() ? source_mesh.face_label(f) : Labels::kNone);
   }
   std::vector<char> bridge_face(out.faces.size(), 0);
   std::vector<std::vector<Vec3>> part_pos(parts.size());
@@ -376,7 +428,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   kside.pos = &kpos;
   kside.features = &input;
   kside.feature = cut.source;
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) kside.normal.push_back(input.normal[cut.source[v]]);
+  for (int v = 0; v < n_kept; ++v) kside.normal.push_back(input.normal[cut.source[v]]);
 
   for (std::size_t pi = 0; pi < parts.size(); ++pi) {
     const Part& part = parts[pi];
@@ -454,10 +506,10 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     report.band_width = width;
 
     kside.loop = hole.loop;
-    detail::edge_dijkstra(cut.kept, kside.loop, kside.dist, kside.nearest, width);
-    kside.is_overlap.assign(cut.kept.num_vertices(), 0);
+    kept_dijkstra(cut, kn, kside.loop, kside.dist, kside.nearest, width);
+    kside.is_overlap.assign(n_kept, 0);
     kside.band.clear();
-    for (int v = 0; v < cut.kept.num_vertices(); ++v) {
+    for (int v = 0; v < n_kept; ++v) {
       if (kside.dist[v] <= width) {
         kside.band.push_back(v);
       } else {
@@ -522,7 +574,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     if (flip) std::reverse(b.begin(), b.end());
     // Positions for the bridge choice: the kept part's and this patch's current ones.
     std::vector<Vec3> tmp(out.vertices.size());
-    for (int v = 0; v < cut.kept.num_vertices(); ++v) tmp[v] = kpos[v];
+    for (int v = 0; v < n_kept; ++v) tmp[v] = kpos[v];
     for (std::size_t k = 0; k < pc_source.size(); ++k) tmp[offset + k] = ppos[pc_source[k]];
     const auto strip = bridge_loops(hole.loop, b, tmp);
     for (const Tri& t : strip) {
@@ -534,9 +586,9 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     result.seams.push_back(report);
   }
   // Final positions: the kept part as snapped, then each patch's.
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) out.vertices[v] = kpos[v];
+  for (int v = 0; v < n_kept; ++v) out.vertices[v] = kpos[v];
   {
-    int offset = cut.kept.num_vertices();
+    int offset = n_kept;
     for (std::size_t pi = 0; pi < parts.size(); ++pi) {
       for (int u : part_offset_vertices[pi]) out.vertices[offset++] = part_pos[pi][u];
     }

@@ -44,10 +44,8 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
   for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
     sample.push_back(cut.holes[h].centroid);
     sample_hole.push_back(h);
-    const TriMesh& kt = cut.kept.tri();
     for (int v : cut.holes[h].loop) {
-      const auto& p = kt.point(TriMesh::VertexHandle(v));
-      sample.emplace_back(p[0], p[1], p[2]);
+      sample.push_back(point(cut.source[v]));
       sample_hole.push_back(h);
     }
   }
@@ -80,16 +78,43 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   if (overlap <= 0 || out.empty()) return out;
-  const auto area = vertex_areas(mesh);
+  // Only the region and its rings are visited. A vertex's area is a third of its faces' areas,
+  // summed in face order (as a scan over every face sums it).
+  const TriMesh& tri = mesh.tri();
+  std::vector<int> faces;
+  auto area = [&](int v) {
+    faces.clear();
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) faces.push_back(fh.idx());
+    std::sort(faces.begin(), faces.end());
+    double a = 0.0;
+    for (int f : faces) a += tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
+    return a;
+  };
+  std::vector<char> in(tri.n_vertices(), 0);
   double base = 0.0;
-  for (int v : out) base += area[v];
+  for (int v : out) {
+    base += area(v);
+    in[v] = 1;
+  }
   double now = base;
+  std::vector<int> frontier = out, ring;
   for (int r = 0; r < max_rings && now < (1.0 + overlap) * base; ++r) {
-    const auto ring = k_ring(mesh, out, 1);
+    // The next ring: neighbours of the last one not yet in (those of older rings are all in).
+    ring.clear();
+    for (int v : frontier) {
+      for (auto w : tri.vv_range(TriMesh::VertexHandle(v))) {
+        if (!in[w.idx()]) {
+          in[w.idx()] = 1;
+          ring.push_back(w.idx());
+        }
+      }
+    }
     if (ring.empty()) break;
-    for (int v : ring) now += area[v];
+    std::sort(ring.begin(), ring.end());
+    for (int v : ring) now += area(v);
     out.insert(out.end(), ring.begin(), ring.end());
     std::sort(out.begin(), out.end());
+    frontier = ring;
   }
   return out;
 }
