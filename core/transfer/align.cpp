@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <queue>
 #include <string>
@@ -23,14 +24,43 @@ int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
-int local_of(const std::vector<int>& sorted, int f) {
-  const auto it = std::lower_bound(sorted.begin(), sorted.end(), f);
-  return it != sorted.end() && *it == f ? static_cast<int>(it - sorted.begin()) : -1;
-}
 void sort_unique(std::vector<int>& v) {
-  std::sort(v.begin(), v.end());
+  if (!std::is_sorted(v.begin(), v.end())) std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
+
+// An int per mesh element, -1 where unset. The storage stays with the thread between calls and
+// only the entries set are reset, so a call costs what it touches, not the mesh size.
+class Scratch {
+ public:
+  explicit Scratch(std::size_t n) {
+    auto& pool = free_list();
+    if (pool.empty()) pool.push_back(std::make_unique<std::vector<int>>());
+    buf_ = std::move(pool.back());
+    pool.pop_back();
+    if (buf_->size() < n) buf_->resize(n, -1);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  ~Scratch() {
+    for (int i : touched_) (*buf_)[i] = -1;
+    free_list().push_back(std::move(buf_));
+  }
+  int operator[](int i) const { return (*buf_)[i]; }
+  void set(int i, int v) {
+    int& x = (*buf_)[i];
+    if (x < 0) touched_.push_back(i);
+    x = v;
+  }
+
+ private:
+  static std::vector<std::unique_ptr<std::vector<int>>>& free_list() {
+    thread_local std::vector<std::unique_ptr<std::vector<int>>> pool;
+    return pool;
+  }
+  std::unique_ptr<std::vector<int>> buf_;
+  std::vector<int> touched_;
+};
 }  // namespace
 
 std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces) {
@@ -38,13 +68,15 @@ std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vecto
   std::vector<int> sorted = faces;
   sort_unique(sorted);
   const int m = static_cast<int>(sorted.size());
+  Scratch local(tri.n_faces());
+  for (int i = 0; i < m; ++i) local.set(sorted[i], i);
   std::vector<int> parent(m);
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < m; ++i) {
     for (auto heh : tri.fh_range(TriMesh::FaceHandle(sorted[i]))) {
       const auto g = tri.opposite_face_handle(heh);
       if (!g.is_valid() || g.idx() < sorted[i]) continue;
-      const int j = local_of(sorted, g.idx());
+      const int j = local[g.idx()];
       if (j >= 0) parent[find_root(parent, i)] = find_root(parent, j);
     }
   }
@@ -83,7 +115,9 @@ namespace {
 std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& members) {
   std::vector<int> out;
   const int m = static_cast<int>(members.size());
-  std::unordered_map<int, int> owner;  // unmarked face -> flood
+  // Marked face -> its index in `members`; unmarked face -> m + the flood that claimed it.
+  Scratch tag(tri.n_faces());
+  for (int i = 0; i < m; ++i) tag.set(members[i], i);
   std::vector<int> flood_parent, group_parent(m);
   std::iota(group_parent.begin(), group_parent.end(), 0);
   struct Flood {
@@ -98,22 +132,19 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
       const auto g = tri.opposite_face_handle(heh);
       if (!g.is_valid()) continue;
       if (in[g.idx()]) {
-        const int j = local_of(members, g.idx());
-        if (j >= 0) group_parent[find_root(group_parent, i)] = find_root(group_parent, j);
+        const int j = tag[g.idx()];
+        if (j >= 0 && j < i) group_parent[find_root(group_parent, i)] = find_root(group_parent, j);
         continue;
       }
-      auto it = owner.find(g.idx());
-      int k;
-      if (it == owner.end()) {
+      int k = tag[g.idx()] - m;
+      if (k < 0) {
         k = static_cast<int>(floods.size());
-        owner.emplace(g.idx(), k);
+        tag.set(g.idx(), m + k);
         floods.emplace_back();
         floods[k].queue.push_back(g.idx());
         floods[k].faces.push_back(g.idx());
         flood_parent.push_back(k);
         group_parent.push_back(m + k);
-      } else {
-        k = it->second;
       }
       group_parent[find_root(group_parent, i)] = find_root(group_parent, m + k);
     }
@@ -160,13 +191,13 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
       for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
         const auto g = tri.opposite_face_handle(heh);
         if (!g.is_valid() || in[g.idx()]) continue;
-        auto it = owner.find(g.idx());
-        if (it == owner.end()) {
-          owner.emplace(g.idx(), r);
+        const int t = tag[g.idx()];
+        if (t < 0) {
+          tag.set(g.idx(), m + r);
           floods[r].queue.push_back(g.idx());
           floods[r].faces.push_back(g.idx());
         } else {
-          const int other = flood_root(it->second);
+          const int other = flood_root(t - m);
           if (other != r) {
             merge(r, other);
             r = flood_root(r);
@@ -214,24 +245,39 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
 void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow) {
   const TriMesh& tri = mesh.tri();
   const char target = grow ? 1 : 0;
-  std::vector<int> verts, border, near, state;
+  std::vector<int> border, near, state;
+  // The marked faces, each once (a face may have left and come back).
+  auto refresh = [&] {
+    Scratch seen(tri.n_faces());
+    std::size_t k = 0;
+    for (int f : members) {
+      if (!in[f] || seen[f] >= 0) continue;
+      seen.set(f, 1);
+      members[k++] = f;
+    }
+    members.resize(k);
+  };
   for (bool changed = true; changed;) {
     changed = false;
-    members.erase(std::remove_if(members.begin(), members.end(), [&](int f) { return !in[f]; }), members.end());
-    sort_unique(members);
-    // Only vertices on the border between the two sets can be pinched or carry an ear: those of
-    // marked faces with an unmarked face or an open edge beside them.
-    verts.clear();
-    for (int f : members) {
-      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) verts.push_back(vh.idx());
-    }
-    sort_unique(verts);
-    border.clear();
-    for (int v : verts) {
-      const auto vh = TriMesh::VertexHandle(v);
-      bool b = tri.is_boundary(vh);
-      for (auto fh : tri.vf_range(vh)) b = b || !in[fh.idx()];
-      if (b) border.push_back(v);
+    refresh();
+    // Only vertices on the border between the two sets can be pinched or carry an ear: the
+    // ends of edges with a marked face on one side only (an open edge counts as unmarked).
+    {
+      Scratch seen(tri.n_vertices());
+      border.clear();
+      for (int f : members) {
+        for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+          const auto g = tri.opposite_face_handle(heh);
+          if (g.is_valid() && in[g.idx()]) continue;
+          for (int v : {tri.from_vertex_handle(heh).idx(), tri.to_vertex_handle(heh).idx()}) {
+            if (seen[v] < 0) {
+              seen.set(v, 1);
+              border.push_back(v);
+            }
+          }
+        }
+      }
+      std::sort(border.begin(), border.end());
     }
     // Pinched vertices: `in` forms several fans around them.
     for (int v : border) {
@@ -273,8 +319,7 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
       }
     }
     // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
-    members.erase(std::remove_if(members.begin(), members.end(), [&](int f) { return !in[f]; }), members.end());
-    sort_unique(members);
+    refresh();
     for (int f : enclosed_pieces(tri, in, members)) {
       in[f] = 1;
       members.push_back(f);
@@ -560,24 +605,13 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   // Removed pieces (edge-connected). Every piece must border a kept face: a part needs a rim to
   // be attached to (a piece with no kept face beside it is a whole connected component).
   const auto pieces = detail::face_components(input, members);
-  std::unordered_map<int, int> piece_of;
-  piece_of.reserve(members.size());
+  detail::Scratch piece_of(tri.n_faces());
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-    for (int f : pieces[p]) piece_of.emplace(f, p);
+    for (int f : pieces[p]) piece_of.set(f, p);
   }
   // Boundary halfedges of the kept part: a removed face's halfedges with a kept face opposite.
   // The kept part numbers vertices, edges and faces as OpenMesh's garbage collection after
   // deleting the removed faces would (the loops start where a scan over its halfedges would).
-  std::vector<int> dead_vertices;
-  for (int f : members) {
-    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
-      bool all = true;
-      for (auto fh : tri.vf_range(vh)) all = all && gone[fh.idx()];
-      if (all) dead_vertices.push_back(vh.idx());
-    }
-  }
-  std::sort(dead_vertices.begin(), dead_vertices.end());
-  dead_vertices.erase(std::unique(dead_vertices.begin(), dead_vertices.end()), dead_vertices.end());
   std::vector<int> dead_edges;
   std::vector<int> rim;  // boundary halfedges (input indices)
   std::vector<int> rim_piece_count(pieces.size(), 0);
@@ -588,11 +622,25 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
         if (g.idx() < f) dead_edges.push_back(tri.edge_handle(heh).idx());
       } else {
         rim.push_back(heh.idx());
-        rim_piece_count[piece_of.at(f)]++;
+        rim_piece_count[piece_of[f]]++;
       }
     }
   }
   std::sort(dead_edges.begin(), dead_edges.end());
+  // Removed vertices: those of removed faces not on a kept edge (the open border was refused).
+  std::vector<int> dead_vertices;
+  {
+    detail::Scratch mark(tri.n_vertices());
+    for (int h : rim) mark.set(tri.from_vertex_handle(TriMesh::HalfedgeHandle(h)).idx(), 1);
+    for (int f : members) {
+      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
+        if (mark[vh.idx()] >= 0) continue;
+        mark.set(vh.idx(), 0);
+        dead_vertices.push_back(vh.idx());
+      }
+    }
+    std::sort(dead_vertices.begin(), dead_vertices.end());
+  }
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
     if (rim_piece_count[p] > 0) continue;
     throw InputError(input.origin + (static_cast<int>(pieces[p].size()) == input.num_faces()
@@ -633,7 +681,7 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     const auto vh = TriMesh::VertexHandle(cut.source[loop[0]]);
     int piece = -1;
     for (auto fh : tri.vf_range(vh)) {
-      if (gone[fh.idx()]) piece = piece_of.at(fh.idx());
+      if (gone[fh.idx()]) piece = piece_of[fh.idx()];
     }
     if (piece < 0) continue;
     if (hole_of_piece[piece] >= 0) {
@@ -663,8 +711,7 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     for (int f : pieces[p]) {
       for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
         for (auto fh : tri.vf_range(vh)) {
-          const auto it = piece_of.find(fh.idx());
-          const int q = it == piece_of.end() ? -1 : it->second;
+          const int q = piece_of[fh.idx()];
           if (q >= 0 && hole_of_piece[q] >= 0 && hole_of_piece[p] < 0) {
             hole_of_piece[p] = hole_of_piece[q];
             Hole& h = cut.holes[hole_of_piece[q]];
