@@ -754,8 +754,63 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
   for (auto& faces : detail::face_components(target, members)) {
     if (static_cast<int>(faces.size()) < min_faces) continue;
     Patch p;
-    p.mesh = detail::sub_mesh(target, faces, &p.source);
-    auto loops = boundary_loops(p.mesh);
+    p.target = &target;
+    // Vertices numbered by first use, edges by first use as OpenMesh's add_face creates them
+    // (what sub_mesh would build): the loop starts where boundary_loops on that mesh starts.
+    detail::Scratch local(tri.n_vertices()), edge_no(tri.n_edges()), mine(tri.n_faces());
+    for (int f : faces) mine.set(f, 1);
+    std::vector<std::pair<int, int>> rim;  // (patch boundary halfedge index, target halfedge inside)
+    int edges = 0;
+    for (int f : faces) {
+      Tri t{};
+      int k = 0;
+      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
+        if (local[vh.idx()] < 0) {
+          local.set(vh.idx(), static_cast<int>(p.source.size()));
+          p.source.push_back(vh.idx());
+        }
+        t[k++] = vh.idx();
+      }
+      for (int i = 0; i < 3; ++i) {
+        TriMesh::HalfedgeHandle h;
+        for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+          if (tri.from_vertex_handle(heh).idx() == t[i]) h = heh;
+        }
+        const int e = tri.edge_handle(h).idx();
+        if (edge_no[e] >= 0) continue;
+        edge_no.set(e, edges++);
+        const auto g = tri.opposite_face_handle(h);
+        if (!g.is_valid() || mine[g.idx()] < 0) rim.emplace_back(2 * edge_no[e] + 1, h.idx());
+      }
+      p.tris.push_back({local[t[0]], local[t[1]], local[t[2]]});
+    }
+    p.faces = faces;
+    std::sort(rim.begin(), rim.end());
+    // The next boundary halfedge after the one opposite h: the patch halfedge into from(h) whose
+    // opposite leaves the patch.
+    auto next_rim = [&](TriMesh::HalfedgeHandle h) -> TriMesh::HalfedgeHandle {
+      const auto v = tri.from_vertex_handle(h);
+      for (auto g : tri.vih_range(v)) {
+        const auto fg = tri.face_handle(g), fo = tri.opposite_face_handle(g);
+        if (fg.is_valid() && mine[fg.idx()] >= 0 && (!fo.is_valid() || mine[fo.idx()] < 0)) return g;
+      }
+      return TriMesh::HalfedgeHandle();
+    };
+    std::vector<std::vector<int>> loops;
+    {
+      std::unordered_map<int, char> seen;
+      for (const auto& [ph, start] : rim) {
+        if (seen.count(start)) continue;
+        std::vector<int> loop;
+        auto h = TriMesh::HalfedgeHandle(start);
+        do {
+          seen.emplace(h.idx(), 1);
+          loop.push_back(local[tri.to_vertex_handle(h).idx()]);  // from() of the boundary halfedge
+          h = next_rim(h);
+        } while (h.is_valid() && h.idx() != start && !seen.count(h.idx()));
+        loops.push_back(std::move(loop));
+      }
+    }
     if (loops.empty()) {
       throw InputError(target.origin + ": the target region covers a whole closed component (" +
                        std::to_string(faces.size()) + " faces); it has no rim to attach");
@@ -767,11 +822,41 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
                        " boundary loops (it touches an open border or is not a disk)");
     }
     p.loop = std::move(loops[0]);
-    p.ring = detail::rings_from(p.mesh, p.loop);
-    for (int f = 0; f < p.mesh.num_faces(); ++f) {
+    // Rings: BFS over the patch's edges.
+    p.ring.assign(p.source.size(), -1);
+    {
+      std::vector<int> first(p.source.size() + 1, 0), adj;
+      for (const Tri& t : p.tris) {
+        for (int v : t) first[v + 1] += 2;
+      }
+      for (std::size_t v = 0; v < p.source.size(); ++v) first[v + 1] += first[v];
+      adj.resize(first.back());
+      std::vector<int> fill(first.begin(), first.end() - 1);
+      for (const Tri& t : p.tris) {
+        for (int k = 0; k < 3; ++k) {
+          adj[fill[t[k]]++] = t[(k + 1) % 3];
+          adj[fill[t[k]]++] = t[(k + 2) % 3];
+        }
+      }
+      std::vector<int> queue;
+      for (int v : p.loop) {
+        p.ring[v] = 0;
+        queue.push_back(v);
+      }
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const int v = queue[head];
+        for (int k = first[v]; k < first[v + 1]; ++k) {
+          const int w = adj[k];
+          if (p.ring[w] >= 0) continue;
+          p.ring[w] = p.ring[v] + 1;
+          queue.push_back(w);
+        }
+      }
+    }
+    for (int f : p.faces) {
       double a;
       Vec3 c;
-      face_area_centroid(p.mesh.tri(), f, a, c);
+      face_area_centroid(tri, f, a, c);
       p.area += a;
       p.centroid += a * c;
     }
@@ -784,6 +869,8 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
   }
   return patches;
 }
+
+Mesh patch_mesh(const Patch& patch) { return detail::sub_mesh(*patch.target, patch.faces, nullptr); }
 
 std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches) {
   double area_s = 0, area_r = 0;
@@ -925,7 +1012,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   const int depth = *std::max_element(patch.ring.begin(), patch.ring.end());
   const int last = std::max(0, static_cast<int>(std::floor(o.max_ring_depth * depth)));
   std::vector<std::vector<int>> rings(depth + 1);
-  for (int v = 0; v < patch.mesh.num_vertices(); ++v) {
+  for (int v = 0; v < patch.num_vertices(); ++v) {
     if (patch.ring[v] >= 0) rings[patch.ring[v]].push_back(patch.source[v]);
   }
   if (o.ring >= 0) {
@@ -952,11 +1039,12 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   // Coarse: scale by the areas the selection and the patch inside the chosen ring cover,
   // translate the ring's centroid onto the hole boundary's.
   double inner_area = 0.0;
-  const TriMesh& pt = patch.mesh.tri();
-  for (auto fh : pt.faces()) {
-    bool inner = true;
-    for (auto vh : pt.fv_range(fh)) inner = inner && patch.ring[vh.idx()] >= out.ring;
-    if (inner) inner_area += pt.calc_face_area(fh);
+  const TriMesh& pt = patch.target->tri();
+  for (std::size_t k = 0; k < patch.tris.size(); ++k) {
+    const Tri& t = patch.tris[k];
+    if (patch.ring[t[0]] >= out.ring && patch.ring[t[1]] >= out.ring && patch.ring[t[2]] >= out.ring) {
+      inner_area += pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
+    }
   }
   const double coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
   std::vector<Vec3> ring_pts;

@@ -84,13 +84,19 @@ Mesh kept_mesh(const Cut& cut);
 
 // One connected component of the target region, as its own mesh.
 struct Patch {
-  Mesh mesh;                // the faces of the component, target labels kept
-  std::vector<int> source;  // patch vertex -> target vertex
+  const Mesh* target = nullptr;  // the mesh the faces belong to (not owned: it must outlive the Patch)
+  std::vector<int> faces;   // the target faces of the component, ascending
+  std::vector<Tri> tris;    // the same faces in patch vertex indices
+  std::vector<int> source;  // patch vertex -> target vertex (numbered by first use in `faces`)
   std::vector<int> loop;    // its boundary loop (patch vertices), boundary-halfedge order
   std::vector<int> ring;    // per patch vertex: edges from the loop (ring 0 = the loop)
   double area = 0.0;
   Vec3 centroid = Vec3::Zero();
+  int num_vertices() const { return static_cast<int>(source.size()); }
 };
+// The patch as its own mesh, target labels kept (vertices numbered as Patch::source, faces as
+// Patch::faces). extract_patches does not build it (alignment needs only the arrays); fuse does.
+Mesh patch_mesh(const Patch& patch);
 // The faces with every vertex in `region`, shrunk to manifold disks; components with fewer
 // than `min_faces` faces are dropped. Throws InputError if nothing usable remains, or a
 // component has no boundary (the region covers a closed component) or several.

@@ -440,15 +440,17 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     report.ring = part.alignment.ring;
     report.loop_vertices = static_cast<int>(hole.loop.size());
 
+    // The patch as a mesh (alignment works on its arrays; it is built here).
+    const Mesh patch_surface = patch_mesh(patch);
     // The patch inside the chosen ring: what fills the hole. The rings outside overlay the input.
-    std::vector<char> inner(patch.mesh.num_faces(), 0);
-    for (auto fh : patch.mesh.tri().faces()) {
+    std::vector<char> inner(patch_surface.num_faces(), 0);
+    for (auto fh : patch_surface.tri().faces()) {
       bool all = true;
-      for (auto vh : patch.mesh.tri().fv_range(fh)) all = all && patch.ring[vh.idx()] >= part.alignment.ring;
+      for (auto vh : patch_surface.tri().fv_range(fh)) all = all && patch.ring[vh.idx()] >= part.alignment.ring;
       inner[fh.idx()] = all;
     }
-    detail::clean_face_set(patch.mesh, inner, false);
-    auto comps = detail::face_components(patch.mesh, inner);
+    detail::clean_face_set(patch_surface, inner, false);
+    auto comps = detail::face_components(patch_surface, inner);
     std::vector<int> keep_faces;
     for (const auto& c : comps) {
       if (c.size() > keep_faces.size()) keep_faces = c;
@@ -457,35 +459,35 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     Mesh pc;
     std::vector<std::vector<int>> pc_loops;
     if (!keep_faces.empty()) {
-      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      pc = detail::sub_mesh(patch_surface, keep_faces, &pc_source);
       pc_loops = boundary_loops(pc);
     }
     if (pc_loops.size() != 1) {  // the ring did not give a disk: use the whole patch
-      keep_faces.resize(patch.mesh.num_faces());
-      for (int f = 0; f < patch.mesh.num_faces(); ++f) keep_faces[f] = f;
-      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      keep_faces.resize(patch_surface.num_faces());
+      for (int f = 0; f < patch_surface.num_faces(); ++f) keep_faces[f] = f;
+      pc = detail::sub_mesh(patch_surface, keep_faces, &pc_source);
       pc_loops = boundary_loops(pc);
       report.ring = 0;
     }
 
     // The patch side, in patch-vertex indices, positions aligned into the input's frame.
     std::vector<Vec3>& ppos = part_pos[pi];
-    ppos.resize(patch.mesh.num_vertices());
+    ppos.resize(patch_surface.num_vertices());
     Side pside;
     pside.pos = &ppos;
     pside.features = &target;
     pside.feature = patch.source;
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       ppos[u] = tr.apply(target.position[patch.source[u]]);
       pside.normal.push_back(tr.rotation * target.normal[patch.source[u]]);
     }
     for (int v : pc_loops[0]) pside.loop.push_back(pc_source[v]);
-    std::vector<char> in_pc(patch.mesh.num_vertices(), 0);
+    std::vector<char> in_pc(patch_surface.num_vertices(), 0);
     for (int u : pc_source) in_pc[u] = 1;
-    detail::edge_dijkstra(patch.mesh, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
-    pside.is_overlap.assign(patch.mesh.num_vertices(), 0);
+    detail::edge_dijkstra(patch_surface, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
+    pside.is_overlap.assign(patch_surface.num_vertices(), 0);
     double overlap_width = 0.0;
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       pside.dist[u] *= tr.scale;
       if (!in_pc[u]) {
         pside.is_overlap[u] = 1;
@@ -516,7 +518,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
         kside.nearest[v] = -1;  // outside this seam's reach
       }
     }
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       if (in_pc[u] && pside.dist[u] <= width) pside.band.push_back(u);
     }
 
@@ -543,7 +545,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
     // Append the patch inside the seam and the bridge.
     const int offset = static_cast<int>(out.vertices.size());
-    std::vector<int> local(patch.mesh.num_vertices(), -1);
+    std::vector<int> local(patch_surface.num_vertices(), -1);
     for (std::size_t k = 0; k < pc_source.size(); ++k) local[pc_source[k]] = offset + static_cast<int>(k);
     part_offset_vertices[pi] = pc_source;
     out.vertices.resize(offset + pc_source.size());  // filled below
