@@ -923,16 +923,44 @@ struct IcpRun {
 
 // The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
 // (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and start.
+// Descriptor rows copied out contiguously (the descriptor matrix is column-major: a row is
+// strided), for the many row distances of the ring choice and the ICP's fixed costs.
+struct Rows {
+  Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) : dims(static_cast<int>(m.cols())), data(rows.size() * m.cols()) {
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      for (int c = 0; c < dims; ++c) data[r * dims + c] = m(rows[r], c);
+    }
+  }
+  const double* row(std::size_t r) const { return data.data() + r * dims; }
+  int dims;
+  std::vector<double> data;
+};
+// descriptor_distance on two copied rows (the same sum, in the same order).
+double row_distance(const double* a, const double* b, int dims) {
+  double sum = 0.0;
+  for (int c = 0; c < dims; ++c) {
+    const double x = a[c], y = b[c];
+    if (std::isfinite(x) && std::isfinite(y)) sum += (x - y) * (x - y);
+  }
+  return std::sqrt(sum);
+}
+
+// The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
+// (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and
+// start. `distance` holds the descriptor distances of those pairs.
 Eigen::MatrixXd static_costs(const MatchWeights& w, double radius, const Features& input, const std::vector<int>& loop_in,
-                             const Features& target, const std::vector<int>& ring_tg) {
+                             const Features& target, const std::vector<int>& ring_tg, const Eigen::MatrixXd& distance) {
   Eigen::MatrixXd c = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring_tg.size()));
-  MatchWeights fixed{0.0, 0.0, w.curvature, w.semantic};
-  if (fixed.curvature == 0 && fixed.semantic == 0) return c;
-  const Vec3 zero = Vec3::Zero();
+  if (w.curvature == 0 && w.semantic == 0) return c;
   for (std::size_t i = 0; i < loop_in.size(); ++i) {
     for (std::size_t k = 0; k < ring_tg.size(); ++k) {
-      c(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) =
-          match_cost(fixed, radius, input, loop_in[i], zero, zero, target, ring_tg[k], zero, zero);
+      const auto ii = static_cast<Eigen::Index>(i), kk = static_cast<Eigen::Index>(k);
+      double cost = 0.0;  // match_cost with the position and normal weights 0
+      if (w.curvature != 0) {
+        cost += w.curvature * std::abs(input.curvature[loop_in[i]] - target.curvature[ring_tg[k]]) * radius * radius;
+      }
+      if (w.semantic != 0) cost += w.semantic * distance(ii, kk);
+      c(ii, kk) = cost;
     }
   }
   return c;
@@ -1019,12 +1047,16 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     out.ring = std::min(o.ring, last);
   } else if (o.weights.semantic > 0) {
     double best = std::numeric_limits<double>::infinity();
+    const Rows loop_rows(*input.descriptor, loop_in);
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
+      const Rows ring_rows(*target.descriptor, rings[i]);
       double cost = 0.0;
-      for (int v : loop_in) {
+      for (std::size_t a = 0; a < loop_in.size(); ++a) {
         double m = std::numeric_limits<double>::infinity();
-        for (int x : rings[i]) m = std::min(m, descriptor_distance(*input.descriptor, v, *target.descriptor, x));
+        for (std::size_t b = 0; b < rings[i].size(); ++b) {
+          m = std::min(m, row_distance(loop_rows.row(a), ring_rows.row(b), loop_rows.dims));
+        }
         cost += m;
       }
       out.ring_cost.push_back(cost);
@@ -1053,7 +1085,17 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.scale = coarse_scale;
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
-  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring);
+  Eigen::MatrixXd distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
+  if (o.weights.semantic != 0) {
+    const Rows loop_rows(*input.descriptor, loop_in), ring_rows(*target.descriptor, ring);
+    for (std::size_t a = 0; a < loop_in.size(); ++a) {
+      for (std::size_t b = 0; b < ring.size(); ++b) {
+        distance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
+            row_distance(loop_rows.row(a), ring_rows.row(b), loop_rows.dims);
+      }
+    }
+  }
+  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   if (o.weights.semantic > 0) {
     // A second start whose first pairs come from the descriptors alone: it finds the rotation
@@ -1062,7 +1104,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     semantic_only.weights = {0.0, 0.0, 0.0, 1.0};
     semantic_only.max_iterations = 1;
     const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only,
-                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring));
+                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring, distance));
     const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o, fixed);
     if (other.residual < best.residual) best = other;
   }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/seam_cgal.hpp"
@@ -82,12 +83,18 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   // summed in face order (as a scan over every face sums it).
   const TriMesh& tri = mesh.tri();
   std::vector<int> faces;
+  std::unordered_map<int, double> face_third;  // face -> a third of its area, computed once
+  face_third.reserve(4 * out.size());
   auto area = [&](int v) {
     faces.clear();
     for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) faces.push_back(fh.idx());
     std::sort(faces.begin(), faces.end());
     double a = 0.0;
-    for (int f : faces) a += tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
+    for (int f : faces) {
+      auto [it, fresh] = face_third.try_emplace(f, 0.0);
+      if (fresh) it->second = tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
+      a += it->second;
+    }
     return a;
   };
   std::vector<char> in(tri.n_vertices(), 0);
@@ -112,8 +119,9 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
     if (ring.empty()) break;
     std::sort(ring.begin(), ring.end());
     for (int v : ring) now += area(v);
+    const auto middle = static_cast<long>(out.size());
     out.insert(out.end(), ring.begin(), ring.end());
-    std::sort(out.begin(), out.end());
+    std::inplace_merge(out.begin(), out.begin() + middle, out.end());
     frontier = ring;
   }
   return out;
