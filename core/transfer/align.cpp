@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <map>
 #include <memory>
 #include <numeric>
 #include <queue>
@@ -115,41 +116,51 @@ namespace {
 std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& members) {
   std::vector<int> out;
   const int m = static_cast<int>(members.size());
-  // Marked face -> its index in `members`; unmarked face -> m + the flood that claimed it.
-  Scratch tag(tri.n_faces());
-  for (int i = 0; i < m; ++i) tag.set(members[i], i);
-  std::vector<int> flood_parent, group_parent(m);
-  std::iota(group_parent.begin(), group_parent.end(), 0);
+  Scratch owner(tri.n_faces());  // unmarked face -> the flood that claimed it
+  std::vector<int> flood_parent;
   struct Flood {
     std::vector<int> queue;  // faces claimed, not yet expanded (from `head`)
     std::size_t head = 0;
     std::vector<int> faces;  // every face claimed
+    bool growing() const { return head < queue.size(); }
   };
   std::vector<Flood> floods;
   auto flood_root = [&](int k) { return find_root(flood_parent, k); };
-  for (int i = 0; i < m; ++i) {
-    for (auto heh : tri.fh_range(TriMesh::FaceHandle(members[i]))) {
+  for (int f : members) {
+    for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
       const auto g = tri.opposite_face_handle(heh);
-      if (!g.is_valid()) continue;
-      if (in[g.idx()]) {
-        const int j = tag[g.idx()];
-        if (j >= 0 && j < i) group_parent[find_root(group_parent, i)] = find_root(group_parent, j);
-        continue;
-      }
-      int k = tag[g.idx()] - m;
-      if (k < 0) {
-        k = static_cast<int>(floods.size());
-        tag.set(g.idx(), m + k);
-        floods.emplace_back();
-        floods[k].queue.push_back(g.idx());
-        floods[k].faces.push_back(g.idx());
-        flood_parent.push_back(k);
-        group_parent.push_back(m + k);
-      }
-      group_parent[find_root(group_parent, i)] = find_root(group_parent, m + k);
+      if (!g.is_valid() || in[g.idx()] || owner[g.idx()] >= 0) continue;
+      const int k = static_cast<int>(floods.size());
+      owner.set(g.idx(), k);
+      floods.emplace_back();
+      floods[k].queue.push_back(g.idx());
+      floods[k].faces.push_back(g.idx());
+      flood_parent.push_back(k);
     }
   }
   if (floods.empty()) return out;
+  // Mesh components, told apart only when needed (several pieces that do not meet): marked
+  // faces joined with their edge neighbours, marked or the flood beside them. Nodes: members
+  // [0, m), floods [m, m + floods).
+  std::vector<int> group_parent;
+  auto find_groups = [&] {
+    group_parent.resize(m + floods.size());
+    std::iota(group_parent.begin(), group_parent.end(), 0);
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      group_parent[find_root(group_parent, m + k)] = find_root(group_parent, m + flood_root(k));
+    }
+    Scratch local(tri.n_faces());
+    for (int i = 0; i < m; ++i) local.set(members[i], i);
+    for (int i = 0; i < m; ++i) {
+      for (auto heh : tri.fh_range(TriMesh::FaceHandle(members[i]))) {
+        const auto g = tri.opposite_face_handle(heh);
+        if (!g.is_valid()) continue;
+        const int other = in[g.idx()] ? local[g.idx()] : m + flood_root(owner[g.idx()]);
+        group_parent[find_root(group_parent, i)] = find_root(group_parent, other);
+      }
+    }
+  };
+  auto group_of = [&](int k) { return group_parent.empty() ? 0 : find_root(group_parent, m + k); };
   auto merge = [&](int a, int b) {  // roots
     if (floods[a].faces.size() < floods[b].faces.size()) std::swap(a, b);
     Flood& fa = floods[a];
@@ -158,83 +169,84 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     fa.faces.insert(fa.faces.end(), fb.faces.begin(), fb.faces.end());
     fb = Flood();
     flood_parent[b] = a;
-    group_parent[find_root(group_parent, m + b)] = find_root(group_parent, m + a);
+    if (!group_parent.empty()) group_parent[find_root(group_parent, m + b)] = find_root(group_parent, m + a);
+    return a;
   };
-  for (;;) {
+  struct Tally {
+    int growing = 0;
+    std::size_t claimed = 0, finished = 0;
+  };
+  std::map<int, Tally> tally;  // group -> growing floods, claimed by the growing one, largest finished
+  for (int round = 0;; ++round) {
     // Stop when each component has at most one growing piece, larger than its finished ones.
-    std::unordered_map<int, std::pair<int, std::size_t>> growing;  // group -> (count, claimed)
-    std::unordered_map<int, std::size_t> finished;                 // group -> largest finished
+    tally.clear();
     for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
       if (flood_root(k) != k) continue;
-      const int g = find_root(group_parent, m + k);
-      const Flood& f = floods[k];
-      if (f.head < f.queue.size()) {
-        auto& e = growing[g];
-        ++e.first;
-        e.second = f.faces.size();
+      Tally& t = tally[group_of(k)];
+      if (floods[k].growing()) {
+        ++t.growing;
+        t.claimed = floods[k].faces.size();
       } else {
-        auto& e = finished[g];
-        e = std::max(e, f.faces.size());
+        t.finished = std::max(t.finished, floods[k].faces.size());
       }
     }
-    bool done = true;
-    for (const auto& [g, e] : growing) {
-      const auto it = finished.find(g);
-      if (e.first > 1 || (it != finished.end() && e.second <= it->second)) done = false;
+    bool done = true, several = false;
+    for (const auto& [g, t] : tally) {
+      several = several || t.growing > 1;
+      if (t.growing > 1 || (t.growing == 1 && t.claimed <= t.finished)) done = false;
     }
     if (done) break;
+    // Growing pieces that have not met after a while may lie on different components.
+    if (several && group_parent.empty() && round >= 16) find_groups();
     for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
-      if (flood_root(k) != k) continue;
+      if (flood_root(k) != k || !floods[k].growing()) continue;
       int r = k;
-      if (floods[r].head >= floods[r].queue.size()) continue;
       const int f = floods[r].queue[floods[r].head++];
       for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
         const auto g = tri.opposite_face_handle(heh);
         if (!g.is_valid() || in[g.idx()]) continue;
-        const int t = tag[g.idx()];
+        const int t = owner[g.idx()];
         if (t < 0) {
-          tag.set(g.idx(), m + r);
+          owner.set(g.idx(), r);
           floods[r].queue.push_back(g.idx());
           floods[r].faces.push_back(g.idx());
         } else {
-          const int other = flood_root(t - m);
-          if (other != r) {
-            merge(r, other);
-            r = flood_root(r);
-          }
+          const int other = flood_root(t);
+          if (other != r) r = merge(r, other);
         }
       }
     }
   }
+  int roots = 0;
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) roots += flood_root(k) == k;
+  if (roots <= 1) return out;
+  if (group_parent.empty()) find_groups();
   // Per component: the growing piece stays; with none growing, the largest finished one (the
   // first by face index on a tie, as a scan over all faces would pick).
-  std::unordered_map<int, int> keep;  // group -> flood root kept
+  std::map<int, int> keep;  // group -> flood root kept
   for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
     if (flood_root(k) != k) continue;
     std::sort(floods[k].faces.begin(), floods[k].faces.end());
   }
   for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
     if (flood_root(k) != k) continue;
-    const int g = find_root(group_parent, m + k);
     const Flood& f = floods[k];
-    auto it = keep.find(g);
+    auto it = keep.find(group_of(k));
     if (it == keep.end()) {
-      keep.emplace(g, k);
+      keep.emplace(group_of(k), k);
       continue;
     }
     const Flood& b = floods[it->second];
-    const bool f_growing = f.head < f.queue.size(), b_growing = b.head < b.queue.size();
     bool better;
-    if (f_growing != b_growing) {
-      better = f_growing;
+    if (f.growing() != b.growing()) {
+      better = f.growing();
     } else {
       better = f.faces.size() > b.faces.size() || (f.faces.size() == b.faces.size() && f.faces[0] < b.faces[0]);
     }
     if (better) it->second = k;
   }
   for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
-    if (flood_root(k) != k) continue;
-    if (keep.at(find_root(group_parent, m + k)) == k) continue;
+    if (flood_root(k) != k || keep.at(group_of(k)) == k) continue;
     out.insert(out.end(), floods[k].faces.begin(), floods[k].faces.end());
   }
   return out;
@@ -992,6 +1004,7 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
       for (std::size_t k = 0; k < ring_tg.size(); ++k) {
         double c = fixed(i, static_cast<Eigen::Index>(k));
         if (wp != 0) c += wp * (p - moved[k]).norm();
+        if (wn > 0 && c >= best) continue;  // the normal term only adds: this pair cannot win
         if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
         if (c < best) {
           best = c;

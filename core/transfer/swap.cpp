@@ -83,17 +83,19 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   // summed in face order (as a scan over every face sums it).
   const TriMesh& tri = mesh.tri();
   std::vector<int> faces;
-  std::unordered_map<int, double> face_third;  // face -> a third of its area, computed once
-  face_third.reserve(4 * out.size());
+  std::vector<double> third;  // a third of a face's area, computed once per face
+  std::vector<int> slot(tri.n_faces(), -1);
   auto area = [&](int v) {
     faces.clear();
     for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) faces.push_back(fh.idx());
     std::sort(faces.begin(), faces.end());
     double a = 0.0;
     for (int f : faces) {
-      auto [it, fresh] = face_third.try_emplace(f, 0.0);
-      if (fresh) it->second = tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
-      a += it->second;
+      if (slot[f] < 0) {
+        slot[f] = static_cast<int>(third.size());
+        third.push_back(tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0);
+      }
+      a += third[slot[f]];
     }
     return a;
   };
