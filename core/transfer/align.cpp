@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -21,6 +22,12 @@ namespace graft::transfer {
 namespace detail {
 
 namespace {
+// A triangle's three halfedges, without a circulator.
+std::array<TriMesh::HalfedgeHandle, 3> halfedges_of(const TriMesh& tri, int f) {
+  const auto h0 = tri.halfedge_handle(TriMesh::FaceHandle(f));
+  const auto h1 = tri.next_halfedge_handle(h0);
+  return {h0, h1, tri.next_halfedge_handle(h1)};
+}
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
@@ -74,7 +81,7 @@ std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vecto
   std::vector<int> parent(m);
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < m; ++i) {
-    for (auto heh : tri.fh_range(TriMesh::FaceHandle(sorted[i]))) {
+    for (auto heh : halfedges_of(tri, sorted[i])) {
       const auto g = tri.opposite_face_handle(heh);
       if (!g.is_valid() || g.idx() < sorted[i]) continue;
       const int j = local[g.idx()];
@@ -127,7 +134,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
   std::vector<Flood> floods;
   auto flood_root = [&](int k) { return find_root(flood_parent, k); };
   for (int f : members) {
-    for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+    for (auto heh : halfedges_of(tri, f)) {
       const auto g = tri.opposite_face_handle(heh);
       if (!g.is_valid() || in[g.idx()] || owner[g.idx()] >= 0) continue;
       const int k = static_cast<int>(floods.size());
@@ -152,7 +159,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     Scratch local(tri.n_faces());
     for (int i = 0; i < m; ++i) local.set(members[i], i);
     for (int i = 0; i < m; ++i) {
-      for (auto heh : tri.fh_range(TriMesh::FaceHandle(members[i]))) {
+      for (auto heh : halfedges_of(tri, members[i])) {
         const auto g = tri.opposite_face_handle(heh);
         if (!g.is_valid()) continue;
         const int other = in[g.idx()] ? local[g.idx()] : m + flood_root(owner[g.idx()]);
@@ -202,7 +209,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
       if (flood_root(k) != k || !floods[k].growing()) continue;
       int r = k;
       const int f = floods[r].queue[floods[r].head++];
-      for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+      for (auto heh : halfedges_of(tri, f)) {
         const auto g = tri.opposite_face_handle(heh);
         if (!g.is_valid() || in[g.idx()]) continue;
         const int t = owner[g.idx()];
@@ -278,7 +285,7 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
       Scratch seen(tri.n_vertices());
       border.clear();
       for (int f : members) {
-        for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+        for (auto heh : halfedges_of(tri, f)) {
           const auto g = tri.opposite_face_handle(heh);
           if (g.is_valid() && in[g.idx()]) continue;
           for (int v : {tri.from_vertex_handle(heh).idx(), tri.to_vertex_handle(heh).idx()}) {
@@ -319,7 +326,7 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
     for (int f : near) {
       if (in[f] == target) continue;
       int across = 0;
-      for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+      for (auto heh : halfedges_of(tri, f)) {
         const auto g = tri.opposite_face_handle(heh);
         const char other = g.is_valid() ? in[g.idx()] : 0;
         across += other != in[f];
@@ -628,7 +635,7 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   std::vector<int> rim;  // boundary halfedges (input indices)
   std::vector<int> rim_piece_count(pieces.size(), 0);
   for (int f : members) {
-    for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
+    for (auto heh : detail::halfedges_of(tri, f)) {
       const auto g = tri.opposite_face_handle(heh);
       if (g.is_valid() && gone[g.idx()]) {
         if (g.idx() < f) dead_edges.push_back(tri.edge_handle(heh).idx());
@@ -783,11 +790,15 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
         }
         t[k++] = vh.idx();
       }
+      TriMesh::HalfedgeHandle hs[3];
+      int from[3];
+      k = 0;
+      for (auto heh : detail::halfedges_of(tri, f)) {
+        hs[k] = heh;
+        from[k++] = tri.from_vertex_handle(heh).idx();
+      }
       for (int i = 0; i < 3; ++i) {
-        TriMesh::HalfedgeHandle h;
-        for (auto heh : tri.fh_range(TriMesh::FaceHandle(f))) {
-          if (tri.from_vertex_handle(heh).idx() == t[i]) h = heh;
-        }
+        const TriMesh::HalfedgeHandle h = from[0] == t[i] ? hs[0] : from[1] == t[i] ? hs[1] : hs[2];
         const int e = tri.edge_handle(h).idx();
         if (edge_no[e] >= 0) continue;
         edge_no.set(e, edges++);
@@ -944,17 +955,62 @@ struct Rows {
     }
   }
   const double* row(std::size_t r) const { return data.data() + r * dims; }
+  std::size_t size() const { return dims > 0 ? data.size() / dims : 0; }
   int dims;
   std::vector<double> data;
 };
-// descriptor_distance on two copied rows (the same sum, in the same order).
-double row_distance(const double* a, const double* b, int dims) {
-  double sum = 0.0;
+
+// descriptor_distance between every row of `a` and every row of `b` (the same sums, in the same
+// order): the columns never finite on one side are dropped up front, those finite on every row
+// of both sides need no test.
+Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
+  const int dims = a.dims;
+  const std::size_t na = a.size(), nb = b.size();
+  auto column_state = [&](const Rows& r, int c, bool& any, bool& all) {
+    any = false;
+    all = true;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      const bool f = std::isfinite(r.row(i)[c]);
+      any = any || f;
+      all = all && f;
+    }
+  };
+  std::vector<int> cols;
+  std::vector<char> check;
   for (int c = 0; c < dims; ++c) {
-    const double x = a[c], y = b[c];
-    if (std::isfinite(x) && std::isfinite(y)) sum += (x - y) * (x - y);
+    bool any_a, all_a, any_b, all_b;
+    column_state(a, c, any_a, all_a);
+    column_state(b, c, any_b, all_b);
+    if (!any_a || !any_b) continue;
+    cols.push_back(c);
+    check.push_back(!(all_a && all_b));
   }
-  return std::sqrt(sum);
+  const int k = static_cast<int>(cols.size());
+  std::vector<double> pa(na * k), pb(nb * k);
+  for (std::size_t i = 0; i < na; ++i) {
+    for (int j = 0; j < k; ++j) pa[i * k + j] = a.row(i)[cols[j]];
+  }
+  for (std::size_t i = 0; i < nb; ++i) {
+    for (int j = 0; j < k; ++j) pb[i * k + j] = b.row(i)[cols[j]];
+  }
+  const bool any_check = std::find(check.begin(), check.end(), 1) != check.end();
+  Eigen::MatrixXd d(static_cast<Eigen::Index>(na), static_cast<Eigen::Index>(nb));
+  for (std::size_t i = 0; i < na; ++i) {
+    const double* x = pa.data() + i * k;
+    for (std::size_t l = 0; l < nb; ++l) {
+      const double* y = pb.data() + l * k;
+      double sum = 0.0;
+      if (!any_check) {
+        for (int j = 0; j < k; ++j) sum += (x[j] - y[j]) * (x[j] - y[j]);
+      } else {
+        for (int j = 0; j < k; ++j) {
+          if (!check[j] || (std::isfinite(x[j]) && std::isfinite(y[j]))) sum += (x[j] - y[j]) * (x[j] - y[j]);
+        }
+      }
+      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(l)) = std::sqrt(sum);
+    }
+  }
+  return d;
 }
 
 // The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
@@ -1063,12 +1119,12 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     const Rows loop_rows(*input.descriptor, loop_in);
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
-      const Rows ring_rows(*target.descriptor, rings[i]);
+      const Eigen::MatrixXd d = row_distances(loop_rows, Rows(*target.descriptor, rings[i]));
       double cost = 0.0;
       for (std::size_t a = 0; a < loop_in.size(); ++a) {
         double m = std::numeric_limits<double>::infinity();
         for (std::size_t b = 0; b < rings[i].size(); ++b) {
-          m = std::min(m, row_distance(loop_rows.row(a), ring_rows.row(b), loop_rows.dims));
+          m = std::min(m, d(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
         }
         cost += m;
       }
@@ -1099,15 +1155,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
   Eigen::MatrixXd distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
-  if (o.weights.semantic != 0) {
-    const Rows loop_rows(*input.descriptor, loop_in), ring_rows(*target.descriptor, ring);
-    for (std::size_t a = 0; a < loop_in.size(); ++a) {
-      for (std::size_t b = 0; b < ring.size(); ++b) {
-        distance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
-            row_distance(loop_rows.row(a), ring_rows.row(b), loop_rows.dims);
-      }
-    }
-  }
+  if (o.weights.semantic != 0) distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
   const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   if (o.weights.semantic > 0) {
