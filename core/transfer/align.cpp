@@ -761,7 +761,7 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
       if (in[fh.idx()]) continue;
       bool all = true;
-      for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
+      for (auto h : detail::halfedges_of(tri, fh.idx())) all = all && inside[tri.to_vertex_handle(h).idx()];
       if (all) {
         in[fh.idx()] = 1;
         members.push_back(fh.idx());

@@ -45,8 +45,10 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
   for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
     sample.push_back(cut.holes[h].centroid);
     sample_hole.push_back(h);
+    const TriMesh& it = cut.input->tri();
     for (int v : cut.holes[h].loop) {
-      sample.push_back(point(cut.source[v]));
+      const auto& p = it.point(TriMesh::VertexHandle(cut.source[v]));  // the input's, not the target's
+      sample.emplace_back(p[0], p[1], p[2]);
       sample_hole.push_back(h);
     }
   }
