@@ -7,7 +7,6 @@
 #include <deque>
 #include <limits>
 #include <map>
-#include <memory>
 #include <numeric>
 #include <queue>
 #include <string>
@@ -37,38 +36,6 @@ void sort_unique(std::vector<int>& v) {
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
-// An int per mesh element, -1 where unset. The storage stays with the thread between calls and
-// only the entries set are reset, so a call costs what it touches, not the mesh size.
-class Scratch {
- public:
-  explicit Scratch(std::size_t n) {
-    auto& pool = free_list();
-    if (pool.empty()) pool.push_back(std::make_unique<std::vector<int>>());
-    buf_ = std::move(pool.back());
-    pool.pop_back();
-    if (buf_->size() < n) buf_->resize(n, -1);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-  ~Scratch() {
-    for (int i : touched_) (*buf_)[i] = -1;
-    free_list().push_back(std::move(buf_));
-  }
-  int operator[](int i) const { return (*buf_)[i]; }
-  void set(int i, int v) {
-    int& x = (*buf_)[i];
-    if (x < 0) touched_.push_back(i);
-    x = v;
-  }
-
- private:
-  static std::vector<std::unique_ptr<std::vector<int>>>& free_list() {
-    thread_local std::vector<std::unique_ptr<std::vector<int>>> pool;
-    return pool;
-  }
-  std::unique_ptr<std::vector<int>> buf_;
-  std::vector<int> touched_;
-};
 }  // namespace
 
 std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces) {
@@ -276,6 +243,8 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
     }
     members.resize(k);
   };
+  // The enclosed pieces are looked for again only when the set changed since the last look.
+  bool unseen = true;
   for (bool changed = true; changed;) {
     changed = false;
     refresh();
@@ -338,11 +307,14 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
       }
     }
     // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
+    if (!changed && !unseen) break;
     refresh();
+    unseen = false;
     for (int f : enclosed_pieces(tri, in, members)) {
       in[f] = 1;
       members.push_back(f);
       changed = true;
+      unseen = true;
     }
   }
   sort_unique(members);

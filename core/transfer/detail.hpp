@@ -1,11 +1,45 @@
 #pragma once
 // Helpers shared by align.cpp and fuse.cpp; not part of the room's interface.
+#include <memory>
 #include <vector>
 
 #include "core/mesh/mesh.hpp"
 #include "core/transfer/align.hpp"
 
 namespace graft::transfer::detail {
+
+// An int per mesh element, -1 where unset. The storage stays with the thread between calls and
+// only the entries set are reset, so a call costs what it touches, not the mesh size.
+class Scratch {
+ public:
+  explicit Scratch(std::size_t n) {
+    auto& pool = free_list();
+    if (pool.empty()) pool.push_back(std::make_unique<std::vector<int>>());
+    buf_ = std::move(pool.back());
+    pool.pop_back();
+    if (buf_->size() < n) buf_->resize(n, -1);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  ~Scratch() {
+    for (int i : touched_) (*buf_)[i] = -1;
+    free_list().push_back(std::move(buf_));
+  }
+  int operator[](int i) const { return (*buf_)[i]; }
+  void set(int i, int v) {
+    int& x = (*buf_)[i];
+    if (x < 0) touched_.push_back(i);
+    x = v;
+  }
+
+ private:
+  static std::vector<std::unique_ptr<std::vector<int>>>& free_list() {
+    thread_local std::vector<std::unique_ptr<std::vector<int>>> pool;
+    return pool;
+  }
+  std::unique_ptr<std::vector<int>> buf_;
+  std::vector<int> touched_;
+};
 
 // Makes the border between the faces marked `in` and the others manifold and simple: faces
 // around a vertex where `in` forms several fans, and ears (a face with two edges on the border),

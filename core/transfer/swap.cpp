@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/mesh/topology.hpp"
+#include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
 #include "core/util/error.hpp"
 
@@ -86,7 +87,7 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   const TriMesh& tri = mesh.tri();
   std::vector<int> faces;
   std::vector<double> third;  // a third of a face's area, computed once per face
-  std::vector<int> slot(tri.n_faces(), -1);
+  detail::Scratch slot(tri.n_faces());
   auto area = [&](int v) {
     faces.clear();
     for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) faces.push_back(fh.idx());
@@ -94,18 +95,18 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
     double a = 0.0;
     for (int f : faces) {
       if (slot[f] < 0) {
-        slot[f] = static_cast<int>(third.size());
+        slot.set(f, static_cast<int>(third.size()));
         third.push_back(tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0);
       }
       a += third[slot[f]];
     }
     return a;
   };
-  std::vector<char> in(tri.n_vertices(), 0);
+  detail::Scratch in(tri.n_vertices());  // >= 0: in the grown region
   double base = 0.0;
   for (int v : out) {
     base += area(v);
-    in[v] = 1;
+    in.set(v, 1);
   }
   double now = base;
   std::vector<int> frontier = out, ring;
@@ -114,8 +115,8 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
     ring.clear();
     for (int v : frontier) {
       for (auto w : tri.vv_range(TriMesh::VertexHandle(v))) {
-        if (!in[w.idx()]) {
-          in[w.idx()] = 1;
+        if (in[w.idx()] < 0) {
+          in.set(w.idx(), 1);
           ring.push_back(w.idx());
         }
       }
