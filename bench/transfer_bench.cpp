@@ -38,7 +38,9 @@ std::vector<Row> run(const Context& ctx) {
     const transfer::Features fin = transfer::compute_features(*input, index.descriptor(0));
     const transfer::Features ftg = transfer::compute_features(*target, index.descriptor(1));
 
-    // Alignment: cut, patches, pairing, ring choice and ICP for every component.
+    // Alignment: cut, patches, pairing, ring choice and ICP for every component. The cut and the
+    // patches are index arrays over the two meshes: the kept part is never built as a mesh, and
+    // each patch's OpenMesh sub-mesh is built by fuse (timed in the fuse row).
     transfer::Cut cut;
     std::vector<transfer::Patch> patches;
     std::vector<transfer::Part> parts;
@@ -82,9 +84,11 @@ std::vector<Row> run(const Context& ctx) {
                      {"cut_wall_ms", cut_t.wall_ms},
                      {"patches_cpu_ms", patch_t.cpu_ms},
                      {"patches_wall_ms", patch_t.wall_ms},
-                     {"paper_ms", 17.9}}});
+                     {"paper_ms", 17.9},
+                     {"note", "patch meshes are built in fuse"}}});
     rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_t.cpu_ms, 300.0,
                     {{"wall_ms", fuse_t.wall_ms},
+                     {"note", "includes building the patch meshes"},
                      {"max_gap", gap},
                      {"result_vertices", fused.mesh.num_vertices()},
                      {"seam_rings", fused.seam_rings},
