@@ -27,6 +27,13 @@ std::array<TriMesh::HalfedgeHandle, 3> halfedges_of(const TriMesh& tri, int f) {
   const auto h1 = tri.next_halfedge_handle(h0);
   return {h0, h1, tri.next_halfedge_handle(h1)};
 }
+// A triangle's vertices in fv_range order (the to-vertices of its halfedges from
+// halfedge_handle on), without a circulator.
+std::array<int, 3> face_vertices(const TriMesh& tri, int f) {
+  const auto h = halfedges_of(tri, f);
+  std::array<int, 3> v{tri.to_vertex_handle(h[0]).idx(), tri.to_vertex_handle(h[1]).idx(), tri.to_vertex_handle(h[2]).idx()};
+  return v;
+}
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
@@ -420,7 +427,7 @@ Vec3 point(const TriMesh& tri, int v) {
 void face_area_centroid(const TriMesh& tri, int f, double& area, Vec3& centroid) {
   Vec3 p[3];
   int k = 0;
-  for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) p[k++] = point(tri, vh.idx());
+  for (int v : detail::face_vertices(tri, f)) p[k++] = point(tri, v);
   area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
   centroid = (p[0] + p[1] + p[2]) / 3.0;
 }
@@ -586,10 +593,10 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   detail::clean_face_set(input, gone, members, /*grow=*/true);
   if (members.empty()) throw InputError(input.origin + ": the selection removes no face");
   for (int f : members) {
-    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
-      if (tri.is_boundary(vh)) {
+    for (int v : detail::face_vertices(tri, f)) {
+      if (tri.is_boundary(TriMesh::VertexHandle(v))) {
         throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
-                         std::to_string(vh.idx()) + "; the hole would merge with it (select away from open borders)");
+                         std::to_string(v) + "; the hole would merge with it (select away from open borders)");
       }
     }
   }
@@ -624,10 +631,10 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     detail::Scratch mark(tri.n_vertices());
     for (int h : rim) mark.set(tri.from_vertex_handle(TriMesh::HalfedgeHandle(h)).idx(), 1);
     for (int f : members) {
-      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
-        if (mark[vh.idx()] >= 0) continue;
-        mark.set(vh.idx(), 0);
-        dead_vertices.push_back(vh.idx());
+      for (int v : detail::face_vertices(tri, f)) {
+        if (mark[v] >= 0) continue;
+        mark.set(v, 0);
+        dead_vertices.push_back(v);
       }
     }
     std::sort(dead_vertices.begin(), dead_vertices.end());
@@ -755,12 +762,12 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     for (int f : faces) {
       Tri t{};
       int k = 0;
-      for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
-        if (local[vh.idx()] < 0) {
-          local.set(vh.idx(), static_cast<int>(p.source.size()));
-          p.source.push_back(vh.idx());
+      for (int v : detail::face_vertices(tri, f)) {
+        if (local[v] < 0) {
+          local.set(v, static_cast<int>(p.source.size()));
+          p.source.push_back(v);
         }
-        t[k++] = vh.idx();
+        t[k++] = v;
       }
       TriMesh::HalfedgeHandle hs[3];
       int from[3];

@@ -90,7 +90,15 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   detail::Scratch slot(tri.n_faces());
   auto area = [&](int v) {
     faces.clear();
-    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) faces.push_back(fh.idx());
+    const auto start = tri.halfedge_handle(TriMesh::VertexHandle(v));
+    if (start.is_valid()) {  // the faces around v, without a circulator
+      auto h = start;
+      do {
+        const auto f = tri.face_handle(h);
+        if (f.is_valid()) faces.push_back(f.idx());
+        h = tri.next_halfedge_handle(tri.opposite_halfedge_handle(h));
+      } while (h != start);
+    }
     std::sort(faces.begin(), faces.end());
     double a = 0.0;
     for (int f : faces) {
