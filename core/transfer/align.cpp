@@ -2,12 +2,15 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <queue>
 #include <string>
+#include <unordered_map>
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
@@ -18,56 +21,262 @@ namespace graft::transfer {
 namespace detail {
 
 namespace {
+// A triangle's three halfedges, without a circulator.
+std::array<TriMesh::HalfedgeHandle, 3> halfedges_of(const TriMesh& tri, int f) {
+  const auto h0 = tri.halfedge_handle(TriMesh::FaceHandle(f));
+  const auto h1 = tri.next_halfedge_handle(h0);
+  return {h0, h1, tri.next_halfedge_handle(h1)};
+}
+// A triangle's vertices in fv_range order (the to-vertices of its halfedges from
+// halfedge_handle on), without a circulator.
+std::array<int, 3> face_vertices(const TriMesh& tri, int f) {
+  const auto h = halfedges_of(tri, f);
+  std::array<int, 3> v{tri.to_vertex_handle(h[0]).idx(), tri.to_vertex_handle(h[1]).idx(), tri.to_vertex_handle(h[2]).idx()};
+  return v;
+}
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
+void sort_unique(std::vector<int>& v) {
+  if (!std::is_sorted(v.begin(), v.end())) std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
 }  // namespace
 
-std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces) {
   const TriMesh& tri = mesh.tri();
-  std::vector<int> parent(tri.n_faces());
+  std::vector<int> sorted = faces;
+  sort_unique(sorted);
+  const int m = static_cast<int>(sorted.size());
+  Scratch local(tri.n_faces());
+  for (int i = 0; i < m; ++i) local.set(sorted[i], i);
+  std::vector<int> parent(m);
   std::iota(parent.begin(), parent.end(), 0);
-  for (auto eh : tri.edges()) {
-    const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
-    const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
-    if (!f0.is_valid() || !f1.is_valid() || !in[f0.idx()] || !in[f1.idx()]) continue;
-    parent[find_root(parent, f0.idx())] = find_root(parent, f1.idx());
+  for (int i = 0; i < m; ++i) {
+    for (auto heh : halfedges_of(tri, sorted[i])) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (!g.is_valid() || g.idx() < sorted[i]) continue;
+      const int j = local[g.idx()];
+      if (j >= 0) parent[find_root(parent, i)] = find_root(parent, j);
+    }
   }
-  std::vector<int> slot(tri.n_faces(), -1);
+  // Components ordered by their first face, faces ascending (as a scan over all faces gives).
+  std::vector<int> slot(m, -1);
   std::vector<std::vector<int>> out;
-  for (int f = 0; f < static_cast<int>(tri.n_faces()); ++f) {
-    if (!in[f]) continue;
-    const int r = find_root(parent, f);
+  for (int i = 0; i < m; ++i) {
+    const int r = find_root(parent, i);
     if (slot[r] < 0) {
       slot[r] = static_cast<int>(out.size());
       out.emplace_back();
     }
-    out[slot[r]].push_back(f);
+    out[slot[r]].push_back(sorted[i]);
   }
   return out;
 }
 
-void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<char>& in) {
+  std::vector<int> faces;
+  for (int f = 0; f < static_cast<int>(in.size()); ++f) {
+    if (in[f]) faces.push_back(f);
+  }
+  return face_components(mesh, faces);
+}
+
+namespace {
+
+// The unmarked pieces (edge-connected faces outside `in`) next to the marked faces `members`,
+// of which every one but the largest of each connected component of the mesh is returned (to
+// be absorbed). Only the neighbourhood is visited: the pieces are flooded from the faces beside
+// the marked set one face per piece and round; a piece still growing has at least as many faces
+// as it has claimed, so the flood stops once every component has at most one growing piece,
+// larger than each finished one. Components are told apart by joining marked faces with their
+// edge neighbours (marked or the piece beside them): on a manifold mesh every piece of a
+// component with marked faces borders a marked face.
+std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& members) {
+  std::vector<int> out;
+  const int m = static_cast<int>(members.size());
+  Scratch owner(tri.n_faces());  // unmarked face -> the flood that claimed it
+  std::vector<int> flood_parent;
+  struct Flood {
+    std::vector<int> queue;  // faces claimed, not yet expanded (from `head`)
+    std::size_t head = 0;
+    std::vector<int> faces;  // every face claimed
+    bool growing() const { return head < queue.size(); }
+  };
+  std::vector<Flood> floods;
+  auto flood_root = [&](int k) { return find_root(flood_parent, k); };
+  for (int f : members) {
+    for (auto heh : halfedges_of(tri, f)) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (!g.is_valid() || in[g.idx()] || owner[g.idx()] >= 0) continue;
+      const int k = static_cast<int>(floods.size());
+      owner.set(g.idx(), k);
+      floods.emplace_back();
+      floods[k].queue.push_back(g.idx());
+      floods[k].faces.push_back(g.idx());
+      flood_parent.push_back(k);
+    }
+  }
+  if (floods.empty()) return out;
+  // Mesh components, told apart only when needed (several pieces that do not meet): marked
+  // faces joined with their edge neighbours, marked or the flood beside them. Nodes: members
+  // [0, m), floods [m, m + floods).
+  std::vector<int> group_parent;
+  auto find_groups = [&] {
+    group_parent.resize(m + floods.size());
+    std::iota(group_parent.begin(), group_parent.end(), 0);
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      group_parent[find_root(group_parent, m + k)] = find_root(group_parent, m + flood_root(k));
+    }
+    Scratch local(tri.n_faces());
+    for (int i = 0; i < m; ++i) local.set(members[i], i);
+    for (int i = 0; i < m; ++i) {
+      for (auto heh : halfedges_of(tri, members[i])) {
+        const auto g = tri.opposite_face_handle(heh);
+        if (!g.is_valid()) continue;
+        const int other = in[g.idx()] ? local[g.idx()] : m + flood_root(owner[g.idx()]);
+        group_parent[find_root(group_parent, i)] = find_root(group_parent, other);
+      }
+    }
+  };
+  auto group_of = [&](int k) { return group_parent.empty() ? 0 : find_root(group_parent, m + k); };
+  auto merge = [&](int a, int b) {  // roots
+    if (floods[a].faces.size() < floods[b].faces.size()) std::swap(a, b);
+    Flood& fa = floods[a];
+    Flood& fb = floods[b];
+    fa.queue.insert(fa.queue.end(), fb.queue.begin() + static_cast<long>(fb.head), fb.queue.end());
+    fa.faces.insert(fa.faces.end(), fb.faces.begin(), fb.faces.end());
+    fb = Flood();
+    flood_parent[b] = a;
+    if (!group_parent.empty()) group_parent[find_root(group_parent, m + b)] = find_root(group_parent, m + a);
+    return a;
+  };
+  struct Tally {
+    int growing = 0;
+    std::size_t claimed = 0, finished = 0;
+  };
+  std::map<int, Tally> tally;  // group -> growing floods, claimed by the growing one, largest finished
+  for (int round = 0;; ++round) {
+    // Stop when each component has at most one growing piece, larger than its finished ones.
+    tally.clear();
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      if (flood_root(k) != k) continue;
+      Tally& t = tally[group_of(k)];
+      if (floods[k].growing()) {
+        ++t.growing;
+        t.claimed = floods[k].faces.size();
+      } else {
+        t.finished = std::max(t.finished, floods[k].faces.size());
+      }
+    }
+    bool done = true, several = false;
+    for (const auto& [g, t] : tally) {
+      several = several || t.growing > 1;
+      if (t.growing > 1 || (t.growing == 1 && t.claimed <= t.finished)) done = false;
+    }
+    if (done) break;
+    // Growing pieces that have not met after a while may lie on different components.
+    if (several && group_parent.empty() && round >= 16) find_groups();
+    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+      if (flood_root(k) != k || !floods[k].growing()) continue;
+      int r = k;
+      const int f = floods[r].queue[floods[r].head++];
+      for (auto heh : halfedges_of(tri, f)) {
+        const auto g = tri.opposite_face_handle(heh);
+        if (!g.is_valid() || in[g.idx()]) continue;
+        const int t = owner[g.idx()];
+        if (t < 0) {
+          owner.set(g.idx(), r);
+          floods[r].queue.push_back(g.idx());
+          floods[r].faces.push_back(g.idx());
+        } else {
+          const int other = flood_root(t);
+          if (other != r) r = merge(r, other);
+        }
+      }
+    }
+  }
+  int roots = 0;
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) roots += flood_root(k) == k;
+  if (roots <= 1) return out;
+  if (group_parent.empty()) find_groups();
+  // Per component: the growing piece stays; with none growing, the largest finished one (the
+  // first by face index on a tie, as a scan over all faces would pick).
+  std::map<int, int> keep;  // group -> flood root kept
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k) continue;
+    std::sort(floods[k].faces.begin(), floods[k].faces.end());
+  }
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k) continue;
+    const Flood& f = floods[k];
+    auto it = keep.find(group_of(k));
+    if (it == keep.end()) {
+      keep.emplace(group_of(k), k);
+      continue;
+    }
+    const Flood& b = floods[it->second];
+    bool better;
+    if (f.growing() != b.growing()) {
+      better = f.growing();
+    } else {
+      better = f.faces.size() > b.faces.size() || (f.faces.size() == b.faces.size() && f.faces[0] < b.faces[0]);
+    }
+    if (better) it->second = k;
+  }
+  for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    if (flood_root(k) != k || keep.at(group_of(k)) == k) continue;
+    out.insert(out.end(), floods[k].faces.begin(), floods[k].faces.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow) {
   const TriMesh& tri = mesh.tri();
-  const Components comp = connected_components(mesh);
   const char target = grow ? 1 : 0;
+  std::vector<int> border, near, state;
+  // The marked faces, each once (a face may have left and come back).
+  auto refresh = [&] {
+    Scratch seen(tri.n_faces());
+    std::size_t k = 0;
+    for (int f : members) {
+      if (!in[f] || seen[f] >= 0) continue;
+      seen.set(f, 1);
+      members[k++] = f;
+    }
+    members.resize(k);
+  };
+  // The enclosed pieces are looked for again only when the set changed since the last look.
+  bool unseen = true;
   for (bool changed = true; changed;) {
     changed = false;
-    // Only vertices on the border between the two sets can be pinched or carry an ear.
-    std::vector<char> border(tri.n_vertices(), 0);
-    for (auto eh : tri.edges()) {
-      const auto f0 = tri.face_handle(tri.halfedge_handle(eh, 0));
-      const auto f1 = tri.face_handle(tri.halfedge_handle(eh, 1));
-      const char s0 = f0.is_valid() ? in[f0.idx()] : 0, s1 = f1.is_valid() ? in[f1.idx()] : 0;
-      if (s0 == s1) continue;
-      border[tri.from_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
-      border[tri.to_vertex_handle(tri.halfedge_handle(eh, 0)).idx()] = 1;
+    refresh();
+    // Only vertices on the border between the two sets can be pinched or carry an ear: the
+    // ends of edges with a marked face on one side only (an open edge counts as unmarked).
+    {
+      Scratch seen(tri.n_vertices());
+      border.clear();
+      for (int f : members) {
+        for (auto heh : halfedges_of(tri, f)) {
+          const auto g = tri.opposite_face_handle(heh);
+          if (g.is_valid() && in[g.idx()]) continue;
+          for (int v : {tri.from_vertex_handle(heh).idx(), tri.to_vertex_handle(heh).idx()}) {
+            if (seen[v] < 0) {
+              seen.set(v, 1);
+              border.push_back(v);
+            }
+          }
+        }
+      }
+      std::sort(border.begin(), border.end());
     }
     // Pinched vertices: `in` forms several fans around them.
-    std::vector<int> state;
-    for (auto vh : tri.vertices()) {
-      if (!border[vh.idx()]) continue;
+    for (int v : border) {
+      const auto vh = TriMesh::VertexHandle(v);
       state.clear();
       for (auto heh : tri.voh_range(vh)) {
         const auto fh = tri.face_handle(heh);
@@ -79,45 +288,51 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
       for (auto fh : tri.vf_range(vh)) {
         if (in[fh.idx()] != target) {
           in[fh.idx()] = target;
+          if (target) members.push_back(fh.idx());
           changed = true;
         }
       }
     }
-    // Ears: a face with two or three edges on the border.
-    for (auto fh : tri.faces()) {
-      if (in[fh.idx()] == target) continue;
-      bool near = false;
-      for (auto vh : tri.fv_range(fh)) near = near || border[vh.idx()];
-      if (!near) continue;
+    // Ears: a face beside the border with two or three edges on it.
+    near.clear();
+    for (int v : border) {
+      for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) near.push_back(fh.idx());
+    }
+    sort_unique(near);
+    for (int f : near) {
+      if (in[f] == target) continue;
       int across = 0;
-      for (auto heh : tri.fh_range(fh)) {
+      for (auto heh : halfedges_of(tri, f)) {
         const auto g = tri.opposite_face_handle(heh);
         const char other = g.is_valid() ? in[g.idx()] : 0;
-        across += other != in[fh.idx()];
+        across += other != in[f];
       }
       if (across >= 2) {
-        in[fh.idx()] = target;
+        in[f] = target;
+        if (target) members.push_back(f);
         changed = true;
       }
     }
     // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
-    std::vector<char> out(in.size());
-    for (std::size_t f = 0; f < in.size(); ++f) out[f] = !in[f];
-    const auto pieces = face_components(mesh, out);
-    std::vector<int> best(comp.count, -1);
-    auto comp_of = [&](const std::vector<int>& piece) {
-      return comp.of_vertex[tri.cfv_begin(TriMesh::FaceHandle(piece[0]))->idx()];
-    };
-    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-      int& b = best[comp_of(pieces[p])];
-      if (b < 0 || pieces[p].size() > pieces[b].size()) b = p;
-    }
-    for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-      if (best[comp_of(pieces[p])] == p) continue;
-      for (int f : pieces[p]) in[f] = 1;
+    if (!changed && !unseen) break;
+    refresh();
+    unseen = false;
+    for (int f : enclosed_pieces(tri, in, members)) {
+      in[f] = 1;
+      members.push_back(f);
       changed = true;
+      unseen = true;
     }
   }
+  sort_unique(members);
+}
+
+void clean_face_set(const Mesh& mesh, std::vector<char>& in, bool grow) {
+  std::vector<int> members;
+  for (int f = 0; f < static_cast<int>(in.size()); ++f) {
+    if (in[f]) members.push_back(f);
+  }
+  clean_face_set(mesh, in, members, grow);
 }
 
 Mesh sub_mesh(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* source) {
@@ -212,7 +427,7 @@ Vec3 point(const TriMesh& tri, int v) {
 void face_area_centroid(const TriMesh& tri, int f, double& area, Vec3& centroid) {
   Vec3 p[3];
   int k = 0;
-  for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) p[k++] = point(tri, vh.idx());
+  for (int v : detail::face_vertices(tri, f)) p[k++] = point(tri, v);
   area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
   centroid = (p[0] + p[1] + p[2]) / 3.0;
 }
@@ -290,79 +505,178 @@ double match_cost(const MatchWeights& w, double radius, const Features& fa, int 
   return cost;
 }
 
+namespace detail {
+
+std::vector<int> compaction(int n, const std::vector<int>& deleted) {
+  const int nk = n - static_cast<int>(deleted.size());
+  std::vector<int> out(nk);
+  std::iota(out.begin(), out.end(), 0);
+  // OpenMesh's garbage collection: the first deleted slot takes the last kept element, and so on.
+  auto d_back = deleted.rbegin();
+  int last = n - 1;
+  for (int slot : deleted) {
+    if (slot >= nk) break;
+    while (d_back != deleted.rend() && *d_back == last) {
+      ++d_back;
+      --last;
+    }
+    out[slot] = last--;
+  }
+  return out;
+}
+
+int compacted_index(int n, const std::vector<int>& deleted, int old) {
+  const int nk = n - static_cast<int>(deleted.size());
+  if (old < nk) return old;
+  // Kept elements above `old`, counted from the back, pick the deleted slot below nk.
+  const auto above = deleted.end() - std::upper_bound(deleted.begin(), deleted.end(), old);
+  const int rank = (n - 1 - old) - static_cast<int>(above);
+  return deleted[rank];
+}
+
+KeptNumbering kept_numbering(const Cut& cut) {
+  const Mesh& input = *cut.input;
+  const TriMesh& tri = input.tri();
+  KeptNumbering k;
+  k.faces = compaction(input.num_faces(), cut.removed_faces);
+  k.edges = compaction(static_cast<int>(tri.n_edges()), cut.removed_edges);
+  k.vertex.assign(input.num_vertices(), -1);
+  for (int v = 0; v < static_cast<int>(cut.source.size()); ++v) k.vertex[cut.source[v]] = v;
+  return k;
+}
+
+}  // namespace detail
+
+Mesh kept_mesh(const Cut& cut) {
+  const Mesh& input = *cut.input;
+  const TriMesh& tri = input.tri();
+  const auto k = detail::kept_numbering(cut);
+  Surface s;
+  s.vertices.reserve(cut.source.size());
+  for (int v : cut.source) s.vertices.push_back(point(tri, v));
+  s.faces.reserve(k.faces.size());
+  Labels labels;
+  labels.names = input.label_names();
+  for (int f : k.faces) {
+    Tri t{};
+    int j = 0;
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) t[j++] = k.vertex[vh.idx()];
+    s.faces.push_back(t);
+    if (input.has_labels()) labels.face.push_back(input.face_label(f));
+  }
+  Mesh out = Mesh::from_surface(s, input.origin);
+  if (input.has_labels()) out.set_labels(labels);
+  return out;
+}
+
 Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   const TriMesh& tri = input.tri();
   if (selection.empty()) throw InputError(input.origin + ": the selection is empty");
-  std::vector<char> selected(tri.n_vertices(), 0);
   for (int v : selection) {
     if (v < 0 || v >= input.num_vertices()) {
       throw InputError(input.origin + ": selected vertex " + std::to_string(v) + " does not exist");
     }
-    selected[v] = 1;
   }
-  std::vector<char> gone(tri.n_faces(), 0);
-  for (auto fh : tri.faces()) {
-    for (auto vh : tri.fv_range(fh)) gone[fh.idx()] |= selected[vh.idx()];
-  }
-  detail::clean_face_set(input, gone, /*grow=*/true);
-  for (auto fh : tri.faces()) {
-    if (!gone[fh.idx()]) continue;
-    for (auto vh : tri.fv_range(fh)) {
-      if (tri.is_boundary(vh)) {
-        throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
-                         std::to_string(vh.idx()) + "; the hole would merge with it (select away from open borders)");
+  Cut cut;
+  cut.input = &input;
+  std::vector<char>& gone = cut.removed;
+  gone.assign(tri.n_faces(), 0);
+  std::vector<int> members;
+  for (int v : selection) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+      if (!gone[fh.idx()]) {
+        gone[fh.idx()] = 1;
+        members.push_back(fh.idx());
       }
     }
   }
-  // Every component must keep something: a part needs a rim to be attached to.
-  const Components comp = connected_components(input);
-  std::vector<int> kept_in(comp.count, 0), gone_in(comp.count, 0);
-  for (auto fh : tri.faces()) {
-    const int c = comp.of_vertex[tri.cfv_begin(fh)->idx()];
-    (gone[fh.idx()] ? gone_in : kept_in)[c]++;
-  }
-  for (int c = 0; c < comp.count; ++c) {
-    if (gone_in[c] > 0 && kept_in[c] == 0) {
-      throw InputError(input.origin + (comp.count == 1 ? std::string(": the selection covers the whole mesh")
-                                                       : ": the selection covers a whole connected component") +
-                       "; there is no rim left to attach the new part to");
+  detail::clean_face_set(input, gone, members, /*grow=*/true);
+  if (members.empty()) throw InputError(input.origin + ": the selection removes no face");
+  for (int f : members) {
+    for (int v : detail::face_vertices(tri, f)) {
+      if (tri.is_boundary(TriMesh::VertexHandle(v))) {
+        throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
+                         std::to_string(v) + "; the hole would merge with it (select away from open borders)");
+      }
     }
   }
-  // The kept part: a copy of the input (array copies) with the removed faces deleted in place
-  // and the garbage collected; the tracked vertex handles give the map to the input.
-  Cut cut;
-  cut.kept = input;
-  {
-    TriMesh& kt = cut.kept.tri();
-    std::vector<TriMesh::VertexHandle> handles(kt.n_vertices());
-    std::vector<TriMesh::VertexHandle*> track(kt.n_vertices());
-    for (std::size_t v = 0; v < handles.size(); ++v) {
-      handles[v] = TriMesh::VertexHandle(static_cast<int>(v));
-      track[v] = &handles[v];
-    }
-    for (int f = 0; f < input.num_faces(); ++f) {
-      if (gone[f]) kt.delete_face(TriMesh::FaceHandle(f), /*delete_isolated_vertices=*/true);
-    }
-    std::vector<TriMesh::HalfedgeHandle*> no_halfedges;
-    std::vector<TriMesh::FaceHandle*> no_faces;
-    kt.garbage_collection(track, no_halfedges, no_faces);
-    cut.source.assign(kt.n_vertices(), -1);
-    for (std::size_t v = 0; v < handles.size(); ++v) {
-      if (handles[v].is_valid()) cut.source[handles[v].idx()] = static_cast<int>(v);
-    }
-    kt.update_vertex_normals();
-  }
-
-  // Removed pieces: faces joined through shared vertices.
-  const auto pieces = detail::face_components(input, gone);
-  std::vector<int> piece_of(tri.n_faces(), -1);
+  // Removed pieces (edge-connected). Every piece must border a kept face: a part needs a rim to
+  // be attached to (a piece with no kept face beside it is a whole connected component).
+  const auto pieces = detail::face_components(input, members);
+  detail::Scratch piece_of(tri.n_faces());
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-    for (int f : pieces[p]) piece_of[f] = p;
+    for (int f : pieces[p]) piece_of.set(f, p);
   }
+  // Boundary halfedges of the kept part: a removed face's halfedges with a kept face opposite.
+  // The kept part numbers vertices, edges and faces as OpenMesh's garbage collection after
+  // deleting the removed faces would (the loops start where a scan over its halfedges would).
+  std::vector<int> dead_edges;
+  std::vector<int> rim;  // boundary halfedges (input indices)
+  std::vector<int> rim_piece_count(pieces.size(), 0);
+  for (int f : members) {
+    for (auto heh : detail::halfedges_of(tri, f)) {
+      const auto g = tri.opposite_face_handle(heh);
+      if (g.is_valid() && gone[g.idx()]) {
+        if (g.idx() < f) dead_edges.push_back(tri.edge_handle(heh).idx());
+      } else {
+        rim.push_back(heh.idx());
+        rim_piece_count[piece_of[f]]++;
+      }
+    }
+  }
+  std::sort(dead_edges.begin(), dead_edges.end());
+  // Removed vertices: those of removed faces not on a kept edge (the open border was refused).
+  std::vector<int> dead_vertices;
+  {
+    detail::Scratch mark(tri.n_vertices());
+    for (int h : rim) mark.set(tri.from_vertex_handle(TriMesh::HalfedgeHandle(h)).idx(), 1);
+    for (int f : members) {
+      for (int v : detail::face_vertices(tri, f)) {
+        if (mark[v] >= 0) continue;
+        mark.set(v, 0);
+        dead_vertices.push_back(v);
+      }
+    }
+    std::sort(dead_vertices.begin(), dead_vertices.end());
+  }
+  for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
+    if (rim_piece_count[p] > 0) continue;
+    throw InputError(input.origin + (static_cast<int>(pieces[p].size()) == input.num_faces()
+                                         ? std::string(": the selection covers the whole mesh")
+                                         : ": the selection covers a whole connected component") +
+                     "; there is no rim left to attach the new part to");
+  }
+  cut.removed_faces = members;
+  cut.removed_edges = dead_edges;
+  cut.source = detail::compaction(input.num_vertices(), dead_vertices);
+  const int nv = input.num_vertices(), ne = static_cast<int>(tri.n_edges());
+  auto kept_vertex = [&](int v) { return detail::compacted_index(nv, dead_vertices, v); };
+  auto kept_halfedge = [&](int h) { return 2 * detail::compacted_index(ne, dead_edges, h / 2) + (h & 1); };
+  std::vector<std::pair<int, int>> order;  // (kept halfedge, input halfedge)
+  for (int h : rim) order.emplace_back(kept_halfedge(h), h);
+  std::sort(order.begin(), order.end());
+  std::unordered_map<int, char> seen;
+  seen.reserve(rim.size());
+  // The next boundary halfedge after h: out of to(h), removed face on it, kept face opposite.
+  auto next_rim = [&](TriMesh::HalfedgeHandle h) -> TriMesh::HalfedgeHandle {
+    const auto v = tri.to_vertex_handle(h);
+    for (auto g : tri.voh_range(v)) {
+      const auto fg = tri.face_handle(g), fo = tri.opposite_face_handle(g);
+      if (fg.is_valid() && gone[fg.idx()] && fo.is_valid() && !gone[fo.idx()]) return g;
+    }
+    return TriMesh::HalfedgeHandle();
+  };
   std::vector<int> hole_of_piece(pieces.size(), -1);
-  for (auto& loop : boundary_loops(cut.kept)) {
+  for (const auto& [kh, start] : order) {
+    if (seen.count(start)) continue;
+    std::vector<int> loop;
+    auto h = TriMesh::HalfedgeHandle(start);
+    do {
+      seen.emplace(h.idx(), 1);
+      loop.push_back(kept_vertex(tri.from_vertex_handle(h).idx()));
+      h = next_rim(h);
+    } while (h.is_valid() && h.idx() != start && !seen.count(h.idx()));
     const auto vh = TriMesh::VertexHandle(cut.source[loop[0]]);
-    if (tri.is_boundary(vh)) continue;  // an open border the input already had
     int piece = -1;
     for (auto fh : tri.vf_range(vh)) {
       if (gone[fh.idx()]) piece = piece_of[fh.idx()];
@@ -419,19 +733,86 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     }
     inside[v] = 1;
   }
+  // The faces with every vertex in the region: found from the region's vertices.
   std::vector<char> in(tri.n_faces(), 0);
-  for (auto fh : tri.faces()) {
-    bool all = true;
-    for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
-    in[fh.idx()] = all;
+  std::vector<int> members;
+  for (int v : region) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+      if (in[fh.idx()]) continue;
+      bool all = true;
+      for (auto h : detail::halfedges_of(tri, fh.idx())) all = all && inside[tri.to_vertex_handle(h).idx()];
+      if (all) {
+        in[fh.idx()] = 1;
+        members.push_back(fh.idx());
+      }
+    }
   }
-  detail::clean_face_set(target, in, /*grow=*/false);
+  detail::clean_face_set(target, in, members, /*grow=*/false);
   std::vector<Patch> patches;
-  for (auto& faces : detail::face_components(target, in)) {
+  for (auto& faces : detail::face_components(target, members)) {
     if (static_cast<int>(faces.size()) < min_faces) continue;
     Patch p;
-    p.mesh = detail::sub_mesh(target, faces, &p.source);
-    auto loops = boundary_loops(p.mesh);
+    p.target = &target;
+    // Vertices numbered by first use, edges by first use as OpenMesh's add_face creates them
+    // (what sub_mesh would build): the loop starts where boundary_loops on that mesh starts.
+    detail::Scratch local(tri.n_vertices()), edge_no(tri.n_edges()), mine(tri.n_faces());
+    for (int f : faces) mine.set(f, 1);
+    std::vector<std::pair<int, int>> rim;  // (patch boundary halfedge index, target halfedge inside)
+    int edges = 0;
+    for (int f : faces) {
+      Tri t{};
+      int k = 0;
+      for (int v : detail::face_vertices(tri, f)) {
+        if (local[v] < 0) {
+          local.set(v, static_cast<int>(p.source.size()));
+          p.source.push_back(v);
+        }
+        t[k++] = v;
+      }
+      TriMesh::HalfedgeHandle hs[3];
+      int from[3];
+      k = 0;
+      for (auto heh : detail::halfedges_of(tri, f)) {
+        hs[k] = heh;
+        from[k++] = tri.from_vertex_handle(heh).idx();
+      }
+      for (int i = 0; i < 3; ++i) {
+        const TriMesh::HalfedgeHandle h = from[0] == t[i] ? hs[0] : from[1] == t[i] ? hs[1] : hs[2];
+        const int e = tri.edge_handle(h).idx();
+        if (edge_no[e] >= 0) continue;
+        edge_no.set(e, edges++);
+        const auto g = tri.opposite_face_handle(h);
+        if (!g.is_valid() || mine[g.idx()] < 0) rim.emplace_back(2 * edge_no[e] + 1, h.idx());
+      }
+      p.tris.push_back({local[t[0]], local[t[1]], local[t[2]]});
+    }
+    p.faces = faces;
+    std::sort(rim.begin(), rim.end());
+    // The next boundary halfedge after the one opposite h: the patch halfedge into from(h) whose
+    // opposite leaves the patch.
+    auto next_rim = [&](TriMesh::HalfedgeHandle h) -> TriMesh::HalfedgeHandle {
+      const auto v = tri.from_vertex_handle(h);
+      for (auto g : tri.vih_range(v)) {
+        const auto fg = tri.face_handle(g), fo = tri.opposite_face_handle(g);
+        if (fg.is_valid() && mine[fg.idx()] >= 0 && (!fo.is_valid() || mine[fo.idx()] < 0)) return g;
+      }
+      return TriMesh::HalfedgeHandle();
+    };
+    std::vector<std::vector<int>> loops;
+    {
+      std::unordered_map<int, char> seen;
+      for (const auto& [ph, start] : rim) {
+        if (seen.count(start)) continue;
+        std::vector<int> loop;
+        auto h = TriMesh::HalfedgeHandle(start);
+        do {
+          seen.emplace(h.idx(), 1);
+          loop.push_back(local[tri.to_vertex_handle(h).idx()]);  // from() of the boundary halfedge
+          h = next_rim(h);
+        } while (h.is_valid() && h.idx() != start && !seen.count(h.idx()));
+        loops.push_back(std::move(loop));
+      }
+    }
     if (loops.empty()) {
       throw InputError(target.origin + ": the target region covers a whole closed component (" +
                        std::to_string(faces.size()) + " faces); it has no rim to attach");
@@ -443,11 +824,41 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
                        " boundary loops (it touches an open border or is not a disk)");
     }
     p.loop = std::move(loops[0]);
-    p.ring = detail::rings_from(p.mesh, p.loop);
-    for (int f = 0; f < p.mesh.num_faces(); ++f) {
+    // Rings: BFS over the patch's edges.
+    p.ring.assign(p.source.size(), -1);
+    {
+      std::vector<int> first(p.source.size() + 1, 0), adj;
+      for (const Tri& t : p.tris) {
+        for (int v : t) first[v + 1] += 2;
+      }
+      for (std::size_t v = 0; v < p.source.size(); ++v) first[v + 1] += first[v];
+      adj.resize(first.back());
+      std::vector<int> fill(first.begin(), first.end() - 1);
+      for (const Tri& t : p.tris) {
+        for (int k = 0; k < 3; ++k) {
+          adj[fill[t[k]]++] = t[(k + 1) % 3];
+          adj[fill[t[k]]++] = t[(k + 2) % 3];
+        }
+      }
+      std::vector<int> queue;
+      for (int v : p.loop) {
+        p.ring[v] = 0;
+        queue.push_back(v);
+      }
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const int v = queue[head];
+        for (int k = first[v]; k < first[v + 1]; ++k) {
+          const int w = adj[k];
+          if (p.ring[w] >= 0) continue;
+          p.ring[w] = p.ring[v] + 1;
+          queue.push_back(w);
+        }
+      }
+    }
+    for (int f : p.faces) {
       double a;
       Vec3 c;
-      face_area_centroid(p.mesh.tri(), f, a, c);
+      face_area_centroid(tri, f, a, c);
       p.area += a;
       p.centroid += a * c;
     }
@@ -460,6 +871,8 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
   }
   return patches;
 }
+
+Mesh patch_mesh(const Patch& patch) { return detail::sub_mesh(*patch.target, patch.faces, nullptr); }
 
 std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches) {
   double area_s = 0, area_r = 0;
@@ -512,16 +925,89 @@ struct IcpRun {
 
 // The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
 // (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and start.
+// Descriptor rows copied out contiguously (the descriptor matrix is column-major: a row is
+// strided), for the many row distances of the ring choice and the ICP's fixed costs.
+struct Rows {
+  Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) : dims(static_cast<int>(m.cols())), data(rows.size() * m.cols()) {
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      for (int c = 0; c < dims; ++c) data[r * dims + c] = m(rows[r], c);
+    }
+  }
+  const double* row(std::size_t r) const { return data.data() + r * dims; }
+  std::size_t size() const { return dims > 0 ? data.size() / dims : 0; }
+  int dims;
+  std::vector<double> data;
+};
+
+// descriptor_distance between every row of `a` and every row of `b` (the same sums, in the same
+// order): the columns never finite on one side are dropped up front, those finite on every row
+// of both sides need no test.
+Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
+  const int dims = a.dims;
+  const std::size_t na = a.size(), nb = b.size();
+  auto column_state = [&](const Rows& r, int c, bool& any, bool& all) {
+    any = false;
+    all = true;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      const bool f = std::isfinite(r.row(i)[c]);
+      any = any || f;
+      all = all && f;
+    }
+  };
+  std::vector<int> cols;
+  std::vector<char> check;
+  for (int c = 0; c < dims; ++c) {
+    bool any_a, all_a, any_b, all_b;
+    column_state(a, c, any_a, all_a);
+    column_state(b, c, any_b, all_b);
+    if (!any_a || !any_b) continue;
+    cols.push_back(c);
+    check.push_back(!(all_a && all_b));
+  }
+  const int k = static_cast<int>(cols.size());
+  std::vector<double> pa(na * k), pb(nb * k);
+  for (std::size_t i = 0; i < na; ++i) {
+    for (int j = 0; j < k; ++j) pa[i * k + j] = a.row(i)[cols[j]];
+  }
+  for (std::size_t i = 0; i < nb; ++i) {
+    for (int j = 0; j < k; ++j) pb[i * k + j] = b.row(i)[cols[j]];
+  }
+  const bool any_check = std::find(check.begin(), check.end(), 1) != check.end();
+  Eigen::MatrixXd d(static_cast<Eigen::Index>(na), static_cast<Eigen::Index>(nb));
+  for (std::size_t i = 0; i < na; ++i) {
+    const double* x = pa.data() + i * k;
+    for (std::size_t l = 0; l < nb; ++l) {
+      const double* y = pb.data() + l * k;
+      double sum = 0.0;
+      if (!any_check) {
+        for (int j = 0; j < k; ++j) sum += (x[j] - y[j]) * (x[j] - y[j]);
+      } else {
+        for (int j = 0; j < k; ++j) {
+          if (!check[j] || (std::isfinite(x[j]) && std::isfinite(y[j]))) sum += (x[j] - y[j]) * (x[j] - y[j]);
+        }
+      }
+      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(l)) = std::sqrt(sum);
+    }
+  }
+  return d;
+}
+
+// The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
+// (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and
+// start. `distance` holds the descriptor distances of those pairs.
 Eigen::MatrixXd static_costs(const MatchWeights& w, double radius, const Features& input, const std::vector<int>& loop_in,
-                             const Features& target, const std::vector<int>& ring_tg) {
+                             const Features& target, const std::vector<int>& ring_tg, const Eigen::MatrixXd& distance) {
   Eigen::MatrixXd c = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring_tg.size()));
-  MatchWeights fixed{0.0, 0.0, w.curvature, w.semantic};
-  if (fixed.curvature == 0 && fixed.semantic == 0) return c;
-  const Vec3 zero = Vec3::Zero();
+  if (w.curvature == 0 && w.semantic == 0) return c;
   for (std::size_t i = 0; i < loop_in.size(); ++i) {
     for (std::size_t k = 0; k < ring_tg.size(); ++k) {
-      c(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) =
-          match_cost(fixed, radius, input, loop_in[i], zero, zero, target, ring_tg[k], zero, zero);
+      const auto ii = static_cast<Eigen::Index>(i), kk = static_cast<Eigen::Index>(k);
+      double cost = 0.0;  // match_cost with the position and normal weights 0
+      if (w.curvature != 0) {
+        cost += w.curvature * std::abs(input.curvature[loop_in[i]] - target.curvature[ring_tg[k]]) * radius * radius;
+      }
+      if (w.semantic != 0) cost += w.semantic * distance(ii, kk);
+      c(ii, kk) = cost;
     }
   }
   return c;
@@ -553,6 +1039,7 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
       for (std::size_t k = 0; k < ring_tg.size(); ++k) {
         double c = fixed(i, static_cast<Eigen::Index>(k));
         if (wp != 0) c += wp * (p - moved[k]).norm();
+        if (wn > 0 && c >= best) continue;  // the normal term only adds: this pair cannot win
         if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
         if (c < best) {
           best = c;
@@ -601,19 +1088,23 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   const int depth = *std::max_element(patch.ring.begin(), patch.ring.end());
   const int last = std::max(0, static_cast<int>(std::floor(o.max_ring_depth * depth)));
   std::vector<std::vector<int>> rings(depth + 1);
-  for (int v = 0; v < patch.mesh.num_vertices(); ++v) {
+  for (int v = 0; v < patch.num_vertices(); ++v) {
     if (patch.ring[v] >= 0) rings[patch.ring[v]].push_back(patch.source[v]);
   }
   if (o.ring >= 0) {
     out.ring = std::min(o.ring, last);
   } else if (o.weights.semantic > 0) {
     double best = std::numeric_limits<double>::infinity();
+    const Rows loop_rows(*input.descriptor, loop_in);
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
+      const Eigen::MatrixXd d = row_distances(loop_rows, Rows(*target.descriptor, rings[i]));
       double cost = 0.0;
-      for (int v : loop_in) {
+      for (std::size_t a = 0; a < loop_in.size(); ++a) {
         double m = std::numeric_limits<double>::infinity();
-        for (int x : rings[i]) m = std::min(m, descriptor_distance(*input.descriptor, v, *target.descriptor, x));
+        for (std::size_t b = 0; b < rings[i].size(); ++b) {
+          m = std::min(m, d(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
+        }
         cost += m;
       }
       out.ring_cost.push_back(cost);
@@ -628,11 +1119,12 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   // Coarse: scale by the areas the selection and the patch inside the chosen ring cover,
   // translate the ring's centroid onto the hole boundary's.
   double inner_area = 0.0;
-  const TriMesh& pt = patch.mesh.tri();
-  for (auto fh : pt.faces()) {
-    bool inner = true;
-    for (auto vh : pt.fv_range(fh)) inner = inner && patch.ring[vh.idx()] >= out.ring;
-    if (inner) inner_area += pt.calc_face_area(fh);
+  const TriMesh& pt = patch.target->tri();
+  for (std::size_t k = 0; k < patch.tris.size(); ++k) {
+    const Tri& t = patch.tris[k];
+    if (patch.ring[t[0]] >= out.ring && patch.ring[t[1]] >= out.ring && patch.ring[t[2]] >= out.ring) {
+      inner_area += pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
+    }
   }
   const double coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
   std::vector<Vec3> ring_pts;
@@ -641,7 +1133,9 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.scale = coarse_scale;
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
-  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring);
+  Eigen::MatrixXd distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
+  if (o.weights.semantic != 0) distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
+  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   if (o.weights.semantic > 0) {
     // A second start whose first pairs come from the descriptors alone: it finds the rotation
@@ -650,7 +1144,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     semantic_only.weights = {0.0, 0.0, 0.0, 1.0};
     semantic_only.max_iterations = 1;
     const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only,
-                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring));
+                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring, distance));
     const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o, fixed);
     if (other.residual < best.residual) best = other;
   }

@@ -63,25 +63,40 @@ struct Hole {
   Vec3 centroid = Vec3::Zero();  // their area-weighted centroid
 };
 struct Cut {
-  Mesh kept;                // the input minus every hole, labels kept
-  std::vector<int> source;  // kept vertex -> input vertex
-  std::vector<Hole> holes;  // one per connected component of the selection
+  const Mesh* input = nullptr;   // the mesh cut (not owned: it must outlive the Cut)
+  std::vector<char> removed;     // per input face: removed by some hole
+  std::vector<int> removed_faces;  // the same faces, ascending
+  std::vector<int> removed_edges;  // input edges with both faces removed, ascending
+  std::vector<int> source;       // kept vertex -> input vertex
+  std::vector<Hole> holes;       // one per connected component of the selection
 };
 // Removes every face touching a selected vertex, grown so that each hole is a disk with one
 // manifold boundary loop (faces at pinched vertices and ears go too; pieces the selection
 // encloses go with it). Throws InputError for an empty selection, one that covers a whole
 // connected component, or one that touches a mesh boundary (the hole would merge with it).
+// Works on the selection's neighbourhood only: the kept part is not built (fuse builds the
+// surface it needs from the input and the removed faces; kept_mesh builds it as a Mesh). Kept
+// vertices are numbered as deleting the removed faces from a copy of the input and collecting
+// the garbage (OpenMesh) would number them.
 Cut cut_selection(const Mesh& input, const std::vector<int>& selection);
+// The input minus every hole, labels kept, as its own mesh (vertices numbered as Cut::source).
+Mesh kept_mesh(const Cut& cut);
 
 // One connected component of the target region, as its own mesh.
 struct Patch {
-  Mesh mesh;                // the faces of the component, target labels kept
-  std::vector<int> source;  // patch vertex -> target vertex
+  const Mesh* target = nullptr;  // the mesh the faces belong to (not owned: it must outlive the Patch)
+  std::vector<int> faces;   // the target faces of the component, ascending
+  std::vector<Tri> tris;    // the same faces in patch vertex indices
+  std::vector<int> source;  // patch vertex -> target vertex (numbered by first use in `faces`)
   std::vector<int> loop;    // its boundary loop (patch vertices), boundary-halfedge order
   std::vector<int> ring;    // per patch vertex: edges from the loop (ring 0 = the loop)
   double area = 0.0;
   Vec3 centroid = Vec3::Zero();
+  int num_vertices() const { return static_cast<int>(source.size()); }
 };
+// The patch as its own mesh, target labels kept (vertices numbered as Patch::source, faces as
+// Patch::faces). extract_patches does not build it (alignment needs only the arrays); fuse does.
+Mesh patch_mesh(const Patch& patch);
 // The faces with every vertex in `region`, shrunk to manifold disks; components with fewer
 // than `min_faces` faces are dropped. Throws InputError if nothing usable remains, or a
 // component has no boundary (the region covers a closed component) or several.

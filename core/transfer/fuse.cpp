@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <queue>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -340,17 +341,68 @@ std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>&
   return out;
 }
 
+// detail::edge_dijkstra on the kept part of a cut, in kept vertex indices, without building it:
+// the kept edges of the input, visited in the order the kept mesh's circulators would give
+// (around a hole's loop vertex, from its boundary halfedge on).
+static void kept_dijkstra(const Cut& cut, const detail::KeptNumbering& kn, const std::vector<int>& sources,
+                   std::vector<double>& dist, std::vector<int>& nearest, double limit) {
+  const TriMesh& tri = cut.input->tri();
+  const int n = static_cast<int>(cut.source.size());
+  dist.assign(n, std::numeric_limits<double>::infinity());
+  nearest.assign(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (int i = 0; i < static_cast<int>(sources.size()); ++i) {
+    dist[sources[i]] = 0.0;
+    nearest[sources[i]] = i;
+    queue.push({0.0, sources[i]});
+  }
+  auto removed = [&](TriMesh::FaceHandle f) { return !f.is_valid() || cut.removed[f.idx()]; };
+  std::vector<TriMesh::HalfedgeHandle> around;
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[v] || d > limit) continue;
+    const auto vh = TriMesh::VertexHandle(cut.source[v]);
+    around.clear();
+    std::size_t start = 0;
+    for (auto heh : tri.voh_range(vh)) {
+      const bool gone = removed(tri.face_handle(heh));
+      if (gone && !removed(tri.opposite_face_handle(heh))) start = around.size();  // the kept boundary halfedge
+      around.push_back(heh);
+    }
+    for (std::size_t k = 0; k < around.size(); ++k) {
+      const auto heh = around[(start + k) % around.size()];
+      if (removed(tri.face_handle(heh)) && removed(tri.opposite_face_handle(heh))) continue;  // not a kept edge
+      const int w = kn.vertex[tri.to_vertex_handle(heh).idx()];
+      const double nd = d + tri.calc_edge_length(heh);
+      if (nd < dist[w]) {
+        dist[w] = nd;
+        nearest[w] = nearest[v];
+        queue.push({nd, w});
+      }
+    }
+  }
+}
+
 Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
            const FuseOptions& o) {
   Fused result;
-  const TriMesh& kt = cut.kept.tri();
-  std::vector<Vec3> kpos(cut.kept.num_vertices());
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) kpos[v] = input.position[cut.source[v]];
-  const double edge = mean_edge_length(cut.kept);
+  // The kept part is not built as a mesh: its faces, edges and vertices come from the input,
+  // numbered as a copy of the input with the removed faces deleted and collected would be.
+  const Mesh& source_mesh = *cut.input;
+  const TriMesh& st = source_mesh.tri();
+  const detail::KeptNumbering kn = detail::kept_numbering(cut);
+  const int n_kept = static_cast<int>(cut.source.size());
+  std::vector<Vec3> kpos(n_kept);
+  for (int v = 0; v < n_kept; ++v) kpos[v] = input.position[cut.source[v]];
+  double edge = 0.0;
+  for (int e : kn.edges) edge += st.calc_edge_length(TriMesh::EdgeHandle(e));
+  if (!kn.edges.empty()) edge /= static_cast<double>(kn.edges.size());
 
   // Labels of the result: the input's names, then the target's that the input lacks.
   Labels labels;
-  labels.names = cut.kept.label_names();
+  labels.names = source_mesh.label_names();
   auto label_index = [&](const std::string& name) {
     for (std::size_t k = 0; k < labels.names.size(); ++k) {
       if (label_key(labels.names[k]) == label_key(name)) return static_cast<int>(k);
@@ -361,12 +413,12 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
   Surface out;
   out.vertices = kpos;  // replaced after the snapping
-  for (auto fh : kt.faces()) {
+  for (int f : kn.faces) {
     Tri t{};
     int k = 0;
-    for (auto vh : kt.fv_range(fh)) t[k++] = vh.idx();
+    for (auto vh : st.fv_range(TriMesh::FaceHandle(f))) t[k++] = kn.vertex[vh.idx()];
     out.faces.push_back(t);
-    labels.face.push_back(cut.kept.has_labels() ? cut.kept.face_label(fh.idx()) : Labels::kNone);
+    labels.face.push_back(source_mesh.has_labels() ? source_mesh.face_label(f) : Labels::kNone);
   }
   std::vector<char> bridge_face(out.faces.size(), 0);
   std::vector<std::vector<Vec3>> part_pos(parts.size());
@@ -376,7 +428,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   kside.pos = &kpos;
   kside.features = &input;
   kside.feature = cut.source;
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) kside.normal.push_back(input.normal[cut.source[v]]);
+  for (int v = 0; v < n_kept; ++v) kside.normal.push_back(input.normal[cut.source[v]]);
 
   for (std::size_t pi = 0; pi < parts.size(); ++pi) {
     const Part& part = parts[pi];
@@ -388,15 +440,17 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     report.ring = part.alignment.ring;
     report.loop_vertices = static_cast<int>(hole.loop.size());
 
+    // The patch as a mesh (alignment works on its arrays; it is built here).
+    const Mesh patch_surface = patch_mesh(patch);
     // The patch inside the chosen ring: what fills the hole. The rings outside overlay the input.
-    std::vector<char> inner(patch.mesh.num_faces(), 0);
-    for (auto fh : patch.mesh.tri().faces()) {
+    std::vector<char> inner(patch_surface.num_faces(), 0);
+    for (auto fh : patch_surface.tri().faces()) {
       bool all = true;
-      for (auto vh : patch.mesh.tri().fv_range(fh)) all = all && patch.ring[vh.idx()] >= part.alignment.ring;
+      for (auto vh : patch_surface.tri().fv_range(fh)) all = all && patch.ring[vh.idx()] >= part.alignment.ring;
       inner[fh.idx()] = all;
     }
-    detail::clean_face_set(patch.mesh, inner, false);
-    auto comps = detail::face_components(patch.mesh, inner);
+    detail::clean_face_set(patch_surface, inner, false);
+    auto comps = detail::face_components(patch_surface, inner);
     std::vector<int> keep_faces;
     for (const auto& c : comps) {
       if (c.size() > keep_faces.size()) keep_faces = c;
@@ -405,35 +459,35 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     Mesh pc;
     std::vector<std::vector<int>> pc_loops;
     if (!keep_faces.empty()) {
-      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      pc = detail::sub_mesh(patch_surface, keep_faces, &pc_source);
       pc_loops = boundary_loops(pc);
     }
     if (pc_loops.size() != 1) {  // the ring did not give a disk: use the whole patch
-      keep_faces.resize(patch.mesh.num_faces());
-      for (int f = 0; f < patch.mesh.num_faces(); ++f) keep_faces[f] = f;
-      pc = detail::sub_mesh(patch.mesh, keep_faces, &pc_source);
+      keep_faces.resize(patch_surface.num_faces());
+      for (int f = 0; f < patch_surface.num_faces(); ++f) keep_faces[f] = f;
+      pc = detail::sub_mesh(patch_surface, keep_faces, &pc_source);
       pc_loops = boundary_loops(pc);
       report.ring = 0;
     }
 
     // The patch side, in patch-vertex indices, positions aligned into the input's frame.
     std::vector<Vec3>& ppos = part_pos[pi];
-    ppos.resize(patch.mesh.num_vertices());
+    ppos.resize(patch_surface.num_vertices());
     Side pside;
     pside.pos = &ppos;
     pside.features = &target;
     pside.feature = patch.source;
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       ppos[u] = tr.apply(target.position[patch.source[u]]);
       pside.normal.push_back(tr.rotation * target.normal[patch.source[u]]);
     }
     for (int v : pc_loops[0]) pside.loop.push_back(pc_source[v]);
-    std::vector<char> in_pc(patch.mesh.num_vertices(), 0);
+    std::vector<char> in_pc(patch_surface.num_vertices(), 0);
     for (int u : pc_source) in_pc[u] = 1;
-    detail::edge_dijkstra(patch.mesh, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
-    pside.is_overlap.assign(patch.mesh.num_vertices(), 0);
+    detail::edge_dijkstra(patch_surface, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
+    pside.is_overlap.assign(patch_surface.num_vertices(), 0);
     double overlap_width = 0.0;
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       pside.dist[u] *= tr.scale;
       if (!in_pc[u]) {
         pside.is_overlap[u] = 1;
@@ -454,17 +508,17 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     report.band_width = width;
 
     kside.loop = hole.loop;
-    detail::edge_dijkstra(cut.kept, kside.loop, kside.dist, kside.nearest, width);
-    kside.is_overlap.assign(cut.kept.num_vertices(), 0);
+    kept_dijkstra(cut, kn, kside.loop, kside.dist, kside.nearest, width);
+    kside.is_overlap.assign(n_kept, 0);
     kside.band.clear();
-    for (int v = 0; v < cut.kept.num_vertices(); ++v) {
+    for (int v = 0; v < n_kept; ++v) {
       if (kside.dist[v] <= width) {
         kside.band.push_back(v);
       } else {
         kside.nearest[v] = -1;  // outside this seam's reach
       }
     }
-    for (int u = 0; u < patch.mesh.num_vertices(); ++u) {
+    for (int u = 0; u < patch_surface.num_vertices(); ++u) {
       if (in_pc[u] && pside.dist[u] <= width) pside.band.push_back(u);
     }
 
@@ -491,7 +545,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
     // Append the patch inside the seam and the bridge.
     const int offset = static_cast<int>(out.vertices.size());
-    std::vector<int> local(patch.mesh.num_vertices(), -1);
+    std::vector<int> local(patch_surface.num_vertices(), -1);
     for (std::size_t k = 0; k < pc_source.size(); ++k) local[pc_source[k]] = offset + static_cast<int>(k);
     part_offset_vertices[pi] = pc_source;
     out.vertices.resize(offset + pc_source.size());  // filled below
@@ -522,7 +576,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     if (flip) std::reverse(b.begin(), b.end());
     // Positions for the bridge choice: the kept part's and this patch's current ones.
     std::vector<Vec3> tmp(out.vertices.size());
-    for (int v = 0; v < cut.kept.num_vertices(); ++v) tmp[v] = kpos[v];
+    for (int v = 0; v < n_kept; ++v) tmp[v] = kpos[v];
     for (std::size_t k = 0; k < pc_source.size(); ++k) tmp[offset + k] = ppos[pc_source[k]];
     const auto strip = bridge_loops(hole.loop, b, tmp);
     for (const Tri& t : strip) {
@@ -534,9 +588,9 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     result.seams.push_back(report);
   }
   // Final positions: the kept part as snapped, then each patch's.
-  for (int v = 0; v < cut.kept.num_vertices(); ++v) out.vertices[v] = kpos[v];
+  for (int v = 0; v < n_kept; ++v) out.vertices[v] = kpos[v];
   {
-    int offset = cut.kept.num_vertices();
+    int offset = n_kept;
     for (std::size_t pi = 0; pi < parts.size(); ++pi) {
       for (int u : part_offset_vertices[pi]) out.vertices[offset++] = part_pos[pi][u];
     }

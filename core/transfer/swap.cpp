@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "core/mesh/topology.hpp"
+#include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
 #include "core/util/error.hpp"
 
@@ -44,9 +46,9 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
   for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
     sample.push_back(cut.holes[h].centroid);
     sample_hole.push_back(h);
-    const TriMesh& kt = cut.kept.tri();
+    const TriMesh& it = cut.input->tri();
     for (int v : cut.holes[h].loop) {
-      const auto& p = kt.point(TriMesh::VertexHandle(v));
+      const auto& p = it.point(TriMesh::VertexHandle(cut.source[v]));  // the input's, not the target's
       sample.emplace_back(p[0], p[1], p[2]);
       sample_hole.push_back(h);
     }
@@ -80,16 +82,60 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   if (overlap <= 0 || out.empty()) return out;
-  const auto area = vertex_areas(mesh);
+  // Only the region and its rings are visited. A vertex's area is a third of its faces' areas,
+  // summed in face order (as a scan over every face sums it).
+  const TriMesh& tri = mesh.tri();
+  std::vector<int> faces;
+  std::vector<double> third;  // a third of a face's area, computed once per face
+  detail::Scratch slot(tri.n_faces());
+  auto area = [&](int v) {
+    faces.clear();
+    const auto start = tri.halfedge_handle(TriMesh::VertexHandle(v));
+    if (start.is_valid()) {  // the faces around v, without a circulator
+      auto h = start;
+      do {
+        const auto f = tri.face_handle(h);
+        if (f.is_valid()) faces.push_back(f.idx());
+        h = tri.next_halfedge_handle(tri.opposite_halfedge_handle(h));
+      } while (h != start);
+    }
+    std::sort(faces.begin(), faces.end());
+    double a = 0.0;
+    for (int f : faces) {
+      if (slot[f] < 0) {
+        slot.set(f, static_cast<int>(third.size()));
+        third.push_back(tri.calc_face_area(TriMesh::FaceHandle(f)) / 3.0);
+      }
+      a += third[slot[f]];
+    }
+    return a;
+  };
+  detail::Scratch in(tri.n_vertices());  // >= 0: in the grown region
   double base = 0.0;
-  for (int v : out) base += area[v];
+  for (int v : out) {
+    base += area(v);
+    in.set(v, 1);
+  }
   double now = base;
+  std::vector<int> frontier = out, ring;
   for (int r = 0; r < max_rings && now < (1.0 + overlap) * base; ++r) {
-    const auto ring = k_ring(mesh, out, 1);
+    // The next ring: neighbours of the last one not yet in (those of older rings are all in).
+    ring.clear();
+    for (int v : frontier) {
+      for (auto w : tri.vv_range(TriMesh::VertexHandle(v))) {
+        if (in[w.idx()] < 0) {
+          in.set(w.idx(), 1);
+          ring.push_back(w.idx());
+        }
+      }
+    }
     if (ring.empty()) break;
-    for (int v : ring) now += area[v];
+    std::sort(ring.begin(), ring.end());
+    for (int v : ring) now += area(v);
+    const auto middle = static_cast<long>(out.size());
     out.insert(out.end(), ring.begin(), ring.end());
-    std::sort(out.begin(), out.end());
+    std::inplace_merge(out.begin(), out.begin() + middle, out.end());
+    frontier = ring;
   }
   return out;
 }
