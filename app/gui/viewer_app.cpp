@@ -21,6 +21,7 @@
 #include <vector>
 
 #include <cfloat>
+#include <cstdint>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -28,6 +29,7 @@
 #include "app/gui/database_scan.hpp"
 #include "app/gui/session.hpp"
 #include "app/gui/settings.hpp"
+#include "app/gui/thumbnails.hpp"
 #include "core/util/error.hpp"
 #include "render/offscreen_context.hpp"
 #include "render/render_target.hpp"
@@ -75,6 +77,7 @@ namespace {
 constexpr float kPanelWidth = 320.0f;
 constexpr float kRightWidth = 300.0f;
 constexpr float kStatusHeight = 26.0f;
+constexpr float kThumbRow = 40.0f;  // height of a mesh list or results row, its thumbnail square
 constexpr render::Rgba8 kBrushPreview{255, 210, 40, 150};
 
 ImVec4 imgui_color(const render::Rgb8& c) { return ImVec4(c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f, 1.0f); }
@@ -132,6 +135,7 @@ class ViewerApp {
   ViewerApp(RenderSurface surface, const GuiOptions& options, const Settings& settings = {})
       : surface_(surface), options_(options), settings_(settings) {
     renderer_ = std::make_unique<render::Renderer>();
+    thumbs_ = std::make_unique<Thumbnails>(96);
     session_.brush_fraction = settings.brush_fraction;
     up_axis_ = settings.up_axis;
     draw_.shading = settings.flat ? render::Shading::flat : render::Shading::smooth;
@@ -146,6 +150,7 @@ class ViewerApp {
   }
 
   ~ViewerApp() {
+    thumbs_.reset();
     source_.reset();  // GL objects go while the context is still current
     target_.reset();
     renderer_.reset();
@@ -383,6 +388,30 @@ class ViewerApp {
     if (text != status_) std::cerr << (error ? "graft: error: " : "graft: ") << text << std::endl;
     status_ = std::move(text);
     status_is_error_ = error;
+  }
+
+  // The thumbnail texture of a mesh (with `region` in the retrieved color), 0 until rendered.
+  GLuint thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh, const std::vector<int>* region) {
+    if (!mesh) return 0;
+    std::vector<int> vertices = region ? *region : std::vector<int>{};
+    const char up = kUpAxes[up_axis_];
+    const bool labels = label_colors_;
+    return thumbs_->get(key, [mesh, vertices = std::move(vertices), up, labels] {
+      scene::RenderMeshOptions o;
+      o.label_colors = labels;
+      o.up = up;
+      render::MeshData data = scene::render_mesh_data(*mesh, o);
+      if (!vertices.empty()) {
+        data.overlay.assign(static_cast<std::size_t>(mesh->num_vertices()), render::Rgba8{0, 0, 0, 0});
+        for (int v : vertices) data.overlay[static_cast<std::size_t>(v)] = render::kRetrievedOverlay;
+      }
+      return data;
+    }, region ? *region : std::vector<int>{});
+  }
+  static void thumb_image(GLuint tex, float size) {
+    // The texture's first row is the bottom one (OpenGL): flipped by the texture coordinates.
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::intptr_t>(tex)), ImVec2(size, size), ImVec2(0, 1),
+                 ImVec2(1, 0));
   }
 
   // A dropped folder becomes the database; a dropped mesh file is opened.
@@ -816,7 +845,20 @@ class ViewerApp {
       const bool current = session_.has_mesh() && !session_.mesh_path().empty() &&
                            fs::absolute(e.path) == session_.mesh_path();
       std::string label = e.display_name + (e.labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
-      if (ImGui::Selectable(label.c_str(), current)) open(e.path);
+      const ImVec2 start = ImGui::GetCursorPos();
+      if (ImGui::Selectable(label.c_str(), current, 0, ImVec2(0, kThumbRow))) open(e.path);
+      const ImVec2 end = ImGui::GetCursorPos();
+      // The thumbnail to the right of the name, once the background index has loaded the mesh.
+      if (ImGui::IsItemVisible() && db.ready()) {
+        if (const auto* entry = db.database()->find(e.path); entry && entry->mesh) {
+          const GLuint tex = thumbnail("m:" + e.path.string(), entry->mesh, nullptr);
+          if (tex) {
+            ImGui::SetCursorPos(ImVec2(ImGui::GetWindowContentRegionMax().x - kThumbRow, start.y));
+            thumb_image(tex, kThumbRow);
+            ImGui::SetCursorPos(end);
+          }
+        }
+      }
     }
     if (scan_.entries.empty()) ImGui::TextDisabled("no meshes (.off .obj .ply .stl)");
     ImGui::EndChild();
@@ -919,8 +961,21 @@ class ViewerApp {
       for (std::size_t i = 0; i < results->hits.size(); ++i) {
         const auto& h = results->hits[i];
         char text[256];
-        std::snprintf(text, sizeof text, "%2zu  %-17s %5zu v %5.1f%%##r%zu", i + 1, h.name.c_str(), h.vertices.size(), 100.0 * h.share, i);
-        if (ImGui::Selectable(text, session_.picked() == int(i))) session_.pick_result(int(i));
+        std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh##r%zu", i + 1, h.name.c_str(),
+                      h.vertices.size(), 100.0 * h.share, i);
+        const ImVec2 start = ImGui::GetCursorPos();
+        if (ImGui::Selectable(text, session_.picked() == int(i), 0, ImVec2(0, kThumbRow))) session_.pick_result(int(i));
+        const ImVec2 end = ImGui::GetCursorPos();
+        // The retrieved region in magenta on its mesh, to the right.
+        if (ImGui::IsItemVisible()) {
+          const auto& entry = session_.database().database()->entries()[static_cast<std::size_t>(h.entry)];
+          if (const GLuint tex = thumbnail("r:" + std::to_string(results_generation_) + ":" + std::to_string(i),
+                                           entry.mesh, &h.vertices)) {
+            ImGui::SetCursorPos(ImVec2(ImGui::GetWindowContentRegionMax().x - kThumbRow, start.y));
+            thumb_image(tex, kThumbRow);
+            ImGui::SetCursorPos(end);
+          }
+        }
       }
       if (results->hits.empty() && results->error.empty()) ImGui::TextDisabled("nothing matches");
     } else {
@@ -1053,6 +1108,8 @@ class ViewerApp {
     handle_drops();
     if (session_.poll_swap()) report_swap();
     if (session_.poll_query()) {
+      ++results_generation_;
+      thumbs_->drop("r:");
       const auto& r = *session_.results();
       if (r.error.empty()) {
         set_status(std::to_string(r.hits.size()) + " regions retrieved (" + std::to_string(int(r.ms)) + " ms)", false);
@@ -1081,6 +1138,14 @@ class ViewerApp {
     draw_status_bar();
     ImGui::Render();
     sync_drawables();
+    // Thumbnails asked for by this frame's lists: a few per frame in the window (the UI stays
+    // smooth while a long list fills in), all at once in scripts (screenshots are repeatable).
+    if (thumb_up_ != up_axis_ || thumb_labels_ != label_colors_) {
+      thumbs_->drop();
+      thumb_up_ = up_axis_;
+      thumb_labels_ = label_colors_;
+    }
+    thumbs_->render_pending(*renderer_, camera_, options_.replay.empty() ? 2 : -1);
 
     int fw = 0, fh = 0, ww = 0, wh = 0;
     surface_.framebuffer_size(fw, fh);
@@ -1171,6 +1236,9 @@ class ViewerApp {
   std::vector<int> brush_preview_;
   std::string database_text_;
   fs::path picker_dir_;
+  std::unique_ptr<Thumbnails> thumbs_;
+  int results_generation_ = 0, thumb_up_ = -1;
+  bool thumb_labels_ = true;
   DatabaseScan scan_;
   std::string status_;
   bool status_is_error_ = false;
