@@ -390,6 +390,45 @@ class ViewerApp {
     status_is_error_ = error;
   }
 
+  // The fitted ellipsoid, one row per label it constrains: the bar spans the label's normalized
+  // distances on the source (0 at the left), the band is center +- axis (what q < 1 accepts along
+  // that label alone), the tick is the center. Unconstrained labels are listed as such.
+  void draw_ellipsoid() {
+    const auto& results = session_.results();
+    if (!results || !results->error.empty() || !session_.database().ready()) return;
+    if (!ImGui::CollapsingHeader("Ellipsoid axes")) return;
+    const select::Ellipsoid& e = results->ellipsoid;
+    const auto& space = session_.database().database()->label_space();
+    double top = 0.0;
+    for (int d = 0; d < e.dims() && d < static_cast<int>(space.size()); ++d) {
+      if (std::isfinite(e.axes[d])) top = std::max(top, e.center[d] + e.axes[d]);
+    }
+    if (top <= 0.0) top = 1.0;
+    ImDrawList* draw = ImGui::GetWindowDrawList();
+    const float name_w = 80.0f, bar_h = 10.0f;
+    for (int d = 0; d < e.dims() && d < static_cast<int>(space.size()); ++d) {
+      ImGui::TextUnformatted(space[static_cast<std::size_t>(d)].c_str());
+      ImGui::SameLine(name_w);
+      if (!std::isfinite(e.axes[d])) {
+        ImGui::TextDisabled("unconstrained");
+        continue;
+      }
+      const ImVec2 p = ImGui::GetCursorScreenPos();
+      const float w = std::max(40.0f, ImGui::GetContentRegionAvail().x - 4.0f);
+      auto x_of = [&](double v) { return p.x + static_cast<float>(std::clamp(v / top, 0.0, 1.0)) * w; };
+      draw->AddRectFilled(ImVec2(p.x, p.y + 3), ImVec2(p.x + w, p.y + 3 + bar_h), IM_COL32(215, 215, 220, 255));
+      draw->AddRectFilled(ImVec2(x_of(e.center[d] - e.axes[d]), p.y + 3),
+                          ImVec2(std::max(x_of(e.center[d] + e.axes[d]), x_of(e.center[d] - e.axes[d]) + 1.0f), p.y + 3 + bar_h),
+                          IM_COL32(240, 0, 210, 200));
+      draw->AddLine(ImVec2(x_of(e.center[d]), p.y + 1), ImVec2(x_of(e.center[d]), p.y + 5 + bar_h), IM_COL32(30, 30, 30, 255), 2.0f);
+      ImGui::Dummy(ImVec2(w, bar_h + 6));
+      if (ImGui::IsItemHovered()) {
+        ImGui::SetTooltip("%s: center %.3f, axis %.3f", space[static_cast<std::size_t>(d)].c_str(), e.center[d], e.axes[d]);
+      }
+    }
+    ImGui::TextDisabled("%d COBYLA evaluations", e.evaluations);
+  }
+
   // The thumbnail texture of a mesh (with `region` in the retrieved color), 0 until rendered.
   GLuint thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh, const std::vector<int>* region) {
     if (!mesh) return 0;
@@ -982,6 +1021,8 @@ class ViewerApp {
       ImGui::TextDisabled("paint on the mesh to query");
     }
     ImGui::EndChild();
+
+    draw_ellipsoid();
 
     ImGui::Separator();
     ImGui::TextUnformatted("Swap");
