@@ -276,12 +276,12 @@ TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
   // Pixel positions for the 1280x800 window and the default camera on biped_00_lo: the chest
   // at (720, 260) in the whole view, the torso at x = 525-530 in the split view.
   const std::string drive =
-      "timeout 60 '" + std::string(GRAFT_EXE) + "' gui --db '" + db.string() + "' --mesh '" +
+      "timeout 300 '" + std::string(GRAFT_EXE) + "' gui --db '" + db.string() + "' --mesh '" +
       (db / "biped" / "biped_00_lo.off").string() + "' --save-session '" + session.string() +
       "' 2>'" + (dir / "app.log").string() + "' & app=$!\n"
-      // Waits (at most 60 s) for a line of the app's status log: indexing and querying run in
+      // Waits (at most 180 s) for a line of the app's status log: indexing and querying run in
       // the background and take longer on a loaded machine or under sanitizers.
-      "wait_for() { for i in $(seq 600); do grep -q \"$1\" '" + (dir / "app.log").string() +
+      "wait_for() { for i in $(seq 1800); do grep -q \"$1\" '" + (dir / "app.log").string() +
       "' && return 0; sleep 0.1; done; return 1; }\n"
       "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
       "wait_for 'database indexed' || exit 3\n"
@@ -319,7 +319,7 @@ TEST(GuiXvfb, SettingsPersistBetweenRuns) {
   const fs::path dir = test::temp_dir("gui_settings_runs");
   const fs::path config = dir / "config";
   const fs::path db = GRAFT_DEFAULT_DB;
-  const std::string app = "GRAFT_CONFIG_DIR='" + config.string() + "' timeout 60 '" + std::string(GRAFT_EXE) +
+  const std::string app = "GRAFT_CONFIG_DIR='" + config.string() + "' timeout 300 '" + std::string(GRAFT_EXE) +
                           "' gui --db '" + db.string() + "' --mesh '" + (db / "biped" / "biped_00_lo.off").string() + "'";
   const std::string drive =
       app + " --size 1000 --height 700 2>'" + (dir / "app1.log").string() + "' & pid=$!\n"
