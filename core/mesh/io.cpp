@@ -595,7 +595,8 @@ Labels read_seg_labels(const fs::path& path, int num_faces) {
   const fs::path names_path = fs::path(path.string() + ".names");
   std::error_code ec;
   if (fs::is_regular_file(names_path, ec)) {
-    for (const Token& t : tokenize(read_all(names_path))) names.emplace_back(t.text);
+    const std::string names_data = read_all(names_path);  // the tokens view into it: keep it alive
+    for (const Token& t : tokenize(names_data)) names.emplace_back(t.text);
   }
   Labels labels;
   labels.face.resize(num_faces);
