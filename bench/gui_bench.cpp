@@ -2,6 +2,7 @@
 // through OSMesa at 1280x800, on a ~100k-triangle mesh.
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "app/gui/viewer_app.hpp"
 #include "bench/bench.hpp"
@@ -36,19 +37,23 @@ const Registration reg{"gui", [](const Context& ctx) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "graft_gui_bench";
   fs::create_directories(dir);
-  const Mesh mesh = Mesh::from_surface(torus_surface(250, 200), "torus");
-  const fs::path path = dir / "torus.ply";
-  save_mesh(mesh, path);
-  gui::GuiOptions options;
-  options.database = dir / "no_database";  // nothing indexes in the background
-  options.mesh = path;
-  options.width = 1280;
-  options.height = 800;
-  const int frames = std::max(5, ctx.repeats * 4);
-  rows.push_back({"gui/frame-1280x800-headless",
-                  {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"width", 1280}, {"height", 800}},
-                  gui::bench_frame_ms(options, frames), 16.0,
-                  {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe, no MSAA"}, {"frames", frames}}});
+  // 100k triangles (the target's size) and 10k beside it: how the frame splits between the
+  // per-triangle work and the per-pixel and UI work.
+  for (const auto& [nu, nv] : {std::pair<int, int>{250, 200}, std::pair<int, int>{80, 62}}) {
+    const Mesh mesh = Mesh::from_surface(torus_surface(nu, nv), "torus");
+    const fs::path path = dir / ("torus_" + std::to_string(mesh.num_faces()) + ".ply");
+    save_mesh(mesh, path);
+    gui::GuiOptions options;
+    options.database = dir / "no_database";  // nothing indexes in the background
+    options.mesh = path;
+    options.width = 1280;
+    options.height = 800;
+    const int frames = std::max(5, ctx.repeats * 4);
+    rows.push_back({"gui/frame-1280x800-headless/" + std::to_string(mesh.num_faces() / 1000) + "k",
+                    {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"width", 1280}, {"height", 800}},
+                    gui::bench_frame_ms(options, frames), 16.0,
+                    {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe, no MSAA"}, {"frames", frames}}});
+  }
   return rows;
 }};
 
