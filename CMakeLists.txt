@@ -5,6 +5,7 @@ project(graft VERSION 0.1.0 LANGUAGES C CXX)
 option(GRAFT_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GRAFT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GRAFT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GRAFT_BUILD_BENCH "Build the benchmark suite into graft (graft bench)" ON)
 set(GRAFT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "The shared folder beside the project (PSB data, design); tests skip when it is absent")
 
@@ -115,7 +116,11 @@ target_include_directories(graft_imgui_gl3 PRIVATE /usr/include/imgui/backends)
 target_link_libraries(graft_imgui_gl3 PUBLIC graft_glad PkgConfig::IMGUI)
 
 # ---------------------------------------------------------------- the graft executable
-file(GLOB_RECURSE GRAFT_APP_SOURCES CONFIGURE_DEPENDS app/*.cpp bench/*.cpp)
+file(GLOB_RECURSE GRAFT_APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
+if(GRAFT_BUILD_BENCH)
+  file(GLOB_RECURSE GRAFT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  list(APPEND GRAFT_APP_SOURCES ${GRAFT_BENCH_SOURCES})
+endif()
 add_executable(graft ${GRAFT_APP_SOURCES})
 target_include_directories(graft PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(graft PRIVATE
