@@ -88,17 +88,14 @@ struct RenderSurface {
   render::RenderTarget* target = nullptr;  // headless
   int width = 1280, height = 800;          // headless size
 
-  void window_size(int& w, int& h) const {
+  // In screen coordinates and in pixels (they differ on high-DPI screens; headless, both are the size).
+  void window_size(int& w, int& h) const { size_from(glfwGetWindowSize, w, h); }
+  void framebuffer_size(int& w, int& h) const { size_from(glfwGetFramebufferSize, w, h); }
+
+ private:
+  void size_from(void (*get)(GLFWwindow*, int*, int*), int& w, int& h) const {
     if (window) {
-      glfwGetWindowSize(window, &w, &h);
-    } else {
-      w = width;
-      h = height;
-    }
-  }
-  void framebuffer_size(int& w, int& h) const {
-    if (window) {
-      glfwGetFramebufferSize(window, &w, &h);
+      get(window, &w, &h);
     } else {
       w = width;
       h = height;
