@@ -9,6 +9,7 @@
 #include "core/semantic/database.hpp"
 #include "core/synth/creature.hpp"
 #include "core/transfer/swap.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace graft::transfer {
 namespace {
@@ -22,20 +23,7 @@ Mesh to_mesh(const synth::Creature& c, const Eigen::Matrix3d& r = Eigen::Matrix3
   return m;
 }
 
-struct Indexed {
-  semantic::Database db;
-  std::unique_ptr<select::QueryIndex> index;
-};
-std::unique_ptr<Indexed> index_pair(const Mesh& a, const Mesh& b) {
-  auto p = std::make_unique<Indexed>();
-  semantic::DatabaseOptions o;
-  o.method = geodesic::Method::Heat;
-  o.use_cache = false;
-  p->db.add(std::make_shared<Mesh>(a), o);
-  p->db.add(std::make_shared<Mesh>(b), o);
-  p->index = std::make_unique<select::QueryIndex>(p->db);
-  return p;
-}
+using test::index_pair;
 
 TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
   synth::Rng rng(7);

@@ -47,22 +47,7 @@ Mesh moved(const Mesh& m, const Eigen::Matrix3d& r, const Vec3& t) {
 }
 
 // Two meshes indexed in one label space with heat descriptors (fast; exactness is not the point).
-struct Pairing {
-  semantic::Database db;
-  std::unique_ptr<select::QueryIndex> index;
-  const Eigen::MatrixXd& da() const { return index->descriptor(0); }
-  const Eigen::MatrixXd& db_() const { return index->descriptor(1); }
-};
-std::unique_ptr<Pairing> index_pair(const Mesh& a, const Mesh& b) {
-  auto p = std::make_unique<Pairing>();
-  semantic::DatabaseOptions o;
-  o.method = geodesic::Method::Heat;
-  o.use_cache = false;
-  p->db.add(std::make_shared<Mesh>(a), o);
-  p->db.add(std::make_shared<Mesh>(b), o);
-  p->index = std::make_unique<select::QueryIndex>(p->db);
-  return p;
-}
+using test::index_pair;
 
 std::vector<int> label_vertices(const Mesh& m, const std::string& name) {
   const int l = m.labels().find(name);

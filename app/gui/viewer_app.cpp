@@ -1369,17 +1369,21 @@ class WindowSession {
   GLFWwindow* window_ = nullptr;
 };
 
+RenderSurface headless_surface(HeadlessSession& session, const GuiOptions& options) {
+  RenderSurface surface;
+  surface.target = session.target();
+  surface.width = options.width;
+  surface.height = options.height;
+  return surface;
+}
+
 }  // namespace
 
 int run_gui(const GuiOptions& options) {
   if (options.headless) {
     if (options.replay.empty()) throw InputError("--headless needs --replay SCRIPT");
     HeadlessSession session(options);
-    RenderSurface surface;
-    surface.target = session.target();
-    surface.width = options.width;
-    surface.height = options.height;
-    ViewerApp app(surface, options);
+    ViewerApp app(headless_surface(session, options), options);
     return app.run();
   }
   GuiOptions opts = options;
@@ -1409,11 +1413,7 @@ int run_gui(const GuiOptions& options) {
 
 double bench_frame_ms(const GuiOptions& options, int frames) {
   HeadlessSession session(options);
-  RenderSurface surface;
-  surface.target = session.target();
-  surface.width = options.width;
-  surface.height = options.height;
-  ViewerApp app(surface, options);
+  ViewerApp app(headless_surface(session, options), options);
   for (int k = 0; k < 3; ++k) app.frame();
   glFinish();
   const auto t0 = std::chrono::steady_clock::now();

@@ -115,4 +115,15 @@ RunResult run_graft(const std::string& args) {
   return r;
 }
 
+std::unique_ptr<IndexedPair> index_pair(const Mesh& a, const Mesh& b) {
+  auto p = std::make_unique<IndexedPair>();
+  semantic::DatabaseOptions o;
+  o.method = geodesic::Method::Heat;
+  o.use_cache = false;
+  p->db.add(std::make_shared<Mesh>(a), o);
+  p->db.add(std::make_shared<Mesh>(b), o);
+  p->index = std::make_unique<select::QueryIndex>(p->db);
+  return p;
+}
+
 }  // namespace graft::test

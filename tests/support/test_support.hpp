@@ -2,10 +2,13 @@
 // Shared helpers for tests: temporary folders, small meshes, the shared data folder, and
 // running the real `graft` executable.
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <utility>
 
 #include "core/mesh/mesh.hpp"
+#include "core/select/query.hpp"
+#include "core/semantic/database.hpp"
 
 namespace graft::test {
 
@@ -38,5 +41,15 @@ struct RunResult {
   std::string err;
 };
 RunResult run_graft(const std::string& args);
+
+// Two meshes indexed together (heat descriptors, no cache), so that their descriptors share one
+// label space: da() is a's, db_() is b's.
+struct IndexedPair {
+  semantic::Database db;
+  std::unique_ptr<select::QueryIndex> index;
+  const Eigen::MatrixXd& da() const { return index->descriptor(0); }
+  const Eigen::MatrixXd& db_() const { return index->descriptor(1); }
+};
+std::unique_ptr<IndexedPair> index_pair(const Mesh& a, const Mesh& b);
 
 }  // namespace graft::test
