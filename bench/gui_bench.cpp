@@ -2,6 +2,7 @@
 // through OSMesa at 1280x800, on a ~100k-triangle mesh.
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <utility>
 
 #include "app/gui/viewer_app.hpp"
@@ -37,22 +38,38 @@ const Registration reg{"gui", [](const Context& ctx) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "graft_gui_bench";
   fs::create_directories(dir);
-  // 100k triangles (the target's size) and 10k beside it: how the frame splits between the
-  // per-triangle work and the per-pixel and UI work.
-  for (const auto& [nu, nv] : {std::pair<int, int>{250, 200}, std::pair<int, int>{80, 62}}) {
-    const Mesh mesh = Mesh::from_surface(torus_surface(nu, nv), "torus");
-    const fs::path path = dir / ("torus_" + std::to_string(mesh.num_faces()) + ".ply");
-    save_mesh(mesh, path);
+  // 100k triangles (the target's size) and 10k beside it, labeled (six bands around the ring,
+  // drawn in label colors as a database mesh is), and no mesh at all: how the frame splits
+  // between the per-triangle work, the per-pixel work and the UI.
+  for (const auto& [nu, nv] : {std::pair<int, int>{250, 200}, std::pair<int, int>{80, 62}, std::pair<int, int>{0, 0}}) {
     gui::GuiOptions options;
     options.database = dir / "no_database";  // nothing indexes in the background
-    options.mesh = path;
     options.width = 1280;
     options.height = 800;
     const int frames = std::max(5, ctx.repeats * 4);
+    Timing timing;
+    if (nu == 0) {
+      gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); });
+      rows.push_back({"gui/frame-1280x800-headless/no-mesh", {{"triangles", 0}, {"width", 1280}, {"height", 800}},
+                      timing.wall_ms, 0.0,
+                      {{"what", "ImGui panels + background"}, {"frames", frames}, {"cpu_ms", timing.cpu_ms}}});
+      continue;
+    }
+    Mesh mesh = Mesh::from_surface(torus_surface(nu, nv), "torus");
+    Labels labels;
+    labels.names = {"a", "b", "c", "d", "e", "f"};
+    for (int f = 0; f < mesh.num_faces(); ++f) labels.face.push_back(f * 6 / mesh.num_faces());
+    mesh.set_labels(labels);
+    const fs::path path = dir / ("torus_" + std::to_string(mesh.num_faces()) + ".ply");
+    save_mesh(mesh, path);
+    options.mesh = path;
+    gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); });
     rows.push_back({"gui/frame-1280x800-headless/" + std::to_string(mesh.num_faces() / 1000) + "k",
-                    {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"width", 1280}, {"height", 800}},
-                    gui::bench_frame_ms(options, frames), 16.0,
-                    {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe, no MSAA"}, {"frames", frames}}});
+                    {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"labels", 6}, {"width", 1280}, {"height", 800}},
+                    timing.wall_ms, 16.0,
+                    {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe (2 threads), no MSAA"},
+                     {"frames", frames},
+                     {"cpu_ms", timing.cpu_ms}}});
   }
   return rows;
 }};

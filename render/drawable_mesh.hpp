@@ -1,7 +1,13 @@
 #pragma once
-// A MeshData on the GPU. Triangles are expanded to three corners each so that face colors stay
-// crisp, flat shading and the wireframe need no geometry shader, and gl_VertexID / 3 is the
-// face index (picking). Needs a current OpenGL context for its whole life.
+// A MeshData on the GPU, drawn indexed: each vertex is shaded once however many faces share it
+// (llvmpipe, the software rasterizer of headless runs, spends most of a big mesh's frame there).
+// What belongs to a face (its label color, its index for picking and the wireframe) rides on
+// its provoking vertex as a flat attribute: each face starts with a vertex that starts no other
+// face, a copy where its corners are all taken (a closed mesh has about twice as many faces as
+// vertices, so about half the vertices get a copy). gl_PrimitiveID would need no copies, but
+// llvmpipe then re-assembles every triangle from three unshared vertices. The wireframe reads
+// the face's corners from buffer textures over the positions and the indices. Needs a current
+// OpenGL context for its whole life.
 #include <cstddef>
 
 #include "render/gl.hpp"
@@ -27,31 +33,43 @@ class DrawableMesh {
 
   bool valid() const { return vao_ != 0; }
   std::size_t face_count() const { return triangles_.size(); }
-  std::size_t vertex_count() const { return vertex_count_; }
+  std::size_t vertex_count() const { return positions_.size(); }
   const Bounds& bounds() const { return bounds_; }
   const std::vector<glm::vec3>& positions() const { return positions_; }  // CPU copy, for framing
-  bool has_colors() const { return has_colors_; }
+  const std::vector<std::array<std::uint32_t, 3>>& triangles() const { return triangles_; }
+  bool has_colors() const { return has_vertex_colors_ || has_face_colors_; }
+  bool has_face_colors() const { return has_face_colors_; }
   bool has_overlay() const { return has_overlay_; }
   bool has_scalar() const { return has_scalar_; }
   float scalar_min() const { return scalar_min_; }
   float scalar_max() const { return scalar_max_; }
+  // Closed, consistently oriented and facing outwards (positive volume): its back faces are
+  // never seen from outside, so the renderer culls them.
+  bool closed_outward() const { return closed_outward_; }
 
-  // Binds the vertex array and sets constant attributes for absent quantities; then the
-  // caller issues glDrawArrays(GL_TRIANGLES, 0, 3 * face_count()).
+  // Texture units the buffer textures are bound to by bind().
+  static constexpr int kPositionUnit = 0, kIndexUnit = 1;
+
+  // Binds the vertex array and the buffer textures and sets constant attributes for absent
+  // quantities; then the caller sets glProvokingVertex(GL_FIRST_VERTEX_CONVENTION) and issues
+  // glDrawElements(GL_TRIANGLES, 3 * face_count(), GL_UNSIGNED_INT, nullptr).
   void bind() const;
 
  private:
   void release();
   template <typename T>
-  void upload(GLuint buffer, const std::vector<T>& per_corner);
+  std::vector<T> per_gpu_vertex(const std::vector<T>& per_vertex) const;
 
   GLuint vao_ = 0;
-  GLuint buffers_[5] = {0, 0, 0, 0, 0};  // position, normal, color, overlay, scalar
-  std::vector<std::array<std::uint32_t, 3>> triangles_;  // kept to expand later updates
-  std::size_t vertex_count_ = 0;
-  std::vector<glm::vec3> positions_;
+  GLuint buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // position, normal, color, overlay, scalar, face, index
+  GLuint textures_[2] = {0, 0};                // positions, indices (buffer textures)
+  std::vector<std::array<std::uint32_t, 3>> triangles_;  // as given (picking reports these corners)
+  std::vector<glm::vec3> positions_;                      // as given
+  std::vector<std::uint32_t> copied_from_;   // GPU vertex positions_.size() + i copies vertex copied_from_[i]
+  std::vector<std::uint32_t> provoked_face_;  // GPU vertex -> the face it starts (or ~0u)
   Bounds bounds_;
-  bool has_colors_ = false, has_overlay_ = false, has_scalar_ = false;
+  bool has_vertex_colors_ = false, has_face_colors_ = false, has_overlay_ = false, has_scalar_ = false;
+  bool closed_outward_ = false;
   float scalar_min_ = 0.0f, scalar_max_ = 1.0f;
 };
 

@@ -29,6 +29,13 @@ GLuint compile(GLenum type, const char* source, const std::string& name) {
 
 }  // namespace
 
+std::string with_defines(const char* source, const std::string& defines) {
+  std::string s(source);
+  const std::size_t eol = s.find('\n');
+  s.insert(eol == std::string::npos ? s.size() : eol + 1, defines);
+  return s;
+}
+
 GLuint link_program(const char* vertex_source, const char* fragment_source, const std::string& name) {
   const GLuint vs = compile(GL_VERTEX_SHADER, vertex_source, name);
   GLuint fs = 0;

@@ -11,6 +11,9 @@ namespace graft::render {
 // the driver's log and `name` on failure.
 GLuint link_program(const char* vertex_source, const char* fragment_source, const std::string& name);
 
+// `source` with `defines` (lines of #define) inserted after its first line, the #version line.
+std::string with_defines(const char* source, const std::string& defines);
+
 // Throws std::runtime_error naming `where` if glGetError reports an error.
 void check_gl(const char* where);
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <glm/gtc/type_ptr.hpp>
 #include <stdexcept>
+#include <string>
 
 #include "graft_shaders.hpp"
 
@@ -13,19 +14,30 @@ glm::vec3 srgb(const Rgb8& c) { return glm::vec3(c[0], c[1], c[2]) / 255.0f; }
 
 GLint loc(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
 
+// Back faces of a closed mesh are hidden behind its front faces: not rasterizing them halves
+// the per-triangle work. Open meshes are drawn two-sided.
+void set_culling(const DrawableMesh& mesh) {
+  if (mesh.closed_outward()) {
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+  } else {
+    glDisable(GL_CULL_FACE);
+  }
+}
+
 }  // namespace
 
 Renderer::Renderer() {
   if (!gl_loaded()) throw std::runtime_error("Renderer needs a current OpenGL context loaded through glad");
-  mesh_program_ = link_program(shaders::mesh_vs, shaders::mesh_fs, "mesh");
   background_program_ = link_program(shaders::background_vs, shaders::background_fs, "background");
-  pick_program_ = link_program(shaders::mesh_vs, shaders::pick_fs, "pick");
+  pick_program_ = link_program(with_defines(shaders::mesh_vs, "#define COLOR_MODE 0\n#define FACE_ID 1\n").c_str(), shaders::pick_fs, "pick");
+  mesh_program(MeshVariant{});  // the default variant, so that a broken shader fails here
   glGenVertexArrays(1, &empty_vao_);
   check_gl("Renderer setup");
 }
 
 Renderer::~Renderer() {
-  glDeleteProgram(mesh_program_);
+  for (const auto& [key, program] : mesh_programs_) glDeleteProgram(program);
   glDeleteProgram(background_program_);
   glDeleteProgram(pick_program_);
   glDeleteVertexArrays(1, &empty_vao_);
@@ -81,28 +93,49 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
 
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
-  glDisable(GL_CULL_FACE);
+  set_culling(mesh);
   glDisable(GL_BLEND);
-  glUseProgram(mesh_program_);
-  set_matrices(mesh_program_, camera, vp.aspect());
-
-  int color_mode = 0;
-  if (options.color_mode == ColorMode::colors && mesh.has_colors()) color_mode = 1;
-  if (options.color_mode == ColorMode::scalar && mesh.has_scalar()) color_mode = 2;
+  MeshVariant variant;
+  variant.flat = options.shading == Shading::flat;
+  if (options.color_mode == ColorMode::colors && mesh.has_colors()) variant.color_mode = mesh.has_face_colors() ? 3 : 1;
+  if (options.color_mode == ColorMode::scalar && mesh.has_scalar()) variant.color_mode = 2;
+  variant.overlay = options.show_overlay && mesh.has_overlay();
+  variant.wireframe = options.wireframe;
+  const GLuint program = mesh_program(variant);
+  glUseProgram(program);
+  set_matrices(program, camera, vp.aspect());
   const glm::vec2 range = options.scalar_range.value_or(glm::vec2(mesh.scalar_min(), mesh.scalar_max()));
-  glUniform1i(loc(mesh_program_, "u_flat"), options.shading == Shading::flat ? 1 : 0);
-  glUniform1i(loc(mesh_program_, "u_color_mode"), color_mode);
-  glUniform3fv(loc(mesh_program_, "u_base_color"), 1, glm::value_ptr(srgb(options.base_color)));
-  glUniform2f(loc(mesh_program_, "u_scalar_range"), range.x, range.y);
-  glUniform1i(loc(mesh_program_, "u_show_overlay"), options.show_overlay && mesh.has_overlay() ? 1 : 0);
-  glUniform1i(loc(mesh_program_, "u_wireframe"), options.wireframe ? 1 : 0);
-  glUniform3fv(loc(mesh_program_, "u_wire_color"), 1, glm::value_ptr(srgb(options.wire_color)));
-  glUniform1f(loc(mesh_program_, "u_wire_width"), options.wire_width);
+  glUniform3fv(loc(program, "u_base_color"), 1, glm::value_ptr(srgb(options.base_color)));
+  glUniform2f(loc(program, "u_scalar_range"), range.x, range.y);
+  glUniform3fv(loc(program, "u_wire_color"), 1, glm::value_ptr(srgb(options.wire_color)));
+  glUniform1f(loc(program, "u_wire_width"), options.wire_width);
 
   mesh.bind();
-  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * mesh.face_count()));
+  glProvokingVertex(GL_FIRST_VERTEX_CONVENTION);  // a face's flat attributes are on its first vertex
+  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
   glBindVertexArray(0);
+  glDisable(GL_CULL_FACE);
   check_gl("Renderer::draw");
+}
+
+GLuint Renderer::mesh_program(const MeshVariant& v) {
+  const int key = (v.flat ? 1 : 0) | (v.overlay ? 2 : 0) | (v.wireframe ? 4 : 0) | (v.color_mode << 3);
+  const auto found = mesh_programs_.find(key);
+  if (found != mesh_programs_.end()) return found->second;
+  const std::string defines = "#define FLAT " + std::to_string(v.flat ? 1 : 0) + "\n#define OVERLAY " +
+                              std::to_string(v.overlay ? 1 : 0) + "\n#define WIREFRAME " +
+                              std::to_string(v.wireframe ? 1 : 0) + "\n#define COLOR_MODE " +
+                              std::to_string(v.color_mode) + "\n#define FACE_ID " + std::to_string(v.wireframe ? 1 : 0) + "\n";
+  const GLuint program = link_program(with_defines(shaders::mesh_vs, defines).c_str(),
+                                      with_defines(shaders::mesh_fs, defines).c_str(), "mesh (" + std::to_string(key) + ")");
+  GLint previous = 0;
+  glGetIntegerv(GL_CURRENT_PROGRAM, &previous);
+  glUseProgram(program);
+  glUniform1i(loc(program, "u_positions"), DrawableMesh::kPositionUnit);
+  glUniform1i(loc(program, "u_indices"), DrawableMesh::kIndexUnit);
+  glUseProgram(static_cast<GLuint>(previous));
+  mesh_programs_.emplace(key, program);
+  return program;
 }
 
 void Renderer::ensure_pick_target(int width, int height) {
@@ -159,18 +192,21 @@ PickResult Renderer::pick(const DrawableMesh& mesh, const OrbitCamera& camera, i
   glDisable(GL_BLEND);
   glUseProgram(pick_program_);
   set_matrices(pick_program_, camera, static_cast<float>(width) / static_cast<float>(height));
+  set_culling(mesh);
   mesh.bind();
-  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(3 * mesh.face_count()));
+  glProvokingVertex(GL_FIRST_VERTEX_CONVENTION);  // a face's flat attributes are on its first vertex
+  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
   glBindVertexArray(0);
+  glDisable(GL_CULL_FACE);
   glDisable(GL_SCISSOR_TEST);
 
   GLuint face = 0;
-  GLfloat bary[4] = {0, 0, 0, 1};
+  GLfloat depth[4] = {0, 0, 0, 1};
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
   glReadPixels(x, gl_y, 1, 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &face);
   glReadBuffer(GL_COLOR_ATTACHMENT1);
-  glReadPixels(x, gl_y, 1, 1, GL_RGBA, GL_FLOAT, bary);
+  glReadPixels(x, gl_y, 1, 1, GL_RGBA, GL_FLOAT, depth);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
 
   glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previous_fbo));
@@ -180,14 +216,28 @@ PickResult Renderer::pick(const DrawableMesh& mesh, const OrbitCamera& camera, i
   if (face == 0 || face > mesh.face_count()) return result;
   result.hit = true;
   result.face = static_cast<int>(face) - 1;
-  result.barycentric = glm::vec3(bary[0], bary[1], bary[2]);
   const float aspect = static_cast<float>(width) / static_cast<float>(height);
   const glm::mat4 inverse = glm::inverse(camera.projection_matrix(aspect) * camera.view_matrix());
   const glm::vec4 ndc(2.0f * (static_cast<float>(x) + 0.5f) / static_cast<float>(width) - 1.0f,
                       2.0f * (static_cast<float>(gl_y) + 0.5f) / static_cast<float>(height) - 1.0f,
-                      2.0f * bary[3] - 1.0f, 1.0f);
+                      2.0f * depth[0] - 1.0f, 1.0f);
   const glm::vec4 world = inverse * ndc;
   result.point = glm::vec3(world) / world.w;
+  // Barycentric coordinates of the point's projection onto the face, clamped into the face
+  // (the depth buffer's precision can put the point a hair outside).
+  const auto& t = mesh.triangles()[static_cast<std::size_t>(result.face)];
+  const glm::vec3 a = mesh.positions()[t[0]], e0 = mesh.positions()[t[1]] - a, e1 = mesh.positions()[t[2]] - a;
+  const glm::vec3 q = result.point - a;
+  const float d00 = glm::dot(e0, e0), d01 = glm::dot(e0, e1), d11 = glm::dot(e1, e1);
+  const float d20 = glm::dot(q, e0), d21 = glm::dot(q, e1);
+  const float denominator = d00 * d11 - d01 * d01;
+  glm::vec3 bary(1.0f / 3.0f);
+  if (denominator > 0.0f) {
+    const float v = (d11 * d20 - d01 * d21) / denominator, w = (d00 * d21 - d01 * d20) / denominator;
+    bary = glm::max(glm::vec3(1.0f - v - w, v, w), glm::vec3(0.0f));
+    bary /= bary.x + bary.y + bary.z;
+  }
+  result.barycentric = bary;
   return result;
 }
 

@@ -2,6 +2,7 @@
 // The one mesh renderer of Graft, for the window and for headless pictures alike. It draws
 // into whatever framebuffer is bound (the window's, or a RenderTarget) and picks faces.
 // Needs a current OpenGL 3.3 core context, loaded through glad, for its whole life.
+#include <map>
 #include <optional>
 
 #include "render/camera.hpp"
@@ -66,7 +67,15 @@ class Renderer {
   PickResult pick(const DrawableMesh& mesh, const OrbitCamera& camera, int width, int height, int x, int y);
 
  private:
-  GLuint mesh_program_ = 0, background_program_ = 0, pick_program_ = 0;
+  // The mesh shader is compiled per combination of what a draw uses (shaders/mesh_vs.glsl says
+  // why), on first use.
+  struct MeshVariant {
+    bool flat = false, overlay = false, wireframe = false;
+    int color_mode = 0;  // 0 base, 1 vertex colors, 2 heat map, 3 face colors
+  };
+  GLuint mesh_program(const MeshVariant& variant);
+  std::map<int, GLuint> mesh_programs_;
+  GLuint background_program_ = 0, pick_program_ = 0;
   GLuint empty_vao_ = 0;
   GLuint pick_fbo_ = 0, pick_face_rb_ = 0, pick_bary_rb_ = 0, pick_depth_rb_ = 0;
   int pick_width_ = 0, pick_height_ = 0;

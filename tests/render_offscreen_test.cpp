@@ -168,6 +168,52 @@ TEST_F(Offscreen, PickingFindsTheFaceUnderThePixel) {
   EXPECT_FALSE(offscreen_->renderer().pick(mesh, camera, 120, 100, -1, 500).hit);
 }
 
+// Each face's color rides on its own first vertex (copies where its corners are all taken):
+// every pixel shows the color of the face picked under it.
+TEST_F(Offscreen, EveryPixelShowsTheColorOfItsOwnFace) {
+  MeshData data = sphere(2);
+  const Rgb8 primaries[3] = {Rgb8{255, 0, 0}, Rgb8{0, 255, 0}, Rgb8{0, 0, 255}};
+  for (std::size_t f = 0; f < data.triangles.size(); ++f) data.face_colors.push_back(primaries[(f * 7) % 3]);
+  const DrawableMesh mesh(data);
+  OffscreenSettings settings;
+  settings.width = 96;
+  settings.height = 96;
+  settings.view = View::front;
+  settings.samples = 0;
+  const Image image = offscreen_->render(mesh, settings);
+  const OrbitCamera camera = framed_camera(mesh, settings);
+  int checked = 0, wrong = 0;
+  for (int y = 4; y < 96; y += 5) {
+    for (int x = 4; x < 96; x += 5) {
+      const PickResult hit = offscreen_->renderer().pick(mesh, camera, 96, 96, x, y);
+      if (!hit.hit) continue;
+      const std::uint8_t* p = image.pixel(x, y);
+      const int dominant = p[0] >= p[1] && p[0] >= p[2] ? 0 : (p[1] >= p[2] ? 1 : 2);
+      ++checked;
+      if (dominant != static_cast<int>((static_cast<std::size_t>(hit.face) * 7) % 3)) ++wrong;
+    }
+  }
+  EXPECT_GT(checked, 150);
+  EXPECT_EQ(wrong, 0) << "of " << checked << " pixels";
+}
+
+TEST_F(Offscreen, OnlyClosedOutwardMeshesAreCulled) {
+  MeshData data = sphere(1);
+  EXPECT_TRUE(DrawableMesh(data).closed_outward());
+  MeshData inward = data;
+  for (auto& t : inward.triangles) std::swap(t[1], t[2]);
+  EXPECT_FALSE(DrawableMesh(inward).closed_outward());
+  MeshData open = data;
+  open.triangles.pop_back();
+  EXPECT_FALSE(DrawableMesh(open).closed_outward());
+  // Not culled, the inward-wound sphere still covers the middle of the picture.
+  OffscreenSettings settings;
+  settings.width = 64;
+  settings.height = 64;
+  const Image image = offscreen_->render(DrawableMesh(inward), settings);
+  EXPECT_GT(channel_distance(image.pixel(32, 32), offscreen_->renderer().background_at(32, 64)), 20);
+}
+
 TEST_F(Offscreen, InvalidMeshIsAnInputErrorAndEmptyMeshIsBackground) {
   MeshData bad = sphere(0);
   bad.triangles.push_back({0, 1, 999});

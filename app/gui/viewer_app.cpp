@@ -77,6 +77,9 @@ namespace {
 constexpr float kPanelWidth = 320.0f;
 constexpr float kRightWidth = 300.0f;
 constexpr float kStatusHeight = 26.0f;
+// The docked panels (left, right, status bar) draw no background of their own: the frame is
+// cleared to their color first (draw_frame).
+constexpr ImGuiWindowFlags kPanelFlags = ImGuiWindowFlags_NoBackground;
 constexpr float kThumbRow = 40.0f;  // height of a mesh list or results row, its thumbnail square
 constexpr render::Rgba8 kBrushPreview{255, 210, 40, 150};
 
@@ -842,7 +845,7 @@ class ViewerApp {
     ImGui::SetNextWindowSize(ImVec2(kPanelWidth, io.DisplaySize.y - kStatusHeight));
     ImGui::Begin("Graft", nullptr,
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings);
+                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
     ImGui::TextUnformatted("Database");
     char buffer[1024];
     std::snprintf(buffer, sizeof buffer, "%s", database_text_.c_str());
@@ -988,7 +991,7 @@ class ViewerApp {
     ImGui::SetNextWindowSize(ImVec2(kRightWidth, io.DisplaySize.y - kStatusHeight));
     ImGui::Begin("Results", nullptr,
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings);
+                     ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
     ImGui::TextUnformatted("Retrieved regions");
     const auto& results = session_.results();
     ImGui::BeginChild("results", ImVec2(0, ImGui::GetContentRegionAvail().y * 0.45f), true);
@@ -1092,7 +1095,7 @@ class ViewerApp {
     ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, kStatusHeight));
     ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(8, 5));
     ImGui::Begin("status", nullptr,
-                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings);
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
     if (status_is_error_) {
       ImGui::TextColored(ImVec4(0.78f, 0.1f, 0.08f, 1.0f), "error: %s", status_.c_str());
     } else {
@@ -1197,7 +1200,10 @@ class ViewerApp {
     }
     glViewport(0, 0, fw, fh);
     glDisable(GL_SCISSOR_TEST);
-    glClearColor(0.9f, 0.9f, 0.92f, 1.0f);
+    // The panels' background is this clear (kPanelFlags): a fill costs far less than ImGui's
+    // blended quads over a third of the window on a software rasterizer.
+    const ImVec4 panel = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
+    glClearColor(panel.x, panel.y, panel.z, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     float vx, vy, vw, vh;
     view_rect(vx, vy, vw, vh);
@@ -1411,17 +1417,15 @@ int run_gui(const GuiOptions& options) {
   return app.run();
 }
 
-double bench_frame_ms(const GuiOptions& options, int frames) {
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it) {
   HeadlessSession session(options);
   ViewerApp app(headless_surface(session, options), options);
   for (int k = 0; k < 3; ++k) app.frame();
   glFinish();
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < frames; ++k) {
+  time_it([&] {
     app.frame();
     glFinish();
-  }
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
+  });
 }
 
 }  // namespace graft::gui

@@ -1,6 +1,7 @@
 #pragma once
 // The desktop application: a GLFW window with Dear ImGui panels around the 3D view.
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -26,7 +27,8 @@ struct GuiOptions {
 // std::runtime_error("cannot open a window (no display): ...") when there is no display.
 int run_gui(const GuiOptions& options);
 
-// Headless: the mean time of one frame (UI and 3D view) over `frames` frames, in ms (benchmarks).
-double bench_frame_ms(const GuiOptions& options, int frames);
+// Headless, for benchmarks: opens the application and hands `time_it` a function that draws one
+// frame (UI and 3D view) and waits for it to be finished.
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it);
 
 }  // namespace graft::gui
