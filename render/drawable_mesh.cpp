@@ -193,9 +193,10 @@ void DrawableMesh::set_face_colors(const std::vector<Rgb8>& per_face) {
 }
 
 void DrawableMesh::set_overlay(const std::vector<Rgba8>& per_vertex) {
-  has_overlay_ = !per_vertex.empty();
+  if (!per_vertex.empty()) check_size(per_vertex.size(), positions_.size(), "overlay");
+  // An overlay with nothing on it is no overlay: draws pick the cheaper shader variant.
+  has_overlay_ = std::any_of(per_vertex.begin(), per_vertex.end(), [](const Rgba8& c) { return c[3] != 0; });
   if (!has_overlay_) return;
-  check_size(per_vertex.size(), positions_.size(), "overlay");
   // Premultiplied, so that the color does not darken where alpha fades out between vertices.
   std::vector<Rgba8> premultiplied = per_vertex;
   for (Rgba8& c : premultiplied) {

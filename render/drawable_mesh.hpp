@@ -25,7 +25,8 @@ class DrawableMesh {
   DrawableMesh(const DrawableMesh&) = delete;
   DrawableMesh& operator=(const DrawableMesh&) = delete;
 
-  // Replace one per-vertex (or per-face) quantity; an empty array removes it.
+  // Replace one per-vertex (or per-face) quantity; an empty array removes it (so does an
+  // overlay whose alpha is 0 everywhere).
   void set_overlay(const std::vector<Rgba8>& per_vertex);
   void set_vertex_colors(const std::vector<Rgb8>& per_vertex);
   void set_face_colors(const std::vector<Rgb8>& per_face);

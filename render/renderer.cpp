@@ -59,9 +59,14 @@ Rgb8 Renderer::background_at(int row, int height) const {
   return out;
 }
 
-void Renderer::draw_background(const Viewport& vp) {
+void Renderer::draw_background(const Viewport& vp, bool behind) {
   glViewport(vp.x, vp.y, vp.width, vp.height);
-  glDisable(GL_DEPTH_TEST);
+  if (behind) {
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);  // the gradient lies at depth 1: only where nothing was drawn
+  } else {
+    glDisable(GL_DEPTH_TEST);
+  }
   glDepthMask(GL_FALSE);
   glUseProgram(background_program_);
   glUniform3fv(loc(background_program_, "u_top"), 1, glm::value_ptr(srgb(background_top)));
@@ -69,6 +74,7 @@ void Renderer::draw_background(const Viewport& vp) {
   glBindVertexArray(empty_vao_);
   glDrawArrays(GL_TRIANGLES, 0, 3);
   glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LESS);
 }
 
 void Renderer::set_matrices(GLuint program, const OrbitCamera& camera, float aspect) {
@@ -83,13 +89,17 @@ void Renderer::set_matrices(GLuint program, const OrbitCamera& camera, float asp
 void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const Viewport& vp,
                     const DrawOptions& options) {
   glViewport(vp.x, vp.y, vp.width, vp.height);
-  glEnable(GL_SCISSOR_TEST);
-  glScissor(vp.x, vp.y, vp.width, vp.height);
-  glClearDepth(1.0);
-  glClear(GL_DEPTH_BUFFER_BIT);
-  glDisable(GL_SCISSOR_TEST);
-  if (options.background) draw_background(vp);
-  if (!mesh.valid() || mesh.face_count() == 0) return;
+  if (options.clear_depth) {
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(vp.x, vp.y, vp.width, vp.height);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glDisable(GL_SCISSOR_TEST);
+  }
+  if (!mesh.valid() || mesh.face_count() == 0) {
+    if (options.background) draw_background(vp);
+    return;
+  }
 
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -115,6 +125,9 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
   glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
   glBindVertexArray(0);
   glDisable(GL_CULL_FACE);
+  // The background after the mesh, at the far plane: pixels the mesh covers fail the depth
+  // test before their (per-pixel, on llvmpipe costly) shading.
+  if (options.background) draw_background(vp, true);
   check_gl("Renderer::draw");
 }
 

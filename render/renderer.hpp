@@ -28,6 +28,9 @@ struct DrawOptions {
   float wire_width = 0.9f;                   // pixels, default 0.9
   std::optional<glm::vec2> scalar_range;     // default: the scalar's min and max
   bool background = true;                    // default: draw the gradient first
+  // Default on. Off when the caller cleared the depth of the whole framebuffer already: a
+  // clear limited to the viewport is a drawn quad on llvmpipe, not a plain fill.
+  bool clear_depth = true;
 };
 
 // A rectangle of the bound framebuffer in OpenGL convention (x, y = lower left corner).
@@ -56,11 +59,12 @@ class Renderer {
   // The background's color at the given row of a picture `height` rows tall (row 0 = top).
   Rgb8 background_at(int row, int height) const;
 
-  // Clears depth (and, if options.background, paints the gradient) inside the viewport, then
+  // Clears depth (if options.clear_depth; and, if options.background, paints the gradient) inside the viewport, then
   // draws the mesh. Leaves the bound framebuffer bound.
   void draw(const DrawableMesh& mesh, const OrbitCamera& camera, const Viewport& viewport,
             const DrawOptions& options);
-  void draw_background(const Viewport& viewport);
+  // The gradient over the viewport; `behind`: only where the depth buffer is still clear.
+  void draw_background(const Viewport& viewport, bool behind = false);
 
   // What lies under pixel (x, y) of a width x height view (y down from the top edge), through
   // a one-pixel integer pass. Restores the previously bound framebuffer and viewport.

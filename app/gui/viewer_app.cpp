@@ -1218,12 +1218,16 @@ class ViewerApp {
         left.width = vp.width / 2;
         right.x = vp.x + left.width;
         right.width = vp.width - left.width;
-        renderer_->draw(*source_, camera_, left, draw_);
+        // The whole frame's depth was cleared above, and the two views do not overlap.
         render::DrawOptions o = draw_;
+        o.clear_depth = false;
+        renderer_->draw(*source_, camera_, left, o);
         o.color_mode = render::ColorMode::colors;
         renderer_->draw(*target_, target_camera_, right, o);
       } else if (source_) {
-        renderer_->draw(*source_, camera_, vp, draw_);
+        render::DrawOptions o = draw_;
+        o.clear_depth = false;  // the whole frame's depth was cleared above
+        renderer_->draw(*source_, camera_, vp, o);
       } else {
         renderer_->draw_background(vp);
       }
