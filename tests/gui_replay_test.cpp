@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "app/gui/session.hpp"
+#include "core/mesh/io.hpp"
 #include "render/image.hpp"
 #include "tests/support/golden.hpp"
 #include "tests/support/test_support.hpp"
@@ -261,6 +262,67 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
   EXPECT_EQ(fs::path(t["history"].back()["mesh"].get<std::string>()).filename(), "biped_01_lo.off");
   EXPECT_EQ(replay(dir, "drop " + (dir / "nothing_here").string() + "\n", err), 1);
   EXPECT_NE(err.find("neither a folder nor a file"), std::string::npos) << err;
+}
+
+// Learned labels in the application: an unlabeled biped of a small database is labeled from the
+// database's labeled bipeds (in the background, as the Label button does), the labels are
+// corrected with the brush, and the correction is undone; every state exported and compared.
+TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_label");
+  const fs::path db = dir / "db";
+  fs::create_directories(db / "biped");
+  const fs::path src = fs::path(GRAFT_DEFAULT_DB) / "biped";
+  for (const char* stem : {"biped_00_lo", "biped_01_lo", "biped_02_lo"}) {
+    for (const char* ext : {".off", "_labels.txt"}) fs::copy_file(src / (std::string(stem) + ext), db / "biped" / (std::string(stem) + ext));
+  }
+  fs::copy_file(src / "biped_05_lo.off", db / "biped" / "biped_05_lo.off");  // its labels stay out
+  std::string err;
+  ASSERT_EQ(replay(dir,
+                   "drop " + db.string() + "\n"
+                   "wait_index\n"
+                   "open " + (db / "biped" / "biped_05_lo.off").string() + "\n"
+                   "label\n"
+                   "export " + (dir / "labeled.off").string() + "\n"
+                   "view front\n"
+                   "paint 640 300 0.15\n"
+                   "relabel head\n"
+                   "export " + (dir / "relabeled.off").string() + "\n"
+                   "undo\n"
+                   "undo\n"
+                   "export " + (dir / "undone.off").string() + "\n",
+                   err),
+            0)
+      << err;
+  EXPECT_NE(err.find("labeled "), std::string::npos) << err;
+  const Mesh truth = load_mesh(src / "biped_05_lo.off");
+  const Mesh labeled = load_mesh(dir / "labeled.off");
+  const Mesh relabeled = load_mesh(dir / "relabeled.off");
+  const Mesh undone = load_mesh(dir / "undone.off");
+  ASSERT_TRUE(labeled.has_labels());
+  ASSERT_EQ(labeled.num_faces(), truth.num_faces());
+  // The learned labels: most faces as the generator labeled them.
+  int right = 0;
+  for (int f = 0; f < truth.num_faces(); ++f) {
+    right += label_key(truth.label_names()[truth.face_label(f)]) == label_key(labeled.label_names()[labeled.face_label(f)]);
+  }
+  const double accuracy = double(right) / truth.num_faces();
+  std::printf("learned labels in the GUI: %.3f of %d faces right\n", accuracy, truth.num_faces());
+  EXPECT_GT(accuracy, 0.85);
+  // The correction: some faces became head, no face changed to anything else.
+  const int head = relabeled.labels().find("head");
+  ASSERT_NE(head, Labels::kNone);
+  int to_head = 0, other = 0;
+  for (int f = 0; f < truth.num_faces(); ++f) {
+    const std::string before = labeled.label_names()[labeled.face_label(f)];
+    const std::string after = relabeled.label_names()[relabeled.face_label(f)];
+    if (before == after) continue;
+    (relabeled.face_label(f) == head ? to_head : other) += 1;
+  }
+  EXPECT_GT(to_head, 20);
+  EXPECT_EQ(other, 0);
+  // Undo (of the relabel and the paint) is back at the learned labels.
+  EXPECT_EQ(undone.labels().face, labeled.labels().face);
 }
 
 // The real window under Xvfb, driven by xdotool: a click paints a dab on the chest (the query

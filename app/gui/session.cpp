@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/label/evaluate.hpp"
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
 #include "core/util/atomic_file.hpp"
@@ -107,6 +108,7 @@ std::string BackgroundIndex::error() const {
 Session::Session() = default;
 Session::~Session() {
   if (query_.valid()) query_.wait();
+  if (label_job_.valid()) label_job_.wait();  // it reports its stage through members of this
 }
 
 void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection) {
@@ -354,6 +356,137 @@ void Session::accept_swap() {
   results_.reset();
   picked_ = -1;
   push("swap", std::move(mesh), {}, {});
+}
+
+std::string Session::labeling_stage() const {
+  std::lock_guard<std::mutex> lock(label_stage_mutex_);
+  return label_stage_;
+}
+
+void Session::start_labeling(const fs::path& model_file) {
+  if (label_job_.valid()) throw InputError("labeling is already running");
+  if (!has_mesh()) throw InputError("no mesh is open");
+  // Which model: a file, one trained earlier in this session, or one to train now.
+  std::shared_ptr<const label::Model> model;
+  fs::path train_dir;
+  std::vector<std::string> categories;
+  std::string key;
+  if (!model_file.empty()) {
+    model = std::make_shared<const label::Model>(label::load_model(model_file));
+  } else {
+    const semantic::Database* db = db_.database();
+    if (!db) throw InputError("no database to learn labels from (open one, or give a model file)");
+    train_dir = db->dir();
+    // The mesh's category: its folder inside the database, if it is inside.
+    std::error_code ec;
+    const fs::path rel = mesh_path().empty() ? fs::path() : fs::relative(mesh_path(), train_dir, ec);
+    if (!ec && !rel.empty() && *rel.begin() != ".." && rel.has_parent_path()) {
+      categories.push_back(rel.parent_path().generic_string());
+    }
+    key = fs::absolute(train_dir).lexically_normal().string() + "|" + (categories.empty() ? "" : categories[0]);
+    if (const auto found = trained_models_.find(key); found != trained_models_.end()) model = found->second;
+  }
+  if (model && mesh().has_labels()) label::model_labels_of(*model, mesh().labels(), mesh_path().string());
+  label_key_ = {history_.entries().size(), history_.position()};
+  label_error_.clear();
+  label_progress_ = 0.0f;
+  auto mesh = mesh_ptr();
+  auto stage = [this](const std::string& what, float progress) {
+    std::lock_guard<std::mutex> lock(label_stage_mutex_);
+    label_stage_ = what;
+    label_progress_ = progress;
+  };
+  label_job_ = std::async(std::launch::async, [=]() {
+    LabelOutcome out;
+    try {
+      std::shared_ptr<const label::Model> m = model;
+      if (!m) {
+        label::TrainOptions options;
+        stage("features of the labeled meshes", 0.0f);
+        const label::Dataset data = label::load_dataset(
+            train_dir, options.features,
+            [&](std::size_t done, std::size_t total, const std::string&) {
+              stage("features of the labeled meshes", 0.5f * float(done) / float(std::max<std::size_t>(total, 1)));
+            },
+            categories);
+        std::vector<const label::LabeledMesh*> meshes;
+        for (const auto& lm : data.meshes) meshes.push_back(&lm);
+        if (meshes.empty()) {
+          throw InputError("no labeled mesh in " + (train_dir / (categories.empty() ? "" : categories[0])).string() +
+                           " to learn labels from");
+        }
+        const auto names = label::label_space(meshes);
+        options.progress = [&](std::size_t done, std::size_t total, const std::string&) {
+          stage("training on " + std::to_string(meshes.size()) + " meshes",
+                0.5f + 0.35f * float(done) / float(std::max<std::size_t>(total, 1)));
+        };
+        m = std::make_shared<const label::Model>(label::train(names, label::examples(meshes, names), options));
+        out.model = m;
+        out.model_key = key;
+      }
+      stage("features of this mesh", 0.85f);
+      const label::PreparedMesh prepared = label::prepare(mesh->to_surface(), m->features);
+      stage("graph cut", 0.95f);
+      out.labels = label::to_labels(*m, label::apply(*m, prepared).labels);
+      stage("done", 1.0f);
+    } catch (const std::exception& e) {
+      out.error = e.what();
+    }
+    return out;
+  });
+}
+
+bool Session::poll_labeling() {
+  if (!label_job_.valid() || label_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+  LabelOutcome out = label_job_.get();
+  if (out.model) trained_models_[out.model_key] = out.model;
+  if (std::make_pair(history_.entries().size(), history_.position()) != label_key_) {
+    label_error_ = "the mesh changed while labeling ran; label again";
+    return true;
+  }
+  label_error_ = out.error;
+  if (out.labels) {
+    auto labeled = std::make_shared<Mesh>(mesh());
+    labeled->set_labels(*out.labels);
+    // In memory only (a session save writes it beside the session file, as a swap result).
+    push("label", std::move(labeled), {}, {});
+  }
+  return true;
+}
+
+void Session::wait_labeling() {
+  if (label_job_.valid()) label_job_.wait();
+  poll_labeling();
+}
+
+void Session::relabel_selection(const std::string& label) {
+  if (!has_mesh()) throw InputError("no mesh is open");
+  if (label.empty()) throw InputError("relabel: no label name given");
+  if (selection().empty()) throw InputError("relabel: paint the faces to relabel first");
+  const Mesh& m = mesh();
+  Labels labels = m.has_labels() ? m.labels() : Labels{};
+  if (labels.face.empty()) labels.face.assign(static_cast<std::size_t>(m.num_faces()), Labels::kNone);
+  int index = labels.find(label);
+  if (index == Labels::kNone) {
+    labels.names.push_back(label);
+    index = static_cast<int>(labels.names.size()) - 1;
+  }
+  std::vector<char> selected(static_cast<std::size_t>(m.num_vertices()), 0);
+  for (int v : selection()) selected[static_cast<std::size_t>(v)] = 1;
+  int changed = 0;
+  for (const auto fh : m.tri().faces()) {
+    int in = 0;
+    for (const auto vh : m.tri().fv_range(fh)) in += selected[static_cast<std::size_t>(vh.idx())];
+    auto& l = labels.face[static_cast<std::size_t>(fh.idx())];
+    if (in >= 2 && l != index) {
+      l = index;
+      ++changed;
+    }
+  }
+  if (changed == 0) throw InputError("relabel: the painted faces already carry " + label);
+  auto relabeled = std::make_shared<Mesh>(m);
+  relabeled->set_labels(labels);
+  push("relabel", std::move(relabeled), {}, {});
 }
 
 void Session::export_mesh(const fs::path& path) const {

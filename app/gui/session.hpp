@@ -6,6 +6,7 @@
 #include <atomic>
 #include <filesystem>
 #include <future>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -13,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/label/model.hpp"
 #include "core/mesh/mesh.hpp"
 #include "core/select/brush.hpp"
 #include "core/select/ellipsoid.hpp"
@@ -156,6 +158,25 @@ class Session {
   void accept_swap();
   void cancel_swap() { swap_.reset(); }
 
+  // Learned labeling of the current mesh (seed 000, core/label) on a worker thread. The model
+  // comes from `model_file` (`graft label train`), or, when that is empty, is trained now on
+  // the labeled meshes of the database folder that holds the mesh (its category), or of the
+  // whole database when the mesh is not inside it; a trained model is kept for the session.
+  // start_labeling() checks the inputs (throws InputError); poll_labeling() each frame
+  // collects the labels into a "label" history entry, or the error in labeling_error(). A
+  // result that arrives after the mesh changed is dropped.
+  void start_labeling(const fs::path& model_file = {});
+  bool labeling_running() const { return label_job_.valid(); }
+  bool poll_labeling();  // true when the job just ended
+  void wait_labeling();
+  float labeling_progress() const { return label_progress_.load(); }  // 0..1
+  std::string labeling_stage() const;
+  const std::string& labeling_error() const { return label_error_; }
+  // Brush correction: the faces with at least two corners in the selection get `label` (a name
+  // the mesh lacks is added), as one "relabel" history entry; the selection is cleared.
+  // Throws InputError for an empty selection or name.
+  void relabel_selection(const std::string& label);
+
   // Export the current mesh with its labels (atomic).
   void export_mesh(const fs::path& path) const;
 
@@ -192,6 +213,19 @@ class Session {
   std::string swap_error_;
   double swap_ms_ = 0.0;
   double diagonal_ = 0.0;
+  struct LabelOutcome {
+    std::optional<Labels> labels;
+    std::string error;
+    std::shared_ptr<const label::Model> model;  // trained for the session, to keep
+    std::string model_key;
+  };
+  std::future<LabelOutcome> label_job_;
+  std::pair<std::size_t, int> label_key_{0, -1};
+  std::string label_error_;
+  std::atomic<float> label_progress_{0.0f};
+  mutable std::mutex label_stage_mutex_;
+  std::string label_stage_;
+  std::map<std::string, std::shared_ptr<const label::Model>> trained_models_;  // by database folder + category
   std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
 };
 

@@ -333,6 +333,20 @@ class ViewerApp {
       s >> swap_params_.elasticity >> swap_params_.iterations >> swap_params_.overlap;
       compute_swap();
       if (!session_.swap_preview()) throw InputError(status_);
+    } else if (verb == "label") {  // label [MODEL]: learned labels (empty: learn from the database)
+      std::string rest;
+      std::getline(s, rest);
+      rest = trim(rest);
+      session_.database().wait();
+      session_.start_labeling(rest.empty() ? fs::path() : resolve(rest));
+      session_.wait_labeling();
+      if (!session_.labeling_error().empty()) throw InputError(session_.labeling_error());
+      report_labeling();
+    } else if (verb == "relabel") {  // relabel NAME: the painted faces get label NAME
+      std::string name;
+      need(name, "NAME");
+      session_.relabel_selection(name);
+      set_status("relabeled the painted faces as " + name, false);
     } else if (verb == "accept") {
       session_.accept_swap();
     } else if (verb == "cancel") {
@@ -954,7 +968,8 @@ class ViewerApp {
     ImGui::Separator();
     if (session_.has_mesh()) {
       const Mesh& mesh = session_.mesh();
-      ImGui::Text("%s", session_.mesh_path().empty() ? "(swap result)" : session_.mesh_path().filename().string().c_str());
+      const std::string edited = "(edited: " + session_.history().current().action + ", not saved)";
+      ImGui::Text("%s", session_.mesh_path().empty() ? edited.c_str() : session_.mesh_path().filename().string().c_str());
       ImGui::Text("%d vertices, %d faces", mesh.num_vertices(), mesh.num_faces());
       static char export_path[512] = "graft_export.off";
       ImGui::SetNextItemWidth(180.0f);
@@ -968,6 +983,7 @@ class ViewerApp {
           set_status(e.what(), true);
         }
       }
+      draw_labeling(mesh);
       if (mesh.has_labels()) {
         ImGui::BeginChild("labels", ImVec2(0, 0), false);
         const auto& names = mesh.label_names();
@@ -975,7 +991,8 @@ class ViewerApp {
           ImGui::ColorButton(("##c" + std::to_string(k)).c_str(), imgui_color(render::label_color(static_cast<int>(k))),
                              ImGuiColorEditFlags_NoTooltip, ImVec2(14, 14));
           ImGui::SameLine();
-          ImGui::TextUnformatted(names[k].c_str());
+          // A click chooses the label that "Relabel painted" gives.
+          if (ImGui::Selectable(names[k].c_str(), relabel_choice_ == names[k])) relabel_choice_ = names[k];
         }
         ImGui::EndChild();
       }
@@ -983,6 +1000,60 @@ class ViewerApp {
       ImGui::TextDisabled("click a mesh to show it");
     }
     ImGui::End();
+  }
+
+  // Learned labels for an unlabeled mesh (or new ones for a labeled one), and the brush
+  // correction: paint faces, choose a label in the list, "Relabel painted".
+  void draw_labeling(const Mesh& mesh) {
+    ImGui::SetNextItemWidth(180.0f);
+    ImGui::InputTextWithHint("##model", "model (empty: learn)", label_model_, sizeof label_model_);
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("a model from `graft label train`; empty: learn from the labeled meshes of this mesh's database folder");
+    }
+    ImGui::SameLine();
+    if (session_.labeling_running()) {
+      ImGui::ProgressBar(session_.labeling_progress(), ImVec2(-1, 0), session_.labeling_stage().c_str());
+    } else if (ImGui::Button(mesh.has_labels() ? "Relabel" : "Label")) {
+      start_labeling(label_model_);
+    }
+    if (mesh.has_labels()) {
+      const bool known = !relabel_choice_.empty() && mesh.labels().find(relabel_choice_) != Labels::kNone;
+      if (!known) relabel_choice_ = mesh.label_names().front();
+      const bool can = !session_.live_selection().empty();
+      if (!can) ImGui::BeginDisabled();
+      if (ImGui::Button(("Relabel painted as " + relabel_choice_).c_str())) relabel(relabel_choice_);
+      if (!can) ImGui::EndDisabled();
+    }
+  }
+
+  void start_labeling(const std::string& model) {
+    try {
+      session_.start_labeling(model);
+      set_status("labeling " + (session_.mesh_path().empty() ? std::string("the mesh") : session_.mesh_path().filename().string()) +
+                     (model.empty() ? " from the database's labeled meshes" : " with " + model),
+                 false);
+    } catch (const std::exception& e) {
+      set_status(e.what(), true);
+    }
+  }
+
+  void report_labeling() {
+    if (!session_.labeling_error().empty()) {
+      set_status("labeling: " + session_.labeling_error(), true);
+      return;
+    }
+    set_status("labeled " + std::to_string(session_.mesh().num_faces()) + " faces with " +
+                   std::to_string(session_.mesh().label_names().size()) + " labels",
+               false);
+  }
+
+  void relabel(const std::string& name) {
+    try {
+      session_.relabel_selection(name);
+      set_status("relabeled the painted faces as " + name, false);
+    } catch (const std::exception& e) {
+      set_status(e.what(), true);
+    }
   }
 
   void draw_right_panel() {
@@ -1148,6 +1219,7 @@ class ViewerApp {
     }
     handle_drops();
     if (session_.poll_swap()) report_swap();
+    if (session_.poll_labeling()) report_labeling();
     if (session_.poll_query()) {
       ++results_generation_;
       thumbs_->drop("r:");
@@ -1290,6 +1362,8 @@ class ViewerApp {
   DatabaseScan scan_;
   std::string status_;
   bool status_is_error_ = false;
+  char label_model_[512] = "";
+  std::string relabel_choice_;
 };
 
 void setup_imgui_style() {
