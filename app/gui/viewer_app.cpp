@@ -897,7 +897,10 @@ class ViewerApp {
       const DatabaseEntry& e = scan_.entries[i];
       const bool current = session_.has_mesh() && !session_.mesh_path().empty() &&
                            fs::absolute(e.path) == session_.mesh_path();
-      std::string label = e.display_name + (e.labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
+      // The index knows labels inside the mesh file too (PLY); the quick scan only label files.
+      const auto* indexed = db.database() ? db.database()->find(fs::absolute(e.path)) : nullptr;
+      const bool labeled = indexed ? indexed->labeled() : e.labeled;
+      std::string label = e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
       const ImVec2 start = ImGui::GetCursorPos();
       if (ImGui::Selectable(label.c_str(), current, 0, ImVec2(0, kThumbRow))) open(e.path);
       const ImVec2 end = ImGui::GetCursorPos();
