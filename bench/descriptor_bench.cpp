@@ -8,7 +8,7 @@
 #include "core/mesh/io.hpp"
 #include "core/semantic/descriptor.hpp"
 
-namespace graft::bench {
+namespace graft::bench::descriptor_bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -63,4 +63,4 @@ const Registration reg{"descriptor", [](const Context& ctx) {
                        }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::descriptor_bench

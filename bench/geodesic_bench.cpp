@@ -17,7 +17,7 @@
 #include "core/geodesic/geodesic.hpp"
 #include "core/mesh/io.hpp"
 
-namespace graft::bench {
+namespace graft::bench::geodesic_bench {
 namespace {
 
 struct LabeledInput {
@@ -216,4 +216,4 @@ const Registration reg_cgal{"geodesic/cgal", [](const Context& c) { return run(c
 const Registration reg_heat{"geodesic/heat", [](const Context& c) { return run(c, Part::Heat); }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::geodesic_bench

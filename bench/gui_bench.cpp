@@ -8,7 +8,7 @@
 #include "bench/bench.hpp"
 #include "core/mesh/io.hpp"
 
-namespace graft::bench {
+namespace graft::bench::gui_bench {
 namespace {
 
 // A closed torus grid with 2 * nu * nv triangles.
@@ -58,4 +58,4 @@ const Registration reg{"gui", [](const Context& ctx) {
 }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::gui_bench

@@ -10,7 +10,7 @@
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 
-namespace graft::bench {
+namespace graft::bench::label_bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -136,4 +136,4 @@ const Registration reg_generated("label/generated-biped", generated_bipeds);
 const Registration reg_fourleg("label/psb-fourleg", [](const Context& c) { return psb_category(c, "FourLeg"); });
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::label_bench

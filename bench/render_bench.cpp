@@ -5,7 +5,7 @@
 #include "render/offscreen.hpp"
 #include "render/palette.hpp"
 
-namespace graft::bench {
+namespace graft::bench::render_bench {
 namespace {
 
 // A closed torus grid with 2 * nu * nv triangles, banded colors and a selection patch.
@@ -102,4 +102,4 @@ const Registration reg{"render", [](const Context& ctx) {
 }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::render_bench

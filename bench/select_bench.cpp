@@ -12,7 +12,7 @@
 #include "core/select/brush.hpp"
 #include "core/select/query.hpp"
 
-namespace graft::bench {
+namespace graft::bench::select_bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -163,4 +163,4 @@ const Registration frame_case{"select/frame", [](const Context& ctx) {
 }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::select_bench

@@ -6,7 +6,7 @@
 #include "core/synth/creature.hpp"
 #include "core/synth/database.hpp"
 
-namespace graft::bench {
+namespace graft::bench::synth_bench {
 namespace {
 
 const Registration reg{"synth", [](const Context& ctx) {
@@ -38,4 +38,4 @@ const Registration reg{"synth", [](const Context& ctx) {
 }};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::synth_bench

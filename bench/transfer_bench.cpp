@@ -7,7 +7,7 @@
 #include "core/select/query.hpp"
 #include "core/transfer/swap.hpp"
 
-namespace graft::bench {
+namespace graft::bench::transfer_bench {
 namespace {
 
 std::vector<Row> run(const Context& ctx) {
@@ -102,4 +102,4 @@ std::vector<Row> run(const Context& ctx) {
 const Registration reg{"transfer", run};
 
 }  // namespace
-}  // namespace graft::bench
+}  // namespace graft::bench::transfer_bench

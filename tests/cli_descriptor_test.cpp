@@ -12,7 +12,7 @@ namespace {
 
 using test::run_graft;
 
-fs::path make_db(const std::string& name) {
+fs::path make_descriptor_db(const std::string& name) {
   const auto dir = test::temp_dir(name);
   for (int i = 0; i < 2; ++i) {
     Surface s = test::icosphere(2 + i);
@@ -30,7 +30,7 @@ fs::path make_db(const std::string& name) {
 }
 
 TEST(CliIndex, WritesJsonWithCountsLabelsAndTimings) {
-  const auto db = make_db("cli_index");
+  const auto db = make_descriptor_db("cli_index");
   const auto out = test::temp_dir("cli_index_out");
   const auto r = run_graft("index --db '" + db.string() + "' --method heat --cache-dir '" + (out / "cache").string() +
                            "' --json '" + (out / "index.json").string() + "'");
@@ -54,7 +54,7 @@ TEST(CliIndex, BadFolderIsExitOne) {
 }
 
 TEST(CliDescriptor, WritesOneRowPerVertexWithAHeader) {
-  const auto db = make_db("cli_desc");
+  const auto db = make_descriptor_db("cli_desc");
   const auto csv = db / "d.csv";
   const auto r = run_graft("descriptor '" + (db / "m0.off").string() + "' --no-cache --out '" + csv.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -84,7 +84,7 @@ TEST(CliDescriptor, WritesOneRowPerVertexWithAHeader) {
 }
 
 TEST(CliDescriptor, UnlabeledOrBrokenInputIsExitOneAndWritesNothing) {
-  const auto db = make_db("cli_desc_bad");
+  const auto db = make_descriptor_db("cli_desc_bad");
   const auto csv = db / "never.csv";
   auto r = run_graft("descriptor '" + (db / "unlabeled.off").string() + "' --out '" + csv.string() + "'");
   EXPECT_EQ(r.exit_code, 1);

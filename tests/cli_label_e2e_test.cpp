@@ -16,7 +16,7 @@ namespace {
 
 using test::run_graft;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 void copy_labeled(const fs::path& mesh, const fs::path& dir) {
   fs::create_directories(dir);

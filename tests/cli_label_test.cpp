@@ -14,10 +14,10 @@ namespace {
 
 using test::run_graft;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 // Lopsided creatures (a thin head with a tip on a fat body), written as OFF + PSB labels.
-Mesh creature(int variant) {
+Mesh labeled_creature(int variant) {
   auto [s, l] = test::lopsided_creature(variant);
   Mesh m = Mesh::from_surface(s, "creature");
   m.set_labels(l);
@@ -46,9 +46,9 @@ double accuracy(const Mesh& truth, const fs::path& labels_file) {
 
 TEST(CliLabel, TrainApplyEval) {
   const auto dir = test::temp_dir("cli_label");
-  for (int i = 0; i < 3; ++i) write_labeled(creature(20 + i), dir / "train" / "Creature" / ("c" + std::to_string(i) + ".off"));
-  for (int i = 0; i < 2; ++i) write_labeled(creature(30 + i), dir / "test" / "Creature" / ("t" + std::to_string(i) + ".off"));
-  save_mesh(creature(40), dir / "train" / "Creature" / "unlabeled.off");
+  for (int i = 0; i < 3; ++i) write_labeled(labeled_creature(20 + i), dir / "train" / "Creature" / ("c" + std::to_string(i) + ".off"));
+  for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(30 + i), dir / "test" / "Creature" / ("t" + std::to_string(i) + ".off"));
+  save_mesh(labeled_creature(40), dir / "train" / "Creature" / "unlabeled.off");
 
   auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "model.json") + " --rounds 60");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -59,7 +59,7 @@ TEST(CliLabel, TrainApplyEval) {
   EXPECT_EQ(model["labels"], (std::vector<std::string>{"body", "head", "tip"}));
 
   // An unlabeled mesh gets labels.
-  const Mesh plain = creature(41);
+  const Mesh plain = labeled_creature(41);
   save_mesh(plain, dir / "plain.off");
   r = run_graft("label apply --model " + q(dir / "model.json") + " " + q(dir / "plain.off") + " --out " +
                 q(dir / "plain_labels.txt"));
@@ -97,7 +97,7 @@ TEST(CliLabel, TrainApplyEval) {
 
 TEST(CliLabel, ClearErrors) {
   const auto dir = test::temp_dir("cli_label_errors");
-  for (int i = 0; i < 2; ++i) write_labeled(creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
+  for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
   auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") + " --rounds 20");
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
@@ -110,7 +110,7 @@ TEST(CliLabel, ClearErrors) {
   EXPECT_FALSE(fs::exists(dir / "x.txt"));
 
   // A mesh whose labels the model does not know.
-  Mesh other = creature(60);
+  Mesh other = labeled_creature(60);
   Labels l = other.labels();
   l.names = {"tentacle", "head", "body"};
   other.set_labels(l);

@@ -11,7 +11,7 @@ namespace {
 using test::run_graft;
 
 // Two spheres labeled by height bands, and an unlabeled one.
-fs::path make_db(const std::string& name) {
+fs::path make_query_db(const std::string& name) {
   const auto dir = test::temp_dir(name);
   for (int i = 0; i < 2; ++i) {
     Surface s = test::icosphere(3 + i % 2);
@@ -32,10 +32,10 @@ fs::path make_db(const std::string& name) {
   return dir;
 }
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::q;
 
 TEST(CliQuery, WritesTheDocumentedJson) {
-  const auto db = make_db("cli_query");
+  const auto db = make_query_db("cli_query");
   const Mesh m0 = load_mesh(db / "m0.off");
   save_selection(m0.label_vertices(0), db / "sel.txt");
   const auto r = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "sel.txt") +
@@ -63,7 +63,7 @@ TEST(CliQuery, WritesTheDocumentedJson) {
 }
 
 TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
-  const auto db = make_db("cli_query_bad");
+  const auto db = make_query_db("cli_query_bad");
   const auto out = db / "never.json";
   const std::string base = " --method heat --cache-dir " + q(db / "cache") + " --json " + q(out);
   test::write_file(db / "empty.txt", "\n");
@@ -94,7 +94,7 @@ TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
 }
 
 TEST(CliEval, RetrievalPrintsATableAndWritesScores) {
-  const auto db = make_db("cli_eval");
+  const auto db = make_query_db("cli_eval");
   const auto r = run_graft("eval retrieval --db " + q(db) + " --method heat --cache-dir " + q(db / "cache") + " --json " +
                            q(db / "eval.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;

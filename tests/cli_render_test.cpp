@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // An OFF file of the icosphere, with two labels (upper / lower half) in PSB form.
-fs::path write_sphere(const fs::path& dir, bool labels) {
+fs::path write_ball_off(const fs::path& dir, bool labels) {
   const Surface s = test::icosphere(3);
   std::ostringstream off;
   off << "OFF\n" << s.num_vertices() << " " << s.num_faces() << " 0\n";
@@ -48,7 +48,7 @@ bool is_selection(const std::uint8_t* p) { return p[0] > 200 && p[1] < 140 && p[
 
 TEST(CliRender, WritesAPictureWithMeshPixels) {
   const fs::path dir = test::temp_dir("cli_render_plain");
-  const fs::path mesh = write_sphere(dir, /*labels=*/true);
+  const fs::path mesh = write_ball_off(dir, /*labels=*/true);
   const fs::path out = dir / "ball.png";
   const auto r = test::run_graft("render '" + mesh.string() + "' --width 200 --height 150 --view front --out '" +
                                  out.string() + "'");
@@ -74,7 +74,7 @@ TEST(CliRender, WritesAPictureWithMeshPixels) {
 
 TEST(CliRender, SelectionIsDrawnBright) {
   const fs::path dir = test::temp_dir("cli_render_selection");
-  const fs::path mesh = write_sphere(dir, /*labels=*/false);
+  const fs::path mesh = write_ball_off(dir, /*labels=*/false);
   const Surface s = test::icosphere(3);
   std::ostringstream sel;
   for (int v = 0; v < s.num_vertices(); ++v)
@@ -105,7 +105,7 @@ TEST(CliRender, BadInputIsAnErrorLineAndExitOne) {
   EXPECT_NE(r.err.find("error:"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
 
-  const fs::path mesh = write_sphere(dir, false);
+  const fs::path mesh = write_ball_off(dir, false);
   test::write_file(dir / "far.sel", "0\n99999\n");
   r = test::run_graft("render '" + mesh.string() + "' --selection '" + (dir / "far.sel").string() + "' --out '" +
                       out.string() + "'");
@@ -122,7 +122,7 @@ TEST(CliRender, BadInputIsAnErrorLineAndExitOne) {
 
 TEST(CliRender, WorksWithoutADisplay) {
   const fs::path dir = test::temp_dir("cli_render_nodisplay");
-  const fs::path mesh = write_sphere(dir, false);
+  const fs::path mesh = write_ball_off(dir, false);
   const char* display = std::getenv("DISPLAY");
   const std::string saved = display ? display : "";
   ::unsetenv("DISPLAY");  // the child inherits the environment

@@ -13,7 +13,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // A labeled sphere ("head" cap, "body" below) written as OFF + PSB labels.
-fs::path write_sphere(const fs::path& dir, const std::string& stem, bool open = false) {
+fs::path write_labeled_sphere(const fs::path& dir, const std::string& stem, bool open = false) {
   Surface s = test::icosphere(3);
   Mesh m = Mesh::from_surface(s, stem);
   Labels l;
@@ -111,7 +111,8 @@ TEST(CliSwap, SelfIntersectingResultIsRefusedUnlessAllowed) {
 
 TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
   const fs::path dir = test::temp_dir("cli_swap_bad");
-  const fs::path a = write_sphere(dir, "a"), b = write_sphere(dir, "b"), open = write_sphere(dir, "open", true);
+  const fs::path a = write_labeled_sphere(dir, "a"), b = write_labeled_sphere(dir, "b"),
+                 open = write_labeled_sphere(dir, "open", true);
   const Mesh ma = load_mesh(a);
   std::vector<int> all(ma.num_vertices());
   for (int v = 0; v < ma.num_vertices(); ++v) all[v] = v;

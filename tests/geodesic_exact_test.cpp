@@ -16,7 +16,7 @@ using graft::testing::compare;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using graft::testing::kInf;
 
 TEST(GeodesicExact, SphereMatchesArcLength) {
   const graft::Surface sphere = graft::testing::icosphere(5, 0.3, 7);  // 10242 vertices, radius 1

@@ -14,7 +14,7 @@ namespace geo = graft::geodesic;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using graft::testing::kInf;
 const geo::Method kMethods[] = {geo::Method::Exact, geo::Method::Heat, geo::Method::ExactCgal};
 const char* name(geo::Method m) { return m == geo::Method::Exact ? "exact" : m == geo::Method::Heat ? "heat" : "cgal"; }
 

@@ -15,7 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path write_sphere(const fs::path& dir) {
+fs::path write_ball(const fs::path& dir) {
   const Surface s = test::icosphere(3);
   std::ostringstream off;
   off << "OFF\n" << s.num_vertices() << " " << s.num_faces() << " 0\n";
@@ -44,7 +44,7 @@ TEST(GuiHistory, UndoRedoAndANewEditDropsTheFuture) {
 
 TEST(GuiSession, StrokesUndoRedoAndRestore) {
   const fs::path dir = test::temp_dir("gui_session");
-  const fs::path mesh = write_sphere(dir);
+  const fs::path mesh = write_ball(dir);
   gui::Session s;
   s.open(mesh);
   ASSERT_TRUE(s.has_mesh());
@@ -96,7 +96,7 @@ TEST(GuiSession, ErrorsAreInputErrors) {
   test::write_file(dir / "bad.json", "{ not json");
   EXPECT_THROW(s.restore(dir / "bad.json"), InputError);
   EXPECT_THROW(s.accept_swap(), InputError);
-  s.open(write_sphere(dir));
+  s.open(write_ball(dir));
   EXPECT_THROW(s.start_query(), InputError);  // nothing painted
   s.paint({0, Vec3(1, 0, 0)}, 0.3);
   EXPECT_THROW(s.start_query(), InputError);  // no database yet

@@ -9,10 +9,8 @@
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
-namespace graft {
+namespace graft::label {
 namespace {
-
-using namespace graft::label;
 
 // A lopsided creature: a thin "head" on top of a fat "body", with a "tip" on the head, so that
 // intrinsic features (thickness, geodesic context) tell the parts apart. `variant` stretches it.
@@ -182,4 +180,4 @@ TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
 }
 
 }  // namespace
-}  // namespace graft
+}  // namespace graft::label

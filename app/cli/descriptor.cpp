@@ -9,7 +9,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::descriptor_command {
 namespace {
 
 struct Args {
@@ -65,4 +65,4 @@ const Registration reg{"descriptor", "writes the per-vertex semantic descriptor 
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::descriptor_command

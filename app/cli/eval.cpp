@@ -12,7 +12,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::eval_command {
 namespace {
 
 namespace fs = std::filesystem;
@@ -201,4 +201,4 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::eval_command

@@ -6,7 +6,7 @@
 #include "core/synth/database.hpp"
 #include "core/util/progress.hpp"
 
-namespace graft::cli {
+namespace graft::cli::generate_command {
 namespace {
 
 constexpr const char* kFooter = R"(Writes closed, 2-manifold, single-component creatures with PSB labels:
@@ -65,4 +65,4 @@ const Registration reg{"generate", "writes a labeled synthetic database (meshes,
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::generate_command

@@ -6,7 +6,7 @@
 #include "app/cli/command.hpp"
 #include "app/gui/viewer_app.hpp"
 
-namespace graft::cli {
+namespace graft::cli::gui_command {
 namespace {
 
 struct GuiArgs {
@@ -64,4 +64,4 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::gui_command

@@ -10,7 +10,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::index_command {
 namespace {
 
 struct Args {
@@ -65,4 +65,4 @@ const Registration reg{"index", "computes and caches every descriptor of a datab
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::index_command

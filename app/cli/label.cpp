@@ -14,7 +14,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::label_command {
 namespace {
 
 namespace fs = std::filesystem;
@@ -216,4 +216,4 @@ const Registration reg{
     }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::label_command

@@ -11,7 +11,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::query_command {
 namespace {
 
 struct Args {
@@ -119,4 +119,4 @@ const Registration reg{"query", "fits the ellipsoid to a selection and queries t
                        }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::query_command

@@ -9,7 +9,7 @@
 #include "core/mesh/io.hpp"
 #include "render/offscreen.hpp"
 
-namespace graft::cli {
+namespace graft::cli::render_command {
 namespace {
 
 struct RenderArgs {
@@ -72,4 +72,4 @@ const Registration reg{
     }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::render_command

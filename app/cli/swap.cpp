@@ -13,7 +13,7 @@
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
-namespace graft::cli {
+namespace graft::cli::swap_command {
 namespace {
 
 struct Args {
@@ -183,4 +183,4 @@ const Registration reg{
     }};
 
 }  // namespace
-}  // namespace graft::cli
+}  // namespace graft::cli::swap_command

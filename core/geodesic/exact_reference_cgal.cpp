@@ -19,14 +19,15 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using CgalMesh = CGAL::Surface_mesh<Kernel::Point_3>;
 using Traits = CGAL::Surface_mesh_shortest_path_traits<Kernel, CgalMesh>;
 using ShortestPath = CGAL::Surface_mesh_shortest_path<Traits>;
-
-struct Piece {
-  CgalMesh mesh;
-  std::vector<int> vertex;  // CGAL vertex index -> our vertex
-};
 }  // namespace
 
 struct ExactReferenceSolver::Impl {
+  // A member, not in the anonymous namespace: see HeatSolver::Impl::FaceGeometry.
+  struct Piece {
+    CgalMesh mesh;
+    std::vector<int> vertex;  // CGAL vertex index -> our vertex
+  };
+
   int n = 0;
   std::vector<Piece> pieces;
   std::vector<int> piece_of;   // per vertex, -1 when on no face CGAL accepted

@@ -30,7 +30,6 @@
 namespace graft::geodesic {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 thread_local long long t_window_count = 0;
 

@@ -18,19 +18,20 @@
 namespace graft::geodesic {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 using SpMat = Eigen::SparseMatrix<double>;
-
-// One intrinsic triangle, laid out in its own plane.
-struct FaceGeometry {
-  std::array<int, 3> v;
-  std::array<double, 3> cot;         // cotangent of the angle at each corner
-  std::array<Eigen::Vector2d, 3> p;  // corner positions
-  std::array<Eigen::Vector2d, 3> g;  // gradient of the hat function of each corner
-};
 }  // namespace
 
 struct HeatSolver::Impl {
+  // One intrinsic triangle, laid out in its own plane. (A member, not in the anonymous namespace:
+  // a unity build includes this file, and GCC flags a type of an included file's anonymous
+  // namespace inside a class with external linkage, -Wsubobject-linkage.)
+  struct FaceGeometry {
+    std::array<int, 3> v;
+    std::array<double, 3> cot;         // cotangent of the angle at each corner
+    std::array<Eigen::Vector2d, 3> p;  // corner positions
+    std::array<Eigen::Vector2d, 3> g;  // gradient of the hat function of each corner
+  };
+
   int n = 0;
   HeatOptions options;
   detail::Components components;

@@ -2,9 +2,15 @@
 // Connectivity the geodesic solvers share: validation, face-edge adjacency (orientation-agnostic,
 // non-manifold edges allowed), vertex classification and connected components. Internal to
 // core/geodesic.
+#include <limits>
 #include <vector>
 
 #include "core/mesh/surface.hpp"
+
+namespace graft::geodesic {
+// What the solvers return for a vertex no source reaches.
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace graft::geodesic
 
 namespace graft::geodesic::detail {
 

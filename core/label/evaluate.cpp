@@ -8,13 +8,10 @@
 #include "core/mesh/io.hpp"
 #include "core/semantic/database.hpp"
 #include "core/util/error.hpp"
+#include "core/util/timing.hpp"
 
 namespace graft::label {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 MeshScore score_mesh(const Model& model, const LabeledMesh& m, std::vector<int> truth) {
   MeshScore s;

@@ -14,13 +14,10 @@
 
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/timing.hpp"
 
 namespace graft::label {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Cost of a crease for the dihedral term: full along convex or flat edges, falling off quickly
 // with the fold angle along concave ones (parts meet at concave creases: the minima rule).

@@ -12,13 +12,10 @@
 
 #include "core/mesh/io.hpp"
 #include "core/util/error.hpp"
+#include "core/util/timing.hpp"
 
 namespace graft::semantic {
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::unique_ptr<tbb::global_control> limit_threads(int threads) {
   if (threads <= 0) return nullptr;

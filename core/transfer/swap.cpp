@@ -10,13 +10,11 @@
 #include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
 #include "core/util/error.hpp"
+#include "core/util/timing.hpp"
 
 namespace graft::transfer {
 
 namespace {
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 // The region split by the nearest hole (its centroid and loop) after the global coarse
 // translate + scale of pair_patches; each share cut into patches.
 std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::vector<int>& region) {

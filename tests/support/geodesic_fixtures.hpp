@@ -1,6 +1,7 @@
 #pragma once
 // Meshes and references for the geodesic tests: generated surfaces with known distances, the
 // 1-to-4 midpoint subdivision, edge-graph Dijkstra, and a tiny PSB (OFF + labels) reader.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -8,6 +9,9 @@
 #include "tests/support/test_support.hpp"
 
 namespace graft::testing {
+
+// What the solvers return for a vertex no source reaches.
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Unit icosphere, `levels` times 1-to-4 subdivided, every vertex moved tangentially by up to
 // `jitter` times the local edge length (seeded) and projected back, so triangles are irregular.

@@ -103,6 +103,8 @@ std::pair<Surface, Labels> lopsided_creature(int variant, int subdivisions) {
   return {s, l};
 }
 
+std::string q(const fs::path& path) { return "'" + path.string() + "'"; }
+
 RunResult run_graft(const std::string& args) {
   const fs::path dir = temp_dir("run_graft_io");
   const fs::path out = dir / "out.txt", err = dir / "err.txt";

@@ -41,6 +41,8 @@ struct RunResult {
   std::string err;
 };
 RunResult run_graft(const std::string& args);
+// `path` in single quotes, for the command lines given to run_graft.
+std::string q(const fs::path& path);
 
 // Two meshes indexed together (heat descriptors, no cache), so that their descriptors share one
 // label space: da() is a's, db_() is b's.
