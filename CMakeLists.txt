@@ -6,6 +6,8 @@ option(GRAFT_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GRAFT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GRAFT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GRAFT_BUILD_BENCH "Build the benchmark suite into graft (graft bench)" ON)
+option(GRAFT_UNITY "Compile each target as a few unity batches (a faster clean build, a slower one-file rebuild)" OFF)
+set(GRAFT_UNITY_BATCH_SIZE 8 CACHE STRING "Source files per unity batch when GRAFT_UNITY is on")
 set(GRAFT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "The shared folder beside the project (PSB data, design); tests skip when it is absent")
 
@@ -14,6 +16,13 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Unity batches share the parsing and the template instantiations of the headers their files
+# include (the precompiled header only saves the parsing). Files of one target may then meet in one
+# batch, so helpers in anonymous namespaces must have distinct names within their namespace.
+if(GRAFT_UNITY)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE ${GRAFT_UNITY_BATCH_SIZE})
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -66,6 +75,12 @@ set(GRAFT_PCH_COMMON
 # ---------------------------------------------------------------- graft_core
 # Every room of core/ is globbed so that a new file needs no edit here.
 file(GLOB_RECURSE GRAFT_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
+# The CGAL translation units (*_cgal.cpp) cost the most by far; listed first, they share one unity
+# batch (and its CGAL headers and instantiations), which starts before the others.
+set(GRAFT_CORE_CGAL_SOURCES ${GRAFT_CORE_SOURCES})
+list(FILTER GRAFT_CORE_CGAL_SOURCES INCLUDE REGEX "_cgal\\.cpp$")
+list(FILTER GRAFT_CORE_SOURCES EXCLUDE REGEX "_cgal\\.cpp$")
+list(PREPEND GRAFT_CORE_SOURCES ${GRAFT_CORE_CGAL_SOURCES})
 add_library(graft_core STATIC ${GRAFT_CORE_SOURCES})
 target_include_directories(graft_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(graft_core
