@@ -158,6 +158,7 @@ add_custom_command(
   DEPENDS graft
   COMMENT "Generating the default database")
 add_custom_target(default_db ALL DEPENDS "${GRAFT_DEFAULT_DB}/.complete")
+set(GRAFT_DEFAULT_DB_STAMP "${GRAFT_DEFAULT_DB}/.complete")
 else()
   add_custom_target(default_db)
 endif()
@@ -179,6 +180,10 @@ if(GRAFT_BUILD_TESTS)
     GRAFT_SHARED_DIR="${GRAFT_SHARED_DIR}"
     GRAFT_DEFAULT_DB="${GRAFT_DEFAULT_DB}")
   target_precompile_headers(graft_tests PRIVATE ${GRAFT_PCH_COMMON} <gtest/gtest.h>)
-  add_dependencies(graft_tests graft default_db)
+  # The tests run the graft executable and read the default database, but their objects need
+  # neither: a link-time dependency (not add_dependencies, which would hold back every compile of
+  # graft_tests until graft is linked and the database generated) lets both build side by side.
+  set_property(TARGET graft_tests APPEND PROPERTY LINK_DEPENDS
+    "$<TARGET_FILE:graft>" ${GRAFT_DEFAULT_DB_STAMP})
   gtest_discover_tests(graft_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
