@@ -75,8 +75,8 @@ set(GRAFT_PCH_COMMON
 # ---------------------------------------------------------------- graft_core
 # Every room of core/ is globbed so that a new file needs no edit here.
 file(GLOB_RECURSE GRAFT_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
-# The CGAL translation units (*_cgal.cpp) cost the most by far; listed first, they share one unity
-# batch (and its CGAL headers and instantiations), which starts before the others.
+# The CGAL translation units (*_cgal.cpp) cost the most by far; listed together, they share one
+# unity batch, so its CGAL headers are parsed and their common instantiations compiled once.
 set(GRAFT_CORE_CGAL_SOURCES ${GRAFT_CORE_SOURCES})
 list(FILTER GRAFT_CORE_CGAL_SOURCES INCLUDE REGEX "_cgal\\.cpp$")
 list(FILTER GRAFT_CORE_SOURCES EXCLUDE REGEX "_cgal\\.cpp$")
