@@ -4,11 +4,13 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
 #include "core/select/query.hpp"
 #include "core/semantic/database.hpp"
+#include "core/transfer/seam_cgal.hpp"
 #include "core/transfer/swap.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
@@ -112,6 +114,65 @@ TEST(TransferBridge, JoinsTwoFacingLoopsIntoOneManifoldTube) {
   s.faces = strip;
   const Mesh m = Mesh::from_surface(s, "strip");
   EXPECT_EQ(boundary_loops(m).size(), 2u);
+}
+
+// Two unit icospheres side by side; in each, some vertices pushed far enough that faces cross.
+Surface crossed_spheres(int pushed_a, int pushed_b, unsigned seed, std::vector<char>* in_b) {
+  const Surface one = test::icosphere(3);
+  Surface s;
+  in_b->clear();
+  for (int k = 0; k < 2; ++k) {
+    const int offset = static_cast<int>(s.vertices.size());
+    for (const Vec3& p : one.vertices) s.vertices.push_back(p + Vec3(4.0 * k, 0, 0));
+    for (const Tri& t : one.faces) {
+      s.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+      in_b->push_back(static_cast<char>(k));
+    }
+  }
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(one.vertices.size()) - 1);
+  std::uniform_real_distribution<double> u(-0.6, 0.6);
+  for (int k = 0; k < 2; ++k) {
+    for (int i = 0; i < (k == 0 ? pushed_a : pushed_b); ++i) {
+      const int v = pick(rng) + k * static_cast<int>(one.vertices.size());
+      s.vertices[v] += Vec3(u(rng), u(rng), u(rng));
+    }
+  }
+  return s;
+}
+
+TEST(TransferCheck, LocalSelfIntersectionCountIsTheWholeCountOfPairsWithAChangedFace) {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    std::vector<char> in_b;
+    // Sphere A intersection-free, sphere B crossing itself: B's faces changed.
+    Surface s = crossed_spheres(0, 30, seed, &in_b);
+    const int whole = count_self_intersections(s);
+    EXPECT_GT(whole, 0) << seed;
+    std::vector<char> all(s.faces.size(), 1), none(s.faces.size(), 0);
+    EXPECT_EQ(count_self_intersections(s, all), whole) << seed;
+    EXPECT_EQ(count_self_intersections(s, none), 0) << seed;
+    EXPECT_EQ(count_self_intersections(s, in_b), whole) << seed;
+    // Only the faces touching a moved vertex marked: the rest of B is where it was on the
+    // (intersection-free) sphere, so every pair is still found.
+    const Surface base = crossed_spheres(0, 0, seed, &in_b);
+    std::vector<char> moved(s.faces.size(), 0);
+    int n_moved = 0;
+    for (std::size_t f = 0; f < s.faces.size(); ++f) {
+      for (int v : s.faces[f]) moved[f] = moved[f] || s.vertices[v] != base.vertices[v];
+      n_moved += moved[f];
+    }
+    EXPECT_LT(n_moved, static_cast<int>(s.faces.size()) / 4) << seed;
+    EXPECT_EQ(count_self_intersections(s, moved), whole) << seed;
+    // Both spheres crossing themselves, only B marked: A's own pairs are not counted.
+    Surface both = crossed_spheres(30, 30, seed + 100, &in_b);
+    const int total = count_self_intersections(both);
+    std::vector<char> in_a(in_b.size());
+    for (std::size_t f = 0; f < in_b.size(); ++f) in_a[f] = !in_b[f];
+    const int a = count_self_intersections(both, in_a), b = count_self_intersections(both, in_b);
+    EXPECT_GT(a, 0) << seed;
+    EXPECT_GT(b, 0) << seed;
+    EXPECT_EQ(a + b, total) << seed;  // the spheres are 2 apart, pushes under 1.1: no pair across them
+  }
 }
 
 TEST(TransferCut, OneHolePerComponentAndClearErrors) {
@@ -224,6 +285,8 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_EQ(check.boundary_loops, 0) << c.name;
     EXPECT_TRUE(check.manifold) << c.name;
     EXPECT_LE(check.self_intersections, before) << c.name;
+    // fuse counts the pairs with a face it made or moved; with clean inputs that is every pair.
+    if (before == 0) EXPECT_EQ(r.report.self_intersections, check.self_intersections) << c.name;
     EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
     // Labels do not speckle along the seam: no label has more patches than the two inputs give
     // it plus one per hole.

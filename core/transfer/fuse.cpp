@@ -641,6 +641,17 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     };
     const Surface joined_surface = out;
     const std::vector<int> joined_labels = labels.face;
+    // The faces of the joined surface that are input faces where they were (kept faces whose
+    // vertices the soft ICP did not move): the rest (patches, bridge, moved kept faces) is new.
+    const int n_kept_faces = static_cast<int>(kn.faces.size());
+    std::vector<char> joined_new(joined_surface.faces.size(), 1);
+    for (int f = 0; f < n_kept_faces; ++f) {
+      const Tri& t = joined_surface.faces[f];
+      bool same = true;
+      for (int v : t) same = same && joined_surface.vertices[v] == input.position[cut.source[v]];
+      joined_new[f] = !same;
+    }
+    std::vector<int> origin;
     for (int rings = std::max(0, o.seam_rings), attempt = 0;; rings *= 2, ++attempt) {
       out = joined_surface;
       labels.face = joined_labels;
@@ -660,9 +671,26 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       SeamRemeshOptions ro;
       ro.edge_length = edges > 0 ? length / edges : edge;
       ro.iterations = o.remesh_iterations;
-      result.faired_vertices = remesh_seam(out, labels.face, band, ro, &seam_face);
+      result.faired_vertices = remesh_seam(out, labels.face, band, ro, &seam_face, &origin);
       result.seam_rings = rings;
-      result.self_intersections = count_self_intersections(out);
+      // Only pairs with a changed face are tested, each changed face against every face (a box
+      // intersection). A face is unchanged when it is an input face with its vertices where the
+      // input has them: two unchanged faces have the input's positions and share the vertices
+      // they share in the input (the kept numbering is one-to-one), so they intersect here if
+      // and only if they did in the input; nothing the fusion does, and no wider band, changes
+      // such a pair. So the count is every pair the fusion can have made, and the surface is
+      // free of intersections when this is 0 and the input was (check_surface counts all pairs).
+      std::vector<char> changed(out.faces.size(), 1);
+      for (std::size_t f = 0; f < out.faces.size(); ++f) {
+        const int g = origin[f];
+        if (g < 0 || joined_new[g]) continue;
+        bool same = true;
+        for (int k = 0; k < 3; ++k) {
+          same = same && out.vertices[out.faces[f][k]] == joined_surface.vertices[joined_surface.faces[g][k]];
+        }
+        changed[f] = !same;
+      }
+      result.self_intersections = count_self_intersections(out, changed);
       if (attempt >= 2 || rings == 0 || result.self_intersections == 0) break;
     }
   }

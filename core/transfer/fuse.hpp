@@ -44,7 +44,9 @@ struct Fused {
   std::vector<SeamReport> seams;
   int faired_vertices = 0;
   int seam_rings = 0;         // rings re-meshed on each side (widened when the seam folded)
-  int self_intersections = -1;  // intersecting face pairs after the last re-meshing (-1: not re-meshed)
+  // Intersecting face pairs after the last re-meshing with at least one face the fusion made or
+  // moved (pairs of two untouched input faces are the input's own); -1: not re-meshed.
+  int self_intersections = -1;
   // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed
   // faces, or the bridge without re-meshing), and the mean over the rest of the surface.
   double seam_max_dihedral_deg = 0.0;

@@ -5,8 +5,10 @@
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/box_intersection_d.h>
 
 #include <limits>
+#include <numeric>
 #include <string>
 
 #include "core/mesh/mesh.hpp"
@@ -45,7 +47,7 @@ Vec3 centroid(const SurfaceMesh& sm, FaceIndex f) {
 }  // namespace
 
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
-                const SeamRemeshOptions& options, std::vector<char>* band_out) {
+                const SeamRemeshOptions& options, std::vector<char>* band_out, std::vector<int>* origin_out) {
   // Only the band and the ring of faces around it go to CGAL: the band is re-meshed, the ring
   // absorbs the splits of the band's border edges, the rest of the surface is not touched.
   const int nv = surface.num_vertices(), nf = surface.num_faces();
@@ -64,6 +66,10 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   }
   if (!any_band) {
     if (band_out) band_out->assign(nf, 0);
+    if (origin_out) {
+      origin_out->resize(nf);
+      std::iota(origin_out->begin(), origin_out->end(), 0);
+    }
     return 0;
   }
   SurfaceMesh sm;
@@ -179,12 +185,14 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   std::vector<Tri> out_faces;
   std::vector<int> out_labels;
   std::vector<char> out_band;
+  std::vector<int> out_origin;
   out_faces.reserve(nf + sm.number_of_faces());
   for (int f = 0; f < nf; ++f) {
     if (local_face[f]) continue;
     out_faces.push_back(surface.faces[f]);
     out_labels.push_back(face_label[f]);
     out_band.push_back(0);
+    out_origin.push_back(f);
   }
   for (FaceIndex f : sm.faces()) {
     Tri t{};
@@ -193,6 +201,7 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
     out_faces.push_back(t);
     out_labels.push_back(label[f]);
     out_band.push_back(patch[f] == 1);
+    out_origin.push_back(-1);
   }
   std::vector<int> remap(vertices.size(), -1);
   for (const Tri& t : out_faces) {
@@ -212,6 +221,7 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   surface = std::move(out);
   face_label = std::move(out_labels);
   if (band_out) *band_out = std::move(out_band);
+  if (origin_out) *origin_out = std::move(out_origin);
   return faired;
 }
 
@@ -220,6 +230,77 @@ int count_self_intersections(const Surface& surface) {
   std::vector<std::pair<FaceIndex, FaceIndex>> pairs;
   PMP::self_intersections(sm.faces(), sm, std::back_inserter(pairs));
   return static_cast<int>(pairs.size());
+}
+
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed) {
+  // The pair test of PMP::self_intersections (internal::do_faces_intersect), on vertex indices:
+  // faces sharing an edge intersect only when they fold onto each other (coplanar, the third
+  // vertices on the same side of the edge), faces sharing a vertex when the edge of one opposite
+  // that vertex meets the other, other faces when the triangles meet.
+  using Point = Kernel::Point_3;
+  const int nf = surface.num_faces();
+  std::vector<Point> pts;
+  pts.reserve(surface.vertices.size());
+  for (const Vec3& p : surface.vertices) pts.emplace_back(p.x(), p.y(), p.z());
+  auto pair_intersects = [&](int a, int b) {
+    const Tri& ta = surface.faces[a];
+    const Tri& tb = surface.faces[b];
+    int shared_a[3], shared_b[3], n = 0;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        if (ta[i] == tb[j] && n < 3) {
+          shared_a[n] = i;
+          shared_b[n] = j;
+          ++n;
+        }
+      }
+    }
+    if (n >= 2) {  // a shared edge (p, q); r, s the third vertices
+      const int i0 = shared_a[0], i1 = shared_a[1], j0 = shared_b[0], j1 = shared_b[1];
+      const int r = ta[3 - i0 - i1], s = tb[3 - j0 - j1];
+      const Point &p = pts[ta[i0]], &q = pts[ta[i1]];
+      return CGAL::coplanar(p, q, pts[r], pts[s]) && CGAL::coplanar_orientation(p, q, pts[r], pts[s]) == CGAL::POSITIVE;
+    }
+    const Kernel::Triangle_3 t1(pts[ta[0]], pts[ta[1]], pts[ta[2]]), t2(pts[tb[0]], pts[tb[1]], pts[tb[2]]);
+    if (n == 1) {  // a shared vertex: the opposite edges against the other triangle
+      const int i = shared_a[0], j = shared_b[0];
+      const Kernel::Segment_3 s1(pts[ta[(i + 1) % 3]], pts[ta[(i + 2) % 3]]);
+      const Kernel::Segment_3 s2(pts[tb[(j + 1) % 3]], pts[tb[(j + 2) % 3]]);
+      return CGAL::do_intersect(t1, s2) || CGAL::do_intersect(t2, s1);
+    }
+    return CGAL::do_intersect(t1, t2);
+  };
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, int, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
+  std::vector<Box> mine, all;
+  int count = 0;
+  all.reserve(nf);
+  for (int f = 0; f < nf; ++f) {
+    const Tri& t = surface.faces[f];
+    const Point &p = pts[t[0]], &q = pts[t[1]], &r = pts[t[2]];
+    if (CGAL::collinear(p, q, r)) {  // CGAL reports a degenerate face as the pair (f, f), boxes it not
+      count += changed[f] != 0;
+      continue;
+    }
+    const Box box(p.bbox() + q.bbox() + r.bbox(), f);
+    all.push_back(box);
+    if (changed[f]) mine.push_back(box);
+  }
+  if (mine.empty()) return count;
+  // Boxes by pointer (their id is their address, which sorting would change otherwise).
+  std::vector<const Box*> mine_ptr, all_ptr;
+  for (const Box& b : mine) mine_ptr.push_back(&b);
+  for (const Box& b : all) all_ptr.push_back(&b);
+  // Every pair with a changed face is met from that face's box; a pair of two changed faces is
+  // met twice (once from each) and counted from the lower index.
+  auto callback = [&](const Box* a, const Box* b) {
+    const int fa = a->info(), fb = b->info();
+    if (fa == fb || (changed[fb] && fb < fa)) return;
+    if (pair_intersects(fa, fb)) ++count;
+  };
+  // Cutoff 2000 as PMP::self_intersections uses: below it the boxes are scanned, not split.
+  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(2000),
+                           CGAL::Box_intersection_d::CLOSED);
+  return count;
 }
 
 }  // namespace graft::transfer

@@ -19,11 +19,23 @@ struct SeamRemeshOptions {
 // to the band). Only the band and the faces touching it are converted to CGAL. Face order
 // changes (untouched faces first, in order); `band_out`, if given, marks the re-meshed band's
 // faces of the result. Returns the number of faired vertices (0 when fairing is off or failed,
-// in which case the re-meshed geometry stays).
+// in which case the re-meshed geometry stays). `origin_out`, if given, holds per face of the
+// result the face of `surface` it is (untouched faces), or -1 for a face the re-meshing made.
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
-                const SeamRemeshOptions& options, std::vector<char>* band_out = nullptr);
+                const SeamRemeshOptions& options, std::vector<char>* band_out = nullptr,
+                std::vector<int>* origin_out = nullptr);
 
 // Number of pairs of faces that intersect (CGAL::Polygon_mesh_processing::self_intersections).
 int count_self_intersections(const Surface& surface);
+
+// The intersecting face pairs with at least one face marked in `changed` (one char per face):
+// each changed face is tested against every face whose bounding box meets its own (a box
+// intersection of the changed faces against all faces), with CGAL's predicates and its rules
+// for faces sharing an edge or a vertex, so the pairs found are exactly those of
+// count_self_intersections that involve a changed face. A degenerate changed face counts once,
+// as CGAL counts it. Pairs of two unchanged faces are not looked at: when the unchanged faces
+// are the faces of an earlier surface with the same vertex positions and the same shared
+// vertices, such a pair intersects now if and only if it did there.
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed);
 
 }  // namespace graft::transfer
