@@ -52,27 +52,36 @@ std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vecto
   const int m = static_cast<int>(sorted.size());
   Scratch local(tri.n_faces());
   for (int i = 0; i < m; ++i) local.set(sorted[i], i);
-  std::vector<int> parent(m);
-  std::iota(parent.begin(), parent.end(), 0);
+  // Flood fill over edge neighbours in the set, started from the lowest unvisited face: the
+  // components come out ordered by their first face; their faces are then listed ascending (as
+  // a scan over all faces gives).
+  std::vector<int> comp(m, -1), stack, size;
+  int n = 0;
   for (int i = 0; i < m; ++i) {
-    for (auto heh : halfedges_of(tri, sorted[i])) {
-      const auto g = tri.opposite_face_handle(heh);
-      if (!g.is_valid() || g.idx() < sorted[i]) continue;
-      const int j = local[g.idx()];
-      if (j >= 0) parent[find_root(parent, i)] = find_root(parent, j);
+    if (comp[i] >= 0) continue;
+    comp[i] = n;
+    stack.assign(1, i);
+    int count = 0;
+    while (!stack.empty()) {
+      const int j = stack.back();
+      stack.pop_back();
+      ++count;
+      for (auto heh : halfedges_of(tri, sorted[j])) {
+        const auto g = tri.opposite_face_handle(heh);
+        if (!g.is_valid()) continue;
+        const int k = local[g.idx()];
+        if (k >= 0 && comp[k] < 0) {
+          comp[k] = n;
+          stack.push_back(k);
+        }
+      }
     }
+    size.push_back(count);
+    ++n;
   }
-  // Components ordered by their first face, faces ascending (as a scan over all faces gives).
-  std::vector<int> slot(m, -1);
-  std::vector<std::vector<int>> out;
-  for (int i = 0; i < m; ++i) {
-    const int r = find_root(parent, i);
-    if (slot[r] < 0) {
-      slot[r] = static_cast<int>(out.size());
-      out.emplace_back();
-    }
-    out[slot[r]].push_back(sorted[i]);
-  }
+  std::vector<std::vector<int>> out(n);
+  for (int c = 0; c < n; ++c) out[c].reserve(size[c]);
+  for (int i = 0; i < m; ++i) out[comp[i]].push_back(sorted[i]);
   return out;
 }
 
@@ -1091,6 +1100,8 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   for (int v = 0; v < patch.num_vertices(); ++v) {
     if (patch.ring[v] >= 0) rings[patch.ring[v]].push_back(patch.source[v]);
   }
+  // The descriptor distances of each candidate ring, kept: the chosen ring's serve the ICP.
+  std::vector<Eigen::MatrixXd> ring_distance;
   if (o.ring >= 0) {
     out.ring = std::min(o.ring, last);
   } else if (o.weights.semantic > 0) {
@@ -1098,7 +1109,8 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     const Rows loop_rows(*input.descriptor, loop_in);
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
-      const Eigen::MatrixXd d = row_distances(loop_rows, Rows(*target.descriptor, rings[i]));
+      ring_distance.push_back(row_distances(loop_rows, Rows(*target.descriptor, rings[i])));
+      const Eigen::MatrixXd& d = ring_distance.back();
       double cost = 0.0;
       for (std::size_t a = 0; a < loop_in.size(); ++a) {
         double m = std::numeric_limits<double>::infinity();
@@ -1133,8 +1145,14 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.scale = coarse_scale;
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
-  Eigen::MatrixXd distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
-  if (o.weights.semantic != 0) distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
+  Eigen::MatrixXd distance;
+  if (o.weights.semantic != 0 && out.ring < static_cast<int>(ring_distance.size())) {
+    distance = std::move(ring_distance[out.ring]);
+  } else if (o.weights.semantic != 0) {
+    distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
+  } else {
+    distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
+  }
   const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   if (o.weights.semantic > 0) {
