@@ -286,7 +286,9 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_TRUE(check.manifold) << c.name;
     EXPECT_LE(check.self_intersections, before) << c.name;
     // fuse counts the pairs with a face it made or moved; with clean inputs that is every pair.
-    if (before == 0) EXPECT_EQ(r.report.self_intersections, check.self_intersections) << c.name;
+    if (before == 0) {
+      EXPECT_EQ(r.report.self_intersections, check.self_intersections) << c.name;
+    }
     EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
     // Labels do not speckle along the seam: no label has more patches than the two inputs give
     // it plus one per hole.

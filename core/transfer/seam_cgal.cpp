@@ -297,8 +297,9 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
     if (fa == fb || (changed[fb] && fb < fa)) return;
     if (pair_intersects(fa, fb)) ++count;
   };
-  // Cutoff 2000 as PMP::self_intersections uses: below it the boxes are scanned, not split.
-  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(2000),
+  // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: measured on the
+  // bench's hands case, PMP's 2000 costs about 9 % more instructions here.
+  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(10),
                            CGAL::Box_intersection_d::CLOSED);
   return count;
 }
