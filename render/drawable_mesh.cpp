@@ -167,10 +167,7 @@ void DrawableMesh::set_vertex_colors(const std::vector<Rgb8>& per_vertex) {
   check_size(per_vertex.size(), positions_.size(), "vertex_colors");
   has_vertex_colors_ = true;
   has_face_colors_ = false;
-  glBindVertexArray(vao_);
-  upload(GL_ARRAY_BUFFER, buffers_[kColorBuffer], per_gpu_vertex(per_vertex));
-  glVertexAttribPointer(kColor, 3, GL_UNSIGNED_BYTE, GL_TRUE, 0, nullptr);
-  glBindVertexArray(0);
+  upload_colors(per_gpu_vertex(per_vertex));
 }
 
 void DrawableMesh::set_face_colors(const std::vector<Rgb8>& per_face) {
@@ -186,8 +183,12 @@ void DrawableMesh::set_face_colors(const std::vector<Rgb8>& per_face) {
   for (std::size_t v = 0; v < per_vertex.size(); ++v) {
     if (provoked_face_[v] != kNoFace) per_vertex[v] = per_face[provoked_face_[v]];
   }
+  upload_colors(per_vertex);
+}
+
+void DrawableMesh::upload_colors(const std::vector<Rgb8>& per_gpu_vertex) {
   glBindVertexArray(vao_);
-  upload(GL_ARRAY_BUFFER, buffers_[kColorBuffer], per_vertex);
+  upload(GL_ARRAY_BUFFER, buffers_[kColorBuffer], per_gpu_vertex);
   glVertexAttribPointer(kColor, 3, GL_UNSIGNED_BYTE, GL_TRUE, 0, nullptr);
   glBindVertexArray(0);
 }

@@ -58,6 +58,7 @@ class DrawableMesh {
 
  private:
   void release();
+  void upload_colors(const std::vector<Rgb8>& per_gpu_vertex);  // vertex or face colors, one per GPU vertex
   template <typename T>
   std::vector<T> per_gpu_vertex(const std::vector<T>& per_vertex) const;
 

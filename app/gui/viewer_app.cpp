@@ -895,10 +895,10 @@ class ViewerApp {
     ImGui::BeginChild("meshes", ImVec2(0, list_height), true);
     for (std::size_t i = 0; i < scan_.entries.size(); ++i) {
       const DatabaseEntry& e = scan_.entries[i];
-      const bool current = session_.has_mesh() && !session_.mesh_path().empty() &&
-                           fs::absolute(e.path) == session_.mesh_path();
+      const fs::path absolute = fs::absolute(e.path);
+      const bool current = session_.has_mesh() && !session_.mesh_path().empty() && absolute == session_.mesh_path();
       // The index knows labels inside the mesh file too (PLY); the quick scan only label files.
-      const auto* indexed = db.database() ? db.database()->find(fs::absolute(e.path)) : nullptr;
+      const auto* indexed = db.database() ? db.database()->find(absolute) : nullptr;
       const bool labeled = indexed ? indexed->labeled() : e.labeled;
       std::string label = e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
       const ImVec2 start = ImGui::GetCursorPos();
@@ -1020,8 +1020,12 @@ class ViewerApp {
       start_labeling(label_model_);
     }
     if (mesh.has_labels()) {
-      const bool known = !relabel_choice_.empty() && mesh.labels().find(relabel_choice_) != Labels::kNone;
-      if (!known) relabel_choice_ = mesh.label_names().front();
+      // By name only: Mesh::labels() would copy every face's label each frame.
+      const auto& names = mesh.label_names();
+      const bool known = std::any_of(names.begin(), names.end(), [&](const std::string& n) {
+        return label_key(n) == label_key(relabel_choice_);
+      });
+      if (!known) relabel_choice_ = names.front();
       const bool can = !session_.live_selection().empty();
       if (!can) ImGui::BeginDisabled();
       if (ImGui::Button(("Relabel painted as " + relabel_choice_).c_str())) relabel(relabel_choice_);
