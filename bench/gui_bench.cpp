@@ -41,9 +41,11 @@ const Registration reg{"gui", [](const Context& ctx) {
   // 100k triangles (the target's size) and 10k beside it, labeled (six bands around the ring,
   // drawn in label colors as a database mesh is), and no mesh at all: how the frame splits
   // between the per-triangle work, the per-pixel work and the UI.
+  // An empty database folder: nothing indexes in the background.
+  fs::create_directories(dir / "empty_database");
   for (const auto& [nu, nv] : {std::pair<int, int>{250, 200}, std::pair<int, int>{80, 62}, std::pair<int, int>{0, 0}}) {
     gui::GuiOptions options;
-    options.database = dir / "no_database";  // nothing indexes in the background
+    options.database = dir / "empty_database";
     options.width = 1280;
     options.height = 800;
     const int frames = std::max(5, ctx.repeats * 4);
@@ -63,13 +65,20 @@ const Registration reg{"gui", [](const Context& ctx) {
     const fs::path path = dir / ("torus_" + std::to_string(mesh.num_faces()) + ".ply");
     save_mesh(mesh, path);
     options.mesh = path;
-    gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); });
-    rows.push_back({"gui/frame-1280x800-headless/" + std::to_string(mesh.num_faces() / 1000) + "k",
-                    {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"labels", 6}, {"width", 1280}, {"height", 800}},
-                    timing.wall_ms, 16.0,
-                    {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe (2 threads), no MSAA"},
-                     {"frames", frames},
-                     {"cpu_ms", timing.cpu_ms}}});
+    // A still view, and the view orbiting by 3 degrees a frame (a drag: every frame draws the
+    // mesh from a new side, so nothing seen from one side helps the next).
+    for (const float orbit : {0.0f, 0.05236f}) {
+      if (orbit != 0.0f && nu < 200) continue;
+      gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); }, orbit);
+      rows.push_back({"gui/frame-1280x800-headless/" + std::to_string(mesh.num_faces() / 1000) + "k" +
+                          (orbit != 0.0f ? "-orbiting" : ""),
+                      {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"labels", 6}, {"width", 1280}, {"height", 800}},
+                      timing.wall_ms, 16.0,
+                      {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe (2 threads), no MSAA"},
+                       {"frames", frames},
+                       {"orbit_deg_per_frame", orbit != 0.0f ? 3 : 0},
+                       {"cpu_ms", timing.cpu_ms}}});
+    }
   }
   return rows;
 }};

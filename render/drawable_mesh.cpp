@@ -11,7 +11,10 @@ namespace graft::render {
 namespace {
 
 enum Attribute : GLuint { kPosition = 0, kNormal = 1, kColor = 2, kOverlay = 3, kScalar = 4, kFace = 5 };
-enum Buffer { kPositionBuffer = 0, kNormalBuffer, kColorBuffer, kOverlayBuffer, kScalarBuffer, kFaceBuffer, kIndexBuffer };
+enum Buffer {
+  kPositionBuffer = 0, kNormalBuffer, kColorBuffer, kOverlayBuffer, kScalarBuffer, kFaceBuffer, kElementBuffer, kCornerBuffer,
+  kBufferCount
+};
 enum Texture { kPositionTexture = 0, kIndexTexture };
 constexpr std::uint32_t kNoFace = ~0u;
 
@@ -64,6 +67,11 @@ DrawableMesh::DrawableMesh(const MeshData& data) {
   positions_ = data.positions;
   bounds_ = bounds_of(data.positions);
   closed_outward_ = is_closed_outward(positions_, triangles_);
+  double edge_sum = 0.0;
+  for (const auto& t : triangles_) {
+    for (int k = 0; k < 3; ++k) edge_sum += glm::length(positions_[t[k]] - positions_[t[(k + 1) % 3]]);
+  }
+  mean_edge_length_ = triangles_.empty() ? 0.0f : static_cast<float>(edge_sum / (3.0 * static_cast<double>(triangles_.size())));
 
   // Each face starts with a vertex that starts no other face (see the header): the first free
   // corner, rotated to the front (the winding stays), or else a copy of its first corner.
@@ -84,8 +92,9 @@ DrawableMesh::DrawableMesh(const MeshData& data) {
     provoked_face_[gpu_triangles[f][0]] = static_cast<std::uint32_t>(f);
   }
 
+  static_assert(sizeof(buffers_) / sizeof(buffers_[0]) == kBufferCount, "one buffer name per Buffer");
   glGenVertexArrays(1, &vao_);
-  glGenBuffers(7, buffers_);
+  glGenBuffers(kBufferCount, buffers_);
   glGenTextures(2, textures_);
   glBindVertexArray(vao_);
   upload(GL_ARRAY_BUFFER, buffers_[kPositionBuffer], per_gpu_vertex(data.positions));
@@ -103,14 +112,20 @@ DrawableMesh::DrawableMesh(const MeshData& data) {
   upload(GL_ARRAY_BUFFER, buffers_[kFaceBuffer], face_ids);
   glVertexAttribIPointer(kFace, 1, GL_INT, 0, nullptr);
   glEnableVertexAttribArray(kFace);
-  upload(GL_ELEMENT_ARRAY_BUFFER, buffers_[kIndexBuffer], gpu_triangles);  // part of the vertex array's state
+  // The faces cluster by cluster (part of the vertex array's state); the corners in face order
+  // for the wireframe, which finds them by face index.
+  clusters_ = build_clusters(positions_, triangles_);
+  std::vector<std::array<std::uint32_t, 3>> elements(gpu_triangles.size());
+  for (std::size_t i = 0; i < elements.size(); ++i) elements[i] = gpu_triangles[clusters_.order[i]];
+  upload(GL_ELEMENT_ARRAY_BUFFER, buffers_[kElementBuffer], elements);
   glBindVertexArray(0);
+  upload(GL_ARRAY_BUFFER, buffers_[kCornerBuffer], gpu_triangles);
 
   // The wireframe reads the corners of the face being shaded.
   glBindTexture(GL_TEXTURE_BUFFER, textures_[kPositionTexture]);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, buffers_[kPositionBuffer]);  // RGB32F needs OpenGL 4.0
   glBindTexture(GL_TEXTURE_BUFFER, textures_[kIndexTexture]);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_R32UI, buffers_[kIndexBuffer]);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_R32UI, buffers_[kCornerBuffer]);
   glBindTexture(GL_TEXTURE_BUFFER, 0);
 
   if (!data.face_colors.empty()) {
@@ -131,18 +146,20 @@ DrawableMesh& DrawableMesh::operator=(DrawableMesh&& other) noexcept {
   if (this != &other) {
     release();
     vao_ = std::exchange(other.vao_, 0);
-    for (int i = 0; i < 7; ++i) buffers_[i] = std::exchange(other.buffers_[i], 0);
+    for (int i = 0; i < kBufferCount; ++i) buffers_[i] = std::exchange(other.buffers_[i], 0);
     for (int i = 0; i < 2; ++i) textures_[i] = std::exchange(other.textures_[i], 0);
     triangles_ = std::move(other.triangles_);
     positions_ = std::move(other.positions_);
     copied_from_ = std::move(other.copied_from_);
     provoked_face_ = std::move(other.provoked_face_);
+    clusters_ = std::move(other.clusters_);
     bounds_ = other.bounds_;
     has_vertex_colors_ = other.has_vertex_colors_;
     has_face_colors_ = other.has_face_colors_;
     has_overlay_ = other.has_overlay_;
     has_scalar_ = other.has_scalar_;
     closed_outward_ = other.closed_outward_;
+    mean_edge_length_ = other.mean_edge_length_;
     scalar_min_ = other.scalar_min_;
     scalar_max_ = other.scalar_max_;
   }
@@ -152,7 +169,7 @@ DrawableMesh& DrawableMesh::operator=(DrawableMesh&& other) noexcept {
 void DrawableMesh::release() {
   if (vao_ == 0) return;
   glDeleteTextures(2, textures_);
-  glDeleteBuffers(7, buffers_);
+  glDeleteBuffers(kBufferCount, buffers_);
   glDeleteVertexArrays(1, &vao_);
   vao_ = 0;
   std::fill(std::begin(buffers_), std::end(buffers_), 0u);

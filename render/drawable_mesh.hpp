@@ -6,10 +6,12 @@
 // face, a copy where its corners are all taken (a closed mesh has about twice as many faces as
 // vertices, so about half the vertices get a copy). gl_PrimitiveID would need no copies, but
 // llvmpipe then re-assembles every triangle from three unshared vertices. The wireframe reads
-// the face's corners from buffer textures over the positions and the indices. Needs a current
-// OpenGL context for its whole life.
+// the face's corners from buffer textures over the positions and the indices. The element
+// buffer holds the faces cluster by cluster (render/clusters.hpp), so that a draw can leave out
+// the patches that cannot be seen. Needs a current OpenGL context for its whole life.
 #include <cstddef>
 
+#include "render/clusters.hpp"
 #include "render/gl.hpp"
 #include "render/mesh_data.hpp"
 
@@ -36,6 +38,7 @@ class DrawableMesh {
   std::size_t face_count() const { return triangles_.size(); }
   std::size_t vertex_count() const { return positions_.size(); }
   const Bounds& bounds() const { return bounds_; }
+  float mean_edge_length() const { return mean_edge_length_; }  // over face corners, in mesh units
   const std::vector<glm::vec3>& positions() const { return positions_; }  // CPU copy, for framing
   const std::vector<std::array<std::uint32_t, 3>>& triangles() const { return triangles_; }
   bool has_colors() const { return has_vertex_colors_ || has_face_colors_; }
@@ -47,13 +50,16 @@ class DrawableMesh {
   // Closed, consistently oriented and facing outwards (positive volume): its back faces are
   // never seen from outside, so the renderer culls them.
   bool closed_outward() const { return closed_outward_; }
+  // The faces' patches; ClusterSet::order is the order of the element buffer.
+  const ClusterSet& clusters() const { return clusters_; }
 
   // Texture units the buffer textures are bound to by bind().
   static constexpr int kPositionUnit = 0, kIndexUnit = 1;
 
   // Binds the vertex array and the buffer textures and sets constant attributes for absent
   // quantities; then the caller sets glProvokingVertex(GL_FIRST_VERTEX_CONVENTION) and issues
-  // glDrawElements(GL_TRIANGLES, 3 * face_count(), GL_UNSIGNED_INT, nullptr).
+  // glDrawElements(GL_TRIANGLES, 3 * face_count(), GL_UNSIGNED_INT, nullptr), or a part of it
+  // in units of whole clusters.
   void bind() const;
 
  private:
@@ -63,15 +69,18 @@ class DrawableMesh {
   std::vector<T> per_gpu_vertex(const std::vector<T>& per_vertex) const;
 
   GLuint vao_ = 0;
-  GLuint buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // position, normal, color, overlay, scalar, face, index
+  // position, normal, color, overlay, scalar, face, element (cluster order), corners (face order)
+  GLuint buffers_[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   GLuint textures_[2] = {0, 0};                // positions, indices (buffer textures)
   std::vector<std::array<std::uint32_t, 3>> triangles_;  // as given (picking reports these corners)
   std::vector<glm::vec3> positions_;                      // as given
   std::vector<std::uint32_t> copied_from_;   // GPU vertex positions_.size() + i copies vertex copied_from_[i]
   std::vector<std::uint32_t> provoked_face_;  // GPU vertex -> the face it starts (or ~0u)
+  ClusterSet clusters_;
   Bounds bounds_;
   bool has_vertex_colors_ = false, has_face_colors_ = false, has_overlay_ = false, has_scalar_ = false;
   bool closed_outward_ = false;
+  float mean_edge_length_ = 0.0f;
   float scalar_min_ = 0.0f, scalar_max_ = 1.0f;
 };
 

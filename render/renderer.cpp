@@ -1,9 +1,11 @@
 #include "render/renderer.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <glm/gtc/type_ptr.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "graft_shaders.hpp"
 
@@ -25,12 +27,32 @@ void set_culling(const DrawableMesh& mesh) {
   }
 }
 
+// Draws the faces of the clusters that can show a pixel of the view volume of `view_projection`
+// (render/clusters.hpp), one range per run of neighbouring visible clusters; or every face.
+void draw_faces(const DrawableMesh& mesh, const glm::mat4& view_projection, const glm::vec3& eye, bool cull_clusters) {
+  if (!cull_clusters) {
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
+    return;
+  }
+  const auto runs = visible_face_runs(mesh.clusters(), view_projection, eye, mesh.closed_outward());
+  if (runs.empty()) return;
+  std::vector<GLsizei> counts;
+  std::vector<const void*> offsets;
+  counts.reserve(runs.size());
+  offsets.reserve(runs.size());
+  for (const auto& [first, count] : runs) {
+    counts.push_back(static_cast<GLsizei>(3 * count));
+    offsets.push_back(reinterpret_cast<const void*>(std::uintptr_t{3} * sizeof(std::uint32_t) * first));
+  }
+  glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(), static_cast<GLsizei>(runs.size()));
+}
+
 }  // namespace
 
 Renderer::Renderer() {
   if (!gl_loaded()) throw std::runtime_error("Renderer needs a current OpenGL context loaded through glad");
   background_program_ = link_program(shaders::background_vs, shaders::background_fs, "background");
-  pick_program_ = link_program(with_defines(shaders::mesh_vs, "#define COLOR_MODE 0\n#define FACE_ID 1\n").c_str(), shaders::pick_fs, "pick");
+  pick_program_ = link_program(with_defines(shaders::mesh_vs, "#define COLOR_MODE 0\n#define FACE_ID 1\n#define VERTEX_LIGHTING 0\n").c_str(), shaders::pick_fs, "pick");
   mesh_program(MeshVariant{});  // the default variant, so that a broken shader fails here
   glGenVertexArrays(1, &empty_vao_);
   check_gl("Renderer setup");
@@ -111,6 +133,14 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
   if (options.color_mode == ColorMode::scalar && mesh.has_scalar()) variant.color_mode = 2;
   variant.overlay = options.show_overlay && mesh.has_overlay();
   variant.wireframe = options.wireframe;
+  // Lighting per vertex instead of per fragment where it looks the same: on closed meshes (no
+  // back face shows, whose normal would flip per fragment) whose edges are a few pixels long on
+  // the screen (at the distance of the orbit target). It saves a sixth of a big mesh's frame
+  // on llvmpipe.
+  if (mesh.closed_outward() && !variant.flat && !variant.wireframe) {
+    const float pixels_per_unit = static_cast<float>(vp.height) / (2.0f * camera.distance * std::tan(0.5f * camera.fov_y));
+    variant.vertex_lighting = mesh.mean_edge_length() * pixels_per_unit < kVertexLightingEdgePixels;
+  }
   const GLuint program = mesh_program(variant);
   glUseProgram(program);
   set_matrices(program, camera, vp.aspect());
@@ -122,7 +152,7 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
 
   mesh.bind();
   glProvokingVertex(GL_FIRST_VERTEX_CONVENTION);  // a face's flat attributes are on its first vertex
-  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
+  draw_faces(mesh, camera.projection_matrix(vp.aspect()) * camera.view_matrix(), camera.eye(), options.cull_clusters);
   glBindVertexArray(0);
   glDisable(GL_CULL_FACE);
   // The background after the mesh, at the far plane: pixels the mesh covers fail the depth
@@ -132,13 +162,16 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
 }
 
 GLuint Renderer::mesh_program(const MeshVariant& v) {
-  const int key = (v.flat ? 1 : 0) | (v.overlay ? 2 : 0) | (v.wireframe ? 4 : 0) | (v.color_mode << 3);
+  const int key = (v.flat ? 1 : 0) | (v.overlay ? 2 : 0) | (v.wireframe ? 4 : 0) | (v.vertex_lighting ? 8 : 0) |
+                  (v.color_mode << 4);
   const auto found = mesh_programs_.find(key);
   if (found != mesh_programs_.end()) return found->second;
   const std::string defines = "#define FLAT " + std::to_string(v.flat ? 1 : 0) + "\n#define OVERLAY " +
                               std::to_string(v.overlay ? 1 : 0) + "\n#define WIREFRAME " +
                               std::to_string(v.wireframe ? 1 : 0) + "\n#define COLOR_MODE " +
-                              std::to_string(v.color_mode) + "\n#define FACE_ID " + std::to_string(v.wireframe ? 1 : 0) + "\n";
+                              std::to_string(v.color_mode) + "\n#define FACE_ID " + std::to_string(v.wireframe ? 1 : 0) +
+                              "\n#define VERTEX_LIGHTING " + std::to_string(v.vertex_lighting ? 1 : 0) + "\n" +
+                              shaders::lighting;
   const GLuint program = link_program(with_defines(shaders::mesh_vs, defines).c_str(),
                                       with_defines(shaders::mesh_fs, defines).c_str(), "mesh (" + std::to_string(key) + ")");
   GLint previous = 0;
@@ -208,7 +241,21 @@ PickResult Renderer::pick(const DrawableMesh& mesh, const OrbitCamera& camera, i
   set_culling(mesh);
   mesh.bind();
   glProvokingVertex(GL_FIRST_VERTEX_CONVENTION);  // a face's flat attributes are on its first vertex
-  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.face_count()), GL_UNSIGNED_INT, nullptr);
+  {
+    // Only clusters that reach within 2 pixels of the picked one are drawn: the view volume
+    // narrowed around it (as gluPickMatrix does), so a pick costs a small part of a frame.
+    const float aspect = static_cast<float>(width) / static_cast<float>(height);
+    const float nx = 2.0f * (static_cast<float>(x) + 0.5f) / static_cast<float>(width) - 1.0f;
+    const float ny = 2.0f * (static_cast<float>(gl_y) + 0.5f) / static_cast<float>(height) - 1.0f;
+    const float margin = 2.0f;  // pixels
+    const float sx = static_cast<float>(width) / (2.0f * margin), sy = static_cast<float>(height) / (2.0f * margin);
+    glm::mat4 narrow(1.0f);
+    narrow[0][0] = sx;
+    narrow[3][0] = -sx * nx;
+    narrow[1][1] = sy;
+    narrow[3][1] = -sy * ny;
+    draw_faces(mesh, narrow * camera.projection_matrix(aspect) * camera.view_matrix(), camera.eye(), true);
+  }
   glBindVertexArray(0);
   glDisable(GL_CULL_FACE);
   glDisable(GL_SCISSOR_TEST);

@@ -31,6 +31,9 @@ struct DrawOptions {
   // Default on. Off when the caller cleared the depth of the whole framebuffer already: a
   // clear limited to the viewport is a drawn quad on llvmpipe, not a plain fill.
   bool clear_depth = true;
+  // Default on: patches of faces that cannot show a pixel (outside the view, or all turned away
+  // on a culled mesh) are left out of the draw call. The picture is the same; off draws all.
+  bool cull_clusters = true;
 };
 
 // A rectangle of the bound framebuffer in OpenGL convention (x, y = lower left corner).
@@ -45,6 +48,9 @@ struct PickResult {
   glm::vec3 barycentric{0.0f};    // weights of the triangle's three corners, in order
   glm::vec3 point{0.0f};          // the point in mesh coordinates (from the depth buffer)
 };
+
+// Meshes whose mean edge is shorter than this on the screen are lit per vertex (Renderer::draw).
+inline constexpr float kVertexLightingEdgePixels = 8.0f;
 
 class Renderer {
  public:
@@ -74,7 +80,7 @@ class Renderer {
   // The mesh shader is compiled per combination of what a draw uses (shaders/mesh_vs.glsl says
   // why), on first use.
   struct MeshVariant {
-    bool flat = false, overlay = false, wireframe = false;
+    bool flat = false, overlay = false, wireframe = false, vertex_lighting = false;
     int color_mode = 0;  // 0 base, 1 vertex colors, 2 heat map, 3 face colors
   };
   GLuint mesh_program(const MeshVariant& variant);

@@ -1,11 +1,17 @@
 #version 330 core
 // Two-light shading of a mesh with label colors, a heat map, an overlay and a wireframe.
 // Lighting happens in linear space; colors come and go in sRGB.
-// Compiled in variants (see mesh_vs.glsl): FLAT, COLOR_MODE, OVERLAY, WIREFRAME (with FACE_ID).
+// Compiled in variants (see mesh_vs.glsl): FLAT, COLOR_MODE, OVERLAY, WIREFRAME (with FACE_ID),
+// VERTEX_LIGHTING (never with FLAT or WIREFRAME). shaders/lighting.glsl is the light.
 #if FLAT || WIREFRAME
 in vec3 v_view_position;
 #endif
+#if VERTEX_LIGHTING
+in vec3 v_light;
+in float v_specular;
+#else
 in vec3 v_normal;
+#endif
 #if COLOR_MODE == 3
 flat in vec3 v_albedo;  // sRGB
 #else
@@ -50,6 +56,13 @@ vec3 barycentric() {
 #endif
 
 void main() {
+  vec3 albedo = v_albedo;
+  if (!gl_FrontFacing) albedo *= 0.8;
+  albedo = to_linear(albedo);
+#if VERTEX_LIGHTING
+  vec3 light = v_light;
+  float specular = v_specular;
+#else
 #if FLAT
   // One normal per face, from screen-space derivatives; it always faces the eye.
   vec3 n = normalize(cross(dFdx(v_view_position), dFdy(v_view_position)));
@@ -57,23 +70,10 @@ void main() {
   vec3 n = normalize(v_normal);
   if (!gl_FrontFacing) n = -n;  // two-sided: inner faces of open meshes stay lit
 #endif
-
-  vec3 albedo = v_albedo;
-  if (!gl_FrontFacing) albedo *= 0.8;
-  albedo = to_linear(albedo);
-
-  // A key light from the upper left, a cooler fill from the right, and a soft sky/ground ambient.
-  vec3 key_dir = normalize(vec3(-0.45, 0.65, 0.62));
-  vec3 fill_dir = normalize(vec3(0.7, -0.1, 0.45));
-  float key = max(dot(n, key_dir), 0.0);
-  float fill = max(dot(n, fill_dir), 0.0);
-  vec3 ambient = mix(vec3(0.16, 0.15, 0.14), vec3(0.24, 0.25, 0.27), 0.5 + 0.5 * n.y);
-  vec3 light = ambient + key * vec3(0.95, 0.92, 0.86) + fill * vec3(0.30, 0.33, 0.38);
-  // The viewer at infinity (as OpenGL's fixed pipeline had it): one half vector for the frame.
-  vec3 half_dir = normalize(key_dir + vec3(0.0, 0.0, 1.0));
-  // x^48 by multiplications: pow() is an exp2/log2 pair per fragment on llvmpipe.
-  float x = max(dot(n, half_dir), 0.0), x2 = x * x, x4 = x2 * x2, x8 = x4 * x4, x16 = x8 * x8;
-  float specular = x16 * x16 * x16 * 0.18;
+  vec3 light;
+  float specular;
+  two_lights(n, light, specular);
+#endif
   vec3 lit = albedo * light + vec3(specular);
 
 #if OVERLAY

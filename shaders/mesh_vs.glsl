@@ -3,7 +3,9 @@
 // The albedo is chosen here, once per vertex; a face's own color and index come flat from its
 // first (provoking) vertex.
 // Compiled in variants (Renderer::mesh_program): COLOR_MODE 0 = u_base_color, 1 = vertex
-// colors, 2 = heat map of a_scalar, 3 = face colors; FACE_ID for the wireframe and picking.
+// colors, 2 = heat map of a_scalar, 3 = face colors; FACE_ID for the wireframe and picking;
+// VERTEX_LIGHTING lights each vertex instead of each fragment (Renderer::draw chooses it when
+// triangles are a few pixels across, where it looks the same, on closed meshes).
 // llvmpipe runs both sides of every branch, so what a draw does not use is left out of its
 // variant rather than switched off by a uniform.
 layout(location = 0) in vec3 a_position;
@@ -20,7 +22,12 @@ uniform vec3 u_base_color;   // sRGB
 uniform vec2 u_scalar_range; // heat-map range: min, max
 
 out vec3 v_view_position;  // read by the flat and wireframe variants only
+#if VERTEX_LIGHTING
+out vec3 v_light;
+out float v_specular;
+#else
 out vec3 v_normal;
+#endif
 #if COLOR_MODE == 3
 flat out vec3 v_albedo;  // sRGB
 #else
@@ -48,7 +55,11 @@ vec3 viridis(float t) {
 void main() {
   vec4 p = u_model_view * vec4(a_position, 1.0);
   v_view_position = p.xyz;
+#if VERTEX_LIGHTING
+  two_lights(normalize(u_normal_matrix * a_normal), v_light, v_specular);
+#else
   v_normal = u_normal_matrix * a_normal;
+#endif
 #if FACE_ID
   v_face = a_face;
 #endif

@@ -214,6 +214,51 @@ TEST_F(Offscreen, OnlyClosedOutwardMeshesAreCulled) {
   EXPECT_GT(channel_distance(image.pixel(32, 32), offscreen_->renderer().background_at(32, 64)), 20);
 }
 
+// Leaving out the clusters that cannot be seen (render/clusters.hpp) changes no pixel: a closed
+// mesh (back faces culled) and an open one (two-sided), from around, from close up (parts
+// outside the picture) and with the wireframe.
+TEST_F(Offscreen, ClusterCullingLeavesEveryPixelAsItWas) {
+  MeshData closed = sphere(4);
+  closed.face_colors = banded_face_colors(closed);
+  MeshData open = closed;
+  for (int k = 0; k < 200; ++k) {
+    open.triangles.pop_back();
+    open.face_colors.pop_back();
+  }
+  int views = 0;
+  for (const MeshData* data : {&closed, &open}) {
+    const DrawableMesh mesh(*data);
+    for (const float zoom : {1.0f, 0.3f}) {
+      for (const float yaw : {0.0f, 2.2f, 4.0f}) {
+        OrbitCamera camera;
+        camera.frame(mesh.bounds(), 1.25f);
+        camera.yaw = yaw;
+        camera.pitch = yaw > 3.0f ? -0.7f : 0.4f;
+        camera.zoom(zoom);
+        DrawOptions options;
+        options.wireframe = yaw > 3.0f;
+        const Image culled = offscreen_->render(mesh, camera, 100, 80, options, 1);
+        options.cull_clusters = false;
+        const Image all = offscreen_->render(mesh, camera, 100, 80, options, 1);
+        ASSERT_EQ(culled.rgba.size(), all.rgba.size());
+        EXPECT_TRUE(culled.rgba == all.rgba) << "closed " << (data == &closed) << ", zoom " << zoom << ", yaw " << yaw;
+        // ... while it did leave faces out: the far side of the closed sphere, the parts outside
+        // the picture close up.
+        std::size_t drawn = 0;
+        for (const auto& run : visible_face_runs(mesh.clusters(), camera.projection_matrix(1.25f) * camera.view_matrix(),
+                                                 camera.eye(), mesh.closed_outward())) {
+          drawn += run[1];
+        }
+        if (data == &closed || zoom < 1.0f) {
+          EXPECT_LT(drawn, mesh.face_count() * 3 / 4) << "zoom " << zoom << ", yaw " << yaw;
+        }
+        ++views;
+      }
+    }
+  }
+  EXPECT_EQ(views, 12);
+}
+
 TEST_F(Offscreen, InvalidMeshIsAnInputErrorAndEmptyMeshIsBackground) {
   MeshData bad = sphere(0);
   bad.triangles.push_back({0, 1, 999});

@@ -201,8 +201,11 @@ class ViewerApp {
     }
   }
 
-  // One frame, timed (benchmarks).
-  void frame() { draw_frame(); }
+  // One frame, timed (benchmarks); `orbit_radians` turns the camera first (yaw), as a drag would.
+  void frame(float orbit_radians = 0.0f) {
+    if (orbit_radians != 0.0f) camera_.orbit(orbit_radians, 0.0f);
+    draw_frame();
+  }
 
  private:
   // ------------------------------------------------------------ scripted runs
@@ -1502,13 +1505,14 @@ int run_gui(const GuiOptions& options) {
   return app.run();
 }
 
-void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it) {
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
+                  float orbit_radians_per_frame) {
   HeadlessSession session(options);
   ViewerApp app(headless_surface(session, options), options);
   for (int k = 0; k < 3; ++k) app.frame();
   glFinish();
   time_it([&] {
-    app.frame();
+    app.frame(orbit_radians_per_frame);
     glFinish();
   });
 }

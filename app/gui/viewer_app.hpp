@@ -28,7 +28,9 @@ struct GuiOptions {
 int run_gui(const GuiOptions& options);
 
 // Headless, for benchmarks: opens the application and hands `time_it` a function that draws one
-// frame (UI and 3D view) and waits for it to be finished.
-void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it);
+// frame (UI and 3D view) and waits for it to be finished. With `orbit_radians_per_frame`, each
+// frame first turns the camera by that much, as dragging in the view does.
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
+                  float orbit_radians_per_frame = 0.0f);
 
 }  // namespace graft::gui
