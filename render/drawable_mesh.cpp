@@ -1,6 +1,7 @@
 #include "render/drawable_mesh.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -61,8 +62,14 @@ std::vector<T> DrawableMesh::per_gpu_vertex(const std::vector<T>& per_vertex) co
   return out;
 }
 
+void DrawableMesh::touch() {
+  static std::atomic<std::uint64_t> next{1};
+  revision_ = next++;
+}
+
 DrawableMesh::DrawableMesh(const MeshData& data) {
   data.validate();
+  touch();
   triangles_ = data.triangles;
   positions_ = data.positions;
   bounds_ = bounds_of(data.positions);
@@ -160,6 +167,7 @@ DrawableMesh& DrawableMesh::operator=(DrawableMesh&& other) noexcept {
     has_scalar_ = other.has_scalar_;
     closed_outward_ = other.closed_outward_;
     mean_edge_length_ = other.mean_edge_length_;
+    revision_ = std::exchange(other.revision_, 0);
     scalar_min_ = other.scalar_min_;
     scalar_max_ = other.scalar_max_;
   }
@@ -178,10 +186,12 @@ void DrawableMesh::release() {
 
 void DrawableMesh::set_vertex_colors(const std::vector<Rgb8>& per_vertex) {
   if (per_vertex.empty()) {
+    touch();
     has_vertex_colors_ = false;
     return;
   }
   check_size(per_vertex.size(), positions_.size(), "vertex_colors");
+  touch();
   has_vertex_colors_ = true;
   has_face_colors_ = false;
   upload_colors(per_gpu_vertex(per_vertex));
@@ -189,10 +199,12 @@ void DrawableMesh::set_vertex_colors(const std::vector<Rgb8>& per_vertex) {
 
 void DrawableMesh::set_face_colors(const std::vector<Rgb8>& per_face) {
   if (per_face.empty()) {
+    touch();
     has_face_colors_ = false;
     return;
   }
   check_size(per_face.size(), triangles_.size(), "face_colors");
+  touch();
   has_face_colors_ = true;
   has_vertex_colors_ = false;
   // Each face's color on the vertex that starts it (a flat attribute); the others are not read.
@@ -212,6 +224,7 @@ void DrawableMesh::upload_colors(const std::vector<Rgb8>& per_gpu_vertex) {
 
 void DrawableMesh::set_overlay(const std::vector<Rgba8>& per_vertex) {
   if (!per_vertex.empty()) check_size(per_vertex.size(), positions_.size(), "overlay");
+  touch();
   // An overlay with nothing on it is no overlay: draws pick the cheaper shader variant.
   has_overlay_ = std::any_of(per_vertex.begin(), per_vertex.end(), [](const Rgba8& c) { return c[3] != 0; });
   if (!has_overlay_) return;
@@ -227,9 +240,10 @@ void DrawableMesh::set_overlay(const std::vector<Rgba8>& per_vertex) {
 }
 
 void DrawableMesh::set_scalar(const std::vector<float>& per_vertex) {
+  if (!per_vertex.empty()) check_size(per_vertex.size(), positions_.size(), "scalar");
+  touch();
   has_scalar_ = !per_vertex.empty();
   if (!has_scalar_) return;
-  check_size(per_vertex.size(), positions_.size(), "scalar");
   scalar_min_ = 0.0f;
   scalar_max_ = 1.0f;
   bool first = true;

@@ -10,6 +10,7 @@
 // buffer holds the faces cluster by cluster (render/clusters.hpp), so that a draw can leave out
 // the patches that cannot be seen. Needs a current OpenGL context for its whole life.
 #include <cstddef>
+#include <cstdint>
 
 #include "render/clusters.hpp"
 #include "render/gl.hpp"
@@ -35,6 +36,9 @@ class DrawableMesh {
   void set_scalar(const std::vector<float>& per_vertex);
 
   bool valid() const { return vao_ != 0; }
+  // Changes whenever what a draw shows changes (a new mesh, a set_*); unique across meshes, so a
+  // picture can be kept while the revisions it was drawn from stay the same.
+  std::uint64_t revision() const { return revision_; }
   std::size_t face_count() const { return triangles_.size(); }
   std::size_t vertex_count() const { return positions_.size(); }
   const Bounds& bounds() const { return bounds_; }
@@ -81,6 +85,8 @@ class DrawableMesh {
   bool has_vertex_colors_ = false, has_face_colors_ = false, has_overlay_ = false, has_scalar_ = false;
   bool closed_outward_ = false;
   float mean_edge_length_ = 0.0f;
+  std::uint64_t revision_ = 0;
+  void touch();  // takes the next revision
   float scalar_min_ = 0.0f, scalar_max_ = 1.0f;
 };
 

@@ -23,6 +23,7 @@ class RenderTarget {
   int width() const { return width_; }
   int height() const { return height_; }
   int samples() const { return samples_; }
+  GLuint framebuffer() const { return draw_fbo_; }  // the one bind() binds
 
  private:
   void release();

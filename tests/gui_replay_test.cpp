@@ -186,6 +186,45 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   EXPECT_TRUE(fs::exists(dir / "out_labels.txt"));
 }
 
+// A 3D view that did not change is copied from the frame before instead of drawn again
+// (render/view_cache.hpp): the copy is the same picture, and every change shows at once.
+TEST(GuiReplayViewCache, AStillViewIsTheSamePictureAndEveryChangeShows) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_view_cache");
+  std::string err;
+  ASSERT_EQ(replay(dir,
+                   "open biped/biped_00_lo.off\n"
+                   "view front\n"
+                   "wait_index\n"
+                   "screenshot drawn\n"
+                   "frames 3\n"
+                   "screenshot kept\n"
+                   "paint 655 80 0.12\n"
+                   "screenshot painted\n"
+                   "undo\n"
+                   "screenshot undone\n"
+                   "heatmap 0\n"
+                   "screenshot heat\n"
+                   "heatmap -1\n"
+                   "view side\n"
+                   "screenshot side\n",
+                   err),
+            0)
+      << err;
+  const render::Image drawn = view_of(render::read_png(dir / "drawn.png"));
+  const render::Image kept = view_of(render::read_png(dir / "kept.png"));
+  const render::Image painted = view_of(render::read_png(dir / "painted.png"));
+  const render::Image undone = view_of(render::read_png(dir / "undone.png"));
+  const render::Image heat = view_of(render::read_png(dir / "heat.png"));
+  const render::Image side = view_of(render::read_png(dir / "side.png"));
+  EXPECT_TRUE(kept.rgba == drawn.rgba);
+  EXPECT_GT(count(painted, 0, painted.width, is_selection_red), 200);
+  EXPECT_EQ(count(drawn, 0, drawn.width, is_selection_red), 0);
+  EXPECT_TRUE(undone.rgba == drawn.rgba);
+  EXPECT_FALSE(test::images_match(heat, drawn));
+  EXPECT_FALSE(test::images_match(side, drawn));
+}
+
 TEST(GuiReplayErrors, UnknownActionsAndBadPicksFailTheRunNotTheProcess) {
   if (!have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_errors");

@@ -37,6 +37,7 @@
 #include "core/mesh/io.hpp"
 #include "render/image.hpp"
 #include "render/renderer.hpp"
+#include "render/view_cache.hpp"
 
 namespace graft::gui {
 namespace {
@@ -151,6 +152,7 @@ class ViewerApp {
 
   ~ViewerApp() {
     thumbs_.reset();
+    view_cache_.reset();
     source_.reset();  // GL objects go while the context is still current
     target_.reset();
     renderer_.reset();
@@ -1294,6 +1296,41 @@ class ViewerApp {
     vp.y = static_cast<int>(kStatusHeight * sy);
     vp.width = std::max(1, static_cast<int>(vw * sx));
     vp.height = std::max(1, static_cast<int>(vh * sy));
+    // The 3D view is drawn only when something in it changed since the last frame; a frame
+    // that changes nothing in it (the UI alone moved) copies the picture kept from before.
+    const GLuint surface_fbo = surface_.target ? surface_.target->framebuffer() : 0;
+    const std::vector<double> key = view_key(vp);
+    const bool still = key == view_key_;
+    view_key_ = key;
+    if (!(still && view_cache_->restore(surface_fbo, vp))) {
+      view_cache_->drop();
+      draw_view(vp);
+      // Unchanged for two frames running (not while orbiting or painting): keep the picture.
+      if (still) view_cache_->store(surface_fbo, vp);
+    }
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
+
+  // Everything that decides the 3D view's picture, as numbers.
+  std::vector<double> view_key(const render::Viewport& vp) const {
+    std::vector<double> k = {double(vp.x), double(vp.y), double(vp.width), double(vp.height),
+                             source_ ? double(source_->revision()) : 0.0, target_ ? double(target_->revision()) : 0.0};
+    auto add_camera = [&](const render::OrbitCamera& c) {
+      k.insert(k.end(), {c.target.x, c.target.y, c.target.z, c.distance, c.yaw, c.pitch, c.fov_y, c.scene_radius});
+    };
+    add_camera(camera_);
+    if (target_) add_camera(target_camera_);
+    const render::DrawOptions& o = draw_;
+    k.insert(k.end(), {double(o.shading), double(o.color_mode), double(o.show_overlay), double(o.wireframe),
+                       double(o.wire_width), double(o.background), double(o.scalar_range.has_value()),
+                       o.scalar_range ? o.scalar_range->x : 0.0, o.scalar_range ? o.scalar_range->y : 0.0});
+    for (const render::Rgb8& c : {o.base_color, o.wire_color, renderer_->background_top, renderer_->background_bottom}) {
+      k.insert(k.end(), {double(c[0]), double(c[1]), double(c[2])});
+    }
+    return k;
+  }
+
+  void draw_view(const render::Viewport& vp) {
     try {
       if (source_ && target_) {
         render::Viewport left = vp, right = vp;
@@ -1315,8 +1352,8 @@ class ViewerApp {
       }
     } catch (const std::exception& e) {
       set_status(e.what(), true);
+      view_key_.clear();  // drawn again next frame
     }
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   }
 
  public:
@@ -1347,6 +1384,8 @@ class ViewerApp {
   Settings settings_;
   Session session_;
   std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<render::ViewCache> view_cache_ = std::make_unique<render::ViewCache>();
+  std::vector<double> view_key_;  // what the last frame's 3D view showed (view_key)
   std::unique_ptr<render::DrawableMesh> source_, target_;
   const Mesh* source_mesh_ = nullptr;
   int source_up_ = -1;
