@@ -186,8 +186,9 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   EXPECT_TRUE(fs::exists(dir / "out_labels.txt"));
 }
 
-// A 3D view that did not change is copied from the frame before instead of drawn again
-// (render/view_cache.hpp): the copy is the same picture, and every change shows at once.
+// A 3D view that did not change is copied from the frame before instead of drawn again, and so
+// are the panels when ImGui draws the same as before (render/picture_cache.hpp): the copy is
+// the same picture, and every change shows at once.
 TEST(GuiReplayViewCache, AStillViewIsTheSamePictureAndEveryChangeShows) {
   if (!have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_view_cache");
@@ -211,9 +212,15 @@ TEST(GuiReplayViewCache, AStillViewIsTheSamePictureAndEveryChangeShows) {
                    err),
             0)
       << err;
-  const render::Image drawn = view_of(render::read_png(dir / "drawn.png"));
-  const render::Image kept = view_of(render::read_png(dir / "kept.png"));
-  const render::Image painted = view_of(render::read_png(dir / "painted.png"));
+  const render::Image drawn_frame = render::read_png(dir / "drawn.png");
+  const render::Image kept_frame = render::read_png(dir / "kept.png");
+  const render::Image painted_frame = render::read_png(dir / "painted.png");
+  EXPECT_TRUE(kept_frame.rgba == drawn_frame.rgba);
+  // The left panel counts the selected vertices: it is drawn again after the paint.
+  EXPECT_FALSE(crop(painted_frame, 0, 0, 320, 774).rgba == crop(drawn_frame, 0, 0, 320, 774).rgba);
+  const render::Image drawn = view_of(drawn_frame);
+  const render::Image kept = view_of(kept_frame);
+  const render::Image painted = view_of(painted_frame);
   const render::Image undone = view_of(render::read_png(dir / "undone.png"));
   const render::Image heat = view_of(render::read_png(dir / "heat.png"));
   const render::Image side = view_of(render::read_png(dir / "side.png"));

@@ -37,7 +37,7 @@
 #include "core/mesh/io.hpp"
 #include "render/image.hpp"
 #include "render/renderer.hpp"
-#include "render/view_cache.hpp"
+#include "render/picture_cache.hpp"
 
 namespace graft::gui {
 namespace {
@@ -153,6 +153,7 @@ class ViewerApp {
   ~ViewerApp() {
     thumbs_.reset();
     view_cache_.reset();
+    ui_cache_.reset();
     source_.reset();  // GL objects go while the context is still current
     target_.reset();
     renderer_.reset();
@@ -1302,13 +1303,52 @@ class ViewerApp {
     const std::vector<double> key = view_key(vp);
     const bool still = key == view_key_;
     view_key_ = key;
-    if (!(still && view_cache_->restore(surface_fbo, vp))) {
+    const std::vector<render::Viewport> view_rects = {vp};
+    if (!(still && view_cache_->restore(surface_fbo, fw, fh, view_rects))) {
       view_cache_->drop();
       draw_view(vp);
       // Unchanged for two frames running (not while orbiting or painting): keep the picture.
-      if (still) view_cache_->store(surface_fbo, vp);
+      if (still) view_cache_->store(surface_fbo, fw, fh, view_rects);
     }
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    draw_ui(vx, vy, vw, vh, vp, fw, fh, surface_fbo);
+  }
+
+  // ImGui's picture, or, when its draw lists are byte for byte those of the last frame and all
+  // of them are clipped to outside the 3D view (x, y, w, h in ImGui's coordinates; `vp` in the
+  // framebuffer's), the pixels around the view copied from the frame before: ImGui touches no
+  // pixel outside its clip rectangles, so they are the same picture.
+  void draw_ui(float x, float y, float w, float h, const render::Viewport& vp, int fw, int fh, GLuint fbo) {
+    ImDrawData* data = ImGui::GetDrawData();
+    ui_bytes_.clear();
+    bool outside = true;
+    auto append = [&](const void* p, std::size_t n) {
+      const auto* b = static_cast<const unsigned char*>(p);
+      ui_bytes_.insert(ui_bytes_.end(), b, b + n);
+    };
+    append(&data->DisplaySize, sizeof(data->DisplaySize));
+    append(&data->FramebufferScale, sizeof(data->FramebufferScale));
+    for (int i = 0; i < data->CmdListsCount; ++i) {
+      const ImDrawList* list = data->CmdLists[i];
+      append(list->VtxBuffer.Data, sizeof(ImDrawVert) * static_cast<std::size_t>(list->VtxBuffer.Size));
+      append(list->IdxBuffer.Data, sizeof(ImDrawIdx) * static_cast<std::size_t>(list->IdxBuffer.Size));
+      for (const ImDrawCmd& cmd : list->CmdBuffer) {
+        append(&cmd.ClipRect, sizeof(cmd.ClipRect));
+        append(&cmd.TextureId, sizeof(cmd.TextureId));
+        append(&cmd.VtxOffset, sizeof(cmd.VtxOffset));
+        append(&cmd.IdxOffset, sizeof(cmd.IdxOffset));
+        append(&cmd.ElemCount, sizeof(cmd.ElemCount));
+        if (cmd.UserCallback) outside = false;
+        const ImVec4& c = cmd.ClipRect;
+        if (c.z > x && c.x < x + w && c.w > y && c.y < y + h) outside = false;
+      }
+    }
+    const bool same = outside && ui_bytes_ == last_ui_bytes_;
+    std::swap(ui_bytes_, last_ui_bytes_);
+    const std::vector<render::Viewport> around = render::rects_around(vp, fw, fh);
+    if (same && ui_cache_->restore(fbo, fw, fh, around)) return;
+    ui_cache_->drop();
+    ImGui_ImplOpenGL3_RenderDrawData(data);
+    if (same) ui_cache_->store(fbo, fw, fh, around);
   }
 
   // Everything that decides the 3D view's picture, as numbers.
@@ -1384,8 +1424,10 @@ class ViewerApp {
   Settings settings_;
   Session session_;
   std::unique_ptr<render::Renderer> renderer_;
-  std::unique_ptr<render::ViewCache> view_cache_ = std::make_unique<render::ViewCache>();
+  std::unique_ptr<render::PictureCache> view_cache_ = std::make_unique<render::PictureCache>();
   std::vector<double> view_key_;  // what the last frame's 3D view showed (view_key)
+  std::unique_ptr<render::PictureCache> ui_cache_ = std::make_unique<render::PictureCache>();
+  std::vector<unsigned char> ui_bytes_, last_ui_bytes_;  // this and the last frame's ImGui draw lists
   std::unique_ptr<render::DrawableMesh> source_, target_;
   const Mesh* source_mesh_ = nullptr;
   int source_up_ = -1;
