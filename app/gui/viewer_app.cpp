@@ -154,6 +154,7 @@ class ViewerApp {
     thumbs_.reset();
     view_cache_.reset();
     ui_cache_.reset();
+    background_cache_.reset();
     source_.reset();  // GL objects go while the context is still current
     target_.reset();
     renderer_.reset();
@@ -1306,7 +1307,7 @@ class ViewerApp {
     const std::vector<render::Viewport> view_rects = {vp};
     if (!(still && view_cache_->restore(surface_fbo, fw, fh, view_rects))) {
       view_cache_->drop();
-      draw_view(vp);
+      draw_view(vp, surface_fbo, fw, fh);
       // Unchanged for two frames running (not while orbiting or painting): keep the picture.
       if (still) view_cache_->store(surface_fbo, fw, fh, view_rects);
     }
@@ -1370,8 +1371,24 @@ class ViewerApp {
     return k;
   }
 
-  void draw_view(const render::Viewport& vp) {
+  void draw_view(const render::Viewport& vp, GLuint fbo, int fw, int fh) {
     try {
+      // The gradient behind the meshes changes only with the viewport, so it is drawn once and
+      // then copied in first (drawn, it costs about a ninth of a 100k-triangle frame on
+      // llvmpipe, even where the mesh covers it); the meshes then go over it.
+      bool background = draw_.background;
+      if (background) {
+        const std::vector<render::Viewport> rects = {vp};
+        const std::array<int, 6> colors = {renderer_->background_top[0],    renderer_->background_top[1],
+                                           renderer_->background_top[2],    renderer_->background_bottom[0],
+                                           renderer_->background_bottom[1], renderer_->background_bottom[2]};
+        if (colors != background_colors_ || !background_cache_->restore(fbo, fw, fh, rects)) {
+          renderer_->draw_background(vp);
+          background_cache_->store(fbo, fw, fh, rects);
+          background_colors_ = colors;
+        }
+        background = false;
+      }
       if (source_ && target_) {
         render::Viewport left = vp, right = vp;
         left.width = vp.width / 2;
@@ -1380,14 +1397,16 @@ class ViewerApp {
         // The whole frame's depth was cleared above, and the two views do not overlap.
         render::DrawOptions o = draw_;
         o.clear_depth = false;
+        o.background = background;
         renderer_->draw(*source_, camera_, left, o);
         o.color_mode = render::ColorMode::colors;
         renderer_->draw(*target_, target_camera_, right, o);
       } else if (source_) {
         render::DrawOptions o = draw_;
         o.clear_depth = false;  // the whole frame's depth was cleared above
+        o.background = background;
         renderer_->draw(*source_, camera_, vp, o);
-      } else {
+      } else if (background) {
         renderer_->draw_background(vp);
       }
     } catch (const std::exception& e) {
@@ -1427,6 +1446,8 @@ class ViewerApp {
   std::unique_ptr<render::PictureCache> view_cache_ = std::make_unique<render::PictureCache>();
   std::vector<double> view_key_;  // what the last frame's 3D view showed (view_key)
   std::unique_ptr<render::PictureCache> ui_cache_ = std::make_unique<render::PictureCache>();
+  std::unique_ptr<render::PictureCache> background_cache_ = std::make_unique<render::PictureCache>();
+  std::array<int, 6> background_colors_ = {-1, -1, -1, -1, -1, -1};  // what background_cache_ holds
   std::vector<unsigned char> ui_bytes_, last_ui_bytes_;  // this and the last frame's ImGui draw lists
   std::unique_ptr<render::DrawableMesh> source_, target_;
   const Mesh* source_mesh_ = nullptr;
