@@ -1,6 +1,5 @@
 // The desktop application's frame (ImGui panels + the 3D view with its overlay), headless
 // through OSMesa at 1280x800, on a ~100k-triangle mesh.
-#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <utility>
@@ -8,30 +7,10 @@
 #include "app/gui/viewer_app.hpp"
 #include "bench/bench.hpp"
 #include "core/mesh/io.hpp"
+#include "core/synth/shapes.hpp"
 
 namespace graft::bench::gui_bench {
 namespace {
-
-// A closed torus grid with 2 * nu * nv triangles.
-Surface torus_surface(int nu, int nv) {
-  Surface s;
-  const double pi2 = 6.283185307179586;
-  for (int i = 0; i < nu; ++i) {
-    for (int j = 0; j < nv; ++j) {
-      const double u = pi2 * i / nu, v = pi2 * j / nv;
-      const double r = 0.35 + 0.02 * std::sin(9 * u) * std::sin(7 * v);
-      s.vertices.emplace_back((1 + r * std::cos(v)) * std::cos(u), r * std::sin(v), (1 + r * std::cos(v)) * std::sin(u));
-    }
-  }
-  auto id = [&](int i, int j) { return (i % nu) * nv + (j % nv); };
-  for (int i = 0; i < nu; ++i) {
-    for (int j = 0; j < nv; ++j) {
-      s.faces.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
-      s.faces.push_back({id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
-    }
-  }
-  return s;
-}
 
 const Registration reg{"gui", [](const Context& ctx) {
   std::vector<Row> rows;
@@ -57,7 +36,7 @@ const Registration reg{"gui", [](const Context& ctx) {
                       {{"what", "ImGui panels + background"}, {"frames", frames}, {"cpu_ms", timing.cpu_ms}}});
       continue;
     }
-    Mesh mesh = Mesh::from_surface(torus_surface(nu, nv), "torus");
+    Mesh mesh = Mesh::from_surface(synth::bumpy_torus(nu, nv), "torus");
     Labels labels;
     labels.names = {"a", "b", "c", "d", "e", "f"};
     for (int f = 0; f < mesh.num_faces(); ++f) labels.face.push_back(f * 6 / mesh.num_faces());

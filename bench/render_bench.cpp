@@ -1,7 +1,7 @@
 // Offscreen rendering (OSMesa, llvmpipe): frame time of a ~100k-triangle mesh at 1280x800.
-#include <cmath>
-
 #include "bench/bench.hpp"
+#include "core/synth/shapes.hpp"
+#include "render/mesh_data.hpp"
 #include "render/offscreen.hpp"
 #include "render/palette.hpp"
 
@@ -10,21 +10,10 @@ namespace {
 
 // A closed torus grid with 2 * nu * nv triangles, banded colors and a selection patch.
 render::MeshData torus(int nu, int nv) {
-  render::MeshData m;
-  const float pi2 = 6.2831853f;
-  for (int i = 0; i < nu; ++i) {
-    for (int j = 0; j < nv; ++j) {
-      const float u = pi2 * static_cast<float>(i) / static_cast<float>(nu);
-      const float v = pi2 * static_cast<float>(j) / static_cast<float>(nv);
-      const float r = 0.35f + 0.02f * std::sin(9.0f * u) * std::sin(7.0f * v);
-      m.positions.emplace_back((1.0f + r * std::cos(v)) * std::cos(u), r * std::sin(v), (1.0f + r * std::cos(v)) * std::sin(u));
-    }
-  }
+  render::MeshData m = render::mesh_data_from(synth::bumpy_torus(nu, nv));
   auto id = [&](int i, int j) { return static_cast<std::uint32_t>((i % nu) * nv + (j % nv)); };
   for (int i = 0; i < nu; ++i) {
     for (int j = 0; j < nv; ++j) {
-      m.triangles.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
-      m.triangles.push_back({id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
       const int band = (i * 8) / nu;
       m.face_colors.push_back(render::label_color(band));
       m.face_colors.push_back(render::label_color(band));

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <random>
 
+#include "core/synth/shapes.hpp"
 #include "render/camera.hpp"
 #include "render/clusters.hpp"
 #include "render/mesh_data.hpp"
@@ -14,26 +15,7 @@
 namespace graft::render {
 namespace {
 
-// A bumpy closed torus in the XZ plane, 2 * nu * nv faces, counter-clockwise from outside.
-MeshData torus(int nu, int nv) {
-  MeshData m;
-  const float pi2 = 6.2831853f;
-  for (int i = 0; i < nu; ++i) {
-    for (int j = 0; j < nv; ++j) {
-      const float u = pi2 * i / nu, v = pi2 * j / nv;
-      const float r = 0.35f + 0.02f * std::sin(9 * u) * std::sin(7 * v);
-      m.positions.emplace_back((1 + r * std::cos(v)) * std::cos(u), r * std::sin(v), (1 + r * std::cos(v)) * std::sin(u));
-    }
-  }
-  auto id = [&](int i, int j) { return static_cast<std::uint32_t>((i % nu) * nv + (j % nv)); };
-  for (int i = 0; i < nu; ++i) {
-    for (int j = 0; j < nv; ++j) {
-      m.triangles.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
-      m.triangles.push_back({id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
-    }
-  }
-  return m;
-}
+MeshData torus(int nu, int nv) { return mesh_data_from(synth::bumpy_torus(nu, nv)); }
 
 // Whether a face shows on the screen, decided per face: some corner inside the view volume
 // (conservatively: not all three beyond the same plane) and, if `cull_back`, the eye in front
