@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <deque>
 #include <limits>
 #include <map>
@@ -38,14 +39,35 @@ int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
+// Ascending, each once. Long lists of indices that are dense in their range (a face set's
+// faces) are sorted through a bit per index of the range.
 void sort_unique(std::vector<int>& v) {
-  if (!std::is_sorted(v.begin(), v.end())) std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
+  if (std::is_sorted(v.begin(), v.end())) {
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return;
+  }
+  const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+  const int lo = *lo_it;
+  const std::size_t words = (static_cast<std::size_t>(*hi_it - lo) >> 6) + 1;
+  if (v.size() < 64 || lo < 0 || words > 2 * v.size()) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return;
+  }
+  thread_local std::vector<std::uint64_t> bits;
+  bits.assign(words, 0);
+  for (int x : v) bits[static_cast<std::size_t>(x - lo) >> 6] |= std::uint64_t{1} << ((x - lo) & 63);
+  v.clear();
+  for (std::size_t w = 0; w < words; ++w) {
+    for (std::uint64_t b = bits[w]; b != 0; b &= b - 1) {
+      v.push_back(lo + static_cast<int>(w * 64) + __builtin_ctzll(b));
+    }
+  }
 }
 
 }  // namespace
 
-std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* component) {
   const TriMesh& tri = mesh.tri();
   std::vector<int> sorted = faces;
   sort_unique(sorted);
@@ -82,6 +104,7 @@ std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vecto
   std::vector<std::vector<int>> out(n);
   for (int c = 0; c < n; ++c) out[c].reserve(size[c]);
   for (int i = 0; i < m; ++i) out[comp[i]].push_back(sorted[i]);
+  if (component) *component = std::move(comp);
   return out;
 }
 
@@ -95,17 +118,18 @@ std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vecto
 
 namespace {
 
-// The unmarked pieces (edge-connected faces outside `in`) next to the marked faces `members`,
-// of which every one but the largest of each connected component of the mesh is returned (to
-// be absorbed). Only the neighbourhood is visited: the pieces are flooded from the faces beside
+// The unmarked pieces (edge-connected faces outside `in`) next to the marked faces, of which
+// every one but the largest of each connected component of the mesh is returned (to be
+// absorbed). Only the neighbourhood is visited: the pieces are flooded from the faces beside
 // the marked set one face per piece and round; a piece still growing has at least as many faces
 // as it has claimed, so the flood stops once every component has at most one growing piece,
 // larger than each finished one. Components are told apart by joining marked faces with their
 // edge neighbours (marked or the piece beside them): on a manifold mesh every piece of a
-// component with marked faces borders a marked face.
-std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& members) {
+// component with marked faces borders a marked face. `seeds`: the marked faces that may have an
+// unmarked edge neighbour (every such face, others allowed), in the order of the marked set's
+// list (the floods are numbered as a walk over the whole list would number them).
+std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& seeds) {
   std::vector<int> out;
-  const int m = static_cast<int>(members.size());
   Scratch owner(tri.n_faces());  // unmarked face -> the flood that claimed it
   std::vector<int> flood_parent;
   struct Flood {
@@ -116,7 +140,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
   };
   std::vector<Flood> floods;
   auto flood_root = [&](int k) { return find_root(flood_parent, k); };
-  for (int f : members) {
+  for (int f : seeds) {
     for (auto heh : halfedges_of(tri, f)) {
       const auto g = tri.opposite_face_handle(heh);
       if (!g.is_valid() || in[g.idx()] || owner[g.idx()] >= 0) continue;
@@ -129,28 +153,47 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     }
   }
   if (floods.empty()) return out;
-  // Mesh components, told apart only when needed (several pieces that do not meet): marked
-  // faces joined with their edge neighbours, marked or the flood beside them. Nodes: members
-  // [0, m), floods [m, m + floods).
-  std::vector<int> group_parent;
+  // Mesh components, told apart only when needed (several pieces that do not meet): floods
+  // beside one edge-connected piece of the marked faces are on one component, as are merged
+  // floods. Each marked piece beside a flood holds a seed; its faces are walked once.
+  std::vector<int> group_parent;  // per flood
   auto find_groups = [&] {
-    group_parent.resize(m + floods.size());
+    group_parent.resize(floods.size());
     std::iota(group_parent.begin(), group_parent.end(), 0);
     for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
-      group_parent[find_root(group_parent, m + k)] = find_root(group_parent, m + flood_root(k));
+      group_parent[find_root(group_parent, k)] = find_root(group_parent, flood_root(k));
     }
-    Scratch local(tri.n_faces());
-    for (int i = 0; i < m; ++i) local.set(members[i], i);
-    for (int i = 0; i < m; ++i) {
-      for (auto heh : halfedges_of(tri, members[i])) {
-        const auto g = tri.opposite_face_handle(heh);
-        if (!g.is_valid()) continue;
-        const int other = in[g.idx()] ? local[g.idx()] : m + flood_root(owner[g.idx()]);
-        group_parent[find_root(group_parent, i)] = find_root(group_parent, other);
+    Scratch visited(tri.n_faces());
+    std::vector<int> stack;
+    for (int s : seeds) {
+      if (visited[s] >= 0) continue;
+      visited.set(s, 1);
+      stack.assign(1, s);
+      int first = -1;  // a flood beside this marked piece
+      while (!stack.empty()) {
+        const int f = stack.back();
+        stack.pop_back();
+        for (auto heh : halfedges_of(tri, f)) {
+          const auto g = tri.opposite_face_handle(heh);
+          if (!g.is_valid()) continue;
+          if (in[g.idx()]) {
+            if (visited[g.idx()] < 0) {
+              visited.set(g.idx(), 1);
+              stack.push_back(g.idx());
+            }
+            continue;
+          }
+          const int k = find_root(group_parent, flood_root(owner[g.idx()]));
+          if (first < 0) {
+            first = k;
+          } else {
+            group_parent[k] = find_root(group_parent, first);
+          }
+        }
       }
     }
   };
-  auto group_of = [&](int k) { return group_parent.empty() ? 0 : find_root(group_parent, m + k); };
+  auto group_of = [&](int k) { return group_parent.empty() ? 0 : find_root(group_parent, k); };
   auto merge = [&](int a, int b) {  // roots
     if (floods[a].faces.size() < floods[b].faces.size()) std::swap(a, b);
     Flood& fa = floods[a];
@@ -159,7 +202,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     fa.faces.insert(fa.faces.end(), fb.faces.begin(), fb.faces.end());
     fb = Flood();
     flood_parent[b] = a;
-    if (!group_parent.empty()) group_parent[find_root(group_parent, m + b)] = find_root(group_parent, m + a);
+    if (!group_parent.empty()) group_parent[find_root(group_parent, b)] = find_root(group_parent, a);
     return a;
   };
   struct Tally {
@@ -247,64 +290,103 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
 void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow) {
   const TriMesh& tri = mesh.tri();
   const char target = grow ? 1 : 0;
-  std::vector<int> border, near, state;
-  // The marked faces, each once (a face may have left and come back).
+  std::vector<int> border, near, state, seeds;
+  // Per marked face, its place in `members` (a face's first place; refreshed with `members`).
+  Scratch place(tri.n_faces());
+  // The marked faces, each once (a face may have left and come back). Needed only after a face
+  // left the set: faces join it (and `members`) only when they were out of it, and `members`
+  // starts as every marked face, each once.
+  bool stale = false;
+  for (std::size_t k = 0; k < members.size(); ++k) place.set(members[k], static_cast<int>(k));
   auto refresh = [&] {
+    if (!stale) return;
+    stale = false;
     Scratch seen(tri.n_faces());
     std::size_t k = 0;
     for (int f : members) {
       if (!in[f] || seen[f] >= 0) continue;
       seen.set(f, 1);
+      place.set(f, static_cast<int>(k));
       members[k++] = f;
     }
     members.resize(k);
   };
+  auto join = [&](int f) {
+    place.set(f, static_cast<int>(members.size()));
+    members.push_back(f);
+  };
+  auto marked = [&](TriMesh::FaceHandle f) { return f.is_valid() && in[f.idx()]; };
+  // Border vertices: the ends of edges with a marked face on one side only (an open edge counts
+  // as unmarked). Found once from the marked faces, then kept up to date from the faces that
+  // changed: only their vertices can join or leave the border.
+  std::vector<int> changed_faces;
+  auto on_border = [&](int v) {
+    const auto start = tri.halfedge_handle(TriMesh::VertexHandle(v));
+    if (!start.is_valid()) return false;
+    auto h = start;
+    do {
+      if (marked(tri.face_handle(h)) != marked(tri.opposite_face_handle(h))) return true;
+      h = tri.next_halfedge_handle(tri.opposite_halfedge_handle(h));
+    } while (h != start);
+    return false;
+  };
+  auto update_border = [&] {
+    if (changed_faces.empty()) return;
+    for (int f : changed_faces) {
+      for (int v : face_vertices(tri, f)) border.push_back(v);
+    }
+    changed_faces.clear();
+    sort_unique(border);
+    border.erase(std::remove_if(border.begin(), border.end(), [&](int v) { return !on_border(v); }), border.end());
+  };
+  auto set_face = [&](int f, char value) {
+    in[f] = value;
+    changed_faces.push_back(f);
+  };
+  refresh();
+  {
+    Scratch seen(tri.n_vertices());
+    for (int f : members) {
+      for (auto heh : halfedges_of(tri, f)) {
+        if (marked(tri.opposite_face_handle(heh))) continue;
+        for (int v : {tri.from_vertex_handle(heh).idx(), tri.to_vertex_handle(heh).idx()}) {
+          if (seen[v] < 0) {
+            seen.set(v, 1);
+            border.push_back(v);
+          }
+        }
+      }
+    }
+    std::sort(border.begin(), border.end());
+  }
   // The enclosed pieces are looked for again only when the set changed since the last look.
   bool unseen = true;
   for (bool changed = true; changed;) {
     changed = false;
     refresh();
-    // Only vertices on the border between the two sets can be pinched or carry an ear: the
-    // ends of edges with a marked face on one side only (an open edge counts as unmarked).
-    {
-      Scratch seen(tri.n_vertices());
-      border.clear();
-      for (int f : members) {
-        for (auto heh : halfedges_of(tri, f)) {
-          const auto g = tri.opposite_face_handle(heh);
-          if (g.is_valid() && in[g.idx()]) continue;
-          for (int v : {tri.from_vertex_handle(heh).idx(), tri.to_vertex_handle(heh).idx()}) {
-            if (seen[v] < 0) {
-              seen.set(v, 1);
-              border.push_back(v);
-            }
-          }
-        }
-      }
-      std::sort(border.begin(), border.end());
-    }
+    update_border();
+    // Only vertices on the border between the two sets can be pinched or carry an ear.
     // Pinched vertices: `in` forms several fans around them.
-    for (int v : border) {
+    const std::vector<int> checked = border;
+    for (int v : checked) {
       const auto vh = TriMesh::VertexHandle(v);
       state.clear();
-      for (auto heh : tri.voh_range(vh)) {
-        const auto fh = tri.face_handle(heh);
-        state.push_back(fh.is_valid() && in[fh.idx()] ? 1 : 0);
-      }
+      for (auto heh : tri.voh_range(vh)) state.push_back(marked(tri.face_handle(heh)) ? 1 : 0);
       int arcs = 0;
       for (std::size_t k = 0; k < state.size(); ++k) arcs += state[k] == 1 && state[(k + 1) % state.size()] == 0;
       if (arcs <= 1) continue;
       for (auto fh : tri.vf_range(vh)) {
         if (in[fh.idx()] != target) {
-          in[fh.idx()] = target;
-          if (target) members.push_back(fh.idx());
+          set_face(fh.idx(), target);
+          if (target) join(fh.idx());
+          stale = stale || !target;
           changed = true;
         }
       }
     }
     // Ears: a face beside the border with two or three edges on it.
     near.clear();
-    for (int v : border) {
+    for (int v : checked) {
       for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) near.push_back(fh.idx());
     }
     sort_unique(near);
@@ -317,18 +399,30 @@ void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& m
         across += other != in[f];
       }
       if (across >= 2) {
-        in[f] = target;
-        if (target) members.push_back(f);
+        set_face(f, target);
+        if (target) join(f);
+        stale = stale || !target;
         changed = true;
       }
     }
     // Enclosed pieces: of the unmarked faces, only the largest piece of each mesh component stays.
     if (!changed && !unseen) break;
     refresh();
+    update_border();
+    // The marked faces with an unmarked edge neighbour touch the border: the floods start from
+    // the marked faces around border vertices, in `members` order.
+    seeds.clear();
+    for (int v : border) {
+      for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+        if (in[fh.idx()]) seeds.push_back(place[fh.idx()]);
+      }
+    }
+    sort_unique(seeds);
+    for (int& k : seeds) k = members[k];
     unseen = false;
-    for (int f : enclosed_pieces(tri, in, members)) {
-      in[f] = 1;
-      members.push_back(f);
+    for (int f : enclosed_pieces(tri, in, seeds)) {
+      set_face(f, 1);
+      join(f);
       changed = true;
       unseen = true;
     }
@@ -433,10 +527,9 @@ Vec3 point(const TriMesh& tri, int v) {
   return {p[0], p[1], p[2]};
 }
 
-void face_area_centroid(const TriMesh& tri, int f, double& area, Vec3& centroid) {
-  Vec3 p[3];
-  int k = 0;
-  for (int v : detail::face_vertices(tri, f)) p[k++] = point(tri, v);
+// A triangle's area and centroid, from its vertices (in face_vertices order).
+inline void triangle_area_centroid(const TriMesh& tri, const std::array<int, 3>& v, double& area, Vec3& centroid) {
+  const Vec3 p[3] = {point(tri, v[0]), point(tri, v[1]), point(tri, v[2])};
   area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
   centroid = (p[0] + p[1] + p[2]) / 3.0;
 }
@@ -601,52 +694,63 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   }
   detail::clean_face_set(input, gone, members, /*grow=*/true);
   if (members.empty()) throw InputError(input.origin + ": the selection removes no face");
-  for (int f : members) {
-    for (int v : detail::face_vertices(tri, f)) {
-      if (tri.is_boundary(TriMesh::VertexHandle(v))) {
-        throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " +
-                         std::to_string(v) + "; the hole would merge with it (select away from open borders)");
-      }
-    }
-  }
   // Removed pieces (edge-connected). Every piece must border a kept face: a part needs a rim to
   // be attached to (a piece with no kept face beside it is a whole connected component).
-  const auto pieces = detail::face_components(input, members);
-  detail::Scratch piece_of(tri.n_faces());
-  for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
-    for (int f : pieces[p]) piece_of.set(f, p);
-  }
+  // `members` is ascending: piece_of[i] is the piece of members[i].
+  std::vector<int> piece_of;
+  const auto pieces = detail::face_components(input, members, &piece_of);
+  auto piece_of_face = [&](int f) {
+    const auto it = std::lower_bound(members.begin(), members.end(), f);
+    return it != members.end() && *it == f ? piece_of[it - members.begin()] : -1;
+  };
+  const int m = static_cast<int>(members.size());
   // Boundary halfedges of the kept part: a removed face's halfedges with a kept face opposite.
   // The kept part numbers vertices, edges and faces as OpenMesh's garbage collection after
   // deleting the removed faces would (the loops start where a scan over its halfedges would).
   std::vector<int> dead_edges;
   std::vector<int> rim;  // boundary halfedges (input indices)
   std::vector<int> rim_piece_count(pieces.size(), 0);
-  for (int f : members) {
+  for (int i = 0; i < m; ++i) {
+    const int f = members[i];
     for (auto heh : detail::halfedges_of(tri, f)) {
       const auto g = tri.opposite_face_handle(heh);
       if (g.is_valid() && gone[g.idx()]) {
         if (g.idx() < f) dead_edges.push_back(tri.edge_handle(heh).idx());
       } else {
         rim.push_back(heh.idx());
-        rim_piece_count[piece_of[f]]++;
+        rim_piece_count[piece_of[i]]++;
       }
     }
   }
-  std::sort(dead_edges.begin(), dead_edges.end());
-  // Removed vertices: those of removed faces not on a kept edge (the open border was refused).
+  detail::sort_unique(dead_edges);
+  // Removed vertices: those of removed faces not on a kept edge. The same pass refuses a
+  // selection touching the open border (first such vertex in face order) and sums each piece's
+  // area and centroid (its faces ascending).
   std::vector<int> dead_vertices;
+  std::vector<double> piece_area(pieces.size(), 0.0);
+  std::vector<Vec3> piece_centroid(pieces.size(), Vec3::Zero());
   {
     detail::Scratch mark(tri.n_vertices());
     for (int h : rim) mark.set(tri.from_vertex_handle(TriMesh::HalfedgeHandle(h)).idx(), 1);
-    for (int f : members) {
-      for (int v : detail::face_vertices(tri, f)) {
+    for (int i = 0; i < m; ++i) {
+      const int f = members[i];
+      const auto fv = detail::face_vertices(tri, f);
+      for (int v : fv) {
+        if (tri.is_boundary(TriMesh::VertexHandle(v))) {
+          throw InputError(input.origin + ": the selection touches the mesh boundary at vertex " + std::to_string(v) +
+                           "; the hole would merge with it (select away from open borders)");
+        }
         if (mark[v] >= 0) continue;
         mark.set(v, 0);
         dead_vertices.push_back(v);
       }
+      double a;
+      Vec3 c;
+      triangle_area_centroid(tri, fv, a, c);
+      piece_area[piece_of[i]] += a;
+      piece_centroid[piece_of[i]] += a * c;
     }
-    std::sort(dead_vertices.begin(), dead_vertices.end());
+    detail::sort_unique(dead_vertices);
   }
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
     if (rim_piece_count[p] > 0) continue;
@@ -688,7 +792,7 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     const auto vh = TriMesh::VertexHandle(cut.source[loop[0]]);
     int piece = -1;
     for (auto fh : tri.vf_range(vh)) {
-      if (gone[fh.idx()]) piece = piece_of[fh.idx()];
+      if (gone[fh.idx()]) piece = piece_of_face(fh.idx());
     }
     if (piece < 0) continue;
     if (hole_of_piece[piece] >= 0) {
@@ -700,14 +804,9 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     hole_of_piece[piece] = static_cast<int>(cut.holes.size());
     Hole hole;
     hole.loop = std::move(loop);
-    for (int f : pieces[piece]) {
-      double a;
-      Vec3 c;
-      face_area_centroid(tri, f, a, c);
-      hole.faces.push_back(f);
-      hole.area += a;
-      hole.centroid += a * c;
-    }
+    hole.faces = pieces[piece];
+    hole.area = piece_area[piece];
+    hole.centroid = piece_centroid[piece];
     if (hole.area > 0) hole.centroid /= hole.area;
     cut.holes.push_back(std::move(hole));
   }
@@ -718,7 +817,7 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
     for (int f : pieces[p]) {
       for (auto vh : tri.fv_range(TriMesh::FaceHandle(f))) {
         for (auto fh : tri.vf_range(vh)) {
-          const int q = piece_of[fh.idx()];
+          const int q = gone[fh.idx()] ? piece_of_face(fh.idx()) : -1;
           if (q >= 0 && hole_of_piece[q] >= 0 && hole_of_piece[p] < 0) {
             hole_of_piece[p] = hole_of_piece[q];
             Hole& h = cut.holes[hole_of_piece[q]];
@@ -794,6 +893,11 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
         if (!g.is_valid() || mine[g.idx()] < 0) rim.emplace_back(2 * edge_no[e] + 1, h.idx());
       }
       p.tris.push_back({local[t[0]], local[t[1]], local[t[2]]});
+      double a;
+      Vec3 c;
+      triangle_area_centroid(tri, t, a, c);
+      p.area += a;
+      p.centroid += a * c;
     }
     p.faces = faces;
     std::sort(rim.begin(), rim.end());
@@ -833,21 +937,20 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
                        " boundary loops (it touches an open border or is not a disk)");
     }
     p.loop = std::move(loops[0]);
-    // Rings: BFS over the patch's edges.
+    // Rings: BFS over the patch's edges. Each face lists the edge from each corner to the next:
+    // an inner edge is listed both ways (the two faces run along it opposite ways), a boundary
+    // edge one way only, which the BFS does not need (both its ends are on the loop, ring 0).
     p.ring.assign(p.source.size(), -1);
     {
       std::vector<int> first(p.source.size() + 1, 0), adj;
       for (const Tri& t : p.tris) {
-        for (int v : t) first[v + 1] += 2;
+        for (int v : t) ++first[v + 1];
       }
       for (std::size_t v = 0; v < p.source.size(); ++v) first[v + 1] += first[v];
       adj.resize(first.back());
       std::vector<int> fill(first.begin(), first.end() - 1);
       for (const Tri& t : p.tris) {
-        for (int k = 0; k < 3; ++k) {
-          adj[fill[t[k]]++] = t[(k + 1) % 3];
-          adj[fill[t[k]]++] = t[(k + 2) % 3];
-        }
+        for (int k = 0; k < 3; ++k) adj[fill[t[k]]++] = t[(k + 1) % 3];
       }
       std::vector<int> queue;
       for (int v : p.loop) {
@@ -863,13 +966,6 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
           queue.push_back(w);
         }
       }
-    }
-    for (int f : p.faces) {
-      double a;
-      Vec3 c;
-      face_area_centroid(tri, f, a, c);
-      p.area += a;
-      p.centroid += a * c;
     }
     if (p.area > 0) p.centroid /= p.area;
     patches.push_back(std::move(p));
@@ -974,28 +1070,71 @@ Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
     check.push_back(!(all_a && all_b));
   }
   const int k = static_cast<int>(cols.size());
+  // `b` is stored dimension-major: the inner loop runs over b's rows, each row's sum taking its
+  // terms in dimension order (the same sums as row by row, several rows at once).
   std::vector<double> pa(na * k), pb(nb * k);
+  const bool any_check = std::find(check.begin(), check.end(), 1) != check.end();
+  std::vector<char> fb(any_check ? nb * k : 0);  // finite entries of `b`, where a column needs the test
   for (std::size_t i = 0; i < na; ++i) {
     for (int j = 0; j < k; ++j) pa[i * k + j] = a.row(i)[cols[j]];
   }
   for (std::size_t i = 0; i < nb; ++i) {
-    for (int j = 0; j < k; ++j) pb[i * k + j] = b.row(i)[cols[j]];
+    for (int j = 0; j < k; ++j) {
+      pb[j * nb + i] = b.row(i)[cols[j]];
+      if (!fb.empty()) fb[j * nb + i] = std::isfinite(pb[j * nb + i]);
+    }
   }
-  const bool any_check = std::find(check.begin(), check.end(), 1) != check.end();
   Eigen::MatrixXd d(static_cast<Eigen::Index>(na), static_cast<Eigen::Index>(nb));
+  std::vector<double> sum(nb);
   for (std::size_t i = 0; i < na; ++i) {
     const double* x = pa.data() + i * k;
-    for (std::size_t l = 0; l < nb; ++l) {
-      const double* y = pb.data() + l * k;
-      double sum = 0.0;
-      if (!any_check) {
-        for (int j = 0; j < k; ++j) sum += (x[j] - y[j]) * (x[j] - y[j]);
-      } else {
+    if (!any_check) {
+      // Four of b's rows at a time, their sums kept in registers.
+      std::size_t l = 0;
+      for (; l + 4 <= nb; l += 4) {
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
         for (int j = 0; j < k; ++j) {
-          if (!check[j] || (std::isfinite(x[j]) && std::isfinite(y[j]))) sum += (x[j] - y[j]) * (x[j] - y[j]);
+          const double xj = x[j];
+          const double* y = pb.data() + j * nb + l;
+          const double t0 = xj - y[0], t1 = xj - y[1], t2 = xj - y[2], t3 = xj - y[3];
+          s0 += t0 * t0;
+          s1 += t1 * t1;
+          s2 += t2 * t2;
+          s3 += t3 * t3;
+        }
+        sum[l] = s0;
+        sum[l + 1] = s1;
+        sum[l + 2] = s2;
+        sum[l + 3] = s3;
+      }
+      for (; l < nb; ++l) {
+        double s0 = 0.0;
+        for (int j = 0; j < k; ++j) {
+          const double t0 = x[j] - pb[j * nb + l];
+          s0 += t0 * t0;
+        }
+        sum[l] = s0;
+      }
+      for (std::size_t q = 0; q < nb; ++q) {
+        d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(q)) = std::sqrt(sum[q]);
+      }
+      continue;
+    }
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (int j = 0; j < k; ++j) {
+      const double xj = x[j];
+      const double* y = pb.data() + j * nb;
+      if (!check[j]) {
+        for (std::size_t l = 0; l < nb; ++l) sum[l] += (xj - y[l]) * (xj - y[l]);
+      } else if (std::isfinite(xj)) {
+        const char* fy = fb.data() + j * nb;
+        for (std::size_t l = 0; l < nb; ++l) {
+          if (fy[l]) sum[l] += (xj - y[l]) * (xj - y[l]);
         }
       }
-      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(l)) = std::sqrt(sum);
+    }
+    for (std::size_t l = 0; l < nb; ++l) {
+      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(l)) = std::sqrt(sum[l]);
     }
   }
   return d;
@@ -1033,6 +1172,13 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
   const int n = static_cast<int>(loop_in.size());
   Eigen::Matrix3Xd src(3, n), dst(3, n);
   std::vector<Vec3> moved(ring_tg.size()), turned(ring_tg.size());
+  // The fixed costs row by row (a loop vertex's costs to every ring vertex, contiguous).
+  std::vector<double> fixed_t(loop_in.size() * ring_tg.size());
+  for (std::size_t i = 0; i < loop_in.size(); ++i) {
+    for (std::size_t k = 0; k < ring_tg.size(); ++k) {
+      fixed_t[i * ring_tg.size() + k] = fixed(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k));
+    }
+  }
   const double wp = o.weights.position / radius, wn = o.weights.normal / M_PI;
   for (int it = 0; it < std::max(1, o.max_iterations); ++it) {
     for (std::size_t k = 0; k < ring_tg.size(); ++k) {
@@ -1045,14 +1191,58 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
       const Vec3& p = input.position[v];
       const Vec3& nv = input.normal[v];
       double best = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < ring_tg.size(); ++k) {
-        double c = fixed(i, static_cast<Eigen::Index>(k));
-        if (wp != 0) c += wp * (p - moved[k]).norm();
-        if (wn > 0 && c >= best) continue;  // the normal term only adds: this pair cannot win
-        if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
-        if (c < best) {
-          best = c;
-          match[i] = static_cast<int>(k);
+      const int before = match[i];
+      if (wn >= 0) {
+        // The least wd, first ring vertex on a tie (as a scan in ring order finds it). The terms
+        // before the normal's bound the cost from below (the normal term only adds): a vertex
+        // whose bound cannot reach the best so far is not priced. The best starts from the
+        // previous iteration's match (usually still the best), else from the least bound.
+        const int ring_n = static_cast<int>(ring_tg.size());
+        const double* fx = fixed_t.data() + static_cast<std::size_t>(i) * ring_n;
+        auto lower = [&](int k) {
+          double c = fx[k];
+          if (wp != 0) c += wp * (p - moved[k]).norm();
+          return c;
+        };
+        auto full = [&](int k, double c) {
+          if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
+          return c;
+        };
+        int arg = match[i];
+        if (arg < 0) {
+          double low = std::numeric_limits<double>::infinity();
+          for (int k = 0; k < ring_n; ++k) {
+            const double c = lower(k);
+            if (c < low) {
+              low = c;
+              arg = k;
+            }
+          }
+        }
+        if (arg >= 0) best = full(arg, lower(arg));
+        for (int k = 0; arg >= 0 && k < ring_n; ++k) {
+          if (k == arg) continue;
+          const double c0 = lower(k);
+          if (c0 > best || (c0 == best && k > arg)) continue;
+          const double c = full(k, c0);
+          if (c < best || (c == best && k < arg)) {
+            best = c;
+            arg = k;
+          }
+        }
+        if (arg >= 0) match[i] = arg;
+      }
+      if (wn < 0 || !std::isfinite(best)) {  // the plain scan (no bound; no finite cost kept the old pair)
+        match[i] = before;
+        best = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < ring_tg.size(); ++k) {
+          double c = fixed(i, static_cast<Eigen::Index>(k));
+          if (wp != 0) c += wp * (p - moved[k]).norm();
+          if (wn != 0) c += wn * std::acos(std::clamp(nv.dot(turned[k]), -1.0, 1.0));
+          if (c < best) {
+            best = c;
+            match[i] = static_cast<int>(k);
+          }
         }
       }
       total += best;
@@ -1107,18 +1297,19 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   } else if (o.weights.semantic > 0) {
     double best = std::numeric_limits<double>::infinity();
     const Rows loop_rows(*input.descriptor, loop_in);
+    std::vector<double> nearest;
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
       ring_distance.push_back(row_distances(loop_rows, Rows(*target.descriptor, rings[i])));
       const Eigen::MatrixXd& d = ring_distance.back();
-      double cost = 0.0;
-      for (std::size_t a = 0; a < loop_in.size(); ++a) {
-        double m = std::numeric_limits<double>::infinity();
-        for (std::size_t b = 0; b < rings[i].size(); ++b) {
-          m = std::min(m, d(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
-        }
-        cost += m;
+      // Per loop vertex, the least distance to the ring (column by column: d is column-major).
+      nearest.assign(loop_in.size(), std::numeric_limits<double>::infinity());
+      for (Eigen::Index b = 0; b < d.cols(); ++b) {
+        const double* col = d.data() + b * d.rows();
+        for (std::size_t a = 0; a < loop_in.size(); ++a) nearest[a] = std::min(nearest[a], col[a]);
       }
+      double cost = 0.0;
+      for (double m : nearest) cost += m;
       out.ring_cost.push_back(cost);
       if (cost < best) {
         best = cost;
