@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <map>
@@ -1044,10 +1045,12 @@ struct Rows {
   std::vector<double> data;
 };
 
-// descriptor_distance between every row of `a` and every row of `b` (the same sums, in the same
-// order): the columns never finite on one side are dropped up front, those finite on every row
-// of both sides need no test.
-Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
+// The squared descriptor distances of descriptor_distance between every row of `a` and every
+// row of `b` (the same sums, in the same order), one row of `a` at a time: emit(i, sums to b).
+// The columns never finite on one side are dropped up front, those finite on every row of both
+// sides need no test.
+template <class Emit>
+void square_sums(const Rows& a, const Rows& b, Emit emit) {
   const int dims = a.dims;
   const std::size_t na = a.size(), nb = b.size();
   auto column_state = [&](const Rows& r, int c, bool& any, bool& all) {
@@ -1084,28 +1087,28 @@ Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
       if (!fb.empty()) fb[j * nb + i] = std::isfinite(pb[j * nb + i]);
     }
   }
-  Eigen::MatrixXd d(static_cast<Eigen::Index>(na), static_cast<Eigen::Index>(nb));
   std::vector<double> sum(nb);
   for (std::size_t i = 0; i < na; ++i) {
     const double* x = pa.data() + i * k;
     if (!any_check) {
-      // Four of b's rows at a time, their sums kept in registers.
+      // Four of b's rows at a time, their sums kept in registers (two lanes each).
+      typedef double Pair2 __attribute__((vector_size(16)));
       std::size_t l = 0;
       for (; l + 4 <= nb; l += 4) {
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        Pair2 s01 = {0.0, 0.0}, s23 = {0.0, 0.0};
         for (int j = 0; j < k; ++j) {
-          const double xj = x[j];
-          const double* y = pb.data() + j * nb + l;
-          const double t0 = xj - y[0], t1 = xj - y[1], t2 = xj - y[2], t3 = xj - y[3];
-          s0 += t0 * t0;
-          s1 += t1 * t1;
-          s2 += t2 * t2;
-          s3 += t3 * t3;
+          const Pair2 xj = {x[j], x[j]};
+          Pair2 y01, y23;
+          std::memcpy(&y01, pb.data() + j * nb + l, sizeof y01);
+          std::memcpy(&y23, pb.data() + j * nb + l + 2, sizeof y23);
+          const Pair2 t01 = xj - y01, t23 = xj - y23;
+          s01 += t01 * t01;
+          s23 += t23 * t23;
         }
-        sum[l] = s0;
-        sum[l + 1] = s1;
-        sum[l + 2] = s2;
-        sum[l + 3] = s3;
+        sum[l] = s01[0];
+        sum[l + 1] = s01[1];
+        sum[l + 2] = s23[0];
+        sum[l + 3] = s23[1];
       }
       for (; l < nb; ++l) {
         double s0 = 0.0;
@@ -1115,9 +1118,7 @@ Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
         }
         sum[l] = s0;
       }
-      for (std::size_t q = 0; q < nb; ++q) {
-        d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(q)) = std::sqrt(sum[q]);
-      }
+      emit(i, sum);
       continue;
     }
     std::fill(sum.begin(), sum.end(), 0.0);
@@ -1133,11 +1134,33 @@ Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
         }
       }
     }
-    for (std::size_t l = 0; l < nb; ++l) {
-      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(l)) = std::sqrt(sum[l]);
-    }
+    emit(i, sum);
   }
+}
+
+// descriptor_distance between every row of `a` and every row of `b` (the same sums, in the same
+// order): the columns never finite on one side are dropped up front, those finite on every row
+// of both sides need no test.
+Eigen::MatrixXd row_distances(const Rows& a, const Rows& b) {
+  Eigen::MatrixXd d(static_cast<Eigen::Index>(a.size()), static_cast<Eigen::Index>(b.size()));
+  square_sums(a, b, [&](std::size_t i, const std::vector<double>& sum) {
+    for (std::size_t q = 0; q < sum.size(); ++q) {
+      d(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(q)) = std::sqrt(sum[q]);
+    }
+  });
   return d;
+}
+
+// Per row of `a`, the least of its row_distances to `b` (the root of the least sum: the root is
+// monotone and correctly rounded, so this is the least root).
+std::vector<double> nearest_distances(const Rows& a, const Rows& b) {
+  std::vector<double> out(a.size());
+  square_sums(a, b, [&](std::size_t i, const std::vector<double>& sum) {
+    double m = std::numeric_limits<double>::infinity();
+    for (double x : sum) m = std::min(m, x);
+    out[i] = std::sqrt(m);
+  });
+  return out;
 }
 
 // The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
@@ -1290,26 +1313,16 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   for (int v = 0; v < patch.num_vertices(); ++v) {
     if (patch.ring[v] >= 0) rings[patch.ring[v]].push_back(patch.source[v]);
   }
-  // The descriptor distances of each candidate ring, kept: the chosen ring's serve the ICP.
-  std::vector<Eigen::MatrixXd> ring_distance;
   if (o.ring >= 0) {
     out.ring = std::min(o.ring, last);
   } else if (o.weights.semantic > 0) {
     double best = std::numeric_limits<double>::infinity();
     const Rows loop_rows(*input.descriptor, loop_in);
-    std::vector<double> nearest;
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
-      ring_distance.push_back(row_distances(loop_rows, Rows(*target.descriptor, rings[i])));
-      const Eigen::MatrixXd& d = ring_distance.back();
-      // Per loop vertex, the least distance to the ring (column by column: d is column-major).
-      nearest.assign(loop_in.size(), std::numeric_limits<double>::infinity());
-      for (Eigen::Index b = 0; b < d.cols(); ++b) {
-        const double* col = d.data() + b * d.rows();
-        for (std::size_t a = 0; a < loop_in.size(); ++a) nearest[a] = std::min(nearest[a], col[a]);
-      }
+      // Per loop vertex, the least distance to the ring.
       double cost = 0.0;
-      for (double m : nearest) cost += m;
+      for (double m : nearest_distances(loop_rows, Rows(*target.descriptor, rings[i]))) cost += m;
       out.ring_cost.push_back(cost);
       if (cost < best) {
         best = cost;
@@ -1337,9 +1350,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
 
   Eigen::MatrixXd distance;
-  if (o.weights.semantic != 0 && out.ring < static_cast<int>(ring_distance.size())) {
-    distance = std::move(ring_distance[out.ring]);
-  } else if (o.weights.semantic != 0) {
+  if (o.weights.semantic != 0) {
     distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
   } else {
     distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
