@@ -258,8 +258,8 @@ struct PsbCase {
 TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) {
   const auto psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data";
-  // A known weak case, reported in docs/TRANSFER.md and not tested here: Human/3 as the hand
-  // donor (its hand crosses the forearm even after the widened seam re-meshing).
+  // Human/3 as the hand donor on Human/9 and Human/5's hands on Human/17, which used to fold:
+  // TransferSwap.NewPartLiesOnTheRemovedPartsSide.
   const PsbCase cases[] = {
       {"human head", "Human/3.off", "head", "Human/15.off", "head", 1},
       {"human hands", "Human/3.off", "hand", "Human/15.off", "hand", 2},
@@ -303,6 +303,40 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     EXPECT_LE(r.report.seam_mean_dihedral_deg, r.report.seam_max_dihedral_deg) << c.name;
     std::printf("[%s] seam dihedral mean %.1f max %.1f deg (rest of the surface %.1f)\n", c.name,
                 r.report.seam_mean_dihedral_deg, r.report.seam_max_dihedral_deg, r.report.mean_dihedral_deg);
+  }
+}
+
+// The new part replaces the removed one, so it must lie on the removed part's side of the hole
+// loop. A hand on a forearm loop fits as well turned over (a tube's rim and a ring match either
+// way round, normals included): Human/5's hands on Human/17 (the benchmark's case) used to land
+// inside the forearm, 561 intersecting face pairs after the widest seam re-meshing.
+TEST(TransferSwap, NewPartLiesOnTheRemovedPartsSide) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const PsbCase cases[] = {
+      {"human hands 17 <- 5", "Human/17.off", "hand", "Human/5.off", "hand", 2},
+      {"human hands 9 <- 3", "Human/9.off", "hand", "Human/3.off", "hand", 2},
+      {"human head 17 <- 19", "Human/17.off", "head", "Human/19.off", "head", 1},
+  };
+  for (const auto& c : cases) {
+    const Mesh input = load_mesh(psb / c.input);
+    const Mesh target = load_mesh(psb / c.target);
+    auto p = index_pair(input, target);
+    const auto r = swap_region(input, p->da(), label_vertices(input, c.input_label), target, p->db_(),
+                               label_vertices(target, c.target_label));
+    ASSERT_EQ(r.report.components, c.holes) << c.name;
+    for (const Alignment& a : r.report.alignments) {
+      std::printf("[%s] ring %d, side %.3f loop radii%s\n", c.name, a.ring, a.side, a.turned ? " (turned)" : "");
+      EXPECT_GT(a.side, 0.0) << c.name;
+    }
+    const int before = check_surface(input).self_intersections + check_surface(target).self_intersections;
+    const SurfaceCheck check = check_surface(r.mesh);
+    std::printf("[%s] self-intersections: result %d, inputs %d\n", c.name, check.self_intersections, before);
+    EXPECT_EQ(check.components, 1) << c.name;
+    EXPECT_EQ(check.boundary_loops, 0) << c.name;
+    EXPECT_TRUE(check.manifold) << c.name;
+    EXPECT_LE(check.self_intersections, before) << c.name;
+    EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
   }
 }
 

@@ -106,7 +106,8 @@ int run(Args a) {
     seams.push_back({{"hole", s.hole}, {"patch", r.patch_of_hole[h]}, {"loop_vertices", s.loop_vertices},
                      {"ring", s.ring}, {"gap_before", s.gap_before}, {"max_gap", s.max_gap},
                      {"band_width", s.band_width}, {"bridge_faces", s.bridge_faces},
-                     {"icp_iterations", al.iterations}, {"icp_rms", al.rms}, {"scale", al.transform.scale}});
+                     {"icp_iterations", al.iterations}, {"icp_rms", al.rms}, {"scale", al.transform.scale},
+                     {"side", al.side}, {"turned", al.turned}});
   }
   nlohmann::json out{
       {"out", a.out},

@@ -1022,6 +1022,9 @@ std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches)
 
 namespace {
 
+// The removed part must stand this far (in loop radii) off the loop's plane for its side to count.
+constexpr double kSideMargin = 0.25;
+
 struct IcpRun {
   Similarity transform;
   int iterations = 0;
@@ -1335,13 +1338,18 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   // Coarse: scale by the areas the selection and the patch inside the chosen ring cover,
   // translate the ring's centroid onto the hole boundary's.
   double inner_area = 0.0;
+  Vec3 inner_centroid = Vec3::Zero();  // area-weighted, target coordinates
   const TriMesh& pt = patch.target->tri();
   for (std::size_t k = 0; k < patch.tris.size(); ++k) {
     const Tri& t = patch.tris[k];
     if (patch.ring[t[0]] >= out.ring && patch.ring[t[1]] >= out.ring && patch.ring[t[2]] >= out.ring) {
-      inner_area += pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
+      const double a = pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
+      inner_area += a;
+      inner_centroid += a * (target.position[patch.source[t[0]]] + target.position[patch.source[t[1]]] +
+                             target.position[patch.source[t[2]]]) / 3.0;
     }
   }
+  if (inner_area > 0) inner_centroid /= inner_area;
   const double coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
   std::vector<Vec3> ring_pts;
   for (int x : ring) ring_pts.push_back(target.position[x]);
@@ -1357,6 +1365,18 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   }
   const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
+  std::vector<Similarity> starts{coarse};
+  // The hole's side: the loop's normal (vector area), signed towards the removed part's centroid.
+  Vec3 hole_normal = Vec3::Zero();
+  for (std::size_t k = 0; k < loop_pts.size(); ++k) {
+    hole_normal += (loop_pts[k] - loop_center).cross(loop_pts[(k + 1) % loop_pts.size()] - loop_center);
+  }
+  if (hole_normal.norm() > 0) hole_normal.normalize();
+  double hole_side = (h.centroid - loop_center).dot(hole_normal) / radius;
+  if (hole_side < 0) {
+    hole_normal = -hole_normal;
+    hole_side = -hole_side;
+  }
   if (o.weights.semantic > 0) {
     // A second start whose first pairs come from the descriptors alone: it finds the rotation
     // when the coarse start is far off (a target in another pose or orientation).
@@ -1367,6 +1387,40 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
                                 static_costs(semantic_only.weights, radius, input, loop_in, target, ring, distance));
     const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o, fixed);
     if (other.residual < best.residual) best = other;
+    starts.push_back(seed.transform);
+  }
+  // The new part replaces the removed one, so it lies on the removed part's side of the hole
+  // loop. Rim-to-ring matching cannot tell the sides apart (a tube's loop and a ring fit each
+  // other as well turned over, normals included): a patch turned over lies inside the kept
+  // part. Then each start is tried again turned half round an axis in the loop's plane, and the
+  // best run on the removed part's side is kept (none: the best run, as before).
+  auto side = [&](const Similarity& t) { return (t.apply(inner_centroid) - loop_center).dot(hole_normal) / radius; };
+  out.side = side(best.transform);
+  if (hole_side > kSideMargin && out.side < 0) {
+    // Half turn about the axis from the loop's centre towards its first vertex (in the plane).
+    Vec3 axis = loop_pts[0] - loop_center;
+    axis -= axis.dot(hole_normal) * hole_normal;
+    if (axis.norm() > 0) {
+      axis.normalize();
+      const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, axis).toRotationMatrix();
+      bool found = false;
+      IcpRun turned_best;
+      for (const Similarity& s0 : starts) {
+        Similarity t = s0;
+        t.rotation = half * s0.rotation;
+        t.translation = half * (s0.translation - loop_center) + loop_center;
+        const IcpRun run = run_icp(input, loop_in, target, ring, radius, coarse_scale, t, o, fixed);
+        if (side(run.transform) > 0 && (!found || run.residual < turned_best.residual)) {
+          turned_best = run;
+          found = true;
+        }
+      }
+      if (found) {
+        best = turned_best;
+        out.side = side(best.transform);
+        out.turned = true;
+      }
+    }
   }
   out.transform = best.transform;
   out.iterations = best.iterations;

@@ -113,6 +113,10 @@ struct Alignment {
   int iterations = 0;         // ICP iterations of the kept start
   double residual = 0.0;      // mean wd of the final correspondences
   double rms = 0.0;           // RMS distance of the final correspondences, mesh units
+  // Offset of the aligned patch (inside the chosen ring, area centroid) from the hole loop's
+  // plane, in loop radii, positive on the removed part's side.
+  double side = 0.0;
+  bool turned = false;        // the ICP starts were turned half round to reach that side
 };
 
 // Aligns one patch onto one hole: ring choice, coarse translate + scale, rigid ICP.
