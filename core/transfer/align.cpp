@@ -869,24 +869,20 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     std::vector<std::pair<int, int>> rim;  // (patch boundary halfedge index, target halfedge inside)
     int edges = 0;
     for (int f : faces) {
+      // t: the face's vertices in face_vertices order, the to-vertices of hs; the halfedge out of
+      // t[i] is hs[i + 1].
+      const auto hs = detail::halfedges_of(tri, f);
       Tri t{};
-      int k = 0;
-      for (int v : detail::face_vertices(tri, f)) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = tri.to_vertex_handle(hs[k]).idx();
         if (local[v] < 0) {
           local.set(v, static_cast<int>(p.source.size()));
           p.source.push_back(v);
         }
-        t[k++] = v;
-      }
-      TriMesh::HalfedgeHandle hs[3];
-      int from[3];
-      k = 0;
-      for (auto heh : detail::halfedges_of(tri, f)) {
-        hs[k] = heh;
-        from[k++] = tri.from_vertex_handle(heh).idx();
+        t[k] = v;
       }
       for (int i = 0; i < 3; ++i) {
-        const TriMesh::HalfedgeHandle h = from[0] == t[i] ? hs[0] : from[1] == t[i] ? hs[1] : hs[2];
+        const TriMesh::HalfedgeHandle h = hs[(i + 1) % 3];
         const int e = tri.edge_handle(h).idx();
         if (edge_no[e] >= 0) continue;
         edge_no.set(e, edges++);

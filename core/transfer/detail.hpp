@@ -19,7 +19,7 @@ class Scratch {
     pool.pop_back();
     if (s_->buf.size() < n) {
       s_->buf.resize(n, -1);
-      s_->touched.resize(n);
+      s_->touched.reset(new int[n]);  // written before read: no need to clear
     }
   }
   Scratch(const Scratch&) = delete;
@@ -38,7 +38,7 @@ class Scratch {
  private:
   struct Storage {
     std::vector<int> buf;      // -1 where unset
-    std::vector<int> touched;  // the entries set (the first `count_`), room for every entry
+    std::unique_ptr<int[]> touched;  // the entries set (the first `count_`), room for every entry
   };
   static std::vector<std::unique_ptr<Storage>>& free_list() {
     thread_local std::vector<std::unique_ptr<Storage>> pool;
