@@ -7,6 +7,7 @@
 
 #include "bench/bench.hpp"
 #include "core/label/evaluate.hpp"
+#include "core/label/joint.hpp"
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 
@@ -78,7 +79,7 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
                    {"rounds", o.boost.rounds}},
                   ms_since(t0), 0.0,
                   {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda},
-                   {"mu", model.params.mu}}});
+                   {"mu", model.params.mu}, {"nu", model.params.nu}}});
   const auto& held = meshes.back();
   label::LabelResult r;
   const Timing t = measure(ctx.repeats, [&] { r = label::apply(model, held.prepared); });
@@ -87,6 +88,17 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
                   t.wall_ms, 0.0,
                   {{"cpu_ms", t.cpu_ms}, {"features_ms", held.prepared.feature_ms},
                    {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, r.labels)}}});
+  // Joint labeling (Sec. 5) of the held-out biped with the one before it: classifiers and graph
+  // cuts of both, feature pairing, joint graph cut (features excluded).
+  const auto& partner = meshes[n - 2];
+  label::JointResult j;
+  const Timing tj = measure(ctx.repeats, [&] { j = label::label_pair(model, partner.prepared, held.prepared); });
+  rows.push_back({"label/pair/generated-biped",
+                  {{"faces", partner.prepared.surface.num_faces() + held.prepared.surface.num_faces()},
+                   {"labels", names.size()}},
+                  tj.wall_ms, 0.0,
+                  {{"cpu_ms", tj.cpu_ms}, {"inter_arcs", j.inter_arcs}, {"nu", j.nu},
+                   {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, j.b.labels)}}});
   return rows;
 }
 
@@ -120,7 +132,8 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   rows.push_back({"label/train/psb-" + category,
                   {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()},
                    {"rounds", o.boost.rounds}},
-                  train_ms + 0.0, 0.0, {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda}, {"mu", model.params.mu}}});
+                  train_ms + 0.0, 0.0, {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda}, {"mu", model.params.mu},
+                                    {"nu", model.params.nu}}});
   if (test_set.empty()) return rows;
   const auto* m = test_set.front();
   const Timing label_t = measure(ctx.repeats, [&] { label::apply(model, m->prepared); });

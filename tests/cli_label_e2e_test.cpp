@@ -170,5 +170,60 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
   expect_swap_written(r, dir / "swap" / "to.off", dir / "swap" / "to.json");
 }
 
+// Joint labeling (Sec. 5) of two bipeds neither of which is trained on: `graft label pair` with
+// a model whose assignment classifier and nu come from `graft label train`. Both labelings are
+// right and the parts correspond: Eq. 5 of the pair against the true labels.
+TEST(CliLabelEndToEnd, JointLabelingOfTwoHeldOutBipedsMatchesTheirParts) {
+  const fs::path gen = fs::path(GRAFT_DEFAULT_DB) / "biped";
+  std::vector<fs::path> bipeds;
+  if (fs::is_directory(gen))
+    for (const auto& e : fs::directory_iterator(gen)) {
+      const std::string name = e.path().filename().string();
+      if (e.path().extension() == ".off" && name.size() > 7 && name.substr(name.size() - 7) == "_lo.off")
+        bipeds.push_back(e.path());
+    }
+  if (bipeds.size() < 5) GTEST_SKIP() << "no generated default database at " << GRAFT_DEFAULT_DB;
+  std::sort(bipeds.begin(), bipeds.end());
+  const auto dir = test::temp_dir("cli_label_e2e_pair");
+  for (std::size_t i = 0; i + 2 < bipeds.size(); ++i) copy_labeled(bipeds[i], dir / "train");
+  auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "biped.model.json") +
+                     " --rounds 100 --faces-per-mesh 1500");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(", nu "), std::string::npos) << r.out;
+  const fs::path a = bipeds[bipeds.size() - 2], b = bipeds.back();
+  fs::create_directories(dir / "query");
+  for (const fs::path& p : {a, b}) fs::copy_file(p, dir / "query" / p.filename());
+  r = run_graft("label pair --model " + q(dir / "biped.model.json") + " " + q(dir / "query" / a.filename()) + " " +
+                q(dir / "query" / b.filename()) + " --out-dir " + q(dir / "pair"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto corr = nlohmann::json::parse(test::read_file(dir / "pair" / "correspondence.json"));
+  EXPECT_GT(corr["inter_mesh_arcs"].get<int>(), 0);
+  const Mesh ta = load_mesh(a, {true, std::nullopt, true}), tb = load_mesh(b, {true, std::nullopt, true});
+  const Labels la = read_psb_labels(corr["labels_a"].get<std::string>(), ta.num_faces());
+  const Labels lb = read_psb_labels(corr["labels_b"].get<std::string>(), tb.num_faces());
+  std::map<std::string, int> space;
+  const std::vector<int> wa = keyed(ta.labels(), space), wb = keyed(tb.labels(), space);
+  const std::vector<int> ga = keyed(la, space), gb = keyed(lb, space);
+  const std::vector<double> aa = face_areas(ta), ab = face_areas(tb);
+  const double acc_a = label::labeling_accuracy(aa, wa, ga), acc_b = label::labeling_accuracy(ab, wb, gb);
+  const double eq5 = label::pair_accuracy(aa, wa, ga, ab, wb, gb);
+  std::printf("joint %s + %s (nu %g, %d arcs): %.3f and %.3f faces correct, Eq. 5 %.3f\n", a.stem().c_str(),
+              b.stem().c_str(), corr["nu"].get<double>(), corr["inter_mesh_arcs"].get<int>(), acc_a, acc_b, eq5);
+  EXPECT_GT(acc_a, 0.9);
+  EXPECT_GT(acc_b, 0.9);
+  EXPECT_GT(eq5, 0.92);
+  // Every true part of either biped is a matched part of the correspondence.
+  std::set<std::string> matched;
+  for (const auto& p : corr["parts"])
+    if (p["matched"].get<bool>()) matched.insert(label_key(p["label"].get<std::string>()));
+  std::set<std::string> used;
+  for (const Mesh* m : {&ta, &tb})
+    for (int f : m->labels().face) {
+      if (f >= 0) used.insert(label_key(m->labels().names[f]));
+    }
+  EXPECT_GE(used.size(), 4u);
+  for (const auto& name : used) EXPECT_TRUE(matched.count(name)) << name;
+}
+
 }  // namespace
 }  // namespace graft

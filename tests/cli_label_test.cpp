@@ -55,7 +55,8 @@ TEST(CliLabel, TrainApplyEval) {
   EXPECT_NE(r.err.find("unlabeled.off: no labels"), std::string::npos) << r.err;
   const auto model = nlohmann::json::parse(test::read_file(dir / "model.json"));
   EXPECT_EQ(model["format"], "graft-label-model");
-  EXPECT_EQ(model["version"], 1);
+  EXPECT_EQ(model["version"], label::kModelVersion);
+  EXPECT_TRUE(model["assignment"].is_object());
   EXPECT_EQ(model["labels"], (std::vector<std::string>{"body", "head", "tip"}));
 
   // An unlabeled mesh gets labels.
@@ -108,6 +109,25 @@ TEST(CliLabel, ClearErrors) {
   EXPECT_NE(r.err.find("error:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("corrupt.json"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.txt"));
+
+  // A version 1 model (before the assignment classifier): it still labels one mesh; joint
+  // labeling with it is an error naming the file.
+  auto v1 = nlohmann::json::parse(test::read_file(dir / "model.json"));
+  v1["version"] = 1;
+  v1.erase("assignment");
+  v1["energy"].erase("nu");
+  test::write_file(dir / "v1.json", v1.dump());
+  r = run_graft("label apply --model " + q(dir / "v1.json") + " " + q(dir / "db" / "c0.off") + " --out " +
+                q(dir / "v1_labels.txt"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "v1_labels.txt"));
+  r = run_graft("label pair --model " + q(dir / "v1.json") + " " + q(dir / "db" / "c0.off") + " " +
+                q(dir / "db" / "c1.off") + " --out-dir " + q(dir / "v1_pair"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("error:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("v1.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("assignment classifier"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "v1_pair" / "correspondence.json"));
 
   // A mesh whose labels the model does not know.
   Mesh other = labeled_creature(60);

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "core/label/evaluate.hpp"
+#include "core/label/joint.hpp"
 #include "core/label/model.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
@@ -150,9 +151,10 @@ TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
   EXPECT_LT((p0 - p1).cwiseAbs().maxCoeff(), 1e-12);
 
   std::string text = test::read_file(dir / "m.json");
-  const auto at = text.find("\"version\":1");
+  const std::string current = "\"version\":" + std::to_string(kModelVersion);
+  const auto at = text.find(current);
   ASSERT_NE(at, std::string::npos);
-  test::write_file(dir / "v99.json", text.substr(0, at) + "\"version\":99" + text.substr(at + 11));
+  test::write_file(dir / "v99.json", text.substr(0, at) + "\"version\":99" + text.substr(at + current.size()));
   try {
     load_model(dir / "v99.json");
     FAIL() << "version 99 accepted";
@@ -177,6 +179,200 @@ TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
   }
   other.face = {0, 0, 0};  // "Head" matches "head" case-insensitively; unused names are fine
   EXPECT_EQ(model_labels_of(back, other, "x"), (std::vector<int>{1, 1, 1}));
+}
+
+TEST(LabelAssignment, DescriptorsPartitionTheFeatures) {
+  const FeatureOptions f;
+  const auto d = descriptors(f);
+  const auto names = feature_names(f);
+  // PCA, curvature and normal spread at each of the 4 scales, then SDF, AGD and shape context.
+  ASSERT_EQ(d.size(), 3 * f.scales.size() + 3);
+  EXPECT_EQ(d.front().name, "pca@0.025");
+  EXPECT_EQ(d.front().end - d.front().begin, 3);
+  EXPECT_EQ(d[1].name, "curv@0.025");
+  EXPECT_EQ(d[1].end - d[1].begin, 5);
+  EXPECT_EQ(d[2].name, "normal@0.025");
+  EXPECT_EQ(d[d.size() - 3].name, "sdf");
+  EXPECT_EQ(d[d.size() - 2].name, "agd");
+  EXPECT_EQ(d.back().name, "gsc");
+  EXPECT_EQ(d.back().end - d.back().begin, 15);
+  int next = 0;
+  for (const auto& x : d) {
+    EXPECT_EQ(x.begin, next) << x.name;
+    EXPECT_GT(x.end, x.begin) << x.name;
+    next = x.end;
+  }
+  EXPECT_EQ(next, static_cast<int>(names.size()));
+}
+
+// Fraction of the assignments whose faces share their true label.
+double precision(const std::vector<std::array<int, 2>>& pairs, const std::vector<int>& ls, const std::vector<int>& lt) {
+  if (pairs.empty()) return 0;
+  int good = 0;
+  for (const auto& p : pairs) good += ls[p[0]] == lt[p[1]];
+  return static_cast<double>(good) / pairs.size();
+}
+
+TEST(LabelAssignment, KeepsTheCandidatesThatMatchParts) {
+  std::vector<PreparedMesh> meshes;
+  std::vector<Labels> labels;
+  for (int i = 0; i < 5; ++i) {
+    auto [s, l] = creature(70 + i);
+    meshes.push_back(prepare(s, FeatureOptions{}));
+    labels.push_back(l);
+  }
+  std::vector<AssignmentExample> ex;
+  for (int i = 0; i < 3; ++i) ex.push_back({&meshes[i].features, &labels[i].face});
+  BoostOptions boost;
+  boost.rounds = 60;
+  const AssignmentModel m = train_assignments(FeatureOptions{}, ex, boost, AssignmentOptions{}, 1);
+  ASSERT_TRUE(m.trained);
+  EXPECT_FALSE(m.classifier.stumps().empty());
+  // An unseen pair: k = 10 nearest faces per descriptor, the union per face.
+  const FeatureMatrix &S = meshes[3].features, &T = meshes[4].features;
+  const auto& ls = labels[3].face;
+  const auto& lt = labels[4].face;
+  const std::vector<int> fs = evenly_spaced(static_cast<int>(S.rows()), 3000);
+  const std::vector<int> ft = evenly_spaced(static_cast<int>(T.rows()), 3000);
+  const Candidates c = candidate_assignments(m, S, fs, T, ft);
+  ASSERT_EQ(c.distance.rows(), static_cast<Eigen::Index>(c.pairs.size()));
+  ASSERT_EQ(c.distance.cols(), static_cast<Eigen::Index>(m.descriptors.size()));
+  EXPECT_GE(c.pairs.size(), fs.size() * 10);                        // at least k per face
+  EXPECT_LE(c.pairs.size(), fs.size() * 10 * m.descriptors.size());  // at most k per descriptor
+  const std::vector<InterArc> arcs = inter_mesh_arcs(m, S, T);
+  EXPECT_EQ(arcs.size(), static_cast<std::size_t>(0.2 * c.pairs.size()));
+  std::vector<std::array<int, 2>> kept;
+  for (const auto& a : arcs) {
+    EXPECT_GT(a.sigma, 0.0);
+    EXPECT_LT(a.sigma, 1.0);
+    kept.push_back({a.s, a.t});
+  }
+  // The confidence ranks: the kept 20 % are more often right than the candidates they come from.
+  const double all = precision(c.pairs, ls, lt), top = precision(kept, ls, lt);
+  std::printf("candidates %zu, precision %.3f; kept %zu, precision %.3f\n", c.pairs.size(), all, kept.size(), top);
+  EXPECT_GT(top, all + 0.03);
+  EXPECT_GT(top, 0.9);
+  for (std::size_t k = 1; k < arcs.size(); ++k) EXPECT_LE(arcs[k].sigma, arcs[k - 1].sigma + 1e-12);
+  // A single training mesh gives no pairs: untrained, and asking for arcs is a clear error.
+  const AssignmentModel none = train_assignments(FeatureOptions{}, {ex[0]}, boost, AssignmentOptions{}, 1);
+  EXPECT_FALSE(none.trained);
+  EXPECT_THROW(inter_mesh_arcs(none, S, T), InputError);
+}
+
+TEST(LabelJoint, LabelsAPairWithMatchingParts) {
+  Trained t = train_creatures(4);
+  ASSERT_TRUE(t.model.assignment.trained);
+  ASSERT_TRUE(t.model.info.contains("nu_grid"));
+  EXPECT_EQ(t.model.info["nu_grid"].size(), TrainOptions{}.nus.size());
+  const auto& nus = TrainOptions{}.nus;
+  EXPECT_NE(std::find(nus.begin(), nus.end(), t.model.params.nu), nus.end());
+  auto [s, l] = creature(90);
+  const PreparedMesh other = prepare(s, FeatureOptions{});
+  const PreparedMesh& a = t.meshes.back();
+  const auto& ta = t.labels.back().face;
+  for (const double nu : {0.0, 1.0, 4.0}) {
+    JointOptions o;
+    o.nu = nu;
+    const JointResult j = label_pair(t.model, a, other, o);
+    EXPECT_EQ(j.nu, nu);
+    EXPECT_GT(j.inter_arcs, 0);
+    ASSERT_EQ(j.a.labels.size(), a.graph.area.size());
+    ASSERT_EQ(j.b.labels.size(), other.graph.area.size());
+    const double eq5 = pair_accuracy(a.graph.area, ta, j.a.labels, other.graph.area, l.face, j.b.labels);
+    EXPECT_GT(eq5, 0.9) << "nu " << nu;
+    // The part correspondence: every label is a part on both meshes, of about its true area.
+    for (int label = 0; label < 3; ++label) {
+      double got_a = 0, want_a = 0, got_b = 0, want_b = 0;
+      for (std::size_t f = 0; f < ta.size(); ++f) {
+        got_a += (j.a.labels[f] == label) * a.graph.area[f];
+        want_a += (ta[f] == label) * a.graph.area[f];
+      }
+      for (std::size_t f = 0; f < l.face.size(); ++f) {
+        got_b += (j.b.labels[f] == label) * other.graph.area[f];
+        want_b += (l.face[f] == label) * other.graph.area[f];
+      }
+      EXPECT_NEAR(got_a / a.graph.total_area, want_a / a.graph.total_area, 0.05) << "label " << label << " nu " << nu;
+      EXPECT_NEAR(got_b / other.graph.total_area, want_b / other.graph.total_area, 0.05) << "label " << label << " nu " << nu;
+    }
+    if (nu == 0.0) {
+      // Without the inter-mesh term the joint labeling is each mesh's own graph cut.
+      EXPECT_EQ(j.a.labels, apply(t.model, a).labels);
+      EXPECT_EQ(j.b.labels, apply(t.model, other).labels);
+    }
+  }
+}
+
+TEST(LabelJoint, InterMeshArcsPullAnUncertainMeshTowardsItsPartner) {
+  // The unary term of mesh B is made uninformative (uniform probabilities): alone, its labeling
+  // is arbitrary; jointly with A, the inter-mesh arcs carry A's parts over to B.
+  Trained t = train_creatures(4);
+  auto [s, l] = creature(91);
+  const PreparedMesh b = prepare(s, FeatureOptions{});
+  const PreparedMesh& a = t.meshes.back();
+  const LabelResult ra = apply(t.model, a);
+  LabelResult rb;
+  rb.prob = Eigen::MatrixXd::Constant(b.surface.num_faces(), 3, 1.0 / 3);
+  rb.unary.assign(b.surface.num_faces(), 0);
+  rb.labels = rb.unary;
+  const std::vector<InterArc> arcs = inter_mesh_arcs(t.model.assignment, a.features, b.features);
+  EnergyParams p = t.model.params;
+  p.nu = 4.0;
+  const JointResult j = joint_labeling(t.model, a, ra, b, rb, arcs, p);
+  const double alone = labeling_accuracy(b.graph.area, l.face, rb.labels);
+  const double joint = labeling_accuracy(b.graph.area, l.face, j.b.labels);
+  std::printf("uninformed mesh: %.3f alone, %.3f jointly (%zu arcs)\n", alone, joint, arcs.size());
+  EXPECT_GT(joint, 0.8);
+  EXPECT_GT(joint, alone + 0.2);
+}
+
+TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
+  const Trained t = train_creatures(3);
+  const auto dir = test::temp_dir("label_model_v1");
+  save_model(t.model, dir / "m.json");
+  nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_EQ(j["version"], kModelVersion);
+  ASSERT_TRUE(j["assignment"].is_object());
+  EXPECT_EQ(j["energy"]["nu"].get<double>(), t.model.params.nu);
+  const Model back = load_model(dir / "m.json");
+  EXPECT_TRUE(back.assignment.trained);
+  EXPECT_EQ(back.assignment.scale, t.model.assignment.scale);
+  EXPECT_EQ(back.assignment.classifier.stumps().size(), t.model.assignment.classifier.stumps().size());
+  const std::vector<InterArc> arcs0 = inter_mesh_arcs(t.model.assignment, t.meshes[0].features, t.meshes[1].features);
+  const std::vector<InterArc> arcs1 = inter_mesh_arcs(back.assignment, t.meshes[0].features, t.meshes[1].features);
+  ASSERT_EQ(arcs0.size(), arcs1.size());
+  for (std::size_t k = 0; k < arcs0.size(); ++k) {
+    EXPECT_EQ(arcs0[k].s, arcs1[k].s);
+    EXPECT_EQ(arcs0[k].t, arcs1[k].t);
+    EXPECT_NEAR(arcs0[k].sigma, arcs1[k].sigma, 1e-6);
+  }
+  // What a version 1 file holds: no assignment classifier, no nu.
+  j["version"] = 1;
+  j.erase("assignment");
+  j["energy"].erase("nu");
+  test::write_file(dir / "v1.json", j.dump());
+  const Model old = load_model(dir / "v1.json");
+  EXPECT_FALSE(old.assignment.trained);
+  EXPECT_EQ(old.params.nu, 0.0);
+  EXPECT_EQ(apply(old, t.meshes.back()).labels, apply(t.model, t.meshes.back()).labels);
+  try {
+    label_pair(old, t.meshes[0], t.meshes.back());
+    FAIL() << "joint labeling with a version 1 model accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("assignment classifier"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("version 1"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("train it again"), std::string::npos) << msg;
+  }
+  // A version 2 file without its assignment section is corrupt, not silently version 1.
+  j["version"] = kModelVersion;
+  j["energy"]["nu"] = 0.5;
+  test::write_file(dir / "v2_cut.json", j.dump());
+  try {
+    load_model(dir / "v2_cut.json");
+    FAIL() << "version 2 without \"assignment\" accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

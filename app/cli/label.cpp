@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -25,7 +26,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 struct Args {
   std::string db, out, model, mesh, mesh_b, json;
-  double nu = label::JointOptions{}.nu;
+  double nu = -1.0;  // < 0: the model's
   std::vector<std::string> categories;
   int rounds = label::BoostOptions{}.rounds;
   int faces_per_mesh = label::TrainOptions{}.max_faces_per_mesh;
@@ -57,8 +58,8 @@ int run_train(const Args& a) {
   to.progress = stderr_progress("training");
   const label::Model model = label::train(names, label::examples(meshes, names), to);
   label::save_model(model, a.out);
-  std::printf("trained %zu classifiers on %zu meshes in %.1f s (lambda %g, mu %g, held-out accuracy %.3f): %s\n",
-              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.params.lambda, model.params.mu,
+  std::printf("trained %zu classifiers on %zu meshes in %.1f s (lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
+              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.params.lambda, model.params.mu, model.params.nu,
               model.info.value("holdout_accuracy", -1.0), a.out.c_str());
   return 0;
 }
@@ -82,6 +83,10 @@ int run_apply(const Args& a) {
 
 int run_pair(const Args& a) {
   const label::Model model = label::load_model(a.model);
+  // Before any feature is computed.
+  if (!model.assignment.trained)
+    throw InputError(a.model + ": the labeling model has no assignment classifier for joint labeling (it was "
+                               "trained on fewer than two meshes, or by an older graft: model version 1); train it again");
   const Mesh ma = load_mesh(a.mesh), mb = load_mesh(a.mesh_b);
   if (ma.has_labels()) label::model_labels_of(model, ma.labels(), a.mesh);
   if (mb.has_labels()) label::model_labels_of(model, mb.labels(), a.mesh_b);
@@ -112,11 +117,11 @@ int run_pair(const Args& a) {
                      {"matched", fa > 0 && fb > 0}});
   }
   const nlohmann::json out{{"mesh_a", a.mesh}, {"mesh_b", a.mesh_b}, {"labels_a", la.string()},
-                           {"labels_b", lb.string()}, {"inter_mesh_arcs", r.inter_arcs}, {"nu", a.nu},
+                           {"labels_b", lb.string()}, {"inter_mesh_arcs", r.inter_arcs}, {"nu", r.nu},
                            {"parts", parts}};
   write_text_atomically(fs::path(a.out) / "correspondence.json", out.dump(2) + "\n");
-  std::printf("jointly labeled %d + %d faces in %.0f ms (%d inter-mesh arcs): %s\n", ma.num_faces(), mb.num_faces(),
-              ms_since(t0), r.inter_arcs, a.out.c_str());
+  std::printf("jointly labeled %d + %d faces in %.0f ms (%d inter-mesh arcs, nu %g): %s\n", ma.num_faces(),
+              mb.num_faces(), ms_since(t0), r.inter_arcs, r.nu, a.out.c_str());
   return 0;
 }
 
@@ -124,23 +129,33 @@ void print_table(const label::Evaluation& ev, bool cross) {
   // Seed 000, Table 1.
   const std::map<std::string, double> paper{{"human", 90}, {"fourleg", 82}, {"hand", 80}, {"octopus", 96},
                                             {"ant", 96},   {"bird", 86},    {"fish", 92}, {"airplane", 92}};
-  std::printf("%-12s %6s %8s %8s %10s %10s %10s %8s%s\n", "category", "meshes", "faces", "eq5", "eq5_unary",
-              "face_acc", "acc_unary", "paper", cross ? "  train_s" : "");
-  double sum = 0, sumu = 0;
+  std::printf("%-12s %6s %8s %9s %8s %10s %10s %10s %10s %8s%s\n", "category", "meshes", "faces", "eq5_joint", "eq5",
+              "eq5_unary", "acc_joint", "face_acc", "acc_unary", "paper", cross ? "  train_s  nu" : "");
+  double sum = 0, sumu = 0, sumj = 0;
+  auto pct = [](double x) {
+    char b[16] = "-";
+    if (std::isfinite(x)) std::snprintf(b, sizeof b, "%.1f%%", 100 * x);
+    return std::string(b);
+  };
   for (const auto& c : ev.categories) {
     const auto it = paper.find(label_key(c.category));
     char p[16] = "-";
     if (it != paper.end()) std::snprintf(p, sizeof p, "%.0f%%", it->second);
-    std::printf("%-12s %6d %8.0f %7.1f%% %9.1f%% %9.1f%% %9.1f%% %8s", c.category.c_str(), c.meshes, c.faces_mean,
-                100 * c.eq5, 100 * c.eq5_unary, 100 * c.accuracy, 100 * c.accuracy_unary, p);
-    if (cross) std::printf("  %7.1f", c.train_ms / 1000.0);
+    std::printf("%-12s %6d %8.0f %9s %7.1f%% %9.1f%% %10s %9.1f%% %9.1f%% %8s", c.category.c_str(), c.meshes,
+                c.faces_mean, pct(c.eq5_joint).c_str(), 100 * c.eq5, 100 * c.eq5_unary, pct(c.accuracy_joint).c_str(),
+                100 * c.accuracy, 100 * c.accuracy_unary, p);
+    if (cross) {
+      std::printf("  %7.1f ", c.train_ms / 1000.0);
+      for (std::size_t k = 0; k < c.nu.size(); ++k) std::printf("%s%g", k ? "," : " ", c.nu[k]);
+    }
     std::printf("\n");
     sum += c.eq5;
     sumu += c.eq5_unary;
+    sumj += c.eq5_joint;
   }
   if (!ev.categories.empty())
-    std::printf("%-12s %6s %8s %7.1f%% %9.1f%%\n", "mean", "", "", 100 * sum / ev.categories.size(),
-                100 * sumu / ev.categories.size());
+    std::printf("%-12s %6s %8s %9s %7.1f%% %9.1f%%\n", "mean", "", "", pct(sumj / ev.categories.size()).c_str(),
+                100 * sum / ev.categories.size(), 100 * sumu / ev.categories.size());
 }
 
 int run_eval(const Args& a) {
@@ -193,7 +208,7 @@ const Registration reg{
       pair->add_option("mesh_a", a->mesh, "first mesh")->required();
       pair->add_option("mesh_b", a->mesh_b, "second mesh")->required();
       pair->add_option("--out-dir", a->out, "folder for <stem>_labels.txt of both and correspondence.json")->required();
-      pair->add_option("--nu", a->nu, "weight of the inter-mesh term (Eq. 4)")->capture_default_str();
+      pair->add_option("--nu", a->nu, "weight of the inter-mesh term (Eq. 4); default: the model's, from its grid search");
 
       CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy of seed 000 per pair and per category");
       eval->add_option("--model", a->model, "model to evaluate; without it, train and test on splits of each category");

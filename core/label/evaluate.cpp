@@ -1,10 +1,16 @@
 #include "core/label/evaluate.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 
+#include "core/label/joint.hpp"
 #include "core/mesh/io.hpp"
 #include "core/semantic/database.hpp"
 #include "core/util/error.hpp"
@@ -13,36 +19,74 @@
 namespace graft::label {
 namespace {
 
-MeshScore score_mesh(const Model& model, const LabeledMesh& m, std::vector<int> truth) {
+MeshScore score_mesh(const Model& model, const LabeledMesh& m, std::vector<int> truth, LabelResult* keep = nullptr) {
   MeshScore s;
   s.path = m.path.string();
   s.category = m.category;
   s.faces = m.prepared.surface.num_faces();
   s.feature_ms = m.prepared.feature_ms;
   const auto t0 = std::chrono::steady_clock::now();
-  const LabelResult r = apply(model, m.prepared);
+  LabelResult r = apply(model, m.prepared);
   s.label_ms = ms_since(t0);
   s.accuracy = labeling_accuracy(m.prepared.graph.area, truth, r.labels);
   s.accuracy_unary = labeling_accuracy(m.prepared.graph.area, truth, r.unary);
   s.labels = r.labels;
   s.unary = r.unary;
   s.truth = std::move(truth);
+  if (keep) *keep = std::move(r);
   return s;
 }
 
-// Adds the pairs of `scores` (indices into it) of one category to `c`.
-void add_pairs(const std::vector<MeshScore>& scores, const std::vector<const LabeledMesh*>& meshes,
-               const std::vector<int>& idx, CategoryScore& c, double& eq5, double& eq5u, int& pairs) {
-  for (std::size_t a = 0; a < idx.size(); ++a) {
-    for (std::size_t b = a + 1; b < idx.size(); ++b) {
-      const MeshScore &s = scores[idx[a]], &t = scores[idx[b]];
-      const auto &as = meshes[idx[a]]->prepared.graph.area, &at = meshes[idx[b]]->prepared.graph.area;
-      eq5 += pair_accuracy(as, s.truth, s.labels, at, t.truth, t.labels);
-      eq5u += pair_accuracy(as, s.truth, s.unary, at, t.truth, t.unary);
-      ++pairs;
-    }
+// Sums over the pairs of `scores` (indices into it) of one category: Eq. 5 of the graph-cut, the
+// unary and the joint labeling, and the joint labeling's per-mesh accuracy (both meshes).
+struct PairSums {
+  double eq5 = 0, eq5u = 0, eq5j = 0, accj = 0, joint_ms = 0, arcs = 0;
+  int pairs = 0;
+};
+void add_pairs(const Model& model, const std::vector<MeshScore>& scores, const std::vector<LabelResult>& results,
+               const std::vector<const LabeledMesh*>& meshes, const std::vector<int>& idx, PairSums& sum) {
+  std::vector<std::array<int, 2>> pairs;
+  for (std::size_t a = 0; a < idx.size(); ++a)
+    for (std::size_t b = a + 1; b < idx.size(); ++b) pairs.push_back({idx[a], idx[b]});
+  const bool joint = model.assignment.trained;
+  std::vector<PairSums> each(pairs.size());
+  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
+    const int ia = pairs[k][0], ib = pairs[k][1];
+    const MeshScore &s = scores[ia], &t = scores[ib];
+    const PreparedMesh &A = meshes[ia]->prepared, &B = meshes[ib]->prepared;
+    PairSums& p = each[k];
+    p.eq5 = pair_accuracy(A.graph.area, s.truth, s.labels, B.graph.area, t.truth, t.labels);
+    p.eq5u = pair_accuracy(A.graph.area, s.truth, s.unary, B.graph.area, t.truth, t.unary);
+    if (!joint) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<InterArc> arcs = inter_mesh_arcs(model.assignment, A.features, B.features);
+    const JointResult j = joint_labeling(model, A, results[ia], B, results[ib], arcs, model.params);
+    p.joint_ms = ms_since(t0);
+    p.arcs = static_cast<double>(arcs.size());
+    p.eq5j = pair_accuracy(A.graph.area, s.truth, j.a.labels, B.graph.area, t.truth, j.b.labels);
+    p.accj = 0.5 * (labeling_accuracy(A.graph.area, s.truth, j.a.labels) +
+                    labeling_accuracy(B.graph.area, t.truth, j.b.labels));
+  });
+  for (const PairSums& p : each) {
+    sum.eq5 += p.eq5;
+    sum.eq5u += p.eq5u;
+    sum.eq5j += p.eq5j;
+    sum.accj += p.accj;
+    sum.joint_ms += p.joint_ms;
+    sum.arcs += p.arcs;
+    ++sum.pairs;
   }
-  (void)c;
+  if (!joint) sum.eq5j = sum.accj = std::numeric_limits<double>::quiet_NaN();
+}
+
+void finish(CategoryScore& c, const PairSums& p) {
+  c.pairs = p.pairs;
+  c.eq5 = p.pairs ? p.eq5 / p.pairs : 0;
+  c.eq5_unary = p.pairs ? p.eq5u / p.pairs : 0;
+  c.eq5_joint = p.pairs ? p.eq5j / p.pairs : 0;
+  c.accuracy_joint = p.pairs ? p.accj / p.pairs : 0;
+  c.joint_ms = p.pairs ? p.joint_ms / p.pairs : 0;
+  c.inter_arcs = p.pairs ? p.arcs / p.pairs : 0;
 }
 
 }  // namespace
@@ -108,10 +152,11 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
     // Check every mesh first so that a label mismatch fails before any work.
     model_labels_of(model, m.labels, m.path.string());
   }
+  std::vector<LabelResult> results(data.meshes.size());
   for (const auto& m : data.meshes) {
     by_cat[m.category].push_back(static_cast<int>(ev.meshes.size()));
     ptrs.push_back(&m);
-    ev.meshes.push_back(score_mesh(model, m, model_labels_of(model, m.labels, m.path.string())));
+    ev.meshes.push_back(score_mesh(model, m, model_labels_of(model, m.labels, m.path.string()), &results[ptrs.size() - 1]));
   }
   for (const auto& [cat, idx] : by_cat) {
     CategoryScore c;
@@ -122,12 +167,10 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
       c.accuracy_unary += ev.meshes[i].accuracy_unary / idx.size();
       c.faces_mean += static_cast<double>(ev.meshes[i].faces) / idx.size();
     }
-    double eq5 = 0, eq5u = 0;
-    int pairs = 0;
-    add_pairs(ev.meshes, ptrs, idx, c, eq5, eq5u, pairs);
-    c.pairs = pairs;
-    c.eq5 = pairs ? eq5 / pairs : 0;
-    c.eq5_unary = pairs ? eq5u / pairs : 0;
+    PairSums p;
+    add_pairs(model, ev.meshes, results, ptrs, idx, p);
+    finish(c, p);
+    c.nu = {model.params.nu};
     ev.categories.push_back(c);
   }
   return ev;
@@ -146,8 +189,10 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
     c.category = cat;
     c.meshes = static_cast<int>(all.size());
     for (const auto* m : all) c.faces_mean += static_cast<double>(m->prepared.surface.num_faces()) / all.size();
-    double eq5 = 0, eq5u = 0;
-    int pairs = 0, tested = 0;
+    c.labels = names;
+    c.confusion.assign(names.size(), std::vector<double>(names.size(), 0.0));
+    PairSums sums;
+    int tested = 0;
     for (int split = 0; split < o.splits; ++split) {
       std::vector<const LabeledMesh*> order = all;
       std::mt19937 rng(o.seed + 7919u * static_cast<unsigned>(split));
@@ -161,16 +206,25 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
       to.seed = o.seed + static_cast<unsigned>(split);
       const Model model = train(names, examples(train_set, names), to);
       c.train_ms += ms_since(t0) / o.splits;
+      c.nu.push_back(model.params.nu);
       std::vector<MeshScore> scores;
+      std::vector<LabelResult> results(test_set.size());
       std::vector<int> idx;
       for (const auto* m : test_set) {
         idx.push_back(static_cast<int>(scores.size()));
-        scores.push_back(score_mesh(model, *m, model_labels_of(model, m->labels, m->path.string())));
+        scores.push_back(score_mesh(model, *m, model_labels_of(model, m->labels, m->path.string()), &results[idx.back()]));
         c.accuracy += scores.back().accuracy;
         c.accuracy_unary += scores.back().accuracy_unary;
         ++tested;
+        const MeshScore& ms = scores.back();
+        const auto& area = m->prepared.graph.area;
+        double total = 0;
+        for (std::size_t f = 0; f < ms.truth.size(); ++f)
+          if (ms.truth[f] >= 0) total += area[f];
+        for (std::size_t f = 0; f < ms.truth.size(); ++f)
+          if (ms.truth[f] >= 0 && total > 0) c.confusion[ms.truth[f]][ms.labels[f]] += area[f] / total;
       }
-      add_pairs(scores, test_set, idx, c, eq5, eq5u, pairs);
+      add_pairs(model, scores, results, test_set, idx, sums);
       for (auto& s : scores) {
         s.labels.clear();
         s.unary.clear();
@@ -179,9 +233,9 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
       }
       if (progress) progress(++step, steps, cat + " split " + std::to_string(split + 1));
     }
-    c.pairs = pairs;
-    c.eq5 = pairs ? eq5 / pairs : 0;
-    c.eq5_unary = pairs ? eq5u / pairs : 0;
+    finish(c, sums);
+    for (auto& row : c.confusion)
+      for (double& x : row) x = tested ? x / tested : 0;
     c.accuracy = tested ? c.accuracy / tested : 0;
     c.accuracy_unary = tested ? c.accuracy_unary / tested : 0;
     ev.categories.push_back(c);
@@ -196,10 +250,18 @@ nlohmann::json Evaluation::to_json() const {
     j["meshes"].push_back({{"path", m.path}, {"category", m.category}, {"faces", m.faces}, {"accuracy", m.accuracy},
                            {"accuracy_unary", m.accuracy_unary}, {"label_ms", m.label_ms}, {"feature_ms", m.feature_ms}});
   j["categories"] = nlohmann::json::object();
-  for (const auto& c : categories)
+  for (const auto& c : categories) {
     j["categories"][c.category] = {{"meshes", c.meshes}, {"pairs", c.pairs}, {"faces_mean", c.faces_mean},
                                    {"eq5", c.eq5}, {"eq5_unary", c.eq5_unary}, {"accuracy", c.accuracy},
-                                   {"accuracy_unary", c.accuracy_unary}, {"train_ms", c.train_ms}};
+                                   {"accuracy_unary", c.accuracy_unary}, {"train_ms", c.train_ms},
+                                   // null (NaN) without an assignment classifier
+                                   {"eq5_joint", std::isfinite(c.eq5_joint) ? nlohmann::json(c.eq5_joint) : nlohmann::json()},
+                                   {"accuracy_joint", std::isfinite(c.accuracy_joint) ? nlohmann::json(c.accuracy_joint)
+                                                                                      : nlohmann::json()},
+                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu}};
+    if (!c.confusion.empty())
+      j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};
+  }
   return j;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Labeled folders as training and test data, and the accuracy protocol of METHOD §5 / seed 000
 // Sec. 6: Eq. 5 per pair of test meshes of a category, its mean per category, beside the
-// area-weighted per-mesh accuracy, for the graph-cut labeling and for the unary term alone.
+// area-weighted per-mesh accuracy, for the joint labeling of the pair, the single-mesh graph-cut
+// labeling and the unary term alone.
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -51,7 +52,18 @@ struct CategoryScore {
   double faces_mean = 0;
   double eq5 = 0, eq5_unary = 0;            // mean over test pairs (and splits)
   double accuracy = 0, accuracy_unary = 0;  // mean over test meshes (and splits)
-  double train_ms = 0;                      // mean per split
+  // The joint labeling of each test pair (Sec. 5, Eq. 1 with the inter-mesh term): Eq. 5 of the
+  // pair, and the area-weighted accuracy of its two meshes, means over the pairs. NaN when the
+  // model has no assignment classifier (version 1).
+  double eq5_joint = 0, accuracy_joint = 0;
+  double joint_ms = 0;     // mean per pair: feature pairing + joint graph cut (classifiers excluded)
+  double inter_arcs = 0;   // mean per pair
+  std::vector<double> nu;  // the model's nu, per split (one value with --model)
+  double train_ms = 0;     // mean per split
+  // Cross-validation only: the category's labels, and the graph-cut labeling's confusion
+  // (rows: true label, columns: predicted), area fractions averaged over the test meshes.
+  std::vector<std::string> labels;
+  std::vector<std::vector<double>> confusion;
 };
 
 struct Evaluation {

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/label/joint.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 #include "core/util/timing.hpp"
@@ -98,6 +99,28 @@ std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Exampl
     out[l] = GentleBoost::train(binned, yl, std::move(w), o.boost);
   });
   return out;
+}
+
+std::vector<AssignmentExample> assignment_examples(const std::vector<const Example*>& examples) {
+  std::vector<AssignmentExample> out;
+  for (const Example* e : examples) out.push_back({&e->mesh->features, &e->labels});
+  return out;
+}
+
+nlohmann::json stumps_json(const GentleBoost& c) {
+  nlohmann::json stumps = nlohmann::json::array();
+  for (const Stump& s : c.stumps()) stumps.push_back({s.feature, s.threshold, s.left, s.right});
+  return stumps;
+}
+
+GentleBoost stumps_from(const nlohmann::json& c, int features) {
+  std::vector<Stump> stumps;
+  for (const auto& s : c) {
+    Stump st{s.at(0).get<int>(), s.at(1).get<float>(), s.at(2).get<float>(), s.at(3).get<float>()};
+    if (st.feature < 0 || st.feature >= features) throw InputError("a stump uses feature " + std::to_string(st.feature));
+    stumps.push_back(st);
+  }
+  return GentleBoost(std::move(stumps));
 }
 
 nlohmann::json to_json(const FeatureOptions& f) {
@@ -201,6 +224,7 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   std::shuffle(order.begin(), order.end(), rng);
   const int held = order.size() >= 2 ? std::max(1, static_cast<int>(std::lround(o.holdout_fraction * order.size()))) : 0;
   nlohmann::json grid = nlohmann::json::array();
+  nlohmann::json grid_info = nlohmann::json::object();
   double best_score = -1;
   EnergyParams best;
   if (held > 0 && held < static_cast<int>(order.size())) {
@@ -232,16 +256,76 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
         best = cand[c];
       }
     }
-    if (o.progress) o.progress(2, 3, "grid search");
     m.params = best;
+
+    // nu, with lambda and mu fixed: joint labelings of pairs of held-out meshes (all their
+    // pairs, both scored), or with a single held-out mesh, of it with each classifier-training
+    // mesh (only the held-out one scored: the other was trained on). The assignment classifier
+    // is learned on the classifier-training meshes, like the per-label ones.
+    probe.params = best;
+    probe.assignment = train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
+    struct Trial {
+      const Example *a, *b;
+      LabelResult ra, rb;
+      bool score_b;
+      std::vector<InterArc> arcs;
+    };
+    std::vector<Trial> trials;
+    if (probe.assignment.trained) {
+      auto single = [&](const Example* e) {
+        return apply(probe, *e->mesh, probabilities(probe, e->mesh->features), best);
+      };
+      if (holdout.size() >= 2) {
+        for (std::size_t i = 0; i < holdout.size(); ++i)
+          for (std::size_t k = i + 1; k < holdout.size(); ++k) trials.push_back({holdout[i], holdout[k], {}, {}, true, {}});
+      } else {
+        for (const Example* e : learn) trials.push_back({holdout[0], e, {}, {}, false, {}});
+      }
+      tbb::parallel_for(std::size_t{0}, trials.size(), [&](std::size_t t) {
+        Trial& tr = trials[t];
+        tr.ra = single(tr.a);
+        tr.rb = single(tr.b);
+        tr.arcs = inter_mesh_arcs(probe.assignment, tr.a->mesh->features, tr.b->mesh->features);
+      });
+    }
+    nlohmann::json nu_grid = nlohmann::json::array();
+    if (!trials.empty()) {
+      std::vector<double> nu_score(o.nus.size() * trials.size());
+      tbb::parallel_for(std::size_t{0}, nu_score.size(), [&](std::size_t k) {
+        const std::size_t c = k / trials.size();
+        const Trial& tr = trials[k % trials.size()];
+        EnergyParams p = best;
+        p.nu = o.nus[c];
+        const JointResult j = joint_labeling(probe, *tr.a->mesh, tr.ra, *tr.b->mesh, tr.rb, tr.arcs, p);
+        const double sa = labeling_accuracy(tr.a->mesh->graph.area, tr.a->labels, j.a.labels);
+        nu_score[k] = tr.score_b ? 0.5 * (sa + labeling_accuracy(tr.b->mesh->graph.area, tr.b->labels, j.b.labels)) : sa;
+      });
+      double best_nu_score = -1;
+      for (std::size_t c = 0; c < o.nus.size(); ++c) {
+        double s = 0;
+        for (std::size_t t = 0; t < trials.size(); ++t) s += nu_score[c * trials.size() + t];
+        s /= trials.size();
+        nu_grid.push_back({{"nu", o.nus[c]}, {"accuracy", s}});
+        if (s > best_nu_score + 1e-9) {
+          best_nu_score = s;
+          m.params.nu = o.nus[c];
+        }
+      }
+      grid_info["nu_trials"] = trials.size();
+      grid_info["nu_holdout_accuracy"] = best_nu_score;
+    }
+    grid_info["nu_grid"] = nu_grid;
+    if (o.progress) o.progress(2, 3, "grid search");
   }
   // Final classifiers on every training mesh.
   m.classifiers = train_classifiers(K, all, o);
+  m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
   for (const auto& e : examples) meshes.push_back(e.name);
   m.info = {{"training_meshes", meshes}, {"holdout_meshes", held}, {"grid", grid},
             {"holdout_accuracy", best_score}, {"train_ms", ms_since(t0)}};
+  m.info.update(grid_info);
   return m;
 }
 
@@ -253,7 +337,7 @@ void save_model(const Model& m, const fs::path& path) {
   j["features"] = to_json(m.features);
   j["feature_names"] = feature_names(m.features);
   j["boost"] = {{"rounds", m.boost.rounds}, {"bins", m.boost.bins}};
-  j["energy"] = {{"lambda", m.params.lambda}, {"mu", m.params.mu}};
+  j["energy"] = {{"lambda", m.params.lambda}, {"mu", m.params.mu}, {"nu", m.params.nu}};
   nlohmann::json compat = nlohmann::json::array();
   for (int a = 0; a < m.compat.rows(); ++a) {
     std::vector<double> row(m.compat.cols());
@@ -262,12 +346,19 @@ void save_model(const Model& m, const fs::path& path) {
   }
   j["compat"] = compat;
   nlohmann::json cls = nlohmann::json::array();
-  for (const auto& c : m.classifiers) {
-    nlohmann::json stumps = nlohmann::json::array();
-    for (const Stump& s : c.stumps()) stumps.push_back({s.feature, s.threshold, s.left, s.right});
-    cls.push_back(stumps);
-  }
+  for (const auto& c : m.classifiers) cls.push_back(stumps_json(c));
   j["classifiers"] = cls;
+  // The feature pairing (null when it could not be trained: fewer than two training meshes).
+  const AssignmentModel& a = m.assignment;
+  if (a.trained) {
+    nlohmann::json desc = nlohmann::json::array();
+    for (const Descriptor& d : a.descriptors) desc.push_back({d.name, d.begin, d.end});
+    j["assignment"] = {{"descriptors", desc}, {"scale", a.scale}, {"candidates", a.options.candidates},
+                       {"keep", a.options.keep}, {"max_faces", a.options.max_faces},
+                       {"classifier", stumps_json(a.classifier)}};
+  } else {
+    j["assignment"] = nullptr;
+  }
   j["info"] = m.info;
   write_text_atomically(path, j.dump() + "\n");
 }
@@ -285,9 +376,11 @@ Model load_model(const fs::path& path) {
   }
   if (!j.is_object() || j.value("format", std::string()) != kModelFormat)
     throw InputError(path.string() + ": not a labeling model (no \"format\": \"" + kModelFormat + "\")");
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kModelVersion)
+  // Version 1 (before the assignment classifier) still labels single meshes.
+  const int version = j.contains("version") && j["version"].is_number_integer() ? j["version"].get<int>() : -1;
+  if (version != kModelVersion && version != 1)
     throw InputError(path.string() + ": labeling model version " + (j.contains("version") ? j["version"].dump() : "?") +
-                     " is not supported (this graft reads version " + std::to_string(kModelVersion) +
+                     " is not supported (this graft reads versions 1 and " + std::to_string(kModelVersion) +
                      "); train the model again");
   Model m;
   try {
@@ -301,6 +394,7 @@ Model load_model(const fs::path& path) {
     m.boost.bins = j.at("boost").at("bins").get<int>();
     m.params.lambda = j.at("energy").at("lambda").get<double>();
     m.params.mu = j.at("energy").at("mu").get<double>();
+    if (version >= 2) m.params.nu = j.at("energy").at("nu").get<double>();
     const int K = static_cast<int>(m.labels.size());
     const auto& compat = j.at("compat");
     if (static_cast<int>(compat.size()) != K) throw InputError("compat is not labels x labels");
@@ -312,14 +406,27 @@ Model load_model(const fs::path& path) {
     const auto& cls = j.at("classifiers");
     if (static_cast<int>(cls.size()) != K) throw InputError("one classifier per label expected");
     const int d = static_cast<int>(feature_names(m.features).size());
-    for (const auto& c : cls) {
-      std::vector<Stump> stumps;
-      for (const auto& s : c) {
-        Stump st{s.at(0).get<int>(), s.at(1).get<float>(), s.at(2).get<float>(), s.at(3).get<float>()};
-        if (st.feature < 0 || st.feature >= d) throw InputError("a stump uses feature " + std::to_string(st.feature));
-        stumps.push_back(st);
-      }
-      m.classifiers.emplace_back(std::move(stumps));
+    for (const auto& c : cls) m.classifiers.push_back(stumps_from(c, d));
+    m.assignment.descriptors = descriptors(m.features);
+    m.assignment.scale.assign(d, 1.0f);
+    if (version >= 2 && !j.at("assignment").is_null()) {
+      const auto& a = j.at("assignment");
+      AssignmentModel& am = m.assignment;
+      const auto& desc = a.at("descriptors");
+      if (desc.size() != am.descriptors.size()) throw InputError("assignment descriptors do not match the features");
+      for (std::size_t k = 0; k < desc.size(); ++k)
+        if (desc[k].at(0).get<std::string>() != am.descriptors[k].name || desc[k].at(1).get<int>() != am.descriptors[k].begin ||
+            desc[k].at(2).get<int>() != am.descriptors[k].end)
+          throw InputError("assignment descriptor " + desc[k].dump() + " does not match the features");
+      am.scale = a.at("scale").get<std::vector<float>>();
+      if (static_cast<int>(am.scale.size()) != d) throw InputError("assignment scale is not one per feature");
+      for (float x : am.scale)
+        if (!(x > 0)) throw InputError("assignment scale has a value <= 0");
+      am.options.candidates = a.at("candidates").get<int>();
+      am.options.keep = a.at("keep").get<double>();
+      am.options.max_faces = a.at("max_faces").get<int>();
+      am.classifier = stumps_from(a.at("classifier"), static_cast<int>(am.descriptors.size()));
+      am.trained = true;
     }
     if (j.contains("info")) m.info = j["info"];
   } catch (const InputError& e) {

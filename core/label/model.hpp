@@ -1,13 +1,15 @@
 #pragma once
 // Learned labeling (seed 000, Sec. 4-5): a model holds one GentleBoost classifier per label
-// (one-vs-all), the label compatibilities seen on the training meshes, and the energy weights
-// found by grid search on held-out training meshes. Models are versioned JSON files.
+// (one-vs-all), the assignment classifier of the joint labeling's feature pairing, the label
+// compatibilities seen on the training meshes, and the energy weights found by grid search on
+// held-out training meshes. Models are versioned JSON files.
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "core/label/assignment.hpp"
 #include "core/label/face_graph.hpp"
 #include "core/label/features.hpp"
 #include "core/label/gentle_boost.hpp"
@@ -20,7 +22,10 @@ namespace graft::label {
 namespace fs = std::filesystem;
 
 inline constexpr const char* kModelFormat = "graft-label-model";
-inline constexpr int kModelVersion = 1;
+// Version 2 added the assignment classifier and nu. A version 1 file still loads (its
+// classifiers, compatibilities, lambda and mu are unchanged) for single-mesh labeling; joint
+// labeling with it is an InputError asking to train again.
+inline constexpr int kModelVersion = 2;
 
 // What labeling needs of one mesh, computed once (features are the expensive part).
 struct PreparedMesh {
@@ -38,6 +43,7 @@ PreparedMesh prepare(const Surface& surface, const FeatureOptions& options);
 struct EnergyParams {
   double lambda = 0.01;  // dihedral-angle term
   double mu = 0.0;       // plain edge-length term
+  double nu = 0.0;       // inter-mesh term of joint labeling (Eq. 4)
 };
 
 struct Model {
@@ -45,6 +51,7 @@ struct Model {
   FeatureOptions features;
   BoostOptions boost;
   std::vector<GentleBoost> classifiers;  // one per label
+  AssignmentModel assignment;            // feature pairing for joint labeling (Sec. 5)
   Eigen::MatrixXd compat;                // L(l, l'), symmetric, zero diagonal
   EnergyParams params;
   nlohmann::json info;  // training meshes, grid search, timings (informative only)
@@ -59,6 +66,11 @@ struct TrainOptions {
   double holdout_fraction = 0.25;  // training meshes kept aside to choose lambda and mu
   std::vector<double> lambdas{0.0, 0.005, 0.01, 0.02, 0.04, 0.08, 0.16, 0.32};
   std::vector<double> mus{0.0, 0.02, 0.08};
+  // After lambda and mu (the paper's two-level search): nu, scored by the joint labeling of pairs
+  // of held-out meshes. Ties go to the smaller nu, so nu = 0 (no inter-mesh term) unless the
+  // inter-mesh arcs help on the held-out meshes.
+  std::vector<double> nus{0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0};
+  AssignmentOptions assignment;
   unsigned seed = 1;
   ProgressFn progress;  // called per trained stage
 };
