@@ -181,35 +181,6 @@ TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
   EXPECT_EQ(model_labels_of(back, other, "x"), (std::vector<int>{1, 1, 1}));
 }
 
-TEST(LabelModel, PriorWeightAddsTheLogPriorOdds) {
-  const Trained t = train_creatures(4);
-  ASSERT_EQ(t.model.prior.size(), 3u);
-  double sum = 0;
-  for (double p : t.model.prior) {
-    EXPECT_GT(p, 0.0);
-    EXPECT_LT(p, 1.0);
-    sum += p;
-  }
-  EXPECT_NEAR(sum, 1.0, 1e-6);
-  EXPECT_GT(t.model.prior[2], t.model.prior[0]);  // the body covers more than the tip
-  ASSERT_TRUE(t.model.info.contains("prior_grid"));
-  EXPECT_EQ(t.model.info["prior_grid"].size(), TrainOptions{}.prior_weights.size());
-  const auto& weights = TrainOptions{}.prior_weights;
-  EXPECT_NE(std::find(weights.begin(), weights.end(), t.model.prior_weight), weights.end());
-  Model m0 = t.model, m1 = t.model;
-  m0.prior_weight = 0.0;
-  m1.prior_weight = 1.0;
-  const FeatureMatrix& X = t.meshes.back().features;
-  const Eigen::MatrixXd P0 = probabilities(m0, X), P1 = probabilities(m1, X);
-  auto odds = [](double p) { return std::log(p / (1 - p)); };
-  // Bayes' rule: log(P(body) / P(tip)) grows by exactly the difference of the log prior odds.
-  for (int i = 0; i < X.rows(); i += 37) {
-    const double shift = std::log(P1(i, 2) / P1(i, 0)) - std::log(P0(i, 2) / P0(i, 0));
-    EXPECT_NEAR(shift, odds(t.model.prior[2]) - odds(t.model.prior[0]), 1e-6) << i;
-    EXPECT_NEAR(P1.row(i).sum(), 1.0, 1e-9);
-  }
-}
-
 TEST(LabelAssignment, DescriptorsPartitionTheFeatures) {
   const FeatureOptions f;
   const auto d = descriptors(f);
@@ -378,16 +349,11 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
   j["version"] = 1;
   j.erase("assignment");
   j["energy"].erase("nu");
-  j.erase("prior");
-  j.erase("prior_weight");
   test::write_file(dir / "v1.json", j.dump());
   const Model old = load_model(dir / "v1.json");
   EXPECT_FALSE(old.assignment.trained);
   EXPECT_EQ(old.params.nu, 0.0);
-  EXPECT_EQ(old.prior_weight, 0.0);
-  Model without_prior = t.model;  // what version 1 computed: no label priors
-  without_prior.prior_weight = 0.0;
-  EXPECT_EQ(apply(old, t.meshes.back()).labels, apply(without_prior, t.meshes.back()).labels);
+  EXPECT_EQ(apply(old, t.meshes.back()).labels, apply(t.model, t.meshes.back()).labels);
   try {
     label_pair(old, t.meshes[0], t.meshes.back());
     FAIL() << "joint labeling with a version 1 model accepted";
@@ -400,8 +366,6 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
   // A version 2 file without its assignment section is corrupt, not silently version 1.
   j["version"] = kModelVersion;
   j["energy"]["nu"] = 0.5;
-  j["prior"] = t.model.prior;
-  j["prior_weight"] = t.model.prior_weight;
   test::write_file(dir / "v2_cut.json", j.dump());
   try {
     load_model(dir / "v2_cut.json");

@@ -58,10 +58,8 @@ int run_train(const Args& a) {
   to.progress = stderr_progress("training");
   const label::Model model = label::train(names, label::examples(meshes, names), to);
   label::save_model(model, a.out);
-  std::printf("trained %zu classifiers on %zu meshes in %.1f s (prior weight %g, lambda %g, mu %g, nu %g, held-out "
-              "accuracy %.3f): %s\n",
-              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.prior_weight, model.params.lambda,
-              model.params.mu, model.params.nu,
+  std::printf("trained %zu classifiers on %zu meshes in %.1f s (lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
+              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.params.lambda, model.params.mu, model.params.nu,
               model.info.value("holdout_accuracy", -1.0), a.out.c_str());
   return 0;
 }
@@ -132,7 +130,7 @@ void print_table(const label::Evaluation& ev, bool cross) {
   const std::map<std::string, double> paper{{"human", 90}, {"fourleg", 82}, {"hand", 80}, {"octopus", 96},
                                             {"ant", 96},   {"bird", 86},    {"fish", 92}, {"airplane", 92}};
   std::printf("%-12s %6s %8s %9s %8s %10s %10s %10s %10s %8s%s\n", "category", "meshes", "faces", "eq5_joint", "eq5",
-              "eq5_unary", "acc_joint", "face_acc", "acc_unary", "paper", cross ? "  train_s  nu  prior_weight" : "");
+              "eq5_unary", "acc_joint", "face_acc", "acc_unary", "paper", cross ? "  train_s  nu" : "");
   double sum = 0, sumu = 0, sumj = 0;
   auto pct = [](double x) {
     char b[16] = "-";
@@ -149,7 +147,6 @@ void print_table(const label::Evaluation& ev, bool cross) {
     if (cross) {
       std::printf("  %7.1f ", c.train_ms / 1000.0);
       for (std::size_t k = 0; k < c.nu.size(); ++k) std::printf("%s%g", k ? "," : " ", c.nu[k]);
-      for (std::size_t k = 0; k < c.prior_weight.size(); ++k) std::printf("%s%g", k ? "," : "  ", c.prior_weight[k]);
     }
     std::printf("\n");
     sum += c.eq5;

@@ -171,7 +171,6 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
     add_pairs(model, ev.meshes, results, ptrs, idx, p);
     finish(c, p);
     c.nu = {model.params.nu};
-    c.prior_weight = {model.prior_weight};
     ev.categories.push_back(c);
   }
   return ev;
@@ -208,7 +207,6 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
       const Model model = train(names, examples(train_set, names), to);
       c.train_ms += ms_since(t0) / o.splits;
       c.nu.push_back(model.params.nu);
-      c.prior_weight.push_back(model.prior_weight);
       std::vector<MeshScore> scores;
       std::vector<LabelResult> results(test_set.size());
       std::vector<int> idx;
@@ -260,8 +258,7 @@ nlohmann::json Evaluation::to_json() const {
                                    {"eq5_joint", std::isfinite(c.eq5_joint) ? nlohmann::json(c.eq5_joint) : nlohmann::json()},
                                    {"accuracy_joint", std::isfinite(c.accuracy_joint) ? nlohmann::json(c.accuracy_joint)
                                                                                       : nlohmann::json()},
-                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu},
-                                   {"prior_weight", c.prior_weight}};
+                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu}};
     if (!c.confusion.empty())
       j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};
   }

@@ -59,7 +59,6 @@ struct CategoryScore {
   double joint_ms = 0;     // mean per pair: feature pairing + joint graph cut (classifiers excluded)
   double inter_arcs = 0;   // mean per pair
   std::vector<double> nu;  // the model's nu, per split (one value with --model)
-  std::vector<double> prior_weight;  // the model's prior weight, likewise
   double train_ms = 0;     // mean per split
   // Cross-validation only: the category's labels, and the graph-cut labeling's confusion
   // (rows: true label, columns: predicted), area fractions averaged over the test meshes.

@@ -101,21 +101,6 @@ std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Exampl
   return out;
 }
 
-// Mean area fraction of each label over the meshes (each mesh weighs the same), kept inside
-// (0, 1) so that its log odds are finite.
-std::vector<double> label_prior(int K, const std::vector<const Example*>& examples) {
-  std::vector<double> prior(K, 0.0);
-  for (const Example* e : examples) {
-    std::vector<double> a(K, 0.0);
-    double total = 0;
-    for (std::size_t f = 0; f < e->labels.size(); ++f)
-      if (e->labels[f] >= 0) a[e->labels[f]] += e->mesh->graph.area[f], total += e->mesh->graph.area[f];
-    for (int l = 0; l < K && total > 0; ++l) prior[l] += a[l] / total / examples.size();
-  }
-  for (double& p : prior) p = std::clamp(p, 1e-4, 1.0 - 1e-4);
-  return prior;
-}
-
 std::vector<AssignmentExample> assignment_examples(const std::vector<const Example*>& examples) {
   std::vector<AssignmentExample> out;
   for (const Example* e : examples) out.push_back({&e->mesh->features, &e->labels});
@@ -164,14 +149,11 @@ int Model::find(const std::string& name) const {
 
 Eigen::MatrixXd probabilities(const Model& m, const FeatureMatrix& X) {
   const int n = static_cast<int>(X.rows()), K = static_cast<int>(m.labels.size());
-  std::vector<double> offset(K, 0.0);
-  if (m.prior_weight != 0 && static_cast<int>(m.prior.size()) == K)
-    for (int l = 0; l < K; ++l) offset[l] = m.prior_weight * std::log(m.prior[l] / (1.0 - m.prior[l]));
   Eigen::MatrixXd P(n, K);
   tbb::parallel_for(0, n, [&](int i) {
     double mx = -1e300;
     for (int l = 0; l < K; ++l) {
-      P(i, l) = 2.0 * m.classifiers[l].score(X, i) + offset[l];
+      P(i, l) = 2.0 * m.classifiers[l].score(X, i);
       mx = std::max(mx, P(i, l));
     }
     double sum = 0;
@@ -250,25 +232,7 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     const std::vector<const Example*> holdout(order.begin(), order.begin() + held);
     Model probe = m;
     probe.classifiers = train_classifiers(K, learn, o);
-    probe.prior = label_prior(K, learn);
     if (o.progress) o.progress(1, 3, "holdout classifiers");
-    // The weight of the label priors, by the held-out meshes' unary labeling.
-    nlohmann::json prior_grid = nlohmann::json::array();
-    double best_prior_score = -1;
-    for (double w : o.prior_weights) {
-      probe.prior_weight = w;
-      double s = 0;
-      for (const Example* e : holdout)
-        s += labeling_accuracy(e->mesh->graph.area, e->labels, unary_labels(-probabilities(probe, e->mesh->features)));
-      s /= holdout.size();
-      prior_grid.push_back({{"prior_weight", w}, {"unary_accuracy", s}});
-      if (s > best_prior_score + 1e-9) {
-        best_prior_score = s;
-        m.prior_weight = w;
-      }
-    }
-    probe.prior_weight = m.prior_weight;
-    grid_info["prior_grid"] = prior_grid;
     std::vector<Eigen::MatrixXd> P;
     for (const Example* e : holdout) P.push_back(probabilities(probe, e->mesh->features));
     std::vector<EnergyParams> cand;
@@ -355,7 +319,6 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   }
   // Final classifiers on every training mesh.
   m.classifiers = train_classifiers(K, all, o);
-  m.prior = label_prior(K, all);
   m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
@@ -382,8 +345,6 @@ void save_model(const Model& m, const fs::path& path) {
     compat.push_back(row);
   }
   j["compat"] = compat;
-  j["prior"] = m.prior;
-  j["prior_weight"] = m.prior_weight;
   nlohmann::json cls = nlohmann::json::array();
   for (const auto& c : m.classifiers) cls.push_back(stumps_json(c));
   j["classifiers"] = cls;
@@ -441,13 +402,6 @@ Model load_model(const fs::path& path) {
     for (int a = 0; a < K; ++a) {
       if (static_cast<int>(compat[a].size()) != K) throw InputError("compat is not labels x labels");
       for (int b = 0; b < K; ++b) m.compat(a, b) = compat[a][b].get<double>();
-    }
-    if (version >= 2) {
-      m.prior = j.at("prior").get<std::vector<double>>();
-      m.prior_weight = j.at("prior_weight").get<double>();
-      if (static_cast<int>(m.prior.size()) != K) throw InputError("prior is not one per label");
-      for (double p : m.prior)
-        if (!(p > 0 && p < 1)) throw InputError("a label prior is not inside (0, 1)");
     }
     const auto& cls = j.at("classifiers");
     if (static_cast<int>(cls.size()) != K) throw InputError("one classifier per label expected");

@@ -52,12 +52,6 @@ struct Model {
   BoostOptions boost;
   std::vector<GentleBoost> classifiers;  // one per label
   AssignmentModel assignment;            // feature pairing for joint labeling (Sec. 5)
-  // Label priors: the mean area fraction of each label over the training meshes. The classifiers
-  // are trained with both classes at equal weight, so 2F_l is the log-likelihood ratio of label l
-  // without its prior; P(l | x) adds prior_weight * log(prior / (1 - prior)) to it (Bayes' rule
-  // at prior_weight 1; 0 ignores the priors). prior_weight is grid-searched.
-  std::vector<double> prior;
-  double prior_weight = 0.0;
   Eigen::MatrixXd compat;                // L(l, l'), symmetric, zero diagonal
   EnergyParams params;
   nlohmann::json info;  // training meshes, grid search, timings (informative only)
@@ -76,9 +70,6 @@ struct TrainOptions {
   // of held-out meshes. Ties go to the smaller nu, so nu = 0 (no inter-mesh term) unless the
   // inter-mesh arcs help on the held-out meshes.
   std::vector<double> nus{0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0};
-  // Before lambda and mu: the weight of the label priors, scored by the held-out meshes' unary
-  // labeling (most probable label per face); ties go to the smaller weight.
-  std::vector<double> prior_weights{0.0, 0.25, 0.5, 1.0};
   AssignmentOptions assignment;
   unsigned seed = 1;
   ProgressFn progress;  // called per trained stage
@@ -96,8 +87,7 @@ struct Example {
 Model train(const std::vector<std::string>& label_names, const std::vector<Example>& examples,
             const TrainOptions& options);
 
-// P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds) plus
-// the weighted log prior odds.
+// P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds).
 Eigen::MatrixXd probabilities(const Model& model, const FeatureMatrix& features);
 LabelingEnergy labeling_energy(const Model& model, const PreparedMesh& mesh, const Eigen::MatrixXd& prob,
                                const EnergyParams& params);
