@@ -259,8 +259,8 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     m.params = best;
 
     // nu, with lambda and mu fixed: joint labelings of pairs of held-out meshes (all their
-    // pairs, both scored), or with a single held-out mesh, of it with each classifier-training
-    // mesh (only the held-out one scored: the other was trained on). The assignment classifier
+    // pairs, both scored), or with a single held-out mesh, of it with two classifier-training
+    // meshes (only the held-out one scored: the other was trained on). The assignment classifier
     // is learned on the classifier-training meshes, like the per-label ones.
     probe.params = best;
     probe.assignment = train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
@@ -279,7 +279,9 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
         for (std::size_t i = 0; i < holdout.size(); ++i)
           for (std::size_t k = i + 1; k < holdout.size(); ++k) trials.push_back({holdout[i], holdout[k], {}, {}, true, {}});
       } else {
-        for (const Example* e : learn) trials.push_back({holdout[0], e, {}, {}, false, {}});
+        // At most two partners: each costs a joint graph cut per nu.
+        for (std::size_t i = 0; i < std::min<std::size_t>(2, learn.size()); ++i)
+          trials.push_back({holdout[0], learn[i], {}, {}, false, {}});
       }
       tbb::parallel_for(std::size_t{0}, trials.size(), [&](std::size_t t) {
         Trial& tr = trials[t];
