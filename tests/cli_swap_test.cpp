@@ -76,38 +76,36 @@ TEST(CliSwap, HumanHeadThroughTheExecutableWritesMeshLabelsAndJson) {
   EXPECT_GE(back.labels().find("head"), 0);
 }
 
-// Human/9's hands from Human/3 used to fold (the donor hands were aligned turned over, into the
-// coarse forearm) even with the widened seam band; since the alignment keeps the new part on the
-// removed part's side the result is clean. A folded result is not written unless
-// --allow-self-intersections is given (the next test folds one on purpose).
-TEST(CliSwap, SelfIntersectingResultIsRefusedUnlessAllowed) {
-  const auto psb = test::psb_dir();
-  if (psb.empty()) GTEST_SKIP() << "no PSB data";
-  const fs::path dir = test::temp_dir("cli_swap_folded");
+// The swap of Human/9's hands for Human/3's, through the executable (`extra`: more options).
+struct FoldCase {
+  fs::path out, json;
+  std::string args;
+};
+FoldCase human9_hands_from_human3(const fs::path& psb, const fs::path& dir, const std::string& extra) {
   const Mesh input = load_mesh(psb / "Human/9.off");
   const std::string sel = selection_file(dir, "hands.txt", input.label_vertices(input.labels().find("hand")));
-  const fs::path out = dir / "swapped.off", json = dir / "swap.json";
-  const std::string args = "swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel + " --target " +
-                           (psb / "Human/3.off").string() + " --method heat --cache-dir " + (dir / "cache").string() +
-                           " --out " + out.string() + " --json " + json.string();
-  const auto r = test::run_graft(args);
-  const auto j = nlohmann::json::parse(test::read_file(json));
-  if (r.exit_code == 0) {  // a clean result is written as usual
-    EXPECT_EQ(j["self_intersections"], 0);
-    EXPECT_TRUE(fs::exists(out));
-  } else {
-    EXPECT_EQ(r.exit_code, 1) << r.err;
-    EXPECT_NE(r.err.find("intersects itself"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("--allow-self-intersections"), std::string::npos) << r.err;
-    EXPECT_GT(j["self_intersections"].get<int>(), 0);
-    EXPECT_EQ(j["written"], false);
-    EXPECT_FALSE(fs::exists(out));
-    EXPECT_FALSE(fs::exists(psb_labels_path(out)));
-    const auto allowed = test::run_graft(args + " --allow-self-intersections");
-    EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
-    EXPECT_TRUE(fs::exists(out));
-    EXPECT_GT(nlohmann::json::parse(test::read_file(json))["self_intersections"].get<int>(), 0);
-  }
+  FoldCase c;
+  c.out = dir / "swapped.off";
+  c.json = dir / "swap.json";
+  c.args = "swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel + " --target " +
+           (psb / "Human/3.off").string() + " --method heat " + extra + " --cache-dir " + (dir / "cache").string() +
+           " --out " + c.out.string() + " --json " + c.json.string();
+  return c;
+}
+
+// Human/9's hands from Human/3 used to fold (the donor hands were aligned turned over, into the
+// coarse forearm) even with the widened seam band; since the alignment keeps the new part on the
+// removed part's side the result is clean and written.
+TEST(CliSwap, FormerlyFoldedHandsComeOutClean) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const FoldCase c = human9_hands_from_human3(psb, test::temp_dir("cli_swap_folded"), "");
+  const auto r = test::run_graft(c.args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(c.json));
+  EXPECT_EQ(j["self_intersections"], 0);
+  EXPECT_TRUE(fs::exists(c.out));
+  EXPECT_TRUE(fs::exists(psb_labels_path(c.out)));
   for (const char* key : {"max_dihedral_deg", "mean_dihedral_deg"}) EXPECT_TRUE(j["seam"].contains(key)) << key;
 }
 
@@ -117,26 +115,20 @@ TEST(CliSwap, SelfIntersectingResultIsRefusedUnlessAllowed) {
 TEST(CliSwap, FoldedResultWithoutRemeshingIsRefusedUnlessAllowed) {
   const auto psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data";
-  const fs::path dir = test::temp_dir("cli_swap_folded_no_remesh");
-  const Mesh input = load_mesh(psb / "Human/9.off");
-  const std::string sel = selection_file(dir, "hands.txt", input.label_vertices(input.labels().find("hand")));
-  const fs::path out = dir / "swapped.off", json = dir / "swap.json";
-  const std::string args = "swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel + " --target " +
-                           (psb / "Human/3.off").string() + " --method heat --no-remesh --cache-dir " +
-                           (dir / "cache").string() + " --out " + out.string() + " --json " + json.string();
-  const auto r = test::run_graft(args);
-  const auto j = nlohmann::json::parse(test::read_file(json));
+  const FoldCase c = human9_hands_from_human3(psb, test::temp_dir("cli_swap_folded_no_remesh"), "--no-remesh");
+  const auto r = test::run_graft(c.args);
+  const auto j = nlohmann::json::parse(test::read_file(c.json));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("intersects itself"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--allow-self-intersections"), std::string::npos) << r.err;
   EXPECT_GT(j["self_intersections"].get<int>(), 0);
   EXPECT_EQ(j["written"], false);
-  EXPECT_FALSE(fs::exists(out));
-  EXPECT_FALSE(fs::exists(psb_labels_path(out)));
-  const auto allowed = test::run_graft(args + " --allow-self-intersections");
+  EXPECT_FALSE(fs::exists(c.out));
+  EXPECT_FALSE(fs::exists(psb_labels_path(c.out)));
+  const auto allowed = test::run_graft(c.args + " --allow-self-intersections");
   EXPECT_EQ(allowed.exit_code, 0) << allowed.err;
-  EXPECT_TRUE(fs::exists(out));
-  EXPECT_GT(nlohmann::json::parse(test::read_file(json))["self_intersections"].get<int>(), 0);
+  EXPECT_TRUE(fs::exists(c.out));
+  EXPECT_GT(nlohmann::json::parse(test::read_file(c.json))["self_intersections"].get<int>(), 0);
 }
 
 TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
