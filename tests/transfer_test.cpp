@@ -255,6 +255,30 @@ struct PsbCase {
   int holes;
 };
 
+// The swap of one PSB case: labeled regions, descriptors of both meshes.
+SwapResult swap_psb_case(const Mesh& input, const Mesh& target, const PsbCase& c) {
+  auto p = index_pair(input, target);
+  return swap_region(input, p->da(), label_vertices(input, c.input_label), target, p->db_(),
+                     label_vertices(target, c.target_label));
+}
+
+// One closed manifold component that intersects itself no more than its inputs did (some PSB
+// meshes do already: fingers, touching legs; a transfer must add none), with a small seam gap.
+void expect_one_clean_surface(const Mesh& input, const Mesh& target, const SwapResult& r, const PsbCase& c) {
+  const int before = check_surface(input).self_intersections + check_surface(target).self_intersections;
+  const SurfaceCheck check = check_surface(r.mesh);
+  std::printf("[%s] self-intersections: result %d, inputs %d\n", c.name, check.self_intersections, before);
+  EXPECT_EQ(check.components, 1) << c.name;
+  EXPECT_EQ(check.boundary_loops, 0) << c.name;
+  EXPECT_TRUE(check.manifold) << c.name;
+  EXPECT_LE(check.self_intersections, before) << c.name;
+  // fuse counts the pairs with a face it made or moved; with clean inputs that is every pair.
+  if (before == 0) {
+    EXPECT_EQ(r.report.self_intersections, check.self_intersections) << c.name;
+  }
+  EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
+}
+
 TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) {
   const auto psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data";
@@ -269,27 +293,12 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
   for (const auto& c : cases) {
     const Mesh input = load_mesh(psb / c.input);
     const Mesh target = load_mesh(psb / c.target);
-    auto p = index_pair(input, target);
-    const auto r = swap_region(input, p->da(), label_vertices(input, c.input_label), target, p->db_(),
-                               label_vertices(target, c.target_label));
+    const auto r = swap_psb_case(input, target, c);
     std::printf("[%s] %d holes, %d vertices, max gap %.4g (bbox %.3g), align %.1f ms, fuse %.1f ms\n", c.name,
                 r.report.components, r.mesh.num_vertices(), r.report.max_gap, bounding_diagonal(input),
                 r.report.align_ms, r.report.fuse_ms);
     EXPECT_EQ(r.report.components, c.holes) << c.name;
-    // Some PSB meshes intersect themselves already (fingers, touching legs): a transfer must add
-    // none, so the target region's own intersections are the allowance.
-    const int before = check_surface(input).self_intersections + check_surface(target).self_intersections;
-    const SurfaceCheck check = check_surface(r.mesh);
-    std::printf("[%s] self-intersections: result %d, inputs %d\n", c.name, check.self_intersections, before);
-    EXPECT_EQ(check.components, 1) << c.name;
-    EXPECT_EQ(check.boundary_loops, 0) << c.name;
-    EXPECT_TRUE(check.manifold) << c.name;
-    EXPECT_LE(check.self_intersections, before) << c.name;
-    // fuse counts the pairs with a face it made or moved; with clean inputs that is every pair.
-    if (before == 0) {
-      EXPECT_EQ(r.report.self_intersections, check.self_intersections) << c.name;
-    }
-    EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
+    expect_one_clean_surface(input, target, r, c);
     // Labels do not speckle along the seam: no label has more patches than the two inputs give
     // it plus one per hole.
     const auto in_p = label_patches(input), tg_p = label_patches(target);
@@ -321,22 +330,13 @@ TEST(TransferSwap, NewPartLiesOnTheRemovedPartsSide) {
   for (const auto& c : cases) {
     const Mesh input = load_mesh(psb / c.input);
     const Mesh target = load_mesh(psb / c.target);
-    auto p = index_pair(input, target);
-    const auto r = swap_region(input, p->da(), label_vertices(input, c.input_label), target, p->db_(),
-                               label_vertices(target, c.target_label));
+    const auto r = swap_psb_case(input, target, c);
     ASSERT_EQ(r.report.components, c.holes) << c.name;
     for (const Alignment& a : r.report.alignments) {
       std::printf("[%s] ring %d, side %.3f loop radii%s\n", c.name, a.ring, a.side, a.turned ? " (turned)" : "");
       EXPECT_GT(a.side, 0.0) << c.name;
     }
-    const int before = check_surface(input).self_intersections + check_surface(target).self_intersections;
-    const SurfaceCheck check = check_surface(r.mesh);
-    std::printf("[%s] self-intersections: result %d, inputs %d\n", c.name, check.self_intersections, before);
-    EXPECT_EQ(check.components, 1) << c.name;
-    EXPECT_EQ(check.boundary_loops, 0) << c.name;
-    EXPECT_TRUE(check.manifold) << c.name;
-    EXPECT_LE(check.self_intersections, before) << c.name;
-    EXPECT_LT(r.report.max_gap, 0.05 * bounding_diagonal(input)) << c.name;
+    expect_one_clean_surface(input, target, r, c);
   }
 }
 
