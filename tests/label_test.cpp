@@ -113,7 +113,7 @@ struct Trained {
   Model model;
 };
 
-Trained train_creatures(int count) {
+Trained train_creatures(int count, bool joint = true) {
   Trained t;
   t.meshes.reserve(count + 1);
   for (int i = 0; i <= count; ++i) {
@@ -125,6 +125,7 @@ Trained train_creatures(int count) {
   for (int i = 0; i < count; ++i) ex.push_back({&t.meshes[i], t.labels[i].face, "c" + std::to_string(i)});
   TrainOptions o;
   o.boost.rounds = 60;
+  o.joint = joint;
   t.model = train({"tip", "head", "body"}, ex, o);
   return t;
 }
@@ -137,6 +138,27 @@ TEST(LabelModel, LabelsAnUnseenCreature) {
   EXPECT_GE(acc + 1e-9, labeling_accuracy(t.meshes.back().graph.area, t.labels.back().face, r.unary) - 0.02);
   EXPECT_EQ(t.model.compat(0, 0), 0.0);
   EXPECT_GT(t.model.compat(0, 2), t.model.compat(0, 1));  // tip never touches body
+}
+
+// The application's models label single meshes only: no pair classifier and no nu, the same
+// labels as a full model (the per-label classifiers and lambda, mu are chosen alike), and the
+// inter-mesh arcs refuse it.
+TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
+  const Trained full = train_creatures(4);
+  const Trained single = train_creatures(4, false);
+  EXPECT_TRUE(full.model.assignment.trained);
+  EXPECT_FALSE(single.model.assignment.trained);
+  EXPECT_EQ(single.model.params.nu, 0.0);
+  EXPECT_EQ(single.model.params.lambda, full.model.params.lambda);
+  EXPECT_EQ(single.model.params.mu, full.model.params.mu);
+  const LabelResult a = apply(full.model, full.meshes.back()), b = apply(single.model, single.meshes.back());
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_GT(labeling_accuracy(single.meshes.back().graph.area, single.labels.back().face, b.labels), 0.9);
+  EXPECT_THROW(inter_mesh_arcs(single.model.assignment, single.meshes[0].features, single.meshes[1].features),
+               InputError);
+  const auto dir = test::temp_dir("label_model_single");
+  save_model(single.model, dir / "m.json");
+  EXPECT_FALSE(load_model(dir / "m.json").assignment.trained);
 }
 
 TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {

@@ -402,6 +402,9 @@ void Session::start_labeling(const fs::path& model_file) {
       std::shared_ptr<const label::Model> m = model;
       if (!m) {
         label::TrainOptions options;
+        // The window labels one mesh at a time: no pair classifier and no nu (training on three
+        // generated bipeds: 19.6 s -> 3.8 s, the same labels).
+        options.joint = false;
         stage("features of the labeled meshes", 0.0f);
         const label::Dataset data = label::load_dataset(
             train_dir, options.features,

@@ -263,7 +263,9 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     // meshes (only the held-out one scored: the other was trained on). The assignment classifier
     // is learned on the classifier-training meshes, like the per-label ones.
     probe.params = best;
-    probe.assignment = train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
+    if (o.joint) {
+      probe.assignment = train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
+    }
     struct Trial {
       const Example *a, *b;
       LabelResult ra, rb;
@@ -321,7 +323,7 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   }
   // Final classifiers on every training mesh.
   m.classifiers = train_classifiers(K, all, o);
-  m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
+  if (o.joint) m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
   for (const auto& e : examples) meshes.push_back(e.name);

@@ -71,6 +71,9 @@ struct TrainOptions {
   // inter-mesh arcs help on the held-out meshes.
   std::vector<double> nus{0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0};
   AssignmentOptions assignment;
+  // Default on. Off: no assignment classifier and no nu (stays 0), for a model that only labels
+  // single meshes (the application's Label); joint labeling with it is then an error.
+  bool joint = true;
   unsigned seed = 1;
   ProgressFn progress;  // called per trained stage
 };
