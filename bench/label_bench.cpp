@@ -119,6 +119,12 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   const int n = static_cast<int>(data.meshes.size());
   rows.push_back({"label/features/psb-" + category, {{"meshes", n}, {"faces_mean", faces / std::max(1, n)}},
                   feature_ms / std::max(1, n), 0.0, nullptr});
+  // The mirror plane alone (part of the features above): candidates, refinement, CGAL queries.
+  const label::PreparedMesh& first = data.meshes.front().prepared;
+  label::SymmetryPlane plane;
+  const Timing sym = measure(ctx.repeats, [&] { plane = label::reflective_symmetry(first.surface, first.graph); });
+  rows.push_back({"label/symmetry-plane/psb-" + category, {{"faces", first.surface.num_faces()}}, sym.wall_ms, 0.0,
+                  {{"cpu_ms", sym.cpu_ms}, {"mirror_cost", plane.cost}}});
   std::vector<const label::LabeledMesh*> train_set, test_set;
   for (int i = 0; i < n; ++i) (i < std::min(6, n - 1) ? train_set : test_set).push_back(&data.meshes[i]);
   long train_faces = 0;

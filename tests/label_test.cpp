@@ -1,12 +1,15 @@
 // core/label: features, GentleBoost, alpha-beta swap, model files, accuracy (seed 000).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "core/label/evaluate.hpp"
 #include "core/label/joint.hpp"
 #include "core/label/model.hpp"
+#include "core/synth/creature.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -46,6 +49,45 @@ TEST(LabelFeatures, SeparateThinFromThick) {
     else head += X(f, sdf), ++nh;
   }
   EXPECT_LT(head / nh, 0.9 * body / nb);  // the head is thinner
+}
+
+double angle_degrees(const Vec3& a, const Vec3& b) {
+  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) * 180 / M_PI;
+}
+
+// A quadruped in its rest pose is its own mirror image in the plane x = 0 (its left is +X).
+// Turned, scaled and moved, the plane found turns with it; the legs and ears stand off it, the
+// tail on it.
+TEST(LabelSymmetry, FindsTheMirrorPlaneOfABilateralCreatureInAnyOrientation) {
+  const synth::Creature c = synth::make_creature(synth::template_params("quadruped"));
+  const FaceGraph g = face_graph(c.surface);
+  const SymmetryPlane p = reflective_symmetry(c.surface, g);
+  EXPECT_LT(angle_degrees(p.normal, Vec3(1, 0, 0)), 2.0);
+  EXPECT_LT(std::abs(p.offset), 0.01);
+  EXPECT_LT(p.cost, 0.01);
+
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.9, Vec3(0.3, -0.8, 0.5).normalized()).toRotationMatrix();
+  Surface turned = c.surface;
+  for (auto& v : turned.vertices) v = 2.5 * (R * v) + Vec3(3, -1, 4);
+  const SymmetryPlane q = reflective_symmetry(turned, face_graph(turned));
+  EXPECT_LT(angle_degrees(q.normal, R * Vec3(1, 0, 0)), 2.0);
+  EXPECT_LT(std::abs(q.normal.dot(Vec3(3, -1, 4)) - q.offset), 0.025);  // through the moved origin
+  EXPECT_LT(q.cost, 0.01);
+
+  const FeatureMatrix X = face_features(c.surface, g, FeatureOptions{});
+  const auto names = feature_names(FeatureOptions{});
+  const int off = static_cast<int>(std::find(names.begin(), names.end(), "sym/max") - names.begin());
+  ASSERT_LT(off, X.cols());
+  std::map<std::string, std::pair<double, double>> mean;  // label -> (area x offset, area)
+  for (int f = 0; f < c.surface.num_faces(); ++f) {
+    auto& m = mean[c.label_names[c.face_label[f]]];
+    m.first += g.area[f] * X(f, off);
+    m.second += g.area[f];
+  }
+  auto at = [&](const char* label) { return mean.at(label).first / mean.at(label).second; };
+  EXPECT_GT(at("leg"), 3 * at("tail"));  // measured 0.70 vs 0.10 of the farthest face's distance
+  EXPECT_GT(at("leg"), 1.3 * at("torso"));
+  EXPECT_GT(at("earhorn"), 1.3 * at("head"));
 }
 
 TEST(LabelBoost, LearnsASeparableToyProblem) {
@@ -113,17 +155,18 @@ struct Trained {
   Model model;
 };
 
-Trained train_creatures(int count, bool joint = true) {
+Trained train_creatures(int count, bool joint = true, const FeatureOptions& features = {}) {
   Trained t;
   t.meshes.reserve(count + 1);
   for (int i = 0; i <= count; ++i) {
     auto [s, l] = creature(10 + i);
-    t.meshes.push_back(prepare(s, FeatureOptions{}));
+    t.meshes.push_back(prepare(s, features));
     t.labels.push_back(l);
   }
   std::vector<Example> ex;
   for (int i = 0; i < count; ++i) ex.push_back({&t.meshes[i], t.labels[i].face, "c" + std::to_string(i)});
   TrainOptions o;
+  o.features = features;
   o.boost.rounds = 60;
   o.joint = joint;
   t.model = train({"tip", "head", "body"}, ex, o);
@@ -159,6 +202,26 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
   const auto dir = test::temp_dir("label_model_single");
   save_model(single.model, dir / "m.json");
   EXPECT_FALSE(load_model(dir / "m.json").assignment.trained);
+}
+
+// A model saved before the symmetry columns existed has no "symmetry" among its feature
+// options: it keeps computing the 57 columns its classifiers were trained on.
+TEST(LabelModel, ModelsSavedBeforeTheSymmetryColumnsKeepTheirColumns) {
+  FeatureOptions plain;
+  plain.symmetry = false;
+  const Trained t = train_creatures(3, true, plain);
+  ASSERT_EQ(t.meshes[0].features.cols(), static_cast<Eigen::Index>(feature_names(plain).size()));
+  EXPECT_EQ(feature_names(FeatureOptions{}).size(), feature_names(plain).size() + 3);
+  const auto dir = test::temp_dir("label_model_presym");
+  save_model(t.model, dir / "m.json");
+  nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_EQ(j["features"]["symmetry"], false);
+  j["features"].erase("symmetry");
+  test::write_file(dir / "old.json", j.dump());
+  const Model old = load_model(dir / "old.json");
+  EXPECT_FALSE(old.features.symmetry);
+  const PreparedMesh again = prepare(t.meshes.back().surface, old.features);
+  EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
 }
 
 TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
@@ -207,17 +270,23 @@ TEST(LabelAssignment, DescriptorsPartitionTheFeatures) {
   const FeatureOptions f;
   const auto d = descriptors(f);
   const auto names = feature_names(f);
-  // PCA, curvature and normal spread at each of the 4 scales, then SDF, AGD and shape context.
-  ASSERT_EQ(d.size(), 3 * f.scales.size() + 3);
+  // PCA, curvature and normal spread at each of the 4 scales, then SDF, AGD, shape context and
+  // the mirror plane.
+  ASSERT_EQ(d.size(), 3 * f.scales.size() + 4);
   EXPECT_EQ(d.front().name, "pca@0.025");
   EXPECT_EQ(d.front().end - d.front().begin, 3);
   EXPECT_EQ(d[1].name, "curv@0.025");
   EXPECT_EQ(d[1].end - d[1].begin, 5);
   EXPECT_EQ(d[2].name, "normal@0.025");
-  EXPECT_EQ(d[d.size() - 3].name, "sdf");
-  EXPECT_EQ(d[d.size() - 2].name, "agd");
-  EXPECT_EQ(d.back().name, "gsc");
-  EXPECT_EQ(d.back().end - d.back().begin, 15);
+  EXPECT_EQ(d[d.size() - 4].name, "sdf");
+  EXPECT_EQ(d[d.size() - 3].name, "agd");
+  EXPECT_EQ(d[d.size() - 2].name, "gsc");
+  EXPECT_EQ(d[d.size() - 2].end - d[d.size() - 2].begin, 15);
+  EXPECT_EQ(d.back().name, "sym");
+  EXPECT_EQ(d.back().end - d.back().begin, 3);
+  FeatureOptions plain;
+  plain.symmetry = false;
+  EXPECT_EQ(descriptors(plain).back().name, "gsc");
   int next = 0;
   for (const auto& x : d) {
     EXPECT_EQ(x.begin, next) << x.name;

@@ -19,7 +19,7 @@ constexpr int kAngleBins = 3;
 constexpr double kDistanceEdges[kDistanceBins - 1] = {0.1, 0.2, 0.4, 0.8};  // x sqrt(area)
 
 int feature_count(const FeatureOptions& o) {
-  return static_cast<int>(o.scales.size()) * kPerScale + 3 + 3 + kDistanceBins * kAngleBins;
+  return static_cast<int>(o.scales.size()) * kPerScale + 3 + 3 + kDistanceBins * kAngleBins + (o.symmetry ? 3 : 0);
 }
 
 // Euclidean farthest-point samples over the vertices: sources spread evenly over the surface
@@ -146,6 +146,8 @@ std::vector<std::string> feature_names(const FeatureOptions& o) {
   for (const char* p : {"agd/sqrtA", "agd/min", "agd.rank"}) names.emplace_back(p);
   for (int d = 0; d < kDistanceBins; ++d)
     for (int a = 0; a < kAngleBins; ++a) names.push_back("gsc.d" + std::to_string(d) + ".a" + std::to_string(a));
+  if (o.symmetry)
+    for (const char* p : {"sym/sqrtA", "sym/max", "sym.normal"}) names.emplace_back(p);
   return names;
 }
 
@@ -241,6 +243,22 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
       X(f, col + 1) = static_cast<float>(agd[f] / mn);
       X(f, col + 2) = nf > 1 ? static_cast<float>(r) / (nf - 1) : 0.0f;
     }
+    col += 3 + kDistanceBins * kAngleBins;
+  }
+
+  // --- Reflective symmetry: how far each face lies from the mirror plane, and how its normal
+  // turns to the plane's.
+  if (o.symmetry) {
+    const SymmetryPlane plane = reflective_symmetry(s, g);
+    std::vector<double> off(nf);
+    double mx = 1e-300;
+    for (int f = 0; f < nf; ++f) mx = std::max(mx, off[f] = std::abs(plane.normal.dot(g.centroid[f]) - plane.offset));
+    for (int f = 0; f < nf; ++f) {
+      X(f, col) = static_cast<float>(off[f] / sqrt_area);
+      X(f, col + 1) = static_cast<float>(off[f] / mx);
+      X(f, col + 2) = static_cast<float>(std::abs(plane.normal.dot(g.normal[f])));
+    }
+    col += 3;
   }
   return X;
 }

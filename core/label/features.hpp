@@ -22,10 +22,13 @@ struct FeatureOptions {
   int geodesic_sources = 64;     // farthest-point sources for average geodesic distance and contexts
   int sdf_rays = 24;             // rays per face for the shape diameter function
   double sdf_cone_degrees = 60;  // full opening angle of the ray cone (Shapira et al. use 120)
+  // Distance to the mesh's reflective symmetry plane and the normal's angle to it (3 columns,
+  // last). Off in models saved before it existed, so their feature columns stay as they were.
+  bool symmetry = true;
 
   bool operator==(const FeatureOptions& o) const {
     return scales == o.scales && geodesic_sources == o.geodesic_sources && sdf_rays == o.sdf_rays &&
-           sdf_cone_degrees == o.sdf_cone_degrees;
+           sdf_cone_degrees == o.sdf_cone_degrees && symmetry == o.symmetry;
   }
 };
 
@@ -41,5 +44,18 @@ FeatureMatrix face_features(const Surface& surface, const FeatureOptions& option
 // the inverted normal that leave through the back of a face). Implemented with CGAL's AABB tree
 // in its own translation unit. Faces whose rays all miss get the mesh's median.
 std::vector<double> shape_diameter(const Surface& surface, const FaceGraph& graph, int rays, double cone_degrees);
+
+// The plane n.x = offset in which the mesh is most nearly its own mirror image: candidates
+// through the area centroid (the principal axes and 96 directions over a hemisphere), the best
+// three refined by Nelder-Mead (NLopt), scored by mirrored surface samples' capped distance to
+// the surface (CGAL's AABB tree). `cost` is 0 for a perfect mirror and 1 when nothing matches.
+// Bilateral shapes (animals, planes, most man-made objects) put their paired parts (wings,
+// fins, legs) off the plane and their single ones (tail, head, body) on it.
+struct SymmetryPlane {
+  Vec3 normal = Vec3(1, 0, 0);
+  double offset = 0.0;
+  double cost = 1.0;
+};
+SymmetryPlane reflective_symmetry(const Surface& surface, const FaceGraph& graph);
 
 }  // namespace graft::label

@@ -125,7 +125,7 @@ GentleBoost stumps_from(const nlohmann::json& c, int features) {
 
 nlohmann::json to_json(const FeatureOptions& f) {
   return {{"scales", f.scales}, {"geodesic_sources", f.geodesic_sources}, {"sdf_rays", f.sdf_rays},
-          {"sdf_cone_degrees", f.sdf_cone_degrees}};
+          {"sdf_cone_degrees", f.sdf_cone_degrees}, {"symmetry", f.symmetry}};
 }
 
 }  // namespace
@@ -394,6 +394,7 @@ Model load_model(const fs::path& path) {
     m.features.geodesic_sources = f.at("geodesic_sources").get<int>();
     m.features.sdf_rays = f.at("sdf_rays").get<int>();
     m.features.sdf_cone_degrees = f.at("sdf_cone_degrees").get<double>();
+    m.features.symmetry = f.value("symmetry", false);  // absent: saved before the symmetry columns
     m.boost.rounds = j.at("boost").at("rounds").get<int>();
     m.boost.bins = j.at("boost").at("bins").get<int>();
     m.params.lambda = j.at("energy").at("lambda").get<double>();
