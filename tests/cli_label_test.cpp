@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
@@ -78,6 +79,16 @@ TEST(CliLabel, TrainApplyEval) {
   EXPECT_EQ(ev["categories"]["Creature"]["pairs"], 1);
   EXPECT_GT(ev["categories"]["Creature"]["eq5"].get<double>(), 0.8);
   EXPECT_EQ(ev["meshes"].size(), 2u);
+  // Each test pair on its own: here the category's one pair, so its scores are the means.
+  ASSERT_EQ(ev["pairs"].size(), 1u);
+  const auto& pair = ev["pairs"][0];
+  EXPECT_EQ(pair["category"], "Creature");
+  EXPECT_EQ(std::set<std::string>({pair["a"].get<std::string>(), pair["b"].get<std::string>()}),
+            std::set<std::string>({ev["meshes"][0]["path"].get<std::string>(), ev["meshes"][1]["path"].get<std::string>()}));
+  EXPECT_NE(pair["a"], pair["b"]);
+  EXPECT_DOUBLE_EQ(pair["eq5"].get<double>(), ev["categories"]["Creature"]["eq5"].get<double>());
+  EXPECT_DOUBLE_EQ(pair["eq5_joint"].get<double>(), ev["categories"]["Creature"]["eq5_joint"].get<double>());
+  EXPECT_GT(pair["inter_arcs"].get<int>(), 0);
 
   // Joint labeling of a pair: both label files and the part correspondence.
   r = run_graft("label pair --model " + q(dir / "model.json") + " " + q(dir / "test" / "Creature" / "t0.off") + " " +

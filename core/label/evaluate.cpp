@@ -44,7 +44,8 @@ struct PairSums {
   int pairs = 0;
 };
 void add_pairs(const Model& model, const std::vector<MeshScore>& scores, const std::vector<LabelResult>& results,
-               const std::vector<const LabeledMesh*>& meshes, const std::vector<int>& idx, PairSums& sum) {
+               const std::vector<const LabeledMesh*>& meshes, const std::vector<int>& idx, int split, PairSums& sum,
+               std::vector<PairScore>& out) {
   std::vector<std::array<int, 2>> pairs;
   for (std::size_t a = 0; a < idx.size(); ++a)
     for (std::size_t b = a + 1; b < idx.size(); ++b) pairs.push_back({idx[a], idx[b]});
@@ -67,7 +68,11 @@ void add_pairs(const Model& model, const std::vector<MeshScore>& scores, const s
     p.accj = 0.5 * (labeling_accuracy(A.graph.area, s.truth, j.a.labels) +
                     labeling_accuracy(B.graph.area, t.truth, j.b.labels));
   });
-  for (const PairSums& p : each) {
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairSums& p = each[k];
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.push_back({meshes[pairs[k][0]]->category, scores[pairs[k][0]].path, scores[pairs[k][1]].path, split, p.eq5,
+                   p.eq5u, joint ? p.eq5j : nan, joint ? p.accj : nan, static_cast<int>(p.arcs)});
     sum.eq5 += p.eq5;
     sum.eq5u += p.eq5u;
     sum.eq5j += p.eq5j;
@@ -168,7 +173,7 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
       c.faces_mean += static_cast<double>(ev.meshes[i].faces) / idx.size();
     }
     PairSums p;
-    add_pairs(model, ev.meshes, results, ptrs, idx, p);
+    add_pairs(model, ev.meshes, results, ptrs, idx, 0, p, ev.pairs);
     finish(c, p);
     c.nu = {model.params.nu};
     ev.categories.push_back(c);
@@ -224,7 +229,7 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
         for (std::size_t f = 0; f < ms.truth.size(); ++f)
           if (ms.truth[f] >= 0 && total > 0) c.confusion[ms.truth[f]][ms.labels[f]] += area[f] / total;
       }
-      add_pairs(model, scores, results, test_set, idx, sums);
+      add_pairs(model, scores, results, test_set, idx, split + 1, sums, ev.pairs);
       for (auto& s : scores) {
         s.labels.clear();
         s.unary.clear();
@@ -249,15 +254,20 @@ nlohmann::json Evaluation::to_json() const {
   for (const auto& m : meshes)
     j["meshes"].push_back({{"path", m.path}, {"category", m.category}, {"faces", m.faces}, {"accuracy", m.accuracy},
                            {"accuracy_unary", m.accuracy_unary}, {"label_ms", m.label_ms}, {"feature_ms", m.feature_ms}});
+  auto number_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  j["pairs"] = nlohmann::json::array();
+  for (const auto& p : pairs)
+    j["pairs"].push_back({{"category", p.category}, {"a", p.a}, {"b", p.b}, {"split", p.split}, {"eq5", p.eq5},
+                          {"eq5_unary", p.eq5_unary}, {"eq5_joint", number_or_null(p.eq5_joint)},
+                          {"accuracy_joint", number_or_null(p.accuracy_joint)}, {"inter_arcs", p.inter_arcs}});
   j["categories"] = nlohmann::json::object();
   for (const auto& c : categories) {
     j["categories"][c.category] = {{"meshes", c.meshes}, {"pairs", c.pairs}, {"faces_mean", c.faces_mean},
                                    {"eq5", c.eq5}, {"eq5_unary", c.eq5_unary}, {"accuracy", c.accuracy},
                                    {"accuracy_unary", c.accuracy_unary}, {"train_ms", c.train_ms},
                                    // null (NaN) without an assignment classifier
-                                   {"eq5_joint", std::isfinite(c.eq5_joint) ? nlohmann::json(c.eq5_joint) : nlohmann::json()},
-                                   {"accuracy_joint", std::isfinite(c.accuracy_joint) ? nlohmann::json(c.accuracy_joint)
-                                                                                      : nlohmann::json()},
+                                   {"eq5_joint", number_or_null(c.eq5_joint)},
+                                   {"accuracy_joint", number_or_null(c.accuracy_joint)},
                                    {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu}};
     if (!c.confusion.empty())
       j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};

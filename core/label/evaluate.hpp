@@ -66,8 +66,18 @@ struct CategoryScore {
   std::vector<std::vector<double>> confusion;
 };
 
+// One test pair: Eq. 5 of its graph-cut, unary and joint labelings (the last NaN without an
+// assignment classifier).
+struct PairScore {
+  std::string category, a, b;  // mesh paths
+  int split = 0;               // 1-based; 0 with --model
+  double eq5 = 0, eq5_unary = 0, eq5_joint = 0, accuracy_joint = 0;
+  int inter_arcs = 0;
+};
+
 struct Evaluation {
   std::vector<MeshScore> meshes;
+  std::vector<PairScore> pairs;
   std::vector<CategoryScore> categories;
   nlohmann::json to_json() const;
 };
