@@ -1,6 +1,7 @@
 // core/label: features, GentleBoost, alpha-beta swap, model files, accuracy (seed 000).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <map>
@@ -88,6 +89,45 @@ TEST(LabelSymmetry, FindsTheMirrorPlaneOfABilateralCreatureInAnyOrientation) {
   EXPECT_GT(at("leg"), 3 * at("tail"));  // measured 0.70 vs 0.10 of the farthest face's distance
   EXPECT_GT(at("leg"), 1.3 * at("torso"));
   EXPECT_GT(at("earhorn"), 1.3 * at("head"));
+}
+
+// The same quadruped with an odd part: a ball on its left flank, big enough to turn the
+// principal axes, so the plane must come from the refinement rather than from an axis. And a flat
+// rectangle, whose own plane mirrors every point onto itself: the plane found must be one of its
+// two true mirrors (normal in the sheet), not the sheet itself.
+TEST(LabelSymmetry, AnOddPartDoesNotTurnThePlaneAndASheetIsNotItsOwnMirror) {
+  Surface s = synth::make_creature(synth::template_params("quadruped")).surface;
+  const int base = s.num_vertices();
+  const Surface ball = test::icosphere(2, 0.1);
+  for (const Vec3& v : ball.vertices) s.vertices.push_back(v + Vec3(0.55, 0.35, 0.25));
+  for (const Tri& t : ball.faces) s.faces.push_back({t[0] + base, t[1] + base, t[2] + base});
+  const FaceGraph g = face_graph(s);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  Vec3 centre = Vec3::Zero();
+  for (int f = 0; f < s.num_faces(); ++f) centre += g.area[f] * g.centroid[f] / g.total_area;
+  for (int f = 0; f < s.num_faces(); ++f) cov += g.area[f] * (g.centroid[f] - centre) * (g.centroid[f] - centre).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  double nearest_axis = 90;
+  for (int k = 0; k < 3; ++k) nearest_axis = std::min(nearest_axis, angle_degrees(es.eigenvectors().col(k), Vec3(1, 0, 0)));
+  EXPECT_GT(nearest_axis, 4.0);  // the ball turns the axes off the mirror's normal
+  const SymmetryPlane p = reflective_symmetry(s, g);
+  EXPECT_LT(angle_degrees(p.normal, Vec3(1, 0, 0)), 2.0) << "axes off by " << nearest_axis << " degrees";
+  EXPECT_LT(std::abs(p.offset), 0.02);
+
+  Surface sheet;
+  const int nx = 40, ny = 20;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) sheet.vertices.emplace_back(2.0 * i / nx - 1.0, 1.0 * j / ny - 0.5, 0.0);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      sheet.faces.push_back({a, b, d});
+      sheet.faces.push_back({a, d, c});
+    }
+  const SymmetryPlane q = reflective_symmetry(sheet, face_graph(sheet));
+  EXPECT_LT(std::abs(q.normal.z()), 0.02) << q.normal.transpose();
+  EXPECT_LT(std::min(angle_degrees(q.normal, Vec3(1, 0, 0)), angle_degrees(q.normal, Vec3(0, 1, 0))), 2.0);
+  EXPECT_LT(q.cost, 0.01);
 }
 
 TEST(LabelBoost, LearnsASeparableToyProblem) {
@@ -204,24 +244,40 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
   EXPECT_FALSE(load_model(dir / "m.json").assignment.trained);
 }
 
-// A model saved before the symmetry columns existed has no "symmetry" among its feature
-// options: it keeps computing the 57 columns its classifiers were trained on.
-TEST(LabelModel, ModelsSavedBeforeTheSymmetryColumnsKeepTheirColumns) {
+// A version 2 model was saved before the symmetry columns existed: no "symmetry" among its
+// feature options. It keeps computing the 57 columns its classifiers were trained on, the same
+// values as the first 57 of today's columns. A version 3 file must say.
+TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   FeatureOptions plain;
   plain.symmetry = false;
   const Trained t = train_creatures(3, true, plain);
-  ASSERT_EQ(t.meshes[0].features.cols(), static_cast<Eigen::Index>(feature_names(plain).size()));
-  EXPECT_EQ(feature_names(FeatureOptions{}).size(), feature_names(plain).size() + 3);
+  ASSERT_EQ(feature_names(plain).size(), 57u);
+  ASSERT_EQ(t.meshes[0].features.cols(), 57);
   const auto dir = test::temp_dir("label_model_presym");
   save_model(t.model, dir / "m.json");
   nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_EQ(j["version"], 3);
   EXPECT_EQ(j["features"]["symmetry"], false);
+  j["version"] = 2;
   j["features"].erase("symmetry");
-  test::write_file(dir / "old.json", j.dump());
-  const Model old = load_model(dir / "old.json");
+  test::write_file(dir / "v2.json", j.dump());
+  const Model old = load_model(dir / "v2.json");
   EXPECT_FALSE(old.features.symmetry);
-  const PreparedMesh again = prepare(t.meshes.back().surface, old.features);
+  const Surface& mesh = t.meshes.back().surface;
+  const PreparedMesh again = prepare(mesh, old.features);
+  ASSERT_EQ(again.features.cols(), 57);
+  const FeatureMatrix now = face_features(mesh, FeatureOptions{});
+  ASSERT_EQ(now.cols(), 60);
+  EXPECT_EQ(again.features, now.leftCols(57));
   EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
+  j["version"] = 3;
+  test::write_file(dir / "v3_cut.json", j.dump());
+  try {
+    load_model(dir / "v3_cut.json");
+    FAIL() << "version 3 without features.symmetry accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
 }
 
 TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
@@ -454,13 +510,13 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
     EXPECT_NE(msg.find("version 1"), std::string::npos) << msg;
     EXPECT_NE(msg.find("train it again"), std::string::npos) << msg;
   }
-  // A version 2 file without its assignment section is corrupt, not silently version 1.
+  // A version 2 (or later) file without its assignment section is corrupt, not silently version 1.
   j["version"] = kModelVersion;
   j["energy"]["nu"] = 0.5;
   test::write_file(dir / "v2_cut.json", j.dump());
   try {
     load_model(dir / "v2_cut.json");
-    FAIL() << "version 2 without \"assignment\" accepted";
+    FAIL() << "version 3 without \"assignment\" accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
   }

@@ -9,6 +9,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <nlopt.hpp>
 #include <random>
@@ -117,20 +118,26 @@ namespace {
 // surface samples of the squared distance from each mirrored sample to the surface, capped at
 // `cap` (parts without a counterpart cost the same however far off they are), over cap^2.
 // 0 for a perfect mirror, 1 when nothing matches. Deterministic: distances are summed in order.
+// A plane that most samples lie in (a flat sheet's own plane) mirrors the mesh onto itself
+// trivially; it costs 1, as if nothing matched.
 double mirror_cost(const Tree& tree, const std::vector<Vec3>& samples, std::size_t count, const Vec3& n,
                    double offset, double cap, std::vector<double>& scratch) {
   count = std::min(count, samples.size());
   scratch.assign(count, 0.0);
-  const double cap2 = cap * cap;
+  const double cap2 = cap * cap, flat = 0.02 * cap;
+  std::atomic<int> in_plane{0};
   tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
     const Vec3& p = samples[i];
-    const Vec3 q = p - 2.0 * (n.dot(p) - offset) * n;
+    const double h = n.dot(p) - offset;
+    if (std::abs(h) < flat) in_plane.fetch_add(1, std::memory_order_relaxed);
+    const Vec3 q = p - 2.0 * h * n;
     const double d2 = tree.squared_distance(Point(q.x(), q.y(), q.z()));
     scratch[i] = std::min(d2, cap2) / cap2;
   });
+  if (count == 0 || 2 * in_plane.load() > static_cast<int>(count)) return 1.0;
   double sum = 0;
   for (double x : scratch) sum += x;
-  return count ? sum / static_cast<double>(count) : 1.0;
+  return sum / static_cast<double>(count);
 }
 
 }  // namespace
@@ -138,7 +145,7 @@ double mirror_cost(const Tree& tree, const std::vector<Vec3>& samples, std::size
 SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   SymmetryPlane out;
   const int nf = s.num_faces();
-  if (nf == 0 || g.total_area <= 0) return out;
+  if (nf == 0 || !(g.total_area > 0)) return out;
   std::vector<Triangle> tris;
   tris.reserve(nf);
   auto pt = [&](int v) { return Point(s.vertices[v].x(), s.vertices[v].y(), s.vertices[v].z()); };
@@ -148,7 +155,10 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   tree.accelerate_distance_queries();  // built here, so the parallel queries below only read
   const double sqrt_area = std::sqrt(g.total_area);
   // Random points spread over the surface by area (a fixed seed: the same mesh, the same plane).
-  constexpr std::size_t kSamples = 1024, kCoarseSamples = 256;
+  // Sample counts and evaluations are kept low: each mirrored sample is one closest-point query,
+  // ~2 us here and far more under the sanitizers, and a few hundred samples fix a plane to a
+  // fraction of a degree on the PSB birds.
+  constexpr std::size_t kSamples = 1024, kCoarseSamples = 128, kRefineSamples = 256;
   std::vector<double> cumulative(nf);
   double acc = 0;
   for (int f = 0; f < nf; ++f) cumulative[f] = acc += g.area[f];
@@ -164,16 +174,24 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
     samples.push_back(s.vertices[t[0]] + a * (s.vertices[t[1]] - s.vertices[t[0]]) + b * (s.vertices[t[2]] - s.vertices[t[0]]));
   }
   // Candidate planes through the area centroid: the principal axes, and directions spread over a
-  // hemisphere in the principal frame (so a rotated mesh gets the same candidates).
+  // hemisphere in the principal frame. Each axis points to the side its samples lean to (the sign
+  // of their third moment), so a turned mesh gets the same candidates unless it is symmetric
+  // about an axis's normal plane, and then either sign finds that plane.
   Vec3 centre = Vec3::Zero();
   for (int f = 0; f < nf; ++f) centre += g.area[f] * g.centroid[f];
   centre /= g.total_area;
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const Vec3& p : samples) cov += (p - centre) * (p - centre).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  const Eigen::Matrix3d axes = es.eigenvectors();
+  Eigen::Matrix3d axes = es.eigenvectors();
+  for (int k = 0; k < 3; ++k) {
+    double skew = 0;
+    for (const Vec3& p : samples) skew += std::pow((p - centre).dot(axes.col(k)), 3);
+    if (skew < 0) axes.col(k) *= -1.0;
+  }
+  if (axes.determinant() < 0) axes.col(0) *= -1.0;  // a rotation, so the spiral is not mirrored
   std::vector<Vec3> normals{axes.col(0), axes.col(1), axes.col(2)};
-  constexpr int kHemisphere = 96;
+  constexpr int kHemisphere = 64;
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   for (int i = 0; i < kHemisphere; ++i) {
     const double z = 1.0 - (i + 0.5) / kHemisphere;
@@ -186,19 +204,22 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   for (int i = 0; i < static_cast<int>(normals.size()); ++i)
     coarse.emplace_back(mirror_cost(tree, samples, kCoarseSamples, normals[i], normals[i].dot(centre), cap, scratch), i);
   std::sort(coarse.begin(), coarse.end());
-  // Refine the best few distinct candidates (at least 15 degrees apart) by Nelder-Mead over the
-  // normal's tilt and the plane's offset.
+  // Refine the best two distinct candidates (at least 15 degrees apart) by Nelder-Mead over the
+  // normal's tilt and the plane's offset; the final score is on every sample.
   std::vector<Vec3> starts;
   for (const auto& [cost, i] : coarse) {
-    if (starts.size() == 3) break;
+    if (starts.size() == 2) break;
     bool distinct = true;
     for (const Vec3& n : starts) distinct = distinct && std::abs(n.dot(normals[i])) < std::cos(15 * M_PI / 180);
     if (distinct) starts.push_back(normals[i]);
   }
   out.cost = 2.0;
   for (const Vec3& n0 : starts) {
-    const Vec3 helper = std::abs(n0.x()) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-    const Vec3 u = n0.cross(helper).normalized(), v = n0.cross(u);
+    // The simplex's frame from the principal axis least aligned with n0: it turns with the mesh.
+    int least = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(axes.col(k).dot(n0)) < std::abs(axes.col(least).dot(n0))) least = k;
+    const Vec3 u = (axes.col(least) - axes.col(least).dot(n0) * n0).normalized(), v = n0.cross(u);
     auto plane_at = [&](const std::vector<double>& x, Vec3* n, double* offset) {
       *n = (n0 + x[0] * u + x[1] * v).normalized();
       *offset = n->dot(centre) + x[2] * sqrt_area;
@@ -217,11 +238,11 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
           Vec3 n;
           double offset = 0;
           (*c.plane)(x, &n, &offset);
-          return mirror_cost(*c.tree, *c.samples, c.samples->size(), n, offset, c.cap, *c.scratch);
+          return mirror_cost(*c.tree, *c.samples, kRefineSamples, n, offset, c.cap, *c.scratch);
         },
         &ctx);
     opt.set_initial_step(std::vector<double>{0.08, 0.08, 0.02});
-    opt.set_maxeval(60);
+    opt.set_maxeval(30);
     opt.set_xtol_abs(1e-3);
     std::vector<double> x{0.0, 0.0, 0.0};
     double cost = 2.0;

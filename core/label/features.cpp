@@ -247,9 +247,12 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
   }
 
   // --- Reflective symmetry: how far each face lies from the mirror plane, and how its normal
-  // turns to the plane's.
+  // turns to the plane's. Zero when no plane mirrors even half the surface (cost >= 0.5; PSB
+  // hands and octopuses, the least symmetric meshes there, cost 0.24-0.31): a plane then means
+  // nothing and would only depend on how the mesh is turned.
   if (o.symmetry) {
     const SymmetryPlane plane = reflective_symmetry(s, g);
+    if (plane.cost >= 0.5) return X;
     std::vector<double> off(nf);
     double mx = 1e-300;
     for (int f = 0; f < nf; ++f) mx = std::max(mx, off[f] = std::abs(plane.normal.dot(g.centroid[f]) - plane.offset));

@@ -382,9 +382,9 @@ Model load_model(const fs::path& path) {
     throw InputError(path.string() + ": not a labeling model (no \"format\": \"" + kModelFormat + "\")");
   // Version 1 (before the assignment classifier) still labels single meshes.
   const int version = j.contains("version") && j["version"].is_number_integer() ? j["version"].get<int>() : -1;
-  if (version != kModelVersion && version != 1)
+  if (version < 1 || version > kModelVersion)
     throw InputError(path.string() + ": labeling model version " + (j.contains("version") ? j["version"].dump() : "?") +
-                     " is not supported (this graft reads versions 1 and " + std::to_string(kModelVersion) +
+                     " is not supported (this graft reads versions 1 to " + std::to_string(kModelVersion) +
                      "); train the model again");
   Model m;
   try {
@@ -394,7 +394,8 @@ Model load_model(const fs::path& path) {
     m.features.geodesic_sources = f.at("geodesic_sources").get<int>();
     m.features.sdf_rays = f.at("sdf_rays").get<int>();
     m.features.sdf_cone_degrees = f.at("sdf_cone_degrees").get<double>();
-    m.features.symmetry = f.value("symmetry", false);  // absent: saved before the symmetry columns
+    // Versions 1 and 2 were saved before the symmetry columns; version 3 always says.
+    m.features.symmetry = version >= 3 ? f.at("symmetry").get<bool>() : f.value("symmetry", false);
     m.boost.rounds = j.at("boost").at("rounds").get<int>();
     m.boost.bins = j.at("boost").at("bins").get<int>();
     m.params.lambda = j.at("energy").at("lambda").get<double>();

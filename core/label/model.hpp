@@ -24,8 +24,11 @@ namespace fs = std::filesystem;
 inline constexpr const char* kModelFormat = "graft-label-model";
 // Version 2 added the assignment classifier and nu. A version 1 file still loads (its
 // classifiers, compatibilities, lambda and mu are unchanged) for single-mesh labeling; joint
-// labeling with it is an InputError asking to train again.
-inline constexpr int kModelVersion = 2;
+// labeling with it is an InputError asking to train again. Version 3 added the symmetry
+// columns (FeatureOptions::symmetry, saved with the feature options): a version 1 or 2 file
+// without the key computes the 57 columns it was trained on, and an older graft refuses a
+// version 3 file by its version instead of misreading its columns.
+inline constexpr int kModelVersion = 3;
 
 // What labeling needs of one mesh, computed once (features are the expensive part).
 struct PreparedMesh {
