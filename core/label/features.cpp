@@ -247,8 +247,8 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
   }
 
   // --- Reflective symmetry: how far each face lies from the mirror plane, and how its normal
-  // turns to the plane's. Zero when no plane mirrors even half the surface (cost >= 0.5; PSB
-  // hands and octopuses, the least symmetric meshes there, cost 0.24-0.31): a plane then means
+  // turns to the plane's. Zero when no plane mirrors even half the surface (cost >= 0.5; no PSB
+  // mesh does: the least symmetric, hands and octopuses, cost 0.09-0.46): a plane then means
   // nothing and would only depend on how the mesh is turned.
   if (o.symmetry) {
     const SymmetryPlane plane = reflective_symmetry(s, g);
