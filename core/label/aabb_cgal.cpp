@@ -156,9 +156,9 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   const double sqrt_area = std::sqrt(g.total_area);
   // Random points spread over the surface by area (a fixed seed: the same mesh, the same plane).
   // Sample counts and evaluations are kept low: each mirrored sample is one closest-point query,
-  // ~2 us here and far more under the sanitizers, and a few hundred samples fix a plane to a
+  // ~2 us here and far more under the sanitizers; a few hundred samples fix a plane to a
   // fraction of a degree on the PSB birds.
-  constexpr std::size_t kSamples = 1024, kCoarseSamples = 128, kRefineSamples = 256;
+  constexpr std::size_t kSamples = 1024, kCoarseSamples = 256, kRefineSamples = 256;
   std::vector<double> cumulative(nf);
   double acc = 0;
   for (int f = 0; f < nf; ++f) cumulative[f] = acc += g.area[f];
@@ -191,7 +191,7 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   }
   if (axes.determinant() < 0) axes.col(0) *= -1.0;  // a rotation, so the spiral is not mirrored
   std::vector<Vec3> normals{axes.col(0), axes.col(1), axes.col(2)};
-  constexpr int kHemisphere = 64;
+  constexpr int kHemisphere = 96;
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   for (int i = 0; i < kHemisphere; ++i) {
     const double z = 1.0 - (i + 0.5) / kHemisphere;
@@ -204,11 +204,13 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   for (int i = 0; i < static_cast<int>(normals.size()); ++i)
     coarse.emplace_back(mirror_cost(tree, samples, kCoarseSamples, normals[i], normals[i].dot(centre), cap, scratch), i);
   std::sort(coarse.begin(), coarse.end());
-  // Refine the best two distinct candidates (at least 15 degrees apart) by Nelder-Mead over the
-  // normal's tilt and the plane's offset; the final score is on every sample.
+  // Refine the best three distinct candidates (at least 15 degrees apart) by Nelder-Mead over
+  // the normal's tilt and the plane's offset; the final score is on every sample. (With two
+  // starts, 64 directions and 128 coarse samples, PSB Human 9 got a plane of cost 0.40 instead
+  // of 0.32, and the Human rows lost 4 points.)
   std::vector<Vec3> starts;
   for (const auto& [cost, i] : coarse) {
-    if (starts.size() == 2) break;
+    if (starts.size() == 3) break;
     bool distinct = true;
     for (const Vec3& n : starts) distinct = distinct && std::abs(n.dot(normals[i])) < std::cos(15 * M_PI / 180);
     if (distinct) starts.push_back(normals[i]);

@@ -248,7 +248,7 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
 
   // --- Reflective symmetry: how far each face lies from the mirror plane, and how its normal
   // turns to the plane's. Zero when no plane mirrors even half the surface (cost >= 0.5; no PSB
-  // mesh does: the least symmetric, hands and octopuses, cost 0.09-0.46): a plane then means
+  // mesh does: the least symmetric, hands and octopuses, cost 0.09-0.47): a plane then means
   // nothing and would only depend on how the mesh is turned.
   if (o.symmetry) {
     const SymmetryPlane plane = reflective_symmetry(s, g);
