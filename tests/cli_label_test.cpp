@@ -102,9 +102,26 @@ TEST(CliLabel, TrainApplyEval) {
   for (const auto& p : corr["parts"]) EXPECT_TRUE(p["matched"].get<bool>()) << p.dump();
 
   // Cross-validation inside the category (no model).
-  r = run_graft("label eval --db " + q(dir / "train") + " --splits 1 --rounds 30");
+  r = run_graft("label eval --db " + q(dir / "train") + " --splits 1 --rounds 30 --json " + q(dir / "cv.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("eq5"), std::string::npos) << r.out;
+  // Every test pair of the split, each of two distinct test meshes; their mean is the category's.
+  const auto cv = nlohmann::json::parse(test::read_file(dir / "cv.json"));
+  ASSERT_EQ(cv["categories"].size(), 1u);
+  const auto& cat = cv["categories"].begin().value();
+  ASSERT_GT(cat["pairs"].get<int>(), 0);
+  ASSERT_EQ(cv["pairs"].size(), static_cast<std::size_t>(cat["pairs"].get<int>()));
+  std::set<std::string> tested;
+  for (const auto& m : cv["meshes"]) tested.insert(m["path"].get<std::string>());
+  double mean = 0;
+  for (const auto& p : cv["pairs"]) {
+    EXPECT_EQ(p["split"], 1);
+    EXPECT_NE(p["a"], p["b"]);
+    EXPECT_TRUE(tested.count(p["a"].get<std::string>())) << p.dump();
+    EXPECT_TRUE(tested.count(p["b"].get<std::string>())) << p.dump();
+    mean += p["eq5"].get<double>() / static_cast<double>(cv["pairs"].size());
+  }
+  EXPECT_NEAR(mean, cat["eq5"].get<double>(), 1e-12);
 }
 
 TEST(CliLabel, ClearErrors) {
