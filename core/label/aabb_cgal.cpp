@@ -26,6 +26,19 @@ using Iterator = std::vector<Triangle>::const_iterator;
 using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
+// The mesh's triangles and their tree (the tree refers to the triangles, so both live here).
+struct MeshTree {
+  std::vector<Triangle> tris;
+  Tree tree;
+  explicit MeshTree(const Surface& s) {
+    tris.reserve(s.faces.size());
+    auto pt = [&](int v) { return Point(s.vertices[v].x(), s.vertices[v].y(), s.vertices[v].z()); };
+    for (const Tri& t : s.faces) tris.emplace_back(pt(t[0]), pt(t[1]), pt(t[2]));
+    tree.insert(tris.begin(), tris.end());
+    tree.build();
+  }
+};
+
 // Directions spread over a cone of half-angle `half` around +z (a golden-angle spiral), first
 // the axis itself.
 std::vector<Vec3> cone_directions(int count, double half) {
@@ -83,13 +96,10 @@ std::vector<double> cast(const Tree& tree, const std::vector<Triangle>& tris, co
 
 std::vector<double> shape_diameter(const Surface& s, const FaceGraph& g, int rays, double cone_degrees) {
   const int nf = s.num_faces();
-  std::vector<Triangle> tris;
-  tris.reserve(nf);
-  auto pt = [&](int v) { return Point(s.vertices[v].x(), s.vertices[v].y(), s.vertices[v].z()); };
-  for (const Tri& t : s.faces) tris.emplace_back(pt(t[0]), pt(t[1]), pt(t[2]));
   if (nf == 0) return {};
-  Tree tree(tris.begin(), tris.end());
-  tree.build();
+  const MeshTree mt(s);
+  const Tree& tree = mt.tree;
+  const std::vector<Triangle>& tris = mt.tris;
   const auto cone = cone_directions(std::max(1, rays), 0.5 * cone_degrees * M_PI / 180.0);
   int valid = 0;
   std::vector<double> sdf = cast(tree, tris, g, cone, 1.0, &valid);
@@ -146,13 +156,9 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   SymmetryPlane out;
   const int nf = s.num_faces();
   if (nf == 0 || !(g.total_area > 0)) return out;
-  std::vector<Triangle> tris;
-  tris.reserve(nf);
-  auto pt = [&](int v) { return Point(s.vertices[v].x(), s.vertices[v].y(), s.vertices[v].z()); };
-  for (const Tri& t : s.faces) tris.emplace_back(pt(t[0]), pt(t[1]), pt(t[2]));
-  Tree tree(tris.begin(), tris.end());
-  tree.build();
-  tree.accelerate_distance_queries();  // built here, so the parallel queries below only read
+  MeshTree mt(s);
+  mt.tree.accelerate_distance_queries();  // built here, so the parallel queries below only read
+  const Tree& tree = mt.tree;
   const double sqrt_area = std::sqrt(g.total_area);
   // Random points spread over the surface by area (a fixed seed: the same mesh, the same plane).
   // Sample counts and evaluations are kept low: each mirrored sample is one closest-point query,
