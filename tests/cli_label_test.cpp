@@ -127,8 +127,11 @@ TEST(CliLabel, TrainApplyEval) {
 TEST(CliLabel, ClearErrors) {
   const auto dir = test::temp_dir("cli_label_errors");
   for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
-  auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") + " --rounds 20");
+  // Without context, as the version 1 file made from it below had none.
+  auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") +
+                     " --rounds 20 --no-context");
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(nlohmann::json::parse(test::read_file(dir / "model.json"))["context"].is_null());
 
   test::write_file(dir / "corrupt.json", "{\"format\": \"graft-label-model\", \"version\": 1, \"labels\": [");
   r = run_graft("label apply --model " + q(dir / "corrupt.json") + " " + q(dir / "db" / "c0.off") + " --out " +
@@ -143,6 +146,7 @@ TEST(CliLabel, ClearErrors) {
   auto v1 = nlohmann::json::parse(test::read_file(dir / "model.json"));
   v1["version"] = 1;
   v1.erase("assignment");
+  v1.erase("context");
   v1["energy"].erase("nu");
   test::write_file(dir / "v1.json", v1.dump());
   r = run_graft("label apply --model " + q(dir / "v1.json") + " " + q(dir / "db" / "c0.off") + " --out " +

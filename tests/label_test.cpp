@@ -7,6 +7,7 @@
 #include <map>
 #include <random>
 
+#include "core/label/context.hpp"
 #include "core/label/evaluate.hpp"
 #include "core/label/joint.hpp"
 #include "core/label/model.hpp"
@@ -195,7 +196,7 @@ struct Trained {
   Model model;
 };
 
-Trained train_creatures(int count, bool joint = true, const FeatureOptions& features = {}) {
+Trained train_creatures(int count, bool joint = true, const FeatureOptions& features = {}, bool context = true) {
   Trained t;
   t.meshes.reserve(count + 1);
   for (int i = 0; i <= count; ++i) {
@@ -209,6 +210,7 @@ Trained train_creatures(int count, bool joint = true, const FeatureOptions& feat
   o.features = features;
   o.boost.rounds = 60;
   o.joint = joint;
+  o.context = context;
   t.model = train({"tip", "head", "body"}, ex, o);
   return t;
 }
@@ -250,14 +252,16 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
 TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   FeatureOptions plain;
   plain.symmetry = false;
-  const Trained t = train_creatures(3, true, plain);
+  const Trained t = train_creatures(3, true, plain, false);  // nor the context (version 4)
   ASSERT_EQ(feature_names(plain).size(), 57u);
   ASSERT_EQ(t.meshes[0].features.cols(), 57);
   const auto dir = test::temp_dir("label_model_presym");
   save_model(t.model, dir / "m.json");
   nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
-  EXPECT_EQ(j["version"], 3);
+  EXPECT_EQ(j["version"], kModelVersion);
   EXPECT_EQ(j["features"]["symmetry"], false);
+  EXPECT_TRUE(j["context"].is_null());
+  j.erase("context");
   j["version"] = 2;
   j["features"].erase("symmetry");
   test::write_file(dir / "v2.json", j.dump());
@@ -287,8 +291,8 @@ TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
   const Model back = load_model(dir / "m.json");
   EXPECT_EQ(back.labels, t.model.labels);
   EXPECT_EQ(back.params.lambda, t.model.params.lambda);
-  const Eigen::MatrixXd p0 = probabilities(t.model, t.meshes.back().features);
-  const Eigen::MatrixXd p1 = probabilities(back, t.meshes.back().features);
+  const Eigen::MatrixXd p0 = probabilities(t.model, t.meshes.back());
+  const Eigen::MatrixXd p1 = probabilities(back, t.meshes.back());
   EXPECT_LT((p0 - p1).cwiseAbs().maxCoeff(), 1e-12);
 
   std::string text = test::read_file(dir / "m.json");
@@ -473,7 +477,7 @@ TEST(LabelJoint, InterMeshArcsPullAnUncertainMeshTowardsItsPartner) {
 }
 
 TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
-  const Trained t = train_creatures(3);
+  const Trained t = train_creatures(3, true, {}, false);  // version 1 had no context either
   const auto dir = test::temp_dir("label_model_v1");
   save_model(t.model, dir / "m.json");
   nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
@@ -492,8 +496,9 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
     EXPECT_EQ(arcs0[k].t, arcs1[k].t);
     EXPECT_NEAR(arcs0[k].sigma, arcs1[k].sigma, 1e-6);
   }
-  // What a version 1 file holds: no assignment classifier, no nu.
+  // What a version 1 file holds: no assignment classifier, no nu, no context.
   j["version"] = 1;
+  j.erase("context");
   j.erase("assignment");
   j["energy"].erase("nu");
   test::write_file(dir / "v1.json", j.dump());
@@ -513,13 +518,80 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
   // A version 2 (or later) file without its assignment section is corrupt, not silently version 1.
   j["version"] = kModelVersion;
   j["energy"]["nu"] = 0.5;
+  j["context"] = nullptr;
   test::write_file(dir / "v2_cut.json", j.dump());
   try {
     load_model(dir / "v2_cut.json");
-    FAIL() << "version 3 without \"assignment\" accepted";
+    FAIL() << "version 4 without \"assignment\" accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("assignment"), std::string::npos) << e.what();
   }
+}
+
+// The true labeling of the creature as a "first stage": the self columns are it, each ring holds
+// a distribution over the labels, the ring around a tip face is mostly tip and the body lies
+// farther off; scaling the mesh changes nothing.
+TEST(LabelContext, PoolsAFirstLabelingOverGeodesicRings) {
+  const auto [s, l] = creature(1);
+  Surface big = s;
+  for (auto& p : big.vertices) p = 3.0 * p + Vec3(1, 2, 3);
+  const PreparedMesh a = prepare(s, FeatureOptions{}), b = prepare(big, FeatureOptions{});
+  const int K = 3, nf = s.num_faces();
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(nf, K);
+  for (int f = 0; f < nf; ++f) P(f, l.face[f]) = 1.0;
+  const FeatureMatrix C = context_features(a.sources, a.graph.area, P);
+  ASSERT_EQ(C.cols(), context_columns(K));
+  ASSERT_EQ(context_names({"tip", "head", "body"}).size(), static_cast<std::size_t>(C.cols()));
+  const int rings = SourceGeometry::kRings;
+  double near_tip = 0, far_body = 0, tip_faces = 0;
+  for (int f = 0; f < nf; ++f) {
+    for (int k = 0; k < K; ++k) ASSERT_EQ(C(f, k), static_cast<float>(P(f, k)));
+    for (int r = 0; r < rings; ++r) {
+      const double sum = C.row(f).segment(K * (1 + r), K).sum();
+      ASSERT_TRUE(std::abs(sum - 1) < 1e-4 || sum == 0) << "face " << f << " ring " << r << ": " << sum;
+    }
+    if (l.face[f] != 0) continue;  // tip faces
+    ++tip_faces;
+    const double r0 = C.row(f).segment(K, K).sum(), r0_tip = C(f, K);
+    near_tip += r0 > 0 ? r0_tip : 0.0;
+    far_body += C(f, K * rings + 2);  // the outermost ring's body share
+  }
+  ASSERT_GT(tip_faces, 0);
+  EXPECT_GT(near_tip / tip_faces, 0.5);
+  EXPECT_GT(far_body / tip_faces, 0.5);
+  // (creature(1) has no ties among the farthest-point sources: scaled, the same sources are
+  // chosen, perhaps in another order.)
+  const FeatureMatrix Cb = context_features(b.sources, b.graph.area, P);
+  EXPECT_LT((C - Cb).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+// A model trained with context has a first stage per label and a second that reads the context
+// columns; both survive the file, and a model trained without context says so (null).
+TEST(LabelModel, ContextModelsUseTheContextColumnsAndRoundTrip) {
+  const Trained t = train_creatures(4);
+  ASSERT_EQ(t.model.stage1.size(), t.model.labels.size());
+  const int d = static_cast<int>(feature_names(t.model.features).size());
+  int context_stumps = 0;
+  for (const GentleBoost& c : t.model.classifiers)
+    for (const Stump& st : c.stumps()) context_stumps += st.feature >= d;
+  EXPECT_GT(context_stumps, 0);
+  const auto dir = test::temp_dir("label_model_context");
+  save_model(t.model, dir / "m.json");
+  const Model back = load_model(dir / "m.json");
+  EXPECT_EQ(back.stage1.size(), t.model.stage1.size());
+  EXPECT_EQ(apply(back, t.meshes.back()).labels, apply(t.model, t.meshes.back()).labels);
+  EXPECT_GT(labeling_accuracy(t.meshes.back().graph.area, t.labels.back().face, apply(back, t.meshes.back()).labels),
+            0.9);
+  // The context section cut off: the second stage's stumps now read columns the model lacks.
+  nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  j["context"] = nullptr;
+  test::write_file(dir / "cut.json", j.dump());
+  EXPECT_THROW(load_model(dir / "cut.json"), InputError);
+  const Trained plain = train_creatures(3, true, {}, false);
+  EXPECT_TRUE(plain.model.stage1.empty());
+  save_model(plain.model, dir / "plain.json");
+  EXPECT_TRUE(nlohmann::json::parse(test::read_file(dir / "plain.json"))["context"].is_null());
+  EXPECT_TRUE(load_model(dir / "plain.json").stage1.empty());
 }
 
 }  // namespace

@@ -33,6 +33,7 @@ struct Args {
   int splits = 5;
   double train_fraction = 0.6;
   bool unary_only = false;
+  bool no_context = false;
 };
 
 void print_warnings(const label::Dataset& d) {
@@ -43,6 +44,7 @@ label::TrainOptions train_options(const Args& a) {
   label::TrainOptions o;
   o.boost.rounds = a.rounds;
   o.max_faces_per_mesh = a.faces_per_mesh;
+  o.context = !a.no_context;
   return o;
 }
 
@@ -196,6 +198,7 @@ const Registration reg{
       train->add_option("--category", a->categories, "only these sub-folders");
       train->add_option("--rounds", a->rounds, "boosting rounds per label")->capture_default_str();
       train->add_option("--faces-per-mesh", a->faces_per_mesh, "training faces drawn per mesh")->capture_default_str();
+      train->add_flag("--no-context", a->no_context, "one classifier stage, without the contextual label features");
 
       CLI::App* apply = cmd.add_subcommand("apply", "labels a mesh; writes PSB _labels.txt");
       apply->add_option("--model", a->model, "model from `graft label train`")->required();
@@ -221,6 +224,7 @@ const Registration reg{
       eval->add_option("--rounds", a->rounds, "without --model: boosting rounds per label")->capture_default_str();
       eval->add_option("--faces-per-mesh", a->faces_per_mesh, "without --model: training faces drawn per mesh")
           ->capture_default_str();
+      eval->add_flag("--no-context", a->no_context, "without --model: train without the contextual label features");
       return [a, train, apply, pair, eval]() -> int {
         if (train->parsed()) return run_train(*a);
         if (apply->parsed()) return run_apply(*a);

@@ -14,7 +14,7 @@ namespace graft::label {
 namespace {
 
 constexpr int kPerScale = 9;             // 3 PCA ratios, 5 curvature values, normal spread
-constexpr int kDistanceBins = 5;         // geodesic shape context: distance x angle bins
+constexpr int kDistanceBins = SourceGeometry::kRings;  // geodesic shape context: distance x angle bins
 constexpr int kAngleBins = 3;
 constexpr double kDistanceEdges[kDistanceBins - 1] = {0.1, 0.2, 0.4, 0.8};  // x sqrt(area)
 
@@ -153,8 +153,9 @@ std::vector<std::string> feature_names(const FeatureOptions& o) {
 
 FeatureMatrix face_features(const Surface& s, const FeatureOptions& o) { return face_features(s, face_graph(s), o); }
 
-FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureOptions& o) {
+FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureOptions& o, SourceGeometry* geo) {
   const int nf = s.num_faces(), nv = s.num_vertices();
+  if (geo) *geo = SourceGeometry{};
   FeatureMatrix X = FeatureMatrix::Zero(nf, feature_count(o));
   if (nf == 0) return X;
   const double sqrt_area = std::sqrt(std::max(g.total_area, 1e-300));
@@ -209,9 +210,14 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
       if (std::isfinite(dist[k][v]) && (best < 0 || dist[k][v] < dist[best][v])) best = k;
     if (best >= 0) cell[best] += vertex_area[v];
   }
+  if (geo) {
+    geo->sources = ns;
+    geo->ring.assign(static_cast<std::size_t>(nf) * ns, SourceGeometry::kNoRing);
+    geo->cell.assign(nf, -1);
+  }
   std::vector<double> agd(nf, 0.0);
   tbb::parallel_for(0, nf, [&](int f) {
-    double wsum = 0, dsum = 0;
+    double wsum = 0, dsum = 0, nearest = std::numeric_limits<double>::infinity();
     float hist[kDistanceBins * kAngleBins] = {};
     const Tri& t = s.faces[f];
     for (int k = 0; k < ns; ++k) {
@@ -222,6 +228,13 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
       const double dn = d / sqrt_area;
       int db = 0;
       while (db < kDistanceBins - 1 && dn > kDistanceEdges[db]) ++db;
+      if (geo) {
+        geo->ring[static_cast<std::size_t>(f) * ns + k] = static_cast<std::uint8_t>(db);
+        if (d < nearest) {
+          nearest = d;
+          geo->cell[f] = k;
+        }
+      }
       const Vec3 to = s.vertices[sources[k]] - g.centroid[f];
       const double len = to.norm();
       const double cosine = len > 0 ? g.normal[f].dot(to) / len : 0.0;

@@ -5,6 +5,7 @@
 // is scale-invariant: lengths are divided by sqrt(surface area) or by a mesh statistic, so a
 // mesh scaled by 3 gets the same features.
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,12 +33,25 @@ struct FeatureOptions {
   }
 };
 
+// Where each face lies relative to the geodesic sources of face_features: the ring (distance
+// bin of the geodesic shape context) of every source seen from every face, and the source whose
+// cell holds the face. The contextual label features (context.hpp) pool a first labeling over
+// these rings; kept so that they cost no second geodesic solve.
+struct SourceGeometry {
+  int sources = 0;
+  std::vector<std::uint8_t> ring;  // faces x sources, row-major; kNoRing when unreachable
+  std::vector<int> cell;           // per face: nearest source, -1 if none is reachable
+  static constexpr std::uint8_t kNoRing = 255;
+  static constexpr int kRings = 5;  // distance bins: < 0.1, 0.2, 0.4, 0.8, beyond (x sqrt(area))
+};
+
 // Column names, in order (e.g. "pca.l2/l1@0.05", "sdf/sqrtA", "gsc.d2.a1").
 std::vector<std::string> feature_names(const FeatureOptions& options);
 
 // Features of every face. Parallel over faces (oneTBB). Accepts boundaries, several components
 // and degenerate faces (their values are finite, just uninformative).
-FeatureMatrix face_features(const Surface& surface, const FaceGraph& graph, const FeatureOptions& options);
+FeatureMatrix face_features(const Surface& surface, const FaceGraph& graph, const FeatureOptions& options,
+                            SourceGeometry* sources = nullptr);
 FeatureMatrix face_features(const Surface& surface, const FeatureOptions& options = {});
 
 // Shape diameter per face in mesh units (median length of the rays cast inward in a cone around

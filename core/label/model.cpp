@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/label/context.hpp"
 #include "core/label/joint.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
@@ -52,14 +53,20 @@ Eigen::MatrixXd compatibility(int K, const std::vector<Example>& examples) {
   return L;
 }
 
-std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Example*>& examples,
-                                           const TrainOptions& o) {
+// `features[i]`, if given, replaces examples[i]->mesh->features (the second stage's features
+// with context).
+std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Example*>& examples, const TrainOptions& o,
+                                           const std::vector<const FeatureMatrix*>& features = {}) {
+  auto X_of = [&](std::size_t i) -> const FeatureMatrix& {
+    return features.empty() ? examples[i]->mesh->features : *features[i];
+  };
   // Training faces: up to max_faces_per_mesh drawn at random from each mesh, weighted by area
   // so that every mesh weighs the same.
   std::mt19937 rng(o.seed);
-  std::vector<std::pair<const Example*, int>> rows;
+  std::vector<std::pair<std::size_t, int>> rows;
   std::vector<double> area_weight;
-  for (const Example* ex : examples) {
+  for (std::size_t e = 0; e < examples.size(); ++e) {
+    const Example* ex = examples[e];
     std::vector<int> faces;
     for (int f = 0; f < static_cast<int>(ex->labels.size()); ++f)
       if (ex->labels[f] >= 0) faces.push_back(f);
@@ -68,17 +75,17 @@ std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Exampl
     double total = 0;
     for (int f : faces) total += ex->mesh->graph.area[f];
     for (int f : faces) {
-      rows.emplace_back(ex, f);
+      rows.emplace_back(e, f);
       area_weight.push_back(total > 0 ? ex->mesh->graph.area[f] / total : 1.0 / faces.size());
     }
   }
   const int n = static_cast<int>(rows.size());
-  const int d = static_cast<int>(examples.front()->mesh->features.cols());
+  const int d = static_cast<int>(X_of(0).cols());
   FeatureMatrix X(n, d);
   std::vector<int> y(n);
   for (int i = 0; i < n; ++i) {
-    X.row(i) = rows[i].first->mesh->features.row(rows[i].second);
-    y[i] = rows[i].first->labels[rows[i].second];
+    X.row(i) = X_of(rows[i].first).row(rows[i].second);
+    y[i] = examples[rows[i].first]->labels[rows[i].second];
   }
   const BinnedFeatures binned = bin_features(X, o.boost.bins);
   std::vector<GentleBoost> out(K);
@@ -99,6 +106,63 @@ std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Exampl
     out[l] = GentleBoost::train(binned, yl, std::move(w), o.boost);
   });
   return out;
+}
+
+Eigen::MatrixXd softmax_scores(const std::vector<GentleBoost>& classifiers, const FeatureMatrix& X) {
+  const int n = static_cast<int>(X.rows()), K = static_cast<int>(classifiers.size());
+  Eigen::MatrixXd P(n, K);
+  tbb::parallel_for(0, n, [&](int i) {
+    double mx = -1e300;
+    for (int l = 0; l < K; ++l) {
+      P(i, l) = 2.0 * classifiers[l].score(X, i);
+      mx = std::max(mx, P(i, l));
+    }
+    double sum = 0;
+    for (int l = 0; l < K; ++l) sum += (P(i, l) = std::exp(P(i, l) - mx));
+    P.row(i) /= sum;
+  });
+  return P;
+}
+
+// The features followed by the contextual label features of the probabilities `P1`.
+FeatureMatrix with_context(const PreparedMesh& mesh, const Eigen::MatrixXd& P1) {
+  const FeatureMatrix C = context_features(mesh.sources, mesh.graph.area, P1);
+  FeatureMatrix X(mesh.features.rows(), mesh.features.cols() + C.cols());
+  X << mesh.features, C;
+  return X;
+}
+
+// The classifiers of a model trained on `set`: without context (or with a single mesh, which
+// leaves nothing to cross-fit), one stage on the features. With context: stage 1 on the
+// features of every mesh; stage 2 on the features and the context of stage-1 probabilities, each
+// mesh's from a stage 1 trained on the other folds only, so that they are as (over)confident as
+// on a mesh never seen.
+struct Stages {
+  std::vector<GentleBoost> stage1, final;
+};
+Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOptions& o) {
+  Stages s;
+  std::vector<GentleBoost> first = train_classifiers(K, set, o);
+  const int folds = std::min<int>(o.context_folds, static_cast<int>(set.size()));
+  if (!o.context || folds < 2) {
+    s.final = std::move(first);
+    return s;
+  }
+  std::vector<FeatureMatrix> augmented(set.size());
+  for (int fold = 0; fold < folds; ++fold) {
+    std::vector<const Example*> rest;
+    for (std::size_t i = 0; i < set.size(); ++i)
+      if (static_cast<int>(i) % folds != fold) rest.push_back(set[i]);
+    const std::vector<GentleBoost> partial = train_classifiers(K, rest, o);
+    for (std::size_t i = 0; i < set.size(); ++i)
+      if (static_cast<int>(i) % folds == fold)
+        augmented[i] = with_context(*set[i]->mesh, softmax_scores(partial, set[i]->mesh->features));
+  }
+  std::vector<const FeatureMatrix*> X;
+  for (const auto& a : augmented) X.push_back(&a);
+  s.final = train_classifiers(K, set, o, X);
+  s.stage1 = std::move(first);
+  return s;
 }
 
 std::vector<AssignmentExample> assignment_examples(const std::vector<const Example*>& examples) {
@@ -135,7 +199,7 @@ PreparedMesh prepare(const Surface& surface, const FeatureOptions& options) {
   PreparedMesh p;
   p.surface = surface;
   p.graph = face_graph(surface);
-  p.features = face_features(surface, p.graph, options);
+  p.features = face_features(surface, p.graph, options, &p.sources);
   p.feature_ms = ms_since(t0);
   return p;
 }
@@ -147,20 +211,9 @@ int Model::find(const std::string& name) const {
   return -1;
 }
 
-Eigen::MatrixXd probabilities(const Model& m, const FeatureMatrix& X) {
-  const int n = static_cast<int>(X.rows()), K = static_cast<int>(m.labels.size());
-  Eigen::MatrixXd P(n, K);
-  tbb::parallel_for(0, n, [&](int i) {
-    double mx = -1e300;
-    for (int l = 0; l < K; ++l) {
-      P(i, l) = 2.0 * m.classifiers[l].score(X, i);
-      mx = std::max(mx, P(i, l));
-    }
-    double sum = 0;
-    for (int l = 0; l < K; ++l) sum += (P(i, l) = std::exp(P(i, l) - mx));
-    P.row(i) /= sum;
-  });
-  return P;
+Eigen::MatrixXd probabilities(const Model& m, const PreparedMesh& mesh) {
+  if (m.stage1.empty()) return softmax_scores(m.classifiers, mesh.features);
+  return softmax_scores(m.classifiers, with_context(mesh, softmax_scores(m.stage1, mesh.features)));
 }
 
 LabelingEnergy labeling_energy(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P,
@@ -201,7 +254,7 @@ LabelResult apply(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixX
 LabelResult apply(const Model& m, const PreparedMesh& mesh) {
   if (mesh.features.cols() != static_cast<int>(feature_names(m.features).size()))
     throw InputError("the mesh's features do not match the model's feature options");
-  return apply(m, mesh, probabilities(m, mesh.features), m.params);
+  return apply(m, mesh, probabilities(m, mesh), m.params);
 }
 
 Model train(const std::vector<std::string>& names, const std::vector<Example>& examples, const TrainOptions& o) {
@@ -231,10 +284,12 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     const std::vector<const Example*> learn(order.begin() + held, order.end());
     const std::vector<const Example*> holdout(order.begin(), order.begin() + held);
     Model probe = m;
-    probe.classifiers = train_classifiers(K, learn, o);
+    Stages stages = train_stages(K, learn, o);
+    probe.classifiers = std::move(stages.final);
+    probe.stage1 = std::move(stages.stage1);
     if (o.progress) o.progress(1, 3, "holdout classifiers");
     std::vector<Eigen::MatrixXd> P;
-    for (const Example* e : holdout) P.push_back(probabilities(probe, e->mesh->features));
+    for (const Example* e : holdout) P.push_back(probabilities(probe, *e->mesh));
     std::vector<EnergyParams> cand;
     for (double l : o.lambdas)
       for (double mu : o.mus)
@@ -275,7 +330,7 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     std::vector<Trial> trials;
     if (probe.assignment.trained) {
       auto single = [&](const Example* e) {
-        return apply(probe, *e->mesh, probabilities(probe, e->mesh->features), best);
+        return apply(probe, *e->mesh, probabilities(probe, *e->mesh), best);
       };
       if (holdout.size() >= 2) {
         for (std::size_t i = 0; i < holdout.size(); ++i)
@@ -322,7 +377,9 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     if (o.progress) o.progress(2, 3, "grid search");
   }
   // Final classifiers on every training mesh.
-  m.classifiers = train_classifiers(K, all, o);
+  Stages stages = train_stages(K, all, o);
+  m.classifiers = std::move(stages.final);
+  m.stage1 = std::move(stages.stage1);
   if (o.joint) m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
@@ -352,6 +409,13 @@ void save_model(const Model& m, const fs::path& path) {
   nlohmann::json cls = nlohmann::json::array();
   for (const auto& c : m.classifiers) cls.push_back(stumps_json(c));
   j["classifiers"] = cls;
+  if (m.stage1.empty()) {
+    j["context"] = nullptr;
+  } else {
+    nlohmann::json first = nlohmann::json::array();
+    for (const auto& c : m.stage1) first.push_back(stumps_json(c));
+    j["context"] = {{"stage1", first}, {"names", context_names(m.labels)}};
+  }
   // The feature pairing (null when it could not be trained: fewer than two training meshes).
   const AssignmentModel& a = m.assignment;
   if (a.trained) {
@@ -412,7 +476,14 @@ Model load_model(const fs::path& path) {
     const auto& cls = j.at("classifiers");
     if (static_cast<int>(cls.size()) != K) throw InputError("one classifier per label expected");
     const int d = static_cast<int>(feature_names(m.features).size());
-    for (const auto& c : cls) m.classifiers.push_back(stumps_from(c, d));
+    // Version 4 always says whether the model has context; older ones never do.
+    if (version >= 4 && !j.at("context").is_null()) {
+      const auto& first = j.at("context").at("stage1");
+      if (static_cast<int>(first.size()) != K) throw InputError("one first-stage classifier per label expected");
+      for (const auto& c : first) m.stage1.push_back(stumps_from(c, d));
+    }
+    const int d2 = m.stage1.empty() ? d : d + context_columns(K);
+    for (const auto& c : cls) m.classifiers.push_back(stumps_from(c, d2));
     m.assignment.descriptors = descriptors(m.features);
     m.assignment.scale.assign(d, 1.0f);
     if (version >= 2 && !j.at("assignment").is_null()) {

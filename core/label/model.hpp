@@ -27,14 +27,17 @@ inline constexpr const char* kModelFormat = "graft-label-model";
 // labeling with it is an InputError asking to train again. Version 3 added the symmetry
 // columns (FeatureOptions::symmetry, saved with the feature options): a version 1 or 2 file
 // without the key computes the 57 columns it was trained on, and an older graft refuses a
-// version 3 file by its version instead of misreading its columns.
-inline constexpr int kModelVersion = 3;
+// version 3 file by its version instead of misreading its columns. Version 4 added the
+// contextual label features (context.hpp): a first-stage classifier per label, "context" in the
+// file; null, or absent before version 4, for a model without them.
+inline constexpr int kModelVersion = 4;
 
 // What labeling needs of one mesh, computed once (features are the expensive part).
 struct PreparedMesh {
   Surface surface;
   FaceGraph graph;
   FeatureMatrix features;
+  SourceGeometry sources;  // for the contextual label features
   double feature_ms = 0.0;
 };
 PreparedMesh prepare(const Surface& surface, const FeatureOptions& options);
@@ -53,7 +56,10 @@ struct Model {
   std::vector<std::string> labels;  // label index -> name (as first spelled in training)
   FeatureOptions features;
   BoostOptions boost;
-  std::vector<GentleBoost> classifiers;  // one per label
+  // One per label. With context (stage1 not empty) they read the features followed by the
+  // contextual label features of stage1's probabilities.
+  std::vector<GentleBoost> classifiers;
+  std::vector<GentleBoost> stage1;       // one per label, on the features alone; empty: no context
   AssignmentModel assignment;            // feature pairing for joint labeling (Sec. 5)
   Eigen::MatrixXd compat;                // L(l, l'), symmetric, zero diagonal
   EnergyParams params;
@@ -74,6 +80,11 @@ struct TrainOptions {
   // inter-mesh arcs help on the held-out meshes.
   std::vector<double> nus{0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0};
   AssignmentOptions assignment;
+  // Contextual label features (context.hpp), default on. The second stage learns from first-stage
+  // probabilities of meshes the first stage was not trained on (cross-fitted over
+  // `context_folds` folds of the training meshes), as it will meet them on a new mesh.
+  bool context = true;
+  int context_folds = 3;
   // Default on. Off: no assignment classifier and no nu (stays 0), for a model that only labels
   // single meshes (the application's Label); joint labeling with it is then an error.
   bool joint = true;
@@ -93,8 +104,9 @@ struct Example {
 Model train(const std::vector<std::string>& label_names, const std::vector<Example>& examples,
             const TrainOptions& options);
 
-// P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds).
-Eigen::MatrixXd probabilities(const Model& model, const FeatureMatrix& features);
+// P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds); with
+// context, of the second stage's.
+Eigen::MatrixXd probabilities(const Model& model, const PreparedMesh& mesh);
 LabelingEnergy labeling_energy(const Model& model, const PreparedMesh& mesh, const Eigen::MatrixXd& prob,
                                const EnergyParams& params);
 
