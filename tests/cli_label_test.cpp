@@ -129,7 +129,7 @@ TEST(CliLabel, ClearErrors) {
   for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
   // Without context, as the version 1 file made from it below had none.
   auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") +
-                     " --rounds 20 --no-context");
+                     " --rounds 20 --context off");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(nlohmann::json::parse(test::read_file(dir / "model.json"))["context"].is_null());
 

@@ -196,7 +196,8 @@ struct Trained {
   Model model;
 };
 
-Trained train_creatures(int count, bool joint = true, const FeatureOptions& features = {}, bool context = true) {
+Trained train_creatures(int count, bool joint = true, const FeatureOptions& features = {},
+                        TrainOptions::Context context = TrainOptions::Context::choose) {
   Trained t;
   t.meshes.reserve(count + 1);
   for (int i = 0; i <= count; ++i) {
@@ -252,7 +253,7 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
 TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   FeatureOptions plain;
   plain.symmetry = false;
-  const Trained t = train_creatures(3, true, plain, false);  // nor the context (version 4)
+  const Trained t = train_creatures(3, true, plain, TrainOptions::Context::off);  // nor the context (version 4)
   ASSERT_EQ(feature_names(plain).size(), 57u);
   ASSERT_EQ(t.meshes[0].features.cols(), 57);
   const auto dir = test::temp_dir("label_model_presym");
@@ -477,7 +478,7 @@ TEST(LabelJoint, InterMeshArcsPullAnUncertainMeshTowardsItsPartner) {
 }
 
 TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
-  const Trained t = train_creatures(3, true, {}, false);  // version 1 had no context either
+  const Trained t = train_creatures(3, true, {}, TrainOptions::Context::off);  // version 1 had no context either
   const auto dir = test::temp_dir("label_model_v1");
   save_model(t.model, dir / "m.json");
   nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
@@ -565,10 +566,30 @@ TEST(LabelContext, PoolsAFirstLabelingOverGeodesicRings) {
   EXPECT_LT((C - Cb).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+// With `choose` the grid search scores one stage and two on the held-out meshes, at every lambda
+// and mu, and keeps two only if they do strictly better.
+TEST(LabelModel, TheGridSearchCanChooseWhetherToUseContext) {
+  const Trained t = train_creatures(4, true, {}, TrainOptions::Context::choose);
+  const auto& grid = t.model.info.at("grid");
+  double best[2] = {-1, -1};
+  int entries[2] = {0, 0};
+  for (const auto& g : grid) {
+    const int c = g.at("context").get<bool>() ? 1 : 0;
+    ++entries[c];
+    best[c] = std::max(best[c], g.at("accuracy").get<double>());
+  }
+  EXPECT_GT(entries[0], 0);
+  EXPECT_EQ(entries[0], entries[1]);
+  std::printf("held-out accuracy: one stage %.4f, two %.4f\n", best[0], best[1]);
+  EXPECT_EQ(!t.model.stage1.empty(), best[1] > best[0] + 1e-9);
+  EXPECT_EQ(t.model.info.at("context").get<bool>(), !t.model.stage1.empty());
+  EXPECT_DOUBLE_EQ(t.model.info.at("holdout_accuracy").get<double>(), std::max(best[0], best[1]));
+}
+
 // A model trained with context has a first stage per label and a second that reads the context
 // columns; both survive the file, and a model trained without context says so (null).
 TEST(LabelModel, ContextModelsUseTheContextColumnsAndRoundTrip) {
-  const Trained t = train_creatures(4);
+  const Trained t = train_creatures(4, true, {}, TrainOptions::Context::on);
   ASSERT_EQ(t.model.stage1.size(), t.model.labels.size());
   const int d = static_cast<int>(feature_names(t.model.features).size());
   int context_stumps = 0;
@@ -587,7 +608,7 @@ TEST(LabelModel, ContextModelsUseTheContextColumnsAndRoundTrip) {
   j["context"] = nullptr;
   test::write_file(dir / "cut.json", j.dump());
   EXPECT_THROW(load_model(dir / "cut.json"), InputError);
-  const Trained plain = train_creatures(3, true, {}, false);
+  const Trained plain = train_creatures(3, true, {}, TrainOptions::Context::off);
   EXPECT_TRUE(plain.model.stage1.empty());
   save_model(plain.model, dir / "plain.json");
   EXPECT_TRUE(nlohmann::json::parse(test::read_file(dir / "plain.json"))["context"].is_null());

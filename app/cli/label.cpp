@@ -33,7 +33,7 @@ struct Args {
   int splits = 5;
   double train_fraction = 0.6;
   bool unary_only = false;
-  bool no_context = false;
+  std::string context = "on";
 };
 
 void print_warnings(const label::Dataset& d) {
@@ -44,7 +44,9 @@ label::TrainOptions train_options(const Args& a) {
   label::TrainOptions o;
   o.boost.rounds = a.rounds;
   o.max_faces_per_mesh = a.faces_per_mesh;
-  o.context = !a.no_context;
+  o.context = a.context == "on" ? label::TrainOptions::Context::on
+              : a.context == "off" ? label::TrainOptions::Context::off
+                                   : label::TrainOptions::Context::choose;
   return o;
 }
 
@@ -60,9 +62,10 @@ int run_train(const Args& a) {
   to.progress = stderr_progress("training");
   const label::Model model = label::train(names, label::examples(meshes, names), to);
   label::save_model(model, a.out);
-  std::printf("trained %zu classifiers on %zu meshes in %.1f s (lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
-              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0, model.params.lambda, model.params.mu, model.params.nu,
-              model.info.value("holdout_accuracy", -1.0), a.out.c_str());
+  std::printf("trained %zu classifiers on %zu meshes in %.1f s (%s, lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
+              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0,
+              model.stage1.empty() ? "one stage" : "two stages with context", model.params.lambda, model.params.mu,
+              model.params.nu, model.info.value("holdout_accuracy", -1.0), a.out.c_str());
   return 0;
 }
 
@@ -198,7 +201,11 @@ const Registration reg{
       train->add_option("--category", a->categories, "only these sub-folders");
       train->add_option("--rounds", a->rounds, "boosting rounds per label")->capture_default_str();
       train->add_option("--faces-per-mesh", a->faces_per_mesh, "training faces drawn per mesh")->capture_default_str();
-      train->add_flag("--no-context", a->no_context, "one classifier stage, without the contextual label features");
+      train->add_option("--context", a->context,
+                        "contextual label features (a second classifier stage): on, off, or choose (kept if "
+                        "better on the held-out meshes)")
+          ->check(CLI::IsMember({"choose", "on", "off"}))
+          ->capture_default_str();
 
       CLI::App* apply = cmd.add_subcommand("apply", "labels a mesh; writes PSB _labels.txt");
       apply->add_option("--model", a->model, "model from `graft label train`")->required();
@@ -224,7 +231,9 @@ const Registration reg{
       eval->add_option("--rounds", a->rounds, "without --model: boosting rounds per label")->capture_default_str();
       eval->add_option("--faces-per-mesh", a->faces_per_mesh, "without --model: training faces drawn per mesh")
           ->capture_default_str();
-      eval->add_flag("--no-context", a->no_context, "without --model: train without the contextual label features");
+      eval->add_option("--context", a->context, "without --model: as for train (on, off, choose)")
+          ->check(CLI::IsMember({"choose", "on", "off"}))
+          ->capture_default_str();
       return [a, train, apply, pair, eval]() -> int {
         if (train->parsed()) return run_train(*a);
         if (apply->parsed()) return run_apply(*a);

@@ -176,6 +176,9 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
     add_pairs(model, ev.meshes, results, ptrs, idx, 0, p, ev.pairs);
     finish(c, p);
     c.nu = {model.params.nu};
+    c.lambda = {model.params.lambda};
+    c.mu = {model.params.mu};
+    c.context = {!model.stage1.empty()};
     ev.categories.push_back(c);
   }
   return ev;
@@ -212,6 +215,9 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
       const Model model = train(names, examples(train_set, names), to);
       c.train_ms += ms_since(t0) / o.splits;
       c.nu.push_back(model.params.nu);
+      c.lambda.push_back(model.params.lambda);
+      c.mu.push_back(model.params.mu);
+      c.context.push_back(!model.stage1.empty());
       std::vector<MeshScore> scores;
       std::vector<LabelResult> results(test_set.size());
       std::vector<int> idx;
@@ -268,7 +274,8 @@ nlohmann::json Evaluation::to_json() const {
                                    // null (NaN) without an assignment classifier
                                    {"eq5_joint", number_or_null(c.eq5_joint)},
                                    {"accuracy_joint", number_or_null(c.accuracy_joint)},
-                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu}};
+                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu},
+                                   {"lambda", c.lambda}, {"mu", c.mu}, {"context", c.context}};
     if (!c.confusion.empty())
       j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};
   }

@@ -59,6 +59,8 @@ struct CategoryScore {
   double joint_ms = 0;     // mean per pair: feature pairing + joint graph cut (classifiers excluded)
   double inter_arcs = 0;   // mean per pair
   std::vector<double> nu;  // the model's nu, per split (one value with --model)
+  std::vector<double> lambda, mu;  // likewise
+  std::vector<bool> context;       // whether the model has two stages (contextual features)
   double train_ms = 0;     // mean per split
   // Cross-validation only: the category's labels, and the graph-cut labeling's confusion
   // (rows: true label, columns: predicted), area fractions averaged over the test meshes.

@@ -132,22 +132,18 @@ FeatureMatrix with_context(const PreparedMesh& mesh, const Eigen::MatrixXd& P1) 
   return X;
 }
 
-// The classifiers of a model trained on `set`: without context (or with a single mesh, which
-// leaves nothing to cross-fit), one stage on the features. With context: stage 1 on the
-// features of every mesh; stage 2 on the features and the context of stage-1 probabilities, each
-// mesh's from a stage 1 trained on the other folds only, so that they are as (over)confident as
-// on a mesh never seen.
+// The classifiers trained on `set`: stage 1 on the features of every mesh; with context (and
+// at least two meshes to cross-fit), stage 2 on the features and the context of stage-1
+// probabilities, each mesh's from a stage 1 trained on the other folds only, so that they are as
+// (over)confident as on a mesh never seen. `second` is empty without context.
 struct Stages {
-  std::vector<GentleBoost> stage1, final;
+  std::vector<GentleBoost> first, second;
 };
-Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOptions& o) {
+Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOptions& o, bool context) {
   Stages s;
-  std::vector<GentleBoost> first = train_classifiers(K, set, o);
+  s.first = train_classifiers(K, set, o);
   const int folds = std::min<int>(o.context_folds, static_cast<int>(set.size()));
-  if (!o.context || folds < 2) {
-    s.final = std::move(first);
-    return s;
-  }
+  if (!context || folds < 2) return s;
   std::vector<FeatureMatrix> augmented(set.size());
   for (int fold = 0; fold < folds; ++fold) {
     std::vector<const Example*> rest;
@@ -160,9 +156,19 @@ Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOp
   }
   std::vector<const FeatureMatrix*> X;
   for (const auto& a : augmented) X.push_back(&a);
-  s.final = train_classifiers(K, set, o, X);
-  s.stage1 = std::move(first);
+  s.second = train_classifiers(K, set, o, X);
   return s;
+}
+
+// A model's unary term from trained stages: with a second stage, stage 1 feeds its context.
+void set_stages(Model& m, Stages s) {
+  if (s.second.empty()) {
+    m.classifiers = std::move(s.first);
+    m.stage1.clear();
+  } else {
+    m.classifiers = std::move(s.second);
+    m.stage1 = std::move(s.first);
+  }
 }
 
 std::vector<AssignmentExample> assignment_examples(const std::vector<const Example*>& examples) {
@@ -280,38 +286,59 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   nlohmann::json grid_info = nlohmann::json::object();
   double best_score = -1;
   EnergyParams best;
+  bool use_context = o.context != TrainOptions::Context::off;  // without a grid search
   if (held > 0 && held < static_cast<int>(order.size())) {
     const std::vector<const Example*> learn(order.begin() + held, order.end());
     const std::vector<const Example*> holdout(order.begin(), order.begin() + held);
-    Model probe = m;
-    Stages stages = train_stages(K, learn, o);
-    probe.classifiers = std::move(stages.final);
-    probe.stage1 = std::move(stages.stage1);
+    // The unary terms scored: with context `on` the two stages, `off` stage 1 alone, `choose`
+    // both, so that lambda, mu and the stages are chosen together on the held-out meshes.
+    const Stages learned = train_stages(K, learn, o, o.context != TrainOptions::Context::off);
+    std::vector<Model> probes;  // one stage, and two
+    if (learned.second.empty() || o.context != TrainOptions::Context::on) {
+      probes.push_back(m);
+      set_stages(probes.back(), Stages{learned.first, {}});
+    }
+    if (!learned.second.empty()) {
+      probes.push_back(m);
+      set_stages(probes.back(), learned);
+    }
     if (o.progress) o.progress(1, 3, "holdout classifiers");
-    std::vector<Eigen::MatrixXd> P;
-    for (const Example* e : holdout) P.push_back(probabilities(probe, *e->mesh));
-    std::vector<EnergyParams> cand;
-    for (double l : o.lambdas)
-      for (double mu : o.mus)
-        if (!(l <= 0 && mu > 0 && o.lambdas.size() > 1)) cand.push_back({l, mu});
+    std::vector<std::vector<Eigen::MatrixXd>> P(probes.size());
+    for (std::size_t v = 0; v < probes.size(); ++v)
+      for (const Example* e : holdout) P[v].push_back(probabilities(probes[v], *e->mesh));
+    struct Candidate {
+      std::size_t probe;
+      EnergyParams params;
+    };
+    std::vector<Candidate> cand;
+    for (std::size_t v = 0; v < probes.size(); ++v)
+      for (double l : o.lambdas)
+        for (double mu : o.mus)
+          if (!(l <= 0 && mu > 0 && o.lambdas.size() > 1)) cand.push_back({v, {l, mu}});
     std::vector<double> score(cand.size() * holdout.size());
     tbb::parallel_for(std::size_t{0}, score.size(), [&](std::size_t k) {
       const std::size_t c = k / holdout.size(), h = k % holdout.size();
-      const LabelResult r = apply(probe, *holdout[h]->mesh, P[h], cand[c]);
+      const std::size_t v = cand[c].probe;
+      const LabelResult r = apply(probes[v], *holdout[h]->mesh, P[v][h], cand[c].params);
       score[k] = labeling_accuracy(holdout[h]->mesh->graph.area, holdout[h]->labels, r.labels);
     });
+    std::size_t chosen = 0;
     for (std::size_t c = 0; c < cand.size(); ++c) {
       double s = 0;
       for (std::size_t h = 0; h < holdout.size(); ++h) s += score[c * holdout.size() + h];
       s /= holdout.size();
-      grid.push_back({{"lambda", cand[c].lambda}, {"mu", cand[c].mu}, {"accuracy", s}});
-      // Ties go to the first (smaller) candidate.
+      grid.push_back({{"context", !probes[cand[c].probe].stage1.empty()}, {"lambda", cand[c].params.lambda}, {"mu", cand[c].params.mu},
+                      {"accuracy", s}});
+      // Ties go to the first candidate: the smaller lambda and mu, and no context.
       if (s > best_score + 1e-9) {
         best_score = s;
-        best = cand[c];
+        best = cand[c].params;
+        chosen = cand[c].probe;
       }
     }
     m.params = best;
+    use_context = o.context == TrainOptions::Context::on || !probes[chosen].stage1.empty();
+    Model& probe = probes[chosen];
 
     // nu, with lambda and mu fixed: joint labelings of pairs of held-out meshes (all their
     // pairs, both scored), or with a single held-out mesh, of it with two classifier-training
@@ -377,15 +404,13 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
     if (o.progress) o.progress(2, 3, "grid search");
   }
   // Final classifiers on every training mesh.
-  Stages stages = train_stages(K, all, o);
-  m.classifiers = std::move(stages.final);
-  m.stage1 = std::move(stages.stage1);
+  set_stages(m, train_stages(K, all, o, use_context));
   if (o.joint) m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
   for (const auto& e : examples) meshes.push_back(e.name);
   m.info = {{"training_meshes", meshes}, {"holdout_meshes", held}, {"grid", grid},
-            {"holdout_accuracy", best_score}, {"train_ms", ms_since(t0)}};
+            {"holdout_accuracy", best_score}, {"context", !m.stage1.empty()}, {"train_ms", ms_since(t0)}};
   m.info.update(grid_info);
   return m;
 }

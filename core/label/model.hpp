@@ -80,10 +80,14 @@ struct TrainOptions {
   // inter-mesh arcs help on the held-out meshes.
   std::vector<double> nus{0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0};
   AssignmentOptions assignment;
-  // Contextual label features (context.hpp), default on. The second stage learns from first-stage
-  // probabilities of meshes the first stage was not trained on (cross-fitted over
-  // `context_folds` folds of the training meshes), as it will meet them on a new mesh.
-  bool context = true;
+  // Contextual label features (context.hpp): a second classifier stage that learns from
+  // first-stage probabilities of meshes the first stage was not trained on (cross-fitted over
+  // `context_folds` folds of the training meshes), as it will meet them on a new mesh. `on`
+  // (default): always, given two training meshes; `off`: never; `choose`: the grid search keeps
+  // the second stage only if it labels the held-out meshes better than the first alone (on PSB,
+  // two held-out meshes choose no better than always: see docs/LABELING.md).
+  enum class Context { off, choose, on };
+  Context context = Context::on;
   int context_folds = 3;
   // Default on. Off: no assignment classifier and no nu (stays 0), for a model that only labels
   // single meshes (the application's Label); joint labeling with it is then an error.
