@@ -219,7 +219,15 @@ int Model::find(const std::string& name) const {
 
 Eigen::MatrixXd probabilities(const Model& m, const PreparedMesh& mesh) {
   if (m.stage1.empty()) return softmax_scores(m.classifiers, mesh.features);
-  return softmax_scores(m.classifiers, with_context(mesh, softmax_scores(m.stage1, mesh.features)));
+  // The two stages' normalized geometric mean, not stage 2 alone. Both are estimates of the same
+  // posterior, stage 2 sharper where context helps and sometimes confidently wrong where it
+  // misleads; on PSB (3 splits each) stage 2 alone gained on Human, Ant, Bird and Fish but lost
+  // 2.7 points on FourLeg and 0.6 on Octopus, the mean kept the gains and most of those losses.
+  const Eigen::MatrixXd P1 = softmax_scores(m.stage1, mesh.features);
+  const Eigen::MatrixXd P2 = softmax_scores(m.classifiers, with_context(mesh, P1));
+  Eigen::MatrixXd P = (P1.array() * P2.array()).sqrt().matrix();
+  for (int i = 0; i < P.rows(); ++i) P.row(i) /= std::max(P.row(i).sum(), 1e-300);
+  return P;
 }
 
 LabelingEnergy labeling_energy(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P,

@@ -109,7 +109,7 @@ Model train(const std::vector<std::string>& label_names, const std::vector<Examp
             const TrainOptions& options);
 
 // P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds); with
-// context, of the second stage's.
+// context, the normalized geometric mean of both stages' softmax.
 Eigen::MatrixXd probabilities(const Model& model, const PreparedMesh& mesh);
 LabelingEnergy labeling_energy(const Model& model, const PreparedMesh& mesh, const Eigen::MatrixXd& prob,
                                const EnergyParams& params);
