@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <map>
 #include <random>
@@ -51,6 +52,54 @@ TEST(LabelFeatures, SeparateThinFromThick) {
     else head += X(f, sdf), ++nh;
   }
   EXPECT_LT(head / nh, 0.9 * body / nb);  // the head is thinner
+}
+
+// Spin image mass of face f per height bin (summed over the radial bins): 0 and 1 below the
+// face's tangent plane, 2 across it, 3 and 4 above (along the normal).
+std::array<double, 5> spin_heights(const FeatureMatrix& X, const std::vector<std::string>& names, int f) {
+  std::array<double, 5> h{};
+  for (std::size_t c = 0; c < names.size(); ++c)
+    if (names[c].rfind("spin.r", 0) == 0) h.at(names[c][9] - '0') += X(f, static_cast<int>(c));  // spin.rR.hH@
+  return h;
+}
+
+// A flat sheet lies in every face's tangent plane; a sphere falls away below it (behind the
+// outward normal), and the same sphere turned inside out (a concave bowl, like the body around a
+// part's base) rises above it.
+TEST(LabelFeatures, SpinImagesSeeWhereTheSurfaceTurnsAway) {
+  const FeatureOptions o;
+  const auto names = feature_names(o);
+  ASSERT_EQ(names.size(), 85u);
+  EXPECT_EQ(names[60], "spin.r0.h0@0.2");
+  EXPECT_EQ(names.back(), "spin.r4.h4@0.2");
+  Surface sheet;
+  const int nx = 40, ny = 20;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) sheet.vertices.emplace_back(2.0 * i / nx - 1.0, 1.0 * j / ny - 0.5, 0.0);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      sheet.faces.push_back({a, b, d});
+      sheet.faces.push_back({a, d, c});
+    }
+  const Surface ball = test::icosphere(4);
+  Surface bowl = ball;
+  for (auto& t : bowl.faces) std::swap(t[1], t[2]);
+  const FeatureMatrix S = face_features(sheet, o), B = face_features(ball, o), W = face_features(bowl, o);
+  for (int f = 0; f < sheet.num_faces(); ++f) {
+    const auto h = spin_heights(S, names, f);
+    ASSERT_NEAR(h[0] + h[1] + h[2] + h[3] + h[4], 1.0, 1e-5) << f;
+    ASSERT_NEAR(h[2], 1.0, 1e-5) << f;
+  }
+  double below = 0;
+  for (int f = 0; f < ball.num_faces(); ++f) {
+    const auto h = spin_heights(B, names, f), w = spin_heights(W, names, f);
+    ASSERT_NEAR(h[0] + h[1] + h[2] + h[3] + h[4], 1.0, 1e-5) << f;
+    ASSERT_LT(h[3] + h[4], 1e-6) << f;  // nothing of a sphere lies above its tangent planes
+    below += (h[0] + h[1]) / ball.num_faces();
+    for (int k = 0; k < 5; ++k) ASSERT_NEAR(w[k], h[4 - k], 1e-5) << f << " bin " << k;
+  }
+  EXPECT_GT(below, 0.3);  // about 0.44 of each neighbourhood's area for a sphere
 }
 
 double angle_degrees(const Vec3& a, const Vec3& b) {
@@ -253,6 +302,7 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
 TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   FeatureOptions plain;
   plain.symmetry = false;
+  plain.spin = false;                                                             // nor the spin images (version 5)
   const Trained t = train_creatures(3, true, plain, TrainOptions::Context::off);  // nor the context (version 4)
   ASSERT_EQ(feature_names(plain).size(), 57u);
   ASSERT_EQ(t.meshes[0].features.cols(), 57);
@@ -265,6 +315,7 @@ TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   j.erase("context");
   j["version"] = 2;
   j["features"].erase("symmetry");
+  j["features"].erase("spin");
   test::write_file(dir / "v2.json", j.dump());
   const Model old = load_model(dir / "v2.json");
   EXPECT_FALSE(old.features.symmetry);
@@ -272,7 +323,7 @@ TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   const PreparedMesh again = prepare(mesh, old.features);
   ASSERT_EQ(again.features.cols(), 57);
   const FeatureMatrix now = face_features(mesh, FeatureOptions{});
-  ASSERT_EQ(now.cols(), 60);
+  ASSERT_EQ(now.cols(), 85);
   EXPECT_EQ(again.features, now.leftCols(57));
   EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
   j["version"] = 3;
@@ -280,6 +331,43 @@ TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   try {
     load_model(dir / "v3_cut.json");
     FAIL() << "version 3 without features.symmetry accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+}
+
+// A version 4 model was saved before the spin image columns: no "spin" among its feature
+// options. It computes the 60 columns it was trained on, the first 60 of today's 85, and labels
+// as it did; a version 5 file must say.
+TEST(LabelModel, Version4ModelsKeepTheirColumns) {
+  FeatureOptions plain;
+  plain.spin = false;
+  const Trained t = train_creatures(3, true, plain, TrainOptions::Context::on);
+  ASSERT_EQ(feature_names(plain).size(), 60u);
+  ASSERT_EQ(t.meshes[0].features.cols(), 60);
+  ASSERT_FALSE(t.model.stage1.empty());
+  const auto dir = test::temp_dir("label_model_prespin");
+  save_model(t.model, dir / "m.json");
+  nlohmann::json j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_EQ(j["features"]["spin"], false);
+  j["version"] = 4;
+  j["features"].erase("spin");
+  test::write_file(dir / "v4.json", j.dump());
+  const Model old = load_model(dir / "v4.json");
+  EXPECT_FALSE(old.features.spin);
+  EXPECT_TRUE(old.features.symmetry);
+  const Surface& mesh = t.meshes.back().surface;
+  const PreparedMesh again = prepare(mesh, old.features);
+  ASSERT_EQ(again.features.cols(), 60);
+  const FeatureMatrix now = face_features(mesh, FeatureOptions{});
+  ASSERT_EQ(now.cols(), 85);
+  EXPECT_EQ(again.features, now.leftCols(60));
+  EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
+  j["version"] = 5;
+  test::write_file(dir / "v5_cut.json", j.dump());
+  try {
+    load_model(dir / "v5_cut.json");
+    FAIL() << "version 5 without features.spin accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
   }
@@ -331,21 +419,25 @@ TEST(LabelAssignment, DescriptorsPartitionTheFeatures) {
   const FeatureOptions f;
   const auto d = descriptors(f);
   const auto names = feature_names(f);
-  // PCA, curvature and normal spread at each of the 4 scales, then SDF, AGD, shape context and
-  // the mirror plane.
-  ASSERT_EQ(d.size(), 3 * f.scales.size() + 4);
+  // PCA, curvature and normal spread at each of the 4 scales, then SDF, AGD, shape context, the
+  // mirror plane and the spin image.
+  ASSERT_EQ(d.size(), 3 * f.scales.size() + 5);
   EXPECT_EQ(d.front().name, "pca@0.025");
   EXPECT_EQ(d.front().end - d.front().begin, 3);
   EXPECT_EQ(d[1].name, "curv@0.025");
   EXPECT_EQ(d[1].end - d[1].begin, 5);
   EXPECT_EQ(d[2].name, "normal@0.025");
-  EXPECT_EQ(d[d.size() - 4].name, "sdf");
-  EXPECT_EQ(d[d.size() - 3].name, "agd");
-  EXPECT_EQ(d[d.size() - 2].name, "gsc");
-  EXPECT_EQ(d[d.size() - 2].end - d[d.size() - 2].begin, 15);
-  EXPECT_EQ(d.back().name, "sym");
-  EXPECT_EQ(d.back().end - d.back().begin, 3);
+  EXPECT_EQ(d[d.size() - 5].name, "sdf");
+  EXPECT_EQ(d[d.size() - 4].name, "agd");
+  EXPECT_EQ(d[d.size() - 3].name, "gsc");
+  EXPECT_EQ(d[d.size() - 3].end - d[d.size() - 3].begin, 15);
+  EXPECT_EQ(d[d.size() - 2].name, "sym");
+  EXPECT_EQ(d[d.size() - 2].end - d[d.size() - 2].begin, 3);
+  EXPECT_EQ(d.back().name, "spin@0.2");
+  EXPECT_EQ(d.back().end - d.back().begin, 25);
   FeatureOptions plain;
+  plain.spin = false;
+  EXPECT_EQ(descriptors(plain).back().name, "sym");
   plain.symmetry = false;
   EXPECT_EQ(descriptors(plain).back().name, "gsc");
   int next = 0;
@@ -523,7 +615,7 @@ TEST(LabelModel, ReadsVersion1ForSingleMeshesAndRefusesItsJointLabeling) {
   test::write_file(dir / "v2_cut.json", j.dump());
   try {
     load_model(dir / "v2_cut.json");
-    FAIL() << "version 4 without \"assignment\" accepted";
+    FAIL() << "version " << kModelVersion << " without \"assignment\" accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("assignment"), std::string::npos) << e.what();
   }

@@ -17,9 +17,12 @@ constexpr int kPerScale = 9;             // 3 PCA ratios, 5 curvature values, no
 constexpr int kDistanceBins = SourceGeometry::kRings;  // geodesic shape context: distance x angle bins
 constexpr int kAngleBins = 3;
 constexpr double kDistanceEdges[kDistanceBins - 1] = {0.1, 0.2, 0.4, 0.8};  // x sqrt(area)
+// Spin image bins: distance from the normal axis in [0, r] x height along the normal in [-r, r].
+constexpr int kSpinRadial = 5, kSpinHeight = 5, kSpin = kSpinRadial * kSpinHeight;
 
 int feature_count(const FeatureOptions& o) {
-  return static_cast<int>(o.scales.size()) * kPerScale + 3 + 3 + kDistanceBins * kAngleBins + (o.symmetry ? 3 : 0);
+  return static_cast<int>(o.scales.size()) * kPerScale + 3 + 3 + kDistanceBins * kAngleBins + (o.symmetry ? 3 : 0) +
+         (o.spin && !o.scales.empty() ? kSpin : 0);
 }
 
 // Euclidean farthest-point samples over the vertices: sources spread evenly over the surface
@@ -45,7 +48,11 @@ std::vector<int> farthest_points(const Surface& s, int count) {
 
 // PCA and curvature features of one face's neighbourhoods: the faces reached across edges from
 // `f` whose centroids lie within the largest radius, accumulated in order of distance so that
-// each scale is a prefix.
+// each scale is a prefix. With `spin`, the kSpin values after them are the spin image of the
+// largest neighbourhood (Johnson and Hebert 1999, a feature of Kalogerakis et al. 2010): where
+// the surface around lies in the face's cylindrical frame, which tells a part's base, where
+// the surface turns away (a fin or a limb leaving the body), from its flat or convex middle.
+// Written here: it reuses the neighbourhood gathered for PCA, which no library would.
 struct Scratch {
   std::vector<int> stamp;
   int tick = 0;
@@ -53,8 +60,8 @@ struct Scratch {
   std::vector<int> queue;
 };
 
-void local_features(const FaceGraph& g, int f, const std::vector<double>& radii, double sqrt_area, Scratch& sc,
-                    float* out) {
+void local_features(const FaceGraph& g, int f, const std::vector<double>& radii, double sqrt_area, bool spin,
+                    Scratch& sc, float* out) {
   const int nf = static_cast<int>(g.area.size());
   if (static_cast<int>(sc.stamp.size()) != nf) sc.stamp.assign(nf, 0);
   ++sc.tick;
@@ -129,6 +136,21 @@ void local_features(const FaceGraph& g, int f, const std::vector<double>& radii,
     o[7] = static_cast<float>(k1 - k2 > 1e-9 ? (2 / M_PI) * std::atan((k1 + k2) / (k1 - k2)) : (k1 + k2 > 0 ? 1 : -1));
     o[8] = static_cast<float>(normal_sum / w);
   }
+  if (!spin) return;
+  float* o = out + radii.size() * kPerScale;
+  std::fill(o, o + kSpin, 0.0f);
+  const double r = radii.back();
+  double total = 0;
+  for (const auto& [d2, h] : sc.found) {
+    const Vec3 p = (g.centroid[h] - c) / r;
+    const double height = p.dot(n), radial = std::sqrt(std::max(0.0, p.squaredNorm() - height * height));
+    const int br = std::min(kSpinRadial - 1, static_cast<int>(radial * kSpinRadial));
+    const int bh = std::clamp(static_cast<int>((height + 1) * 0.5 * kSpinHeight), 0, kSpinHeight - 1);
+    o[br * kSpinHeight + bh] += static_cast<float>(g.area[h]);
+    total += g.area[h];
+  }
+  if (total > 0)
+    for (int k = 0; k < kSpin; ++k) o[k] = static_cast<float>(o[k] / total);
 }
 
 }  // namespace
@@ -148,6 +170,12 @@ std::vector<std::string> feature_names(const FeatureOptions& o) {
     for (int a = 0; a < kAngleBins; ++a) names.push_back("gsc.d" + std::to_string(d) + ".a" + std::to_string(a));
   if (o.symmetry)
     for (const char* p : {"sym/sqrtA", "sym/max", "sym.normal"}) names.emplace_back(p);
+  if (o.spin && !o.scales.empty()) {
+    char at[32];
+    std::snprintf(at, sizeof at, "@%g", *std::max_element(o.scales.begin(), o.scales.end()));
+    for (int r = 0; r < kSpinRadial; ++r)
+      for (int h = 0; h < kSpinHeight; ++h) names.push_back("spin.r" + std::to_string(r) + ".h" + std::to_string(h) + at);
+  }
   return names;
 }
 
@@ -163,14 +191,17 @@ FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureO
   for (double sc : o.scales) radii.push_back(sc * sqrt_area);
   std::sort(radii.begin(), radii.end());
 
-  // --- PCA and curvature at every scale.
+  // --- PCA and curvature at every scale, and the spin image (the last columns).
+  const int local = static_cast<int>(o.scales.size()) * kPerScale;
+  const bool spin = o.spin && !radii.empty();
   tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(0, nf, [&](int f) {
-    std::vector<float> row(o.scales.size() * kPerScale);
-    local_features(g, f, radii, sqrt_area, scratch.local(), row.data());
-    for (std::size_t k = 0; k < row.size(); ++k) X(f, static_cast<int>(k)) = row[k];
+    std::vector<float> row(local + (spin ? kSpin : 0));
+    local_features(g, f, radii, sqrt_area, spin, scratch.local(), row.data());
+    for (int k = 0; k < local; ++k) X(f, k) = row[k];
+    for (int k = 0; spin && k < kSpin; ++k) X(f, static_cast<int>(X.cols()) - kSpin + k) = row[local + k];
   });
-  int col = static_cast<int>(o.scales.size()) * kPerScale;
+  int col = local;
 
   // --- Shape diameter function.
   const std::vector<double> sdf = shape_diameter(s, g, o.sdf_rays, o.sdf_cone_degrees);

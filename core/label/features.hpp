@@ -1,7 +1,8 @@
 #pragma once
 // Per-face shape descriptors for learned labeling (seed 000, Sec. 4, after Kalogerakis et al.
 // 2010): principal components and curvature of neighbourhoods at several scales, the shape
-// diameter function, average geodesic distance and coarse geodesic shape contexts. Every value
+// diameter function, average geodesic distance, coarse geodesic shape contexts, and (from
+// Kalogerakis et al., not in seed 000's list) spin images. Every value
 // is scale-invariant: lengths are divided by sqrt(surface area) or by a mesh statistic, so a
 // mesh scaled by 3 gets the same features.
 #include <Eigen/Core>
@@ -26,10 +27,15 @@ struct FeatureOptions {
   // Distance to the mesh's reflective symmetry plane and the normal's angle to it (3 columns,
   // last). Off in models saved before it existed, so their feature columns stay as they were.
   bool symmetry = true;
+  // Spin image of the neighbourhood at the largest scale (25 columns, after the symmetry ones):
+  // the area of the faces around, binned by distance from the face's normal axis (5 bins) x
+  // height along it (5 bins), as a fraction of the neighbourhood's area. Off in models saved
+  // before it existed (version 4 and older).
+  bool spin = true;
 
   bool operator==(const FeatureOptions& o) const {
     return scales == o.scales && geodesic_sources == o.geodesic_sources && sdf_rays == o.sdf_rays &&
-           sdf_cone_degrees == o.sdf_cone_degrees && symmetry == o.symmetry;
+           sdf_cone_degrees == o.sdf_cone_degrees && symmetry == o.symmetry && spin == o.spin;
   }
 };
 
@@ -45,7 +51,7 @@ struct SourceGeometry {
   static constexpr int kRings = 5;  // distance bins: < 0.1, 0.2, 0.4, 0.8, beyond (x sqrt(area))
 };
 
-// Column names, in order (e.g. "pca.l2/l1@0.05", "sdf/sqrtA", "gsc.d2.a1").
+// Column names, in order (e.g. "pca.l2/l1@0.05", "sdf/sqrtA", "gsc.d2.a1", "spin.r0.h4@0.2").
 std::vector<std::string> feature_names(const FeatureOptions& options);
 
 // Features of every face. Parallel over faces (oneTBB). Accepts boundaries, several components

@@ -195,7 +195,7 @@ GentleBoost stumps_from(const nlohmann::json& c, int features) {
 
 nlohmann::json to_json(const FeatureOptions& f) {
   return {{"scales", f.scales}, {"geodesic_sources", f.geodesic_sources}, {"sdf_rays", f.sdf_rays},
-          {"sdf_cone_degrees", f.sdf_cone_degrees}, {"symmetry", f.symmetry}};
+          {"sdf_cone_degrees", f.sdf_cone_degrees}, {"symmetry", f.symmetry}, {"spin", f.spin}};
 }
 
 }  // namespace
@@ -493,6 +493,8 @@ Model load_model(const fs::path& path) {
     m.features.sdf_cone_degrees = f.at("sdf_cone_degrees").get<double>();
     // Versions 1 and 2 were saved before the symmetry columns; version 3 always says.
     m.features.symmetry = version >= 3 ? f.at("symmetry").get<bool>() : f.value("symmetry", false);
+    // Likewise the spin images before version 5.
+    m.features.spin = version >= 5 ? f.at("spin").get<bool>() : f.value("spin", false);
     m.boost.rounds = j.at("boost").at("rounds").get<int>();
     m.boost.bins = j.at("boost").at("bins").get<int>();
     m.params.lambda = j.at("energy").at("lambda").get<double>();

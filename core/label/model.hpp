@@ -29,8 +29,10 @@ inline constexpr const char* kModelFormat = "graft-label-model";
 // without the key computes the 57 columns it was trained on, and an older graft refuses a
 // version 3 file by its version instead of misreading its columns. Version 4 added the
 // contextual label features (context.hpp): a first-stage classifier per label, "context" in the
-// file; null, or absent before version 4, for a model without them.
-inline constexpr int kModelVersion = 4;
+// file; null, or absent before version 4, for a model without them. Version 5 added the spin
+// image columns (FeatureOptions::spin, saved like "symmetry"; a version 1-4 file computes the
+// columns it was trained on, without them).
+inline constexpr int kModelVersion = 5;
 
 // What labeling needs of one mesh, computed once (features are the expensive part).
 struct PreparedMesh {
