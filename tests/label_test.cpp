@@ -296,6 +296,30 @@ TEST(LabelModel, SingleMeshModelLabelsAlikeWithoutThePairClassifier) {
   EXPECT_FALSE(load_model(dir / "m.json").assignment.trained);
 }
 
+// `old`, read from an older file, computes the first `columns` of today's 85 feature columns and
+// labels the last creature as the model it was saved from did.
+void expect_keeps_columns(const Trained& t, const Model& old, int columns) {
+  const Surface& mesh = t.meshes.back().surface;
+  const PreparedMesh again = prepare(mesh, old.features);
+  ASSERT_EQ(again.features.cols(), columns);
+  const FeatureMatrix now = face_features(mesh, FeatureOptions{});
+  ASSERT_EQ(now.cols(), 85);
+  EXPECT_EQ(again.features, now.leftCols(columns));
+  EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
+}
+
+// The model file `j`, claiming `version`, is refused as corrupt.
+void expect_corrupt_as(nlohmann::json j, int version, const fs::path& path) {
+  j["version"] = version;
+  test::write_file(path, j.dump());
+  try {
+    load_model(path);
+    ADD_FAILURE() << "accepted as version " << version << ": " << path;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+}
+
 // A version 2 model was saved before the symmetry columns existed: no "symmetry" among its
 // feature options. It keeps computing the 57 columns its classifiers were trained on, the same
 // values as the first 57 of today's columns. A version 3 file must say.
@@ -319,21 +343,8 @@ TEST(LabelModel, Version2ModelsKeepTheirColumns) {
   test::write_file(dir / "v2.json", j.dump());
   const Model old = load_model(dir / "v2.json");
   EXPECT_FALSE(old.features.symmetry);
-  const Surface& mesh = t.meshes.back().surface;
-  const PreparedMesh again = prepare(mesh, old.features);
-  ASSERT_EQ(again.features.cols(), 57);
-  const FeatureMatrix now = face_features(mesh, FeatureOptions{});
-  ASSERT_EQ(now.cols(), 85);
-  EXPECT_EQ(again.features, now.leftCols(57));
-  EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
-  j["version"] = 3;
-  test::write_file(dir / "v3_cut.json", j.dump());
-  try {
-    load_model(dir / "v3_cut.json");
-    FAIL() << "version 3 without features.symmetry accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
-  }
+  expect_keeps_columns(t, old, 57);
+  expect_corrupt_as(j, 3, dir / "v3_cut.json");  // version 3 without features.symmetry
 }
 
 // A version 4 model was saved before the spin image columns: no "spin" among its feature
@@ -356,21 +367,8 @@ TEST(LabelModel, Version4ModelsKeepTheirColumns) {
   const Model old = load_model(dir / "v4.json");
   EXPECT_FALSE(old.features.spin);
   EXPECT_TRUE(old.features.symmetry);
-  const Surface& mesh = t.meshes.back().surface;
-  const PreparedMesh again = prepare(mesh, old.features);
-  ASSERT_EQ(again.features.cols(), 60);
-  const FeatureMatrix now = face_features(mesh, FeatureOptions{});
-  ASSERT_EQ(now.cols(), 85);
-  EXPECT_EQ(again.features, now.leftCols(60));
-  EXPECT_EQ(apply(old, again).labels, apply(t.model, t.meshes.back()).labels);
-  j["version"] = 5;
-  test::write_file(dir / "v5_cut.json", j.dump());
-  try {
-    load_model(dir / "v5_cut.json");
-    FAIL() << "version 5 without features.spin accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
-  }
+  expect_keeps_columns(t, old, 60);
+  expect_corrupt_as(j, 5, dir / "v5_cut.json");  // version 5 without features.spin
 }
 
 TEST(LabelModel, RoundTripsAndRejectsOtherVersionsAndLabels) {
