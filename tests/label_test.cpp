@@ -54,6 +54,21 @@ TEST(LabelFeatures, SeparateThinFromThick) {
   EXPECT_LT(head / nh, 0.9 * body / nb);  // the head is thinner
 }
 
+// A flat 2 x 1 rectangle in the plane z = 0, 40 x 20 squares of two triangles each.
+Surface flat_sheet() {
+  Surface sheet;
+  const int nx = 40, ny = 20;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) sheet.vertices.emplace_back(2.0 * i / nx - 1.0, 1.0 * j / ny - 0.5, 0.0);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
+      sheet.faces.push_back({a, b, d});
+      sheet.faces.push_back({a, d, c});
+    }
+  return sheet;
+}
+
 // Spin image mass of face f per height bin (summed over the radial bins): 0 and 1 below the
 // face's tangent plane, 2 across it, 3 and 4 above (along the normal).
 std::array<double, 5> spin_heights(const FeatureMatrix& X, const std::vector<std::string>& names, int f) {
@@ -72,16 +87,7 @@ TEST(LabelFeatures, SpinImagesSeeWhereTheSurfaceTurnsAway) {
   ASSERT_EQ(names.size(), 85u);
   EXPECT_EQ(names[60], "spin.r0.h0@0.2");
   EXPECT_EQ(names.back(), "spin.r4.h4@0.2");
-  Surface sheet;
-  const int nx = 40, ny = 20;
-  for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i) sheet.vertices.emplace_back(2.0 * i / nx - 1.0, 1.0 * j / ny - 0.5, 0.0);
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
-      sheet.faces.push_back({a, b, d});
-      sheet.faces.push_back({a, d, c});
-    }
+  const Surface sheet = flat_sheet();
   const Surface ball = test::icosphere(4);
   Surface bowl = ball;
   for (auto& t : bowl.faces) std::swap(t[1], t[2]);
@@ -164,16 +170,7 @@ TEST(LabelSymmetry, AnOddPartDoesNotTurnThePlaneAndASheetIsNotItsOwnMirror) {
   EXPECT_LT(angle_degrees(p.normal, Vec3(1, 0, 0)), 2.0) << "axes off by " << nearest_axis << " degrees";
   EXPECT_LT(std::abs(p.offset), 0.02);
 
-  Surface sheet;
-  const int nx = 40, ny = 20;
-  for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i) sheet.vertices.emplace_back(2.0 * i / nx - 1.0, 1.0 * j / ny - 0.5, 0.0);
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 1, d = c + 1;
-      sheet.faces.push_back({a, b, d});
-      sheet.faces.push_back({a, d, c});
-    }
+  const Surface sheet = flat_sheet();
   const SymmetryPlane q = reflective_symmetry(sheet, face_graph(sheet));
   EXPECT_LT(std::abs(q.normal.z()), 0.02) << q.normal.transpose();
   EXPECT_LT(std::min(angle_degrees(q.normal, Vec3(1, 0, 0)), angle_degrees(q.normal, Vec3(0, 1, 0))), 2.0);
