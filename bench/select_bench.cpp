@@ -103,6 +103,9 @@ const Registration query_case{"select/query", [](const Context& ctx) {
   const select::QueryIndex source_index(*human);
   const std::vector<int> sel = brush(mesh, 16.0);
   const select::Ellipsoid e = select::fit_ellipsoid(mesh, source_index.descriptor(s), sel);
+  const select::Painted painted = select::painted_region(mesh, source_index.descriptor(s), sel);
+  const select::AnswerOptions sized;  // the default answer: regions of the painted share
+  const select::AnswerOptions paper{select::Extent::Ellipsoid};
   for (long target : {long{human->total_labeled_vertices()}, 200000L, 1000000L}) {
     semantic::Database db;
     semantic::DatabaseOptions opt;
@@ -116,19 +119,26 @@ const Registration query_case{"select/query", [](const Context& ctx) {
       }
     }
     const select::QueryIndex index(db);
-    std::size_t found = 0;
-    const double with = median_ms(ctx.repeats, [&] {
+    std::size_t found = 0, found_paper = 0;
+    const double share = median_ms(ctx.repeats, [&] {
       found = 0;
-      for (const auto& r : index.query(e)) found += r.selected.size();
+      for (const auto& r : index.query(e, painted, sized)) found += r.selected.size();
     });
-    const double without = median_ms(ctx.repeats, [&] { (void)index.query(e, false); });
+    const double with = median_ms(ctx.repeats, [&] {
+      found_paper = 0;
+      for (const auto& r : index.query(e, painted, paper)) found_paper += r.selected.size();
+    });
+    const double without = median_ms(ctx.repeats, [&] { (void)index.query(e, painted, paper, false); });
+    // The row times what `graft query` and the window run: sized answers with their regions (the
+    // paper's 347.7 ms includes its regions too). The q < 1 answer of the paper beside it.
     Row r;
-    r.name = "select/query/db" + std::to_string(total / 1000) + "k";
+    r.name = "select/query/share+regions/db" + std::to_string(total / 1000) + "k";
     r.sizes = {{"db_vertices", total}, {"meshes", db.num_labeled()}, {"labels", index.dims()},
                {"selection", sel.size()}};
-    r.median_ms = without;
+    r.median_ms = share;
     r.target_ms = total <= 200000 ? kQueryTargetMs : 0.0;
-    r.extra = {{"retrieved", found}, {"with_regions_ms", with}, {"paper_ms", kPaperQueryMs}};
+    r.extra = {{"retrieved", found}, {"ellipsoid_retrieved", found_paper}, {"ellipsoid+regions_ms", with},
+               {"ellipsoid_no_regions_ms", without}, {"paper_ms", kPaperQueryMs}};
     rows.push_back(r);
   }
   return rows;
@@ -143,16 +153,17 @@ const Registration frame_case{"select/frame", [](const Context& ctx) {
   const Mesh& mesh = *db->entries()[s].mesh;
   const select::QueryIndex index(*db);
   const std::vector<int> sel = brush(mesh, 16.0);
+  // What the window runs after a stroke: fit, the painted share, the sized query with regions.
   const Timing with = measure(ctx.repeats, [&] {
     const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
-    (void)index.query(e);
+    (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel), select::AnswerOptions{});
   });
   const Timing without = measure(ctx.repeats, [&] {
     const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
-    (void)index.query(e, false);
+    (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel), select::AnswerOptions{}, false);
   });
   Row r;
-  r.name = "select/frame/refit+requery";
+  r.name = "select/frame/refit+share-requery";
   r.sizes = {{"source_vertices", mesh.num_vertices()}, {"selection", sel.size()},
              {"db_vertices", db->total_labeled_vertices()}};
   r.median_ms = with.wall_ms;

@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
 #include "core/select/brush.hpp"
 #include "core/select/ellipsoid.hpp"
 #include "core/select/evaluate.hpp"
+#include "core/select/landmarks.hpp"
 #include "core/select/query.hpp"
 #include "core/synth/canonical.hpp"
 #include "core/util/error.hpp"
@@ -82,7 +84,9 @@ TEST(SelectEllipsoid, InfiniteDimensionsAreUnconstrained) {
   EXPECT_TRUE(std::isinf(e.axes[1]));
   // The farthest selected vertex lies on the sphere (q = 1), the nearer one inside.
   EXPECT_NEAR(e.q(d.data(), d.rows()), 1.0, 1e-12);
-  EXPECT_LT(e.q(d.data() + 2, d.rows()), e.q(d.data() + 1, d.rows()) + 100);
+  // p = 0.5 and r = 0.5: the row at 1 is on the sphere too, the row at 5 is 9 radii out (q = 81).
+  EXPECT_NEAR(e.q(d.data() + 1, d.rows()), 1.0, 1e-12);
+  EXPECT_NEAR(e.q(d.data() + 2, d.rows()), 81.0, 1e-9);
   Eigen::MatrixXd all_inf = Eigen::MatrixXd::Constant(2, 2, inf);
   EXPECT_THROW(hypersphere(all_inf, {0}), InputError);
 }
@@ -170,7 +174,8 @@ TEST(SelectEvaluate, EllipsoidBeatsHypersphereOnPsbHumans) {
   const QueryIndex index(db);
   std::vector<std::string> group(db.entries().size(), "Human");
   ScoreTable scores;
-  evaluate_part_retrieval(index, group, default_retrievers(), FitOptions{}, scores);
+  // The paper's answer (q < 1): what the energies were compared on.
+  evaluate_part_retrieval(index, group, default_retrievers(), FitOptions{}, AnswerOptions{Extent::Ellipsoid}, scores);
   auto mean = [&](const std::string& r) {
     double sum = 0;
     int n = 0;
@@ -396,6 +401,201 @@ TEST(SelectSubpart, WristDiskRetrievesTheWristsOfTheOtherBipeds) {
   std::printf("wrist disk (%zu vertices): mean IoU %.3f over %d bipeds (hypersphere %.3f)\n", disk.size(),
               iou_sum / n, n, sphere_sum / n);
   EXPECT_GT(iou_sum / n, 0.5);
+}
+
+// A sphere with a cap on each side of x labeled "arm" (the same label, as PSB labels both arms),
+// the rest "body": a place on one arm has a mirror partner on the other.
+Mesh two_arms(int sub, double stretch = 1.0) {
+  Surface s = test::icosphere(sub);
+  for (auto& p : s.vertices) p.x() *= stretch;
+  Mesh m = Mesh::from_surface(s, "two_arms");
+  Labels l;
+  l.names = {"arm", "body"};
+  for (const Tri& t : s.faces) {
+    const double x = (s.vertices[t[0]].x() + s.vertices[t[1]].x() + s.vertices[t[2]].x()) / (3 * stretch);
+    l.face.push_back(std::abs(x) > 0.5 ? 0 : 1);
+  }
+  m.set_labels(l);
+  return m;
+}
+
+double area_of(const std::vector<int>& vertices, const std::vector<double>& area) {
+  double a = 0.0;
+  for (int v : vertices) a += area[v];
+  return a;
+}
+
+// The vertex of `mesh` with the largest x.
+int extreme_x(const Mesh& mesh, double sign) {
+  const TriMesh& tri = mesh.tri();
+  int best = 0;
+  for (auto vh : tri.vertices()) {
+    if (sign * tri.point(vh)[0] > sign * tri.point(TriMesh::VertexHandle(best))[0]) best = vh.idx();
+  }
+  return best;
+}
+
+// Sized answers: a region of the painted share on every mesh that has the painted labels, the
+// mirror partner included, where the paper's q < 1 finds nothing.
+TEST(SelectQuery, SizedAnswerCoversThePaintedShareAndItsMirrorPartner) {
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_sized_cache");
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(two_arms(4)), opt);
+  db.add(std::make_shared<Mesh>(two_arms(3, 1.6)), opt);  // other proportions, other resolution
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const Mesh& target = *db.entries()[1].mesh;
+  // A small disk at the tip of the +x arm.
+  const int tip = extreme_x(source, 1.0);
+  SurfacePoint c;
+  c.face = (*source.tri().vf_range(TriMesh::VertexHandle(tip)).begin()).idx();
+  const std::vector<int> disk = brush_disk(source, c, 0.3);
+  ASSERT_GT(disk.size(), 5u);
+  const Painted painted = painted_region(source, index.descriptor(0), disk);
+  EXPECT_NEAR(painted.share, area_of(disk, index.vertex_areas(0)) / surface_area(source), 1e-9);
+  ASSERT_EQ(painted.labels.size(), 1u);
+  EXPECT_EQ(db.label_space()[painted.labels[0]], "arm");
+
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(0), disk);
+  const auto results = index.query(e, painted, AnswerOptions{});
+  ASSERT_EQ(results.size(), 2u);
+  const MeshResult& r = results[1];
+  ASSERT_FALSE(r.rejected);
+  // Two regions, one at each arm's tip, each of about the painted share of the target.
+  ASSERT_EQ(r.regions.size(), 2u);
+  const double total = surface_area(target);
+  std::set<int> sides;
+  for (const Region& g : r.regions) {
+    EXPECT_NEAR(g.area / total, painted.share, 0.5 * painted.share) << g.vertices.size();
+    const TriMesh& tri = target.tri();
+    double x = 0.0;
+    for (int v : g.vertices) x += tri.point(TriMesh::VertexHandle(v))[0];
+    x /= static_cast<double>(g.vertices.size());
+    EXPECT_GT(std::abs(x), 1.2) << "a region away from the arm tips";  // the tips are at |x| = 1.6
+    sides.insert(x > 0 ? 1 : -1);
+    for (int end : {extreme_x(target, 1.0), extreme_x(target, -1.0)}) {
+      if ((x > 0) == (target.tri().point(TriMesh::VertexHandle(end))[0] > 0)) {
+        EXPECT_TRUE(std::binary_search(g.vertices.begin(), g.vertices.end(), end)) << "the tip itself";
+      }
+    }
+  }
+  EXPECT_EQ(sides.size(), 2u);
+  // Half the scale: precise answers half as large.
+  AnswerOptions precise;
+  precise.scale = 0.5;
+  const auto small = index.query_entry(e, 1, painted, precise);
+  EXPECT_NEAR(area_of(small, index.vertex_areas(1)), 0.5 * area_of(r.selected, index.vertex_areas(1)),
+              0.25 * area_of(r.selected, index.vertex_areas(1)));
+  // An ellipsoid moved away from every descriptor: the paper's q < 1 retrieves nothing, the sized
+  // answer still the closest places.
+  Ellipsoid moved = e;
+  for (int i = 0; i < moved.dims(); ++i) moved.center[i] += 2.0;
+  EXPECT_TRUE(index.query_entry(moved, 1).empty());
+  EXPECT_FALSE(index.query_entry(moved, 1, painted, AnswerOptions{}).empty());
+  // The whole mesh painted: the whole target retrieved.
+  std::vector<int> all(static_cast<std::size_t>(source.num_vertices()));
+  for (int v = 0; v < source.num_vertices(); ++v) all[static_cast<std::size_t>(v)] = v;
+  const Painted everything = painted_region(source, index.descriptor(0), all);
+  EXPECT_NEAR(everything.share, 1.0, 1e-12);
+  EXPECT_EQ(index.query_entry(hypersphere(index.descriptor(0), all), 1, everything, AnswerOptions{}).size(),
+            static_cast<std::size_t>(target.num_vertices()));
+  // One vertex painted: one vertex retrieved per occurrence at most.
+  const Painted one = painted_region(source, index.descriptor(0), {tip});
+  const auto point = index.query_entry(hypersphere(index.descriptor(0), {tip}), 1, one, AnswerOptions{});
+  EXPECT_GE(point.size(), 1u);
+  EXPECT_LE(point.size(), 2u);
+}
+
+// A mesh that has none of the labels the painted region lies on retrieves nothing (a tail
+// painted on a four-legged animal, queried on one without a tail), even with sized answers.
+TEST(SelectQuery, SizedAnswerIsEmptyWhereTheMeaningIsAbsent) {
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_absent_meaning_cache");
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(banded(3)), opt);
+  Mesh capless = banded(3, 1.2);
+  Labels l = capless.labels();
+  for (int& f : l.face) f = f == 0 ? 1 : f;  // the cap becomes "upper"
+  capless.set_labels(l);
+  db.add(std::make_shared<Mesh>(capless), opt);
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const auto cap = vertices_with_label(source, "cap");
+  const Painted painted = painted_region(source, index.descriptor(0), cap);
+  ASSERT_EQ(painted.labels.size(), 1u);  // the cap's rim alone does not put it on "upper"
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(0), cap);
+  const auto results = index.query(e, painted, AnswerOptions{});
+  EXPECT_FALSE(results[0].rejected);
+  EXPECT_TRUE(results[1].rejected);
+  EXPECT_TRUE(results[1].selected.empty());
+  // A region on "upper" is found on both.
+  const auto upper = vertices_with_label(source, "upper");
+  const Painted on_upper = painted_region(source, index.descriptor(0), upper);
+  EXPECT_FALSE(index.query_entry(fit_ellipsoid(source, index.descriptor(0), upper), 1, on_upper, AnswerOptions{}).empty());
+}
+
+// Landmarks from labels alone, on the two-armed sphere: a tip per arm (each other's partner),
+// the loops where the arms meet the body, points along the arms; none on the two-looped body
+// whose ends have the same name.
+TEST(SelectLandmarks, TipsLoopsAndPointsAlongEachPart) {
+  const Mesh m = two_arms(4, 1.5);
+  std::map<std::string, std::vector<int>> found;
+  for (const auto& l : find_landmarks(m)) found[l.name] = l.vertices;
+  ASSERT_TRUE(found.count("tip:arm"));
+  ASSERT_EQ(found["tip:arm"].size(), 2u);
+  const TriMesh& tri = m.tri();
+  auto x = [&](int v) { return tri.point(TriMesh::VertexHandle(v))[0]; };
+  // The tips are the ends of the arms, one on each side.
+  EXPECT_GT(std::abs(x(found["tip:arm"][0])), 1.45);
+  EXPECT_GT(std::abs(x(found["tip:arm"][1])), 1.45);
+  EXPECT_LT(x(found["tip:arm"][0]) * x(found["tip:arm"][1]), 0.0);
+  ASSERT_TRUE(found.count("loop:arm>body"));
+  for (int v : found["loop:arm>body"]) EXPECT_NEAR(std::abs(x(v)), 0.75, 0.15);  // the border at |x| = 0.5 * 1.5
+  ASSERT_TRUE(found.count("along:arm:1/3"));
+  ASSERT_TRUE(found.count("along:arm:2/3"));
+  for (int k = 0; k < 2; ++k) {
+    const double a = std::abs(x(found["along:arm:1/3"][k])), b = std::abs(x(found["along:arm:2/3"][k]));
+    EXPECT_GT(a, 0.75);
+    EXPECT_GT(b, a);
+    EXPECT_LT(b, 1.5);
+  }
+  EXPECT_EQ(found.size(), 4u);  // nothing on the body: both its loops lead to "arm"
+  // A disk of a given area around both tips: each grows on its own.
+  const auto area = vertex_areas(m);
+  const auto both = grow_by_area(m, area, found["tip:arm"], 0.05 * surface_area(m), true);
+  EXPECT_NEAR(area_of(both, area), 0.1 * surface_area(m), 0.02 * surface_area(m));
+}
+
+// The landmark protocol on real meshes: sized answers never come back empty on a mesh with the
+// landmark's part, and they beat the paper's q < 1 answer at every radius.
+TEST(SelectEvaluate, SizedAnswersBeatTheEllipsoidOnPsbHumanLandmarks) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "../shared/data/psb is absent";
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_eval_cache");
+  const auto db = semantic::Database::open(psb / "Human", opt);
+  const QueryIndex index(db);
+  std::vector<std::string> group(db.entries().size(), "Human");
+  const std::vector<Retriever> balanced{{"balanced", false, Energy::Balanced, false}};
+  ScoreTable sized, paper;
+  const std::vector<double> radii{0.05, 0.2};
+  evaluate_landmark_retrieval(index, group, balanced, FitOptions{}, AnswerOptions{}, radii, sized);
+  evaluate_landmark_retrieval(index, group, balanced, FitOptions{}, AnswerOptions{Extent::Ellipsoid}, radii, paper);
+  for (double r : radii) {
+    const std::string k = radius_key(r);
+    auto& s = sized["balanced"]["Human"];
+    auto& p = paper["balanced"]["Human"];
+    std::printf("PSB Human landmarks %s: IoU %.3f (q<1: %.3f), hit %.3f (%.3f), empty %.3f (%.3f), %d cases\n",
+                k.c_str(), s[k].mean(), p[k].mean(), s[k + "/hit"].mean(), p[k + "/hit"].mean(),
+                s[k + "/empty"].mean(), p[k + "/empty"].mean(), s[k].count);
+    EXPECT_GT(s[k].count, 200);
+    EXPECT_EQ(s[k + "/empty"].mean(), 0.0);
+    EXPECT_GT(s[k].mean(), p[k].mean());
+  }
 }
 
 }  // namespace

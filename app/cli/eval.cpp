@@ -24,7 +24,9 @@ struct Args {
   std::vector<std::string> energies{"code", "paper", "balanced"};
   std::string absent = select::to_string(select::kDefaultAbsent);
   int k_ring = 3;
-  std::string protocol = "auto";  // part | subpart | auto (subpart when the db has canonical coordinates)
+  std::string protocol = "auto";  // part | subpart | landmarks | auto (subpart when the db has canonical coordinates)
+  std::string extent = select::to_string(select::kDefaultExtent);
+  select::AnswerOptions answer;
   select::SubpartOptions subpart;
   select::FitOptions fit;
   IndexingFlags flags;
@@ -72,34 +74,50 @@ int run_retrieval(const Args& a) {
       any_canonical = true;
     }
   }
-  if (a.protocol != "part" && a.protocol != "subpart" && a.protocol != "auto") {
-    throw InputError("unknown protocol '" + a.protocol + "' (use part, subpart or auto)");
+  if (a.protocol != "part" && a.protocol != "subpart" && a.protocol != "landmarks" && a.protocol != "auto") {
+    throw InputError("unknown protocol '" + a.protocol + "' (use part, subpart, landmarks or auto)");
   }
+  const bool landmarks = a.protocol == "landmarks";
   const bool subpart = a.protocol == "subpart" || (a.protocol == "auto" && any_canonical);
   if (subpart && !any_canonical) throw InputError(a.db + ": no <stem>_canonical.csv beside the meshes (sub-part retrieval needs a generated database)");
+  select::AnswerOptions answer = a.answer;
+  answer.extent = select::parse_extent(a.extent);
+  if (!(answer.scale > 0.0)) throw InputError("--scale must be above 0");
+  const bool per_radius = subpart || landmarks;
   nlohmann::json out{{"db", a.db},
-                     {"protocol", subpart ? "sub-part retrieval (METHOD §5)" : "part retrieval (METHOD §5)"}, {"method", a.flags.method},
+                     {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
+                                  : subpart ? "sub-part retrieval (METHOD §5)"
+                                            : "part retrieval (METHOD §5)"},
+                     {"extent", a.extent}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction},
+                     {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
     const select::QueryIndex index(db, semantic::parse_normalization(n), absent);
     select::ScoreTable scores;
-    if (subpart) {
-      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, a.subpart, scores);
+    if (landmarks) {
+      select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores);
+    } else if (subpart) {
+      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores);
     } else {
-      select::evaluate_part_retrieval(index, group, retrievers, fit, scores);
+      select::evaluate_part_retrieval(index, group, retrievers, fit, answer, scores);
     }
     for (auto& [retriever, by_group] : scores) {
       for (auto& [g, by_label] : by_group) {
         if (g.empty()) continue;
         categories.insert(g);
         double sum = 0;
+        int count = 0;
         for (auto& [label, sc] : by_label) {
           out["scores"][n][retriever][g]["labels"][label] = sc.mean();
+          out["scores"][n][retriever][g]["counts"][label] = sc.count;
+          // The category's mean is over the IoU keys (labels, or radii), not the hit rates.
+          if (label.find('/') != std::string::npos) continue;
           sum += sc.mean();
+          ++count;
         }
-        out["scores"][n][retriever][g]["mean"] = by_label.empty() ? 0.0 : sum / by_label.size();
+        out["scores"][n][retriever][g]["mean"] = count ? sum / count : 0.0;
       }
     }
   }
@@ -126,17 +144,24 @@ int run_retrieval(const Args& a) {
     }
     std::printf("\n");
   }
-  if (subpart) {
-    // Per radius, the mean over families.
+  if (per_radius) {
+    // Per radius, the mean over families (and for landmarks, the hit rate, empty answers and the
+    // landmark's distance to the answer).
     out["radii"] = a.subpart.radii;
-    out["seeds"] = a.subpart.seeds;
+    if (subpart) out["seeds"] = a.subpart.seeds;
     std::printf("\n%-12s", "radius");
     for (const auto& c : columns) {
       std::printf(" %22s", (c.second == "same-label" ? c.second : c.second + "/" + c.first).c_str());
     }
     std::printf("\n");
+    std::vector<std::string> keys;
     for (double r : a.subpart.radii) {
-      const std::string key = select::radius_key(r);
+      keys.push_back(select::radius_key(r));
+      if (landmarks) {
+        for (const char* m : {"/hit", "/empty", "/distance"}) keys.push_back(select::radius_key(r) + m);
+      }
+    }
+    for (const std::string& key : keys) {
       std::printf("%-12s", key.c_str());
       for (const auto& c : columns) {
         double sum = 0;
@@ -176,9 +201,18 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                              ->capture_default_str();
                          r->add_option("--category", a->groups, "only these categories (sub-folder names)");
                          r->add_option("--protocol", a->protocol,
-                                       "part (PSB labels), subpart (brush disks, generated database), auto")
+                                       "part (PSB labels), subpart (brush disks, generated database), landmarks "
+                                       "(brush disks around landmarks of labeled meshes), auto")
                              ->capture_default_str();
-                         r->add_option("--radius", a->subpart.radii, "subpart: disk radii, fractions of the bounding diagonal")
+                         r->add_option("--extent", a->extent,
+                                       "answer size: share (the painted share of each mesh) or ellipsoid (q < 1)")
+                             ->capture_default_str();
+                         r->add_option("--scale", a->answer.scale, "share: answer size times the painted share")
+                             ->capture_default_str();
+                         r->add_option("--instance-fraction", a->answer.instance_fraction,
+                                       "share: size a further occurrence must reach to be kept")
+                             ->capture_default_str();
+                         r->add_option("--radius", a->subpart.radii, "subpart, landmarks: disk radii, fractions of the bounding diagonal")
                              ->capture_default_str();
                          r->add_option("--seeds", a->subpart.seeds, "subpart: disks per source mesh and radius")
                              ->capture_default_str();

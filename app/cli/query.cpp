@@ -19,6 +19,8 @@ struct Args {
   int k_ring = 3;
   std::string energy = select::to_string(select::kDefaultEnergy);
   std::string normalization = semantic::to_string(semantic::kDefaultNormalization);
+  std::string extent = select::to_string(select::kDefaultExtent);
+  double scale = 1.0;
   IndexingFlags flags;
 };
 
@@ -57,8 +59,12 @@ int run(const Args& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*db.entries()[source].mesh, index.descriptor(source), selection, fit);
   const double fit_ms = ms(t0);
+  select::AnswerOptions answer;
+  answer.extent = select::parse_extent(a.extent);
+  answer.scale = a.scale;
+  const select::Painted painted = select::painted_region(*db.entries()[source].mesh, index.descriptor(source), selection);
   const auto t1 = std::chrono::steady_clock::now();
-  const auto results = index.query(ellipsoid);
+  const auto results = index.query(ellipsoid, painted, answer);
   const double query_ms = ms(t1);
 
   nlohmann::json center = nlohmann::json::array(), axes = nlohmann::json::array();
@@ -74,7 +80,10 @@ int run(const Args& a) {
                      {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
                      {"selection_size", selection.size()},
                      {"normalization", a.normalization},
-                     {"energy", a.energy}};
+                     {"energy", a.energy},
+                     {"extent", a.extent},
+                     {"scale", a.scale},
+                     {"painted_share", painted.share}};
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : results) {
     const auto& e = db.entries()[r.entry];
@@ -85,6 +94,16 @@ int run(const Args& a) {
                     {"regions", regions}, {"is_source", r.entry == source}});
   }
   out["results"] = list;
+  // The regions of every other mesh in the order the window lists them (select::rank_hits).
+  nlohmann::json ranked = nlohmann::json::array();
+  for (const auto& h : select::rank_hits(results, index, painted.share, source)) {
+    ranked.push_back({{"mesh", db.entries()[h.entry].path.string()}, {"region", h.region}, {"share", h.share},
+                      {"mean_q", h.mean_q}});
+  }
+  out["ranked"] = ranked;
+  int without = 0;
+  for (const auto& r : results) without += r.entry != source && r.rejected ? 1 : 0;
+  out["meshes_without_meaning"] = without;
   const std::string text = out.dump(2) + "\n";
   if (a.json.empty()) {
     std::cout << text;
@@ -94,6 +113,10 @@ int run(const Args& a) {
     for (const auto& r : results) found += r.regions.size();
     std::cerr << "query: " << found << " regions on " << results.size() << " meshes (fit " << fit_ms << " ms, query "
               << query_ms << " ms)\n";
+  }
+  if (without > 0) {
+    std::cerr << "query: " << without << " of " << results.size() - 1
+              << " other meshes lack every label the selection lies on; nothing retrieved there\n";
   }
   return 0;
 }
@@ -108,10 +131,18 @@ const Registration reg{"query", "fits the ellipsoid to a selection and queries t
                          cmd.add_option("--k-ring", a->k_ring, "rings of negative examples around the selection")
                              ->capture_default_str();
                          cmd.add_option("--energy", a->energy, "energy of the fit: balanced (default), code or paper")
-                             ->check(CLI::IsMember({"code", "paper"}))
+                             ->check(CLI::IsMember({"balanced", "code", "paper"}))
                              ->capture_default_str();
                          cmd.add_option("--normalization", a->normalization, "descriptor scaling: max, area or none")
                              ->check(CLI::IsMember({"max", "area", "none"}))
+                             ->capture_default_str();
+                         cmd.add_option("--extent", a->extent,
+                                        "answer size: share (each region the painted share of its mesh) or "
+                                        "ellipsoid (every vertex with q < 1, the paper's)")
+                             ->check(CLI::IsMember({"share", "ellipsoid"}))
+                             ->capture_default_str();
+                         cmd.add_option("--scale", a->scale, "share: region size times the painted share (below 1 precise, above 1 loose)")
+                             ->check(CLI::PositiveNumber)
                              ->capture_default_str();
                          cmd.add_option("--json", a->json, "write the result here (default: stdout)");
                          add_indexing_flags(cmd, a->flags);

@@ -2,6 +2,7 @@
 //  [--region SEL2] [--db DIR] [--elasticity E] [--iterations N] [--overlap S] --out FILE [--json FILE]`
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 
@@ -78,11 +79,16 @@ int run(Args a) {
     const select::Ellipsoid ellipsoid = select::fit_ellipsoid(in_mesh, index.descriptor(source), selection, fit);
     fit_ms = ms(t0);
     const auto t1 = std::chrono::steady_clock::now();
-    region = index.query_entry(ellipsoid, goal);
+    // The donor is one region: the deepest of the sized answer (the other hand is another region).
+    const auto answer = index.query_one(ellipsoid, goal, select::painted_region(in_mesh, index.descriptor(source), selection),
+                                        select::AnswerOptions{});
     query_ms = ms(t1);
-    if (region.empty()) {
-      throw InputError(a.target + ": no region of the target matches the selection (the ellipsoid query is empty)");
+    if (answer.regions.empty()) {
+      throw InputError(a.target + ": the target has none of the labels the selection lies on, so no region matches it");
     }
+    const auto deepest = std::min_element(answer.regions.begin(), answer.regions.end(),
+                                          [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
+    region = deepest->vertices;
   }
   a.swap.align.scale = !a.no_scale;
   a.swap.fuse.remesh = !a.no_remesh;

@@ -221,44 +221,31 @@ void Session::start_query() {
   auto mesh = mesh_ptr();
   std::vector<int> sel = selection();
   const select::QueryIndex* index = db_.index();
-  query_ = std::async(std::launch::async, [mesh, sel, index, entry, descriptor = std::move(descriptor)] {
+  const select::AnswerOptions answer = this->answer;
+  query_ = std::async(std::launch::async, [mesh, sel, index, entry, answer, descriptor = std::move(descriptor)] {
     QueryOutcome out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
       out.ellipsoid = select::fit_ellipsoid(*mesh, descriptor, sel);
-      const auto results = index->query(out.ellipsoid);
+      const select::Painted painted = select::painted_region(*mesh, descriptor, sel);
+      out.share = painted.share;
+      const auto results = index->query(out.ellipsoid, painted, answer);
       const auto& entries = index->database().entries();
-      // The painted region's share of its mesh's area: a region that matches it covers about the
-      // same share of its own mesh (the meshes differ in size, so absolute areas do not compare).
-      const std::vector<double> source_area = vertex_areas(*mesh);
-      double selected = 0.0, total = 0.0;
-      for (double a : source_area) total += a;
-      for (int v : sel) selected += source_area[static_cast<std::size_t>(v)];
-      const double source_share = std::max(selected / std::max(total, 1e-300), 1e-12);
       for (const auto& r : results) {
-        if (r.entry == entry) continue;  // the source itself
-        double entry_total = 0.0;
-        for (double a : index->vertex_areas(r.entry)) entry_total += a;
-        for (std::size_t k = 0; k < r.regions.size(); ++k) {
-          QueryOutcome::Hit h;
-          h.entry = r.entry;
-          h.name = entries[static_cast<std::size_t>(r.entry)].path.stem().string();
-          h.region = static_cast<int>(k);
-          h.area = r.regions[k].area;
-          h.mean_q = r.regions[k].mean_q;
-          h.share = h.area / std::max(entry_total, 1e-300);
-          h.vertices = r.regions[k].vertices;
-          out.hits.push_back(std::move(h));
-        }
+        if (r.entry != entry && r.rejected) ++out.meshes_without;
       }
-      // Closest share of the mesh first (a whole quadruped is no match for a painted chest even
-      // when the ellipsoid takes it in), then the deeper region (lower mean q).
-      auto mismatch = [&](const QueryOutcome::Hit& h) { return std::abs(std::log(std::max(h.share, 1e-12) / source_share)); };
-      std::stable_sort(out.hits.begin(), out.hits.end(), [&](const QueryOutcome::Hit& a, const QueryOutcome::Hit& b) {
-        const double ma = mismatch(a), mb = mismatch(b);
-        if (ma != mb) return ma < mb;
-        return a.mean_q < b.mean_q;
-      });
+      for (const auto& h : select::rank_hits(results, *index, painted.share, entry)) {
+        const auto& r = *std::find_if(results.begin(), results.end(), [&](const auto& x) { return x.entry == h.entry; });
+        QueryOutcome::Hit hit;
+        hit.entry = h.entry;
+        hit.name = entries[static_cast<std::size_t>(h.entry)].path.stem().string();
+        hit.region = h.region;
+        hit.area = h.area;
+        hit.mean_q = h.mean_q;
+        hit.share = h.share;
+        hit.vertices = r.regions[static_cast<std::size_t>(h.region)].vertices;
+        out.hits.push_back(std::move(hit));
+      }
     } catch (const std::exception& e) {
       out.error = e.what();
     }

@@ -93,7 +93,9 @@ struct QueryOutcome {
     double share = 0.0;      // area / the mesh's area
     std::vector<int> vertices;
   };
-  std::vector<Hit> hits;  // every region of every mesh, the closest share of its mesh first, then by depth
+  std::vector<Hit> hits;  // every region of every mesh, ranked by select::rank_hits
+  double share = 0.0;     // the painted share of its mesh the answers were sized to
+  int meshes_without = 0; // meshes searched that lack the painted meaning (nothing retrieved there)
   double ms = 0.0;
 };
 
@@ -184,6 +186,8 @@ class Session {
   void save(const fs::path& file) const;
   void restore(const fs::path& file);  // throws InputError
 
+  // How the answers are sized (select::AnswerOptions: scale below 1 precise, above 1 loose).
+  select::AnswerOptions answer;
   double brush_radius = 0.05;     // in mesh units
   double brush_fraction = 0.04;  // the radius a newly opened mesh gets, times its bounding box diagonal
   double diagonal() const { return diagonal_; }  // of the open mesh (0 without one)

@@ -57,6 +57,7 @@ Settings load_settings(const fs::path& path, std::string* warning) {
     s.elasticity = std::clamp(j.value("elasticity", d.elasticity), 0.0, 1.0);
     s.iterations = std::clamp(j.value("iterations", d.iterations), 1, 100);
     s.overlap = std::clamp(j.value("overlap", d.overlap), 0.0, 2.0);
+    s.answer_scale = std::clamp(j.value("answer_scale", d.answer_scale), 0.25, 4.0);
   } catch (const std::exception& e) {
     if (warning) *warning = path.string() + ": settings ignored (" + e.what() + "); the defaults are used";
     return Settings{};
@@ -77,6 +78,7 @@ void save_settings(const fs::path& path, const Settings& s) {
                             {"wireframe", s.wireframe},
                             {"labels", s.labels},
                             {"elasticity", s.elasticity},
+                            {"answer_scale", s.answer_scale},
                             {"iterations", s.iterations},
                             {"overlap", s.overlap}};
   write_text_atomically(path, j.dump(2) + "\n");

@@ -17,6 +17,7 @@ struct Settings {
   double elasticity = 0.5;        // the swap panel's sliders
   int iterations = 10;
   double overlap = 0.3;
+  double answer_scale = 1.0;      // the results' precise - loose slider (select::AnswerOptions::scale)
 };
 
 // $GRAFT_CONFIG_DIR, else $XDG_CONFIG_HOME/graft, else ~/.config/graft; then settings.json.

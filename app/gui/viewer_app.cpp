@@ -81,6 +81,7 @@ constexpr float kStatusHeight = 26.0f;
 // The docked panels (left, right, status bar) draw no background of their own: the frame is
 // cleared to their color first (draw_frame).
 constexpr ImGuiWindowFlags kPanelFlags = ImGuiWindowFlags_NoBackground;
+constexpr double kMinAnswerScale = 0.25, kMaxAnswerScale = 4.0;  // the precise - loose slider
 constexpr float kThumbRow = 40.0f;  // height of a mesh list or results row, its thumbnail square
 constexpr render::Rgba8 kBrushPreview{255, 210, 40, 150};
 
@@ -145,6 +146,7 @@ class ViewerApp {
     swap_params_.elasticity = settings.elasticity;
     swap_params_.iterations = settings.iterations;
     swap_params_.overlap = settings.overlap;
+    session_.answer.scale = settings.answer_scale;
     database_text_ = options.database.string();
     rescan();
     if (!options.mesh.empty()) open(options.mesh);
@@ -198,6 +200,7 @@ class ViewerApp {
     s.elasticity = swap_params_.elasticity;
     s.iterations = swap_params_.iterations;
     s.overlap = swap_params_.overlap;
+    s.answer_scale = session_.answer.scale;
     try {
       save_settings(settings_path(), s);
     } catch (const std::exception& e) {
@@ -323,6 +326,14 @@ class ViewerApp {
         break;
       }
       after_stroke();
+    } else if (verb == "answer_scale") {
+      double scale = 1.0;
+      need(scale, "S");
+      if (!(scale >= kMinAnswerScale && scale <= kMaxAnswerScale)) {
+        throw InputError("answer_scale must be within [" + std::to_string(kMinAnswerScale) + ", " +
+                         std::to_string(kMaxAnswerScale) + "]");
+      }
+      session_.answer.scale = scale;
     } else if (verb == "clear") {
       session_.clear_selection();
     } else if (verb == "wait_index") {
@@ -1078,6 +1089,14 @@ class ViewerApp {
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                      ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
     ImGui::TextUnformatted("Retrieved regions");
+    // Each region is sized like the painted share of its mesh, times this factor: precise keeps
+    // the most similar core, loose takes in more around it. Requeries when released.
+    float scale = float(session_.answer.scale);
+    ImGui::SetNextItemWidth(150.0f);
+    ImGui::SliderFloat("precise - loose", &scale, float(kMinAnswerScale), float(kMaxAnswerScale), "%.2fx",
+                       ImGuiSliderFlags_Logarithmic);
+    session_.answer.scale = scale;
+    if (ImGui::IsItemDeactivatedAfterEdit()) query_now();
     const auto& results = session_.results();
     ImGui::BeginChild("results", ImVec2(0, ImGui::GetContentRegionAvail().y * 0.45f), true);
     if (results) {
@@ -1239,7 +1258,11 @@ class ViewerApp {
       thumbs_->drop("r:");
       const auto& r = *session_.results();
       if (r.error.empty()) {
-        set_status(std::to_string(r.hits.size()) + " regions retrieved (" + std::to_string(int(r.ms)) + " ms)", false);
+        std::string text = std::to_string(r.hits.size()) + " regions retrieved (" + std::to_string(int(r.ms)) + " ms)";
+        if (r.meshes_without > 0) {
+          text += "; " + std::to_string(r.meshes_without) + " meshes have none of the painted labels";
+        }
+        set_status(text, false);
       } else {
         set_status("query: " + r.error, true);
       }

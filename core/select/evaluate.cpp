@@ -1,14 +1,19 @@
 #include "core/select/evaluate.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <iterator>
 #include <limits>
 #include <map>
+#include <mutex>
+
+#include <tbb/parallel_for.h>
 
 #include "core/mesh/topology.hpp"
 #include "core/select/brush.hpp"
+#include "core/select/landmarks.hpp"
 
 namespace graft::select {
 
@@ -62,7 +67,8 @@ std::vector<int> vertices_with_label(const Mesh& mesh, const std::string& key) {
 }
 
 void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
-                             const std::vector<Retriever>& retrievers, const FitOptions& fit, ScoreTable& scores) {
+                             const std::vector<Retriever>& retrievers, const FitOptions& fit, const AnswerOptions& answer,
+                             ScoreTable& scores) {
   const auto& entries = index.database().entries();
   for (std::size_t s = 0; s < entries.size(); ++s) {
     if (!entries[s].labeled()) continue;
@@ -71,6 +77,7 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
       const std::vector<int> selection = source.label_vertices(l);
       if (selection.empty()) continue;
       const std::string key = label_key(source.label_names()[l]);
+      const Painted painted = painted_region(source, index.descriptor(static_cast<int>(s)), selection);
       for (const Retriever& r : retrievers) {
         Ellipsoid e;
         if (!r.same_label) {
@@ -87,7 +94,7 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
           const Mesh& target = *entries[t].mesh;
           const std::vector<int> truth = vertices_with_label(target, key);
           if (truth.empty()) continue;  // the target lacks the part: nothing to score against
-          const std::vector<int> got = r.same_label ? truth : index.query_entry(e, static_cast<int>(t));
+          const std::vector<int> got = r.same_label ? truth : index.query_entry(e, static_cast<int>(t), painted, answer);
           Score& sc = scores[r.name][group_of_entry[s]][key];
           sc.sum += weighted_iou(got, truth, index.vertex_areas(static_cast<int>(t)));
           ++sc.count;
@@ -150,7 +157,7 @@ std::vector<int> subpart_truth(const synth::CanonicalCoords& from, const std::ve
 void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                 const std::vector<synth::CanonicalCoords>& canonical,
                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                const SubpartOptions& options, ScoreTable& scores) {
+                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores) {
   const auto& entries = index.database().entries();
   const int n = static_cast<int>(entries.size());
   auto usable = [&](int e) {
@@ -184,6 +191,7 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
         std::vector<char> in(source.num_vertices(), 0);
         for (int v : disk) in[v] = 1;
         const std::string label = majority_label(source, disk);
+        const Painted painted = painted_region(source, index.descriptor(s), disk);
         for (const Retriever& r : retrievers) {
           Ellipsoid e;
           if (!r.same_label) {
@@ -200,7 +208,7 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
               if ((nn.first[v] >= 0 && in[nn.first[v]]) || (nn.second[v] >= 0 && in[nn.second[v]])) truth.push_back(v);
             }
             const std::vector<int> got =
-                r.same_label ? vertices_with_label(*entries[t].mesh, label) : index.query_entry(e, t);
+                r.same_label ? vertices_with_label(*entries[t].mesh, label) : index.query_entry(e, t, painted, answer);
             Score& sc = scores[r.name][group_of_entry[s]][key];
             sc.sum += weighted_iou(got, truth, index.vertex_areas(t));
             ++sc.count;
@@ -209,6 +217,98 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
       }
     }
   }
+}
+
+void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
+                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores) {
+  const auto& entries = index.database().entries();
+  const int n = static_cast<int>(entries.size());
+  auto usable = [&](int e) { return entries[e].labeled() && !group_of_entry[e].empty(); };
+  // Landmarks of every mesh, and each one's occurrences by name.
+  std::vector<std::map<std::string, std::vector<int>>> landmarks(static_cast<std::size_t>(n));
+  tbb::parallel_for(0, n, [&](int e) {
+    if (!usable(e)) return;
+    for (auto& l : find_landmarks(*entries[e].mesh)) landmarks[e][l.name] = std::move(l.vertices);
+  });
+  std::mutex lock;
+  tbb::parallel_for(0, n, [&](int s) {
+    if (!usable(s)) return;
+    ScoreTable mine;
+    const Mesh& source = *entries[s].mesh;
+    const double diagonal = bounding_diagonal(source);
+    const TriMesh& tri = source.tri();
+    for (const auto& [name, occurrences] : landmarks[s]) {
+      const int at = occurrences.front();
+      // A surface point exactly at the landmark vertex: one of its faces, weight 1 on that corner.
+      SurfacePoint c;
+      const auto vh = tri.vertex_handle(static_cast<unsigned>(at));
+      for (auto fh : tri.vf_range(vh)) {
+        c.face = fh.idx();
+        int corner = 0;
+        for (auto w : tri.fv_range(fh)) {
+          c.bary[corner] = w == vh ? 1.0 : 0.0;
+          ++corner;
+        }
+        break;
+      }
+      if (c.face < 0) continue;
+      for (double radius : radii) {
+        const std::string key = radius_key(radius);
+        const std::vector<int> disk = brush_disk(source, c, radius * diagonal);
+        if (disk.empty()) continue;
+        const Painted painted = painted_region(source, index.descriptor(s), disk);
+        const std::string label = majority_label(source, disk);
+        for (const Retriever& r : retrievers) {
+          Ellipsoid e;
+          if (!r.same_label) {
+            FitOptions f = fit;
+            f.energy = r.energy;
+            e = r.hypersphere ? hypersphere(index.descriptor(s), disk) : fit_ellipsoid(source, index.descriptor(s), disk, f);
+          }
+          for (int t = 0; t < n; ++t) {
+            if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s]) continue;
+            const auto it = landmarks[t].find(name);
+            if (it == landmarks[t].end()) continue;
+            const Mesh& target = *entries[t].mesh;
+            const std::vector<double>& area = index.vertex_areas(t);
+            double total = 0.0;
+            for (double a : area) total += a;
+            const std::vector<int> truth = grow_by_area(target, area, it->second, painted.share * total, true);
+            const std::vector<int> got =
+                r.same_label ? vertices_with_label(target, label) : index.query_entry(e, t, painted, answer);
+            auto& cell = mine[r.name][group_of_entry[s]];
+            cell[key].sum += weighted_iou(got, truth, area);
+            ++cell[key].count;
+            cell[key + "/empty"].sum += got.empty() ? 1.0 : 0.0;
+            ++cell[key + "/empty"].count;
+            bool hit = false;
+            for (int v : it->second) hit = hit || std::binary_search(got.begin(), got.end(), v);
+            cell[key + "/hit"].sum += hit ? 1.0 : 0.0;
+            ++cell[key + "/hit"].count;
+            if (!got.empty()) {
+              const std::vector<double> d = edge_distances(target, got);
+              double best = std::numeric_limits<double>::infinity();
+              for (int v : it->second) best = std::min(best, d[v]);
+              if (std::isfinite(best)) {
+                cell[key + "/distance"].sum += best / std::sqrt(total);
+                ++cell[key + "/distance"].count;
+              }
+            }
+          }
+        }
+      }
+    }
+    const std::lock_guard<std::mutex> guard(lock);
+    for (auto& [r, by_group] : mine) {
+      for (auto& [g, by_key] : by_group) {
+        for (auto& [k, sc] : by_key) {
+          scores[r][g][k].sum += sc.sum;
+          scores[r][g][k].count += sc.count;
+        }
+      }
+    }
+  });
 }
 
 }  // namespace graft::select

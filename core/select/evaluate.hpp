@@ -37,7 +37,8 @@ using ScoreTable = std::map<std::string, std::map<std::string, std::map<std::str
 // every other mesh of the same group (category), score against that mesh's vertices of l.
 // `group_of_entry` names each entry's category (e.g. its folder).
 void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
-                             const std::vector<Retriever>& retrievers, const FitOptions& fit, ScoreTable& scores);
+                             const std::vector<Retriever>& retrievers, const FitOptions& fit, const AnswerOptions& answer,
+                             ScoreTable& scores);
 
 // Sub-part retrieval (METHOD §5) on a generated database: on every source mesh, brush disks of
 // each radius (a fraction of the source's bounding-box diagonal) around `seeds` deterministic
@@ -54,7 +55,19 @@ struct SubpartOptions {
 void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                 const std::vector<synth::CanonicalCoords>& canonical,
                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                const SubpartOptions& options, ScoreTable& scores);
+                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores);
+
+// Sub-part retrieval on real labeled meshes (docs/RETRIEVAL.md, protocol `landmarks`): on every
+// source mesh, a brush disk of each radius (a fraction of the bounding diagonal) around one
+// occurrence of each landmark (find_landmarks), fitted and queried on every other mesh of the
+// group that has the landmark. Truth: the disks of the painted share of the target's area
+// around every occurrence there (grown along edges, grow_by_area). Scores per radius key k:
+// scores[retriever][group][k] IoU, [k + "/hit"] the share of answers holding an occurrence,
+// [k + "/empty"] the share of empty answers, [k + "/distance"] the edge distance from the
+// nearest occurrence to the answer over sqrt(target area), non-empty answers only.
+void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
+                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores);
 
 // The mirror image of a creature's canonical coordinates: bones *_l <-> *_r (and _fl <-> _fr,
 // _hl <-> _hr), rest x negated. map_vertex_set(mirrored(a), S, b) is S's mirror image on b.

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <queue>
+#include <utility>
 
 #include "core/mesh/topology.hpp"
 #include "core/util/error.hpp"
@@ -17,6 +19,68 @@ AbsentLabel parse_absent(const std::string& name) {
   if (name == "skip") return AbsentLabel::Skip;
   if (name == "far") return AbsentLabel::Far;
   throw InputError("unknown absent-label policy '" + name + "' (use far or skip)");
+}
+
+const char* to_string(Extent e) { return e == Extent::Share ? "share" : "ellipsoid"; }
+
+Extent parse_extent(const std::string& name) {
+  if (name == "share") return Extent::Share;
+  if (name == "ellipsoid") return Extent::Ellipsoid;
+  throw InputError("unknown answer extent '" + name + "' (use share or ellipsoid)");
+}
+
+Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection) {
+  if (selection.empty()) throw InputError("the selection is empty");
+  if (descriptor.rows() != mesh.num_vertices()) {
+    throw InputError("the descriptor has " + std::to_string(descriptor.rows()) + " rows, the mesh " +
+                     std::to_string(mesh.num_vertices()) + " vertices");
+  }
+  Painted out;
+  const std::vector<double> area = vertex_areas(mesh);
+  double total = 0.0, selected = 0.0;
+  for (double a : area) total += a;
+  for (int v : selection) {
+    if (v < 0 || v >= mesh.num_vertices()) throw InputError("selected vertex " + std::to_string(v) + " is not on the mesh");
+    selected += area[static_cast<std::size_t>(v)];
+  }
+  // A selection of isolated or degenerate vertices has no area; it still stands for a point.
+  out.share = std::clamp(selected / std::max(total, 1e-300), 1e-9, 1.0);
+  // The labels it lies on: the labels of the painted faces (all three corners painted), by area.
+  // d_l = 0 exactly on label l's own vertices, so a face lies on l when d_l is 0 at its three
+  // corners (a border face has a corner inside the next label). A label counts when it holds a
+  // fifth of the painted faces' area (a disk across the wrist lies on hand and forearm). A
+  // selection with no whole face (a vertex, a line) counts its vertices instead.
+  std::vector<char> in(static_cast<std::size_t>(mesh.num_vertices()), 0);
+  for (int v : selection) in[static_cast<std::size_t>(v)] = 1;
+  std::vector<double> on(static_cast<std::size_t>(descriptor.cols()), 0.0);
+  const TriMesh& tri = mesh.tri();
+  double faces = 0.0;
+  for (auto fh : tri.faces()) {
+    int c[3], k = 0;
+    bool painted = true;
+    for (auto vh : tri.fv_range(fh)) {
+      c[k++] = vh.idx();
+      painted = painted && in[static_cast<std::size_t>(vh.idx())];
+    }
+    if (!painted) continue;
+    const double a = std::max(tri.calc_face_area(fh), 1e-300);
+    faces += a;
+    for (int l = 0; l < descriptor.cols(); ++l) {
+      if (descriptor(c[0], l) <= 0.0 && descriptor(c[1], l) <= 0.0 && descriptor(c[2], l) <= 0.0) on[static_cast<std::size_t>(l)] += a;
+    }
+  }
+  if (faces == 0.0) {
+    for (int v : selection) {
+      for (int l = 0; l < descriptor.cols(); ++l) on[static_cast<std::size_t>(l)] += descriptor(v, l) <= 0.0 ? 1.0 : 0.0;
+      faces += 1.0;
+    }
+  }
+  const double most = on.empty() ? 0.0 : *std::max_element(on.begin(), on.end());
+  for (int l = 0; l < descriptor.cols(); ++l) {
+    const double a = on[static_cast<std::size_t>(l)];
+    if (a > 0.0 && (a >= 0.2 * faces || a == most)) out.labels.push_back(l);
+  }
+  return out;
 }
 
 QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent)
@@ -58,6 +122,23 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       }
     }
     p.areas = graft::vertex_areas(*e.mesh);
+    for (double a : p.areas) p.total_area += a;
+    const TriMesh& tri = e.mesh->tri();
+    p.adjacency_offset.assign(static_cast<std::size_t>(n) + 1, 0);
+    for (auto vh : tri.vertices()) {
+      int k = 0;
+      for (auto w : tri.vv_range(vh)) {
+        (void)w;
+        ++k;
+      }
+      p.adjacency_offset[static_cast<std::size_t>(vh.idx()) + 1] = k;
+    }
+    for (long v = 0; v < n; ++v) p.adjacency_offset[v + 1] += p.adjacency_offset[v];
+    p.adjacency.resize(static_cast<std::size_t>(p.adjacency_offset.back()));
+    for (auto vh : tri.vertices()) {
+      int at = p.adjacency_offset[static_cast<std::size_t>(vh.idx())];
+      for (auto w : tri.vv_range(vh)) p.adjacency[static_cast<std::size_t>(at++)] = w.idx();
+    }
   });
 }
 
@@ -71,6 +152,40 @@ const std::vector<double>& QueryIndex::vertex_areas(int entry) const {
   const int s = slot_of_entry_.at(entry);
   if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
   return prepared_[s].areas;
+}
+
+double QueryIndex::total_area(int entry) const {
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
+  return prepared_[s].total_area;
+}
+
+std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIndex& index, double painted_share,
+                           int skip) {
+  std::vector<Hit> hits;
+  const double share = std::max(painted_share, 1e-12);
+  for (const auto& r : results) {
+    if (r.entry == skip) continue;
+    const double total = index.total_area(r.entry);
+    for (std::size_t k = 0; k < r.regions.size(); ++k) {
+      Hit h;
+      h.entry = r.entry;
+      h.region = static_cast<int>(k);
+      h.area = r.regions[k].area;
+      h.mean_q = r.regions[k].mean_q;
+      h.share = h.area / std::max(total, 1e-300);
+      hits.push_back(h);
+    }
+  }
+  auto mismatch = [&](const Hit& h) { return std::abs(std::log(std::max(h.share, 1e-12) / share)); };
+  // Shares within 10% of each other count as equal (sized answers all match the painted share
+  // up to a vertex), so that depth decides among them.
+  std::stable_sort(hits.begin(), hits.end(), [&](const Hit& a, const Hit& b) {
+    const double ma = std::floor(mismatch(a) / 0.1), mb = std::floor(mismatch(b) / 0.1);
+    if (ma != mb) return ma < mb;
+    return a.mean_q < b.mean_q;
+  });
+  return hits;
 }
 
 QueryIndex::Terms QueryIndex::terms(const Prepared& p, const Ellipsoid& e) const {
@@ -148,6 +263,145 @@ std::vector<int> QueryIndex::inside(const Prepared& p, const Terms& t) const {
   return out;
 }
 
+std::vector<float> QueryIndex::all_q(const Prepared& p, const Terms& t) const {
+  const long n = p.values.rows();
+  std::vector<float> q(static_cast<std::size_t>(n), 0.0f);
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const float* col = p.values.col(t.dims[k]).data();
+    const float c = t.center[k], w = t.inv2[k];
+    for (long j = 0; j < n; ++j) {
+      const float d = col[j] - c;
+      q[static_cast<std::size_t>(j)] += d * d * w;
+    }
+  }
+  return q;
+}
+
+bool QueryIndex::has_meaning(const Prepared& p, const Painted& painted) const {
+  if (painted.labels.empty()) return true;  // painted off every label: nothing to require
+  for (int l : painted.labels) {
+    if (l >= 0 && l < static_cast<int>(p.present.size()) && p.present[static_cast<std::size_t>(l)]) return true;
+  }
+  return false;
+}
+
+// The sub-level sets of q, swept upwards with a union-find over the mesh's edges (a watershed):
+// the first connected region to cover the needed area is the answer's core, and any other
+// region that is already comparably large at that level is a further occurrence of the meaning
+// (the descriptor cannot tell left from right, so both hands come up together). Each further
+// occurrence then grows to the same size, lowest q first, so that all of them have the painted
+// share of the mesh. Written here because no packaged library sweeps a vertex function's
+// sub-level sets on a mesh graph (Boost's incremental components lack the area bookkeeping
+// and the early stop).
+std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& t, const Painted& painted,
+                                                const AnswerOptions& o) const {
+  const int n = static_cast<int>(p.values.rows());
+  if (n == 0) return {};
+  const double need = std::clamp(painted.share * o.scale, 0.0, 1.0) * p.total_area;
+  const std::vector<float> q = all_q(p, t);
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) order[static_cast<std::size_t>(v)] = v;
+  auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
+  std::vector<int> parent(static_cast<std::size_t>(n), -1);
+  std::vector<double> area(static_cast<std::size_t>(n), 0.0);
+  auto find = [&](int v) {
+    while (parent[v] != v) {
+      parent[v] = parent[parent[v]];
+      v = parent[v];
+    }
+    return v;
+  };
+  // Only the lowest-q vertices take part: a count for about four times the needed area (room for
+  // further occurrences), doubled until the sweep completes.
+  long m = std::min<long>(n, static_cast<long>(4.0 * n * need / std::max(p.total_area, 1e-300)) + 64);
+  int core = -1;
+  long added = 0;
+  while (core < 0) {
+    // [0, added) holds the smallest already, in order; pick the next ones from the rest.
+    std::nth_element(order.begin() + added, order.begin() + (m - 1), order.end(), by_q);
+    std::sort(order.begin() + added, order.begin() + m, by_q);
+    for (; added < m && core < 0; ++added) {
+      const int v = order[static_cast<std::size_t>(added)];
+      parent[v] = v;
+      area[v] = p.areas[v];
+      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
+        const int w = p.adjacency[static_cast<std::size_t>(k)];
+        if (parent[w] < 0) continue;
+        const int a = find(v), b = find(w);
+        if (a == b) continue;
+        parent[a] = b;
+        area[b] += area[a];
+      }
+      if (area[find(v)] >= need) core = find(v);
+    }
+    if (core >= 0 || m == n) break;
+    m = std::min<long>(n, 2 * m);
+  }
+  if (core < 0) {  // the whole mesh is too small a component for the share: take its largest part
+    for (long i = 0; i < added; ++i) {
+      const int r = find(order[static_cast<std::size_t>(i)]);
+      if (core < 0 || area[r] > area[core]) core = r;
+    }
+  }
+  // The occurrences: the core, then every comparably large region at the core's level.
+  std::vector<int> roots{core};
+  for (long i = 0; i < added; ++i) {
+    const int v = order[static_cast<std::size_t>(i)];
+    if (parent[v] == v && v != core && area[v] >= o.instance_fraction * need) roots.push_back(v);
+  }
+  std::vector<int> group_of(static_cast<std::size_t>(n), -1);
+  std::vector<std::vector<int>> groups(roots.size());
+  std::vector<double> group_area(roots.size(), 0.0);
+  for (std::size_t g = 0; g < roots.size(); ++g) group_of[roots[g]] = static_cast<int>(g);
+  for (long i = 0; i < added; ++i) {
+    const int v = order[static_cast<std::size_t>(i)];
+    const int g = group_of[find(v)];
+    if (g < 0) continue;
+    groups[g].push_back(v);
+    group_area[g] += p.areas[v];
+  }
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    for (int v : groups[g]) group_of[v] = static_cast<int>(g);
+  }
+  // Grow each further occurrence to the needed area through its lowest-q neighbours.
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    using Item = std::pair<float, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> frontier;
+    auto push_neighbours = [&](int v) {
+      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
+        const int w = p.adjacency[static_cast<std::size_t>(k)];
+        if (group_of[w] < 0) frontier.emplace(q[w], w);
+      }
+    };
+    for (int v : groups[g]) push_neighbours(v);
+    while (group_area[g] < need && !frontier.empty()) {
+      const int v = frontier.top().second;
+      frontier.pop();
+      if (group_of[v] >= 0) continue;
+      group_of[v] = static_cast<int>(g);
+      groups[g].push_back(v);
+      group_area[g] += p.areas[v];
+      push_neighbours(v);
+    }
+  }
+  for (auto& g : groups) std::sort(g.begin(), g.end());
+  return groups;
+}
+
+std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Painted& painted,
+                                         const AnswerOptions& options) const {
+  if (options.extent == Extent::Ellipsoid) return query_entry(e, entry);
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) return {};
+  const Prepared& p = prepared_[s];
+  const Terms t = terms(p, e);
+  if (t.dims.empty() || !has_meaning(p, painted)) return {};
+  std::vector<int> out;
+  for (auto& g : sized(p, t, painted, options)) out.insert(out.end(), g.begin(), g.end());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry) const {
   const int s = slot_of_entry_.at(entry);
   if (s < 0) return {};
@@ -157,38 +411,70 @@ std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry) const {
   return inside(p, t);
 }
 
+MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted,
+                                 const AnswerOptions& options, bool with_regions) const {
+  MeshResult r;
+  r.entry = p.entry;
+  r.vertex_count = static_cast<int>(p.descriptor.rows());
+  const Terms t = terms(p, e);
+  std::vector<std::vector<int>> groups;
+  if (options.extent == Extent::Share) {
+    if (t.dims.empty() || !has_meaning(p, painted)) {
+      r.rejected = true;
+      return r;
+    }
+    groups = sized(p, t, painted, options);
+    for (const auto& g : groups) r.selected.insert(r.selected.end(), g.begin(), g.end());
+    std::sort(r.selected.begin(), r.selected.end());
+  } else {
+    if (!may_intersect(p, t)) {
+      r.rejected = true;
+      return r;
+    }
+    r.selected = inside(p, t);
+    if (!with_regions) return r;
+    groups = connected_regions(*db_.entries()[p.entry].mesh, r.selected);
+  }
+  if (!with_regions) return r;
+  for (auto& verts : groups) {
+    Region region;
+    for (int v : verts) {
+      region.area += p.areas[v];
+      region.mean_q += q_of(p, t, v);
+    }
+    region.mean_q /= static_cast<double>(verts.size());
+    region.vertices = std::move(verts);
+    r.regions.push_back(std::move(region));
+  }
+  std::sort(r.regions.begin(), r.regions.end(), [](const Region& a, const Region& b) { return a.area > b.area; });
+  return r;
+}
+
+MeshResult QueryIndex::query_one(const Ellipsoid& e, int entry, const Painted& painted,
+                                 const AnswerOptions& options) const {
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels, so nothing to query");
+  if (e.dims() != dims()) {
+    throw InputError("the ellipsoid has " + std::to_string(e.dims()) + " dimensions, the database " +
+                     std::to_string(dims()));
+  }
+  return result_of(prepared_[s], e, painted, options, true);
+}
+
 std::vector<MeshResult> QueryIndex::query(const Ellipsoid& e, bool with_regions) const {
+  return query(e, Painted{}, AnswerOptions{Extent::Ellipsoid}, with_regions);
+}
+
+std::vector<MeshResult> QueryIndex::query(const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
+                                          bool with_regions) const {
   if (prepared_.empty()) throw InputError(db_.dir().string() + ": the database has no labeled mesh to query");
   if (e.dims() != dims()) {
     throw InputError("the ellipsoid has " + std::to_string(e.dims()) + " dimensions, the database " +
                      std::to_string(dims()));
   }
   std::vector<MeshResult> results(prepared_.size());
-  tbb::parallel_for(std::size_t{0}, prepared_.size(), [&](std::size_t k) {
-    const Prepared& p = prepared_[k];
-    MeshResult& r = results[k];
-    r.entry = p.entry;
-    r.vertex_count = static_cast<int>(p.descriptor.rows());
-    const Terms t = terms(p, e);
-    if (!may_intersect(p, t)) {
-      r.rejected = true;
-      return;
-    }
-    r.selected = inside(p, t);
-    if (!with_regions) return;
-    const Mesh& mesh = *db_.entries()[p.entry].mesh;
-    for (auto& verts : connected_regions(mesh, r.selected)) {
-      Region region;
-      for (int v : verts) {
-        region.area += p.areas[v];
-        region.mean_q += q_of(p, t, v);
-      }
-      region.mean_q /= static_cast<double>(verts.size());
-      region.vertices = std::move(verts);
-      r.regions.push_back(std::move(region));
-    }
-    std::sort(r.regions.begin(), r.regions.end(), [](const Region& a, const Region& b) { return a.area > b.area; });
-  });
+  tbb::parallel_for(std::size_t{0}, prepared_.size(),
+                    [&](std::size_t k) { results[k] = result_of(prepared_[k], e, painted, options, with_regions); });
   return results;
 }
 

@@ -20,7 +20,39 @@ struct MeshResult {
   int vertex_count = 0;
   std::vector<int> selected;    // every retrieved vertex, sorted
   std::vector<Region> regions;  // connected components of `selected`, largest first
-  bool rejected = false;        // skipped by the bounding-box test (nothing inside)
+  bool rejected = false;        // nothing retrieved: outside the ellipsoid, or the mesh lacks the meaning
+};
+
+// What the query knows of the painted region besides its ellipsoid: how much of its mesh it
+// covers and which labels it lies on. Sized answers use both.
+struct Painted {
+  double share = 0.0;       // painted area / area of its mesh, in (0, 1]
+  std::vector<int> labels;  // label-space columns it lies on (a fifth of its faces' area or more)
+};
+// `descriptor` is the source's normalized descriptor in the database's label space.
+Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection);
+
+// How large an answer is on each mesh.
+enum class Extent {
+  Share,      // Graft's default: the lowest-q vertices, grown as connected regions until each covers
+              // the painted share of its mesh (times `scale`); several regions where the meaning
+              // occurs several times (both hands). A mesh that has none of the labels the painted
+              // region lies on retrieves nothing.
+  Ellipsoid,  // the paper's Sec. 5.3: every vertex with q < 1
+};
+inline constexpr Extent kDefaultExtent = Extent::Share;
+const char* to_string(Extent e);
+Extent parse_extent(const std::string& name);  // "share" | "ellipsoid"; throws InputError
+
+struct AnswerOptions {
+  Extent extent = kDefaultExtent;
+  // Share only. The size of each region as a multiple of the painted share: below 1 precise
+  // (the most similar core), above 1 loose (the window's precise-loose slider).
+  double scale = 1.0;
+  // Another region is a further occurrence of the meaning (the other hand) when, at the level of q
+  // where the first region reaches its size, it already covers this fraction of that size.
+  // Chosen on the generated database (docs/RETRIEVAL.md).
+  double instance_fraction = 0.5;
 };
 
 // What a label the target mesh lacks means for a query (a FourLeg without a tail, a Human
@@ -37,6 +69,22 @@ inline constexpr AbsentLabel kDefaultAbsent = AbsentLabel::Skip;
 const char* to_string(AbsentLabel a);
 AbsentLabel parse_absent(const std::string& name);  // "skip" | "far"; throws InputError
 
+// One retrieved region in a list ranked across the database.
+struct Hit {
+  int entry = -1;       // index into Database::entries()
+  int region = -1;      // index into that mesh's MeshResult::regions
+  double area = 0.0;
+  double share = 0.0;   // the region's area over its mesh's
+  double mean_q = 0.0;
+};
+// Every region of `results` but those of entry `skip` (the source itself): the closest share of
+// its mesh to the painted share first (a whole quadruped is no match for a painted chest even when
+// the ellipsoid takes it in), then the deepest (lowest mean q). `graft query`, the evaluation and
+// the window all rank this way.
+class QueryIndex;
+std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIndex& index, double painted_share,
+                           int skip = -1);
+
 // Every labeled mesh of a database prepared for fast queries: descriptors laid out in the
 // database's label space and normalized once, with their bounding boxes for the cheap per-mesh
 // rejection, and vertex areas for the regions.
@@ -46,13 +94,22 @@ class QueryIndex {
              AbsentLabel absent = kDefaultAbsent);
 
   // Throws InputError if the database holds no labeled mesh.
+  // The paper's answer (q < 1 everywhere):
   std::vector<MeshResult> query(const Ellipsoid& ellipsoid, bool with_regions = true) const;
-  // Retrieved vertices of one entry (no regions), for evaluation loops.
+  // The answer sized by `options` (Extent::Share needs `painted`).
+  std::vector<MeshResult> query(const Ellipsoid& ellipsoid, const Painted& painted, const AnswerOptions& options,
+                                bool with_regions = true) const;
+  // One entry's answer with its regions.
+  MeshResult query_one(const Ellipsoid& ellipsoid, int entry, const Painted& painted, const AnswerOptions& options) const;
+  // Retrieved vertices of one entry (sorted, no regions), for evaluation loops.
   std::vector<int> query_entry(const Ellipsoid& ellipsoid, int entry) const;
+  std::vector<int> query_entry(const Ellipsoid& ellipsoid, int entry, const Painted& painted,
+                               const AnswerOptions& options) const;
 
   // The normalized, aligned descriptor of an entry (vertices x label space).
   const Eigen::MatrixXd& descriptor(int entry) const;
   const std::vector<double>& vertex_areas(int entry) const;
+  double total_area(int entry) const;
   const semantic::Database& database() const { return db_; }
   semantic::Normalization normalization() const { return normalization_; }
   AbsentLabel absent() const { return absent_; }
@@ -66,6 +123,8 @@ class QueryIndex {
     std::vector<char> present;   // per dimension: the mesh has the label
     Eigen::VectorXd lo, hi;      // per-dimension range of `values`
     std::vector<double> areas;
+    double total_area = 0.0;
+    std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions
   };
   // The dimensions a query on `p` scans, with their centers and 1/a^2, as floats.
   struct Terms {
@@ -76,6 +135,14 @@ class QueryIndex {
   bool may_intersect(const Prepared& p, const Terms& t) const;
   std::vector<int> inside(const Prepared& p, const Terms& t) const;
   double q_of(const Prepared& p, const Terms& t, int v) const;
+  // Every vertex's q (float).
+  std::vector<float> all_q(const Prepared& p, const Terms& t) const;
+  // Extent::Share on one mesh: the answer's connected regions (each sorted).
+  std::vector<std::vector<int>> sized(const Prepared& p, const Terms& t, const Painted& painted,
+                                      const AnswerOptions& options) const;
+  bool has_meaning(const Prepared& p, const Painted& painted) const;
+  MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
+                       bool with_regions) const;
 
   const semantic::Database& db_;
   semantic::Normalization normalization_;
