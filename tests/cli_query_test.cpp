@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace graft {
@@ -91,6 +92,104 @@ TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no labeled mesh"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
+}
+
+double selected_area(const Mesh& m, const nlohmann::json& selected) {
+  const auto area = vertex_areas(m);
+  double a = 0.0;
+  for (const auto& v : selected) a += area[v.get<std::size_t>()];
+  return a;
+}
+
+// The default answer: on the other mesh, a region of the painted share of its area, listed in
+// `ranked`; `--scale` shrinks it, `--extent ellipsoid` is the paper's q < 1.
+TEST(CliQuery, AnswersAreSizedLikeThePaintedShare) {
+  const auto db = make_query_db("cli_query_sized");
+  const Mesh m0 = load_mesh(db / "m0.off"), m1 = load_mesh(db / "m1.off");
+  // A few vertices around the top of the cap.
+  std::vector<int> top;
+  for (int v : m0.label_vertices(0)) {
+    if (m0.tri().point(TriMesh::VertexHandle(v))[2] > 0.9) top.push_back(v);
+  }
+  ASSERT_GT(top.size(), 3u);
+  save_selection(top, db / "top.txt");
+  auto query = [&](const std::string& extra, const std::string& out) {
+    const auto r = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "top.txt") +
+                             " --method heat --cache-dir " + q(db / "cache") + " --json " + q(db / out) + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(test::read_file(db / out));
+  };
+  const auto j = query("", "sized.json");
+  EXPECT_EQ(j["extent"], "share");
+  const double share = j["painted_share"].get<double>();
+  EXPECT_NEAR(share, selected_area(m0, nlohmann::json(top)) / surface_area(m0), 1e-9);
+  ASSERT_EQ(j["ranked"].size(), 1u);  // the cap has one occurrence on m1; the source is not ranked
+  EXPECT_EQ(j["ranked"][0]["mesh"], (db / "m1.off").string());
+  EXPECT_NEAR(j["ranked"][0]["share"].get<double>(), share, 0.5 * share);
+  const double full = selected_area(m1, j["results"][1]["selected"]);
+  // The region is around the top of the cap.
+  for (const auto& v : j["results"][1]["selected"]) {
+    EXPECT_GT(m1.tri().point(TriMesh::VertexHandle(v.get<int>()))[2], 0.8);
+  }
+  const auto half = query(" --scale 0.5", "half.json");
+  EXPECT_NEAR(selected_area(m1, half["results"][1]["selected"]), 0.5 * full, 0.25 * full);
+  const auto paper = query(" --extent ellipsoid", "paper.json");
+  EXPECT_EQ(paper["extent"], "ellipsoid");
+  const auto bad = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "top.txt") +
+                             " --method heat --cache-dir " + q(db / "cache") + " --scale 0");
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+}
+
+// A selection on labels no database mesh has: the answer says so and retrieves nothing there.
+TEST(CliQuery, LabelsNoOtherMeshHasRetrieveNothingAndSaySo) {
+  const auto db = make_query_db("cli_query_foreign");
+  const auto other = test::temp_dir("cli_query_foreign_mesh");
+  Mesh wing = Mesh::from_surface(test::icosphere(2), "wing");
+  Labels l;
+  l.names = {"wing", "fuselage"};
+  for (int f = 0; f < wing.num_faces(); ++f) l.face.push_back(f % 2);
+  wing.set_labels(l);
+  save_mesh(wing, other / "wing.off");
+  save_psb_labels(wing.labels(), psb_labels_path(other / "wing.off"));
+  save_selection({0, 1, 2}, other / "sel.txt");
+  const auto r = run_graft("query --db " + q(db) + " --mesh " + q(other / "wing.off") + " --selection " +
+                           q(other / "sel.txt") + " --method heat --cache-dir " + q(db / "cache") + " --json " +
+                           q(other / "q.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("2 of 2 other meshes lack every label the selection lies on"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(other / "q.json"));
+  EXPECT_EQ(j["meshes_without_meaning"], 2);
+  EXPECT_TRUE(j["ranked"].empty());
+  for (const auto& res : j["results"]) {
+    if (!res["is_source"].get<bool>()) {
+      EXPECT_TRUE(res["selected"].empty()) << res["mesh"];
+    }
+  }
+}
+
+// The landmark protocol through the executable: per radius IoU, hit rate, empty answers and
+// distance, each a fraction in [0, 1]; the caps of the two spheres are tip parts.
+TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
+  const auto db = make_query_db("cli_eval_landmarks");
+  const auto r = run_graft("eval retrieval --db " + q(db) + " --protocol landmarks --energy balanced --normalization max "
+                           "--method heat --cache-dir " + q(db / "cache") + " --json " + q(db / "eval.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("r=0.05/hit"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
+  const auto& per = j["per_radius"]["max"]["ellipsoid/balanced"];
+  for (const char* k : {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.05/empty"}) {
+    ASSERT_TRUE(per.contains(k)) << per.dump();
+    EXPECT_GE(per[k].get<double>(), 0.0);
+    EXPECT_LE(per[k].get<double>(), 1.0);
+  }
+  EXPECT_EQ(per["r=0.05/empty"].get<double>(), 0.0);
+  // The poles (the tips of cap and base) are found on the other sphere; points on the equator are
+  // not (a sphere has no preferred azimuth: nothing intrinsic can find them).
+  const auto& at = j["scores"]["max"]["ellipsoid/balanced"]["cli_eval_landmarks"]["labels"];
+  for (const char* k : {"r=0.1/at/tip:cap", "r=0.1/at/tip:base"}) {
+    ASSERT_TRUE(at.contains(k)) << at.dump();
+    EXPECT_GT(at[k].get<double>(), 0.5) << k;
+  }
 }
 
 TEST(CliEval, RetrievalPrintsATableAndWritesScores) {

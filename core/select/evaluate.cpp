@@ -278,8 +278,12 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
             const std::vector<int> got =
                 r.same_label ? vertices_with_label(target, label) : index.query_entry(e, t, painted, answer);
             auto& cell = mine[r.name][group_of_entry[s]];
-            cell[key].sum += weighted_iou(got, truth, area);
+            const double iou = weighted_iou(got, truth, area);
+            cell[key].sum += iou;
             ++cell[key].count;
+            // Per landmark too, to find the worst cases.
+            cell[key + "/at/" + name].sum += iou;
+            ++cell[key + "/at/" + name].count;
             cell[key + "/empty"].sum += got.empty() ? 1.0 : 0.0;
             ++cell[key + "/empty"].count;
             bool hit = false;

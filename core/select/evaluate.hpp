@@ -64,7 +64,8 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
 // around every occurrence there (grown along edges, grow_by_area). Scores per radius key k:
 // scores[retriever][group][k] IoU, [k + "/hit"] the share of answers holding an occurrence,
 // [k + "/empty"] the share of empty answers, [k + "/distance"] the edge distance from the
-// nearest occurrence to the answer over sqrt(target area), non-empty answers only.
+// nearest occurrence to the answer over sqrt(target area), non-empty answers only;
+// [k + "/at/" + landmark] the IoU of one landmark.
 void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                  const std::vector<Retriever>& retrievers, const FitOptions& fit,
                                  const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores);
