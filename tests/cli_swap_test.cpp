@@ -140,6 +140,15 @@ TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
   for (int v = 0; v < ma.num_vertices(); ++v) all[v] = v;
   const Mesh mo = load_mesh(open);
   const std::vector<int> rim = boundary_loops(mo).at(0);
+  selection_file(dir, "rim.txt", {rim[0]});
+  // A target whose labels are other names: nothing on it has the selection's meaning.
+  Mesh other = load_mesh(b);
+  Labels renamed = other.labels();
+  renamed.names = {"wing", "fuselage"};
+  other.set_labels(renamed);
+  const fs::path foreign = dir / "foreign.off";
+  save_mesh(other, foreign);
+  save_psb_labels(other.labels(), psb_labels_path(foreign));
   const fs::path out = dir / "out.off";
   const std::string common = " --method heat --cache-dir " + (dir / "cache").string() + " --out " + out.string();
   struct Bad {
@@ -152,9 +161,10 @@ TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
                               " --target " + b.string(), "empty"},
       {"whole mesh", "--mesh " + a.string() + " --selection " + selection_file(dir, "all.txt", all) + " --target " +
                          b.string(), "whole mesh"},
-      {"target without a matching region", "--mesh " + open.string() + " --selection " +
-                                               selection_file(dir, "rim.txt", {rim[0]}) + " --target " + b.string(),
-       "no region of the target matches"},
+      {"target without a matching region", "--mesh " + a.string() + " --selection " +
+                                               selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}) + " --target " +
+                                               foreign.string(),
+       "the target has none of the labels the selection lies on"},
       {"touches a border", "--mesh " + open.string() + " --selection " + (dir / "rim.txt").string() + " --target " +
                                b.string() + " --region " + selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}),
        "boundary"},

@@ -577,7 +577,12 @@ TEST(SelectEvaluate, SizedAnswersBeatTheEllipsoidOnPsbHumanLandmarks) {
   semantic::DatabaseOptions opt;
   opt.method = geodesic::Method::Heat;
   opt.cache_dir = test::temp_dir("select_eval_cache");
-  const auto db = semantic::Database::open(psb / "Human", opt);
+  const auto all = semantic::Database::open(psb / "Human", opt);
+  // Six of the humans (30 ordered pairs) keep the test cheap under the sanitizers.
+  semantic::Database db;
+  for (const auto& e : all.entries()) {
+    if (e.labeled() && db.num_labeled() < 6) db.add(e.mesh, opt);
+  }
   const QueryIndex index(db);
   std::vector<std::string> group(db.entries().size(), "Human");
   const std::vector<Retriever> balanced{{"balanced", false, Energy::Balanced, false}};
@@ -592,7 +597,7 @@ TEST(SelectEvaluate, SizedAnswersBeatTheEllipsoidOnPsbHumanLandmarks) {
     std::printf("PSB Human landmarks %s: IoU %.3f (q<1: %.3f), hit %.3f (%.3f), empty %.3f (%.3f), %d cases\n",
                 k.c_str(), s[k].mean(), p[k].mean(), s[k + "/hit"].mean(), p[k + "/hit"].mean(),
                 s[k + "/empty"].mean(), p[k + "/empty"].mean(), s[k].count);
-    EXPECT_GT(s[k].count, 200);
+    EXPECT_GT(s[k].count, 400);
     EXPECT_EQ(s[k + "/empty"].mean(), 0.0);
     EXPECT_GT(s[k].mean(), p[k].mean());
   }

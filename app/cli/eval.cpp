@@ -27,6 +27,7 @@ struct Args {
   std::string protocol = "auto";  // part | subpart | landmarks | auto (subpart when the db has canonical coordinates)
   std::string extent = select::to_string(select::kDefaultExtent);
   select::AnswerOptions answer;
+  bool tip_dims = false;
   select::SubpartOptions subpart;
   select::FitOptions fit;
   IndexingFlags flags;
@@ -88,13 +89,13 @@ int run_retrieval(const Args& a) {
                      {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
                                   : subpart ? "sub-part retrieval (METHOD §5)"
                                             : "part retrieval (METHOD §5)"},
-                     {"extent", a.extent}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction},
+                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap},
                      {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
-    const select::QueryIndex index(db, semantic::parse_normalization(n), absent);
+    const select::QueryIndex index(db, semantic::parse_normalization(n), absent, a.tip_dims);
     select::ScoreTable scores;
     if (landmarks) {
       select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores);
@@ -208,6 +209,11 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                                        "answer size: share (the painted share of each mesh) or ellipsoid (q < 1)")
                              ->capture_default_str();
                          r->add_option("--scale", a->answer.scale, "share: answer size times the painted share")
+                             ->capture_default_str();
+                         r->add_flag("--tip-dims", a->tip_dims,
+                                     "experiment: add the distance to each label's tips to the descriptor");
+                         r->add_option("--axis-cap", a->answer.axis_cap,
+                                       "share: longest axis when ranking by q (normalized units; 0 = off)")
                              ->capture_default_str();
                          r->add_option("--instance-fraction", a->answer.instance_fraction,
                                        "share: size a further occurrence must reach to be kept")

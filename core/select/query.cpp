@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "core/mesh/topology.hpp"
+#include "core/select/landmarks.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::select {
@@ -83,8 +84,9 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   return out;
 }
 
-QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent)
-    : db_(db), normalization_(normalization), absent_(absent) {
+QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent,
+                       bool tip_dims)
+    : db_(db), normalization_(normalization), absent_(absent), tip_dims_(tip_dims) {
   const auto& entries = db.entries();
   slot_of_entry_.assign(entries.size(), -1);
   for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -97,6 +99,23 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     Prepared& p = prepared_[k];
     const auto& e = entries[p.entry];
     p.descriptor = semantic::aligned_descriptor(*e.descriptor, db.label_space(), normalization);
+    if (tip_dims) {
+      const long labels = p.descriptor.cols();
+      Eigen::MatrixXd tips = Eigen::MatrixXd::Constant(p.descriptor.rows(), labels, std::numeric_limits<double>::infinity());
+      for (const auto& l : find_landmarks(*e.mesh)) {
+        if (l.name.rfind("tip:", 0) != 0) continue;
+        const auto it = std::lower_bound(db.label_space().begin(), db.label_space().end(), l.name.substr(4));
+        if (it == db.label_space().end() || *it != l.name.substr(4)) continue;
+        const std::vector<double> d = edge_distances(*e.mesh, l.vertices);
+        double top = 0.0;
+        for (double x : d) top = std::isfinite(x) ? std::max(top, x) : top;
+        const long c = it - db.label_space().begin();
+        for (long v = 0; v < tips.rows(); ++v) tips(v, c) = d[static_cast<std::size_t>(v)] / std::max(top, 1e-300);
+      }
+      Eigen::MatrixXd both(p.descriptor.rows(), 2 * labels);
+      both << p.descriptor, tips;
+      p.descriptor = std::move(both);
+    }
     const int dims = static_cast<int>(p.descriptor.cols());
     const long n = p.descriptor.rows();
     double far = 0.0;
@@ -277,6 +296,11 @@ std::vector<float> QueryIndex::all_q(const Prepared& p, const Terms& t) const {
   return q;
 }
 
+void QueryIndex::cap_axes(Terms& t, double cap) {
+  if (cap <= 0.0) return;
+  for (float& w : t.inv2) w = std::max(w, static_cast<float>(1.0 / (cap * cap)));
+}
+
 bool QueryIndex::has_meaning(const Prepared& p, const Painted& painted) const {
   if (painted.labels.empty()) return true;  // painted off every label: nothing to require
   for (int l : painted.labels) {
@@ -394,8 +418,9 @@ std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Pa
   const int s = slot_of_entry_.at(entry);
   if (s < 0) return {};
   const Prepared& p = prepared_[s];
-  const Terms t = terms(p, e);
+  Terms t = terms(p, e);
   if (t.dims.empty() || !has_meaning(p, painted)) return {};
+  cap_axes(t, options.axis_cap);
   std::vector<int> out;
   for (auto& g : sized(p, t, painted, options)) out.insert(out.end(), g.begin(), g.end());
   std::sort(out.begin(), out.end());
@@ -416,13 +441,14 @@ MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Pa
   MeshResult r;
   r.entry = p.entry;
   r.vertex_count = static_cast<int>(p.descriptor.rows());
-  const Terms t = terms(p, e);
+  Terms t = terms(p, e);
   std::vector<std::vector<int>> groups;
   if (options.extent == Extent::Share) {
     if (t.dims.empty() || !has_meaning(p, painted)) {
       r.rejected = true;
       return r;
     }
+    cap_axes(t, options.axis_cap);
     groups = sized(p, t, painted, options);
     for (const auto& g : groups) r.selected.insert(r.selected.end(), g.begin(), g.end());
     std::sort(r.selected.begin(), r.selected.end());

@@ -53,6 +53,10 @@ struct AnswerOptions {
   // where the first region reaches its size, it already covers this fraction of that size.
   // Chosen on the generated database (docs/RETRIEVAL.md).
   double instance_fraction = 0.5;
+  // Share only: no axis longer than this (normalized descriptor units) when ranking by q. The fit
+  // separates the painting from its ring, so a dimension that does not vary there gets a huge
+  // axis and is ignored; yet it is what tells the chest (near the neck) from the rump. 0 = off.
+  double axis_cap = 0.0;
 };
 
 // What a label the target mesh lacks means for a query (a FourLeg without a tail, a Human
@@ -90,8 +94,12 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIn
 // rejection, and vertex areas for the regions.
 class QueryIndex {
  public:
+  // `tip_dims` (an experiment of the evaluation, off by default): one more dimension per label,
+  // the distance along mesh edges to the nearest tip of that label (find_landmarks' `tip:`),
+  // normalized by its largest value on the mesh. Not cached, and meshes outside the database
+  // cannot be laid out this way, so neither the window nor `graft query` uses it.
   QueryIndex(const semantic::Database& db, semantic::Normalization normalization = semantic::kDefaultNormalization,
-             AbsentLabel absent = kDefaultAbsent);
+             AbsentLabel absent = kDefaultAbsent, bool tip_dims = false);
 
   // Throws InputError if the database holds no labeled mesh.
   // The paper's answer (q < 1 everywhere):
@@ -113,7 +121,7 @@ class QueryIndex {
   const semantic::Database& database() const { return db_; }
   semantic::Normalization normalization() const { return normalization_; }
   AbsentLabel absent() const { return absent_; }
-  int dims() const { return static_cast<int>(db_.label_space().size()); }
+  int dims() const { return static_cast<int>(db_.label_space().size()) * (tip_dims_ ? 2 : 1); }
 
  private:
   struct Prepared {
@@ -141,12 +149,14 @@ class QueryIndex {
   std::vector<std::vector<int>> sized(const Prepared& p, const Terms& t, const Painted& painted,
                                       const AnswerOptions& options) const;
   bool has_meaning(const Prepared& p, const Painted& painted) const;
+  static void cap_axes(Terms& t, double cap);  // AnswerOptions::axis_cap
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
                        bool with_regions) const;
 
   const semantic::Database& db_;
   semantic::Normalization normalization_;
   AbsentLabel absent_;
+  bool tip_dims_ = false;
   std::vector<Prepared> prepared_;
   std::vector<int> slot_of_entry_;
 };
