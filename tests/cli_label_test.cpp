@@ -171,16 +171,30 @@ TEST(CliLabel, ClearErrors) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("other labels"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("tentacle"), std::string::npos) << r.err;
+
+  // `apply` and `pair` label bare meshes: labels beside the mesh, in another label space or not
+  // even readable, are not theirs to read.
+  test::write_file(dir / "other" / "p_labels.txt", "not a label file\n");
+  fs::copy_file(dir / "other" / "o.off", dir / "other" / "p.off");
+  r = run_graft("label pair --model " + q(dir / "model.json") + " " + q(dir / "other" / "o.off") + " " +
+                q(dir / "other" / "p.off") + " --out-dir " + q(dir / "op_pair"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "op_pair" / "correspondence.json"));
   r = run_graft("label apply --model " + q(dir / "model.json") + " " + q(dir / "other" / "o.off") + " --out " +
                 q(dir / "o_labels.txt"));
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("tentacle"), std::string::npos) << r.err;
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "o_labels.txt"));
+  r = run_graft("label apply --model " + q(dir / "model.json") + " " + q(dir / "other" / "p.off") + " --out " +
+                q(dir / "p_labels.txt"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "p_labels.txt"));
 }
 
 // Real data: two PSB birds (the smallest category) train a model that labels another one.
 TEST(CliLabel, LabelsAPsbBird) {
   const fs::path psb = test::psb_dir();
-  if (psb.empty() || !fs::is_directory(psb / "Bird")) GTEST_SKIP() << "no PSB data in ../shared/data/psb";
+  if (psb.empty()) GTEST_SKIP() << "no PSB data in ../shared/data/psb";
+  ASSERT_TRUE(fs::is_directory(psb / "Bird")) << psb;
   const auto dir = test::temp_dir("cli_label_psb");
   std::vector<fs::path> meshes;
   for (const auto& e : fs::directory_iterator(psb / "Bird"))

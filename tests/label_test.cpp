@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <set>
 
 #include "core/label/context.hpp"
 #include "core/label/evaluate.hpp"
@@ -234,6 +235,154 @@ TEST(LabelAccuracy, Eq5IgnoresLabelNamesAndPenalizesMerges) {
   // Everything one label: half the face pairs (those of different true labels) are wrong.
   EXPECT_DOUBLE_EQ(pair_accuracy(a, t, {0, 0, 0, 0}, a, t, {0, 0, 0, 0}), 0.5);
   EXPECT_DOUBLE_EQ(labeling_accuracy({1, 3}, {0, 1}, {0, 0}), 0.25);
+}
+
+// Splits without features: only paths and creatures matter to them.
+std::vector<LabeledMesh> split_fixture(int creatures, int per_creature) {
+  std::vector<LabeledMesh> out;
+  for (int c = 0; c < creatures; ++c)
+    for (int r = 0; r < per_creature; ++r) {
+      LabeledMesh m;
+      m.path = "db/c" + std::to_string(c) + "_" + std::to_string(r) + ".off";
+      if (per_creature > 1) m.creature = "c" + std::to_string(c);
+      out.push_back(std::move(m));
+    }
+  return out;
+}
+
+std::vector<const LabeledMesh*> pointers(const std::vector<LabeledMesh>& ms) {
+  std::vector<const LabeledMesh*> out;
+  for (const auto& m : ms) out.push_back(&m);
+  return out;
+}
+
+std::set<std::string> paths(const std::vector<const LabeledMesh*>& ms) {
+  std::set<std::string> out;
+  for (const auto* m : ms) out.insert(m->path.string());
+  return out;
+}
+
+// PSB-sized categories: 6 of 10 meshes to train, 4 to test, disjoint, and another --seed gives
+// other partitions (a fixed seed the same ones: the development splits stay reproducible).
+TEST(LabelSplit, SeedsGiveDisjointReproducibleAndDifferentPartitions) {
+  const auto meshes = split_fixture(10, 1);
+  const auto all = pointers(meshes);
+  SplitOptions dev, fresh;
+  fresh.seed = 1001;
+  int differ = 0;
+  for (int k = 0; k < 5; ++k) {
+    const Split a = split_category(all, dev, k), b = split_category(all, fresh, k);
+    for (const Split* s : {&a, &b}) {
+      ASSERT_EQ(s->train.size(), 6u);
+      ASSERT_EQ(s->test.size(), 4u);
+      std::set<std::string> both = paths(s->train);
+      for (const auto& p : paths(s->test)) EXPECT_TRUE(both.insert(p).second) << p << " is in both sets";
+      EXPECT_EQ(both.size(), 10u);
+    }
+    EXPECT_EQ(paths(split_category(all, dev, k).test), paths(a.test));
+    differ += paths(a.test) != paths(b.test);
+  }
+  EXPECT_GE(differ, 4) << "seed 1001 repeats the development partitions";
+}
+
+// A generated database's `_lo` and `_hi` twins are one creature: both train or both test, or
+// the test score would partly be a look-up of the twin's labels.
+TEST(LabelSplit, TwinsOfACreatureStayOnOneSide) {
+  const auto meshes = split_fixture(6, 2);
+  const auto all = pointers(meshes);
+  for (unsigned seed : {1u, 2u, 3u, 1001u}) {
+    SplitOptions o;
+    o.seed = seed;
+    for (int k = 0; k < 5; ++k) {
+      const Split s = split_category(all, o, k);
+      ASSERT_FALSE(s.train.empty());
+      ASSERT_GE(s.test.size(), 2u);
+      EXPECT_EQ(s.train.size() + s.test.size(), 12u);
+      std::set<std::string> train_creatures;
+      for (const auto* m : s.train) train_creatures.insert(m->creature);
+      for (const auto* m : s.test) EXPECT_FALSE(train_creatures.count(m->creature)) << m->path << " seed " << seed;
+    }
+  }
+  // One creature alone cannot be split into training and test meshes.
+  EXPECT_TRUE(split_category(pointers(split_fixture(1, 3)), SplitOptions{}, 0).train.empty());
+}
+
+// Twins are known from the generator's manifest, also when the folder evaluated is one family
+// below it; a manifest that cannot be read is a warning, not an error.
+TEST(LabelSplit, CreatureKeysComeFromTheManifest) {
+  const auto dir = test::temp_dir("label_creature_keys");
+  test::write_file(dir / "manifest.json", R"({"generator": "graft generate", "meshes": [
+    {"files": {"mesh": "biped/biped_000_lo.off"}, "same_creature_as": ["biped/biped_000_hi.off"]},
+    {"files": {"mesh": "biped/biped_000_hi.off"}, "same_creature_as": ["biped/biped_000_lo.off"]},
+    {"files": {"mesh": "biped/biped_001.off"}, "same_creature_as": []}]})");
+  fs::create_directories(dir / "biped");
+  for (const fs::path& from : {dir, dir / "biped"}) {
+    std::vector<std::string> warnings;
+    const auto keys = creature_keys(from, warnings);
+    EXPECT_TRUE(warnings.empty());
+    ASSERT_EQ(keys.size(), 3u);
+    const auto lo = keys.find(fs::absolute(dir / "biped" / "biped_000_lo.off").lexically_normal());
+    const auto hi = keys.find(fs::absolute(dir / "biped" / "biped_000_hi.off").lexically_normal());
+    const auto one = keys.find(fs::absolute(dir / "biped" / "biped_001.off").lexically_normal());
+    ASSERT_TRUE(lo != keys.end() && hi != keys.end() && one != keys.end());
+    EXPECT_EQ(lo->second, hi->second);
+    EXPECT_NE(lo->second, one->second);
+  }
+  test::write_file(dir / "manifest.json", R"({"generator": "graft generate", "meshes": [{"files": 3}]})");
+  std::vector<std::string> warnings;
+  EXPECT_TRUE(creature_keys(dir, warnings).empty());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("manifest.json"), std::string::npos) << warnings[0];
+}
+
+// The label space of a split is its training meshes' own: a label only a test mesh has is not
+// in the model (it was, from the whole category, before), and its faces count as wrong.
+TEST(LabelSplit, EachSplitsModelKnowsOnlyItsTrainingMeshesLabels) {
+  SplitOptions o;
+  o.splits = 1;
+  o.train.boost.rounds = 10;
+  o.train.context = TrainOptions::Context::off;
+  Dataset data;
+  for (int i = 0; i < 3; ++i) {
+    auto [s, l] = creature(20 + i);
+    LabeledMesh m;
+    m.path = "c" + std::to_string(i) + ".off";
+    m.category = "Creature";
+    m.labels = l;
+    m.prepared = prepare(s, o.train.features);
+    data.meshes.push_back(std::move(m));
+  }
+  std::vector<const LabeledMesh*> all;
+  for (const auto& m : data.meshes) all.push_back(&m);
+  const Split split = split_category(all, o, 0);
+  ASSERT_EQ(split.train.size(), 1u);
+  ASSERT_EQ(split.test.size(), 2u);
+  // The first test mesh calls its tip "fin".
+  LabeledMesh& odd = data.meshes[split.test[0] - data.meshes.data()];
+  const int tip = odd.labels.find("tip");
+  ASSERT_GE(tip, 0);
+  odd.labels.names[tip] = "fin";
+  double fin_area = 0, area = 0;
+  for (std::size_t f = 0; f < odd.labels.face.size(); ++f) {
+    area += odd.prepared.graph.area[f];
+    if (odd.labels.face[f] == tip) fin_area += odd.prepared.graph.area[f];
+  }
+  ASSERT_GT(fin_area, 0.0);
+
+  const Evaluation ev = cross_validate(data, o);
+  ASSERT_EQ(ev.categories.size(), 1u);
+  const CategoryScore& c = ev.categories[0];
+  ASSERT_EQ(c.split_labels.size(), 1u);
+  EXPECT_EQ(c.split_labels[0], (std::vector<std::string>{"body", "head", "tip"}));
+  // The category's confusion still has a row for fin: all of it labeled something else.
+  const auto fin = std::find(c.labels.begin(), c.labels.end(), "fin") - c.labels.begin();
+  ASSERT_LT(fin, static_cast<long>(c.labels.size()));
+  double row = 0;
+  for (double x : c.confusion[fin]) row += x;
+  EXPECT_GT(row, 0.0);
+  EXPECT_EQ(c.confusion[fin][fin], 0.0);
+  for (const auto& m : ev.meshes)
+    if (m.path == odd.path.string()) EXPECT_LE(m.accuracy, 1.0 - fin_area / area + 1e-9);
 }
 
 struct Trained {

@@ -24,6 +24,12 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+LoadOptions bare_mesh() {
+  LoadOptions o;
+  o.load_labels = false;
+  return o;
+}
+
 struct Args {
   std::string db, out, model, mesh, mesh_b, json;
   double nu = -1.0;  // < 0: the model's
@@ -31,6 +37,7 @@ struct Args {
   int rounds = label::BoostOptions{}.rounds;
   int faces_per_mesh = label::TrainOptions{}.max_faces_per_mesh;
   int splits = 5;
+  unsigned seed = label::SplitOptions{}.seed;
   double train_fraction = 0.6;
   bool unary_only = false;
   std::string context = "on";
@@ -72,9 +79,9 @@ int run_train(const Args& a) {
 int run_apply(const Args& a) {
   label::Model model = label::load_model(a.model);
   if (a.unary_only) model.params = {0.0, 0.0};
-  const Mesh mesh = load_mesh(a.mesh);
-  // A mesh that already carries labels must be labeled in the same label space.
-  if (mesh.has_labels()) label::model_labels_of(model, mesh.labels(), a.mesh);
+  // The input is a bare mesh by definition: a label file beside it is not read (it could only
+  // make the command fail, and it is often the very file --out replaces).
+  const Mesh mesh = load_mesh(a.mesh, bare_mesh());
   const auto t0 = std::chrono::steady_clock::now();
   const label::PreparedMesh p = label::prepare(mesh.to_surface(), model.features);
   const auto t1 = std::chrono::steady_clock::now();
@@ -92,9 +99,7 @@ int run_pair(const Args& a) {
   if (!model.assignment.trained)
     throw InputError(a.model + ": the labeling model has no assignment classifier for joint labeling (it was "
                                "trained on fewer than two meshes, or by an older graft: model version 1); train it again");
-  const Mesh ma = load_mesh(a.mesh), mb = load_mesh(a.mesh_b);
-  if (ma.has_labels()) label::model_labels_of(model, ma.labels(), a.mesh);
-  if (mb.has_labels()) label::model_labels_of(model, mb.labels(), a.mesh_b);
+  const Mesh ma = load_mesh(a.mesh, bare_mesh()), mb = load_mesh(a.mesh_b, bare_mesh());
   const auto t0 = std::chrono::steady_clock::now();
   const label::PreparedMesh pa = label::prepare(ma.to_surface(), model.features);
   const label::PreparedMesh pb = label::prepare(mb.to_surface(), model.features);
@@ -175,12 +180,14 @@ int run_eval(const Args& a) {
   } else {
     label::SplitOptions so;
     so.splits = a.splits;
+    so.seed = a.seed;
     so.train_fraction = a.train_fraction;
     so.train = train_options(a);
     const label::Dataset data = label::load_dataset(a.db, so.train.features, stderr_progress("features"), a.categories);
     print_warnings(data);
     ev = label::cross_validate(data, so, stderr_progress("splits"));
     out["splits"] = a.splits;
+    out["seed"] = a.seed;
     out["train_fraction"] = a.train_fraction;
   }
   print_table(ev, a.model.empty());
@@ -226,6 +233,10 @@ const Registration reg{
       eval->add_option("--json", a->json, "write every score here");
       eval->add_option("--category", a->categories, "only these sub-folders");
       eval->add_option("--splits", a->splits, "without --model: random splits per category")->capture_default_str();
+      eval->add_option("--seed", a->seed,
+                       "without --model: seed of the splits (1: the development splits every design choice was "
+                       "scored on; any other: splits no choice has seen)")
+          ->capture_default_str();
       eval->add_option("--train-fraction", a->train_fraction, "without --model: training share of each category")
           ->capture_default_str();
       eval->add_option("--rounds", a->rounds, "without --model: boosting rounds per label")->capture_default_str();

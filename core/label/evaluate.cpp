@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <random>
@@ -96,6 +97,62 @@ void finish(CategoryScore& c, const PairSums& p) {
 
 }  // namespace
 
+std::map<fs::path, std::string> creature_keys(const fs::path& dir, std::vector<std::string>& warnings) {
+  std::map<fs::path, std::string> out;
+  std::error_code ec;
+  fs::path at = fs::absolute(dir, ec);
+  for (; !at.empty(); at = at.parent_path()) {
+    const fs::path file = at / "manifest.json";
+    if (fs::is_regular_file(file, ec)) {
+      try {
+        std::ifstream in(file);
+        const auto j = nlohmann::json::parse(in);
+        if (j.value("generator", "") != "graft generate") return out;
+        for (const auto& m : j.at("meshes")) {
+          std::vector<std::string> files{m.at("files").at("mesh").get<std::string>()};
+          for (const auto& o : m.at("same_creature_as")) files.push_back(o.get<std::string>());
+          const std::string key = (at / *std::min_element(files.begin(), files.end())).lexically_normal().string();
+          out[(at / files[0]).lexically_normal()] = key;
+        }
+      } catch (const std::exception& e) {
+        warnings.push_back(file.string() + ": " + e.what() + " (twins of a creature not kept together)");
+        out.clear();
+      }
+      return out;
+    }
+    if (at == at.parent_path()) break;
+  }
+  return out;
+}
+
+Split split_category(const std::vector<const LabeledMesh*>& all, const SplitOptions& o, int split) {
+  // Whole creatures, in the order their first mesh comes: with one mesh per creature (PSB) the
+  // shuffle below is the same as of the meshes themselves.
+  std::vector<std::vector<const LabeledMesh*>> groups;
+  std::map<std::string, std::size_t> group_of;
+  for (const auto* m : all) {
+    const std::string key = m->creature.empty() ? m->path.string() : m->creature;
+    const auto [it, fresh] = group_of.emplace(key, groups.size());
+    if (fresh) groups.emplace_back();
+    groups[it->second].push_back(m);
+  }
+  if (all.size() < 3 || groups.size() < 2) return {};
+  std::mt19937 rng(o.seed + 7919u * static_cast<unsigned>(split));
+  std::shuffle(groups.begin(), groups.end(), rng);
+  const int n = static_cast<int>(all.size());
+  const int ntrain = std::clamp(static_cast<int>(std::lround(o.train_fraction * n)), 1, n - 2);
+  Split s;
+  std::size_t g = 0;
+  for (; g < groups.size(); ++g) {
+    const int after = static_cast<int>(s.train.size() + groups[g].size());
+    if (static_cast<int>(s.train.size()) >= ntrain || (n - after < 2 && !s.train.empty())) break;
+    s.train.insert(s.train.end(), groups[g].begin(), groups[g].end());
+  }
+  for (; g < groups.size(); ++g) s.test.insert(s.test.end(), groups[g].begin(), groups[g].end());
+  if (s.test.size() < 2) return {};
+  return s;
+}
+
 Dataset load_dataset(const fs::path& dir, const FeatureOptions& options, const ProgressFn& progress,
                      const std::vector<std::string>& only) {
   Dataset d;
@@ -108,6 +165,7 @@ Dataset load_dataset(const fs::path& dir, const FeatureOptions& options, const P
     if (!only.empty() && std::find(only.begin(), only.end(), cat) == only.end()) continue;
     todo.emplace_back(p, cat);
   }
+  const auto creatures = creature_keys(dir, d.warnings);
   std::size_t done = 0;
   for (const auto& [p, cat] : todo) {
     try {
@@ -120,6 +178,9 @@ Dataset load_dataset(const fs::path& dir, const FeatureOptions& options, const P
         m.category = cat;
         m.labels = mesh.labels();
         m.prepared = prepare(mesh.to_surface(), options);
+        std::error_code ec;
+        const auto c = creatures.find(fs::absolute(p, ec).lexically_normal());
+        if (c != creatures.end()) m.creature = c->second;
         d.meshes.push_back(std::move(m));
       }
     } catch (const InputError& e) {
@@ -189,26 +250,49 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
   std::map<std::string, std::vector<const LabeledMesh*>> by_cat;
   for (const auto& m : data.meshes) by_cat[m.category].push_back(&m);
   std::size_t step = 0, steps = 0;
-  for (const auto& [cat, ms] : by_cat) if (ms.size() >= 3) steps += o.splits;
+  for (const auto& [cat, ms] : by_cat)
+    if (!split_category(ms, o, 0).train.empty()) steps += o.splits;
   for (const auto& [cat, all] : by_cat) {
-    if (all.size() < 3) continue;
-    const std::vector<std::string> names = label_space(all);
+    if (split_category(all, o, 0).train.empty()) continue;
     CategoryScore c;
     c.category = cat;
     c.meshes = static_cast<int>(all.size());
     for (const auto* m : all) c.faces_mean += static_cast<double>(m->prepared.surface.num_faces()) / all.size();
-    c.labels = names;
-    c.confusion.assign(names.size(), std::vector<double>(names.size(), 0.0));
+    // The confusion's rows: every label of the category (the training splits' labels first
+    // would differ from split to split); columns past a split's model labels stay 0.
+    c.labels = label_space(all);
+    c.confusion.assign(c.labels.size(), std::vector<double>(c.labels.size(), 0.0));
+    Model category_space;
+    category_space.labels = c.labels;
     PairSums sums;
     int tested = 0;
     for (int split = 0; split < o.splits; ++split) {
-      std::vector<const LabeledMesh*> order = all;
-      std::mt19937 rng(o.seed + 7919u * static_cast<unsigned>(split));
-      std::shuffle(order.begin(), order.end(), rng);
-      const int ntrain = std::clamp(static_cast<int>(std::lround(o.train_fraction * order.size())), 1,
-                                    static_cast<int>(order.size()) - 2);
-      const std::vector<const LabeledMesh*> train_set(order.begin(), order.begin() + ntrain);
-      const std::vector<const LabeledMesh*> test_set(order.begin() + ntrain, order.end());
+      const Split sp = split_category(all, o, split);
+      if (sp.train.empty()) {  // this shuffle put too large a creature first
+        if (progress) progress(++step, steps, cat + " split " + std::to_string(split + 1) + " (not splittable)");
+        continue;
+      }
+      const std::vector<const LabeledMesh*>& train_set = sp.train;
+      const std::vector<const LabeledMesh*>& test_set = sp.test;
+      // Only what the training meshes show: the test meshes are new meshes to the model.
+      const std::vector<std::string> names = label_space(train_set);
+      Model train_space;
+      train_space.labels = names;
+      // A test face's truth: its label's index in the model, or past the model's labels (never
+      // predicted, so wrong) for a label no training mesh has.
+      auto truth_of = [&](const LabeledMesh& m) {
+        std::vector<int> t = model_labels_of(category_space, m.labels, m.path.string());
+        for (int& l : t)
+          if (l >= 0) {
+            const int k = train_space.find(c.labels[l]);
+            l = k >= 0 ? k : static_cast<int>(names.size()) + l;
+          }
+        return t;
+      };
+      // From the model's index (or past it) back to the category's, for the confusion.
+      auto category_index = [&](int l) {
+        return l < static_cast<int>(names.size()) ? category_space.find(names[l]) : l - static_cast<int>(names.size());
+      };
       const auto t0 = std::chrono::steady_clock::now();
       TrainOptions to = o.train;
       to.seed = o.seed + static_cast<unsigned>(split);
@@ -218,12 +302,13 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
       c.lambda.push_back(model.params.lambda);
       c.mu.push_back(model.params.mu);
       c.context.push_back(!model.stage1.empty());
+      c.split_labels.push_back(model.labels);
       std::vector<MeshScore> scores;
       std::vector<LabelResult> results(test_set.size());
       std::vector<int> idx;
       for (const auto* m : test_set) {
         idx.push_back(static_cast<int>(scores.size()));
-        scores.push_back(score_mesh(model, *m, model_labels_of(model, m->labels, m->path.string()), &results[idx.back()]));
+        scores.push_back(score_mesh(model, *m, truth_of(*m), &results[idx.back()]));
         c.accuracy += scores.back().accuracy;
         c.accuracy_unary += scores.back().accuracy_unary;
         ++tested;
@@ -233,7 +318,8 @@ Evaluation cross_validate(const Dataset& data, const SplitOptions& o, const Prog
         for (std::size_t f = 0; f < ms.truth.size(); ++f)
           if (ms.truth[f] >= 0) total += area[f];
         for (std::size_t f = 0; f < ms.truth.size(); ++f)
-          if (ms.truth[f] >= 0 && total > 0) c.confusion[ms.truth[f]][ms.labels[f]] += area[f] / total;
+          if (ms.truth[f] >= 0 && total > 0)
+            c.confusion[category_index(ms.truth[f])][category_index(ms.labels[f])] += area[f] / total;
       }
       add_pairs(model, scores, results, test_set, idx, split + 1, sums, ev.pairs);
       for (auto& s : scores) {
@@ -276,6 +362,7 @@ nlohmann::json Evaluation::to_json() const {
                                    {"accuracy_joint", number_or_null(c.accuracy_joint)},
                                    {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu},
                                    {"lambda", c.lambda}, {"mu", c.mu}, {"context", c.context}};
+    if (!c.split_labels.empty()) j["categories"][c.category]["labels_per_split"] = c.split_labels;
     if (!c.confusion.empty())
       j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};
   }

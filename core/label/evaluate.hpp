@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,10 @@ struct LabeledMesh {
   std::string category;  // folder relative to the dataset root (PSB: Human, FourLeg, ...)
   Labels labels;         // the mesh's own names
   PreparedMesh prepared;
+  // Meshes of one creature (a generated database's `_lo` and `_hi` twins, manifest.json's
+  // `same_creature_as`) share this key, so that a split never puts one in training and its twin
+  // in the test set; else the mesh's own path.
+  std::string creature;
 };
 
 struct Dataset {
@@ -25,6 +30,12 @@ struct Dataset {
   std::vector<LabeledMesh> meshes;    // sorted by path
   std::vector<std::string> warnings;  // unlabeled or broken files, skipped
 };
+
+// Creature keys (LabeledMesh::creature) from the manifest.json of a generated database in `dir`
+// or a folder above it: each mesh file, as an absolute path, to the first of it and its
+// `same_creature_as` files. Empty without a manifest; one that cannot be read only costs the
+// grouping, with a warning, since the meshes themselves are still valid data.
+std::map<fs::path, std::string> creature_keys(const fs::path& dir, std::vector<std::string>& warnings);
 
 // Loads every labeled mesh under `dir` (recursively) and computes its features, one mesh after
 // another (each in parallel inside). Throws InputError if nothing labeled is found.
@@ -61,6 +72,8 @@ struct CategoryScore {
   std::vector<double> nu;  // the model's nu, per split (one value with --model)
   std::vector<double> lambda, mu;  // likewise
   std::vector<bool> context;       // whether the model has two stages (contextual features)
+  // Cross-validation only: each split's model labels, those of its training meshes.
+  std::vector<std::vector<std::string>> split_labels;
   double train_ms = 0;     // mean per split
   // Cross-validation only: the category's labels, and the graph-cut labeling's confusion
   // (rows: true label, columns: predicted), area fractions averaged over the test meshes.
@@ -91,13 +104,26 @@ Evaluation evaluate(const Model& model, const Dataset& data);
 struct SplitOptions {
   int splits = 5;               // repetitions, each a fresh random split
   double train_fraction = 0.6;  // of each category's meshes (seed 000: 60 % / 40 %)
+  // Split k shuffles with seed + 7919 k and trains with seed + k. 1, the default, gave the
+  // development splits every design choice was scored on (docs/LABELING.md); other seeds give
+  // splits no choice has seen.
   unsigned seed = 1;
   TrainOptions train;
 };
 
+struct Split {
+  std::vector<const LabeledMesh*> train, test;
+};
+// Split `split` (0-based) of one category's meshes: a random train_fraction of them to train on
+// (at least one, leaving at least two to test), whole creatures at a time. Empty when the
+// meshes cannot be split so (fewer than three, or fewer than two creatures).
+Split split_category(const std::vector<const LabeledMesh*>& meshes, const SplitOptions& options, int split);
+
 // Seed 000's protocol inside each category: train on a random 60 % (the model itself keeps a
 // quarter of those aside for its grid search), label the other 40 %, Eq. 5 over the test pairs;
-// repeated `splits` times. Categories with fewer than three meshes are skipped.
+// repeated `splits` times. Categories that split_category cannot split are skipped. The label
+// space is the training meshes' own: a test face whose label no training mesh has counts as
+// wrong (no model could have predicted it), as it would on a new mesh.
 Evaluation cross_validate(const Dataset& data, const SplitOptions& options, const ProgressFn& progress = {});
 
 }  // namespace graft::label
