@@ -63,41 +63,53 @@ TEST(GeodesicExact, MultiSourceIsMinimumOfSingleSources) {
   for (int s : sources) EXPECT_EQ(multi[s], 0.0);
 }
 
-TEST(GeodesicExact, SameOnMidpointSubdivision) {
-  graft::Surface surface;
-  std::vector<int> face_label;
-  std::string what;
-  if (const std::string psb = graft::testing::psb_dir(); !psb.empty()) {
-    auto labeled = graft::testing::read_psb(psb + "/Human/1.off", psb + "/Human/1_labels.txt");
-    surface = labeled.surface;
-    const int head = static_cast<int>(std::find(labeled.names.begin(), labeled.names.end(), "head") -
-                                      labeled.names.begin());
-    for (int l : labeled.face_label) face_label.push_back(l == head ? 1 : 0);
-    what = "PSB Human 1 head";
-  } else {  // a cap of the sphere plays the label
-    surface = graft::testing::icosphere(3, 0.4, 5);
-    for (const auto& t : surface.faces) face_label.push_back(surface.vertices[t[0]].z() > 0.6 ? 1 : 0);
-    what = "sphere cap";
-  }
+namespace {
+
+// Distances from `sources` on `surface` and from `fine_sources` on its midpoint subdivision, on
+// the original vertices (which come first in the fine mesh and keep their indices).
+void expect_same_on_subdivision(const graft::Surface& surface, const std::vector<int>& face_label,
+                                bool fine_label_sources, const std::string& what) {
   const graft::Surface fine = graft::testing::midpoint_subdivide(surface);
   std::vector<int> fine_label;
   for (int l : face_label) fine_label.insert(fine_label.end(), 4, l);
   const std::vector<int> coarse_sources = graft::testing::label_vertices(surface, face_label, 1);
-  // On PSB the label's vertices are the sources on both meshes, as the descriptor uses them (the
-  // fine mesh adds the midpoints of the label's edges, 1/4 of an edge from the coarse sources on
-  // a 4.7k-vertex Human). The sphere cap is coarse (642 vertices): there those midpoints move the
-  // source set by itself by 1e-2 of the largest distance, so it keeps the coarse sources (the
-  // original vertices keep their indices in the fine mesh) and tests the solver alone.
   const std::vector<int> fine_sources =
-      what == "sphere cap" ? coarse_sources : graft::testing::label_vertices(fine, fine_label, 1);
+      fine_label_sources ? graft::testing::label_vertices(fine, fine_label, 1) : coarse_sources;
   const auto coarse_d = geo::ExactSolver(surface).distance(coarse_sources);
   auto fine_d = geo::ExactSolver(fine).distance(fine_sources);
-  fine_d.resize(coarse_d.size());  // the original vertices come first
+  fine_d.resize(coarse_d.size());
   const auto e = compare(fine_d, coarse_d);
   std::printf("%s: %zu -> %zu vertices, mean difference %.3g, max %.3g of the largest %.4f\n", what.c_str(),
               coarse_d.size(), fine.vertices.size(), e.mean / e.largest, e.max / e.largest, e.largest);
   EXPECT_LT(e.max, 1e-2 * e.largest);
   EXPECT_LT(e.mean, 1e-4 * e.largest);
+}
+
+}  // namespace
+
+// The solver alone: the same sources on both meshes. The cap is coarse (642 vertices), where the
+// midpoints of the label's edges would move the source set by itself by 1e-2 of the largest
+// distance, so the fine mesh keeps the coarse sources.
+TEST(GeodesicExact, SameOnMidpointSubdivisionOfASphereCap) {
+  const graft::Surface surface = graft::testing::icosphere(3, 0.4, 5);
+  std::vector<int> face_label;
+  for (const auto& t : surface.faces) face_label.push_back(surface.vertices[t[0]].z() > 0.6 ? 1 : 0);
+  expect_same_on_subdivision(surface, face_label, false, "sphere cap");
+}
+
+// As the descriptor uses a label: its vertices are the sources on both meshes (the fine mesh adds
+// the midpoints of the label's edges, 1/4 of an edge from the coarse sources on a 4.7k-vertex
+// Human). A test of its own, so that without ../shared it skips instead of testing the cap twice.
+TEST(GeodesicExact, SameOnMidpointSubdivisionOfPsbHumanHead) {
+  const std::string psb = graft::testing::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data under GRAFT_SHARED_DIR=" << GRAFT_SHARED_DIR;
+  const auto labeled = graft::testing::read_psb(psb + "/Human/1.off", psb + "/Human/1_labels.txt");
+  const int head =
+      static_cast<int>(std::find(labeled.names.begin(), labeled.names.end(), "head") - labeled.names.begin());
+  ASSERT_LT(head, static_cast<int>(labeled.names.size()));
+  std::vector<int> face_label;
+  for (int l : labeled.face_label) face_label.push_back(l == head ? 1 : 0);
+  expect_same_on_subdivision(labeled.surface, face_label, true, "PSB Human 1 head");
 }
 
 TEST(GeodesicExact, MatchesCgalOnPsbHumanEveryLabel) {

@@ -1,5 +1,6 @@
 #include "tests/support/test_support.hpp"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -44,7 +45,14 @@ std::string read_file(const fs::path& path) {
 fs::path psb_dir() {
   const fs::path dir = fs::path(GRAFT_SHARED_DIR) / "data" / "psb";
   std::error_code ec;
-  return fs::is_directory(dir, ec) ? dir : fs::path();
+  if (fs::is_directory(dir, ec)) return dir;
+  // CI always has ../shared: there a test that would skip for want of it fails instead (the
+  // failure recorded here outlasts the caller's GTEST_SKIP), so that a moved folder cannot pass
+  // CI with the PSB tests silently unrun.
+  const char* require = std::getenv("GRAFT_REQUIRE_SHARED");
+  if (require && std::string(require) == "1")
+    ADD_FAILURE() << "GRAFT_REQUIRE_SHARED=1 but " << dir << " is not a folder";
+  return {};
 }
 
 Surface octahedron() {

@@ -20,7 +20,8 @@ fs::path temp_dir(const std::string& name);
 void write_file(const fs::path& path, const std::string& text);
 std::string read_file(const fs::path& path);
 
-// The PSB folder of ../shared, or empty when it is absent (tests then GTEST_SKIP()).
+// The PSB folder of ../shared, or empty when it is absent (tests then GTEST_SKIP()); with
+// GRAFT_REQUIRE_SHARED=1 (CI) its absence is also a test failure.
 fs::path psb_dir();
 
 // A closed octahedron (6 vertices, 8 faces) and a UV-free icosphere of `subdivisions` levels.
