@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <set>
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
@@ -13,8 +17,13 @@ namespace {
 namespace fs = std::filesystem;
 
 // A labeled sphere ("head" cap, "body" below) written as OFF + PSB labels.
-fs::path write_labeled_sphere(const fs::path& dir, const std::string& stem, bool open = false) {
+// `domed`: the head drawn out above z = 0.6 into a dome with its apex at z = 1.6 (the rim, at
+// z = 0.5, unchanged), a part told from the plain head by its shape.
+fs::path write_labeled_sphere(const fs::path& dir, const std::string& stem, bool open = false, bool domed = false) {
   Surface s = test::icosphere(3);
+  if (domed)
+    for (auto& p : s.vertices)
+      if (p.z() > 0.6) p.z() = 0.6 + 2.5 * (p.z() - 0.6);
   Mesh m = Mesh::from_surface(s, stem);
   Labels l;
   l.names = {"head", "body"};
@@ -74,6 +83,76 @@ TEST(CliSwap, HumanHeadThroughTheExecutableWritesMeshLabelsAndJson) {
   const Mesh back = load_mesh(out, {true, std::nullopt, true});
   EXPECT_EQ(back.num_vertices(), j["vertices"].get<int>());
   EXPECT_GE(back.labels().find("head"), 0);
+  // The removed head is gone: of its vertices more than 3 edges inside its rim (outside the seam
+  // band the re-meshing may keep), none is in the written mesh.
+  const Surface in_s = input.to_surface(), out_s = back.to_surface();
+  const std::vector<int> head = input.label_vertices(input.labels().find("head"));
+  std::vector<char> selected(input.num_vertices(), 0);
+  for (int v : head) selected[v] = 1;
+  std::vector<int> depth(input.num_vertices(), -1), frontier;
+  for (int v = 0; v < input.num_vertices(); ++v)
+    if (!selected[v]) depth[v] = 0, frontier.push_back(v);
+  const TriMesh& tri = input.tri();
+  for (int d = 1; !frontier.empty(); ++d) {
+    std::vector<int> next;
+    for (int v : frontier)
+      for (auto w : tri.vv_range(TriMesh::VertexHandle(v)))
+        if (depth[w.idx()] < 0) depth[w.idx()] = d, next.push_back(w.idx());
+    frontier = std::move(next);
+  }
+  std::set<std::array<double, 3>> written;
+  for (const Vec3& p : out_s.vertices) written.insert({p.x(), p.y(), p.z()});
+  int deep = 0, kept = 0;
+  for (int v : head) {
+    if (depth[v] <= 3) continue;
+    ++deep;
+    const Vec3& p = in_s.vertices[v];
+    kept += written.count({p.x(), p.y(), p.z()}) ? 1 : 0;
+  }
+  std::printf("Human/9 head: %d of its %zu vertices deep inside, %d of them in the result\n", deep, head.size(), kept);
+  EXPECT_GT(deep, 100);
+  EXPECT_EQ(kept, 0);
+}
+
+// The donor's part arrives through the executable: a plain sphere's head swapped for a domed
+// one, the result's top is the dome's apex (0.6 above the plain top, which is gone), and its
+// head is the dome's shape.
+TEST(CliSwap, TheDonorsDomeReplacesThePlainHead) {
+  const fs::path dir = test::temp_dir("cli_swap_dome");
+  const fs::path a = write_labeled_sphere(dir, "plain"), b = write_labeled_sphere(dir, "domed", false, true);
+  const Mesh ma = load_mesh(a), mb = load_mesh(b);
+  const fs::path out = dir / "out.off";
+  const auto r = test::run_graft(
+      "swap --mesh " + a.string() + " --selection " +
+      selection_file(dir, "head.txt", ma.label_vertices(ma.labels().find("head"))) + " --target " + b.string() +
+      " --region " + selection_file(dir, "dome.txt", mb.label_vertices(mb.labels().find("head"))) +
+      " --method heat --cache-dir " + (dir / "cache").string() + " --out " + out.string() + " --json " +
+      (dir / "swap.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Mesh back = load_mesh(out, {true, std::nullopt, true});
+  const Surface s = back.to_surface();
+  double top = -1e9, near_old_top = 1e9;
+  for (const Vec3& p : s.vertices) {
+    top = std::max(top, p.z());
+    near_old_top = std::min(near_old_top, (p - Vec3(0, 0, 1)).norm());
+  }
+  // Every result vertex above the plain head's top (z = 1) lies on the dome: undone, the dome's
+  // stretch puts it back on the unit sphere (a turn of the dome about its axis, which the rim
+  // alone leaves free, keeps it there).
+  double worst = 0;
+  int high = 0;
+  for (const Vec3& p : s.vertices) {
+    if (p.z() <= 1.0) continue;
+    ++high;
+    const Vec3 unstretched(p.x(), p.y(), 0.6 + (p.z() - 0.6) / 2.5);
+    worst = std::max(worst, std::abs(unstretched.norm() - 1.0));
+  }
+  std::printf("dome swap: top %.3f, nearest to the old top %.3f, %d vertices above z = 1, worst %.4f off the dome\n",
+              top, near_old_top, high, worst);
+  EXPECT_NEAR(top, 1.6, 0.05);
+  EXPECT_GT(near_old_top, 0.3);
+  EXPECT_GT(high, 10);
+  EXPECT_LT(worst, 0.02);
 }
 
 // The swap of Human/9's hands for Human/3's, through the executable (`extra`: more options).

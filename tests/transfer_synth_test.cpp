@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdio>
+#include <string>
 
 #include "core/select/query.hpp"
 #include "core/semantic/database.hpp"
@@ -61,6 +62,13 @@ TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
                 label, err[0][0], err[1][0], err[0][1], err[1][1]);
     EXPECT_LE(err[0][0], err[1][0] + 0.02) << label;
     EXPECT_LE(err[0][1], err[1][1] + 0.005) << label;
+    // And how far off the semantic alignment is. The head: 0.23 rad, 0.009 measured. The hands
+    // are not aligned (0.45 rad, 0.038 measured, geometric 0.48 rad): their wrist rings are
+    // nearly circular and the two hands' descriptors mirror each other, so nothing fixes their
+    // roll; the bound keeps it from getting worse unnoticed.
+    const bool head = std::string(label) == "head";
+    EXPECT_LT(err[0][0], head ? 0.3 : 0.5) << label;
+    EXPECT_LT(err[0][1], head ? 0.015 : 0.05) << label;
   }
 }
 

@@ -2,7 +2,9 @@
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -83,14 +85,40 @@ std::map<std::string, int> label_patches(const Mesh& m) {
   return out;
 }
 
-void expect_clean(const SwapResult& r, const std::string& what) {
+// One closed manifold labeled surface whose seam loops end within `gap` of the input's bounding
+// diagonal of each other after the soft ICP.
+void expect_clean(const Mesh& input, const SwapResult& r, const std::string& what, double gap) {
   const SurfaceCheck c = check_surface(r.mesh);
   EXPECT_EQ(c.components, 1) << what;
   EXPECT_EQ(c.boundary_loops, 0) << what;
   EXPECT_TRUE(c.manifold) << what;
   EXPECT_EQ(c.self_intersections, 0) << what;
   EXPECT_TRUE(r.mesh.has_labels()) << what;
-  EXPECT_LT(r.report.max_gap, 1e9) << what;
+  EXPECT_LT(r.report.max_gap, gap * bounding_diagonal(input)) << what;
+}
+
+// quadrant_sphere with its head drawn out into a cone-like dome (apex at z = 1.6 instead of 1)
+// above z = 0.6, so that its rim (z = 0.55) fits the plain sphere's hole and the new part is
+// told from the removed one by its shape alone.
+Mesh domed_quadrant_sphere(int sub) {
+  const Mesh plain = quadrant_sphere(sub, true);
+  Surface s = plain.to_surface();
+  for (auto& p : s.vertices)
+    if (p.z() > 0.6) p.z() = 0.6 + 2.5 * (p.z() - 0.6);
+  Mesh out = Mesh::from_surface(s, "domed");
+  out.set_labels(plain.labels());
+  return out;
+}
+
+std::vector<Vec3> points(const Mesh& m) {
+  const Surface s = m.to_surface();
+  return s.vertices;
+}
+
+double nearest(const std::vector<Vec3>& cloud, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Vec3& q : cloud) best = std::min(best, (q - p).norm());
+  return best;
 }
 
 TEST(TransferBridge, JoinsTwoFacingLoopsIntoOneManifoldTube) {
@@ -239,11 +267,63 @@ TEST(TransferSwap, SphereHeadSwapIsOneCleanLabeledSurface) {
   auto p = index_pair(input, target);
   const auto r = swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(),
                              label_vertices(target, "head"));
-  expect_clean(r, "sphere");
+  expect_clean(input, r, "sphere", 0.05);  // as for PSB swaps; 0.073 of 3.46 measured
   EXPECT_EQ(r.report.components, 1);
   EXPECT_LT(r.report.max_gap, 0.1);
   // Labels: the head came from the target and is still called head.
   EXPECT_GE(r.mesh.labels().find("head"), 0);
+}
+
+// The donor's geometry arrives and the removed part is gone: the plain sphere's head swapped for
+// a domed one (moved away and turned), measured against the donor's head carried by the
+// alignment the swap reports.
+TEST(TransferSwap, TheDonorsPartReplacesTheRemovedOne) {
+  const Mesh input = quadrant_sphere(3);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.5, Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 shift(2, 0, 0);
+  const Mesh target = moved(domed_quadrant_sphere(3), rot, shift);
+  auto p = index_pair(input, target);
+  const auto r = swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(),
+                             label_vertices(target, "head"));
+  // The donor's patch is cut at the ring Eq. 5-6 choose, up the dome where its loop is narrower
+  // than the hole's: 0.24 of 3.46 measured.
+  expect_clean(input, r, "domed head", 0.1);
+  ASSERT_EQ(r.report.alignments.size(), 1u);
+  const Similarity& to_input = r.report.alignments[0].transform;
+  // The donor's head faces' vertices, in the input's frame.
+  const Surface ts = target.to_surface();
+  std::vector<Vec3> donor;
+  const int target_head = target.labels().find("head");
+  for (int f = 0; f < target.num_faces(); ++f)
+    if (target.face_label(f) == target_head)
+      for (int v : ts.faces[f]) donor.push_back(to_input.apply(ts.vertices[v]));
+  const std::vector<Vec3> result = points(r.mesh);
+  // The dome's apex (z = 1.6 before the motion) is in the result, where the alignment puts it,
+  // and 0.6 above the plain sphere's.
+  const Vec3 apex = to_input.apply(rot * Vec3(0, 0, 1.6) + shift);
+  const double apex_gap = nearest(result, apex);
+  // The plain sphere's top is gone: nothing of the result near it (the dome passes 0.4 away).
+  const double old_top_gap = nearest(result, Vec3(0, 0, 1));
+  // The new head: every head-labeled vertex of the result lies on the carried donor head, but
+  // near the seam, which the soft ICP and the re-meshing move.
+  const Surface rs = r.mesh.to_surface();
+  const int head = r.mesh.labels().find("head");
+  ASSERT_GE(head, 0);
+  std::vector<double> gaps;
+  for (int f = 0; f < r.mesh.num_faces(); ++f)
+    if (r.mesh.face_label(f) == head)
+      for (int v : rs.faces[f])
+        if (rs.vertices[v].z() > 0.8) gaps.push_back(nearest(donor, rs.vertices[v]));
+  ASSERT_GT(gaps.size(), 20u);
+  std::sort(gaps.begin(), gaps.end());
+  const double gap_max = gaps.back();
+  std::printf("[domed head] apex %.4f from the donor's, old top %.3f from the result, new head vertices above "
+              "z = 0.8: %zu, max %.4f from the donor's head (scale %.3f)\n",
+              apex_gap, old_top_gap, gaps.size(), gap_max, to_input.scale);
+  EXPECT_LT(apex_gap, 0.02);
+  EXPECT_GT(apex.z(), 1.5);
+  EXPECT_GT(old_top_gap, 0.3);
+  EXPECT_LT(gap_max, 0.02);
 }
 
 struct PsbCase {
