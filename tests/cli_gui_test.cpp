@@ -73,6 +73,11 @@ TEST(CliGui, ABadMeshIsAStatusNotACrash) {
                                         "' --mesh '" + (dir / "db" / "broken.off").string() + "' --quit-after-frames 3",
                                     code, dir);
   EXPECT_EQ(code, 0) << err;
+  // Both failures are in the status bar (echoed to stderr), naming what failed, and the window
+  // ran on.
+  EXPECT_NE(err.find("graft: error: cannot show " + (dir / "db" / "broken.off").string()), std::string::npos) << err;
+  EXPECT_NE(err.find("graft: error: "), err.rfind("graft: error: ")) << "two errors expected: " << err;
+  EXPECT_NE(err.find((dir / "nowhere").string()), std::string::npos) << err;
 }
 
 TEST(CliGui, NoSubcommandOpensTheGui) {
@@ -84,6 +89,9 @@ TEST(CliGui, NoSubcommandOpensTheGui) {
                                         xvfb() + "'" + GRAFT_EXE + "'",
                                     code, dir);
   EXPECT_EQ(code, 0) << err;
+  // It is the window, on the default database GRAFT_DEFAULT_DB names (its scan in the status
+  // bar), not the help or another subcommand.
+  EXPECT_NE(err.find(" meshes in " + (dir / "db").string()), std::string::npos) << err;
 }
 
 TEST(CliGui, WithoutADisplayItFailsClearly) {

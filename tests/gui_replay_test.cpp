@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "app/gui/session.hpp"
@@ -81,6 +82,7 @@ class GuiReplay : public ::testing::Test {
                    "query\n"
                    "pick_result 0\n"
                    "screenshot results\n"
+                   "panels " + (*dir_ / "panels.json").string() + "\n"
                    "save_session " + (*dir_ / "session.json").string() + "\n",
                    err_);
   }
@@ -132,6 +134,46 @@ TEST_F(GuiReplay, ResultsBrowserAndThePickedRegion) {
   EXPECT_GT(j["selection"].size(), 20u);
 }
 
+// The panels' text, which the golden images cannot check (a changed line of text is fewer
+// pixels than their tolerance): the status line describes the opened mesh (a replay's `query`
+// waits for its results, so the window's "regions retrieved" line never comes), the browser
+// lists regions of the database's meshes, each row numbered with its mesh and share, the first
+// picked; the history lists the open and the stroke with its selection's size.
+TEST_F(GuiReplay, PanelsListTheRegionsAndTheHistory) {
+  const auto j = nlohmann::json::parse(test::read_file(*dir_ / "panels.json"));
+  const auto& rows = j["results"];
+  ASSERT_GE(rows.size(), 2u) << j.dump(1);
+  const Mesh opened = load_mesh(fs::path(GRAFT_DEFAULT_DB) / "biped" / "biped_00_lo.off");
+  EXPECT_EQ(j["status"], "biped_00_lo.off: " + std::to_string(opened.num_vertices()) + " vertices, " +
+                             std::to_string(opened.num_faces()) + " faces, " +
+                             std::to_string(opened.label_names().size()) + " labels");
+  EXPECT_FALSE(j["status_is_error"].get<bool>());
+  EXPECT_TRUE(j["results_error"].is_null());
+  EXPECT_EQ(j["picked"], 0);
+  std::set<std::string> stems, meshes;
+  for (const auto& e : fs::recursive_directory_iterator(GRAFT_DEFAULT_DB))
+    if (e.path().extension() == ".off") stems.insert(e.path().stem().string());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::string row = rows[i].get<std::string>();
+    char name[128] = "";
+    int number = 0, vertices = 0;
+    double percent = -1;
+    ASSERT_EQ(std::sscanf(row.c_str(), "%d %127s %d v, %lf%% of its mesh", &number, name, &vertices, &percent), 4)
+        << row;
+    EXPECT_EQ(number, static_cast<int>(i) + 1) << row;
+    EXPECT_GT(vertices, 0) << row;
+    EXPECT_GT(percent, 0.0) << row;
+    EXPECT_LT(percent, 100.0) << row;
+    EXPECT_TRUE(stems.count(name)) << row << ": no such mesh in the database";
+    meshes.insert(name);
+  }
+  EXPECT_GE(meshes.size(), 2u) << "the regions come from several meshes";
+  const auto session = nlohmann::json::parse(test::read_file(*dir_ / "session.json"));
+  EXPECT_EQ(j["history"], (std::vector<std::string>{"1. open (0 v)", "2. paint (" +
+                                                        std::to_string(session["selection"].size()) + " v)"}));
+  EXPECT_EQ(j["history_position"], 1);
+}
+
 TEST_F(GuiReplay, GoldenComparisonFailsWithoutTheMeshOrTheOverlay) {
   // The tolerance passes a one-pixel shift and fails a missing overlay or mesh.
   const render::Image painted = shot("painted");
@@ -181,9 +223,17 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   EXPECT_TRUE(test::images_match(view_of(before), view_of(undone)))
       << test::compare_images(view_of(before), view_of(undone)).bad_fraction();
   EXPECT_FALSE(test::images_match(view_of(before), view_of(swapped)));
-  // The export carries the swap (more vertices than the source) and its labels.
-  EXPECT_TRUE(fs::exists(dir / "out.off"));
-  EXPECT_TRUE(fs::exists(dir / "out_labels.txt"));
+  // The export is the accepted swap, redone: the vertex count the preview's status line gave,
+  // not the source's, every face labeled.
+  const std::string preview_line = "graft: swap preview: ";
+  const std::size_t at = err.find(preview_line);
+  ASSERT_NE(at, std::string::npos) << err;
+  const int preview_vertices = std::atoi(err.c_str() + at + preview_line.size());
+  const Mesh source = load_mesh(fs::path(GRAFT_DEFAULT_DB) / "biped" / "biped_00_lo.off");
+  const Mesh exported = load_mesh(dir / "out.off", {true, std::nullopt, true});
+  EXPECT_EQ(exported.num_vertices(), preview_vertices);
+  EXPECT_NE(exported.num_vertices(), source.num_vertices());
+  for (int f = 0; f < exported.num_faces(); ++f) ASSERT_GE(exported.face_label(f), 0) << "face " << f;
 }
 
 // A 3D view that did not change is copied from the frame before instead of drawn again, and so

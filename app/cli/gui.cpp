@@ -31,7 +31,7 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                                         "with --quit-after-frames: write the last frame to this PNG");
                          cmd.add_option("--replay", a->replay,
                                         "run a script of actions (open, drop, view, paint, stroke, query, pick_result, "
-                                        "swap, accept, label, relabel, undo, redo, screenshot, save_session, quit), then exit");
+                                        "swap, accept, label, relabel, undo, redo, screenshot, panels, save_session, quit), then exit");
                          cmd.add_option("--screenshot-dir", a->screenshot_dir, "where `screenshot NAME` writes");
                          cmd.add_flag("--headless", a->headless, "with --replay: render through OSMesa, no window");
                          cmd.add_option("--save-session", a->session_out, "write the session here on exit");

@@ -5,6 +5,7 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <imgui.h>
+#include <nlohmann/json.hpp>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
 
@@ -30,6 +31,7 @@
 #include "app/gui/session.hpp"
 #include "app/gui/settings.hpp"
 #include "app/gui/thumbnails.hpp"
+#include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 #include "render/offscreen_context.hpp"
 #include "render/render_target.hpp"
@@ -406,12 +408,46 @@ class ViewerApp {
       std::string file;
       need(file, "FILE");
       session_.export_mesh(file);
+    } else if (verb == "panels") {  // panels FILE: the panels' text as JSON (panel_text)
+      std::string file;
+      need(file, "FILE");
+      draw_frames(1);
+      write_text_atomically(file, panel_text().dump(2) + "\n");
     } else if (verb == "quit") {
       quit_ = true;
     } else {
       throw InputError("unknown action `" + verb + "`");
     }
     draw_frames(1);
+  }
+
+  // The rows of the results browser and of the history as the panels show them (the replay's
+  // `panels` writes them, since the golden images cannot tell a changed line of text).
+  static std::string result_row(std::size_t i, const QueryOutcome::Hit& h) {
+    char text[256];
+    std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh", i + 1, h.name.c_str(), h.vertices.size(),
+                  100.0 * h.share);
+    return text;
+  }
+  std::string history_row(std::size_t i) const {
+    const auto& e = session_.history().entries()[i];
+    return std::to_string(i + 1) + ". " + e.action + " (" + std::to_string(e.selection.size()) + " v)";
+  }
+  // What the panels say: the status line, the browser's rows (and which one is picked), the
+  // history's rows (and which one is current).
+  nlohmann::json panel_text() const {
+    nlohmann::json j{{"status", status_}, {"status_is_error", status_is_error_}};
+    j["results"] = nlohmann::json::array();
+    j["results_error"] = nullptr;
+    if (const auto& r = session_.results()) {
+      for (std::size_t i = 0; i < r->hits.size(); ++i) j["results"].push_back(result_row(i, r->hits[i]));
+      if (!r->error.empty()) j["results_error"] = r->error;
+    }
+    j["picked"] = session_.picked();
+    j["history"] = nlohmann::json::array();
+    for (std::size_t i = 0; i < session_.history().entries().size(); ++i) j["history"].push_back(history_row(i));
+    j["history_position"] = session_.history().position();
+    return j;
   }
 
   // ------------------------------------------------------------ state
@@ -1103,11 +1139,9 @@ class ViewerApp {
       if (!results->error.empty()) ImGui::TextColored(ImVec4(0.78f, 0.1f, 0.08f, 1.0f), "%s", results->error.c_str());
       for (std::size_t i = 0; i < results->hits.size(); ++i) {
         const auto& h = results->hits[i];
-        char text[256];
-        std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh##r%zu", i + 1, h.name.c_str(),
-                      h.vertices.size(), 100.0 * h.share, i);
+        const std::string text = result_row(i, h) + "##r" + std::to_string(i);
         const ImVec2 start = ImGui::GetCursorPos();
-        if (ImGui::Selectable(text, session_.picked() == int(i), 0, ImVec2(0, kThumbRow))) session_.pick_result(int(i));
+        if (ImGui::Selectable(text.c_str(), session_.picked() == int(i), 0, ImVec2(0, kThumbRow))) session_.pick_result(int(i));
         const ImVec2 end = ImGui::GetCursorPos();
         // The retrieved region in magenta on its mesh, to the right.
         if (ImGui::IsItemVisible()) {
@@ -1164,8 +1198,7 @@ class ViewerApp {
       const bool current = int(i) == session_.history().position();
       const bool future = int(i) > session_.history().position();
       if (future) ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(0.55f, 0.55f, 0.55f, 1.0f));
-      std::string text = std::to_string(i + 1) + ". " + entries[i].action + " (" +
-                         std::to_string(entries[i].selection.size()) + " v)##h" + std::to_string(i);
+      const std::string text = history_row(i) + "##h" + std::to_string(i);
       if (ImGui::Selectable(text.c_str(), current)) session_.goto_history(int(i));
       if (future) ImGui::PopStyleColor();
     }
