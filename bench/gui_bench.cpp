@@ -1,5 +1,6 @@
 // The desktop application's frame (ImGui panels + the 3D view with its overlay), headless
-// through OSMesa at 1280x800, on a ~100k-triangle mesh.
+// through OSMesa at 1280x800, on a ~100k-triangle mesh: orbiting (the view drawn every frame)
+// and still (the view and panels copied from the last frame, not drawn).
 #include <filesystem>
 #include <functional>
 #include <utility>
@@ -31,9 +32,13 @@ const Registration reg{"gui", [](const Context& ctx) {
     Timing timing;
     if (nu == 0) {
       gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); });
-      rows.push_back({"gui/frame-1280x800-headless/no-mesh", {{"triangles", 0}, {"width", 1280}, {"height", 800}},
+      // Nothing changes from frame to frame: the panels and the background are copies of the
+      // last frame's picture (render/picture_cache.hpp), which is what this row times.
+      rows.push_back({"gui/frame-1280x800-headless/no-mesh-copied", {{"triangles", 0}, {"width", 1280}, {"height", 800}},
                       timing.wall_ms, 0.0,
-                      {{"what", "ImGui panels + background"}, {"frames", frames}, {"cpu_ms", timing.cpu_ms}}});
+                      {{"what", "ImGui frame; panels and background copied from the last frame (unchanged)"},
+                       {"frames", frames},
+                       {"cpu_ms", timing.cpu_ms}}});
       continue;
     }
     Mesh mesh = Mesh::from_surface(synth::bumpy_torus(nu, nv), "torus");
@@ -49,11 +54,17 @@ const Registration reg{"gui", [](const Context& ctx) {
     for (const float orbit : {0.0f, 0.05236f}) {
       if (orbit != 0.0f && nu < 200) continue;
       gui::bench_frames(options, [&](const std::function<void()>& frame) { timing = measure(frames, frame); }, orbit);
+      // A still view is not drawn again: its rows time the copy of the last picture of the view
+      // and the panels (render/picture_cache.hpp). Only the orbiting row draws the mesh.
       rows.push_back({"gui/frame-1280x800-headless/" + std::to_string(mesh.num_faces() / 1000) + "k" +
-                          (orbit != 0.0f ? "-orbiting" : ""),
+                          (orbit != 0.0f ? "-orbiting" : "-still-copied"),
                       {{"triangles", mesh.num_faces()}, {"vertices", mesh.num_vertices()}, {"labels", 6}, {"width", 1280}, {"height", 800}},
                       timing.wall_ms, 16.0,
-                      {{"what", "ImGui panels + 3D view + glFinish, OSMesa llvmpipe (2 threads), no MSAA"},
+                      {{"what", orbit != 0.0f
+                                    ? "ImGui frame + the 3D view drawn (OSMesa llvmpipe, 2 threads, no MSAA) + panels "
+                                      "copied when unchanged + glFinish"
+                                    : "ImGui frame + the 3D view and panels copied from the last frame (a still view "
+                                      "is not drawn again) + glFinish"},
                        {"frames", frames},
                        {"orbit_deg_per_frame", orbit != 0.0f ? 3 : 0},
                        {"cpu_ms", timing.cpu_ms}}});

@@ -1,4 +1,5 @@
-// Learned labeling (seed 000): features, training one PSB category, labeling one mesh.
+// Learned labeling (seed 000): features, the symmetry plane, training on one PSB category or the
+// generated bipeds, labeling one mesh, jointly labeling one pair.
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -74,7 +75,7 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   label::Model model;
   const auto t0 = std::chrono::steady_clock::now();
   const double train_cpu = cpu_ms([&] { model = label::train(names, ex, o); });
-  rows.push_back({"label/train/generated-biped",
+  rows.push_back({"label/train-features-excluded/generated-biped",
                   {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()},
                    {"rounds", o.boost.rounds}},
                   ms_since(t0), 0.0,
@@ -84,7 +85,7 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   label::LabelResult r;
   const Timing t = measure(ctx.repeats, [&] { r = label::apply(model, held.prepared); });
   const std::vector<int> truth = label::model_labels_of(model, held.labels, held.path.string());
-  rows.push_back({"label/apply/generated-biped", {{"faces", held.prepared.surface.num_faces()}, {"labels", names.size()}},
+  rows.push_back({"label/apply-features-excluded/generated-biped", {{"faces", held.prepared.surface.num_faces()}, {"labels", names.size()}},
                   t.wall_ms, 0.0,
                   {{"cpu_ms", t.cpu_ms}, {"features_ms", held.prepared.feature_ms},
                    {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, r.labels)}}});
@@ -93,7 +94,7 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   const auto& partner = meshes[n - 2];
   label::JointResult j;
   const Timing tj = measure(ctx.repeats, [&] { j = label::label_pair(model, partner.prepared, held.prepared); });
-  rows.push_back({"label/pair/generated-biped",
+  rows.push_back({"label/pair-features-excluded/generated-biped",
                   {{"faces", partner.prepared.surface.num_faces() + held.prepared.surface.num_faces()},
                    {"labels", names.size()}},
                   tj.wall_ms, 0.0,
@@ -102,8 +103,10 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   return rows;
 }
 
-// One category of the PSB folder: features per mesh, training on 6 meshes (as in a 60 % split),
-// labeling each of the other meshes (classifiers + graph cut, and features included).
+// One category of the PSB folder: features per mesh, the symmetry plane of the first mesh alone,
+// training on the first 6 meshes (as in a 60 % split; features computed before, not timed in it),
+// labeling the first of the other meshes (classifiers + graph cut only; its feature time, from
+// the features row's computation, is reported beside as features_ms, not timed again).
 std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   const fs::path dir = fs::path(ctx.shared_dir) / "data" / "psb" / category;
   if (ctx.shared_dir.empty() || !fs::is_directory(dir)) return {};
@@ -135,7 +138,7 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   label::Model model;
   const double train_cpu = cpu_ms([&] { model = label::train(names, ex, o); });
   const double train_ms = ms_since(t0);
-  rows.push_back({"label/train/psb-" + category,
+  rows.push_back({"label/train-features-excluded/psb-" + category,
                   {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()},
                    {"rounds", o.boost.rounds}},
                   train_ms + 0.0, 0.0, {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda}, {"mu", model.params.mu},
@@ -144,7 +147,7 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   const auto* m = test_set.front();
   const Timing label_t = measure(ctx.repeats, [&] { label::apply(model, m->prepared); });
   const double label_ms = label_t.wall_ms;
-  rows.push_back({"label/apply/psb-" + category, {{"faces", m->prepared.surface.num_faces()}, {"labels", names.size()}},
+  rows.push_back({"label/apply-features-excluded/psb-" + category, {{"faces", m->prepared.surface.num_faces()}, {"labels", names.size()}},
                   label_ms, 0.0, {{"cpu_ms", label_t.cpu_ms}, {"features_ms", m->prepared.feature_ms},
                                   {"total_ms", label_ms + m->prepared.feature_ms}}});
   return rows;
