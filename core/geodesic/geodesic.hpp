@@ -20,7 +20,8 @@ namespace graft::geodesic {
 
 enum class Method {
   Exact,      // our window propagation (ExactSolver): the exact polyhedral distance
-  Heat,       // the heat method (HeatSolver): fast, about 1e-2 of the largest distance off
+  Heat,       // the heat method (HeatSolver): fast; on PSB Human 1 its mean error per label is
+              // 0.5-1.6 % of the largest distance (max 2-5.5 %; tests/geodesic_heat_test.cpp)
   ExactCgal,  // CGAL's Surface_mesh_shortest_path (ExactReferenceSolver): slow reference
 };
 
