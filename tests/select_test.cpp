@@ -482,6 +482,17 @@ TEST(SelectQuery, SizedAnswerCoversThePaintedShareAndItsMirrorPartner) {
     }
   }
   EXPECT_EQ(sides.size(), 2u);
+  // Both tips painted: two pieces, each answer region sized like one of them.
+  std::vector<int> both = disk;
+  SurfacePoint c2;
+  c2.face = (*source.tri().vf_range(TriMesh::VertexHandle(extreme_x(source, -1.0))).begin()).idx();
+  for (int v : brush_disk(source, c2, 0.3)) both.push_back(v);
+  std::sort(both.begin(), both.end());
+  const Painted two = painted_region(source, index.descriptor(0), both);
+  EXPECT_EQ(two.pieces, 2);
+  const auto pair = index.query_one(fit_ellipsoid(source, index.descriptor(0), both), 1, two, AnswerOptions{});
+  ASSERT_EQ(pair.regions.size(), 2u);
+  for (const Region& g : pair.regions) EXPECT_NEAR(g.area / total, two.share / 2, 0.25 * two.share);
   // Half the scale: precise answers half as large.
   AnswerOptions precise;
   precise.scale = 0.5;

@@ -46,6 +46,7 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   }
   // A selection of isolated or degenerate vertices has no area; it still stands for a point.
   out.share = std::clamp(selected / std::max(total, 1e-300), 1e-9, 1.0);
+  out.pieces = std::max<int>(1, static_cast<int>(connected_regions(mesh, selection).size()));
   // The labels it lies on: the labels of the painted faces (all three corners painted), by area.
   // d_l = 0 exactly on label l's own vertices, so a face lies on l when d_l is 0 at its three
   // corners (a border face has a corner inside the next label). A label counts when it holds a
@@ -321,7 +322,7 @@ std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& 
                                                 const AnswerOptions& o) const {
   const int n = static_cast<int>(p.values.rows());
   if (n == 0) return {};
-  const double need = std::clamp(painted.share * o.scale, 0.0, 1.0) * p.total_area;
+  const double need = std::clamp(painted.share * o.scale / std::max(painted.pieces, 1), 0.0, 1.0) * p.total_area;
   const std::vector<float> q = all_q(p, t);
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int v = 0; v < n; ++v) order[static_cast<std::size_t>(v)] = v;

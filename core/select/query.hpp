@@ -27,6 +27,8 @@ struct MeshResult {
 // covers and which labels it lies on. Sized answers use both.
 struct Painted {
   double share = 0.0;       // painted area / area of its mesh, in (0, 1]
+  int pieces = 1;           // its connected pieces (both hands painted: 2); each answer region
+                            // is sized like one piece, share / pieces
   std::vector<int> labels;  // label-space columns it lies on (a fifth of its faces' area or more)
 };
 // `descriptor` is the source's normalized descriptor in the database's label space.
