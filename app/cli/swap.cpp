@@ -79,16 +79,19 @@ int run(Args a) {
     const select::Ellipsoid ellipsoid = select::fit_ellipsoid(in_mesh, index.descriptor(source), selection, fit);
     fit_ms = ms(t0);
     const auto t1 = std::chrono::steady_clock::now();
-    // The donor is one region: the deepest of the sized answer (the other hand is another region).
-    const auto answer = index.query_one(ellipsoid, goal, select::painted_region(in_mesh, index.descriptor(source), selection),
-                                        select::AnswerOptions{});
+    // The donor: as many regions as the selection has pieces (both hands for both hands), the
+    // deepest first; the other hand is another region when only one is painted.
+    const select::Painted painted = select::painted_region(in_mesh, index.descriptor(source), selection);
+    auto answer = index.query_one(ellipsoid, goal, painted, select::AnswerOptions{});
     query_ms = ms(t1);
     if (answer.regions.empty()) {
       throw InputError(a.target + ": the target has none of the labels the selection lies on, so no region matches it");
     }
-    const auto deepest = std::min_element(answer.regions.begin(), answer.regions.end(),
-                                          [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
-    region = deepest->vertices;
+    std::sort(answer.regions.begin(), answer.regions.end(), [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
+    for (std::size_t k = 0; k < answer.regions.size() && k < static_cast<std::size_t>(painted.pieces); ++k) {
+      region.insert(region.end(), answer.regions[k].vertices.begin(), answer.regions[k].vertices.end());
+    }
+    std::sort(region.begin(), region.end());
   }
   a.swap.align.scale = !a.no_scale;
   a.swap.fuse.remesh = !a.no_remesh;
