@@ -4,11 +4,14 @@
 #include <algorithm>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
+#include <new>
 #include <iostream>
 #include <map>
 
 #include "app/cli/command.hpp"
 #include "core/util/error.hpp"
+#include "core/util/text.hpp"
 
 namespace graft::cli {
 
@@ -61,10 +64,18 @@ int main(int argc, char** argv) {
     std::cerr << "error: this build has no desktop application\n";
     return 1;
   } catch (const graft::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    // Escaped: messages quote file content, and the error must stay one line of UTF-8.
+    std::cerr << "error: " << graft::escape_text(e.what()) << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    // Readers size what they allocate by the file; this is a net, without the library's text.
+    std::cerr << "error: out of memory\n";
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "error: " << graft::escape_text(e.path1().string()) << ": " << e.code().message() << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << graft::escape_text(e.what()) << "\n";
     return 1;
   }
 }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "app/cli/command.hpp"
+#include "app/gui/replay_script.hpp"
 #include "app/gui/viewer_app.hpp"
 
 namespace graft::cli::gui_command {
@@ -40,6 +41,9 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                          cmd.add_flag("--no-settings", a->no_settings,
                                       "neither read nor write the remembered settings (window, database, brush, view)");
                          return [a, size, height] {
+                           // A script that cannot be read (a folder, a FIFO) fails before any
+                           // window or database is opened.
+                           if (!a->replay.empty()) gui::read_replay_script(a->replay);
                            gui::GuiOptions options;
                            options.database = a->db.empty() ? default_database_dir() : a->db;
                            options.mesh = a->mesh;

@@ -8,7 +8,9 @@
 #include "app/cli/command.hpp"
 #include "app/cli/options.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
+#include "core/util/text.hpp"
 
 namespace graft::cli::index_command {
 namespace {
@@ -27,10 +29,12 @@ int run(const Args& a) {
   nlohmann::json meshes = nlohmann::json::array();
   int broken = 0;
   for (const auto& e : db.entries()) {
-    nlohmann::json m{{"mesh", e.path.string()}};
+    // File names and messages may hold any bytes (a file name, a quoted line of a broken file);
+    // JSON strings must be UTF-8, so they are escaped.
+    nlohmann::json m{{"mesh", escape_text(e.path.string())}};
     if (!e.error.empty()) {
       ++broken;
-      m["error"] = e.error;
+      m["error"] = escape_text(e.error);
     } else {
       m["vertex_count"] = e.mesh->num_vertices();
       m["face_count"] = e.mesh->num_faces();
@@ -38,19 +42,27 @@ int run(const Args& a) {
       m["labels"] = e.labeled() ? e.descriptor->labels : std::vector<std::string>{};
       m["timings_ms"] = {{"load", e.load_ms}, {"descriptor", e.descriptor_ms}};
       m["from_cache"] = e.from_cache;
-      if (!e.warnings.empty()) m["warnings"] = e.warnings;
+      if (!e.warnings.empty()) {
+        std::vector<std::string> warnings;
+        for (const auto& w : e.warnings) warnings.push_back(escape_text(w));
+        m["warnings"] = warnings;
+      }
     }
     meshes.push_back(m);
   }
-  const nlohmann::json out{{"db", a.db},
+  std::vector<std::string> skipped;
+  for (const auto& why : db.skipped()) skipped.push_back(escape_text(why));
+  const nlohmann::json out{{"db", escape_text(a.db)},
                            {"method", a.flags.method},
                            {"label_space", db.label_space()},
                            {"meshes", meshes},
                            {"labeled", db.num_labeled()},
                            {"unlabeled", static_cast<int>(db.entries().size()) - db.num_labeled() - broken},
                            {"broken", broken},
+                           {"skipped", skipped},
                            {"timings_ms", {{"total", total_ms}}}};
-  if (!a.json.empty()) write_text_atomically(a.json, out.dump(2) + "\n");
+  // Label names are checked to be UTF-8 when read; `replace` is the net for anything else.
+  if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(out, 2));
   std::printf("indexed %zu meshes (%d labeled, %d broken) with %zu labels in %.0f ms\n", db.entries().size(),
               db.num_labeled(), broken, db.label_space().size(), total_ms);
   return 0;

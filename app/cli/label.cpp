@@ -13,6 +13,7 @@
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::cli::label_command {
@@ -129,7 +130,7 @@ int run_pair(const Args& a) {
   const nlohmann::json out{{"mesh_a", a.mesh}, {"mesh_b", a.mesh_b}, {"labels_a", la.string()},
                            {"labels_b", lb.string()}, {"inter_mesh_arcs", r.inter_arcs}, {"nu", r.nu},
                            {"parts", parts}};
-  write_text_atomically(fs::path(a.out) / "correspondence.json", out.dump(2) + "\n");
+  write_text_atomically(fs::path(a.out) / "correspondence.json", json_fields::dump(out, 2));
   std::printf("jointly labeled %d + %d faces in %.0f ms (%d inter-mesh arcs, nu %g): %s\n", ma.num_faces(),
               mb.num_faces(), ms_since(t0), r.inter_arcs, r.nu, a.out.c_str());
   return 0;
@@ -193,7 +194,7 @@ int run_eval(const Args& a) {
   print_table(ev, a.model.empty());
   if (!a.json.empty()) {
     out.update(ev.to_json());
-    write_text_atomically(a.json, out.dump(2) + "\n");
+    write_text_atomically(a.json, json_fields::dump(out, 2));
   }
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "core/util/error.hpp"
+#include "core/util/text.hpp"
 
 namespace graft::cli {
 
@@ -32,11 +33,13 @@ semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std
 }
 
 void warn_about_entries(const semantic::Database& db) {
+  // Escaped: a message may quote bytes of a broken file, and each warning must stay one line.
+  for (const auto& why : db.skipped()) std::cerr << "warning: skipped " << escape_text(why) << "\n";
   for (const auto& e : db.entries()) {
     if (!e.error.empty()) {
-      std::cerr << "warning: skipped " << e.error << "\n";
+      std::cerr << "warning: skipped " << escape_text(e.error) << "\n";
     } else if (!e.labeled()) {
-      std::cerr << "warning: " << e.path.string() << " has no labels: listed as unlabeled, skipped by queries\n";
+      std::cerr << "warning: " << escape_text(e.path.string()) << " has no labels: listed as unlabeled, skipped by queries\n";
     }
   }
 }

@@ -12,6 +12,7 @@
 #include "core/select/query.hpp"
 #include "core/transfer/swap.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::cli::swap_command {
@@ -104,8 +105,7 @@ int run(Args a) {
   // A surface that intersects itself is not written unless asked for: the report says why.
   const bool broken = check.self_intersections > 0 && !a.allow_self_intersections;
   if (!broken) {
-    save_mesh(result.mesh, a.out);
-    save_psb_labels(result.mesh.labels(), psb_labels_path(a.out));
+    save_mesh_and_labels(result.mesh, a.out);
   }
 
   nlohmann::json seams = nlohmann::json::array();
@@ -139,7 +139,7 @@ int run(Args a) {
         {"per_hole", seams}}},
       {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}, {"align", r.align_ms}, {"fuse", r.fuse_ms}}}};
   if (broken) out["written"] = false;
-  const std::string text = out.dump(2) + "\n";
+  const std::string text = json_fields::dump(out, 2);
   if (a.json.empty()) {
     std::cout << text;
   } else {

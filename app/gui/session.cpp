@@ -13,6 +13,7 @@
 #include "core/mesh/topology.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/read_file.hpp"
 
 namespace graft::gui {
 
@@ -481,8 +482,7 @@ void Session::relabel_selection(const std::string& label) {
 
 void Session::export_mesh(const fs::path& path) const {
   if (!has_mesh()) throw InputError("no mesh to export");
-  save_mesh(mesh(), path);
-  if (mesh().has_labels()) save_psb_labels(mesh().labels(), psb_labels_path(path));
+  save_mesh_and_labels(mesh(), path);
 }
 
 void Session::save(const fs::path& file) const {
@@ -510,13 +510,12 @@ void Session::save(const fs::path& file) const {
 }
 
 void Session::restore(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot read the session");
+  const std::string text = read_regular_file(file);  // a FIFO or a folder is refused, not waited on
   nlohmann::json j;
   try {
-    in >> j;
-  } catch (const std::exception& e) {
-    throw InputError(file.string() + ": not a session file (" + e.what() + ")");
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(file.string() + ": not a session file (not valid JSON)");
   }
   if (!j.contains("graft_session") || !j.contains("history")) throw InputError(file.string() + ": not a session file");
   History h;

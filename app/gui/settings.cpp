@@ -3,12 +3,17 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/json_fields.hpp"
+#include "core/util/read_file.hpp"
+#include "core/util/text.hpp"
 
 namespace graft::gui {
 namespace fs = std::filesystem;
@@ -31,35 +36,61 @@ fs::path settings_path() {
   return dir / "settings.json";
 }
 
+namespace {
+
+// A field of the wrong type makes the whole file suspect (defaults and a warning naming it); a
+// number out of range is clamped, as a hand-edited window size of 50000 means "big". The clamp
+// happens on the double, before any narrowing (1e20 to int is undefined behaviour).
+template <class T>
+void read_number(const nlohmann::json& obj, const char* key, const std::string& name, T& out, double lo, double hi) {
+  if (!obj.contains(key)) return;
+  const auto& v = obj[key];
+  if (!v.is_number()) throw InputError(name + " is " + json_fields::describe(v) + ", not a number");
+  const double x = std::clamp(v.get<double>(), lo, hi);
+  out = static_cast<T>(std::is_integral_v<T> ? std::round(x) : x);
+}
+
+void read_bool(const nlohmann::json& j, const char* key, bool& out) {
+  if (j.contains(key)) out = json_fields::boolean(j[key], key);
+}
+
+}  // namespace
+
 Settings load_settings(const fs::path& path, std::string* warning) {
   Settings s;
   std::error_code ec;
   if (!fs::exists(path, ec)) return s;
   try {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error("cannot read it");
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (!j.is_object()) throw std::runtime_error("not a JSON object");
-    Settings d;
-    s.database = j.value("database", d.database);
-    if (j.contains("window")) {
-      const auto& w = j.at("window");
-      s.window_x = w.value("x", d.window_x);
-      s.window_y = w.value("y", d.window_y);
-      s.window_width = std::clamp(w.value("width", d.window_width), 320, 16384);
-      s.window_height = std::clamp(w.value("height", d.window_height), 240, 16384);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(read_regular_file(path));
+    } catch (const nlohmann::json::exception&) {
+      throw InputError("not valid JSON");
     }
-    s.brush_fraction = std::clamp(j.value("brush_fraction", d.brush_fraction), 1e-4, 1.0);
-    s.up_axis = std::clamp(j.value("up_axis", d.up_axis), 0, 2);
-    s.flat = j.value("flat", d.flat);
-    s.wireframe = j.value("wireframe", d.wireframe);
-    s.labels = j.value("labels", d.labels);
-    s.elasticity = std::clamp(j.value("elasticity", d.elasticity), 0.0, 1.0);
-    s.iterations = std::clamp(j.value("iterations", d.iterations), 1, 100);
-    s.overlap = std::clamp(j.value("overlap", d.overlap), 0.0, 2.0);
-    s.answer_scale = std::clamp(j.value("answer_scale", d.answer_scale), 0.25, 4.0);
-  } catch (const std::exception& e) {
-    if (warning) *warning = path.string() + ": settings ignored (" + e.what() + "); the defaults are used";
+    if (!j.is_object()) throw InputError("not a JSON object");
+    if (j.contains("database")) s.database = json_fields::text(j["database"], "database");
+    if (j.contains("window")) {
+      const auto& w = j["window"];
+      if (!w.is_object()) throw InputError("window is not an object");
+      read_number(w, "x", "window.x", s.window_x, -1, 100000);
+      read_number(w, "y", "window.y", s.window_y, -1, 100000);
+      read_number(w, "width", "window.width", s.window_width, 320, 16384);
+      read_number(w, "height", "window.height", s.window_height, 240, 16384);
+    }
+    read_number(j, "brush_fraction", "brush_fraction", s.brush_fraction, 1e-4, 1.0);
+    read_number(j, "up_axis", "up_axis", s.up_axis, 0, 2);
+    read_bool(j, "flat", s.flat);
+    read_bool(j, "wireframe", s.wireframe);
+    read_bool(j, "labels", s.labels);
+    read_number(j, "elasticity", "elasticity", s.elasticity, 0.0, 1.0);
+    read_number(j, "iterations", "iterations", s.iterations, 1, 100);
+    read_number(j, "overlap", "overlap", s.overlap, 0.0, 2.0);
+    read_number(j, "answer_scale", "answer_scale", s.answer_scale, 0.25, 4.0);
+  } catch (const InputError& e) {
+    // read_regular_file's messages start with the path already.
+    const std::string what = e.what();
+    const std::string where = what.rfind(path.string(), 0) == 0 ? what : path.string() + ": " + what;
+    if (warning) *warning = escape_text(where) + "; settings ignored, the defaults are used";
     return Settings{};
   }
   return s;

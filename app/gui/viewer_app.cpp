@@ -28,11 +28,13 @@
 #include <sstream>
 
 #include "app/gui/database_scan.hpp"
+#include "app/gui/replay_script.hpp"
 #include "app/gui/session.hpp"
 #include "app/gui/settings.hpp"
 #include "app/gui/thumbnails.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/text.hpp"
 #include "render/offscreen_context.hpp"
 #include "render/render_target.hpp"
 #include "app/scene/render_mesh.hpp"
@@ -218,26 +220,31 @@ class ViewerApp {
 
  private:
   // ------------------------------------------------------------ scripted runs
+  // A failing action fails the run, not the script: the next lines still run (a screenshot
+  // after a failed query still shows the state). Each failure is a `replay:` line; the run
+  // then ends with the one `error:` line of the CLI contract, naming the first failure.
   int run_replay() {
-    std::ifstream in(options_.replay);
-    if (!in) throw InputError(options_.replay.string() + ": cannot read the script");
-    std::vector<std::string> lines;
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    const std::vector<ScriptLine> lines = read_replay_script(options_.replay);
     int failures = 0;
+    std::string first;
     draw_frames(2);
     for (std::size_t i = 0; i < lines.size() && !quit_; ++i) {
-      const std::string line = trim(lines[i]);
-      if (line.empty() || line[0] == '#') continue;
+      const std::string where = options_.replay.string() + ":" + std::to_string(lines[i].number) + ": ";
       try {
-        run_action(line);
+        check_replay_line(lines[i].text);
+        run_action(lines[i].text);
       } catch (const std::exception& e) {
-        ++failures;
-        set_status(e.what(), true);
-        std::cerr << "replay: " << options_.replay.string() << ":" << (i + 1) << ": " << e.what() << "\n";
+        const std::string what = escape_text(e.what());
+        if (failures++ == 0) first = where + what;
+        set_status(what, true);
+        std::cerr << "replay: " << where << what << "\n";
       }
       if (surface_.window && glfwWindowShouldClose(surface_.window)) break;
     }
-    return failures > 0 ? 1 : 0;
+    if (failures > 0) {
+      throw InputError(first + (failures > 1 ? " (and " + std::to_string(failures - 1) + " more failed actions)" : ""));
+    }
+    return 0;
   }
 
   void draw_frames(int n) {
@@ -388,11 +395,12 @@ class ViewerApp {
     } else if (verb == "screenshot") {
       std::string name;
       need(name, "NAME");
-      if (fs::path(name).extension().empty()) name += ".png";
+      const fs::path dir = options_.screenshot_dir.empty() ? fs::path(".") : options_.screenshot_dir;
+      const fs::path file = screenshot_path(dir, name);  // refuses names that leave the folder
       draw_frames(2);
-      fs::path dir = options_.screenshot_dir.empty() ? fs::path(".") : options_.screenshot_dir;
-      fs::create_directories(dir);
-      save_screenshot(dir / name);
+      std::error_code ec;
+      fs::create_directories(file.parent_path(), ec);
+      save_screenshot(file);
     } else if (verb == "save_session") {
       std::string file;
       need(file, "FILE");
@@ -452,8 +460,10 @@ class ViewerApp {
 
   // ------------------------------------------------------------ state
   // The status bar, echoed to stderr (a terminal that started graft keeps the log; scripts wait on it).
-  void set_status(std::string text, bool error) {
-    if (text != status_) std::cerr << (error ? "graft: error: " : "graft: ") << text << std::endl;
+  void set_status(const std::string& raw, bool error) {
+    std::string text = escape_text(raw);  // shown in the window and echoed: valid UTF-8, one line
+    // In a replay the failing action reports its error itself (run_replay), as one line.
+    if (text != status_) std::cerr << (error && options_.replay.empty() ? "graft: error: " : "graft: ") << text << std::endl;
     status_ = std::move(text);
     status_is_error_ = error;
   }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -16,6 +17,8 @@
 #include "core/mesh/topology.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/read_file.hpp"
+#include "core/util/text.hpp"
 
 // The readers are ours, not OpenMesh's: OpenMesh's readers drop non-manifold faces and bad
 // indices with a console message, while Graft must reject or repair them with an error that
@@ -29,15 +32,10 @@ std::string lower(std::string s) {
   return s;
 }
 
-std::string read_all(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path.string() + ": no such file");
-  if (fs::is_directory(path, ec)) throw InputError(path.string() + ": is a folder, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open (" + std::strerror(errno) + ")");
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(path.string() + ": read failed");
-  return data;
+std::string read_all(const fs::path& path) { return read_regular_file(path); }
+
+std::string at_line(const fs::path& path, int line) {
+  return path.string() + (line > 0 ? ":" + std::to_string(line) : "");
 }
 
 // A token of a text file with the line it came from.
@@ -76,11 +74,11 @@ double parse_double(const fs::path& path, const Token& t, const char* what) {
   errno = 0;
   const double v = std::strtod(s.c_str(), &end);
   if (end == s.c_str() || *end != '\0') {
-    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " '" + s +
+    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " '" + quote_excerpt(s) +
                      "' is not a number");
   }
   if (!std::isfinite(v)) {
-    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " is " + s +
+    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " is " + quote_excerpt(s) +
                      " (not finite)");
   }
   return v;
@@ -92,10 +90,36 @@ long parse_long(const fs::path& path, const Token& t, const char* what) {
   errno = 0;
   const long v = std::strtol(s.c_str(), &end, 10);
   if (end == s.c_str() || *end != '\0' || errno == ERANGE) {
-    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " '" + s +
+    throw InputError(path.string() + ":" + std::to_string(t.line) + ": " + what + " '" + quote_excerpt(s) +
                      "' is not an integer");
   }
   return v;
+}
+
+// A number read from a file, for a message: integers as integers, anything else as %g.
+std::string format_number(double v) {
+  char buf[32];
+  if (v == std::floor(v) && std::fabs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  } else {
+    std::snprintf(buf, sizeof buf, "%g", v);
+  }
+  return buf;
+}
+
+// Label names are echoed into JSON, CSV headers, the window and messages: they must be printable
+// UTF-8, and distinct (labels are matched by name, case-insensitively).
+void check_label_names(const fs::path& path, int line, const std::vector<std::string>& names) {
+  std::set<std::string> seen;
+  for (const auto& n : names) {
+    if (!is_printable_utf8(n)) {
+      throw InputError(at_line(path, line) + ": label name '" + quote_excerpt(n) +
+                       "' is not printable UTF-8 text");
+    }
+    if (!seen.insert(label_key(n)).second) {
+      throw InputError(at_line(path, line) + ": label name '" + quote_excerpt(n) + "' is given twice");
+    }
+  }
 }
 
 void check_vertex_indices(const fs::path& path, const MeshFile& file) {
@@ -131,7 +155,7 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
   const Token& head = need("the OFF header");
   std::string h(head.text);
   if (h.size() < 3 || h.substr(h.size() - 3) != "OFF") {
-    throw InputError(path.string() + ":1: not an OFF file (header '" + h + "')");
+    throw InputError(path.string() + ":1: not an OFF file (header '" + quote_excerpt(h) + "')");
   }
   const bool with_color = h.find('C') != std::string::npos;
   const bool with_normal = h.find('N') != std::string::npos;
@@ -139,6 +163,14 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
   const long nf = parse_long(path, need("the face count"), "face count");
   parse_long(path, need("the edge count"), "edge count");  // the edge count; any value is fine
   if (nv < 0 || nf < 0) throw InputError(path.string() + ": negative element counts in the header");
+  // The counts are checked against what the file holds before anything is allocated for them:
+  // a vertex takes 3 numbers, a face at least 4.
+  const std::size_t left = tok.size() - i;
+  if (static_cast<unsigned long>(nv) > left / 3 || static_cast<unsigned long>(nf) > left / 4) {
+    throw InputError(path.string() + ": truncated: the header promises " + std::to_string(nv) + " vertices and " +
+                     std::to_string(nf) + " faces, but the file ends after " + std::to_string(left) +
+                     " numbers (each vertex needs 3, each face at least 4)");
+  }
   MeshFile file;
   file.vertices.reserve(nv);
   const int vertex_extra = (with_normal ? 3 : 0);
@@ -160,9 +192,10 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
     const std::string what = "face " + std::to_string(f) + " (of " + std::to_string(nf) + ")";
     const Token& tc = need(what.c_str());
     const long count = parse_long(path, tc, "face size");
-    if (count < 3 || count > 1000000) {
+    if (count < 3 || static_cast<unsigned long>(count) > tok.size() - i) {
       throw InputError(path.string() + ":" + std::to_string(tc.line) + ": face " + std::to_string(f) +
-                       " has size " + std::to_string(count));
+                       " has size " + std::to_string(count) +
+                       (count < 3 ? " (at least 3 needed)" : " (more than the file holds)"));
     }
     std::vector<int> poly(count);
     for (long k = 0; k < count; ++k) {
@@ -171,7 +204,14 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
         throw InputError(path.string() + ":" + std::to_string(tc.line) + ": face " + std::to_string(f) +
                          " lists fewer than its " + std::to_string(count) + " vertex indices");
       }
-      poly[k] = static_cast<int>(parse_long(path, t, "vertex index"));
+      const long v = parse_long(path, t, "vertex index");
+      // Checked here, before the narrowing to int could turn 2^32 + 1 into a valid index.
+      if (v < 0 || v >= nv) {
+        throw InputError(path.string() + ":" + std::to_string(tc.line) + ": face " + std::to_string(f) +
+                         " refers to vertex " + std::to_string(v) + ", but the file has " + std::to_string(nv) +
+                         " vertices");
+      }
+      poly[k] = static_cast<int>(v);
     }
     // Colors after the indices on the same line are ignored.
     while (i < tok.size() && tok[i].line == tc.line) ++i;
@@ -204,7 +244,14 @@ MeshFile read_obj(const fs::path& path, const std::string& data) {
         const long idx = parse_long(path, {ref, line_no}, "vertex index");
         const long n = static_cast<long>(file.vertices.size());
         if (idx == 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": vertex index 0 (OBJ indices start at 1)");
-        poly.push_back(static_cast<int>(idx > 0 ? idx - 1 : n + idx));
+        const long v = idx > 0 ? idx - 1 : n + idx;
+        // A relative index must name a vertex before the face; an absolute one is checked against
+        // the whole file below, once it fits an int (so that 2^32 + 1 cannot wrap to a valid one).
+        if (v < 0 || v > std::numeric_limits<int>::max()) {
+          throw InputError(path.string() + ":" + std::to_string(line_no) + ": face " + std::to_string(file.polygons.size()) +
+                           " refers to vertex " + quote_excerpt(std::string(ref)) + ", which does not exist");
+        }
+        poly.push_back(static_cast<int>(v));
       }
       file.polygons.push_back(std::move(poly));
       file.polygon_line.push_back(line_no);
@@ -266,6 +313,7 @@ MeshFile read_stl(const fs::path& path, const std::string& data) {
   }
   if (!poly.empty()) throw InputError(path.string() + ": truncated: the last facet has no 'endfacet'");
   if (file.polygons.empty()) throw InputError(path.string() + ": no facets found (not an STL file?)");
+  check_vertex_indices(path, file);
   return file;
 }
 
@@ -279,7 +327,7 @@ PlyType ply_type(const fs::path& path, const std::string& name) {
       {"int", PlyType::I32},    {"int32", PlyType::I32},   {"uint", PlyType::U32},   {"uint32", PlyType::U32},
       {"float", PlyType::F32},  {"float32", PlyType::F32}, {"double", PlyType::F64}, {"float64", PlyType::F64}};
   auto it = types.find(name);
-  if (it == types.end()) throw InputError(path.string() + ": unknown PLY property type '" + name + "'");
+  if (it == types.end()) throw InputError(path.string() + ": unknown PLY property type '" + quote_excerpt(name) + "'");
   return it->second;
 }
 
@@ -337,6 +385,7 @@ class PlyReader {
     return 0.0;
   }
   int line() const { return format_ == 0 && tok_ < tokens_.size() ? tokens_[tok_].line : 0; }
+  std::size_t tokens_left() const { return tokens_.size() - tok_; }
 
  private:
   const fs::path& path_;
@@ -372,13 +421,14 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
       std::string f;
       ls >> f;
       format = f == "ascii" ? 0 : f == "binary_little_endian" ? 1 : f == "binary_big_endian" ? 2 : -1;
-      if (format < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + f + "'");
+      if (format < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + quote_excerpt(f) + "'");
     } else if (word == "comment") {
       std::string key;
       ls >> key;
       if (key == "graft_label_names") {
         std::string n;
         while (ls >> n) label_names.push_back(n);
+        check_label_names(path, line_no, label_names);
       }
     } else if (word == "element") {
       PlyElement e;
@@ -409,11 +459,31 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
   if (!ended) throw InputError(path.string() + ": truncated: no end_header in the PLY header");
   if (format < 0) throw InputError(path.string() + ": the PLY header has no format line");
 
+  // Element counts are checked against what is left of the file before anything is read or
+  // allocated for them: every element with a property takes at least one byte (binary) or one
+  // number (ascii).
+  PlyReader reader(path, data, pos, format, line_no + 1);
+  const std::size_t left = format == 0 ? reader.tokens_left() : data.size() - pos;
+  long face_count = 0;
+  for (const auto& e : elements) {
+    if (e.count > 0 && e.properties.empty()) {
+      throw InputError(path.string() + ": element '" + quote_excerpt(e.name) + "' has " + std::to_string(e.count) +
+                       " entries but no properties");
+    }
+    if (static_cast<unsigned long>(e.count) > left) {
+      throw InputError(path.string() + ": truncated: the header promises " + std::to_string(e.count) + " " +
+                       quote_excerpt(e.name) + " elements, but only " + std::to_string(left) +
+                       (format == 0 ? " numbers follow it" : " bytes follow it"));
+    }
+    if (e.name == "face") face_count = e.count;
+  }
+  // Labels index the header's names, else they are ids that cannot outnumber the faces.
+  const long label_limit = label_names.empty() ? std::max(1L, face_count) : static_cast<long>(label_names.size());
   MeshFile file;
   std::vector<int> vertex_label, face_label;
-  PlyReader reader(path, data, pos, format, line_no + 1);
   for (const auto& e : elements) {
     const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+    const long vertex_count = static_cast<long>(file.vertices.size());
     for (long k = 0; k < e.count; ++k) {
       Vec3 p(0, 0, 0);
       std::vector<int> poly;
@@ -423,17 +493,35 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
       for (const auto& prop : e.properties) {
         if (prop.is_list) {
           const double count = reader.read(prop.count_type, what.c_str());
-          if (count < 0 || count > 1e6) throw InputError(path.string() + ": " + what + " has a list of size " + std::to_string(count));
+          if (!(count >= 0 && count <= 1e6) || count != std::floor(count)) {
+            throw InputError(at_line(path, line) + ": " + what + " has a list of size " + format_number(count));
+          }
           for (int j = 0; j < static_cast<int>(count); ++j) {
             const double v = reader.read(prop.type, what.c_str());
-            if (is_face && (prop.name == "vertex_indices" || prop.name == "vertex_index")) poly.push_back(static_cast<int>(v));
+            if (is_face && (prop.name == "vertex_indices" || prop.name == "vertex_index")) {
+              // Checked before the narrowing to int, which is undefined for 1e30 or NaN.
+              if (!(v >= 0 && v < static_cast<double>(vertex_count)) || v != std::floor(v)) {
+                throw InputError(at_line(path, line) + ": face " + std::to_string(k) + " refers to vertex " +
+                                 format_number(v) + ", but the file has " + std::to_string(vertex_count) +
+                                 " vertices");
+              }
+              poly.push_back(static_cast<int>(v));
+            }
           }
         } else {
           const double v = reader.read(prop.type, what.c_str());
           if (is_vertex && prop.name == "x") p.x() = v;
           if (is_vertex && prop.name == "y") p.y() = v;
           if (is_vertex && prop.name == "z") p.z() = v;
-          if (prop.name == "label") label = static_cast<int>(v);
+          if (prop.name == "label" && (is_vertex || is_face)) {
+            if (v < 0) throw InputError(at_line(path, line) + ": " + what + " has a negative label");
+            if (!(v < static_cast<double>(label_limit)) || v != std::floor(v)) {
+              throw InputError(at_line(path, line) + ": " + what + " has label " + format_number(v) +
+                               ", out of range (labels are 0.." + std::to_string(label_limit - 1) +
+                               (label_names.empty() ? ", at most one per face)" : ", one per name of graft_label_names)"));
+            }
+            label = static_cast<int>(v);
+          }
         }
       }
       if (is_vertex) {
@@ -470,12 +558,9 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
     }
     int max_label = -1;
     for (std::size_t f = 0; f < labels.face.size(); ++f) {
+      // A face element without a label property beside vertex labels: every face then has one.
       if (labels.face[f] < 0) throw InputError(path.string() + ": face " + std::to_string(f) + " has a negative label");
       max_label = std::max(max_label, labels.face[f]);
-    }
-    if (!label_names.empty() && max_label >= static_cast<int>(label_names.size())) {
-      throw InputError(path.string() + ": label " + std::to_string(max_label) + " has no name (the header names " +
-                       std::to_string(label_names.size()) + ")");
     }
     for (int l = static_cast<int>(label_names.size()); l <= max_label; ++l) label_names.push_back("label" + std::to_string(l));
     labels.names = label_names;
@@ -538,13 +623,22 @@ Labels read_psb_labels(const fs::path& path, int num_faces) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const auto tok = tokenize(line, 0, line_no);
+    if (tok.empty() && !pending.empty()) {
+      // The line after a name is its face line, even when empty: a label with no faces, which
+      // carries nothing and is dropped (skipping the blank line instead would read the next
+      // label's name as this one's faces).
+      pending.clear();
+      continue;
+    }
     if (tok.empty()) continue;
     if (pending.empty()) {
       if (tok.size() != 1 || std::isdigit(static_cast<unsigned char>(tok[0].text[0]))) {
-        throw InputError(path.string() + ":" + std::to_string(line_no) + ": expected a label name, found '" + line.substr(0, 40) + "'");
+        throw InputError(path.string() + ":" + std::to_string(line_no) + ": expected a label name, found '" +
+                         quote_excerpt(line) + "'");
       }
       pending = std::string(tok[0].text);
       pending_line = line_no;
+      check_label_names(path, line_no, {pending});
       continue;
     }
     int label = labels.find(pending);
@@ -597,6 +691,7 @@ Labels read_seg_labels(const fs::path& path, int num_faces) {
   if (fs::is_regular_file(names_path, ec)) {
     const std::string names_data = read_all(names_path);  // the tokens view into it: keep it alive
     for (const Token& t : tokenize(names_data)) names.emplace_back(t.text);
+    check_label_names(names_path, 0, names);
   }
   Labels labels;
   labels.face.resize(num_faces);
@@ -703,11 +798,13 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   return mesh;
 }
 
-void save_mesh(const Mesh& mesh, const fs::path& path) {
+namespace {
+
+// The atomic write of a mesh file; `s` must outlive it.
+AtomicWrite mesh_write(const Mesh& mesh, const Surface& s, const fs::path& path) {
   const std::string ext = lower(path.extension().string());
-  const Surface s = mesh.to_surface();
   if (ext == ".off" || ext == ".obj") {
-    write_file_atomically(path, [&](std::ostream& out) {
+    return {path, [&s, ext](std::ostream& out) {
       std::string buf;
       buf.reserve(s.vertices.size() * 40 + s.faces.size() * 24);
       if (ext == ".off") {
@@ -723,10 +820,10 @@ void save_mesh(const Mesh& mesh, const fs::path& path) {
         buf += fp + std::to_string(t[0] + base) + " " + std::to_string(t[1] + base) + " " + std::to_string(t[2] + base) + "\n";
       }
       out << buf;
-    });
+    }};
   } else if (ext == ".ply") {
-    const bool labeled = mesh.has_labels();
-    write_file_atomically(path, [&](std::ostream& out) {
+    return {path, [&mesh, &s](std::ostream& out) {
+      const bool labeled = mesh.has_labels();
       out << "ply\nformat ascii 1.0\ncomment written by graft\n";
       if (labeled) {
         out << "comment graft_label_names";
@@ -743,9 +840,9 @@ void save_mesh(const Mesh& mesh, const fs::path& path) {
         if (labeled) out << " " << std::max(0, mesh.face_label(f));
         out << "\n";
       }
-    });
+    }};
   } else if (ext == ".stl") {
-    write_file_atomically(path, [&](std::ostream& out) {
+    return {path, [&s](std::ostream& out) {
       char header[80] = "binary STL written by graft";
       out.write(header, 80);
       const std::uint32_t n = static_cast<std::uint32_t>(s.num_faces());
@@ -759,13 +856,12 @@ void save_mesh(const Mesh& mesh, const fs::path& path) {
         const std::uint16_t attr = 0;
         out.write(reinterpret_cast<const char*>(&attr), 2);
       }
-    }, /*binary=*/true);
-  } else {
-    throw InputError(path.string() + ": unknown mesh format '" + ext + "' (use .off, .obj, .ply or .stl)");
+    }, /*binary=*/true};
   }
+  throw InputError(path.string() + ": unknown mesh format '" + ext + "' (use .off, .obj, .ply or .stl)");
 }
 
-void save_psb_labels(const Labels& labels, const fs::path& path) {
+std::string psb_labels_text(const Labels& labels) {
   std::vector<std::vector<int>> faces(labels.names.size());
   for (std::size_t f = 0; f < labels.face.size(); ++f) {
     if (labels.face[f] >= 0) faces[labels.face[f]].push_back(static_cast<int>(f) + 1);
@@ -777,13 +873,39 @@ void save_psb_labels(const Labels& labels, const fs::path& path) {
     for (std::size_t k = 0; k < faces[l].size(); ++k) text += (k ? " " : "") + std::to_string(faces[l][k]);
     text += "\r\n";
   }
-  write_text_atomically(path, text);
+  return text;
+}
+
+}  // namespace
+
+void save_mesh(const Mesh& mesh, const fs::path& path) {
+  const Surface s = mesh.to_surface();
+  write_files_atomically({mesh_write(mesh, s, path)});
+}
+
+void save_psb_labels(const Labels& labels, const fs::path& path) { write_text_atomically(path, psb_labels_text(labels)); }
+
+void save_mesh_and_labels(const Mesh& mesh, const fs::path& path) {
+  if (!mesh.has_labels()) return save_mesh(mesh, path);
+  const Surface s = mesh.to_surface();
+  const std::string text = psb_labels_text(mesh.labels());
+  // Labels first, the mesh last: a reader finds the mesh only once its labels are in place.
+  write_files_atomically({{psb_labels_path(path), [&text](std::ostream& out) { out << text; }, false},
+                          mesh_write(mesh, s, path)});
 }
 
 std::vector<int> read_selection(const fs::path& path, int num_vertices) {
   const std::string data = read_all(path);
+  // A UTF-8 byte order mark, as some editors write, is not an index.
+  const std::size_t start = data.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   std::vector<int> out;
-  for (const Token& t : tokenize(data)) {
+  int last_line = 0;
+  for (const Token& t : tokenize(data, start)) {
+    if (t.line == last_line) {
+      throw InputError(path.string() + ":" + std::to_string(t.line) +
+                       ": more than one value on the line (a selection file has one vertex index per line)");
+    }
+    last_line = t.line;
     const long v = parse_long(path, t, "vertex index");
     if (v < 0 || v >= num_vertices) {
       throw InputError(path.string() + ":" + std::to_string(t.line) + ": vertex index " + std::to_string(v) +
@@ -791,6 +913,7 @@ std::vector<int> read_selection(const fs::path& path, int num_vertices) {
     }
     out.push_back(static_cast<int>(v));
   }
+  if (out.empty()) throw InputError(path.string() + ": the selection is empty (no vertex index in the file)");
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;

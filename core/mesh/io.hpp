@@ -53,10 +53,15 @@ Labels read_seg_labels(const fs::path& path, int num_faces);
 void save_mesh(const Mesh& mesh, const fs::path& path);
 // PSB `_labels.txt` (label line, then 1-based face indices), atomic. Unlabeled faces are skipped.
 void save_psb_labels(const Labels& labels, const fs::path& path);
+// The mesh and, when it has labels, `<stem>_labels.txt` beside it, as one unit: both files are
+// written before either is renamed into place, the labels first and the mesh last, so that an
+// interrupted save never leaves a new mesh beside old labels.
+void save_mesh_and_labels(const Mesh& mesh, const fs::path& path);
 // `<stem>_labels.txt` beside a mesh path.
 fs::path psb_labels_path(const fs::path& mesh_path);
 
-// Selection files: one 0-based vertex index per line. Throws InputError naming the line.
+// Selection files: one 0-based vertex index per line (blank lines, `#` comments and a UTF-8 byte
+// order mark are ignored). Throws InputError naming the line, or for a file without an index.
 std::vector<int> read_selection(const fs::path& path, int num_vertices);
 void save_selection(const std::vector<int>& vertices, const fs::path& path);
 

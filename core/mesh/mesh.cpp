@@ -4,9 +4,27 @@
 #include <cctype>
 #include <map>
 
+#include <OpenMesh/Core/System/omstream.hh>
+
 #include "core/util/error.hpp"
 
 namespace graft {
+namespace {
+
+// OpenMesh prints its own line on stderr for every face it refuses ("PolyMeshT::add_face:
+// complex vertex"); Graft reports the face itself as one InputError, so that line only doubles
+// the message and breaks the one-line error contract. Its streams are switched off once.
+void silence_openmesh() {
+  static const bool silenced = [] {
+    omerr().disable();
+    omlog().disable();
+    omout().disable();
+    return true;
+  }();
+  (void)silenced;
+}
+
+}  // namespace
 
 std::string label_key(const std::string& name) {
   std::string key = name;
@@ -23,7 +41,10 @@ int Labels::find(const std::string& name) const {
   return kNone;
 }
 
-Mesh::Mesh() { tri_.add_property(label_prop_, "graft:label"); }
+Mesh::Mesh() {
+  silence_openmesh();
+  tri_.add_property(label_prop_, "graft:label");
+}
 
 // OpenMesh copies properties with the kernel; the handle stays valid because the copy keeps
 // the property order.

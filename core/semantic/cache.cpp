@@ -2,11 +2,14 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 
 #include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+#include "core/util/read_file.hpp"
 
 namespace graft::semantic {
 namespace {
@@ -76,12 +79,21 @@ fs::path DescriptorCache::file_for(std::uint64_t key) const {
 }
 
 std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_vertices) const {
-  std::ifstream in(file_for(key), std::ios::binary);
-  if (!in) return std::nullopt;
-  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const fs::path file = file_for(key);
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(file, ec))) return std::nullopt;
+  // Whatever sits at the entry's name (a folder, a FIFO, an unreadable file) is a miss: the
+  // descriptor is recomputed, never an error and never a hang.
+  std::string data;
+  try {
+    data = read_regular_file(file);
+  } catch (const InputError& e) {
+    spdlog::info("descriptor cache: {}; recomputing", e.what());
+    return std::nullopt;
+  }
   std::size_t pos = 0;
   auto reject = [&](const char* why) {
-    spdlog::info("descriptor cache {}: {}; recomputing", file_for(key).string(), why);
+    spdlog::info("descriptor cache {}: {}; recomputing", file.string(), why);
     return std::nullopt;
   };
   if (data.size() < sizeof kMagic + 8 || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0) return reject("not a cache file");
@@ -92,7 +104,8 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   double area = 0;
   if (!get(data, pos, version) || version != kCacheFormatVersion) return reject("another format version");
   if (!get(data, pos, stored_key) || stored_key != key) return reject("another key");
-  if (!get(data, pos, rows) || !get(data, pos, cols) || !get(data, pos, area) || rows != num_vertices || cols < 0) {
+  if (!get(data, pos, rows) || !get(data, pos, cols) || !get(data, pos, area) || rows != num_vertices || cols < 0 ||
+      static_cast<std::size_t>(cols) > (data.size() - pos) / 4) {
     return reject("wrong size");
   }
   Descriptor d;
@@ -105,6 +118,7 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   }
   const std::size_t payload = static_cast<std::size_t>(rows) * cols * sizeof(double);
   if (pos + payload + sizeof(std::uint64_t) != data.size()) return reject("truncated");
+  if (rows == 0 || cols == 0) return reject("no distances");  // nothing a labeled mesh can have
   d.distance.resize(rows, cols);
   std::memcpy(d.distance.data(), data.data() + pos, payload);
   Fnv check;
@@ -113,6 +127,11 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   pos += payload;
   get(data, pos, sum);
   if (sum != check.h) return reject("checksum mismatch (corrupt)");
+  // The checksum catches accidents, not a crafted file: the values must still be distances.
+  if (!(std::isfinite(d.area) && d.area >= 0)) return reject("area out of range");
+  for (Eigen::Index k = 0; k < d.distance.size(); ++k) {
+    if (!(d.distance.data()[k] >= 0)) return reject("a distance out of range (negative or NaN)");
+  }
   return d;
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/mesh/io.hpp"
 #include "core/util/error.hpp"
+#include "core/util/text.hpp"
 #include "core/util/timing.hpp"
 
 namespace graft::semantic {
@@ -44,25 +45,62 @@ std::shared_ptr<const Descriptor> cached_descriptor(const Mesh& mesh, const Data
   return d;
 }
 
-std::vector<fs::path> Database::scan(const fs::path& dir) {
+namespace {
+
+// One folder of Database::scan. Folder links are not followed (as a plain recursive walk would
+// not), so a link loop cannot recurse; what cannot be read is reported, not silently dropped.
+void scan_folder(const fs::path& dir, std::vector<fs::path>& files, std::vector<std::string>* skipped) {
+  auto skip = [&](const std::string& why) {
+    if (skipped) skipped->push_back(why);
+  };
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) return skip(dir.string() + ": cannot read the folder (" + ec.message() + ")");
+  for (; it != fs::directory_iterator(); it.increment(ec)) {
+    if (ec) return skip(dir.string() + ": cannot list the folder (" + ec.message() + ")");
+    const fs::path& path = it->path();
+    const fs::file_status own = it->symlink_status(ec);
+    if (ec) {
+      skip(path.string() + ": cannot read (" + ec.message() + ")");
+      continue;
+    }
+    if (fs::is_directory(own)) {
+      // A folder named like a mesh is searched like any folder, but said: it may be a mistake.
+      if (is_mesh_file(path)) skip(path.string() + ": is a folder, not a mesh file (searched as a folder)");
+      scan_folder(path, files, skipped);
+      continue;
+    }
+    if (!is_mesh_file(path) || path.filename().string()[0] == '.') continue;
+    const fs::file_status target = fs::status(path, ec);
+    if (ec || !fs::exists(target)) {
+      skip(path.string() + (fs::is_symlink(own) ? ": a dangling or looping symbolic link" : ": cannot read (" + ec.message() + ")"));
+    } else if (fs::is_directory(target)) {
+      if (!fs::is_symlink(own)) skip(path.string() + ": is a folder, not a mesh file");
+      else skip(path.string() + ": a link to a folder, not a mesh file");
+    } else if (!fs::is_regular_file(target)) {
+      skip(path.string() + ": not a regular file (a FIFO, device or socket)");
+    } else {
+      files.push_back(path);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<fs::path> Database::scan(const fs::path& dir, std::vector<std::string>* skipped) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir.string() + ": not a folder");
   std::vector<fs::path> files;
-  for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
-       it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (ec) break;
-    if (it->is_regular_file(ec) && is_mesh_file(it->path()) && it->path().filename().string()[0] != '.') {
-      files.push_back(it->path());
-    }
-  }
+  scan_folder(dir, files, skipped);
   std::sort(files.begin(), files.end());
+  if (skipped) std::sort(skipped->begin(), skipped->end());
   return files;
 }
 
 Database Database::open(const fs::path& dir, const DatabaseOptions& options) {
   Database db;
   db.dir_ = dir;
-  const auto files = scan(dir);
+  const auto files = scan(dir, &db.skipped_);
   if (files.empty()) throw InputError(dir.string() + ": no mesh files (.off .obj .ply .stl) in this folder");
   db.entries_.resize(files.size());
   const auto guard = limit_threads(options.threads);
@@ -91,7 +129,7 @@ Database Database::open(const fs::path& dir, const DatabaseOptions& options) {
     if (options.progress) options.progress(n, files.size(), e.path.filename().string());
   });
   for (const auto& e : db.entries_) {
-    if (!e.error.empty()) spdlog::warn("skipping {}", e.error);
+    if (!e.error.empty()) spdlog::warn("skipping {}", escape_text(e.error));
   }
   db.rebuild_label_space();
   return db;

@@ -38,8 +38,9 @@ struct DatabaseEntry {
 class Database {
  public:
   // Every mesh file under `dir` (recursive), sorted by path. Throws InputError if `dir` is not a
-  // folder.
-  static std::vector<fs::path> scan(const fs::path& dir);
+  // folder. What looks like a mesh but cannot be one (a folder named x.off, a FIFO, a dangling
+  // link) and folders that cannot be read are listed in `skipped`, one "PATH: why" each.
+  static std::vector<fs::path> scan(const fs::path& dir, std::vector<std::string>* skipped = nullptr);
 
   // Loads and indexes every mesh of `dir`. Broken files become entries with an error (and a
   // warning), never an exception; a folder without meshes is an InputError.
@@ -52,6 +53,8 @@ class Database {
 
   const fs::path& dir() const { return dir_; }
   const std::vector<DatabaseEntry>& entries() const { return entries_; }
+  // What the scan passed over, one "PATH: why" each (see scan).
+  const std::vector<std::string>& skipped() const { return skipped_; }
   // Lower-cased label names, sorted: the dimensions descriptors are compared in.
   const std::vector<std::string>& label_space() const { return label_space_; }
   int num_labeled() const;
@@ -65,6 +68,7 @@ class Database {
   fs::path dir_;
   std::vector<DatabaseEntry> entries_;
   std::vector<std::string> label_space_;
+  std::vector<std::string> skipped_;
 };
 
 // A descriptor laid out in a label space: one column per name of `space` (lower-cased), scaled by

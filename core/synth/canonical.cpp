@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/util/error.hpp"
+#include "core/util/read_file.hpp"
 
 namespace graft::synth {
 
@@ -39,8 +40,7 @@ std::string canonical_csv(const CanonicalCoords& coords) {
 }
 
 CanonicalCoords read_canonical_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open");
+  std::istringstream in(read_regular_file(path));  // a FIFO or a folder is refused, not waited on
   std::string line;
   if (!std::getline(in, line) || line != kHeader)
     throw InputError(path.string() + ":1: expected the header '" + std::string(kHeader) + "'");

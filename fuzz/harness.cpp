@@ -1,0 +1,177 @@
+#include "fuzz/harness.hpp"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "app/gui/replay_script.hpp"
+#include "app/gui/settings.hpp"
+#include "core/label/model.hpp"
+#include "core/mesh/io.hpp"
+#include "core/semantic/cache.hpp"
+#include "core/util/error.hpp"
+
+namespace graft::fuzz {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The readers take paths: each input is written to a file in a folder of this process's own
+// (in memory when /dev/shm exists, so that a run is not bound by the disk).
+const fs::path& work_dir() {
+  static const fs::path dir = [] {
+    std::error_code ec;
+    const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
+    const fs::path d = base / ("graft-fuzz-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    spdlog::set_level(spdlog::level::off);  // the readers' warnings are not findings
+    return d;
+  }();
+  return dir;
+}
+
+fs::path put(const std::string& name, const std::uint8_t* data, std::size_t size) {
+  const fs::path p = work_dir() / name;
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  return p;
+}
+
+template <class F>
+void expect_input_errors_only(F&& f) {
+  try {
+    f();
+  } catch (const InputError&) {
+    // The one acceptable failure: a message for the user.
+  }
+}
+
+// The whole load of a mesh: parsing, repair, OpenMesh, topology checks, and a round trip through
+// the writer of the same format when it loads.
+template <const char* Ext>
+void mesh(const std::uint8_t* data, std::size_t size) {
+  const fs::path p = put(std::string("input") + Ext, data, size);
+  expect_input_errors_only([&] {
+    LoadOptions o;
+    o.load_labels = false;
+    const Mesh m = load_mesh(p, o);
+    save_mesh(m, work_dir() / (std::string("again") + Ext));
+    load_mesh(work_dir() / (std::string("again") + Ext), o);
+  });
+}
+constexpr char kOff[] = ".off", kObj[] = ".obj", kPly[] = ".ply", kStl[] = ".stl";
+
+// The first byte sizes the mesh the labels are for (1 to 64 faces); the rest is the file.
+void psb_labels(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return;
+  const fs::path p = put("m_labels.txt", data + 1, size - 1);
+  expect_input_errors_only([&] { read_psb_labels(p, 1 + data[0] % 64); });
+}
+
+// The first byte sizes the mesh; the rest is the .seg file, then, after a line "%%", its .names.
+void seg_labels(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return;
+  const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
+  const std::size_t cut = text.find("\n%%\n");
+  const std::string seg = text.substr(0, cut);
+  const fs::path p = put("m.seg", reinterpret_cast<const std::uint8_t*>(seg.data()), seg.size());
+  std::error_code ec;
+  fs::remove(work_dir() / "m.seg.names", ec);
+  if (cut != std::string::npos) {
+    const std::string names = text.substr(cut + 4);
+    put("m.seg.names", reinterpret_cast<const std::uint8_t*>(names.data()), names.size());
+  }
+  expect_input_errors_only([&] { read_seg_labels(p, 1 + data[0] % 16); });
+}
+
+// The first byte sizes the mesh (1 to 256 vertices).
+void selection(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return;
+  const fs::path p = put("s.txt", data + 1, size - 1);
+  expect_input_errors_only([&] { read_selection(p, 1 + data[0]); });
+}
+
+// A cache entry is looked up by its key and the mesh's vertex count; the harness takes both from
+// the entry itself and repairs its checksum (FNV-1a over all but the last 8 bytes), so that the
+// fuzzer reaches the checks after it. A bad entry must be a miss, never an exception.
+void cache_entry(const std::uint8_t* data, std::size_t size) {
+  std::string bytes(reinterpret_cast<const char*>(data), size);
+  std::uint64_t key = 0;
+  std::int32_t rows = 0;
+  if (bytes.size() >= 20) std::memcpy(&key, bytes.data() + 12, 8);
+  if (bytes.size() >= 24) std::memcpy(&rows, bytes.data() + 20, 4);
+  if (bytes.size() >= 8 + 8 && (bytes[0] & 1) == 0) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t i = 0; i + 8 < bytes.size(); ++i) {
+      h ^= static_cast<unsigned char>(bytes[i]);
+      h *= 1099511628211ull;
+    }
+    std::memcpy(bytes.data() + bytes.size() - 8, &h, 8);
+  }
+  const semantic::DescriptorCache cache(work_dir() / "cache");
+  std::error_code ec;
+  fs::create_directories(cache.dir(), ec);
+  put("cache/" + cache.file_for(key).filename().string(), reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  const auto d = cache.load(key, rows);
+  if (d && (d->distance.rows() != rows || d->distance.cols() != static_cast<int>(d->labels.size()))) std::abort();
+  fs::remove(cache.file_for(key), ec);
+}
+
+void model(const std::uint8_t* data, std::size_t size) {
+  const fs::path p = put("model.json", data, size);
+  expect_input_errors_only([&] { label::load_model(p); });
+}
+
+// Settings never fail: a bad file is the defaults and a warning.
+void settings(const std::uint8_t* data, std::size_t size) {
+  const fs::path p = put("settings.json", data, size);
+  std::string warning;
+  const gui::Settings s = gui::load_settings(p, &warning);
+  if (s.window_width < 320 || s.window_height < 240 || s.iterations < 1 || !(s.brush_fraction > 0)) std::abort();
+}
+
+// Every line of the script is checked as the replay checks it, and the whole input also as a
+// screenshot name (which must never lead out of its folder).
+void replay_script(const std::uint8_t* data, std::size_t size) {
+  const fs::path p = put("script.txt", data, size);
+  expect_input_errors_only([&] {
+    for (const auto& line : gui::read_replay_script(p)) {
+      expect_input_errors_only([&] { gui::check_replay_line(line.text); });
+    }
+  });
+  expect_input_errors_only([&] {
+    const fs::path shot = gui::screenshot_path("shots", std::string(reinterpret_cast<const char*>(data), size));
+    for (const auto& part : shot.lexically_normal()) {
+      if (part == "..") std::abort();
+    }
+  });
+}
+
+}  // namespace
+
+const std::vector<Target>& targets() {
+  static const std::vector<Target> all = {
+      {"off", mesh<kOff>},           {"obj", mesh<kObj>},         {"ply", mesh<kPly>},
+      {"stl", mesh<kStl>},           {"psb_labels", psb_labels},  {"seg_labels", seg_labels},
+      {"selection", selection},      {"cache_entry", cache_entry}, {"model", model},
+      {"settings", settings},        {"replay_script", replay_script},
+  };
+  return all;
+}
+
+void remove_work_dir() {
+  std::error_code ec;
+  fs::remove_all(work_dir(), ec);
+}
+
+const Target* find_target(const std::string& name) {
+  for (const auto& t : targets()) {
+    if (name == t.name) return &t;
+  }
+  return nullptr;
+}
+
+}  // namespace graft::fuzz
