@@ -1,4 +1,5 @@
 // The `graft` executable: one front door for the desktop application and every subcommand.
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -70,6 +71,13 @@ int main(int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     // Readers size what they allocate by the file; this is a net, without the library's text.
     std::cerr << "error: out of memory\n";
+    return 1;
+  } catch (const nlohmann::json::exception& e) {
+    // Readers check their JSON and the writers escape what they echo; this is a net for a writer
+    // that does not, without the library's "[json.exception...]" text.
+    std::cerr << "error: " << (e.id == 316 ? "a file name or text to write as JSON is not valid UTF-8"
+                                           : "a JSON file has an unexpected structure")
+              << "\n";
     return 1;
   } catch (const std::filesystem::filesystem_error& e) {
     std::cerr << "error: " << graft::escape_text(e.path1().string()) << ": " << e.code().message() << "\n";

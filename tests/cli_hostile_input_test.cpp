@@ -154,6 +154,12 @@ TEST(HostileInput, IndexJsonSurvivesABinaryLabelFile) {
   EXPECT_EQ(j["broken"], 1);
   EXPECT_EQ(j["labeled"], 1);
   EXPECT_NE(j["meshes"][0]["error"].get<std::string>().find("\\x"), std::string::npos) << j.dump();
+  // A file name that is not UTF-8 (Latin-1 here) is escaped in the JSON, not a writer's exception.
+  test::write_file(dir / "db" / "caf\xe9.off", kTetra);
+  const auto latin = run_graft("index --db " + q(dir / "db") + " --method heat --no-cache --json " + q(dir / "i.json"));
+  ASSERT_EQ(latin.exit_code, 0) << latin.err;
+  const std::string text = test::read_file(dir / "i.json");
+  EXPECT_NE(text.find("caf\\\\xE9.off"), std::string::npos) << text;  // the escape, its backslash doubled by JSON
   // A label name that is not UTF-8 is refused by name, the bytes escaped.
   test::write_file(dir / "n.off", kTetra);
   test::write_file(dir / "n_labels.txt", "a\n1 2\nb\xff\xfe\n3 4\n");

@@ -558,7 +558,7 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
     }
     int max_label = -1;
     for (std::size_t f = 0; f < labels.face.size(); ++f) {
-      // A face element without a label property beside vertex labels: every face then has one.
+      // Each label was range-checked as read; this guards what the vote above made of them.
       if (labels.face[f] < 0) throw InputError(path.string() + ": face " + std::to_string(f) + " has a negative label");
       max_label = std::max(max_label, labels.face[f]);
     }
