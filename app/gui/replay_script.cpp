@@ -84,6 +84,9 @@ void optional_radius(Args& a) {
   if (a.more()) a.number("RADIUS", 0.0, kRadius);
 }
 
+// The actions with arguments, each with the checks of its arguments (those without are listed in
+// check_replay_line). A new action of ViewerApp::run_action needs its entry here, or scripts using
+// it are refused as "unknown action".
 const std::map<std::string, std::function<void(Args&)>>& actions() {
   static const std::map<std::string, std::function<void(Args&)>> table = {
       {"view", [](Args& a) {
@@ -106,6 +109,8 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
          optional_radius(a);
        }},
       {"pick_result", [](Args& a) { a.integer("N", 0, 1000000); }},
+      // The results' precise - loose slider (kMinAnswerScale..kMaxAnswerScale of viewer_app.cpp).
+      {"answer_scale", [](Args& a) { a.number("S", 0.25, 4.0); }},
       // The ranges of the swap panel's sliders.
       {"swap", [](Args& a) {
          if (a.more()) a.number("ELASTICITY", 0.0, 1.0);

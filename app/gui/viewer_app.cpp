@@ -263,6 +263,7 @@ class ViewerApp {
     return p;
   }
 
+  // Lines arrive checked by check_replay_line (replay_script.cpp): a new action needs its entry there.
   void run_action(const std::string& line) {
     std::istringstream s(line);
     std::string verb;
