@@ -266,8 +266,14 @@ TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
   EXPECT_TRUE(fs::exists(dir / "shots" / "inside.png"));  // the run went on after the failures
   // A mesh that is a FIFO, opened by the script.
   ASSERT_EQ(::mkfifo((dir / "pipe.off").c_str(), 0600), 0);
-  test::write_file(dir / "p.txt", "open " + (dir / "pipe.off").string() + "\n");
-  expect_one_error(replay(dir, q(dir / "p.txt")), {"p.txt:1", "pipe.off", "not a regular file"});
+  // And a session file whose fields have the wrong types.
+  test::write_file(dir / "session.json", "{\"graft_session\": 1, \"history\": [{\"mesh\": 5}]}");
+  test::write_file(dir / "p.txt", "open " + (dir / "pipe.off").string() + "\nload_session " + (dir / "session.json").string() + "\n");
+  const auto p = replay(dir, q(dir / "p.txt"));
+  expect_one_error(p, {"p.txt:1", "pipe.off", "not a regular file", "and 1 more failed actions"});
+  EXPECT_NE(p.err.find("p.txt:2: " + (dir / "session.json").string() + ": not a session file (a field of an unexpected type)"),
+            std::string::npos)
+      << p.err;
 }
 
 TEST(HostileInput, ScreenshotNamesStayInTheirFolder) {

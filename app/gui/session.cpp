@@ -521,23 +521,28 @@ void Session::restore(const fs::path& file) {
   History h;
   std::shared_ptr<const Mesh> last;
   std::string last_path;
-  for (const auto& e : j["history"]) {
-    const std::string path = e.at("mesh").get<std::string>();
-    if (!last || path != last_path) {
-      last = std::make_shared<const Mesh>(load_mesh(path));
-      last_path = path;
+  // A field of the wrong type is the file's fault: a message naming it, not the library's text.
+  try {
+    for (const auto& e : j["history"]) {
+      const std::string path = e.at("mesh").get<std::string>();
+      if (!last || path != last_path) {
+        last = std::make_shared<const Mesh>(load_mesh(path));
+        last_path = path;
+      }
+      std::vector<int> sel = e.at("selection").get<std::vector<int>>();
+      for (int v : sel) {
+        if (v < 0 || v >= last->num_vertices()) throw InputError(file.string() + ": selection vertex out of range");
+      }
+      const bool swapped = e.value("swapped", false);
+      h.push(Snapshot{e.at("action").get<std::string>(), last, swapped ? fs::path() : fs::path(path), std::move(sel)});
     }
-    std::vector<int> sel = e.at("selection").get<std::vector<int>>();
-    for (int v : sel) {
-      if (v < 0 || v >= last->num_vertices()) throw InputError(file.string() + ": selection vertex out of range");
-    }
-    const bool swapped = e.value("swapped", false);
-    h.push(Snapshot{e.at("action").get<std::string>(), last, swapped ? fs::path() : fs::path(path), std::move(sel)});
+    if (h.empty()) throw InputError(file.string() + ": the session has no history");
+    h.set_position(j.value("history_position", static_cast<int>(h.entries().size()) - 1));
+    brush_radius = j.value("brush_radius", brush_radius);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(file.string() + ": not a session file (a field of an unexpected type)");
   }
-  if (h.empty()) throw InputError(file.string() + ": the session has no history");
-  h.set_position(j.value("history_position", static_cast<int>(h.entries().size()) - 1));
   history_ = std::move(h);
-  brush_radius = j.value("brush_radius", brush_radius);
   stroke_.reset();
   results_.reset();
   picked_ = -1;
