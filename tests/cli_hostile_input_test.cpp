@@ -221,6 +221,7 @@ TEST(HostileInput, EveryModelFieldIsRangeChecked) {
       {"/energy/mu", "x", "energy.mu is \"x\", not a number"},
       {"/feature_names", nlohmann::json::array({"pca@0.025"}), "feature_names"},
       {"/compat/0/1", -3, "compat[0][1]"},
+      {"/compat/1/1", 2, "compat[1][1] is not 0"},
       {"/labels/1", "a", "'a' twice"},
       {"/classifiers/0", nlohmann::json::array({nlohmann::json::array({100000, 0, 1, 1})}), "classifiers[0][0].feature"},
       {"/classifiers/1", nlohmann::json::array({nlohmann::json::array({0, 1e39, 1, 1})}), "classifiers[1][0].threshold"},

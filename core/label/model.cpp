@@ -544,6 +544,15 @@ void parse_model(const nlohmann::json& j, int version, Model& m) {
       m.compat(a, b) = jf::number(compat[a][b], "compat[" + std::to_string(a) + "][" + std::to_string(b) + "]", 0.0, 1e6);
     }
   }
+  // Training makes L symmetric with a zero diagonal; the graph cut's expansion moves rely on it.
+  for (int a = 0; a < K; ++a) {
+    if (m.compat(a, a) != 0) throw InputError("compat[" + std::to_string(a) + "][" + std::to_string(a) + "] is not 0");
+    for (int b = 0; b < a; ++b) {
+      if (m.compat(a, b) != m.compat(b, a)) {
+        throw InputError("compat is not symmetric (compat[" + std::to_string(a) + "][" + std::to_string(b) + "])");
+      }
+    }
+  }
   const auto& cls = jf::array(jf::member(j, "classifiers", "classifiers"), "classifiers");
   if (static_cast<int>(cls.size()) != K) throw InputError("one classifier per label expected");
   const int d = static_cast<int>(names.size());
