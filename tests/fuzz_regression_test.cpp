@@ -23,8 +23,10 @@ TEST(FuzzRegressions, EverySeedAndEveryPastFindingIsAnAnswer) {
       for (const auto& e : fs::directory_iterator(dir)) {
         const std::string data = test::read_file(e.path());
         SCOPED_TRACE(e.path().string());
-        // A failure here aborts or throws something other than InputError: the trace names the file.
-        EXPECT_NO_THROW(target.run(reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
+        // A failure here aborts or throws something other than InputError: the trace names the
+        // file.
+        EXPECT_NO_THROW(
+            target.run(reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
         ++inputs;
         seeds += kind == std::string("corpus");
       }

@@ -26,7 +26,8 @@ std::string trim_line(const std::string& s) {
 // The arguments of one line, read in order with the checks of its action.
 class Args {
  public:
-  Args(const std::string& verb, std::vector<std::string> words) : verb_(verb), words_(std::move(words)) {}
+  Args(const std::string& verb, std::vector<std::string> words)
+      : verb_(verb), words_(std::move(words)) {}
 
   bool more() const { return next_ < words_.size(); }
   const std::string& word(const char* what) {
@@ -41,8 +42,8 @@ class Args {
       throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) + "' is not a number");
     }
     if (v < lo || v > hi) {
-      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" + format(lo) + " to " +
-                       format(hi) + ")");
+      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" +
+                       format(lo) + " to " + format(hi) + ")");
     }
     return v;
   }
@@ -52,16 +53,19 @@ class Args {
     errno = 0;
     const long v = std::strtol(w.c_str(), &end, 10);
     if (end == w.c_str() || *end != '\0') {
-      throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) + "' is not an integer");
+      throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) +
+                       "' is not an integer");
     }
     if (errno == ERANGE || v < lo || v > hi) {
-      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" + std::to_string(lo) +
-                       " to " + std::to_string(hi) + ")");
+      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" +
+                       std::to_string(lo) + " to " + std::to_string(hi) + ")");
     }
     return v;
   }
   void done() const {
-    if (more()) throw InputError("`" + verb_ + "`: unexpected '" + quote_excerpt(words_[next_]) + "' after its arguments");
+    if (more())
+      throw InputError("`" + verb_ + "`: unexpected '" + quote_excerpt(words_[next_]) +
+                       "' after its arguments");
   }
 
  private:
@@ -89,22 +93,26 @@ void optional_radius(Args& a) {
 // it are refused as "unknown action".
 const std::map<std::string, std::function<void(Args&)>>& actions() {
   static const std::map<std::string, std::function<void(Args&)>> table = {
-      {"view", [](Args& a) {
+      {"view",
+       [](Args& a) {
          const std::string& v = a.word("front|side|top|iso");
          if (v != "front" && v != "side" && v != "top" && v != "iso") {
            throw InputError("`view`: '" + quote_excerpt(v) + "' is not front, side, top or iso");
          }
        }},
-      {"paint", [](Args& a) {
+      {"paint",
+       [](Args& a) {
          a.number("X", -kPixel, kPixel);
          a.number("Y", -kPixel, kPixel);
          optional_radius(a);
        }},
-      {"stroke", [](Args& a) {
+      {"stroke",
+       [](Args& a) {
          for (const char* c : {"X0", "Y0", "X1", "Y1"}) a.number(c, -kPixel, kPixel);
          optional_radius(a);
        }},
-      {"paint_vertex", [](Args& a) {
+      {"paint_vertex",
+       [](Args& a) {
          a.integer("V", 0, 1L << 31);
          optional_radius(a);
        }},
@@ -112,19 +120,24 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
       // The results' precise - loose slider (kMinAnswerScale..kMaxAnswerScale of viewer_app.cpp).
       {"answer_scale", [](Args& a) { a.number("S", 0.25, 4.0); }},
       // The ranges of the swap panel's sliders.
-      {"swap", [](Args& a) {
+      {"swap",
+       [](Args& a) {
          if (a.more()) a.number("ELASTICITY", 0.0, 1.0);
          if (a.more()) a.integer("ITERATIONS", 1, 100);
          if (a.more()) a.number("OVERLAP", 0.0, 2.0);
        }},
-      {"relabel", [](Args& a) {
+      {"relabel",
+       [](Args& a) {
          const std::string& name = a.word("NAME");
-         if (!is_printable_utf8(name)) throw InputError("`relabel`: the name '" + quote_excerpt(name) + "' is not printable text");
+         if (!is_printable_utf8(name))
+           throw InputError("`relabel`: the name '" + quote_excerpt(name) +
+                            "' is not printable text");
        }},
       {"heatmap", [](Args& a) { a.integer("DIMENSION (-1: off)", -1, 100000); }},
       {"frames", [](Args& a) { a.integer("N", 0, 10000); }},
       {"screenshot", [](Args& a) { screenshot_path(".", a.word("NAME")); }},
-      {"save_session", [](Args& a) {
+      {"save_session",
+       [](Args& a) {
          a.word("FILE");
          if (a.more()) a.integer("TIMES", 1, 1000000);
        }},
@@ -139,9 +152,11 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
 std::vector<ScriptLine> read_replay_script(const fs::path& path) {
   const std::string data = read_regular_file(path);
   if (data.size() > kMaxScriptBytes) {
-    throw InputError(path.string() + ": " + std::to_string(data.size()) + " bytes is too long for a replay script (at most 1 MB)");
+    throw InputError(path.string() + ": " + std::to_string(data.size()) +
+                     " bytes is too long for a replay script (at most 1 MB)");
   }
-  if (data.find('\0') != std::string::npos) throw InputError(path.string() + ": not a text file (it holds a NUL byte)");
+  if (data.find('\0') != std::string::npos)
+    throw InputError(path.string() + ": not a text file (it holds a NUL byte)");
   std::vector<ScriptLine> lines;
   std::istringstream in(data);
   int number = 0;
@@ -170,7 +185,7 @@ void check_replay_line(const std::string& line) {
   for (std::string w; s >> w;) words.push_back(w);
   Args args(verb, std::move(words));
   static const char* const no_arguments[] = {"clear", "wait_index", "query", "accept", "cancel",
-                                             "undo",      "redo",  "help",       "quit"};
+                                             "undo",  "redo",       "help",  "quit"};
   for (const char* v : no_arguments) {
     if (verb == v) return args.done();
   }
@@ -187,11 +202,13 @@ void check_replay_line(const std::string& line) {
 fs::path screenshot_path(const fs::path& dir, const std::string& name) {
   fs::path p(name);
   if (name.empty() || p.is_absolute() || p.has_root_name()) {
-    throw InputError("screenshot name '" + quote_excerpt(name) + "' must be a relative name inside the screenshot folder");
+    throw InputError("screenshot name '" + quote_excerpt(name) +
+                     "' must be a relative name inside the screenshot folder");
   }
   for (const auto& part : p) {
     if (part == "..") {
-      throw InputError("screenshot name '" + quote_excerpt(name) + "' leaves the screenshot folder (it has a `..` part)");
+      throw InputError("screenshot name '" + quote_excerpt(name) +
+                       "' leaves the screenshot folder (it has a `..` part)");
     }
   }
   if (p.extension().empty()) p += ".png";

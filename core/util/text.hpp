@@ -7,7 +7,8 @@
 namespace graft {
 
 // `text` with every byte that is not part of valid, printable UTF-8 (invalid sequences, control
-// characters such as newline, tab or escape) written as \xNN; the result is valid UTF-8 on one line.
+// characters such as newline, tab or escape) written as \xNN; the result is valid UTF-8 on one
+// line.
 std::string escape_text(std::string_view text);
 
 // True when `text` is valid UTF-8 with no control characters (what a label name may hold).
