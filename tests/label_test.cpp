@@ -381,8 +381,11 @@ TEST(LabelSplit, EachSplitsModelKnowsOnlyItsTrainingMeshesLabels) {
   for (double x : c.confusion[fin]) row += x;
   EXPECT_GT(row, 0.0);
   EXPECT_EQ(c.confusion[fin][fin], 0.0);
-  for (const auto& m : ev.meshes)
-    if (m.path == odd.path.string()) EXPECT_LE(m.accuracy, 1.0 - fin_area / area + 1e-9);
+  for (const auto& m : ev.meshes) {
+    if (m.path == odd.path.string()) {
+      EXPECT_LE(m.accuracy, 1.0 - fin_area / area + 1e-9);
+    }
+  }
 }
 
 struct Trained {
