@@ -143,6 +143,7 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
        }},
       {"load_session", [](Args& a) { a.word("FILE"); }},
       {"export", [](Args& a) { a.word("FILE"); }},
+      {"panels", [](Args& a) { a.word("FILE"); }},
   };
   return table;
 }
