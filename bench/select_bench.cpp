@@ -136,7 +136,7 @@ const Registration query_case{"select/query", [](const Context& ctx) {
     r.sizes = {{"db_vertices", total}, {"meshes", db.num_labeled()}, {"labels", index.dims()},
                {"selection", sel.size()}};
     r.median_ms = share;
-    r.target_ms = total <= 200000 ? kQueryTargetMs : 0.0;
+    r.target_ms = total <= 250000 ? kQueryTargetMs : 0.0;  // the goal: 5 ms for a database of about 200k vertices
     r.extra = {{"retrieved", found}, {"ellipsoid_retrieved", found_paper}, {"ellipsoid+regions_ms", with},
                {"ellipsoid_no_regions_ms", without}, {"paper_ms", kPaperQueryMs}};
     rows.push_back(r);

@@ -10,6 +10,7 @@
 #include "core/select/evaluate.hpp"
 #include "core/synth/canonical.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::cli::eval_command {
@@ -188,7 +189,7 @@ int run_retrieval(const Args& a) {
     std::printf(" %22.3f", m);
   }
   std::printf("\n");
-  if (!a.json.empty()) write_text_atomically(a.json, out.dump(2) + "\n");
+  if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(out, 2));
   return 0;
 }
 

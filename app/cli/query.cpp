@@ -9,6 +9,7 @@
 #include "core/mesh/io.hpp"
 #include "core/select/query.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::cli::query_command {
@@ -104,7 +105,7 @@ int run(const Args& a) {
   int without = 0;
   for (const auto& r : results) without += r.entry != source && r.rejected ? 1 : 0;
   out["meshes_without_meaning"] = without;
-  const std::string text = out.dump(2) + "\n";
+  const std::string text = json_fields::dump(out, 2);
   if (a.json.empty()) {
     std::cout << text;
   } else {
