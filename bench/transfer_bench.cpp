@@ -47,7 +47,7 @@ std::vector<Row> run(const Context& ctx) {
     auto align = [&] {
       cut = transfer::cut_selection(*input, selection);
       patches = transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
-      const auto pairing = transfer::pair_patches(cut, patches);
+      const auto pairing = transfer::pair_patches(cut, patches, fin, ftg);
       parts.clear();
       for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
         transfer::Part p;

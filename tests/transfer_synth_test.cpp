@@ -42,10 +42,13 @@ TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
     const Cut cut = cut_selection(input, input.label_vertices(input.labels().find(label)));
     const auto patches =
         extract_patches(target, grow_region(target, target.label_vertices(target.labels().find(label)), 0.3));
-    const auto pairing = pair_patches(cut, patches);
-    double err[2][2] = {{0, 0}, {0, 0}};
-    for (int variant = 0; variant < 2; ++variant) {
+    const auto pairing = pair_patches(cut, patches, fi, ft);
+    // Variants: the rim ICP of Sec. 6.1 with Eq. 8's semantic weights, the same with geometric
+    // weights only, and Graft's default (the whole-region fit, then the bounded rim ICP).
+    double err[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    for (int variant = 0; variant < 3; ++variant) {
       AlignOptions o;
+      o.whole_region = variant == 2;
       if (variant == 1) {
         o.weights = MatchWeights::geometric();
         o.ring = 0;
@@ -57,18 +60,20 @@ TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
         err[variant][1] = std::max(err[variant][1], (al.transform.apply(rot * c + shift) - c).norm());
       }
     }
-    std::printf("[creature %s, 1.5k -> 4k vertices] rotation error: semantic %.4f rad, geometric %.4f rad; "
-                "translation error: %.4f vs %.4f\n",
-                label, err[0][0], err[1][0], err[0][1], err[1][1]);
+    std::printf("[creature %s, 1.5k -> 4k vertices] rotation error: rim semantic %.4f rad, rim geometric %.4f rad, "
+                "whole region %.4f rad; translation error: %.4f, %.4f, %.4f\n",
+                label, err[0][0], err[1][0], err[2][0], err[0][1], err[1][1], err[2][1]);
     EXPECT_LE(err[0][0], err[1][0] + 0.02) << label;
     EXPECT_LE(err[0][1], err[1][1] + 0.005) << label;
-    // And how far off the semantic alignment is. The head: 0.23 rad, 0.009 measured. The hands
-    // are not aligned (0.45 rad, 0.038 measured, geometric 0.48 rad): their wrist rings are
-    // nearly circular and the two hands' descriptors mirror each other, so nothing fixes their
-    // roll; the bound keeps it from getting worse unnoticed.
+    // The rim alone leaves the hands' roll free (nearly circular wrists, mirrored descriptors);
+    // the whole region's shape fixes it, so the default must do at least as well as the rim,
+    // and both within bounds that keep it from getting worse unnoticed.
+    EXPECT_LE(err[2][0], err[0][0] + 0.02) << label;
     const bool head = std::string(label) == "head";
     EXPECT_LT(err[0][0], head ? 0.3 : 0.5) << label;
     EXPECT_LT(err[0][1], head ? 0.015 : 0.05) << label;
+    EXPECT_LT(err[2][0], 0.25) << label;
+    EXPECT_LT(err[2][1], 0.02) << label;
   }
 }
 

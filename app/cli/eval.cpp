@@ -1,4 +1,5 @@
-// `graft eval retrieval --db DIR [--json FILE]`: the retrieval evaluation of METHOD §5.
+// `graft eval retrieval --db DIR [--json FILE]`: the retrieval evaluation of METHOD §5 (the
+// transfer evaluation is in eval_transfer.cpp).
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -6,6 +7,7 @@
 #include <set>
 
 #include "app/cli/command.hpp"
+#include "app/cli/eval_transfer.hpp"
 #include "app/cli/options.hpp"
 #include "core/select/evaluate.hpp"
 #include "core/synth/canonical.hpp"
@@ -193,7 +195,7 @@ int run_retrieval(const Args& a) {
   return 0;
 }
 
-const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::App& cmd) {
+const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer)", [](CLI::App& cmd) {
                          auto a = std::make_shared<Args>();
                          cmd.require_subcommand(1);
                          CLI::App* r = cmd.add_subcommand("retrieval", "part retrieval IoU per category and label, baselines beside");
@@ -235,8 +237,11 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval)", [](CLI::
                          r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")
                              ->capture_default_str();
                          add_indexing_flags(*r, a->flags);
-                         return [a, r]() -> int {
+                         CLI::App* t = nullptr;
+                         auto transfer = eval_transfer::add_subcommand(cmd, t);
+                         return [a, r, t, transfer]() -> int {
                            if (r->parsed()) return run_retrieval(*a);
+                           if (t->parsed()) return transfer();
                            return 2;
                          };
                        }};

@@ -1,9 +1,11 @@
 // `graft swap --mesh MESH [--labels FILE] --selection SEL --target MESH2 [--target-labels FILE]
-//  [--region SEL2] [--db DIR] [--elasticity E] [--iterations N] [--overlap S] --out FILE [--json FILE]`
+//  [--region SEL2] [--db DIR] [--elasticity E] [--iterations N] [--overlap S] [--twist DEG] [--tilt DEG]
+//  [--scale S] --out FILE [--json FILE]`
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <iostream>
 
 #include "app/cli/command.hpp"
@@ -21,14 +23,10 @@ namespace {
 struct Args {
   std::string mesh, labels, selection, target, target_labels, region, db, out, json;
   int k_ring = 3;
-  bool no_scale = false, no_remesh = false, allow_self_intersections = false;
+  bool no_scale = false, no_remesh = false, allow_self_intersections = false, rim_only = false;
   transfer::SwapOptions swap;
   IndexingFlags flags;
 };
-
-double ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::shared_ptr<Mesh> load_labeled(const std::string& path, const std::string& labels, const char* flag) {
   LoadOptions lo;
@@ -76,25 +74,17 @@ int run(Args a) {
   if (region.empty()) {
     select::FitOptions fit;
     fit.k_ring = a.k_ring;
-    const auto t0 = std::chrono::steady_clock::now();
-    const select::Ellipsoid ellipsoid = select::fit_ellipsoid(in_mesh, index.descriptor(source), selection, fit);
-    fit_ms = ms(t0);
-    const auto t1 = std::chrono::steady_clock::now();
-    // The donor: as many regions as the selection has pieces (both hands for both hands), the
-    // deepest first; the other hand is another region when only one is painted.
-    const select::Painted painted = select::painted_region(in_mesh, index.descriptor(source), selection);
-    auto answer = index.query_one(ellipsoid, goal, painted, select::AnswerOptions{});
-    query_ms = ms(t1);
-    if (answer.regions.empty()) {
+    region = select::donor_region(index, source, selection, goal, fit, &fit_ms, &query_ms);
+    if (region.empty()) {
       throw InputError(a.target + ": the target has none of the labels the selection lies on, so no region matches it");
     }
-    std::sort(answer.regions.begin(), answer.regions.end(), [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
-    for (std::size_t k = 0; k < answer.regions.size() && k < static_cast<std::size_t>(painted.pieces); ++k) {
-      region.insert(region.end(), answer.regions[k].vertices.begin(), answer.regions[k].vertices.end());
-    }
-    std::sort(region.begin(), region.end());
+  }
+  if (!(a.swap.adjust.scale > 0) || !std::isfinite(a.swap.adjust.scale)) throw InputError("--scale must be above 0");
+  if (!std::isfinite(a.swap.adjust.twist_deg) || !std::isfinite(a.swap.adjust.tilt_deg)) {
+    throw InputError("--twist and --tilt must be finite numbers of degrees");
   }
   a.swap.align.scale = !a.no_scale;
+  a.swap.align.whole_region = !a.rim_only;
   a.swap.fuse.remesh = !a.no_remesh;
   a.swap.fuse.weights = a.swap.align.weights;
   const auto result =
@@ -103,11 +93,16 @@ int run(Args a) {
   const auto& r = result.report;
 
   // A surface that intersects itself is not written unless asked for: the report says why.
-  const bool broken = check.self_intersections > 0 && !a.allow_self_intersections;
+  // Only what the swap made counts: the inputs' own pairs (touching fingers, elsewhere or in the
+  // donor's part) are theirs. Without re-meshing the fusion does not count, so every pair does.
+  const int made = r.self_intersections >= 0 ? r.made_self_intersections() : check.self_intersections;
+  const bool broken = made > 0 && !a.allow_self_intersections;
   if (!broken) {
     save_mesh_and_labels(result.mesh, a.out);
   }
 
+  double max_direction = 0.0;
+  for (const auto& s : r.seams) max_direction = std::max(max_direction, s.direction_deg);
   nlohmann::json seams = nlohmann::json::array();
   for (std::size_t h = 0; h < r.seams.size(); ++h) {
     const auto& s = r.seams[h];
@@ -116,7 +111,8 @@ int run(Args a) {
                      {"ring", s.ring}, {"gap_before", s.gap_before}, {"max_gap", s.max_gap},
                      {"band_width", s.band_width}, {"bridge_faces", s.bridge_faces},
                      {"icp_iterations", al.iterations}, {"icp_rms", al.rms}, {"scale", al.transform.scale},
-                     {"side", al.side}, {"turned", al.turned}});
+                     {"side", al.side}, {"turned", al.turned}, {"direction_deg", s.direction_deg},
+                     {"from_region", al.from_region}, {"turn_deg", al.turn_deg}, {"rim_refined", al.rim_refined}});
   }
   nlohmann::json out{
       {"out", a.out},
@@ -127,6 +123,7 @@ int run(Args a) {
       {"boundary_loops", check.boundary_loops},
       {"manifold", check.manifold},
       {"self_intersections", check.self_intersections},
+      {"made_self_intersections", made},
       {"holes", r.components},
       {"region_vertices", region.size()},
       {"seam",
@@ -137,6 +134,11 @@ int run(Args a) {
         {"mean_dihedral_deg", r.seam_mean_dihedral_deg},
         {"surface_mean_dihedral_deg", r.mean_dihedral_deg},
         {"per_hole", seams}}},
+      {"adjustment",
+       {{"twist_deg", a.swap.adjust.twist_deg}, {"tilt_deg", a.swap.adjust.tilt_deg}, {"scale", a.swap.adjust.scale}}},
+      {"max_direction_deg", max_direction},
+      {"attempt", r.attempts},
+      {"tries", r.tries},
       {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}, {"align", r.align_ms}, {"fuse", r.fuse_ms}}}};
   if (broken) out["written"] = false;
   const std::string text = json_fields::dump(out, 2);
@@ -149,8 +151,9 @@ int run(Args a) {
             << r.max_gap << ", " << check.self_intersections << " self-intersections (align " << r.align_ms
             << " ms, fuse " << r.fuse_ms << " ms)\n";
   if (broken) {
-    throw InputError("the fused surface intersects itself (" + std::to_string(check.self_intersections) +
-                     " intersecting face pairs, even after widening the re-meshed seam band to " +
+    throw InputError("the fused surface intersects itself (" + std::to_string(made) +
+                     " intersecting face pairs made by the swap, after " + std::to_string(r.tries) +
+                     " tries with other overlaps and patch rings, the re-meshed seam band widened to " +
                      std::to_string(r.seam_rings) + " rings); " + a.out +
                      " was not written (try another --region or --overlap, or pass --allow-self-intersections to keep it)");
   }
@@ -184,6 +187,13 @@ const Registration reg{
           ->capture_default_str();
       cmd.add_option("--seam-rings", a->swap.fuse.seam_rings, "rings on each side of the bridge that are re-meshed and faired")
           ->capture_default_str();
+      cmd.add_option("--twist", a->swap.adjust.twist_deg, "turn the new part round its rim's normal, degrees")
+          ->capture_default_str();
+      cmd.add_option("--tilt", a->swap.adjust.tilt_deg, "tilt the new part about its rim's longest axis, degrees")
+          ->capture_default_str();
+      cmd.add_option("--scale", a->swap.adjust.scale, "scale the new part about its rim's centre")->capture_default_str();
+      cmd.add_flag("--rim-only", a->rim_only,
+                   "align by the rim alone (the paper's Sec. 6.1), without the whole-region fit");
       cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");
       cmd.add_flag("--no-remesh", a->no_remesh, "skip the seam re-meshing and fairing");
       cmd.add_flag("--allow-self-intersections", a->allow_self_intersections,

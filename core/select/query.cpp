@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -503,6 +504,27 @@ std::vector<MeshResult> QueryIndex::query(const Ellipsoid& e, const Painted& pai
   tbb::parallel_for(std::size_t{0}, prepared_.size(),
                     [&](std::size_t k) { results[k] = result_of(prepared_[k], e, painted, options, with_regions); });
   return results;
+}
+
+std::vector<int> donor_region(const QueryIndex& index, int source, const std::vector<int>& selection, int goal,
+                              const FitOptions& fit, double* fit_ms, double* query_ms) {
+  const auto& entries = index.database().entries();
+  const Mesh& mesh = *entries.at(source).mesh;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Ellipsoid ellipsoid = fit_ellipsoid(mesh, index.descriptor(source), selection, fit);
+  const auto t1 = std::chrono::steady_clock::now();
+  const Painted painted = painted_region(mesh, index.descriptor(source), selection);
+  auto answer = index.query_one(ellipsoid, goal, painted, AnswerOptions{});
+  std::sort(answer.regions.begin(), answer.regions.end(), [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
+  std::vector<int> region;
+  for (std::size_t k = 0; k < answer.regions.size() && k < static_cast<std::size_t>(painted.pieces); ++k) {
+    region.insert(region.end(), answer.regions[k].vertices.begin(), answer.regions[k].vertices.end());
+  }
+  std::sort(region.begin(), region.end());
+  const auto t2 = std::chrono::steady_clock::now();
+  if (fit_ms) *fit_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  if (query_ms) *query_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  return region;
 }
 
 }  // namespace graft::select

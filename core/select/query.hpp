@@ -163,4 +163,11 @@ class QueryIndex {
   std::vector<int> slot_of_entry_;
 };
 
+// The donor of a swap: a selection painted on database entry `source` queried on entry `goal`,
+// as many answer regions as the selection has pieces (both hands for both hands), the deepest
+// (least mean q) first; their vertices, sorted. Empty when the goal has none of the labels the
+// painting lies on. `fit_ms` and `query_ms` receive the two steps' times when given.
+std::vector<int> donor_region(const QueryIndex& index, int source, const std::vector<int>& selection, int goal,
+                              const FitOptions& fit = {}, double* fit_ms = nullptr, double* query_ms = nullptr);
+
 }  // namespace graft::select

@@ -16,6 +16,7 @@
 
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
+#include "core/transfer/region_fit.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::transfer {
@@ -976,7 +977,43 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
 
 Mesh patch_mesh(const Patch& patch) { return detail::sub_mesh(*patch.target, patch.faces, nullptr); }
 
-std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches) {
+namespace {
+
+// Area-weighted mean descriptor row over vertices (each column over its finite entries; NaN
+// where none is finite).
+Eigen::VectorXd mean_row(const Eigen::MatrixXd& d, const std::vector<std::pair<int, double>>& weighted) {
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(d.cols()), total = Eigen::VectorXd::Zero(d.cols());
+  for (const auto& [v, w] : weighted) {
+    for (Eigen::Index c = 0; c < d.cols(); ++c) {
+      if (std::isfinite(d(v, c))) {
+        sum[c] += w * d(v, c);
+        total[c] += w;
+      }
+    }
+  }
+  for (Eigen::Index c = 0; c < d.cols(); ++c) sum[c] = total[c] > 0 ? sum[c] / total[c] : std::nan("");
+  return sum;
+}
+
+double finite_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  double s = 0.0;
+  for (Eigen::Index c = 0; c < a.size() && c < b.size(); ++c) {
+    if (std::isfinite(a[c]) && std::isfinite(b[c])) s += (a[c] - b[c]) * (a[c] - b[c]);
+  }
+  return std::sqrt(s);
+}
+
+}  // namespace
+
+std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches, const Features& input,
+                              const Features& target) {
+  const int nh = static_cast<int>(cut.holes.size()), np = static_cast<int>(patches.size());
+  if (np < nh) {
+    throw InputError("the target region has " + std::to_string(np) + " usable piece(s) for " + std::to_string(nh) +
+                     " hole(s) in the selection; each hole needs a piece of its own (paint fewer pieces, or give a "
+                     "region with one piece per painted piece)");
+  }
+  // Position: centroids after the global coarse translate + scale (area ratio).
   double area_s = 0, area_r = 0;
   Vec3 cs = Vec3::Zero(), cr = Vec3::Zero();
   for (const auto& h : cut.holes) {
@@ -990,28 +1027,65 @@ std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches)
   cs /= std::max(area_s, 1e-300);
   cr /= std::max(area_r, 1e-300);
   const double scale = std::sqrt(area_s / std::max(area_r, 1e-300));
-  struct Pair {
-    double d;
-    int h, p;
-  };
-  std::vector<Pair> pairs;
-  for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
-    for (int p = 0; p < static_cast<int>(patches.size()); ++p) {
-      const Vec3 c = cs + scale * (patches[p].centroid - cr);
-      pairs.push_back({(c - cut.holes[h].centroid).norm(), h, p});
+  // Meaning: the mean descriptor of each removed part and each patch.
+  const TriMesh& it = cut.input->tri();
+  std::vector<Eigen::VectorXd> hole_mean, patch_mean;
+  for (const auto& h : cut.holes) {
+    std::vector<std::pair<int, double>> weighted;
+    for (int f : h.faces) {
+      const double a = it.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
+      for (auto vh : it.fv_range(TriMesh::FaceHandle(f))) weighted.push_back({vh.idx(), a});
+    }
+    hole_mean.push_back(mean_row(*input.descriptor, weighted));
+  }
+  for (const auto& p : patches) {
+    const TriMesh& pt = p.target->tri();
+    std::vector<std::pair<int, double>> weighted;
+    for (int f : p.faces) {
+      const double a = pt.calc_face_area(TriMesh::FaceHandle(f)) / 3.0;
+      for (auto vh : pt.fv_range(TriMesh::FaceHandle(f))) weighted.push_back({vh.idx(), a});
+    }
+    patch_mean.push_back(mean_row(*target.descriptor, weighted));
+  }
+  Eigen::MatrixXd meaning(nh, np), place(nh, np);
+  for (int h = 0; h < nh; ++h) {
+    for (int p = 0; p < np; ++p) {
+      meaning(h, p) = finite_distance(hole_mean[h], patch_mean[p]);
+      place(h, p) = (cs + scale * (patches[p].centroid - cr) - cut.holes[h].centroid).norm();
     }
   }
-  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
-  std::vector<int> of_hole(cut.holes.size(), -1);
-  std::vector<char> used(patches.size(), 0);
-  for (const auto& pr : pairs) {
-    if (of_hole[pr.h] < 0 && !used[pr.p]) {
-      of_hole[pr.h] = pr.p;
-      used[pr.p] = 1;
+  // Both terms in units of their own mean, so that neither's scale decides: meaning tells a front
+  // leg from a hind one, place the left from the right (their descriptors mirror each other).
+  const double mm = std::max(meaning.mean(), 1e-300), pm = std::max(place.mean(), 1e-300);
+  const Eigen::MatrixXd cost = meaning / mm + place / pm;
+  std::vector<int> of_hole(nh, -1);
+  if (nh <= 8 && np <= 8) {
+    // Exact: every injective hole -> patch map (at most 8!/0! = 40,320).
+    std::vector<int> perm(np);
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = std::numeric_limits<double>::infinity();
+    do {
+      double c = 0.0;
+      for (int h = 0; h < nh; ++h) c += cost(h, perm[h]);
+      if (c < best - 1e-12) {
+        best = c;
+        of_hole.assign(perm.begin(), perm.begin() + nh);
+      }
+    } while (std::next_permutation(perm.begin(), perm.end()));
+  } else {
+    // Greedy by increasing cost, one patch per hole.
+    std::vector<std::pair<double, std::pair<int, int>>> pairs;
+    for (int h = 0; h < nh; ++h) {
+      for (int p = 0; p < np; ++p) pairs.push_back({cost(h, p), {h, p}});
     }
-  }
-  for (const auto& pr : pairs) {
-    if (of_hole[pr.h] < 0) of_hole[pr.h] = pr.p;
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<char> used(np, 0);
+    for (const auto& [c, hp] : pairs) {
+      if (of_hole[hp.first] < 0 && !used[hp.second]) {
+        of_hole[hp.first] = hp.second;
+        used[hp.second] = 1;
+      }
+    }
   }
   return of_hole;
 }
@@ -1360,8 +1434,6 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
   }
   const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
-  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
-  std::vector<Similarity> starts{coarse};
   // The hole's side: the loop's normal (vector area), signed towards the removed part's centroid.
   Vec3 hole_normal = Vec3::Zero();
   for (std::size_t k = 0; k < loop_pts.size(); ++k) {
@@ -1373,6 +1445,53 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     hole_normal = -hole_normal;
     hole_side = -hole_side;
   }
+  auto side = [&](const Similarity& t) { return (t.apply(inner_centroid) - loop_center).dot(hole_normal) / radius; };
+
+  // A part that stands off its rim (a head, a leg) has a direction to keep; a shallow patch (a
+  // disk painted on a cheek) has none, and its seam is all there is to fit.
+  if (o.whole_region && hole_side >= o.min_region_depth) {
+    const RegionFit region = fit_region(input, cut, hole, target, patch, out.ring, coarse_scale);
+    if (region.ok) {
+      out.from_region = true;
+      // The part's direction under a transform: rim centre to the new part's centroid.
+      auto direction = [&](const Similarity& t) {
+        const Vec3 d = t.apply(inner_centroid) - loop_center;
+        return d.norm() > 0 ? Vec3(d.normalized()) : d;
+      };
+      const Vec3 goal = direction(region.transform);
+      auto turn = [&](const Similarity& t) {
+        return std::acos(std::clamp(direction(t).dot(goal), -1.0, 1.0)) * 180.0 / M_PI;
+      };
+      // The rim ICP refines the seam from the region's fit, and is kept only within a bounded
+      // rotation of it: every rotation the rim leaves free (a round rim's twist and tilts) stays
+      // the region's.
+      bool found = false;
+      IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, region.transform, o, fixed);
+      const double rotated =
+          Eigen::AngleAxisd(best.transform.rotation * region.transform.rotation.transpose()).angle() * 180.0 / M_PI;
+      if (rotated <= o.max_turn_deg) {
+        out.turn_deg = turn(best.transform);
+        found = true;
+      }
+      if (!found) {  // every rim fit tilts the part away: the region's own transform, unrefined
+        best.transform = region.transform;
+        best.iterations = 0;
+        best.residual = 0.0;
+        best.rms = region.rms;
+        out.turn_deg = 0.0;
+        out.rim_refined = false;
+      }
+      out.side = side(best.transform);
+      out.transform = best.transform;
+      out.iterations = best.iterations;
+      out.residual = best.residual;
+      out.rms = best.rms;
+      return out;
+    }
+  }
+
+  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
+  std::vector<Similarity> starts{coarse};
   if (o.weights.semantic > 0) {
     // A second start whose first pairs come from the descriptors alone: it finds the rotation
     // when the coarse start is far off (a target in another pose or orientation).
@@ -1390,7 +1509,6 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   // other as well turned over, normals included): a patch turned over lies inside the kept
   // part. Then each start is tried again turned half round an axis in the loop's plane, and the
   // best run on the removed part's side is kept (none: the best run, as before).
-  auto side = [&](const Similarity& t) { return (t.apply(inner_centroid) - loop_center).dot(hole_normal) / radius; };
   out.side = side(best.transform);
   if (hole_side > kSideMargin && out.side < 0) {
     // Half turn about the axis from the loop's centre towards its first vertex (in the plane).

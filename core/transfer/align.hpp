@@ -31,6 +31,14 @@ struct AlignOptions {
   int max_iterations = 50;   // ICP stops earlier when the correspondences stop changing
   int ring = -1;             // force this ring; -1: Eq. 5-6 (ring 0 for the geometric variant)
   double max_ring_depth = 0.5;  // candidate rings go at most this fraction of the patch depth in
+  // The rim ICP starts from the whole-region fit (region_fit.hpp) and is kept when it rotates the
+  // part by at most `max_turn_deg` from it (the region fixes the direction and roll, the rim the
+  // seam). false: the rim alone (the paper's Sec. 6.1), with the coarse and descriptor-only starts.
+  bool whole_region = true;
+  double max_turn_deg = 8.0;
+  // The whole-region fit applies to parts whose removed centroid stands at least this far off the
+  // rim's plane, in rim radii; shallower patches are aligned by the rim alone.
+  double min_region_depth = 0.5;
 };
 
 // Per-vertex quantities Eq. 8 compares, for one whole mesh.
@@ -102,9 +110,13 @@ Mesh patch_mesh(const Patch& patch);
 // component has no boundary (the region covers a closed component) or several.
 std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& region, int min_faces = 10);
 
-// For each hole, the patch whose (globally coarse-aligned) centroid is closest: one-to-one while
-// patches last, then the closest again (one patch may serve several holes).
-std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches);
+// For each hole, its own patch: the one-to-one assignment of least total cost, where a cost adds
+// the distance between the mean descriptors of the removed part and the patch to that of their
+// centroids after a global translate + scale (each term over its mean). Exact up to 8 holes and
+// patches, greedy beyond. Throws InputError when there are fewer patches than holes (no patch
+// ever fills two holes).
+std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches, const Features& input,
+                              const Features& target);
 
 struct Alignment {
   Similarity transform;       // patch (target) coordinates -> input coordinates
@@ -117,6 +129,11 @@ struct Alignment {
   // plane, in loop radii, positive on the removed part's side.
   double side = 0.0;
   bool turned = false;        // the ICP starts were turned half round to reach that side
+  bool from_region = false;   // started from the whole-region fit
+  // Angle between the part's direction (rim centre to part centroid) after the rim ICP and after
+  // the whole-region fit, degrees; -1 when the rim ICP ran alone.
+  double turn_deg = -1.0;
+  bool rim_refined = true;    // false: the rim ICP rotated too far from the region's fit, which is used
 };
 
 // Aligns one patch onto one hole: ring choice, coarse translate + scale, rigid ICP.

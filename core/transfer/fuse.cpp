@@ -422,6 +422,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   }
   std::vector<char> bridge_face(out.faces.size(), 0);
   std::vector<std::vector<Vec3>> part_pos(parts.size());
+  std::vector<Surface> new_parts;  // each part as cut from the donor, for its own intersections
   std::vector<std::vector<int>> part_offset_vertices(parts.size());
 
   Side kside;
@@ -470,6 +471,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       report.ring = 0;
     }
 
+    new_parts.push_back(pc.to_surface());
     // The patch side, in patch-vertex indices, positions aligned into the input's frame.
     std::vector<Vec3>& ppos = part_pos[pi];
     ppos.resize(patch_surface.num_vertices());
@@ -542,6 +544,25 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       snap_step(mover, other, w, radius, support, alpha, window, width);
     }
     report.max_gap = loop_gap(loop_points(kpos, kside.loop), loop_points(ppos, pside.loop));
+    {
+      Vec3 rim = Vec3::Zero();
+      for (int v : hole.loop) rim += input.position[cut.source[v]];
+      rim /= static_cast<double>(hole.loop.size());
+      double area = 0.0;
+      Vec3 centroid = Vec3::Zero();
+      for (auto fh : pc.tri().faces()) {
+        Vec3 p[3];
+        int k = 0;
+        for (auto vh : pc.tri().fv_range(fh)) p[k++] = ppos[pc_source[vh.idx()]];
+        const double a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+        area += a;
+        centroid += a * (p[0] + p[1] + p[2]) / 3.0;
+      }
+      if (area > 0) centroid /= area;
+      const Vec3 was = hole.centroid - rim, now = centroid - rim;
+      const double len = was.norm() * now.norm();
+      report.direction_deg = len > 0 ? std::acos(std::clamp(was.dot(now) / len, -1.0, 1.0)) * 180.0 / M_PI : 0.0;
+    }
 
     // Append the patch inside the seam and the bridge.
     const int offset = static_cast<int>(out.vertices.size());
@@ -693,6 +714,11 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       result.self_intersections = count_self_intersections(out, changed);
       if (attempt >= 2 || rings == 0 || result.self_intersections == 0) break;
     }
+  }
+  if (result.self_intersections > 0) {
+    // The donor's own (fingers that touch, a tail through a leg): they come with the part.
+    result.donor_self_intersections = 0;
+    for (const Surface& s : new_parts) result.donor_self_intersections += count_self_intersections(s);
   }
   Mesh joined = Mesh::from_surface(out, "fused mesh");
   if (!labels.names.empty()) {

@@ -37,6 +37,10 @@ struct SeamReport {
   double band_width = 0.0;    // snapping band width used, mesh units
   int bridge_faces = 0;
   int loop_vertices = 0;      // hole boundary vertices
+  // METHOD §5's direction error: the angle between rim centre -> removed part's centroid and rim
+  // centre -> new part's centroid (after the soft ICP), degrees; the rim is the hole's border in
+  // the input. A swap is in place at 40 degrees or less.
+  double direction_deg = 0.0;
 };
 
 struct Fused {
@@ -47,6 +51,9 @@ struct Fused {
   // Intersecting face pairs after the last re-meshing with at least one face the fusion made or
   // moved (pairs of two untouched input faces are the input's own); -1: not re-meshed.
   int self_intersections = -1;
+  // Of those, about how many the donor's parts bring with them: intersecting pairs within each
+  // part as cut from the donor (rigid motion keeps them); counted only when self_intersections > 0.
+  int donor_self_intersections = 0;
   // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed
   // faces, or the bridge without re-meshing), and the mean over the rest of the surface.
   double seam_max_dihedral_deg = 0.0;

@@ -1,5 +1,8 @@
 #include "core/transfer/swap.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -15,6 +18,9 @@
 namespace graft::transfer {
 
 namespace {
+// The least area of a region split between holes, as a fraction of the holes' removed area.
+constexpr double kShareOfHole = 0.6;
+
 // The region split by the nearest hole (its centroid and loop) after the global coarse
 // translate + scale of pair_patches; each share cut into patches.
 std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::vector<int>& region) {
@@ -65,6 +71,11 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
     }
     share[arg].push_back(v);
   }
+  // The region must hold about a part's worth per hole, the meshes' sizes compared by their whole
+  // areas: one hand's region split between two wrists would give each half a hand (the region's
+  // own area cannot tell, it is what the coarse scale above divides by).
+  const double mesh_scale2 = surface_area(*cut.input) / std::max(surface_area(target), 1e-300);
+  if (area_r * mesh_scale2 < kShareOfHole * area_s) return {};
   std::vector<Patch> out;
   for (const auto& s : share) {
     if (s.empty()) continue;
@@ -74,6 +85,36 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
 }
 
 }  // namespace
+
+Similarity adjust_around_rim(const Similarity& t, const std::vector<Vec3>& rim, const Vec3& removed_centroid,
+                             const Adjustment& a) {
+  if (a.identity() || rim.size() < 3) return t;
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : rim) c += p;
+  c /= static_cast<double>(rim.size());
+  Vec3 normal = Vec3::Zero();
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < rim.size(); ++k) {
+    normal += (rim[k] - c).cross(rim[(k + 1) % rim.size()] - c);
+    cov += (rim[k] - c) * (rim[k] - c).transpose();
+  }
+  if (normal.norm() == 0) return t;
+  normal.normalize();
+  if ((removed_centroid - c).dot(normal) < 0) normal = -normal;
+  // The tilt axis: the rim's longest direction, in its plane.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Vec3 axis = eig.eigenvectors().col(2);
+  axis -= axis.dot(normal) * normal;
+  if (axis.norm() == 0) axis = normal.unitOrthogonal();
+  axis.normalize();
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(a.tilt_deg * M_PI / 180.0, axis).toRotationMatrix() *
+                            Eigen::AngleAxisd(a.twist_deg * M_PI / 180.0, normal).toRotationMatrix();
+  Similarity out;
+  out.scale = a.scale * t.scale;
+  out.rotation = r * t.rotation;
+  out.translation = a.scale * (r * (t.translation - c)) + c;
+  return out;
+}
 
 std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, double overlap, int max_rings) {
   std::vector<int> out = region;
@@ -138,15 +179,14 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   return out;
 }
 
-SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descriptor, const std::vector<int>& selection,
-                       const Mesh& target, const Eigen::MatrixXd& target_descriptor, const std::vector<int>& region,
-                       const SwapOptions& options) {
+namespace {
+
+// One try at the swap with one set of options: patches, pairing, alignment, fusion.
+SwapResult attempt_swap(const Cut& cut, const Features& fin, const Mesh& target, const Features& ftg,
+                        const std::vector<int>& region, const SwapOptions& options) {
   SwapResult result;
   SwapReport& report = result.report;
   const auto t0 = std::chrono::steady_clock::now();
-  const Features fin = compute_features(input, input_descriptor);
-  const Features ftg = compute_features(target, target_descriptor);
-  const Cut cut = cut_selection(input, selection);
   const std::vector<int> grown = grow_region(target, region, options.overlap);
   auto patches = extract_patches(target, grown);
   if (patches.size() < cut.holes.size()) {
@@ -162,7 +202,7 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   }
   report.components = static_cast<int>(cut.holes.size());
   report.patches = static_cast<int>(patches.size());
-  report.patch_of_hole = pair_patches(cut, patches);
+  report.patch_of_hole = pair_patches(cut, patches, fin, ftg);
   std::vector<Part> parts;
   for (int h = 0; h < report.components; ++h) {
     const Patch& patch = patches[report.patch_of_hole[h]];
@@ -170,6 +210,12 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
     part.hole = h;
     part.patch = &patch;
     part.alignment = align_patch(fin, cut, h, ftg, patch, options.align);
+    if (!options.adjust.identity()) {
+      std::vector<Vec3> rim;
+      for (int v : cut.holes[h].loop) rim.push_back(fin.position[cut.source[v]]);
+      part.alignment.transform =
+          adjust_around_rim(part.alignment.transform, rim, cut.holes[h].centroid, options.adjust);
+    }
     report.alignments.push_back(part.alignment);
     report.rings = std::max(report.rings, part.alignment.ring);
     parts.push_back(std::move(part));
@@ -181,13 +227,68 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   report.seams = fused.seams;
   report.seam_rings = fused.seam_rings;
   report.self_intersections = fused.self_intersections;
+  report.donor_self_intersections = fused.donor_self_intersections;
   report.seam_max_dihedral_deg = fused.seam_max_dihedral_deg;
   report.seam_mean_dihedral_deg = fused.seam_mean_dihedral_deg;
   report.mean_dihedral_deg = fused.mean_dihedral_deg;
   for (const auto& s : fused.seams) report.max_gap = std::max(report.max_gap, s.max_gap);
   result.mesh = std::move(fused.mesh);
-  result.mesh.origin = input.origin;
   return result;
+}
+
+}  // namespace
+
+SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descriptor, const std::vector<int>& selection,
+                       const Mesh& target, const Eigen::MatrixXd& target_descriptor, const std::vector<int>& region,
+                       const SwapOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Features fin = compute_features(input, input_descriptor);
+  const Features ftg = compute_features(target, target_descriptor);
+  const Cut cut = cut_selection(input, selection);
+  const double prepare_ms = ms_since(t0);
+  // A fused surface that intersects itself is tried again with other settings before the user
+  // gets it: a narrower then a wider snapping band (the overlap decides how far the new part
+  // reaches over the old surface), then the patch cut at its border ring instead of Eq. 5-6's.
+  // The first clean try wins; none: the try with the fewest intersecting pairs.
+  std::vector<SwapOptions> tries{options};
+  if (options.fuse.remesh && options.retries > 0) {
+    SwapOptions narrow = options;
+    narrow.overlap = 0.5 * options.overlap;
+    SwapOptions wide = options;
+    wide.overlap = 2.0 * options.overlap;
+    SwapOptions border = options;
+    border.align.ring = 0;
+    for (const SwapOptions& o : {narrow, wide, border}) {
+      if (static_cast<int>(tries.size()) <= options.retries) tries.push_back(o);
+    }
+  }
+  SwapResult best;
+  bool have = false;
+  double spent_align = 0.0, spent_fuse = 0.0;
+  int ran = 0;
+  for (std::size_t k = 0; k < tries.size(); ++k) {
+    ran = static_cast<int>(k) + 1;
+    SwapResult r;
+    try {
+      r = attempt_swap(cut, fin, target, ftg, region, tries[k]);
+    } catch (const InputError&) {
+      if (k == 0) throw;  // the options as given: the user's error
+      continue;           // a retry's settings that do not fit this region
+    }
+    spent_align += r.report.align_ms;
+    spent_fuse += r.report.fuse_ms;
+    r.report.attempts = static_cast<int>(k) + 1;
+    if (!have || r.report.made_self_intersections() < best.report.made_self_intersections()) {
+      best = std::move(r);
+      have = true;
+    }
+    if (best.report.made_self_intersections() == 0) break;
+  }
+  best.report.tries = ran;
+  best.report.align_ms = prepare_ms + spent_align;
+  best.report.fuse_ms = spent_fuse;
+  best.mesh.origin = input.origin;
+  return best;
 }
 
 SurfaceCheck check_surface(const Mesh& mesh) {

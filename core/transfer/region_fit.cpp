@@ -1,0 +1,412 @@
+#include "core/transfer/region_fit.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <unordered_map>
+
+namespace graft::transfer {
+
+namespace {
+
+// One part as a small graph of its own: the vertices of a face set, their areas, positions and
+// descriptor rows, and the distance of each from the part's rim along its edges. Built from the
+// faces alone, so the rest of the mesh (often 20x larger) is never visited.
+struct Part {
+  std::vector<int> feature;     // local vertex -> row of the mesh's Features
+  std::vector<Vec3> position;
+  std::vector<double> area;
+  std::vector<double> depth;    // from the rim, as a fraction of the deepest vertex
+  std::vector<std::vector<std::pair<int, double>>> edges;
+  double total_area = 0.0;
+};
+
+class PartBuilder {
+ public:
+  explicit PartBuilder(const Features& f) : f_(f) {}
+  int local(int v) {
+    const auto [it, inserted] = index_.try_emplace(v, static_cast<int>(part_.feature.size()));
+    if (inserted) {
+      part_.feature.push_back(v);
+      part_.position.push_back(f_.position[v]);
+      part_.area.push_back(0.0);
+      part_.edges.emplace_back();
+    }
+    return it->second;
+  }
+  void add_face(int a, int b, int c) {
+    const int l[3] = {local(a), local(b), local(c)};
+    const Vec3& p0 = part_.position[l[0]];
+    const double area = 0.5 * (part_.position[l[1]] - p0).cross(part_.position[l[2]] - p0).norm();
+    for (int k = 0; k < 3; ++k) {
+      part_.area[l[k]] += area / 3.0;
+      const int u = l[k], w = l[(k + 1) % 3];
+      const double len = (part_.position[u] - part_.position[w]).norm();
+      part_.edges[u].push_back({w, len});
+      part_.edges[w].push_back({u, len});
+    }
+    part_.total_area += area;
+  }
+  // Multi-source Dijkstra from `rim` (mesh vertex ids), then depth normalized to [0, 1].
+  Part finish(const std::vector<int>& rim) {
+    const int n = static_cast<int>(part_.feature.size());
+    part_.depth.assign(n, std::numeric_limits<double>::infinity());
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (int v : rim) {
+      const auto it = index_.find(v);
+      if (it == index_.end()) continue;
+      part_.depth[it->second] = 0.0;
+      queue.push({0.0, it->second});
+    }
+    while (!queue.empty()) {
+      const auto [d, u] = queue.top();
+      queue.pop();
+      if (d > part_.depth[u]) continue;
+      for (const auto& [w, len] : part_.edges[u]) {
+        if (d + len < part_.depth[w]) {
+          part_.depth[w] = d + len;
+          queue.push({d + len, w});
+        }
+      }
+    }
+    double deepest = 0.0;
+    for (double d : part_.depth) {
+      if (std::isfinite(d)) deepest = std::max(deepest, d);
+    }
+    for (double& d : part_.depth) d = std::isfinite(d) && deepest > 0 ? d / deepest : 1.0;
+    return std::move(part_);
+  }
+
+ private:
+  const Features& f_;
+  std::unordered_map<int, int> index_;
+  Part part_;
+};
+
+Vec3 rim_center(const std::vector<Vec3>& pts) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : pts) c += p;
+  return pts.empty() ? c : Vec3(c / static_cast<double>(pts.size()));
+}
+
+// Up to `most` points of a part, spread by a stride over its vertices.
+std::vector<Vec3> spread(const Part& p, int most) {
+  std::vector<Vec3> out;
+  const std::size_t n = p.position.size();
+  const std::size_t step = std::max<std::size_t>(1, (n + most - 1) / std::max(1, most));
+  for (std::size_t u = 0; u < n; u += step) out.push_back(p.position[u]);
+  return out;
+}
+
+std::size_t nearest_point(const std::vector<Vec3>& cloud, const Vec3& p, double& d2) {
+  d2 = std::numeric_limits<double>::infinity();
+  std::size_t arg = 0;
+  for (std::size_t k = 0; k < cloud.size(); ++k) {
+    const double d = (cloud[k] - p).squaredNorm();
+    if (d < d2) {
+      d2 = d;
+      arg = k;
+    }
+  }
+  return arg;
+}
+
+// Rigid ICP of the two parts' point sets (brute-force nearest points: a few hundred points each,
+// cheaper than building a tree), from `start` turned round the part's axis in `twists` steps.
+// `pairs_src`, `pairs_dst`, `pairs_w`: the fit's weighted pairs (bands and kept descriptor pairs),
+// whose residual under each run says how well it keeps the meaning in place.
+Similarity shape_icp(const Part& removed, const Part& added, const std::vector<Vec3>& loop_pts, const Similarity& start,
+                     double scale, const RegionFitOptions& o, const std::vector<Vec3>& pairs_src,
+                     const std::vector<Vec3>& pairs_dst, const std::vector<double>& pairs_w, RegionFit& fit) {
+  const std::vector<Vec3> a = spread(removed, o.shape_samples);  // input coordinates
+  const std::vector<Vec3> b = spread(added, o.shape_samples);    // target coordinates
+  const Vec3 rim = rim_center(loop_pts);
+  Vec3 removed_centroid = Vec3::Zero();
+  for (std::size_t u = 0; u < removed.position.size(); ++u) removed_centroid += removed.area[u] * removed.position[u];
+  removed_centroid /= std::max(removed.total_area, 1e-300);
+  Vec3 added_centroid = Vec3::Zero();
+  for (std::size_t u = 0; u < added.position.size(); ++u) added_centroid += added.area[u] * added.position[u];
+  added_centroid /= std::max(added.total_area, 1e-300);
+  auto direction = [&](const Similarity& t) {
+    const Vec3 d = t.apply(added_centroid) - rim;
+    return d.norm() > 0 ? Vec3(d.normalized()) : d;
+  };
+  const Vec3 goal = direction(start);
+  Vec3 axis = removed_centroid - rim;
+  axis = axis.norm() > 0 ? Vec3(axis.normalized()) : goal;
+  const int twists = std::max(1, o.twists);
+  Similarity best = start;
+  double best_distance = std::numeric_limits<double>::infinity();
+  struct Run {
+    Similarity transform;
+    double shape, meaning;
+    int twist;
+  };
+  std::vector<Run> runs;
+  std::vector<Vec3> src, dst;
+  std::vector<double> w;
+  std::vector<Vec3> moved(b.size());
+  for (int k = 0; k < twists; ++k) {
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(2.0 * M_PI * k / twists, axis).toRotationMatrix();
+    Similarity t = start;
+    t.rotation = r * start.rotation;
+    t.translation = r * (start.translation - rim) + rim;
+    double mean = std::numeric_limits<double>::infinity();
+    for (int it = 0; it <= o.shape_iterations; ++it) {
+      for (std::size_t j = 0; j < b.size(); ++j) moved[j] = t.apply(b[j]);
+      // Pairs both ways (each part's points to the other's nearest), the worst fifth dropped:
+      // one-way pairs let a smaller part slide inside a larger one.
+      std::vector<std::pair<double, std::pair<int, int>>> pairs;  // (d2, (a index, b index))
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        double d2;
+        const std::size_t j = nearest_point(moved, a[i], d2);
+        pairs.push_back({d2, {static_cast<int>(i), static_cast<int>(j)}});
+      }
+      for (std::size_t j = 0; j < b.size(); ++j) {
+        double d2;
+        const std::size_t i = nearest_point(a, moved[j], d2);
+        pairs.push_back({d2, {static_cast<int>(i), static_cast<int>(j)}});
+      }
+      const std::size_t keep = std::max<std::size_t>(3, pairs.size() * 4 / 5);
+      std::nth_element(pairs.begin(), pairs.begin() + static_cast<long>(std::min(keep, pairs.size()) - 1), pairs.end());
+      double sum = 0.0;
+      src.clear();
+      dst.clear();
+      w.clear();
+      for (std::size_t k2 = 0; k2 < std::min(keep, pairs.size()); ++k2) {
+        sum += std::sqrt(pairs[k2].first);
+        src.push_back(b[pairs[k2].second.second]);
+        dst.push_back(a[pairs[k2].second.first]);
+        w.push_back(1.0);
+      }
+      mean = sum / static_cast<double>(std::max<std::size_t>(1, src.size()));
+      if (it == o.shape_iterations) break;
+      t = weighted_rigid(src, dst, w, scale);
+    }
+    const double turn = std::acos(std::clamp(direction(t).dot(goal), -1.0, 1.0)) * 180.0 / M_PI;
+    if (turn > o.max_turn_deg) continue;
+    double meaning = 0.0, total = 0.0;
+    for (std::size_t i = 0; i < pairs_src.size(); ++i) {
+      meaning += pairs_w[i] * (t.apply(pairs_src[i]) - pairs_dst[i]).norm();
+      total += pairs_w[i];
+    }
+    runs.push_back({t, mean, total > 0 ? meaning / total : 0.0, k});
+  }
+  // The run that fits the shape best, unless others fit it about as well (within
+  // `shape_tolerance`): then, of those, the one that keeps the pairs best. On a symmetric part (a
+  // round cap) every turn fits the shape alike and the descriptors decide; where they mirror (a
+  // hand's two sides) the shape decides.
+  double least_shape = std::numeric_limits<double>::infinity();
+  for (const auto& r : runs) least_shape = std::min(least_shape, r.shape);
+  double best_meaning = std::numeric_limits<double>::infinity();
+  for (const auto& r : runs) {
+    if (r.shape > (1.0 + o.shape_tolerance) * least_shape || r.meaning >= best_meaning) continue;
+    best_meaning = r.meaning;
+    best = r.transform;
+    best_distance = r.shape;
+    fit.twist = r.twist;
+  }
+  fit.shape_distance = std::isfinite(best_distance) ? best_distance : 0.0;
+  return best;
+}
+
+}  // namespace
+
+Similarity weighted_rigid(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, const std::vector<double>& weight,
+                          double scale) {
+  double total = 0.0;
+  Vec3 ms = Vec3::Zero(), md = Vec3::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    total += weight[i];
+    ms += weight[i] * src[i];
+    md += weight[i] * dst[i];
+  }
+  Similarity out;
+  out.scale = scale;
+  if (total <= 0) return out;
+  ms /= total;
+  md /= total;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) cov += weight[i] * (src[i] - ms) * (dst[i] - md).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d(2, 2) = -1.0;  // no reflection
+  out.rotation = svd.matrixV() * d * svd.matrixU().transpose();
+  out.translation = md - scale * (out.rotation * ms);
+  return out;
+}
+
+RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
+                     int ring, double scale, const RegionFitOptions& o) {
+  RegionFit fit;
+  const Hole& h = cut.holes.at(hole);
+  const TriMesh& it = cut.input->tri();
+
+  // The removed part: the hole's faces, depth from its loop.
+  PartBuilder removed_builder(input);
+  for (int f : h.faces) {
+    int v[3], k = 0;
+    for (auto vh : it.fv_range(TriMesh::FaceHandle(f))) v[k++] = vh.idx();
+    removed_builder.add_face(v[0], v[1], v[2]);
+  }
+  std::vector<int> loop_in;
+  std::vector<Vec3> loop_pts;
+  for (int v : h.loop) {
+    loop_in.push_back(cut.source[v]);
+    loop_pts.push_back(input.position[cut.source[v]]);
+  }
+  const Part removed = removed_builder.finish(loop_in);
+
+  // The new part: the patch inside the chosen ring, depth from that ring.
+  PartBuilder new_builder(target);
+  std::vector<int> ring_tg;
+  std::vector<Vec3> ring_pts;
+  for (const Tri& t : patch.tris) {
+    if (patch.ring[t[0]] >= ring && patch.ring[t[1]] >= ring && patch.ring[t[2]] >= ring) {
+      new_builder.add_face(patch.source[t[0]], patch.source[t[1]], patch.source[t[2]]);
+    }
+  }
+  for (int u = 0; u < patch.num_vertices(); ++u) {
+    if (patch.ring[u] == ring) {
+      ring_tg.push_back(patch.source[u]);
+      ring_pts.push_back(target.position[patch.source[u]]);
+    }
+  }
+  const Part added = new_builder.finish(ring_tg);
+  if (removed.feature.size() < 4 || added.feature.size() < 4 || ring_pts.empty()) return fit;
+
+  std::vector<Vec3> src, dst;  // new part (target coordinates) -> removed part (input coordinates)
+  std::vector<double> weight;
+
+  // The rim and the depth bands, weighted by the smaller of the two area shares.
+  const int bands = std::max(1, o.bands);
+  std::vector<double> area_in(bands, 0.0), area_tg(bands, 0.0);
+  std::vector<Vec3> at_in(bands, Vec3::Zero()), at_tg(bands, Vec3::Zero());
+  auto bin = [&](double d) { return std::min(bands - 1, static_cast<int>(d * bands)); };
+  for (std::size_t u = 0; u < removed.feature.size(); ++u) {
+    area_in[bin(removed.depth[u])] += removed.area[u];
+    at_in[bin(removed.depth[u])] += removed.area[u] * removed.position[u];
+  }
+  for (std::size_t u = 0; u < added.feature.size(); ++u) {
+    area_tg[bin(added.depth[u])] += added.area[u];
+    at_tg[bin(added.depth[u])] += added.area[u] * added.position[u];
+  }
+  std::vector<double> band_w;
+  src.push_back(rim_center(ring_pts));
+  dst.push_back(rim_center(loop_pts));
+  band_w.push_back(1.0 / (bands + 1));
+  for (int b = 0; b < bands; ++b) {
+    if (area_in[b] <= 0 || area_tg[b] <= 0) continue;
+    src.push_back(at_tg[b] / area_tg[b]);
+    dst.push_back(at_in[b] / area_in[b]);
+    band_w.push_back(std::min(area_in[b] / removed.total_area, area_tg[b] / added.total_area));
+    ++fit.band_pairs;
+  }
+  double band_total = 0.0;
+  for (double w : band_w) band_total += w;
+  for (double w : band_w) weight.push_back(o.band_weight * w / std::max(band_total, 1e-300));
+  const std::size_t n_bands = src.size();
+
+  // Descriptor pairs: the descriptor columns finite on both parts, standardized beside depth.
+  const Eigen::MatrixXd& din = *input.descriptor;
+  const Eigen::MatrixXd& dtg = *target.descriptor;
+  std::vector<int> columns;
+  for (Eigen::Index c = 0; c < din.cols() && c < dtg.cols(); ++c) {
+    bool finite = true;
+    for (std::size_t u = 0; finite && u < removed.feature.size(); ++u) finite = std::isfinite(din(removed.feature[u], c));
+    for (std::size_t u = 0; finite && u < added.feature.size(); ++u) finite = std::isfinite(dtg(added.feature[u], c));
+    if (finite) columns.push_back(static_cast<int>(c));
+  }
+  const int dims = static_cast<int>(columns.size());
+  auto stride_sample = [](std::size_t n, int most) {
+    std::vector<int> out;
+    const std::size_t step = std::max<std::size_t>(1, (n + most - 1) / std::max(1, most));
+    for (std::size_t u = 0; u < n; u += step) out.push_back(static_cast<int>(u));
+    return out;
+  };
+  const std::vector<int> samples = stride_sample(removed.feature.size(), o.max_samples);
+  const std::vector<int> candidates = stride_sample(added.feature.size(), o.max_candidates);
+  // Features, standardized on the removed part: each block (descriptor, depth) has unit spread.
+  auto features_of = [&](const Part& p, const Eigen::MatrixXd& d, const std::vector<int>& rows) {
+    std::vector<double> out(rows.size() * (dims + 1));
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      for (int c = 0; c < dims; ++c) out[i * (dims + 1) + c] = d(p.feature[rows[i]], columns[c]);
+      out[i * (dims + 1) + dims] = p.depth[rows[i]];
+    }
+    return out;
+  };
+  std::vector<double> fs = features_of(removed, din, samples), fc = features_of(added, dtg, candidates);
+  {
+    std::vector<double> mean(dims + 1, 0.0);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      for (int c = 0; c <= dims; ++c) mean[c] += fs[i * (dims + 1) + c] / static_cast<double>(samples.size());
+    }
+    double var_d = 0.0, var_z = 0.0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      for (int c = 0; c < dims; ++c) var_d += std::pow(fs[i * (dims + 1) + c] - mean[c], 2);
+      var_z += std::pow(fs[i * (dims + 1) + dims] - mean[dims], 2);
+    }
+    const double sd = std::sqrt(std::max(var_d / samples.size(), 1e-24));
+    const double sz = std::sqrt(std::max(var_z / samples.size(), 1e-24));
+    for (auto* f : {&fs, &fc}) {
+      for (std::size_t i = 0; i < f->size(); ++i) (*f)[i] /= (i % (dims + 1) == static_cast<std::size_t>(dims)) ? sz : sd;
+    }
+  }
+  double sample_area = 0.0;
+  for (int s : samples) sample_area += removed.area[s];
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    int arg = 0;
+    for (std::size_t j = 0; j < candidates.size(); ++j) {
+      double d = 0.0;
+      for (int c = 0; c <= dims && d < best; ++c) d += std::pow(fs[i * (dims + 1) + c] - fc[j * (dims + 1) + c], 2);
+      if (d < best) {
+        best = d;
+        arg = static_cast<int>(j);
+      }
+    }
+    src.push_back(added.position[candidates[arg]]);
+    dst.push_back(removed.position[samples[i]]);
+    weight.push_back((1.0 - o.band_weight) * removed.area[samples[i]] / std::max(sample_area, 1e-300));
+  }
+
+  // Trimmed fit: the bands always count; each round keeps the descriptor pairs the last fit
+  // explains best.
+  std::vector<double> w = weight;
+  Similarity t = weighted_rigid(src, dst, w, scale);
+  const std::size_t n_pairs = src.size() - n_bands;
+  const std::size_t kept = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(o.keep * n_pairs)));
+  std::vector<std::pair<double, std::size_t>> residual(n_pairs);
+  for (int round = 0; round < o.rounds && n_pairs > 0; ++round) {
+    for (std::size_t i = 0; i < n_pairs; ++i) {
+      residual[i] = {(t.apply(src[n_bands + i]) - dst[n_bands + i]).squaredNorm(), i};
+    }
+    std::nth_element(residual.begin(), residual.begin() + static_cast<long>(kept - 1), residual.end());
+    for (std::size_t i = 0; i < n_pairs; ++i) w[n_bands + i] = 0.0;
+    double kept_weight = 0.0;
+    for (std::size_t k = 0; k < kept; ++k) kept_weight += weight[n_bands + residual[k].second];
+    for (std::size_t k = 0; k < kept; ++k) {
+      const std::size_t i = residual[k].second;
+      w[n_bands + i] = (1.0 - o.band_weight) * weight[n_bands + i] / std::max(kept_weight, 1e-300);
+    }
+    t = weighted_rigid(src, dst, w, scale);
+  }
+  double sq = 0.0, total = 0.0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    if (w[i] <= 0) continue;
+    sq += w[i] * (t.apply(src[i]) - dst[i]).squaredNorm();
+    total += w[i];
+  }
+  fit.ok = true;
+  fit.transform = shape_icp(removed, added, loop_pts, t, scale, o, src, dst, w, fit);
+  fit.descriptor_pairs = static_cast<int>(std::min(kept, n_pairs));
+  fit.rms = total > 0 ? std::sqrt(sq / total) : 0.0;
+  return fit;
+}
+
+}  // namespace graft::transfer
