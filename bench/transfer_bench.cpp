@@ -1,5 +1,6 @@
 // Geometry transfer timings (METHOD §7: paper 17.9 ms alignment and 6.36 s stitching; Graft's
-// targets 2 ms and 300 ms) on PSB Human sizes: a head swapped between two 15k-vertex humans.
+// targets 5 ms and 300 ms) on PSB sizes: heads and hands between humans, the four legs of a
+// four-legged animal, an armadillo's hands (the largest PSB meshes).
 #include <filesystem>
 
 #include "bench/bench.hpp"
@@ -20,7 +21,9 @@ std::vector<Row> run(const Context& ctx) {
     const char* label;
   };
   const Case cases[] = {{"human-head", "Human/17.off", "Human/19.off", "head"},
-                        {"human-hands", "Human/17.off", "Human/5.off", "hand"}};
+                        {"human-hands", "Human/17.off", "Human/5.off", "hand"},
+                        {"fourleg-legs", "FourLeg/381.off", "FourLeg/383.off", "leg"},
+                        {"armadillo-hands", "Armadillo/281.off", "Armadillo/283.off", "hand"}};
   std::vector<Row> rows;
   for (const auto& c : cases) {
     if (!std::filesystem::exists(psb / c.input) || !std::filesystem::exists(psb / c.target)) continue;
@@ -76,7 +79,7 @@ std::vector<Row> run(const Context& ctx) {
                          {"holes", cut.holes.size()},
                          {"loop_vertices", cut.holes.empty() ? 0 : cut.holes[0].loop.size()}};
     // The machine is shared: CPU time is the number to read, wall time stands beside it.
-    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_t.cpu_ms, 2.0,
+    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_t.cpu_ms, 5.0,
                     {{"wall_ms", align_t.wall_ms},
                      {"ring_choice_and_icp_cpu_ms", icp_t.cpu_ms},
                      {"ring_choice_and_icp_wall_ms", icp_t.wall_ms},
@@ -95,6 +98,21 @@ std::vector<Row> run(const Context& ctx) {
                      {"self_intersections", fused.self_intersections},
                      {"seam_max_dihedral_deg", fused.seam_max_dihedral_deg},
                      {"paper_ms", 6360.0}}});
+    // The whole swap as `graft swap` runs it: features, cut, alignment, fusion, and the retries
+    // a fused surface that intersects itself gets.
+    transfer::SwapReport report;
+    const Timing swap_t = measure(ctx.repeats, [&] {
+      report = transfer::swap_region(*input, index.descriptor(0), selection, *target, index.descriptor(1), region,
+                                     options)
+                   .report;
+    });
+    double direction = 0.0;
+    for (const auto& s : report.seams) direction = std::max(direction, s.direction_deg);
+    rows.push_back({std::string("transfer/swap/") + c.name, sizes, swap_t.cpu_ms, 300.0,
+                    {{"wall_ms", swap_t.wall_ms},
+                     {"tries", report.tries},
+                     {"max_direction_deg", direction},
+                     {"made_self_intersections", report.made_self_intersections()}}});
   }
   return rows;
 }

@@ -114,6 +114,45 @@ TEST(CliSwap, HumanHeadThroughTheExecutableWritesMeshLabelsAndJson) {
   EXPECT_EQ(kept, 0);
 }
 
+// The user's correction through the executable: --twist, --tilt and --scale are recorded in the
+// JSON and move the new part (a 30-degree tilt turns its direction by about as much); the
+// per-hole direction error and how the part was aligned are reported; bad values are refused.
+TEST(CliSwap, TwistTiltAndScaleAreAppliedAndRecorded) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const fs::path dir = test::temp_dir("cli_swap_adjust");
+  const Mesh input = load_mesh(psb / "Human/9.off");
+  const std::string sel = selection_file(dir, "head.txt", input.label_vertices(input.labels().find("head")));
+  auto run = [&](const std::string& extra, const std::string& stem) {
+    return test::run_graft("swap --mesh " + (psb / "Human/9.off").string() + " --selection " + sel + " --target " +
+                           (psb / "Human/1.off").string() + " --method heat --cache-dir " + (dir / "cache").string() +
+                           " --out " + (dir / (stem + ".off")).string() + " --json " +
+                           (dir / (stem + ".json")).string() + " " + extra);
+  };
+  ASSERT_EQ(run("", "plain").exit_code, 0);
+  const auto r = run("--twist 45 --tilt 30 --scale 1.1", "adjusted");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto plain = nlohmann::json::parse(test::read_file(dir / "plain.json"));
+  const auto j = nlohmann::json::parse(test::read_file(dir / "adjusted.json"));
+  EXPECT_EQ(j["adjustment"]["twist_deg"], 45.0);
+  EXPECT_EQ(j["adjustment"]["tilt_deg"], 30.0);
+  EXPECT_EQ(j["adjustment"]["scale"], 1.1);
+  EXPECT_EQ(plain["adjustment"]["scale"], 1.0);
+  const auto& hole = j["seam"]["per_hole"][0];
+  const auto& plain_hole = plain["seam"]["per_hole"][0];
+  EXPECT_TRUE(plain_hole["from_region"].get<bool>());
+  EXPECT_LE(plain_hole["direction_deg"].get<double>(), 40.0);
+  EXPECT_NEAR(hole["direction_deg"].get<double>(), 30.0, 10.0);
+  EXPECT_NEAR(hole["scale"].get<double>() / plain_hole["scale"].get<double>(), 1.1, 1e-6);
+  EXPECT_EQ(j["max_direction_deg"], hole["direction_deg"]);
+  for (const char* bad : {"--scale 0", "--scale -1", "--twist nan"}) {
+    const auto b = run(bad, "bad");
+    EXPECT_NE(b.exit_code, 0) << bad;
+    EXPECT_NE(b.err.find("error:"), std::string::npos) << bad << ": " << b.err;
+    EXPECT_FALSE(fs::exists(dir / "bad.off")) << bad;
+  }
+}
+
 // The donor's part arrives through the executable: a plain sphere's head swapped for a domed
 // one, the result's top is the dome's apex (0.6 above the plain top, which is gone), and its
 // head is the dome's shape.

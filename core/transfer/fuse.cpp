@@ -618,6 +618,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   }
 
   std::vector<char> seam_face = bridge_face;  // the band of the result (re-meshed, or the bridge)
+  std::vector<char> changed_faces;  // faces the fusion made or moved (after the re-meshing)
   if (o.remesh) {
     // The band: the bridge and `rings` rings on either side. A band too narrow to undo a fold
     // (faces crossing near the seam) is widened, twice at most, from the un-remeshed surface.
@@ -701,7 +702,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       // and only if they did in the input; nothing the fusion does, and no wider band, changes
       // such a pair. So the count is every pair the fusion can have made, and the surface is
       // free of intersections when this is 0 and the input was (check_surface counts all pairs).
-      std::vector<char> changed(out.faces.size(), 1);
+      std::vector<char>& changed = changed_faces;
+      changed.assign(out.faces.size(), 1);
       for (std::size_t f = 0; f < out.faces.size(); ++f) {
         const int g = origin[f];
         if (g < 0 || joined_new[g]) continue;
@@ -719,6 +721,16 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     // The donor's own (fingers that touch, a tail through a leg): they come with the part.
     result.donor_self_intersections = 0;
     for (const Surface& s : new_parts) result.donor_self_intersections += count_self_intersections(s);
+  }
+  if (o.repair && result.self_intersections > result.donor_self_intersections) {
+    // What the widest band left: repaired locally (the faces around each crossing re-filled).
+    const int before = result.self_intersections;
+    try {
+      result.self_intersections = repair_self_intersections(out, labels.face, seam_face, changed_faces);
+      result.repaired = before - result.self_intersections;
+    } catch (const InputError&) {
+      // The repair gave no manifold surface to count on: the fusion's result stays as it was.
+    }
   }
   Mesh joined = Mesh::from_surface(out, "fused mesh");
   if (!labels.names.empty()) {

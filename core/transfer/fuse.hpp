@@ -20,6 +20,7 @@ struct FuseOptions {
   int remesh_iterations = 3; // CGAL isotropic_remeshing iterations
   int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side; doubled
                              // (twice at most) while the result intersects itself
+  bool repair = true;        // then, while it still does, CGAL's local self-intersection removal
 };
 
 // One hole and the aligned patch that fills it.
@@ -54,6 +55,7 @@ struct Fused {
   // Of those, about how many the donor's parts bring with them: intersecting pairs within each
   // part as cut from the donor (rigid motion keeps them); counted only when self_intersections > 0.
   int donor_self_intersections = 0;
+  int repaired = 0;           // pairs the local repair removed
   // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed
   // faces, or the bridge without re-meshing), and the mean over the rest of the surface.
   double seam_max_dihedral_deg = 0.0;

@@ -3,6 +3,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/fair.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
+#include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/box_intersection_d.h>
@@ -223,6 +224,65 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   if (band_out) *band_out = std::move(out_band);
   if (origin_out) *origin_out = std::move(out_origin);
   return faired;
+}
+
+int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
+                              std::vector<char>& changed) {
+  SurfaceMesh sm = to_cgal(surface);
+  constexpr int kUnset = -2;  // Labels::kNone is -1
+  auto label = sm.add_property_map<FaceIndex, int>("f:label", kUnset).first;
+  auto in_band = sm.add_property_map<FaceIndex, char>("f:band", 1).first;  // new faces: band, changed
+  auto is_changed = sm.add_property_map<FaceIndex, char>("f:changed", 1).first;
+  std::vector<FaceIndex> range;
+  std::vector<Vec3> old_centroid;
+  std::vector<int> old_label;
+  for (int f = 0; f < surface.num_faces(); ++f) {
+    const FaceIndex fi(f);
+    label[fi] = face_label[f];
+    in_band[fi] = band[f];
+    is_changed[fi] = changed[f];
+    if (changed[f]) {
+      range.push_back(fi);
+      old_centroid.push_back(centroid(sm, fi));
+      old_label.push_back(face_label[f]);
+    }
+  }
+  PMP::experimental::remove_self_intersections(range, sm, CGAL::parameters::preserve_genus(true));
+  for (FaceIndex f : sm.faces()) {
+    if (label[f] != kUnset) continue;
+    const Vec3 c = centroid(sm, f);
+    double best = std::numeric_limits<double>::infinity();
+    int l = Labels::kNone;
+    for (std::size_t k = 0; k < old_centroid.size(); ++k) {
+      const double d = (old_centroid[k] - c).squaredNorm();
+      if (d < best) {
+        best = d;
+        l = old_label[k];
+      }
+    }
+    label[f] = l;
+  }
+  sm.collect_garbage();
+  Surface out;
+  out.vertices.reserve(sm.number_of_vertices());
+  for (VertexIndex v : sm.vertices()) {
+    const auto& p = sm.point(v);
+    out.vertices.emplace_back(p.x(), p.y(), p.z());
+  }
+  face_label.clear();
+  band.clear();
+  changed.clear();
+  for (FaceIndex f : sm.faces()) {
+    Tri t{};
+    int k = 0;
+    for (VertexIndex v : sm.vertices_around_face(sm.halfedge(f))) t[k++] = static_cast<int>(v.idx());
+    out.faces.push_back(t);
+    face_label.push_back(label[f]);
+    band.push_back(in_band[f]);
+    changed.push_back(is_changed[f]);
+  }
+  surface = std::move(out);
+  return count_self_intersections(surface, changed);
 }
 
 int count_self_intersections(const Surface& surface) {

@@ -25,6 +25,14 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
                 const SeamRemeshOptions& options, std::vector<char>* band_out = nullptr,
                 std::vector<int>* origin_out = nullptr);
 
+// Local repair of self-intersections among the faces marked in `changed` (CGAL's
+// experimental::remove_self_intersections: the faces around each intersection are removed and
+// the holes filled and smoothed, the genus kept). `face_label`, `band` and `changed` follow the
+// faces (a new face takes the label of the nearest old changed face, is in the band and is
+// changed). Returns the intersecting pairs with a changed face left afterwards.
+int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
+                              std::vector<char>& changed);
+
 // Number of pairs of faces that intersect (CGAL::Polygon_mesh_processing::self_intersections).
 int count_self_intersections(const Surface& surface);
 

@@ -84,6 +84,59 @@ std::vector<Patch> split_region(const Cut& cut, const Mesh& target, const std::v
   return out;
 }
 
+// The region split by meaning: the faces of the region carrying the label that covers most of
+// the removed parts, in their connected pieces (four legs joined by a strip of belly in the
+// query's answer are four pieces of "leg"), each grown back by the overlap and cut into patches.
+// Empty when the label has fewer pieces than there are holes.
+std::vector<Patch> split_by_label(const Cut& cut, const Mesh& target, const std::vector<int>& region, double overlap) {
+  const Mesh& input = *cut.input;
+  if (!input.has_labels() || !target.has_labels()) return {};
+  const TriMesh& it = input.tri();
+  std::unordered_map<int, double> area_of;
+  for (int f : cut.removed_faces) {
+    const int l = input.face_label(f);
+    if (l != Labels::kNone) area_of[l] += it.calc_face_area(TriMesh::FaceHandle(f));
+  }
+  int label = Labels::kNone;
+  double most = 0.0;
+  for (const auto& [l, a] : area_of) {
+    if (a > most || (a == most && l < label)) {
+      most = a;
+      label = l;
+    }
+  }
+  if (label == Labels::kNone) return {};
+  const int own = target.labels().find(input.label_names()[label]);
+  if (own == Labels::kNone) return {};
+  std::vector<char> in_region(target.num_vertices(), 0);
+  for (int v : region) in_region[v] = 1;
+  std::vector<int> faces;
+  const TriMesh& tt = target.tri();
+  for (int f = 0; f < target.num_faces(); ++f) {
+    if (target.face_label(f) != own) continue;
+    bool all = true;
+    for (auto vh : tt.fv_range(TriMesh::FaceHandle(f))) all = all && in_region[vh.idx()];
+    if (all) faces.push_back(f);
+  }
+  const auto pieces = detail::face_components(target, faces, nullptr);
+  if (pieces.size() < cut.holes.size()) return {};
+  std::vector<Patch> out;
+  for (const auto& piece : pieces) {
+    std::vector<int> vertices;
+    for (int f : piece) {
+      for (auto vh : tt.fv_range(TriMesh::FaceHandle(f))) vertices.push_back(vh.idx());
+    }
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    try {
+      for (auto& p : extract_patches(target, grow_region(target, vertices, overlap))) out.push_back(std::move(p));
+    } catch (const InputError&) {
+      // A piece too small to be a disk: skipped.
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 Similarity adjust_around_rim(const Similarity& t, const std::vector<Vec3>& rim, const Vec3& removed_centroid,
@@ -193,11 +246,17 @@ SwapResult attempt_swap(const Cut& cut, const Features& fin, const Mesh& target,
     // Fewer pieces than holes: a region component may span several holes' worth (a query that
     // joins two legs near the belly). Split it: each region vertex goes to the hole nearest to
     // it after the global coarse alignment, and each hole's share is cut into patches again.
-    try {
-      auto split = split_region(cut, target, grown);
-      if (split.size() > patches.size()) patches = std::move(split);
-    } catch (const InputError&) {
-      // A share that is no usable disk: keep the unsplit patches.
+    // First by meaning (the pieces of the removed parts' label within the region), then by place.
+    auto by_label = split_by_label(cut, target, region, options.overlap);
+    if (by_label.size() >= cut.holes.size()) {
+      patches = std::move(by_label);
+    } else {
+      try {
+        auto split = split_region(cut, target, grown);
+        if (split.size() > patches.size()) patches = std::move(split);
+      } catch (const InputError&) {
+        // A share that is no usable disk: keep the unsplit patches.
+      }
     }
   }
   report.components = static_cast<int>(cut.holes.size());
@@ -246,9 +305,10 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   const Features ftg = compute_features(target, target_descriptor);
   const Cut cut = cut_selection(input, selection);
   const double prepare_ms = ms_since(t0);
-  // A fused surface that intersects itself is tried again with other settings before the user
-  // gets it: a narrower then a wider snapping band (the overlap decides how far the new part
-  // reaches over the old surface), then the patch cut at its border ring instead of Eq. 5-6's.
+  // A fused surface that intersects itself (or a try that fails) is tried again with other
+  // settings before the user gets it: a narrower then a wider snapping band (the overlap decides
+  // how far the new part reaches over the old surface), the patch cut at its border ring instead
+  // of Eq. 5-6's, a wider re-meshed seam band.
   // The first clean try wins; none: the try with the fewest intersecting pairs.
   std::vector<SwapOptions> tries{options};
   if (options.fuse.remesh && options.retries > 0) {
@@ -258,7 +318,9 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
     wide.overlap = 2.0 * options.overlap;
     SwapOptions border = options;
     border.align.ring = 0;
-    for (const SwapOptions& o : {narrow, wide, border}) {
+    SwapOptions band = options;
+    band.fuse.seam_rings = 2 * std::max(1, options.fuse.seam_rings);
+    for (const SwapOptions& o : {narrow, wide, border, band}) {
       if (static_cast<int>(tries.size()) <= options.retries) tries.push_back(o);
     }
   }
@@ -266,14 +328,17 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   bool have = false;
   double spent_align = 0.0, spent_fuse = 0.0;
   int ran = 0;
+  std::string first_error;
   for (std::size_t k = 0; k < tries.size(); ++k) {
     ran = static_cast<int>(k) + 1;
     SwapResult r;
     try {
       r = attempt_swap(cut, fin, target, ftg, region, tries[k]);
-    } catch (const InputError&) {
-      if (k == 0) throw;  // the options as given: the user's error
-      continue;           // a retry's settings that do not fit this region
+    } catch (const InputError& e) {
+      // Another try may fit (a seam that pinched, a ring that gave no disk); if none does, the
+      // first try's error is the one the user gets.
+      if (k == 0) first_error = e.what();
+      continue;
     }
     spent_align += r.report.align_ms;
     spent_fuse += r.report.fuse_ms;
@@ -284,6 +349,7 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
     }
     if (best.report.made_self_intersections() == 0) break;
   }
+  if (!have) throw InputError(first_error);
   best.report.tries = ran;
   best.report.align_ms = prepare_ms + spent_align;
   best.report.fuse_ms = spent_fuse;
