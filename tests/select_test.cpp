@@ -519,6 +519,36 @@ TEST(SelectQuery, SizedAnswerCoversThePaintedShareAndItsMirrorPartner) {
   EXPECT_LE(point.size(), 2u);
 }
 
+// Whole parts painted ask for those parts: the answer on a mesh of other proportions is its own
+// arms, all of them, not a region of the painted share (longer arms are a larger share).
+TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_whole_cache");
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(two_arms(4)), opt);
+  db.add(std::make_shared<Mesh>(two_arms(3, 1.6)), opt);
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const Mesh& target = *db.entries()[1].mesh;
+  const std::vector<int> arms = source.label_vertices(source.labels().find("arm"));
+  const Painted whole = painted_region(source, index.descriptor(0), arms);
+  EXPECT_TRUE(whole.whole_labels);
+  const auto r = index.query_one(fit_ellipsoid(source, index.descriptor(0), arms), 1, whole, AnswerOptions{});
+  std::vector<int> truth = target.label_vertices(target.labels().find("arm"));
+  EXPECT_EQ(r.selected, truth);
+  EXPECT_EQ(r.regions.size(), 2u);
+  EXPECT_GT(area_of(truth, index.vertex_areas(1)) / surface_area(target), 1.2 * whole.share)
+      << "the target's arms should be a larger share, or the test shows nothing";
+  // Half an arm is not a whole part: sized as before.
+  std::vector<int> half;
+  for (int v : arms) {
+    if (source.tri().point(TriMesh::VertexHandle(v))[0] > 0) half.push_back(v);
+  }
+  const Painted part = painted_region(source, index.descriptor(0), half);
+  EXPECT_FALSE(part.whole_labels);
+}
+
 // A mesh that has none of the labels the painted region lies on retrieves nothing (a tail
 // painted on a four-legged animal, queried on one without a tail), even with sized answers.
 TEST(SelectQuery, SizedAnswerIsEmptyWhereTheMeaningIsAbsent) {

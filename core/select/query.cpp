@@ -31,6 +31,11 @@ Extent parse_extent(const std::string& name) {
   throw InputError("unknown answer extent '" + name + "' (use share or ellipsoid)");
 }
 
+namespace {
+// A painted label counts as painted whole when this share of its faces' area is painted.
+constexpr double kWholeLabel = 0.9;
+}  // namespace
+
 Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection) {
   if (selection.empty()) throw InputError("the selection is empty");
   if (descriptor.rows() != mesh.num_vertices()) {
@@ -56,6 +61,7 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   std::vector<char> in(static_cast<std::size_t>(mesh.num_vertices()), 0);
   for (int v : selection) in[static_cast<std::size_t>(v)] = 1;
   std::vector<double> on(static_cast<std::size_t>(descriptor.cols()), 0.0);
+  std::vector<double> label_area(static_cast<std::size_t>(descriptor.cols()), 0.0);
   const TriMesh& tri = mesh.tri();
   double faces = 0.0;
   for (auto fh : tri.faces()) {
@@ -65,12 +71,14 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
       c[k++] = vh.idx();
       painted = painted && in[static_cast<std::size_t>(vh.idx())];
     }
-    if (!painted) continue;
-    const double a = std::max(tri.calc_face_area(fh), 1e-300);
-    faces += a;
+      const double a = std::max(tri.calc_face_area(fh), 1e-300);
     for (int l = 0; l < descriptor.cols(); ++l) {
-      if (descriptor(c[0], l) <= 0.0 && descriptor(c[1], l) <= 0.0 && descriptor(c[2], l) <= 0.0) on[static_cast<std::size_t>(l)] += a;
+      if (descriptor(c[0], l) <= 0.0 && descriptor(c[1], l) <= 0.0 && descriptor(c[2], l) <= 0.0) {
+        label_area[static_cast<std::size_t>(l)] += a;
+        if (painted) on[static_cast<std::size_t>(l)] += a;
+      }
     }
+    if (painted) faces += a;
   }
   if (faces == 0.0) {
     for (int v : selection) {
@@ -82,6 +90,11 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   for (int l = 0; l < descriptor.cols(); ++l) {
     const double a = on[static_cast<std::size_t>(l)];
     if (a > 0.0 && (a >= 0.2 * faces || a == most)) out.labels.push_back(l);
+  }
+  out.whole_labels = !out.labels.empty();
+  for (int l : out.labels) {
+    const double whole = label_area[static_cast<std::size_t>(l)];
+    out.whole_labels = out.whole_labels && on[static_cast<std::size_t>(l)] >= kWholeLabel * whole;
   }
   return out;
 }
@@ -451,7 +464,22 @@ MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Pa
       return r;
     }
     cap_axes(t, options.axis_cap);
-    groups = sized(p, t, painted, options);
+    if (painted.whole_labels) {
+      // Whole parts painted ask for those parts: each mesh answers with its own vertices of the
+      // same labels (d_l = 0), whatever their share of it (a pig's legs are shorter than a cow's).
+      std::vector<int> own;
+      for (int v = 0; v < static_cast<int>(p.descriptor.rows()); ++v) {
+        for (int l : painted.labels) {
+          if (l < p.descriptor.cols() && p.descriptor(v, l) <= 0.0) {
+            own.push_back(v);
+            break;
+          }
+        }
+      }
+      groups = connected_regions(*db_.entries()[p.entry].mesh, own);
+    } else {
+      groups = sized(p, t, painted, options);
+    }
     for (const auto& g : groups) r.selected.insert(r.selected.end(), g.begin(), g.end());
     std::sort(r.selected.begin(), r.selected.end());
   } else {

@@ -30,6 +30,9 @@ struct Painted {
   int pieces = 1;           // its connected pieces (both hands painted: 2); each answer region
                             // is sized like one piece, share / pieces
   std::vector<int> labels;  // label-space columns it lies on (a fifth of its faces' area or more)
+  // Every one of those labels painted whole (nine tenths of its area or more): the painting asks
+  // for those parts, and each mesh answers with its own parts of the same labels.
+  bool whole_labels = false;
 };
 // `descriptor` is the source's normalized descriptor in the database's label space.
 Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection);

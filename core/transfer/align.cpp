@@ -185,6 +185,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
             }
             continue;
           }
+          if (owner[g.idx()] < 0) continue;  // not reached by a flood yet (a call mid-way)
           const int k = find_root(group_parent, flood_root(owner[g.idx()]));
           if (first < 0) {
             first = k;
@@ -255,7 +256,8 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
   int roots = 0;
   for (int k = 0; k < static_cast<int>(floods.size()); ++k) roots += flood_root(k) == k;
   if (roots <= 1) return out;
-  if (group_parent.empty()) find_groups();
+  // Again now that every flood is finished: a call mid-way saw only the faces reached by then.
+  find_groups();
   // Per component: the growing piece stays; with none growing, the largest finished one (the
   // first by face index on a tie, as a scan over all faces would pick).
   std::map<int, int> keep;  // group -> flood root kept

@@ -146,6 +146,10 @@ TransferEvaluation evaluate_transfer(const select::QueryIndex& index, const std:
     } catch (const InputError& e) {
       c.refused = true;
       c.reason = e.what();
+    } catch (const std::exception& e) {
+      // A bug, not bad input: recorded as such so that one case does not end the benchmark.
+      c.refused = true;
+      c.reason = std::string("internal error: ") + e.what();
     }
     out.cases.push_back(c);
     if (progress) progress(++done, static_cast<int>(jobs.size()));

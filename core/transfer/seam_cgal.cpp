@@ -10,6 +10,7 @@
 
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 #include "core/mesh/mesh.hpp"
@@ -129,8 +130,14 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   }
   // The patch map keeps the band's border in place and tells which faces are the band's after
   // the re-meshing (CGAL gives new faces their neighbour's patch id).
-  PMP::isotropic_remeshing(faces, options.edge_length, sm,
-                           CGAL::parameters::number_of_iterations(options.iterations).face_patch_map(patch));
+  try {
+    PMP::isotropic_remeshing(faces, options.edge_length, sm,
+                             CGAL::parameters::number_of_iterations(options.iterations).face_patch_map(patch));
+  } catch (const std::out_of_range& e) {
+    // CGAL's remesher looks up a patch pair it never stored on some tangled bands: a band it
+    // cannot re-mesh, reported like other unusable seams (the swap then tries other settings).
+    throw InputError(std::string("seam re-meshing: CGAL's isotropic remeshing failed on this band (") + e.what() + ")");
+  }
   int faired = 0;
   if (options.fair) {
     std::vector<VertexIndex> inner;
