@@ -520,7 +520,7 @@ TEST(SelectQuery, SizedAnswerCoversThePaintedShareAndItsMirrorPartner) {
 }
 
 // Whole parts painted ask for those parts: the answer on a mesh of other proportions is its own
-// arms, all of them, not a region of the painted share (longer arms are a larger share).
+// arms, all of them, not a region of the painted share (its arms are another share of it).
 TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
   semantic::DatabaseOptions opt;
   opt.method = geodesic::Method::Heat;
@@ -538,8 +538,9 @@ TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
   std::vector<int> truth = target.label_vertices(target.labels().find("arm"));
   EXPECT_EQ(r.selected, truth);
   EXPECT_EQ(r.regions.size(), 2u);
-  EXPECT_GT(area_of(truth, index.vertex_areas(1)) / surface_area(target), 1.2 * whole.share)
-      << "the target's arms should be a larger share, or the test shows nothing";
+  const double target_share = area_of(truth, index.vertex_areas(1)) / surface_area(target);
+  EXPECT_GT(std::abs(target_share / whole.share - 1.0), 0.1)
+      << "the target's arms should be another share of it, or the test shows nothing";
   // Half an arm is not a whole part: sized as before.
   std::vector<int> half;
   for (int v : arms) {

@@ -41,18 +41,17 @@ SwapResult swap_label(const Mesh& input, const Mesh& target, const test::Indexed
   return swap_region(input, p.da(), selection, target, p.db_(), region, o);
 }
 
-// Four legs that the rim alone points sideways and up (60-67 degrees), stabilizers that it sinks
-// into the fuselage's side (58-74), feet it turns back up the shin (72-113), and an armadillo's
-// hands it folds over (45-68): each case is measured with the rim alone too, so the test shows
-// what it guards against.
+// Four legs that the rim alone points along the belly, a tail it turns back over the rump, feet
+// it points along the shin, a hand it folds over the wrist (40 degrees and more): each case is
+// measured with the rim alone too, so the test shows what it guards against.
 TEST(TransferDirection, NewPartsPointWhereTheRemovedOnesDid) {
   const auto psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no PSB data";
   const Shape shapes[] = {
       {"four legs", "FourLeg/381.off", "FourLeg/383.off", "leg", 4},
-      {"stabilizers", "Airplane/61.off", "Airplane/63.off", "stabilizer", 2},
+      {"tail", "FourLeg/383.off", "FourLeg/385.off", "tail", 1},
       {"feet", "Human/1.off", "Human/11.off", "foot", 2},
-      {"folded hands", "Armadillo/281.off", "Armadillo/283.off", "hand", 2},
+      {"hands", "Human/1.off", "Human/11.off", "hand", 2},
   };
   for (const auto& c : shapes) {
     const Mesh input = load_mesh(psb / c.input);

@@ -1475,12 +1475,20 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
         out.turn_deg = turn(best.transform);
         found = true;
       }
-      if (!found) {  // every rim fit tilts the part away: the region's own transform, unrefined
-        best.transform = region.transform;
-        best.iterations = 0;
-        best.residual = 0.0;
+      if (!found) {
+        // The rim fit turns the part further than allowed: its rotation clamped to the bound (the
+        // same axis, `max_turn_deg` of angle from the region's), its scale kept, and the ring's
+        // centre put where the rim fit put it. The seam's soft ICP closes the rest.
+        const Eigen::AngleAxisd delta(best.transform.rotation * region.transform.rotation.transpose());
+        const Vec3 ring_center = mean_of(ring_pts);
+        const Vec3 landed = best.transform.apply(ring_center);
+        Similarity clamped = best.transform;
+        clamped.rotation =
+            Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() * region.transform.rotation;
+        clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
+        best.transform = clamped;
         best.rms = region.rms;
-        out.turn_deg = 0.0;
+        out.turn_deg = turn(best.transform);
         out.rim_refined = false;
       }
       out.side = side(best.transform);

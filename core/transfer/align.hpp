@@ -133,7 +133,7 @@ struct Alignment {
   // Angle between the part's direction (rim centre to part centroid) after the rim ICP and after
   // the whole-region fit, degrees; -1 when the rim ICP ran alone.
   double turn_deg = -1.0;
-  bool rim_refined = true;    // false: the rim ICP rotated too far from the region's fit, which is used
+  bool rim_refined = true;    // false: the rim ICP rotated too far from the region's fit: clamped to the bound
 };
 
 // Aligns one patch onto one hole: ring choice, coarse translate + scale, rigid ICP.

@@ -722,7 +722,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     result.donor_self_intersections = 0;
     for (const Surface& s : new_parts) result.donor_self_intersections += count_self_intersections(s);
   }
-  if (o.repair && result.self_intersections > result.donor_self_intersections) {
+  if (o.repair && result.self_intersections > result.donor_self_intersections &&
+      result.self_intersections - result.donor_self_intersections <= o.repair_most) {
     // What the widest band left: repaired locally (the faces around each crossing re-filled).
     const int before = result.self_intersections;
     try {

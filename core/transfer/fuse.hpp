@@ -20,7 +20,8 @@ struct FuseOptions {
   int remesh_iterations = 3; // CGAL isotropic_remeshing iterations
   int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side; doubled
                              // (twice at most) while the result intersects itself
-  bool repair = true;        // then, while it still does, CGAL's local self-intersection removal
+  bool repair = true;        // then, while it still does, CGAL's local self-intersection removal,
+  int repair_most = 64;      // when the fusion made at most this many crossing pairs (more: a tangle)
 };
 
 // One hole and the aligned patch that fills it.

@@ -8,6 +8,7 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/box_intersection_d.h>
 
+#include <chrono>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -233,6 +234,11 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   return faired;
 }
 
+namespace {
+constexpr int kRepairSteps = 3;         // growth steps of the repaired neighbourhoods (CGAL's default: 7)
+constexpr int kRepairBudgetMs = 1500;   // no new repair step after this
+}  // namespace
+
 int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
                               std::vector<char>& changed) {
   SurfaceMesh sm = to_cgal(surface);
@@ -254,7 +260,16 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
       old_label.push_back(face_label[f]);
     }
   }
-  PMP::experimental::remove_self_intersections(range, sm, CGAL::parameters::preserve_genus(true));
+  // Bounded: a few growth steps, and no new step once the time budget is spent (a tangle of
+  // hundreds of crossings can keep CGAL's smoothing busy for minutes; such a result is refused).
+  struct Deadline : PMP::experimental::Remove_self_intersection_default_visitor<SurfaceMesh> {
+    std::chrono::steady_clock::time_point end;
+    bool stop() const { return std::chrono::steady_clock::now() > end; }
+  };
+  Deadline deadline;
+  deadline.end = std::chrono::steady_clock::now() + std::chrono::milliseconds(kRepairBudgetMs);
+  PMP::experimental::remove_self_intersections(
+      range, sm, CGAL::parameters::preserve_genus(true).number_of_iterations(kRepairSteps).visitor(deadline));
   for (FaceIndex f : sm.faces()) {
     if (label[f] != kUnset) continue;
     const Vec3 c = centroid(sm, f);

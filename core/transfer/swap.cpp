@@ -310,15 +310,16 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   // how far the new part reaches over the old surface), the patch cut at its border ring instead
   // of Eq. 5-6's, a wider re-meshed seam band.
   // The first clean try wins; none: the try with the fewest intersecting pairs.
-  std::vector<SwapOptions> tries{options};
+  const SwapOptions& first = options;
+  std::vector<SwapOptions> tries{first};
   if (options.fuse.remesh && options.retries > 0) {
-    SwapOptions narrow = options;
+    SwapOptions narrow = first;
     narrow.overlap = 0.5 * options.overlap;
-    SwapOptions wide = options;
+    SwapOptions wide = first;
     wide.overlap = 2.0 * options.overlap;
-    SwapOptions border = options;
+    SwapOptions border = first;
     border.align.ring = 0;
-    SwapOptions band = options;
+    SwapOptions band = first;
     band.fuse.seam_rings = 2 * std::max(1, options.fuse.seam_rings);
     for (const SwapOptions& o : {narrow, wide, border, band}) {
       if (static_cast<int>(tries.size()) <= options.retries) tries.push_back(o);
