@@ -41,31 +41,23 @@ std::vector<Row> run(const Context& ctx) {
     const transfer::Features fin = transfer::compute_features(*input, index.descriptor(0));
     const transfer::Features ftg = transfer::compute_features(*target, index.descriptor(1));
 
-    // Alignment: cut, patches, pairing, ring choice and ICP for every component. The cut and the
-    // patches are index arrays over the two meshes: the kept part is never built as a mesh, and
-    // each patch's OpenMesh sub-mesh is built by fuse (timed in the fuse row).
+    // Alignment: cut, patches (split where the region has fewer pieces than holes), pairing, ring
+    // choice, the whole-region fit and the rim ICP for every component, as a swap runs them. The
+    // cut and the patches are index arrays over the two meshes: the kept part is never built as a
+    // mesh, and each patch's OpenMesh sub-mesh is built by fuse (timed in the fuse row).
     transfer::Cut cut;
-    std::vector<transfer::Patch> patches;
-    std::vector<transfer::Part> parts;
+    transfer::AlignedParts aligned;
     auto align = [&] {
       cut = transfer::cut_selection(*input, selection);
-      patches = transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
-      const auto pairing = transfer::pair_patches(cut, patches, fin, ftg);
-      parts.clear();
-      for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
-        transfer::Part p;
-        p.hole = h;
-        p.patch = &patches[pairing[h]];
-        p.alignment = transfer::align_patch(fin, cut, h, ftg, *p.patch, options.align);
-        parts.push_back(p);
-      }
+      aligned = transfer::align_parts(cut, fin, *target, ftg, region, options);
     };
     const Timing align_t = measure(ctx.repeats, align);
     const Timing cut_t = measure(ctx.repeats, [&] { (void)transfer::cut_selection(*input, selection); });
     const Timing patch_t = measure(ctx.repeats, [&] {
       (void)transfer::extract_patches(*target, transfer::grow_region(*target, region, options.overlap));
     });
-    // ICP alone (ring choice included), the step the paper's 17.9 ms stands for.
+    // Ring choice, whole-region fit and rim ICP alone, the step the paper's 17.9 ms stands for.
+    std::vector<transfer::Part>& parts = aligned.parts;
     const Timing icp_t = measure(ctx.repeats, [&] {
       for (auto& p : parts) p.alignment = transfer::align_patch(fin, cut, p.hole, ftg, *p.patch, options.align);
     });

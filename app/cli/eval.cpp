@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <iostream>
 #include <set>
 
 #include "app/cli/command.hpp"
 #include "app/cli/eval_transfer.hpp"
 #include "app/cli/options.hpp"
+#include "core/label/evaluate.hpp"
 #include "core/select/evaluate.hpp"
 #include "core/synth/canonical.hpp"
 #include "core/util/atomic_file.hpp"
@@ -96,6 +98,18 @@ int run_retrieval(const Args& a) {
                      {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
+  // The generator's twins (manifest.json's same_creature_as) are never each other's targets.
+  std::vector<std::string> creature(db.entries().size());
+  if (subpart) {
+    std::vector<std::string> warnings;
+    const auto keys = label::creature_keys(a.db, warnings);
+    for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+    for (std::size_t i = 0; i < db.entries().size(); ++i) {
+      const auto it = keys.find(fs::absolute(db.entries()[i].path).lexically_normal());
+      creature[i] = it != keys.end() ? it->second : db.entries()[i].path.string();
+    }
+    out["twins_kept_apart"] = !keys.empty();
+  }
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
     const select::QueryIndex index(db, semantic::parse_normalization(n), absent, a.tip_dims);
@@ -103,7 +117,7 @@ int run_retrieval(const Args& a) {
     if (landmarks) {
       select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores);
     } else if (subpart) {
-      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores);
+      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores, creature);
     } else {
       select::evaluate_part_retrieval(index, group, retrievers, fit, answer, scores);
     }

@@ -157,8 +157,13 @@ std::vector<int> subpart_truth(const synth::CanonicalCoords& from, const std::ve
 void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                 const std::vector<synth::CanonicalCoords>& canonical,
                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores) {
+                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores,
+                                const std::vector<std::string>& creature_of_entry) {
   const auto& entries = index.database().entries();
+  auto twins = [&](int a, int b) {
+    return a < static_cast<int>(creature_of_entry.size()) && b < static_cast<int>(creature_of_entry.size()) &&
+           !creature_of_entry[a].empty() && creature_of_entry[a] == creature_of_entry[b];
+  };
   const int n = static_cast<int>(entries.size());
   auto usable = [&](int e) {
     return entries[e].labeled() && !group_of_entry[e].empty() && e < static_cast<int>(canonical.size()) &&
@@ -171,7 +176,7 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
     // For every target: its vertex -> nearest source vertex, directly and mirrored (computed once).
     std::map<int, std::pair<std::vector<int>, std::vector<int>>> nearest;
     for (int t = 0; t < n; ++t) {
-      if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s]) continue;
+      if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s] || twins(s, t)) continue;
       nearest[t] = {synth::nearest_canonical(canonical[s], canonical[t]), synth::nearest_canonical(mirror, canonical[t])};
     }
     if (nearest.empty()) continue;

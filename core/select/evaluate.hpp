@@ -52,10 +52,14 @@ struct SubpartOptions {
   int seeds = 6;             // disks per source mesh and radius
   unsigned long seed = 1;    // of the disk centers
 };
+// `creature_of_entry` (optional, one key per entry): meshes of one creature (a generated
+// database's `_lo` and `_hi` twins) are never each other's targets, so that a disk is not
+// scored on a copy of its own mesh at another resolution.
 void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                 const std::vector<synth::CanonicalCoords>& canonical,
                                 const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores);
+                                const AnswerOptions& answer, const SubpartOptions& options, ScoreTable& scores,
+                                const std::vector<std::string>& creature_of_entry = {});
 
 // Sub-part retrieval on real labeled meshes (docs/RETRIEVAL.md, protocol `landmarks`): on every
 // source mesh, a brush disk of each radius (a fraction of the bounding diagonal) around one

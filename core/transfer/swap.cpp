@@ -232,21 +232,16 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
   return out;
 }
 
-namespace {
-
-// One try at the swap with one set of options: patches, pairing, alignment, fusion.
-SwapResult attempt_swap(const Cut& cut, const Features& fin, const Mesh& target, const Features& ftg,
-                        const std::vector<int>& region, const SwapOptions& options) {
-  SwapResult result;
-  SwapReport& report = result.report;
-  const auto t0 = std::chrono::steady_clock::now();
+AlignedParts align_parts(const Cut& cut, const Features& fin, const Mesh& target, const Features& ftg,
+                         const std::vector<int>& region, const SwapOptions& options) {
+  AlignedParts out;
   const std::vector<int> grown = grow_region(target, region, options.overlap);
-  auto patches = extract_patches(target, grown);
+  auto& patches = out.patches;
+  patches = extract_patches(target, grown);
   if (patches.size() < cut.holes.size()) {
     // Fewer pieces than holes: a region component may span several holes' worth (a query that
-    // joins two legs near the belly). Split it: each region vertex goes to the hole nearest to
-    // it after the global coarse alignment, and each hole's share is cut into patches again.
-    // First by meaning (the pieces of the removed parts' label within the region), then by place.
+    // joins two legs near the belly). Split it: first by meaning (the pieces of the removed
+    // parts' label within the region), then by place.
     auto by_label = split_by_label(cut, target, region, options.overlap);
     if (by_label.size() >= cut.holes.size()) {
       patches = std::move(by_label);
@@ -259,25 +254,39 @@ SwapResult attempt_swap(const Cut& cut, const Features& fin, const Mesh& target,
       }
     }
   }
-  report.components = static_cast<int>(cut.holes.size());
-  report.patches = static_cast<int>(patches.size());
-  report.patch_of_hole = pair_patches(cut, patches, fin, ftg);
-  std::vector<Part> parts;
-  for (int h = 0; h < report.components; ++h) {
-    const Patch& patch = patches[report.patch_of_hole[h]];
+  out.patch_of_hole = pair_patches(cut, patches, fin, ftg);
+  for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
     Part part;
     part.hole = h;
-    part.patch = &patch;
-    part.alignment = align_patch(fin, cut, h, ftg, patch, options.align);
+    part.patch = &patches[out.patch_of_hole[h]];
+    part.alignment = align_patch(fin, cut, h, ftg, *part.patch, options.align);
     if (!options.adjust.identity()) {
       std::vector<Vec3> rim;
       for (int v : cut.holes[h].loop) rim.push_back(fin.position[cut.source[v]]);
       part.alignment.transform =
           adjust_around_rim(part.alignment.transform, rim, cut.holes[h].centroid, options.adjust);
     }
+    out.parts.push_back(std::move(part));
+  }
+  return out;
+}
+
+namespace {
+
+// One try at the swap with one set of options: alignment, then fusion.
+SwapResult attempt_swap(const Cut& cut, const Features& fin, const Mesh& target, const Features& ftg,
+                        const std::vector<int>& region, const SwapOptions& options) {
+  SwapResult result;
+  SwapReport& report = result.report;
+  const auto t0 = std::chrono::steady_clock::now();
+  const AlignedParts aligned = align_parts(cut, fin, target, ftg, region, options);
+  const std::vector<Part>& parts = aligned.parts;
+  report.components = static_cast<int>(cut.holes.size());
+  report.patches = static_cast<int>(aligned.patches.size());
+  report.patch_of_hole = aligned.patch_of_hole;
+  for (const Part& part : parts) {
     report.alignments.push_back(part.alignment);
     report.rings = std::max(report.rings, part.alignment.ring);
-    parts.push_back(std::move(part));
   }
   report.align_ms = ms_since(t0);
   const auto t1 = std::chrono::steady_clock::now();

@@ -71,6 +71,17 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
                        const Mesh& target, const Eigen::MatrixXd& target_descriptor, const std::vector<int>& region,
                        const SwapOptions& options = {});
 
+// The alignment half of a swap: the region grown and cut into patches (split when it has fewer
+// pieces than there are holes), one patch per hole, each aligned (and adjusted). `parts` point
+// into `patches`.
+struct AlignedParts {
+  std::vector<Patch> patches;
+  std::vector<Part> parts;
+  std::vector<int> patch_of_hole;
+};
+AlignedParts align_parts(const Cut& cut, const Features& input, const Mesh& target, const Features& target_features,
+                         const std::vector<int>& region, const SwapOptions& options);
+
 // `region` plus whole rings around it until its vertex area reaches (1 + overlap) times its own
 // (at most `max_rings` rings), sorted.
 std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, double overlap, int max_rings = 12);
