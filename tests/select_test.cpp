@@ -520,7 +520,7 @@ TEST(SelectQuery, SizedAnswerCoversThePaintedShareAndItsMirrorPartner) {
 }
 
 // Whole parts painted ask for those parts: the answer on a mesh of other proportions is its own
-// arms, all of them, not a region of the painted share (its arms are another share of it).
+// arms, all of them, not a region of the painted share.
 TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
   semantic::DatabaseOptions opt;
   opt.method = geodesic::Method::Heat;
@@ -538,9 +538,12 @@ TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
   std::vector<int> truth = target.label_vertices(target.labels().find("arm"));
   EXPECT_EQ(r.selected, truth);
   EXPECT_EQ(r.regions.size(), 2u);
-  const double target_share = area_of(truth, index.vertex_areas(1)) / surface_area(target);
-  EXPECT_GT(std::abs(target_share / whole.share - 1.0), 0.1)
-      << "the target's arms should be another share of it, or the test shows nothing";
+  // The same painting sized by its share (as a painted disk is) gives another answer: the whole
+  // parts are what made it exact.
+  Painted as_share = whole;
+  as_share.whole_labels = false;
+  const auto sized = index.query_one(fit_ellipsoid(source, index.descriptor(0), arms), 1, as_share, AnswerOptions{});
+  EXPECT_NE(sized.selected, truth);
   // Half an arm is not a whole part: sized as before.
   std::vector<int> half;
   for (int v : arms) {

@@ -16,7 +16,7 @@ namespace {
 // One part as a small graph of its own: the vertices of a face set, their areas, positions and
 // descriptor rows, and the distance of each from the part's rim along its edges. Built from the
 // faces alone, so the rest of the mesh (often 20x larger) is never visited.
-struct Part {
+struct RegionPart {
   std::vector<int> feature;     // local vertex -> row of the mesh's Features
   std::vector<Vec3> position;
   std::vector<double> area;
@@ -52,7 +52,7 @@ class PartBuilder {
     part_.total_area += area;
   }
   // Multi-source Dijkstra from `rim` (mesh vertex ids), then depth normalized to [0, 1].
-  Part finish(const std::vector<int>& rim) {
+  RegionPart finish(const std::vector<int>& rim) {
     const int n = static_cast<int>(part_.feature.size());
     part_.depth.assign(n, std::numeric_limits<double>::infinity());
     using Item = std::pair<double, int>;
@@ -85,7 +85,7 @@ class PartBuilder {
  private:
   const Features& f_;
   std::unordered_map<int, int> index_;
-  Part part_;
+  RegionPart part_;
 };
 
 Vec3 rim_center(const std::vector<Vec3>& pts) {
@@ -95,7 +95,7 @@ Vec3 rim_center(const std::vector<Vec3>& pts) {
 }
 
 // Up to `most` points of a part, spread by a stride over its vertices.
-std::vector<Vec3> spread(const Part& p, int most) {
+std::vector<Vec3> spread(const RegionPart& p, int most) {
   std::vector<Vec3> out;
   const std::size_t n = p.position.size();
   const std::size_t step = std::max<std::size_t>(1, (n + most - 1) / std::max(1, most));
@@ -120,7 +120,7 @@ std::size_t nearest_point(const std::vector<Vec3>& cloud, const Vec3& p, double&
 // cheaper than building a tree), from `start` turned round the part's axis in `twists` steps.
 // `pairs_src`, `pairs_dst`, `pairs_w`: the fit's weighted pairs (bands and kept descriptor pairs),
 // whose residual under each run says how well it keeps the meaning in place.
-Similarity shape_icp(const Part& removed, const Part& added, const std::vector<Vec3>& loop_pts, const Similarity& start,
+Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const std::vector<Vec3>& loop_pts, const Similarity& start,
                      double scale, const RegionFitOptions& o, const std::vector<Vec3>& pairs_src,
                      const std::vector<Vec3>& pairs_dst, const std::vector<double>& pairs_w, RegionFit& fit) {
   const std::vector<Vec3> a = spread(removed, o.shape_samples);  // input coordinates
@@ -260,7 +260,7 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
     loop_in.push_back(cut.source[v]);
     loop_pts.push_back(input.position[cut.source[v]]);
   }
-  const Part removed = removed_builder.finish(loop_in);
+  const RegionPart removed = removed_builder.finish(loop_in);
 
   // The new part: the patch inside the chosen ring, depth from that ring.
   PartBuilder new_builder(target);
@@ -277,7 +277,7 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
       ring_pts.push_back(target.position[patch.source[u]]);
     }
   }
-  const Part added = new_builder.finish(ring_tg);
+  const RegionPart added = new_builder.finish(ring_tg);
   if (removed.feature.size() < 4 || added.feature.size() < 4 || ring_pts.empty()) return fit;
 
   std::vector<Vec3> src, dst;  // new part (target coordinates) -> removed part (input coordinates)
@@ -332,7 +332,7 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
   const std::vector<int> samples = stride_sample(removed.feature.size(), o.max_samples);
   const std::vector<int> candidates = stride_sample(added.feature.size(), o.max_candidates);
   // Features, standardized on the removed part: each block (descriptor, depth) has unit spread.
-  auto features_of = [&](const Part& p, const Eigen::MatrixXd& d, const std::vector<int>& rows) {
+  auto features_of = [&](const RegionPart& p, const Eigen::MatrixXd& d, const std::vector<int>& rows) {
     std::vector<double> out(rows.size() * (dims + 1));
     for (std::size_t i = 0; i < rows.size(); ++i) {
       for (int c = 0; c < dims; ++c) out[i * (dims + 1) + c] = d(p.feature[rows[i]], columns[c]);

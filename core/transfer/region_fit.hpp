@@ -31,8 +31,8 @@ struct RegionFit {
 
 struct RegionFitOptions {
   int bands = 8;               // depth bins from the rim to the tip
-  int max_samples = 128;       // removed vertices paired by descriptor (a stride over the part)
-  int max_candidates = 512;    // new-part vertices they are matched against
+  int max_samples = 256;       // removed vertices paired by descriptor (a stride over the part)
+  int max_candidates = 2048;   // new-part vertices they are matched against
   double keep = 0.6;           // share of descriptor pairs kept by each trimming round
   int rounds = 4;              // fit, trim, refit
   double band_weight = 0.5;    // the bands' share of the total pair weight
@@ -43,7 +43,7 @@ struct RegionFitOptions {
   // descriptors leave free (a hand's flat side).
   int twists = 6;
   int shape_iterations = 8;
-  int shape_samples = 96;      // points of each part in the shape ICP
+  int shape_samples = 160;     // points of each part in the shape ICP
   double max_turn_deg = 25.0;
   double shape_tolerance = 0.05;  // runs this close to the best shape fit are told apart by their pairs
 };
