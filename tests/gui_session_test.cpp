@@ -42,6 +42,53 @@ TEST(GuiHistory, UndoRedoAndANewEditDropsTheFuture) {
   EXPECT_EQ(h.current().action, "erase");
 }
 
+// The window redraws the mesh's overlay when Session::revision() moves (it once compared the
+// selection's size and ends, and missed changes in between), so every change of what it shows
+// must move it: each dab of a running stroke, its end, an erase, undo, redo, a jump in the
+// history, a restore.
+TEST(GuiSession, EveryChangeOfTheSceneMovesTheRevision) {
+  const fs::path dir = test::temp_dir("gui_session_revision");
+  gui::Session s;
+  std::uint64_t last = s.revision();
+  auto moved = [&] {
+    const bool m = s.revision() != last;
+    last = s.revision();
+    return m;
+  };
+  s.open(write_ball(dir));
+  EXPECT_TRUE(moved());
+  s.begin_stroke(false);
+  EXPECT_TRUE(moved());
+  s.dab({0, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.3);
+  EXPECT_TRUE(moved());
+  s.dab({40, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.3);
+  EXPECT_TRUE(moved());
+  s.end_stroke();
+  EXPECT_TRUE(moved());
+  const std::vector<int> painted = s.selection();
+  ASSERT_GT(painted.size(), 4u);
+  s.paint({0, Vec3(1, 0, 0)}, 0.15, /*erase=*/true);
+  EXPECT_NE(s.selection(), painted);
+  EXPECT_TRUE(moved());
+  EXPECT_TRUE(s.undo());
+  EXPECT_TRUE(moved());
+  EXPECT_EQ(s.selection(), painted);
+  EXPECT_TRUE(s.redo());
+  EXPECT_TRUE(moved());
+  s.goto_history(1);
+  EXPECT_TRUE(moved());
+  s.clear_selection();
+  EXPECT_TRUE(moved());
+  const fs::path file = dir / "session.json";
+  s.save(file);
+  EXPECT_FALSE(moved());  // saving changes nothing shown
+  s.restore(file);
+  EXPECT_TRUE(moved());
+  const std::uint64_t answer = s.answer_revision();
+  s.cancel_swap();  // no preview: nothing to cancel
+  EXPECT_EQ(s.answer_revision(), answer);
+}
+
 TEST(GuiSession, StrokesUndoRedoAndRestore) {
   const fs::path dir = test::temp_dir("gui_session");
   const fs::path mesh = write_ball(dir);

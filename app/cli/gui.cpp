@@ -5,6 +5,7 @@
 
 #include "app/cli/command.hpp"
 #include "app/gui/replay_script.hpp"
+#include "app/gui/settings.hpp"
 #include "app/gui/viewer_app.hpp"
 
 namespace graft::cli::gui_command {
@@ -17,7 +18,7 @@ struct GuiArgs {
   std::string screenshot;
   std::string replay, screenshot_dir, session_out;
   bool headless = false, no_settings = false;
-  int width = 1280, height = 800;
+  int width = gui::kDefaultWindowWidth, height = gui::kDefaultWindowHeight;
 };
 
 const Registration reg{"gui", "the desktop application (also the default)", [](CLI::App& cmd) {
@@ -36,8 +37,8 @@ const Registration reg{"gui", "the desktop application (also the default)", [](C
                          cmd.add_option("--screenshot-dir", a->screenshot_dir, "where `screenshot NAME` writes");
                          cmd.add_flag("--headless", a->headless, "with --replay: render through OSMesa, no window");
                          cmd.add_option("--save-session", a->session_out, "write the session here on exit");
-                         auto* size = cmd.add_option("--size", a->width, "window width (height follows 1280x800 unless --height)");
-                         auto* height = cmd.add_option("--height", a->height, "window height");
+                         auto* size = cmd.add_option("--size", a->width, "window width (default " + std::to_string(a->width) + ")");
+                         auto* height = cmd.add_option("--height", a->height, "window height (default " + std::to_string(a->height) + ")");
                          cmd.add_flag("--no-settings", a->no_settings,
                                       "neither read nor write the remembered settings (window, database, brush, view)");
                          return [a, size, height] {

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <functional>
+#include <iterator>
 #include <map>
 #include <sstream>
 
+#include "app/gui/settings.hpp"
 #include "core/util/error.hpp"
 #include "core/util/read_file.hpp"
 #include "core/util/text.hpp"
@@ -88,9 +90,13 @@ void optional_radius(Args& a) {
   if (a.more()) a.number("RADIUS", 0.0, kRadius);
 }
 
-// The actions with arguments, each with the checks of its arguments (those without are listed in
-// check_replay_line). A new action of ViewerApp::run_action needs its entry here, or scripts using
-// it are refused as "unknown action".
+// Actions whose argument is the rest of the line (a path may hold spaces; label's may be empty).
+const char* const kRestOfLine[] = {"open", "drop", "label"};
+const char* const kNoArguments[] = {"clear", "wait_index", "query", "accept", "cancel", "undo", "redo", "help", "quit"};
+
+// The actions with arguments, each with the checks of its arguments (`erase` takes paint's). A
+// new action of the window (app/gui/replay_actions.cpp) needs its entry here or in the lists
+// above; the window refuses to run scripts while the two disagree.
 const std::map<std::string, std::function<void(Args&)>>& actions() {
   static const std::map<std::string, std::function<void(Args&)>> table = {
       {"view",
@@ -117,8 +123,8 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
          optional_radius(a);
        }},
       {"pick_result", [](Args& a) { a.integer("N", 0, 1000000); }},
-      // The results' precise - loose slider (kMinAnswerScale..kMaxAnswerScale of viewer_app.cpp).
-      {"answer_scale", [](Args& a) { a.number("S", 0.25, 4.0); }},
+      // The results' precise - loose slider.
+      {"answer_scale", [](Args& a) { a.number("S", kMinAnswerScale, kMaxAnswerScale); }},
       // The ranges of the swap panel's sliders.
       {"swap",
        [](Args& a) {
@@ -174,7 +180,6 @@ void check_replay_line(const std::string& line) {
   std::istringstream s(line);
   std::string verb;
   s >> verb;
-  // Actions whose argument is the rest of the line (a path may hold spaces).
   if (verb == "open" || verb == "drop") {
     std::string rest;
     std::getline(s, rest);
@@ -185,9 +190,7 @@ void check_replay_line(const std::string& line) {
   std::vector<std::string> words;
   for (std::string w; s >> w;) words.push_back(w);
   Args args(verb, std::move(words));
-  static const char* const no_arguments[] = {"clear", "wait_index", "query", "accept", "cancel",
-                                             "undo",  "redo",       "help",  "quit"};
-  for (const char* v : no_arguments) {
+  for (const char* v : kNoArguments) {
     if (verb == v) return args.done();
   }
   if (verb == "erase") {
@@ -198,6 +201,14 @@ void check_replay_line(const std::string& line) {
   if (it == actions().end()) throw InputError("unknown action `" + quote_excerpt(verb) + "`");
   it->second(args);
   args.done();
+}
+
+std::vector<std::string> replay_action_names() {
+  std::vector<std::string> names(std::begin(kRestOfLine), std::end(kRestOfLine));
+  names.insert(names.end(), std::begin(kNoArguments), std::end(kNoArguments));
+  names.push_back("erase");
+  for (const auto& [name, check] : actions()) names.push_back(name);
+  return names;
 }
 
 fs::path screenshot_path(const fs::path& dir, const std::string& name) {

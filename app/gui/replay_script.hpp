@@ -23,6 +23,9 @@ std::vector<ScriptLine> read_replay_script(const std::filesystem::path& path);
 // extra or out-of-range arguments); the caller adds the file and line.
 void check_replay_line(const std::string& line);
 
+// The name of every action check_replay_line accepts: the window must run each of them.
+std::vector<std::string> replay_action_names();
+
 // Where `screenshot NAME` writes: NAME (".png" added without an extension) inside `dir`. Throws
 // InputError for a name that would leave the folder (absolute, or with a `..` part).
 std::filesystem::path screenshot_path(const std::filesystem::path& dir, const std::string& name);

@@ -1,11 +1,10 @@
 #include "app/gui/session.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/label/evaluate.hpp"
@@ -20,7 +19,8 @@ namespace graft::gui {
 // ---------------------------------------------------------------- History
 
 void History::push(Snapshot s) {
-  if (position_ + 1 < static_cast<int>(entries_.size())) entries_.resize(static_cast<std::size_t>(position_ + 1));
+  if (position_ + 1 < static_cast<int>(entries_.size()))
+    entries_.resize(static_cast<std::size_t>(position_ + 1));
   entries_.push_back(std::move(s));
   position_ = static_cast<int>(entries_.size()) - 1;
 }
@@ -38,7 +38,8 @@ bool History::redo() {
 }
 
 void History::set_position(int p) {
-  if (p < 0 || p >= static_cast<int>(entries_.size())) throw InputError("history position " + std::to_string(p) + " out of range");
+  if (p < 0 || p >= static_cast<int>(entries_.size()))
+    throw InputError("history position " + std::to_string(p) + " out of range");
   position_ = p;
 }
 
@@ -107,13 +108,13 @@ std::string BackgroundIndex::error() const {
 // ---------------------------------------------------------------- Session
 
 Session::Session() = default;
-Session::~Session() {
-  if (query_.valid()) query_.wait();
-  if (label_job_.valid()) label_job_.wait();  // it reports its stage through members of this
-}
+Session::~Session() = default;  // the jobs wait for their workers (BackgroundJob)
 
-void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection) {
-  history_.push(Snapshot{std::move(action), std::move(mesh), std::move(path), std::move(selection)});
+void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
+                   std::vector<int> selection) {
+  history_.push(
+      Snapshot{std::move(action), std::move(mesh), std::move(path), std::move(selection)});
+  changed();
 }
 
 void Session::open(const fs::path& path) {
@@ -123,6 +124,7 @@ void Session::open(const fs::path& path) {
   results_.reset();
   picked_ = -1;
   swap_.reset();
+  changed_answer();
   // The brush keeps its size relative to the mesh (brush_fraction of the bounding box diagonal).
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   for (const auto& vh : mesh->tri().vertices()) {
@@ -142,6 +144,7 @@ void Session::begin_stroke(bool erase) {
   stroke_ = select::Selection(selection());
   stroke_erase_ = erase;
   stroke_view_ = stroke_->vertices();
+  changed();
 }
 
 void Session::dab(const select::SurfacePoint& p, double radius) {
@@ -153,17 +156,21 @@ void Session::dab(const select::SurfacePoint& p, double radius) {
     stroke_->add(disk);
   }
   stroke_view_ = stroke_->vertices();
+  changed();
 }
 
 void Session::end_stroke() {
   if (!stroke_) return;
   std::vector<int> result = stroke_->vertices();
   stroke_.reset();
+  changed();
   if (result == selection()) return;
   push(stroke_erase_ ? "erase" : "paint", mesh_ptr(), mesh_path(), std::move(result));
 }
 
-const std::vector<int>& Session::live_selection() const { return stroke_ ? stroke_view_ : selection(); }
+const std::vector<int>& Session::live_selection() const {
+  return stroke_ ? stroke_view_ : selection();
+}
 
 void Session::paint(const select::SurfacePoint& p, double radius, bool erase) {
   begin_stroke(erase);
@@ -178,19 +185,22 @@ void Session::clear_selection() {
 
 bool Session::undo() {
   stroke_.reset();
-  swap_.reset();
+  drop_swap_preview();
+  changed();
   return history_.undo();
 }
 
 bool Session::redo() {
   stroke_.reset();
-  swap_.reset();
+  drop_swap_preview();
+  changed();
   return history_.redo();
 }
 
 void Session::goto_history(int position) {
   stroke_.reset();
-  swap_.reset();
+  drop_swap_preview();
+  changed();
   history_.set_position(position);
 }
 
@@ -216,14 +226,15 @@ void Session::start_query() {
   if (!has_mesh()) throw InputError("no mesh is open");
   if (selection().empty()) throw InputError("paint a selection first");
   if (!db_.index()) throw InputError("the database is not indexed yet");
-  if (query_.valid()) query_.wait();
+  query_.wait();  // a result still on its way is dropped for the new one
   int entry = -1;
   Eigen::MatrixXd descriptor = source_descriptor(&entry);
   auto mesh = mesh_ptr();
   std::vector<int> sel = selection();
   const select::QueryIndex* index = db_.index();
   const select::AnswerOptions answer = this->answer;
-  query_ = std::async(std::launch::async, [mesh, sel, index, entry, answer, descriptor = std::move(descriptor)] {
+  query_.start(history_.key(), [mesh, sel, index, entry, answer,
+                                descriptor = std::move(descriptor)] {
     QueryOutcome out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
@@ -236,7 +247,8 @@ void Session::start_query() {
         if (r.entry != entry && r.rejected) ++out.meshes_without;
       }
       for (const auto& h : select::rank_hits(results, *index, painted.share, entry)) {
-        const auto& r = *std::find_if(results.begin(), results.end(), [&](const auto& x) { return x.entry == h.entry; });
+        const auto& r = *std::find_if(results.begin(), results.end(),
+                                      [&](const auto& x) { return x.entry == h.entry; });
         QueryOutcome::Hit hit;
         hit.entry = h.entry;
         hit.name = entries[static_cast<std::size_t>(h.entry)].path.stem().string();
@@ -250,38 +262,44 @@ void Session::start_query() {
     } catch (const std::exception& e) {
       out.error = e.what();
     }
-    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
   });
 }
 
-bool Session::poll_query() {
-  if (!query_.valid() || query_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
-  results_ = query_.get();
+// A query's results stay even when the selection changed meanwhile: they still answer the
+// painted region they were asked for, and the next stroke asks again.
+bool Session::poll_query() { return take_query(query_.poll()); }
+
+void Session::wait_query() { take_query(query_.wait()); }
+
+bool Session::take_query(std::optional<QueryOutcome> out) {
+  if (!out) return false;
+  results_ = std::move(out);
   picked_ = results_->hits.empty() ? -1 : 0;
   swap_.reset();
+  changed_answer();
   return true;
-}
-
-void Session::wait_query() {
-  if (query_.valid()) query_.wait();
-  poll_query();
 }
 
 void Session::pick_result(int n) {
   if (!results_ || n < 0 || n >= static_cast<int>(results_->hits.size())) {
+    if (picked_ != -1) changed_answer();
     picked_ = -1;
     if (n >= 0) throw InputError("no result " + std::to_string(n));
     return;
   }
+  if (picked_ != n) changed_answer();
   picked_ = n;
-  swap_.reset();
+  drop_swap_preview();
 }
 
 void Session::start_swap(const SwapParams& params) {
-  if (swap_job_.valid()) throw InputError("a swap is already running");
+  if (swap_job_.running()) throw InputError("a swap is already running");
   if (!results_ || picked_ < 0) throw InputError("pick a retrieved region first");
-  if (params.elasticity < 0 || params.elasticity > 1) throw InputError("elasticity must be within [0, 1]");
+  if (params.elasticity < 0 || params.elasticity > 1)
+    throw InputError("elasticity must be within [0, 1]");
   const select::QueryIndex* index = db_.index();
   if (!index) throw InputError("the database is not indexed yet");
   const auto& hit = results_->hits[static_cast<std::size_t>(picked_)];
@@ -297,39 +315,39 @@ void Session::start_swap(const SwapParams& params) {
   Eigen::MatrixXd target_descriptor = index->descriptor(hit.entry);
   std::shared_ptr<const Mesh> input = mesh_ptr(), target_mesh = target.mesh;
   std::vector<int> sel = selection(), region = hit.vertices;
-  swap_key_ = {history_.entries().size(), history_.position()};
   swap_error_.clear();
-  swap_.reset();
-  swap_job_ = std::async(std::launch::async, [=, source = std::move(source),
-                                              target_descriptor = std::move(target_descriptor)] {
+  drop_swap_preview();
+  swap_job_.start(history_.key(), [=, source = std::move(source),
+                                   target_descriptor = std::move(target_descriptor)] {
     SwapOutcome out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      out.result = transfer::swap_region(*input, source, sel, *target_mesh, target_descriptor, region, options);
+      out.result = transfer::swap_region(*input, source, sel, *target_mesh, target_descriptor,
+                                         region, options);
     } catch (const std::exception& e) {
       out.error = e.what();
     }
-    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
   });
 }
 
-bool Session::poll_swap() {
-  if (!swap_job_.valid() || swap_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
-  SwapOutcome out = swap_job_.get();
-  swap_ms_ = out.ms;
-  if (std::make_pair(history_.entries().size(), history_.position()) != swap_key_) {
+bool Session::poll_swap() { return take_swap(swap_job_.poll()); }
+
+void Session::wait_swap() { take_swap(swap_job_.wait()); }
+
+bool Session::take_swap(std::optional<SwapOutcome> out) {
+  if (!out) return false;
+  swap_ms_ = out->ms;
+  if (swap_job_.stale(history_.key())) {
     swap_error_ = "the selection changed while the swap ran; swap again";
     return true;
   }
-  swap_error_ = out.error;
-  if (out.result) swap_ = std::move(out.result);
+  swap_error_ = out->error;
+  if (out->result) swap_ = std::move(out->result);
+  changed_answer();
   return true;
-}
-
-void Session::wait_swap() {
-  if (swap_job_.valid()) swap_job_.wait();
-  poll_swap();
 }
 
 void Session::compute_swap(const SwapParams& params) {
@@ -343,7 +361,16 @@ void Session::accept_swap() {
   swap_.reset();
   results_.reset();
   picked_ = -1;
+  changed_answer();
   push("swap", std::move(mesh), {}, {});
+}
+
+void Session::cancel_swap() { drop_swap_preview(); }
+
+void Session::drop_swap_preview() {
+  if (!swap_) return;
+  swap_.reset();
+  changed_answer();
 }
 
 std::string Session::labeling_stage() const {
@@ -352,7 +379,7 @@ std::string Session::labeling_stage() const {
 }
 
 void Session::start_labeling(const fs::path& model_file) {
-  if (label_job_.valid()) throw InputError("labeling is already running");
+  if (label_job_.running()) throw InputError("labeling is already running");
   if (!has_mesh()) throw InputError("no mesh is open");
   // Which model: a file, one trained earlier in this session, or one to train now.
   std::shared_ptr<const label::Model> model;
@@ -367,15 +394,18 @@ void Session::start_labeling(const fs::path& model_file) {
     train_dir = db->dir();
     // The mesh's category: its folder inside the database, if it is inside.
     std::error_code ec;
-    const fs::path rel = mesh_path().empty() ? fs::path() : fs::relative(mesh_path(), train_dir, ec);
+    const fs::path rel =
+        mesh_path().empty() ? fs::path() : fs::relative(mesh_path(), train_dir, ec);
     if (!ec && !rel.empty() && *rel.begin() != ".." && rel.has_parent_path()) {
       categories.push_back(rel.parent_path().generic_string());
     }
-    key = fs::absolute(train_dir).lexically_normal().string() + "|" + (categories.empty() ? "" : categories[0]);
-    if (const auto found = trained_models_.find(key); found != trained_models_.end()) model = found->second;
+    key = fs::absolute(train_dir).lexically_normal().string() + "|" +
+          (categories.empty() ? "" : categories[0]);
+    if (const auto found = trained_models_.find(key); found != trained_models_.end())
+      model = found->second;
   }
-  if (model && mesh().has_labels()) label::model_labels_of(*model, mesh().labels(), mesh_path().string());
-  label_key_ = {history_.entries().size(), history_.position()};
+  if (model && mesh().has_labels())
+    label::model_labels_of(*model, mesh().labels(), mesh_path().string());
   label_error_.clear();
   label_progress_ = 0.0f;
   auto mesh = mesh_ptr();
@@ -384,26 +414,29 @@ void Session::start_labeling(const fs::path& model_file) {
     label_stage_ = what;
     label_progress_ = progress;
   };
-  label_job_ = std::async(std::launch::async, [=]() {
+  label_job_.start(history_.key(), [=]() {
     LabelOutcome out;
     try {
       std::shared_ptr<const label::Model> m = model;
       if (!m) {
         label::TrainOptions options;
-        // The window labels one mesh at a time: no pair classifier and no nu (training on three
-        // generated bipeds: 19.6 s -> 3.8 s, the same labels).
+        // The window labels one mesh at a time, while the user waits: without the pair
+        // classifier and nu, training takes a fraction of the time for the same labels
+        // (docs/LABELING.md).
         options.joint = false;
         stage("features of the labeled meshes", 0.0f);
         const label::Dataset data = label::load_dataset(
             train_dir, options.features,
             [&](std::size_t done, std::size_t total, const std::string&) {
-              stage("features of the labeled meshes", 0.5f * float(done) / float(std::max<std::size_t>(total, 1)));
+              stage("features of the labeled meshes",
+                    0.5f * float(done) / float(std::max<std::size_t>(total, 1)));
             },
             categories);
         std::vector<const label::LabeledMesh*> meshes;
         for (const auto& lm : data.meshes) meshes.push_back(&lm);
         if (meshes.empty()) {
-          throw InputError("no labeled mesh in " + (train_dir / (categories.empty() ? "" : categories[0])).string() +
+          throw InputError("no labeled mesh in " +
+                           (train_dir / (categories.empty() ? "" : categories[0])).string() +
                            " to learn labels from");
         }
         const auto names = label::label_space(meshes);
@@ -411,7 +444,8 @@ void Session::start_labeling(const fs::path& model_file) {
           stage("training on " + std::to_string(meshes.size()) + " meshes",
                 0.5f + 0.35f * float(done) / float(std::max<std::size_t>(total, 1)));
         };
-        m = std::make_shared<const label::Model>(label::train(names, label::examples(meshes, names), options));
+        m = std::make_shared<const label::Model>(
+            label::train(names, label::examples(meshes, names), options));
         out.model = m;
         out.model_key = key;
       }
@@ -427,27 +461,25 @@ void Session::start_labeling(const fs::path& model_file) {
   });
 }
 
-bool Session::poll_labeling() {
-  if (!label_job_.valid() || label_job_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
-  LabelOutcome out = label_job_.get();
-  if (out.model) trained_models_[out.model_key] = out.model;
-  if (std::make_pair(history_.entries().size(), history_.position()) != label_key_) {
+bool Session::poll_labeling() { return take_labeling(label_job_.poll()); }
+
+void Session::wait_labeling() { take_labeling(label_job_.wait()); }
+
+bool Session::take_labeling(std::optional<LabelOutcome> out) {
+  if (!out) return false;
+  if (out->model) trained_models_[out->model_key] = out->model;  // a model stays good when stale
+  if (label_job_.stale(history_.key())) {
     label_error_ = "the mesh changed while labeling ran; label again";
     return true;
   }
-  label_error_ = out.error;
-  if (out.labels) {
+  label_error_ = out->error;
+  if (out->labels) {
     auto labeled = std::make_shared<Mesh>(mesh());
-    labeled->set_labels(*out.labels);
+    labeled->set_labels(*out->labels);
     // In memory only (a session save writes it beside the session file, as a swap result).
     push("label", std::move(labeled), {}, {});
   }
   return true;
-}
-
-void Session::wait_labeling() {
-  if (label_job_.valid()) label_job_.wait();
-  poll_labeling();
 }
 
 void Session::relabel_selection(const std::string& label) {
@@ -456,7 +488,8 @@ void Session::relabel_selection(const std::string& label) {
   if (selection().empty()) throw InputError("relabel: paint the faces to relabel first");
   const Mesh& m = mesh();
   Labels labels = m.has_labels() ? m.labels() : Labels{};
-  if (labels.face.empty()) labels.face.assign(static_cast<std::size_t>(m.num_faces()), Labels::kNone);
+  if (labels.face.empty())
+    labels.face.assign(static_cast<std::size_t>(m.num_faces()), Labels::kNone);
   int index = labels.find(label);
   if (index == Labels::kNone) {
     labels.names.push_back(label);
@@ -494,10 +527,14 @@ void Session::save(const fs::path& file) const {
     if (path.empty()) {
       // A swap result lives only in memory: it goes beside the session file.
       path = file.parent_path() / (file.stem().string() + "_mesh" + std::to_string(i) + ".ply");
-      if (i == 0 || all[i - 1].mesh != s.mesh) save_mesh(*s.mesh, path);
-      else path = entries.back()["mesh"].get<std::string>();
+      if (i == 0 || all[i - 1].mesh != s.mesh)
+        save_mesh(*s.mesh, path);
+      else
+        path = entries.back()["mesh"].get<std::string>();
     }
-    entries.push_back({{"action", s.action}, {"mesh", path.string()}, {"selection", s.selection},
+    entries.push_back({{"action", s.action},
+                       {"mesh", path.string()},
+                       {"selection", s.selection},
                        {"swapped", s.mesh_path.empty()}});
   }
   const nlohmann::json j{{"graft_session", 1},
@@ -517,7 +554,8 @@ void Session::restore(const fs::path& file) {
   } catch (const nlohmann::json::exception&) {
     throw InputError(file.string() + ": not a session file (not valid JSON)");
   }
-  if (!j.contains("graft_session") || !j.contains("history")) throw InputError(file.string() + ": not a session file");
+  if (!j.contains("graft_session") || !j.contains("history"))
+    throw InputError(file.string() + ": not a session file");
   History h;
   std::shared_ptr<const Mesh> last;
   std::string last_path;
@@ -531,10 +569,12 @@ void Session::restore(const fs::path& file) {
       }
       std::vector<int> sel = e.at("selection").get<std::vector<int>>();
       for (int v : sel) {
-        if (v < 0 || v >= last->num_vertices()) throw InputError(file.string() + ": selection vertex out of range");
+        if (v < 0 || v >= last->num_vertices())
+          throw InputError(file.string() + ": selection vertex out of range");
       }
       const bool swapped = e.value("swapped", false);
-      h.push(Snapshot{e.at("action").get<std::string>(), last, swapped ? fs::path() : fs::path(path), std::move(sel)});
+      h.push(Snapshot{e.at("action").get<std::string>(), last,
+                      swapped ? fs::path() : fs::path(path), std::move(sel)});
     }
     if (h.empty()) throw InputError(file.string() + ": the session has no history");
     h.set_position(j.value("history_position", static_cast<int>(h.entries().size()) - 1));
@@ -547,6 +587,7 @@ void Session::restore(const fs::path& file) {
   results_.reset();
   picked_ = -1;
   swap_.reset();
+  changed_answer();
 }
 
 }  // namespace graft::gui

@@ -4,8 +4,8 @@
 // the fitted ellipsoid with its query results, and the swap preview. The UI reads it and calls
 // its edits; the replay scripts and the tests drive it the same way.
 #include <atomic>
+#include <cstdint>
 #include <filesystem>
-#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include "app/gui/background_job.hpp"
+#include "app/gui/settings.hpp"
 #include "core/label/model.hpp"
 #include "core/mesh/mesh.hpp"
 #include "core/select/brush.hpp"
@@ -28,10 +30,10 @@ namespace fs = std::filesystem;
 
 // One state of the document: what undo returns to.
 struct Snapshot {
-  std::string action;                  // "open", "paint", "erase", "clear", "swap"
-  std::shared_ptr<const Mesh> mesh;    // shared between snapshots until a swap replaces it
-  fs::path mesh_path;                  // the file the mesh came from (empty after a swap)
-  std::vector<int> selection;          // sorted vertex indices
+  std::string action;                // "open", "paint", "erase", "clear", "swap"
+  std::shared_ptr<const Mesh> mesh;  // shared between snapshots until a swap replaces it
+  fs::path mesh_path;                // the file the mesh came from (empty after a swap)
+  std::vector<int> selection;        // sorted vertex indices
 };
 
 // A linear history: edits after the current position are dropped by a new edit.
@@ -47,7 +49,11 @@ class History {
   const std::vector<Snapshot>& entries() const { return entries_; }
   int position() const { return position_; }
   void set_position(int p);
-  void clear() { entries_.clear(); position_ = -1; }
+  void clear() {
+    entries_.clear();
+    position_ = -1;
+  }
+  HistoryKey key() const { return {entries_.size(), position_}; }
 
  private:
   std::vector<Snapshot> entries_;
@@ -64,7 +70,7 @@ class BackgroundIndex {
   bool ready() const { return index_ != nullptr; }
   // Moves a finished result in; call once per frame. True when it just became ready.
   bool poll();
-  void wait();  // blocks until the worker is done (scripts)
+  void wait();             // blocks until the worker is done (scripts)
   float progress() const;  // 0..1
   std::string error() const;
   const semantic::Database* database() const { return db_.get(); }
@@ -87,22 +93,17 @@ struct QueryOutcome {
   struct Hit {
     int entry = -1;
     std::string name;
-    int region = 0;          // index into the entry's regions
+    int region = 0;  // index into the entry's regions
     double area = 0.0;
     double mean_q = 0.0;
-    double share = 0.0;      // area / the mesh's area
+    double share = 0.0;  // area / the mesh's area
     std::vector<int> vertices;
   };
   std::vector<Hit> hits;  // every region of every mesh, ranked by select::rank_hits
   double share = 0.0;     // the painted share of its mesh the answers were sized to
-  int meshes_without = 0; // meshes searched that lack the painted meaning (nothing retrieved there)
+  int meshes_without =
+      0;  // meshes searched that lack the painted meaning (nothing retrieved there)
   double ms = 0.0;
-};
-
-struct SwapParams {
-  double elasticity = 0.5;
-  int iterations = 10;
-  double overlap = 0.3;
 };
 
 class Session {
@@ -117,6 +118,13 @@ class Session {
   std::shared_ptr<const Mesh> mesh_ptr() const { return history_.current().mesh; }
   const fs::path& mesh_path() const { return history_.current().mesh_path; }
   const std::vector<int>& selection() const { return history_.current().selection; }
+
+  // Counts the changes of what the scene shows: revision() any (the mesh, the selection, a
+  // stroke's dab, the history's position, the results, the pick, the swap preview),
+  // answer_revision() those of the results, the pick and the swap preview alone. The window
+  // redraws its meshes when they move, instead of comparing the state itself.
+  std::uint64_t revision() const { return revision_; }
+  std::uint64_t answer_revision() const { return answer_revision_; }
 
   // A brush stroke: every dab's disk, added (or erased) in one history entry.
   void begin_stroke(bool erase);
@@ -138,8 +146,8 @@ class Session {
 
   // Fit + query on a worker thread; poll_query() each frame collects it.
   void start_query();
-  bool query_running() const { return query_.valid(); }
-  bool poll_query();   // true when a result just arrived
+  bool query_running() const { return query_.running(); }
+  bool poll_query();  // true when a result just arrived
   void wait_query();
   const std::optional<QueryOutcome>& results() const { return results_; }
   int picked() const { return picked_; }
@@ -150,7 +158,7 @@ class Session {
   // returns; poll_swap() each frame collects the preview, or the error in swap_error(). A
   // result that arrives after the selection or mesh changed is dropped.
   void start_swap(const SwapParams& params);
-  bool swap_running() const { return swap_job_.valid(); }
+  bool swap_running() const { return swap_job_.running(); }
   bool poll_swap();  // true when the job just ended (preview or error)
   void wait_swap();
   const std::string& swap_error() const { return swap_error_; }
@@ -158,9 +166,9 @@ class Session {
   void compute_swap(const SwapParams& params);  // start + wait; throws InputError on failure
   const std::optional<transfer::SwapResult>& swap_preview() const { return swap_; }
   void accept_swap();
-  void cancel_swap() { swap_.reset(); }
+  void cancel_swap();
 
-  // Learned labeling of the current mesh (seed 000, core/label) on a worker thread. The model
+  // Learned labeling of the current mesh (core/label) on a worker thread. The model
   // comes from `model_file` (`graft label train`), or, when that is empty, is trained now on
   // the labeled meshes of the database folder that holds the mesh (its category), or of the
   // whole database when the mesh is not inside it; a trained model is kept for the session.
@@ -168,7 +176,7 @@ class Session {
   // collects the labels into a "label" history entry, or the error in labeling_error(). A
   // result that arrives after the mesh changed is dropped.
   void start_labeling(const fs::path& model_file = {});
-  bool labeling_running() const { return label_job_.valid(); }
+  bool labeling_running() const { return label_job_.running(); }
   bool poll_labeling();  // true when the job just ended
   void wait_labeling();
   float labeling_progress() const { return label_progress_.load(); }  // 0..1
@@ -188,13 +196,22 @@ class Session {
 
   // How the answers are sized (select::AnswerOptions: scale below 1 precise, above 1 loose).
   select::AnswerOptions answer;
-  double brush_radius = 0.05;     // in mesh units
-  double brush_fraction = 0.04;  // the radius a newly opened mesh gets, times its bounding box diagonal
-  double diagonal() const { return diagonal_; }  // of the open mesh (0 without one)
+  double brush_radius = 0.05;                     // in mesh units
+  double brush_fraction = kDefaultBrushFraction;  // the radius a newly opened mesh gets, times its
+                                                  // bounding box diagonal
+  double diagonal() const { return diagonal_; }   // of the open mesh (0 without one)
   float index_progress() const { return db_.progress(); }
 
  private:
-  void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection);
+  void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
+            std::vector<int> selection);
+  // Marks a change of the scene (changed_answer: of the results, the pick or the swap preview).
+  void changed() { ++revision_; }
+  void changed_answer() {
+    ++revision_;
+    ++answer_revision_;
+  }
+  void drop_swap_preview();  // and marks the change, if there was one
   // The current mesh's descriptor in the database's label space.
   Eigen::MatrixXd source_descriptor(int* entry) const;
 
@@ -203,7 +220,8 @@ class Session {
   bool stroke_erase_ = false;
   std::vector<int> stroke_view_;
   BackgroundIndex db_;
-  std::future<QueryOutcome> query_;
+  std::uint64_t revision_ = 0, answer_revision_ = 0;
+  BackgroundJob<QueryOutcome> query_;
   std::optional<QueryOutcome> results_;
   int picked_ = -1;
   std::optional<transfer::SwapResult> swap_;
@@ -212,8 +230,7 @@ class Session {
     std::string error;
     double ms = 0.0;
   };
-  std::future<SwapOutcome> swap_job_;
-  std::pair<std::size_t, int> swap_key_{0, -1};  // the history (size, position) the job started from
+  BackgroundJob<SwapOutcome> swap_job_;
   std::string swap_error_;
   double swap_ms_ = 0.0;
   double diagonal_ = 0.0;
@@ -223,14 +240,21 @@ class Session {
     std::shared_ptr<const label::Model> model;  // trained for the session, to keep
     std::string model_key;
   };
-  std::future<LabelOutcome> label_job_;
-  std::pair<std::size_t, int> label_key_{0, -1};
   std::string label_error_;
   std::atomic<float> label_progress_{0.0f};
   mutable std::mutex label_stage_mutex_;
   std::string label_stage_;
-  std::map<std::string, std::shared_ptr<const label::Model>> trained_models_;  // by database folder + category
+  std::map<std::string, std::shared_ptr<const label::Model>>
+      trained_models_;                                       // by database folder + category
   std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
+  // Last: it is destroyed first, so the labeling worker ends before the members its progress
+  // callback writes.
+  BackgroundJob<LabelOutcome> label_job_;
+
+  // Collect a finished job's result (nothing: still running); true when one was collected.
+  bool take_query(std::optional<QueryOutcome> out);
+  bool take_swap(std::optional<SwapOutcome> out);
+  bool take_labeling(std::optional<LabelOutcome> out);
 };
 
 }  // namespace graft::gui

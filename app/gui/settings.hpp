@@ -7,17 +7,36 @@
 
 namespace graft::gui {
 
+// The window's size in screen coordinates when neither the command line nor the settings say.
+inline constexpr int kDefaultWindowWidth = 1280, kDefaultWindowHeight = 800;
+// The brush radius a newly opened mesh gets, as a share of its bounding box diagonal.
+inline constexpr double kDefaultBrushFraction = 0.04;
+
+// The results' precise - loose slider (select::AnswerOptions::scale): its range.
+inline constexpr double kMinAnswerScale = 0.25, kMaxAnswerScale = 4.0;
+
+// The swap panel's sliders (transfer::SwapOptions), with what a first run starts from.
+struct SwapParams {
+  double elasticity = 0.5;  // soft ICP: support shrink per iteration, 0..1 (default 0.5)
+  int iterations = 10;      // soft ICP iterations (default 10)
+  double overlap = 0.3;     // the target region grows to (1 + overlap) times its area (default 0.3)
+};
+
+// Also the window's live state of these values: the panels edit it, and it is saved as it is.
 struct Settings {
-  std::string database;           // last database folder opened ("" = the built-in one)
+  std::string database;              // last database folder opened ("" = the built-in one)
   int window_x = -1, window_y = -1;  // -1: wherever the window manager puts it
-  int window_width = 1280, window_height = 800;
-  double brush_fraction = 0.04;   // brush radius / bounding box diagonal of the mesh
-  int up_axis = 0;                // index into the Up axis combo (y, z, x)
+  int window_width = kDefaultWindowWidth, window_height = kDefaultWindowHeight;
+  double brush_fraction =
+      kDefaultBrushFraction;  // brush radius / bounding box diagonal of the mesh
+  int up_axis = 0;            // index into the Up axis combo (y, z, x)
   bool flat = false, wireframe = false, labels = true;
-  double elasticity = 0.5;        // the swap panel's sliders
-  int iterations = 10;
-  double overlap = 0.3;
-  double answer_scale = 1.0;      // the results' precise - loose slider (select::AnswerOptions::scale)
+  double elasticity = SwapParams{}.elasticity;  // the swap panel's sliders
+  int iterations = SwapParams{}.iterations;
+  double overlap = SwapParams{}.overlap;
+  double answer_scale = 1.0;  // the results' precise - loose slider (select::AnswerOptions::scale)
+
+  SwapParams swap_params() const { return {elasticity, iterations, overlap}; }
 };
 
 // $GRAFT_CONFIG_DIR, else $XDG_CONFIG_HOME/graft, else ~/.config/graft; then settings.json.

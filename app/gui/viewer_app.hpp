@@ -5,22 +5,24 @@
 #include <memory>
 #include <string>
 
+#include "app/gui/settings.hpp"
+
 namespace graft::gui {
 
 struct GuiOptions {
-  std::filesystem::path database;     // folder listed in the left panel
-  std::filesystem::path mesh;         // shown at start if not empty
-  int quit_after_frames = 0;          // > 0: close by itself after this many frames (tests)
-  std::filesystem::path screenshot;   // if set: the last frame is written there as PNG
-  int width = 1280;                   // window size in screen coordinates (default 1280 x 800)
-  int height = 800;
+  std::filesystem::path database;    // folder listed in the left panel
+  std::filesystem::path mesh;        // shown at start if not empty
+  int quit_after_frames = 0;         // > 0: close by itself after this many frames (tests)
+  std::filesystem::path screenshot;  // if set: the last frame is written there as PNG
+  int width = kDefaultWindowWidth;   // window size in screen coordinates
+  int height = kDefaultWindowHeight;
   std::filesystem::path replay;          // a script of high-level actions, one per line (CLI.md)
   std::filesystem::path screenshot_dir;  // where the script's `screenshot NAME` goes (default .)
   bool headless = false;                 // render through OSMesa, no window (needs replay)
   std::filesystem::path session_out;     // written when the window closes (tests)
-  bool remember = false;                 // read settings at start, write them on exit (settings.hpp)
-  bool database_given = false;           // --db was given: it wins over the remembered one
-  bool size_given = false;               // --size / --height were given
+  bool remember = false;        // read settings at start, write them on exit (settings.hpp)
+  bool database_given = false;  // --db was given: it wins over the remembered one
+  bool size_given = false;      // --size / --height were given
 };
 
 // Opens the window and runs until it is closed. Returns the exit code. Throws
@@ -30,7 +32,8 @@ int run_gui(const GuiOptions& options);
 // Headless, for benchmarks: opens the application and hands `time_it` a function that draws one
 // frame (UI and 3D view) and waits for it to be finished. With `orbit_radians_per_frame`, each
 // frame first turns the camera by that much, as dragging in the view does.
-void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
+void bench_frames(const GuiOptions& options,
+                  const std::function<void(const std::function<void()>& frame)>& time_it,
                   float orbit_radians_per_frame = 0.0f);
 
 }  // namespace graft::gui
