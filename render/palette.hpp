@@ -6,9 +6,15 @@
 
 namespace graft::render {
 
-// Soft, mutually distinct colors for label k (0-based). The first 12 are hand-picked; after
-// that hues follow the golden angle at the same softness.
+// Soft, mutually distinct colors for palette entry k (0-based; < 0: kUnlabeledColor). The first
+// 12 are hand-picked; after that hues follow the golden angle at the same softness.
 Rgb8 label_color(int k);
+
+// The color of the label called `name` (case-insensitive): the same on every mesh, whatever the
+// label's position in its mesh's label file, so that a color means a part. The part names of the
+// PSB categories and of the generated creatures have fixed entries of the 12 hand-picked colors,
+// distinct within every category; other names get one from a hash of the name.
+Rgb8 label_color(const std::string& name);
 
 // The color of faces or vertices without a label.
 inline constexpr Rgb8 kUnlabeledColor{205, 205, 200};

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "render/image.hpp"
+#include "tests/support/golden.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace graft {
@@ -88,6 +89,52 @@ TEST(CliRender, SelectionIsDrawnBright) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GT(count_pixels(render::read_png(with), is_selection), 500);
   EXPECT_EQ(count_pixels(render::read_png(without), is_selection), 0);
+}
+
+// The same ball in two folders, its three bands labeled alike but listed in the opposite order
+// in the two label files: `graft render` colors each label by its name, so the two pictures are
+// the same pixel for pixel (by position in the file, the top and bottom bands would swap colors).
+TEST(CliRender, ALabelHasItsColorWhateverItsPlaceInTheLabelFile) {
+  const fs::path root = test::temp_dir("cli_render_label_order");
+  std::vector<fs::path> pictures;
+  for (const bool reversed : {false, true}) {
+    const fs::path dir = root / (reversed ? "reversed" : "listed");
+    fs::create_directories(dir);
+    const fs::path mesh = write_ball_off(dir, /*labels=*/false);
+    const Surface s = test::icosphere(3);
+    // "head" and "torso" have table colors, "tentacle" a hashed one.
+    const std::vector<std::string> names = {"head", "torso", "tentacle"};
+    std::vector<std::ostringstream> faces(names.size());
+    for (int f = 0; f < s.num_faces(); ++f) {
+      const double y = (s.vertices[s.faces[f][0]] + s.vertices[s.faces[f][1]] + s.vertices[s.faces[f][2]]).y() / 3;
+      faces[y > 0.3 ? 0 : (y < -0.3 ? 2 : 1)] << (f + 1) << " ";
+    }
+    std::string text;
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      const std::size_t i = reversed ? names.size() - 1 - k : k;
+      text += names[i] + "\n" + faces[i].str() + "\n";
+    }
+    test::write_file(dir / "ball_labels.txt", text);
+    const fs::path out = dir / "ball.png";
+    const auto r = test::run_graft("render '" + mesh.string() + "' --width 160 --height 160 --view front --out '" +
+                                   out.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    pictures.push_back(out);
+  }
+  const render::Image a = render::read_png(pictures[0]), b = render::read_png(pictures[1]);
+  test::CompareOptions exact;
+  exact.shift = 0;
+  exact.channel_tolerance = 0;
+  exact.max_bad_fraction = 0.0;
+  const test::ImageDiff diff = test::compare_images(a, b, exact);
+  EXPECT_TRUE(diff.same_size);
+  EXPECT_EQ(diff.bad_pixels, 0) << "largest difference " << diff.max_difference;
+  // The bands do differ in color (the picture is not one flat color that would match anyway).
+  const std::uint8_t* top = a.pixel(80, 35);
+  const std::uint8_t* bottom = a.pixel(80, 125);
+  EXPECT_GT(std::abs(int(top[0]) - int(bottom[0])) + std::abs(int(top[1]) - int(bottom[1])) +
+                std::abs(int(top[2]) - int(bottom[2])),
+            40);
 }
 
 TEST(CliRender, BadInputIsAnErrorLineAndExitOne) {

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "core/synth/creature.hpp"
 #include "core/util/error.hpp"
 #include "render/offscreen.hpp"
 #include "render/palette.hpp"
@@ -399,6 +400,35 @@ TEST(Palette, LabelColorsAreDistinct) {
   for (int a = 12; a < 40; ++a) EXPECT_GT(distance(label_color(a), label_color(a + 1)), 40) << a;
   EXPECT_EQ(parse_hex_color("#ff8000"), (Rgb8{255, 128, 0}));
   EXPECT_THROW(parse_hex_color("orange"), InputError);
+}
+
+// A label's color is its name's: case does not matter, and within each PSB category (the names
+// as its label files spell them) and each generated family no two labels share a color.
+TEST(Palette, LabelColorsFollowTheNameAndDifferWithinACategory) {
+  EXPECT_EQ(label_color("upperLeg"), label_color("upperleg"));
+  EXPECT_EQ(label_color("Tentacle"), label_color("tentacle"));  // a name outside the table
+  EXPECT_EQ(label_color("tentacle"), label_color("tentacle"));
+  EXPECT_NE(label_color("tentacle"), label_color("sucker"));
+  const std::vector<std::vector<std::string>> categories = {
+      {"wing", "stabilizer", "rudder", "body"},                                   // Airplane
+      {"torso", "leg", "head", "back", "antenna"},                                // Ant
+      {"upperLeg", "upperArm", "torso", "lowerLeg", "lowerArm", "hand", "foot", "back", "head", "ear",
+       "tail"},                                                                   // Armadillo
+      {"wing", "tail", "head", "body", "leg"},                                    // Bird
+      {"tail", "fin", "body"},                                                    // Fish
+      {"torso", "leg", "head", "earhorn", "neck", "tail"},                        // FourLeg
+      {"thumb", "hand", "finger1", "finger2", "finger3", "finger4"},              // Hand
+      {"upperleg", "upperarm", "torso", "lowerleg", "lowerarm", "head", "hand", "foot"},  // Human
+      {"leg", "body"},                                                            // Octopus
+      {"torso", "leg", "head", "hand", "ear"},                                    // Teddy
+      synth::family_labels("biped"),
+      synth::family_labels("quadruped"),
+  };
+  for (const auto& names : categories) {
+    for (std::size_t a = 0; a < names.size(); ++a)
+      for (std::size_t b = a + 1; b < names.size(); ++b)
+        EXPECT_NE(label_color(names[a]), label_color(names[b])) << names[a] << " vs " << names[b];
+  }
 }
 
 }  // namespace

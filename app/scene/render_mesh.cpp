@@ -36,8 +36,14 @@ render::MeshData render_mesh_data(const Mesh& mesh, const RenderMeshOptions& opt
   render::MeshData data = render::mesh_data_from(mesh.to_surface());
   rotate_up_axis(data.positions, options.up);
   if (options.label_colors && mesh.has_labels()) {
+    // By name, not by the label's position in its file: the same part, the same color on every mesh.
+    std::vector<render::Rgb8> by_label;
+    for (const std::string& name : mesh.label_names()) by_label.push_back(render::label_color(name));
     data.face_colors.resize(static_cast<std::size_t>(mesh.num_faces()));
-    for (int f = 0; f < mesh.num_faces(); ++f) data.face_colors[f] = render::label_color(mesh.face_label(f));
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      const int l = mesh.face_label(f);
+      data.face_colors[f] = l >= 0 ? by_label[static_cast<std::size_t>(l)] : render::kUnlabeledColor;
+    }
   }
   if (options.selection && !options.selection->empty()) {
     data.overlay = selection_overlay(mesh.num_vertices(), *options.selection);

@@ -48,7 +48,7 @@ void label_list(App& app, const Mesh& mesh) {
   const auto& names = mesh.label_names();
   for (std::size_t k = 0; k < names.size(); ++k) {
     ImGui::ColorButton(("##c" + std::to_string(k)).c_str(),
-                       imgui_color(render::label_color(static_cast<int>(k))),
+                       imgui_color(render::label_color(names[k])),
                        ImGuiColorEditFlags_NoTooltip, ImVec2(14, 14));
     ImGui::SameLine();
     if (ImGui::Selectable(names[k].c_str(), app.ui.relabel_choice == names[k]))
