@@ -41,7 +41,7 @@ struct AssignmentModel {
   std::vector<float> scale;  // per feature column: standard deviation over the training faces
   GentleBoost classifier;    // on per-descriptor distances; > 0: same label
   AssignmentOptions options;
-  bool trained = false;      // false for a model file that predates it (version 1)
+  bool trained = false;      // false: the model has none (docs/MODEL_FORMAT.md says when)
 };
 
 // A candidate assignment of face i of S to face j of T.

@@ -65,7 +65,7 @@ struct CategoryScore {
   double accuracy = 0, accuracy_unary = 0;  // mean over test meshes (and splits)
   // The joint labeling of each test pair (Sec. 5, Eq. 1 with the inter-mesh term): Eq. 5 of the
   // pair, and the area-weighted accuracy of its two meshes, means over the pairs. NaN when the
-  // model has no assignment classifier (version 1).
+  // model has no assignment classifier.
   double eq5_joint = 0, accuracy_joint = 0;
   double joint_ms = 0;     // mean per pair: feature pairing + joint graph cut (classifiers excluded)
   double inter_arcs = 0;   // mean per pair

@@ -30,7 +30,7 @@ struct FeatureOptions {
   // Spin image of the neighbourhood at the largest scale (25 columns, after the symmetry ones):
   // the area of the faces around, binned by distance from the face's normal axis (5 bins) x
   // height along it (5 bins), as a fraction of the neighbourhood's area. Off in models saved
-  // before it existed (version 4 and older).
+  // before it existed (docs/MODEL_FORMAT.md).
   bool spin = true;
 
   bool operator==(const FeatureOptions& o) const {

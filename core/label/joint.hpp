@@ -21,7 +21,7 @@ struct JointResult {
 };
 
 // Classifiers, single-mesh graph cuts, feature pairing and the joint graph cut. Throws InputError
-// when the model has no assignment classifier (a version 1 model).
+// when the model has no assignment classifier.
 JointResult label_pair(const Model& model, const PreparedMesh& a, const PreparedMesh& b,
                        const JointOptions& options = {});
 
