@@ -1,5 +1,6 @@
-// Learned labeling (seed 000): features, the symmetry plane, training on one PSB category or the
-// generated bipeds, labeling one mesh, jointly labeling one pair.
+// Learned labeling (van Kaick et al. 2011, "Prior Knowledge for Part Correspondence"): features,
+// the symmetry plane, training on one PSB category or the generated bipeds, labeling one mesh,
+// jointly labeling one pair.
 #include <algorithm>
 #include <chrono>
 #include <ctime>

@@ -135,8 +135,8 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
   variant.wireframe = options.wireframe;
   // Lighting per vertex instead of per fragment where it looks the same: on closed meshes (no
   // back face shows, whose normal would flip per fragment) whose edges are a few pixels long on
-  // the screen (at the distance of the orbit target). On llvmpipe it saves about 4% of a 100k
-  // frame's instructions and 5-15% of its wall time (docs/RENDER.md).
+  // the screen (at the distance of the orbit target). On llvmpipe it saves a few percent of a
+  // large mesh's frame (docs/RENDER.md has the measurement).
   if (mesh.closed_outward() && !variant.flat && !variant.wireframe) {
     const float pixels_per_unit = static_cast<float>(vp.height) / (2.0f * camera.distance * std::tan(0.5f * camera.fov_y));
     variant.vertex_lighting = mesh.mean_edge_length() * pixels_per_unit < kVertexLightingEdgePixels;

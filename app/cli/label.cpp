@@ -1,4 +1,5 @@
-// `graft label train|apply|pair|eval`: learned labeling of seed 000 (core/label).
+// `graft label train|apply|pair|eval`: learned labeling after van Kaick et al. 2011, "Prior
+// Knowledge for Part Correspondence" (core/label).
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -137,7 +138,7 @@ int run_pair(const Args& a) {
 }
 
 void print_table(const label::Evaluation& ev, bool cross) {
-  // Seed 000, Table 1.
+  // van Kaick et al. 2011, Table 1.
   const std::map<std::string, double> paper{{"human", 90}, {"fourleg", 82}, {"hand", 80}, {"octopus", 96},
                                             {"ant", 96},   {"bird", 86},    {"fish", 92}, {"airplane", 92}};
   std::printf("%-12s %6s %8s %9s %8s %10s %10s %10s %10s %8s%s\n", "category", "meshes", "faces", "eq5_joint", "eq5",
@@ -171,7 +172,7 @@ void print_table(const label::Evaluation& ev, bool cross) {
 
 int run_eval(const Args& a) {
   label::Evaluation ev;
-  nlohmann::json out{{"db", a.db}, {"protocol", "seed 000 Eq. 5 per pair of meshes, mean per category"}};
+  nlohmann::json out{{"db", a.db}, {"protocol", "Eq. 5 of van Kaick et al. 2011 per pair of meshes, mean per category"}};
   if (!a.model.empty()) {
     const label::Model model = label::load_model(a.model);
     const label::Dataset data = label::load_dataset(a.db, model.features, stderr_progress("features"), a.categories);
@@ -200,7 +201,7 @@ int run_eval(const Args& a) {
 }
 
 const Registration reg{
-    "label", "learned labeling of unlabeled meshes (seed 000)", [](CLI::App& cmd) {
+    "label", "learned labeling of unlabeled meshes (van Kaick et al. 2011)", [](CLI::App& cmd) {
       auto a = std::make_shared<Args>();
       cmd.require_subcommand(1);
       CLI::App* train = cmd.add_subcommand("train", "learns a labeling model from the labeled meshes of DIR");
@@ -228,7 +229,7 @@ const Registration reg{
       pair->add_option("--out-dir", a->out, "folder for <stem>_labels.txt of both and correspondence.json")->required();
       pair->add_option("--nu", a->nu, "weight of the inter-mesh term (Eq. 4); default: the model's, from its grid search");
 
-      CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy of seed 000 per pair and per category");
+      CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy (van Kaick et al. 2011) per pair and per category");
       eval->add_option("--model", a->model, "model to evaluate; without it, train and test on splits of each category");
       eval->add_option("--db", a->db, "folder of labeled meshes; categories are its sub-folders")->required();
       eval->add_option("--json", a->json, "write every score here");

@@ -252,8 +252,8 @@ std::vector<double> Scene::view_key(const render::Viewport& vp) const {
 void Scene::draw_meshes(const render::Viewport& vp, GLuint fbo, int fw, int fh) {
   try {
     // The gradient behind the meshes changes only with the viewport, so it is drawn once and
-    // then copied in first (drawn, it costs about a ninth of a 100k-triangle frame on
-    // llvmpipe, even where the mesh covers it); the meshes then go over it.
+    // then copied in first (drawn, it costs llvmpipe a fixed share of every frame, even
+    // where the mesh covers it: docs/RENDER.md); the meshes then go over it.
     bool background = draw_.background;
     if (background) {
       const std::vector<render::Viewport> rects = {vp};

@@ -153,10 +153,10 @@ class Session {
   int picked() const { return picked_; }
   void pick_result(int n);  // -1: none
 
-  // The swap of the selection by the picked region, into a preview, on a worker thread (a
-  // swap takes 0.1-0.5 s on PSB sizes): start_swap() checks the inputs (throws InputError) and
-  // returns; poll_swap() each frame collects the preview, or the error in swap_error(). A
-  // result that arrives after the selection or mesh changed is dropped.
+  // The swap of the selection by the picked region, into a preview, on a worker thread (a swap of
+  // PSB sizes takes long enough to stall the window): start_swap() checks the inputs (throws
+  // InputError) and returns; poll_swap() each frame collects the preview, or the error in
+  // swap_error(). A result that arrives after the selection or mesh changed is dropped.
   void start_swap(const SwapParams& params);
   bool swap_running() const { return swap_job_.running(); }
   bool poll_swap();  // true when the job just ended (preview or error)

@@ -119,8 +119,8 @@ WindowSession::WindowSession(const GuiOptions& options) {
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  // No multisampling in the window: on llvmpipe 4x costs about 2x the frame time
-  // (bench/render_bench.cpp).
+  // No multisampling in the window: on llvmpipe it costs a large share of the frame
+  // (bench/render_bench.cpp measures it).
   glfwWindowHint(GLFW_SAMPLES, 0);
   window_ = glfwCreateWindow(options.width, options.height, "Graft", nullptr, nullptr);
   if (!window_) {

@@ -1,8 +1,8 @@
-// CGAL's exact Surface_mesh_shortest_path (Xin-Wang), kept as the reference ExactSolver is
-// checked against. The only translation unit of core/geodesic that includes CGAL (about 30 s to
-// compile). CGAL crashes on isolated vertices and assumes one connected component, so the
-// surface is split into components of usable faces, each its own CGAL mesh without isolated
-// vertices, and each solved only when it holds a source.
+// CGAL's exact Surface_mesh_shortest_path (Xin-Wang), kept as the reference ExactSolver is checked
+// against. The only translation unit of core/geodesic that includes CGAL (slow to compile, so kept
+// narrow). CGAL crashes on isolated vertices and assumes one connected component, so the surface is
+// split into components of usable faces, each its own CGAL mesh without isolated vertices, and each
+// solved only when it holds a source.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_shortest_path.h>

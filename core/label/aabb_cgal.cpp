@@ -1,6 +1,6 @@
 // Queries against CGAL's AABB tree of a mesh's triangles: ray casts for the shape diameter
 // function, closest points for the reflective symmetry plane. The only CGAL translation unit of
-// core/label (a CGAL TU takes ~30 s to compile, so it stays narrow).
+// core/label (a CGAL translation unit is slow to compile, so it stays narrow).
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -162,8 +162,8 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   const double sqrt_area = std::sqrt(g.total_area);
   // Random points spread over the surface by area (a fixed seed: the same mesh, the same plane).
   // Sample counts and evaluations are kept low: each mirrored sample is one closest-point query,
-  // ~2 us here and far more under the sanitizers; a few hundred samples fix a plane to a
-  // fraction of a degree on the PSB birds.
+  // far slower under the sanitizers; a few hundred samples fix a plane to a fraction of a degree
+  // on the PSB birds (docs/LABELING.md).
   constexpr std::size_t kSamples = 1024, kCoarseSamples = 256, kRefineSamples = 256;
   std::vector<double> cumulative(nf);
   double acc = 0;

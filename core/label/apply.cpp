@@ -46,8 +46,8 @@ Eigen::MatrixXd probabilities(const Model& m, const PreparedMesh& mesh) {
   if (m.stage1.empty()) return stage_probabilities(m.classifiers, mesh.features);
   // The two stages' normalized geometric mean, not stage 2 alone. Both are estimates of the same
   // posterior, stage 2 sharper where context helps and sometimes confidently wrong where it
-  // misleads; on PSB (3 splits each) stage 2 alone gained on Human, Ant, Bird and Fish but lost
-  // 2.7 points on FourLeg and 0.6 on Octopus, the mean kept the gains and most of those losses.
+  // misleads; on PSB, stage 2 alone gained in some categories and lost in others, and the mean
+  // kept the gains and most of the losses (docs/LABELING.md has the table).
   const Eigen::MatrixXd P1 = stage_probabilities(m.stage1, mesh.features);
   const Eigen::MatrixXd P2 = stage_probabilities(m.classifiers, with_context(mesh, P1));
   Eigen::MatrixXd P = (P1.array() * P2.array()).sqrt().matrix();

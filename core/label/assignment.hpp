@@ -1,7 +1,7 @@
 #pragma once
-// The learned feature pairing of seed 000, Sec. 5: candidate assignments between the faces of
-// two meshes, and the GentleBoost classifier that tells correct assignments (both faces carry the
-// same label) from wrong ones.
+// The learned feature pairing of van Kaick et al. 2011, Sec. 5: candidate assignments between the
+// faces of two meshes, and the GentleBoost classifier that tells correct assignments (both faces
+// carry the same label) from wrong ones.
 //
 // Candidates: for each individual shape descriptor (a group of feature columns: PCA, curvature or
 // normal spread at one scale, shape diameter, average geodesic distance, geodesic shape context),
@@ -29,7 +29,7 @@ struct Descriptor {
 std::vector<Descriptor> descriptors(const FeatureOptions& options);
 
 struct AssignmentOptions {
-  int candidates = 10;        // k nearest faces per face and descriptor (seed 000: k = 10)
+  int candidates = 10;        // k nearest faces per face and descriptor (the paper: k = 10)
   double keep = 0.2;          // fraction of a pair's candidates kept as inter-mesh arcs (20 %)
   int max_faces = 3000;       // faces of each mesh considered (evenly subsampled)
   int training_rows = 200000; // candidate assignments drawn for training, over all mesh pairs

@@ -1,8 +1,8 @@
 #pragma once
-// Contextual label features (Kalogerakis, Hertzmann and Singh 2010, whose descriptors seed 000
-// uses): a first classifier labels the mesh from its geometry alone; each face then sees how that
-// first labeling is spread around it, pooled over the geodesic rings of the shape context (what
-// lies just around a face, and farther away), and a second classifier decides from both (the
+// Contextual label features (Kalogerakis, Hertzmann and Singh 2010, whose descriptors van Kaick et
+// al. 2011 uses): a first classifier labels the mesh from its geometry alone; each face then sees
+// how that first labeling is spread around it, pooled over the geodesic rings of the shape context
+// (what lies just around a face, and farther away), and a second classifier decides from both (the
 // model's probabilities are the geometric mean of the two stages: model.cpp). A fin face learns
 // that it borders the body on one side; a tail face that the body is far off on every side.
 //

@@ -1,6 +1,6 @@
 #pragma once
-// Labeled folders as training and test data, and the accuracy protocol of METHOD §5 / seed 000
-// Sec. 6: Eq. 5 per pair of test meshes of a category, its mean per category, beside the
+// Labeled folders as training and test data, and the accuracy protocol of METHOD §5 / van Kaick et
+// al. 2011 Sec. 6: Eq. 5 per pair of test meshes of a category, its mean per category, beside the
 // area-weighted per-mesh accuracy, for the joint labeling of the pair, the single-mesh graph-cut
 // labeling and the unary term alone.
 #include <nlohmann/json.hpp>
@@ -103,7 +103,7 @@ Evaluation evaluate(const Model& model, const Dataset& data);
 
 struct SplitOptions {
   int splits = 5;               // repetitions, each a fresh random split
-  double train_fraction = 0.6;  // of each category's meshes (seed 000: 60 % / 40 %)
+  double train_fraction = 0.6;  // of each category's meshes (van Kaick et al. 2011: 60 % / 40 %)
   // Split k shuffles with seed + 7919 k and trains with seed + k. 1, the default, gave the
   // development splits every design choice was scored on (docs/LABELING.md); other seeds give
   // splits no choice has seen.
@@ -119,11 +119,11 @@ struct Split {
 // meshes cannot be split so (fewer than three, or fewer than two creatures).
 Split split_category(const std::vector<const LabeledMesh*>& meshes, const SplitOptions& options, int split);
 
-// Seed 000's protocol inside each category: train on a random 60 % (the model itself keeps a
-// quarter of those aside for its grid search), label the other 40 %, Eq. 5 over the test pairs;
-// repeated `splits` times. Categories that split_category cannot split are skipped. The label
-// space is the training meshes' own: a test face whose label no training mesh has counts as
-// wrong (no model could have predicted it), as it would on a new mesh.
+// The paper's protocol (van Kaick et al. 2011) inside each category: train on a random 60 % (the
+// model itself keeps a quarter of those aside for its grid search), label the other 40 %, Eq. 5
+// over the test pairs; repeated `splits` times. Categories that split_category cannot split are
+// skipped. The label space is the training meshes' own: a test face whose label no training mesh
+// has counts as wrong (no model could have predicted it), as it would on a new mesh.
 Evaluation cross_validate(const Dataset& data, const SplitOptions& options, const ProgressFn& progress = {});
 
 }  // namespace graft::label

@@ -1,6 +1,6 @@
 #pragma once
 // The dual graph of a triangle surface: one node per face, one arc per interior edge shared by
-// two faces, with what the labeling energy (seed 000, Eq. 3) weighs an arc by.
+// two faces, with what the labeling energy (van Kaick et al. 2011, Eq. 3) weighs an arc by.
 #include <array>
 #include <vector>
 

@@ -1,10 +1,10 @@
 #pragma once
-// Per-face shape descriptors for learned labeling (seed 000, Sec. 4, after Kalogerakis et al.
-// 2010): principal components and curvature of neighbourhoods at several scales, the shape
+// Per-face shape descriptors for learned labeling (van Kaick et al. 2011, Sec. 4, after Kalogerakis
+// et al. 2010): principal components and curvature of neighbourhoods at several scales, the shape
 // diameter function, average geodesic distance, coarse geodesic shape contexts, and (from
-// Kalogerakis et al., not in seed 000's list) spin images. Every value
-// is scale-invariant: lengths are divided by sqrt(surface area) or by a mesh statistic, so a
-// mesh scaled by 3 gets the same features.
+// Kalogerakis et al., not in van Kaick et al.'s list) spin images. Every value is scale-invariant:
+// lengths are divided by sqrt(surface area) or by a mesh statistic, so a mesh scaled by 3 gets the
+// same features.
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>

@@ -1,11 +1,11 @@
 #pragma once
 // GentleBoost (Friedman, Hastie and Tibshirani 2000) on regression stumps: the per-label
-// classifier of seed 000, Sec. 4.
+// classifier of van Kaick et al. 2011, Sec. 4.
 //
 // Written here rather than taken from OpenCV's cv::ml::Boost (GENTLE): that would add a large
-// dependency (libopencv-ml-dev, not installed) for ~150 lines, and our own version quantizes
+// dependency (libopencv-ml-dev, not installed) for a short file, and our own version quantizes
 // every feature once into shared bins, so that the one-vs-all classifiers of all labels train
-// in parallel over the same binned matrix (the paper's 10-hour training becomes seconds).
+// in parallel over the same binned matrix (docs/LABELING.md says how long training takes).
 #include <cstdint>
 #include <vector>
 

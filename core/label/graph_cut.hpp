@@ -1,8 +1,8 @@
 #pragma once
-// The labeling energy of seed 000 (Eq. 1-3) over the faces of a mesh and its minimization by
-// alpha-beta swap graph cuts (Boykov, Veksler and Zabih 2001), each swap a Boykov-Kolmogorov
-// max-flow from Boost.Graph. Swap, not expansion: the label compatibilities L(l, l') learned from
-// training meshes are not a metric.
+// The labeling energy of van Kaick et al. 2011 (Eq. 1-3) over the faces of a mesh and its
+// minimization by alpha-beta swap graph cuts (Boykov, Veksler and Zabih 2001), each swap a
+// Boykov-Kolmogorov max-flow from Boost.Graph. Swap, not expansion: the label compatibilities L(l,
+// l') learned from training meshes are not a metric.
 #include <Eigen/Core>
 #include <array>
 #include <vector>

@@ -1,10 +1,10 @@
 #pragma once
-// Joint labeling of two meshes (seed 000, Sec. 5): the graph of both meshes' faces, linked by
-// the inter-mesh arcs of the learned feature pairing (assignment.hpp), labeled at once by
+// Joint labeling of two meshes (van Kaick et al. 2011, Sec. 5): the graph of both meshes' faces,
+// linked by the inter-mesh arcs of the learned feature pairing (assignment.hpp), labeled at once by
 // alpha-beta swap with the energy of Eq. 1: each mesh's unary and intra-mesh terms (Eq. 2-3) and
-// B_inter = L(l_i, l_j) nu sigma_ij / |arcs| (Eq. 4; dividing by the arc count keeps nu
-// independent of the meshes' resolution, as the area and sqrt(area) factors do for Eq. 2-3).
-// Faces that end up with the same label on both meshes are corresponding parts.
+// B_inter = L(l_i, l_j) nu sigma_ij / |arcs| (Eq. 4; dividing by the arc count keeps nu independent
+// of the meshes' resolution, as the area and sqrt(area) factors do for Eq. 2-3). Faces that end up
+// with the same label on both meshes are corresponding parts.
 #include "core/label/assignment.hpp"
 #include "core/label/model.hpp"
 

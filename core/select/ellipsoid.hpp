@@ -1,7 +1,7 @@
 #pragma once
-// The axis-aligned ellipsoid in descriptor space that stands for a painted region (seed 002,
-// Sec. 5; METHOD §2): initialized on the selection's mean descriptor (Eq. 2), then fitted with
-// COBYLA so that the selected vertices fall inside and their k-ring falls outside.
+// The axis-aligned ellipsoid in descriptor space that stands for a painted region (Léon et al.
+// 2016, Sec. 5; METHOD §2): initialized on the selection's mean descriptor (Eq. 2), then fitted
+// with COBYLA so that the selected vertices fall inside and their k-ring falls outside.
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -48,7 +48,9 @@ struct FitOptions {
   double growth = 0.0;            // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
   bool fit_center = false;        // optimize the center too (measured: the selection's mean is better)
   double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
-  double xtol_log = 1e-3;         // COBYLA's tolerance on the log axes (0.1% of each axis; 1e-2 stops early: Human 0.97 -> 0.83)
+  // COBYLA's tolerance on the log axes (0.1% of each axis; a coarser one stops before the axes
+  // have grown, docs/RETRIEVAL.md).
+  double xtol_log = 1e-3;
   double ftol_rel = 0.0;          // and on the energy (0 = off: a relative stop ends far from the optimum)
   int max_rows_per_class = 512;   // larger selections / rings are subsampled evenly (the weights of the
                                   // skipped rows go to the kept ones); 0 = every row

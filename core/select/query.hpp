@@ -1,6 +1,6 @@
 #pragma once
-// The database query (seed 002, Sec. 5.3): a vertex of any mesh is retrieved iff its descriptor
-// lies inside the ellipsoid (q < 1). Retrieved vertices form connected regions, ranked.
+// The database query (Léon et al. 2016, Sec. 5.3): a vertex of any mesh is retrieved iff its
+// descriptor lies inside the ellipsoid (q < 1). Retrieved vertices form connected regions, ranked.
 #include <memory>
 #include <vector>
 

@@ -1,7 +1,8 @@
 #pragma once
-// The semantic descriptor of Léon et al. (seed 002, Sec. 4; METHOD §1): for every vertex v and
-// every label l of a mesh, d_l(v) = geodesic distance from v to the nearest vertex of the faces
-// labeled l. One multi-source geodesic solve per label; the labels run in parallel.
+// The semantic descriptor of Léon et al. 2016 ("Semantic correspondence across 3D models for
+// example-based modeling", Sec. 4; METHOD §1): for every vertex v and every label l of a mesh,
+// d_l(v) = geodesic distance from v to the nearest vertex of the faces labeled l. One multi-source
+// geodesic solve per label; the labels run in parallel.
 #include <Eigen/Core>
 #include <string>
 #include <vector>

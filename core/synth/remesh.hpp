@@ -1,6 +1,6 @@
 #pragma once
 // CGAL's Polygon_mesh_processing behind plain arrays: the only translation unit of core/synth
-// that includes CGAL (one CGAL unit takes about 30 s to compile).
+// that includes CGAL (a CGAL unit is slow to compile, so it stays narrow).
 #include <vector>
 
 #include "core/mesh/surface.hpp"
