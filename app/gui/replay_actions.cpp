@@ -139,6 +139,8 @@ void screenshot(App& app, Line& line) {
   app.save_screenshot(file);
 }
 
+// One entry per verb, most of them a few lines: a table, read entry by entry, so it stays one
+// function however many verbs there are (the longer actions are functions above).
 const std::map<std::string, Action>& actions() {
   static const std::map<std::string, Action> table = {
       {"open",
