@@ -43,17 +43,7 @@ int run_retrieval(const Args& a) {
   const semantic::Database db = semantic::Database::open(a.db, options);
   warn_about_entries(db);
   if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
-  // A mesh's category is its folder relative to the database (PSB: Human, FourLeg, ...).
-  std::vector<std::string> group;
-  for (const auto& e : db.entries()) {
-    const auto rel = fs::relative(e.path.parent_path(), a.db).string();
-    group.push_back(rel == "." ? fs::path(a.db).filename().string() : rel);
-  }
-  if (!a.groups.empty()) {
-    for (auto& g : group) {
-      if (std::find(a.groups.begin(), a.groups.end(), g) == a.groups.end()) g = "";
-    }
-  }
+  const std::vector<std::string> group = entry_categories(db, a.db, a.groups);
   select::FitOptions fit = a.fit;
   fit.k_ring = a.k_ring;
   // The retrievers compared: the hypersphere, the chosen energies, the same-label bound.

@@ -17,8 +17,6 @@
 namespace graft::cli::eval_transfer {
 namespace {
 
-namespace fs = std::filesystem;
-
 struct Args {
   std::string db, json;
   std::vector<std::string> groups;
@@ -77,13 +75,7 @@ int run(const Args& a) {
   const semantic::Database db = semantic::Database::open(a.db, options);
   warn_about_entries(db);
   if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
-  std::vector<std::string> group;
-  for (const auto& e : db.entries()) {
-    const auto rel = fs::relative(e.path.parent_path(), a.db).string();
-    std::string g = rel == "." ? fs::path(a.db).filename().string() : rel;
-    if (!a.groups.empty() && std::find(a.groups.begin(), a.groups.end(), g) == a.groups.end()) g.clear();
-    group.push_back(g);
-  }
+  const std::vector<std::string> group = entry_categories(db, a.db, a.groups);
   const select::QueryIndex index(db);
   transfer::TransferEvalOptions o = a.eval;
   o.query_region = !a.label_region;

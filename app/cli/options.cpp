@@ -1,5 +1,7 @@
 #include "app/cli/options.hpp"
 
+#include <algorithm>
+#include <filesystem>
 #include <iostream>
 
 #include "core/util/error.hpp"
@@ -42,6 +44,19 @@ void warn_about_entries(const semantic::Database& db) {
       std::cerr << "warning: " << escape_text(e.path.string()) << " has no labels: listed as unlabeled, skipped by queries\n";
     }
   }
+}
+
+std::vector<std::string> entry_categories(const semantic::Database& db, const std::string& dir,
+                                          const std::vector<std::string>& only) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  for (const auto& e : db.entries()) {
+    const auto rel = fs::relative(e.path.parent_path(), dir).string();
+    std::string g = rel == "." ? fs::path(dir).filename().string() : rel;
+    if (!only.empty() && std::find(only.begin(), only.end(), g) == only.end()) g.clear();
+    out.push_back(g);
+  }
+  return out;
 }
 
 }  // namespace graft::cli

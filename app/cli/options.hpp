@@ -24,4 +24,10 @@ semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std
 // Prints one `warning:` line per broken or unlabeled database entry on stderr.
 void warn_about_entries(const semantic::Database& db);
 
+// Each entry's category: its folder relative to the database folder `dir` (PSB: Human,
+// FourLeg, ...; the folder's own name for meshes at its top). With `only` non-empty, entries of
+// other categories get "" (left out).
+std::vector<std::string> entry_categories(const semantic::Database& db, const std::string& dir,
+                                          const std::vector<std::string>& only = {});
+
 }  // namespace graft::cli

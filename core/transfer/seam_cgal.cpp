@@ -47,6 +47,19 @@ Vec3 centroid(const SurfaceMesh& sm, FaceIndex f) {
   }
   return c / 3.0;
 }
+// The label of the face (of centroids `cs`, labels `ls`) nearest to `c`; kNone for none.
+int nearest_label(const std::vector<Vec3>& cs, const std::vector<int>& ls, const Vec3& c) {
+  double best = std::numeric_limits<double>::infinity();
+  int out = Labels::kNone;
+  for (std::size_t k = 0; k < cs.size(); ++k) {
+    const double d = (cs[k] - c).squaredNorm();
+    if (d < best) {
+      best = d;
+      out = ls[k];
+    }
+  }
+  return out;
+}
 }  // namespace
 
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
@@ -156,18 +169,6 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   }
   // New faces take the label of the nearest old face of their own kind: inside the band a band
   // face, beside split border edges a ring face. fuse() then merges stray label patches.
-  auto nearest_label = [](const std::vector<Vec3>& cs, const std::vector<int>& ls, const Vec3& c) {
-    double best = std::numeric_limits<double>::infinity();
-    int out = Labels::kNone;
-    for (std::size_t k = 0; k < cs.size(); ++k) {
-      const double d = (cs[k] - c).squaredNorm();
-      if (d < best) {
-        best = d;
-        out = ls[k];
-      }
-    }
-    return out;
-  };
   for (FaceIndex f : sm.faces()) {
     if (patch[f] != 1 && label[f] != kUnset) continue;
     const Vec3 c = centroid(sm, f);
@@ -272,17 +273,7 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
       range, sm, CGAL::parameters::preserve_genus(true).number_of_iterations(kRepairSteps).visitor(deadline));
   for (FaceIndex f : sm.faces()) {
     if (label[f] != kUnset) continue;
-    const Vec3 c = centroid(sm, f);
-    double best = std::numeric_limits<double>::infinity();
-    int l = Labels::kNone;
-    for (std::size_t k = 0; k < old_centroid.size(); ++k) {
-      const double d = (old_centroid[k] - c).squaredNorm();
-      if (d < best) {
-        best = d;
-        l = old_label[k];
-      }
-    }
-    label[f] = l;
+    label[f] = nearest_label(old_centroid, old_label, centroid(sm, f));
   }
   sm.collect_garbage();
   Surface out;
