@@ -1,5 +1,5 @@
 #pragma once
-// Semantic alignment of a target region onto the hole a selection leaves (seed 002, Sec. 6.1;
+// Semantic alignment of a target region onto the hole a selection leaves (Léon et al. 2016, Sec. 6.1;
 // METHOD §3): cut the selection out (one hole per connected component), cut the target region
 // into disk-like patches, pair patches with holes, choose the ring of each patch whose
 // descriptors match the hole boundary (Eq. 5-6), and run a rigid ICP (Umeyama, optional scale)

@@ -1,5 +1,5 @@
 #pragma once
-// Fusion of aligned patches into the holes (seed 002, Sec. 6.2 after SnapPaste, Sharf et al.
+// Fusion of aligned patches into the holes (Léon et al. 2016, Sec. 6.2 after SnapPaste, Sharf et al.
 // 2006; METHOD §4): a soft ICP over the overlap bands moves the two parts alternately onto each
 // other by partial rigid transforms whose weight decays with the distance from the seam and
 // whose support shrinks with the iterations; then the hole boundary and the patch boundary are

@@ -370,8 +370,8 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
     if (fa == fb || (changed[fb] && fb < fa)) return;
     if (pair_intersects(fa, fb)) ++count;
   };
-  // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: measured on the
-  // bench's hands case, PMP's 2000 costs about 9 % more instructions here.
+  // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: on the bench's
+  // cases it ran fewer instructions than PMP's cutoff of 2000.
   CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(10),
                            CGAL::Box_intersection_d::CLOSED);
   return count;

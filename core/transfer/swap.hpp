@@ -1,5 +1,5 @@
 #pragma once
-// The whole geometry transfer (seed 002, Sec. 6): the selected region of an input mesh is
+// The whole geometry transfer (Léon et al. 2016, Sec. 6): the selected region of an input mesh is
 // replaced by a region of a target mesh, aligned (align.hpp) and fused (fuse.hpp) per connected
 // component of the selection, into one labeled surface.
 #include <Eigen/Core>
