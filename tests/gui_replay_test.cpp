@@ -190,6 +190,39 @@ TEST_F(GuiReplay, GoldenComparisonFailsWithoutTheMeshOrTheOverlay) {
   EXPECT_FALSE(test::images_match(with_mesh, no_mesh));
 }
 
+// The swap preview's twist, tilt and scale through the replay verbs: the picture changes with an
+// adjustment and comes back when it is undone.
+TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_adjust");
+  std::string err;
+  ASSERT_EQ(replay(dir,
+                   "open biped/biped_00_lo.off\n"
+                   "view front\n"
+                   "wait_index\n"
+                   "paint 655 80 0.12\n"
+                   "query\n"
+                   "pick_result 0\n"
+                   "swap 0.5 10 0.3\n"
+                   "screenshot plain\n"
+                   "adjust 0 40 1.5\n"
+                   "screenshot adjusted\n"
+                   "undo_adjust\n"
+                   "screenshot undone\n",
+                   err),
+            0)
+      << err;
+  const render::Image plain = render::read_png(dir / "plain.png");
+  const render::Image adjusted = render::read_png(dir / "adjusted.png");
+  const render::Image undone = render::read_png(dir / "undone.png");
+  EXPECT_FALSE(test::images_match(view_of(plain), view_of(adjusted)));
+  EXPECT_TRUE(test::images_match(view_of(plain), view_of(undone)))
+      << test::compare_images(view_of(plain), view_of(undone)).bad_fraction();
+  // Without a preview there is nothing to adjust.
+  EXPECT_NE(replay(dir, "open biped/biped_00_lo.off\nadjust 10 0 1\n", err), 0);
+  EXPECT_NE(err.find("adjust"), std::string::npos) << err;
+}
+
 TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   if (!have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_swap");

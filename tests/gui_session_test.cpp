@@ -249,6 +249,17 @@ TEST(GuiSession, SwapRunsInTheBackgroundAndAStaleResultIsDropped) {
   EXPECT_GT(s.swap_preview()->mesh.num_vertices(), 0);
   s.cancel_swap();
 
+  // The preview's correction reaches the swap: a 1.2 scale scales the new part's alignment.
+  gui::SwapParams bigger = params;
+  bigger.scale = 1.2;
+  s.compute_swap(params);
+  const double plain = s.swap_preview()->report.alignments.at(0).transform.scale;
+  s.compute_swap(bigger);
+  EXPECT_NEAR(s.swap_preview()->report.alignments.at(0).transform.scale / plain, 1.2, 1e-9);
+  bigger.scale = 0.0;
+  EXPECT_THROW(s.start_swap(bigger), InputError);
+  s.cancel_swap();
+
   // Paint again while the swap runs: its result belongs to the old selection.
   s.start_swap(params);
   s.paint({face, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.2 * s.diagonal(), false);

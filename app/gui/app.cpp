@@ -175,9 +175,41 @@ bool App::redo() {
   return true;
 }
 
+SwapParams App::swap_params() const {
+  SwapParams p = settings.swap_params();
+  p.twist_deg = ui.twist_deg;
+  p.tilt_deg = ui.tilt_deg;
+  p.scale = ui.part_scale;
+  return p;
+}
+
+void App::adjust_swap(double twist_deg, double tilt_deg, double scale, bool wait) {
+  ui.adjust_undo.push_back({ui.twist_deg, ui.tilt_deg, ui.part_scale});
+  ui.twist_deg = twist_deg;
+  ui.tilt_deg = tilt_deg;
+  ui.part_scale = scale;
+  ui.adjust_edit = {twist_deg, tilt_deg, scale};
+  if (wait) {
+    compute_swap();
+  } else {
+    start_swap();
+  }
+}
+
+void App::undo_adjustment() {
+  if (ui.adjust_undo.empty()) return;
+  const auto last = ui.adjust_undo.back();
+  ui.adjust_undo.pop_back();
+  ui.twist_deg = last[0];
+  ui.tilt_deg = last[1];
+  ui.part_scale = last[2];
+  ui.adjust_edit = last;
+  start_swap();
+}
+
 void App::compute_swap() {
   try {
-    session.compute_swap(settings.swap_params());
+    session.compute_swap(swap_params());
     report_swap();
   } catch (const std::exception& e) {
     set_status(std::string("swap: ") + e.what(), true);
@@ -186,7 +218,7 @@ void App::compute_swap() {
 
 void App::start_swap() {
   try {
-    session.start_swap(settings.swap_params());
+    session.start_swap(swap_params());
     set_status("swapping...", false);
   } catch (const std::exception& e) {
     set_status(std::string("swap: ") + e.what(), true);

@@ -55,6 +55,11 @@ class App {
   bool undo();
   bool redo();
   void compute_swap();  // synchronous (scripts): the preview is there when it returns
+  SwapParams swap_params() const;  // the panel's values and the preview's twist, tilt and scale
+  // The preview's twist, tilt and scale set (the previous ones kept for undo_adjustment) and
+  // the swap run again with them; `wait`: synchronously (scripts).
+  void adjust_swap(double twist_deg, double tilt_deg, double scale, bool wait);
+  void undo_adjustment();
   void start_swap();    // the Swap button: on a worker, draw_frame() collects it
   void report_swap();
   void start_labeling(const std::string& model);

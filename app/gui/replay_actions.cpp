@@ -197,8 +197,31 @@ const std::map<std::string, Action>& actions() {
        [](App& app, Line& line) {
          if (line.maybe(app.settings.elasticity) && line.maybe(app.settings.iterations))
            line.maybe(app.settings.overlap);
+         app.ui.twist_deg = app.ui.tilt_deg = 0.0;  // as the Swap button: a new swap starts straight
+         app.ui.part_scale = 1.0;
+         app.ui.adjust_undo.clear();
+         app.ui.adjust_edit = {0.0, 0.0, 1.0};
          app.compute_swap();
          if (!app.session.swap_preview()) throw InputError(app.status.text);
+       }},
+      // adjust TWIST TILT SCALE: the swap preview's sliders, the swap run again.
+      {"adjust",
+       [](App& app, Line& line) {
+         if (!app.session.swap_preview()) throw InputError("`adjust` needs a swap preview");
+         double twist = 0.0, tilt = 0.0, scale = 1.0;
+         line.need(twist, "TWIST");
+         line.need(tilt, "TILT");
+         line.need(scale, "SCALE");
+         app.adjust_swap(twist, tilt, scale, true);
+         if (!app.session.swap_preview()) throw InputError(app.status.text);
+       }},
+      // undo_adjust: the preview's previous twist, tilt and scale.
+      {"undo_adjust",
+       [](App& app, Line&) {
+         if (app.ui.adjust_undo.empty()) throw InputError("`undo_adjust`: no adjustment to undo");
+         app.undo_adjustment();
+         app.session.wait_swap();
+         app.report_swap();
        }},
       // label [MODEL]: learned labels (no model: learned from the database).
       {"label",

@@ -97,7 +97,7 @@ const char* const kNoArguments[] = {"clear", "wait_index", "query", "accept", "c
 // The actions with arguments, each with the checks of its arguments (`erase` takes paint's). A
 // new action of the window (app/gui/replay_actions.cpp) needs its entry here or in the lists
 // above; the window refuses to run scripts while the two disagree.
-const std::map<std::string, std::function<void(Args&)>>& actions() {
+const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
   static const std::map<std::string, std::function<void(Args&)>> table = {
       {"view",
        [](Args& a) {
@@ -132,6 +132,13 @@ const std::map<std::string, std::function<void(Args&)>>& actions() {
          if (a.more()) a.integer("ITERATIONS", 1, 100);
          if (a.more()) a.number("OVERLAP", 0.0, 2.0);
        }},
+      {"adjust",
+       [](Args& a) {
+         a.number("TWIST", -180.0, 180.0);
+         a.number("TILT", -90.0, 90.0);
+         a.number("SCALE", 0.25, 4.0);
+       }},
+      {"undo_adjust", [](Args&) {}},
       {"relabel",
        [](Args& a) {
          const std::string& name = a.word("NAME");
@@ -194,11 +201,11 @@ void check_replay_line(const std::string& line) {
     if (verb == v) return args.done();
   }
   if (verb == "erase") {
-    actions().at("paint")(args);
+    argument_checks().at("paint")(args);
     return args.done();
   }
-  const auto it = actions().find(verb);
-  if (it == actions().end()) throw InputError("unknown action `" + quote_excerpt(verb) + "`");
+  const auto it = argument_checks().find(verb);
+  if (it == argument_checks().end()) throw InputError("unknown action `" + quote_excerpt(verb) + "`");
   it->second(args);
   args.done();
 }
@@ -207,7 +214,7 @@ std::vector<std::string> replay_action_names() {
   std::vector<std::string> names(std::begin(kRestOfLine), std::end(kRestOfLine));
   names.insert(names.end(), std::begin(kNoArguments), std::end(kNoArguments));
   names.push_back("erase");
-  for (const auto& [name, check] : actions()) names.push_back(name);
+  for (const auto& [name, check] : argument_checks()) names.push_back(name);
   return names;
 }
 

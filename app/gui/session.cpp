@@ -309,6 +309,11 @@ void Session::start_swap(const SwapParams& params) {
   options.fuse.iterations = params.iterations;
   options.overlap = params.overlap;
   options.fuse.weights = options.align.weights;
+  if (!(params.scale > 0) || !std::isfinite(params.scale) || !std::isfinite(params.twist_deg) ||
+      !std::isfinite(params.tilt_deg)) {
+    throw InputError("the new part's scale must be above 0, its twist and tilt numbers of degrees");
+  }
+  options.adjust = {params.twist_deg, params.tilt_deg, params.scale};
   // Everything the worker reads is its own copy or shared ownership: the user may paint, undo or
   // rescan the database while it runs.
   Eigen::MatrixXd source = source_descriptor(nullptr);

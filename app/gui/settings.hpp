@@ -20,6 +20,10 @@ struct SwapParams {
   double elasticity = 0.5;  // soft ICP: support shrink per iteration, 0..1 (default 0.5)
   int iterations = 10;      // soft ICP iterations (default 10)
   double overlap = 0.3;     // the target region grows to (1 + overlap) times its area (default 0.3)
+  // The user's correction of the new part around its rim (not remembered: it belongs to one swap).
+  double twist_deg = 0.0;   // about the rim's normal
+  double tilt_deg = 0.0;    // about the rim's longest in-plane axis
+  double scale = 1.0;       // about the rim's centre
 };
 
 // Also the window's live state of these values: the panels edit it, and it is saved as it is.

@@ -1,6 +1,7 @@
 #pragma once
 // What the window's panels and input choose that is neither the session (app/gui/session.hpp)
 // nor remembered between runs (app/gui/settings.hpp).
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,6 +22,10 @@ struct UiState {
   char export_path[512] = "graft_export.off";
   std::string relabel_choice;  // the label "Relabel painted as" gives
   int results_generation = 0;  // counts query results, to key their thumbnails
+  // The swap preview's twist, tilt and scale, and the ones before each change (undo).
+  double twist_deg = 0.0, tilt_deg = 0.0, part_scale = 1.0;
+  std::vector<std::array<double, 3>> adjust_undo;
+  std::array<double, 3> adjust_edit{0.0, 0.0, 1.0};  // the sliders while they are dragged
 };
 
 }  // namespace graft::gui
