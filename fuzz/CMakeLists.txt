@@ -37,10 +37,11 @@ add_link_options(-fsanitize=address,undefined)
 set(FUZZ_READER_SOURCES
   core/mesh/io.cpp core/mesh/mesh.cpp core/mesh/topology.cpp
   core/util/atomic_file.cpp core/util/progress.cpp core/util/read_file.cpp core/util/text.cpp
-  core/semantic/cache.cpp core/label/model.cpp core/label/gentle_boost.cpp core/label/context.cpp
+  core/semantic/cache.cpp core/label/model_file.cpp core/label/model_types.cpp core/label/gentle_boost.cpp core/label/context.cpp
   core/label/assignment.cpp app/gui/settings.cpp app/gui/replay_script.cpp fuzz/harness.cpp)
 set(FUZZ_LINK_ONLY_SOURCES
   core/label/features.cpp core/label/aabb_cgal.cpp core/label/face_graph.cpp core/label/graph_cut.cpp
+  core/label/train.cpp core/label/apply.cpp
   core/label/joint.cpp core/geodesic/heat_solver.cpp core/geodesic/intrinsic_triangulation.cpp
   core/geodesic/mesh_topology.cpp)
 list(TRANSFORM FUZZ_READER_SOURCES PREPEND "${GRAFT_ROOT}/")
