@@ -190,6 +190,13 @@ TEST_F(GuiReplay, GoldenComparisonFailsWithoutTheMeshOrTheOverlay) {
   EXPECT_FALSE(test::images_match(with_mesh, no_mesh));
 }
 
+// The start of both swap replays: a disk painted on a biped's head, the index ready.
+constexpr const char* kPaintedHead =
+    "open biped/biped_00_lo.off\n"
+    "view front\n"
+    "wait_index\n"
+    "paint 655 80 0.12\n";
+
 // The swap preview's twist, tilt and scale through the replay verbs: the picture changes with an
 // adjustment and comes back when it is undone.
 TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
@@ -197,14 +204,11 @@ TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
   const fs::path dir = test::temp_dir("gui_replay_adjust");
   std::string err;
   ASSERT_EQ(replay(dir,
-                   "open biped/biped_00_lo.off\n"
-                   "view front\n"
-                   "wait_index\n"
-                   "paint 655 80 0.12\n"
-                   "query\n"
-                   "pick_result 0\n"
-                   "swap 0.5 10 0.3\n"
-                   "screenshot plain\n"
+                   std::string(kPaintedHead) +
+                       "query\n"
+                       "pick_result 0\n"
+                       "swap 0.5 10 0.3\n"
+                       "screenshot plain\n"
                    "adjust 0 40 1.5\n"
                    "screenshot adjusted\n"
                    "undo_adjust\n"
@@ -228,11 +232,8 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   const fs::path dir = test::temp_dir("gui_replay_swap");
   std::string err;
   ASSERT_EQ(replay(dir,
-                   "open biped/biped_00_lo.off\n"
-                   "view front\n"
-                   "wait_index\n"
-                   "paint 655 80 0.12\n"
-                   "screenshot before\n"
+                   std::string(kPaintedHead) +
+                       "screenshot before\n"
                    "query\n"
                    "pick_result 0\n"
                    "swap 0.5 10 0.3\n"
