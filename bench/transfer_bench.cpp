@@ -89,6 +89,12 @@ std::vector<Row> run(const Context& ctx) {
                      {"seam_rings", fused.seam_rings},
                      {"self_intersections", fused.self_intersections},
                      {"seam_max_dihedral_deg", fused.seam_max_dihedral_deg},
+                     {"band_attempts", fused.timings.attempts},
+                     {"join_ms", fused.timings.join_ms},
+                     {"remesh_ms", fused.timings.remesh_ms},
+                     {"intersections_ms", fused.timings.intersections_ms},
+                     {"repair_ms", fused.timings.repair_ms},
+                     {"finish_ms", fused.timings.finish_ms},
                      {"paper_ms", 6360.0}}});
     // The whole swap as `graft swap` runs it: features, cut, alignment, fusion, and the retries
     // a fused surface that intersects itself gets.

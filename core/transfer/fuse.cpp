@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -15,6 +16,7 @@
 #include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
 #include "core/util/error.hpp"
+#include "core/util/timing.hpp"
 
 namespace graft::transfer {
 
@@ -388,6 +390,7 @@ static void kept_dijkstra(const Cut& cut, const detail::KeptNumbering& kn, const
 Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
            const FuseOptions& o) {
   Fused result;
+  auto t_step = std::chrono::steady_clock::now();
   // The kept part is not built as a mesh: its faces, edges and vertices come from the input,
   // numbered as a copy of the input with the removed faces deleted and collected would be.
   const Mesh& source_mesh = *cut.input;
@@ -421,6 +424,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     labels.face.push_back(source_mesh.has_labels() ? source_mesh.face_label(f) : Labels::kNone);
   }
   std::vector<char> bridge_face(out.faces.size(), 0);
+  std::vector<int> bridge_seam;  // per face: the seam (part) of a bridge face, -1 otherwise (grown lazily)
   std::vector<std::vector<Vec3>> part_pos(parts.size());
   std::vector<Surface> new_parts;  // each part as cut from the donor, for its own intersections
   std::vector<std::vector<int>> part_offset_vertices(parts.size());
@@ -604,6 +608,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       out.faces.push_back(t);
       labels.face.push_back(seam_label);
       bridge_face.push_back(1);
+      bridge_seam.resize(out.faces.size(), -1);
+      bridge_seam.back() = static_cast<int>(pi);
     }
     report.bridge_faces = static_cast<int>(strip.size());
     result.seams.push_back(report);
@@ -617,19 +623,25 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     }
   }
 
+  result.timings.join_ms = ms_since(t_step);
   std::vector<char> seam_face = bridge_face;  // the band of the result (re-meshed, or the bridge)
   std::vector<char> changed_faces;  // faces the fusion made or moved (after the re-meshing)
   if (o.remesh) {
-    // The band: the bridge and `rings` rings on either side. A band too narrow to undo a fold
-    // (faces crossing near the seam) is widened, twice at most, from the un-remeshed surface.
-    std::vector<int> seeds;
+    // The band: each seam's bridge and `rings` rings on either side. A band too narrow to undo a
+    // fold (faces crossing near the seam) is widened, twice at most, from the un-remeshed
+    // surface; only the seams the crossings are near are widened, the others keep their band.
+    bridge_seam.resize(out.faces.size(), -1);
+    const int nv = static_cast<int>(out.vertices.size());
+    std::vector<int> seeds, seam_of(nv, -1);  // seam_of: the seam whose bridge is fewest rings away
     for (std::size_t f = 0; f < out.faces.size(); ++f) {
-      if (bridge_face[f]) seeds.insert(seeds.end(), out.faces[f].begin(), out.faces[f].end());
+      if (!bridge_face[f]) continue;
+      for (int v : out.faces[f]) {
+        if (seam_of[v] < 0) seeds.push_back(v);
+        seam_of[v] = bridge_seam[f];
+      }
     }
     std::sort(seeds.begin(), seeds.end());
-    seeds.erase(std::unique(seeds.begin(), seeds.end()), seeds.end());
     // Vertex rings through faces (vertex -> faces, CSR), without building a mesh.
-    const int nv = static_cast<int>(out.vertices.size());
     std::vector<int> first(nv + 1, 0), incident(3 * out.faces.size());
     for (const Tri& t : out.faces) {
       for (int v : t) ++first[v + 1];
@@ -653,6 +665,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
             for (int w : out.faces[incident[k]]) {
               if (ring_of[w] < 0) {
                 ring_of[w] = reached + 1;
+                seam_of[w] = seam_of[v];
                 next.push_back(w);
               }
             }
@@ -674,7 +687,9 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       joined_new[f] = !same;
     }
     std::vector<int> origin;
-    for (int rings = std::max(0, o.seam_rings), attempt = 0;; rings *= 2, ++attempt) {
+    std::vector<int> seam_rings(parts.size(), std::max(0, o.seam_rings));
+    for (int attempt = 0;; ++attempt) {
+      const int rings = seam_rings.empty() ? 0 : *std::max_element(seam_rings.begin(), seam_rings.end());
       out = joined_surface;
       labels.face = joined_labels;
       grow_to(rings);
@@ -683,7 +698,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       int edges = 0;
       for (std::size_t f = 0; f < out.faces.size(); ++f) {
         const Tri& t = out.faces[f];
-        auto near = [&](int v) { return ring_of[v] >= 0 && ring_of[v] <= rings; };
+        auto near = [&](int v) { return ring_of[v] >= 0 && ring_of[v] <= seam_rings[seam_of[v]]; };
         band[f] = bridge_face[f] || (near(t[0]) && near(t[1]) && near(t[2]));
         if (band[f] && !bridge_face[f]) {
           for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
@@ -693,7 +708,10 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       SeamRemeshOptions ro;
       ro.edge_length = edges > 0 ? length / edges : edge;
       ro.iterations = o.remesh_iterations;
+      ++result.timings.attempts;
+      t_step = std::chrono::steady_clock::now();
       result.faired_vertices = remesh_seam(out, labels.face, band, ro, &seam_face, &origin);
+      result.timings.remesh_ms += ms_since(t_step);
       result.seam_rings = rings;
       // Only pairs with a changed face are tested, each changed face against every face (a box
       // intersection). A face is unchanged when it is an input face with its vertices where the
@@ -713,10 +731,33 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
         }
         changed[f] = !same;
       }
-      result.self_intersections = count_self_intersections(out, changed);
+      t_step = std::chrono::steady_clock::now();
+      std::vector<int> crossing;
+      result.self_intersections = count_self_intersections(out, changed, &crossing);
+      result.timings.intersections_ms += ms_since(t_step);
       if (attempt >= 2 || rings == 0 || result.self_intersections == 0) break;
+      // Each crossing face widens the seam whose bridge is nearest to it.
+      std::vector<char> widen(parts.size(), 0);
+      for (int f : crossing) {
+        Vec3 c = Vec3::Zero();
+        for (int v : out.faces[f]) c += out.vertices[v] / 3.0;
+        double best = std::numeric_limits<double>::infinity();
+        int seam = -1;
+        for (int v : seeds) {
+          const double d = (joined_surface.vertices[v] - c).squaredNorm();
+          if (d < best) {
+            best = d;
+            seam = seam_of[v];
+          }
+        }
+        if (seam >= 0) widen[seam] = 1;
+      }
+      for (std::size_t k = 0; k < parts.size(); ++k) {
+        if (widen[k]) seam_rings[k] *= 2;
+      }
     }
   }
+  t_step = std::chrono::steady_clock::now();
   if (result.self_intersections > 0) {
     // The donor's own (fingers that touch, a tail through a leg): they come with the part.
     result.donor_self_intersections = 0;
@@ -733,6 +774,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       // The repair gave no manifold surface to count on: the fusion's result stays as it was.
     }
   }
+  result.timings.repair_ms = ms_since(t_step);
+  t_step = std::chrono::steady_clock::now();
   Mesh joined = Mesh::from_surface(out, "fused mesh");
   if (!labels.names.empty()) {
     merge_stray_labels(joined, labels.face, seam_face);
@@ -740,6 +783,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   }
   measure_seam(joined, seam_face, result);
   result.mesh = std::move(joined);
+  result.timings.finish_ms = ms_since(t_step);
   return result;
 }
 

@@ -62,6 +62,13 @@ struct Fused {
   double seam_max_dihedral_deg = 0.0;
   double seam_mean_dihedral_deg = 0.0;
   double mean_dihedral_deg = 0.0;
+  // Wall milliseconds per step, for the benchmark's breakdown: joining the parts (patch meshes,
+  // soft ICP, bridges), re-meshing the band, counting intersections (every attempt summed), the
+  // local repair, and building the result (mesh, labels, seam measures).
+  struct Timings {
+    double join_ms = 0, remesh_ms = 0, intersections_ms = 0, repair_ms = 0, finish_ms = 0;
+    int attempts = 0;  // band widths tried
+  } timings;
 };
 
 // `target` holds the features of the mesh the patches were cut from.

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <queue>
-#include <unordered_map>
 
 namespace graft::transfer {
 
@@ -15,28 +14,27 @@ namespace {
 
 // One part as a small graph of its own: the vertices of a face set, their areas, positions and
 // descriptor rows, and the distance of each from the part's rim along its edges. Built from the
-// faces alone, so the rest of the mesh (often 20x larger) is never visited.
+// faces alone, so the rest of the mesh (often 20x larger) is never walked.
 struct RegionPart {
   std::vector<int> feature;     // local vertex -> row of the mesh's Features
   std::vector<Vec3> position;
   std::vector<double> area;
   std::vector<double> depth;    // from the rim, as a fraction of the deepest vertex
-  std::vector<std::vector<std::pair<int, double>>> edges;
   double total_area = 0.0;
 };
 
 class PartBuilder {
  public:
-  explicit PartBuilder(const Features& f) : f_(f) {}
+  explicit PartBuilder(const Features& f) : f_(f), index_(f.position.size(), -1) {}
   int local(int v) {
-    const auto [it, inserted] = index_.try_emplace(v, static_cast<int>(part_.feature.size()));
-    if (inserted) {
+    int& l = index_[v];
+    if (l < 0) {
+      l = static_cast<int>(part_.feature.size());
       part_.feature.push_back(v);
       part_.position.push_back(f_.position[v]);
       part_.area.push_back(0.0);
-      part_.edges.emplace_back();
     }
-    return it->second;
+    return l;
   }
   void add_face(int a, int b, int c) {
     const int l[3] = {local(a), local(b), local(c)};
@@ -44,33 +42,46 @@ class PartBuilder {
     const double area = 0.5 * (part_.position[l[1]] - p0).cross(part_.position[l[2]] - p0).norm();
     for (int k = 0; k < 3; ++k) {
       part_.area[l[k]] += area / 3.0;
-      const int u = l[k], w = l[(k + 1) % 3];
-      const double len = (part_.position[u] - part_.position[w]).norm();
-      part_.edges[u].push_back({w, len});
-      part_.edges[w].push_back({u, len});
+      half_edges_.push_back({l[k], l[(k + 1) % 3]});
     }
     part_.total_area += area;
   }
   // Multi-source Dijkstra from `rim` (mesh vertex ids), then depth normalized to [0, 1].
   RegionPart finish(const std::vector<int>& rim) {
     const int n = static_cast<int>(part_.feature.size());
+    // Both directions of every face edge, as adjacency lists in one array (CSR).
+    std::vector<int> first(n + 1, 0), next(2 * half_edges_.size());
+    for (const auto& [u, w] : half_edges_) {
+      ++first[u + 1];
+      ++first[w + 1];
+    }
+    for (int u = 0; u < n; ++u) first[u + 1] += first[u];
+    {
+      std::vector<int> fill(first.begin(), first.end() - 1);
+      for (const auto& [u, w] : half_edges_) {
+        next[fill[u]++] = w;
+        next[fill[w]++] = u;
+      }
+    }
     part_.depth.assign(n, std::numeric_limits<double>::infinity());
     using Item = std::pair<double, int>;
     std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
     for (int v : rim) {
-      const auto it = index_.find(v);
-      if (it == index_.end()) continue;
-      part_.depth[it->second] = 0.0;
-      queue.push({0.0, it->second});
+      const int l = index_[v];
+      if (l < 0) continue;
+      part_.depth[l] = 0.0;
+      queue.push({0.0, l});
     }
     while (!queue.empty()) {
       const auto [d, u] = queue.top();
       queue.pop();
       if (d > part_.depth[u]) continue;
-      for (const auto& [w, len] : part_.edges[u]) {
-        if (d + len < part_.depth[w]) {
-          part_.depth[w] = d + len;
-          queue.push({d + len, w});
+      for (int k = first[u]; k < first[u + 1]; ++k) {
+        const int w = next[k];
+        const double dw = d + (part_.position[u] - part_.position[w]).norm();
+        if (dw < part_.depth[w]) {
+          part_.depth[w] = dw;
+          queue.push({dw, w});
         }
       }
     }
@@ -84,7 +95,8 @@ class PartBuilder {
 
  private:
   const Features& f_;
-  std::unordered_map<int, int> index_;
+  std::vector<int> index_;  // mesh vertex -> local, -1 outside the part
+  std::vector<std::pair<int, int>> half_edges_;
   RegionPart part_;
 };
 
@@ -103,21 +115,53 @@ std::vector<Vec3> spread(const RegionPart& p, int most) {
   return out;
 }
 
-std::size_t nearest_point(const std::vector<Vec3>& cloud, const Vec3& p, double& d2) {
-  d2 = std::numeric_limits<double>::infinity();
-  std::size_t arg = 0;
-  for (std::size_t k = 0; k < cloud.size(); ++k) {
-    const double d = (cloud[k] - p).squaredNorm();
-    if (d < d2) {
-      d2 = d;
-      arg = k;
+// Nearest points both ways between two small point sets (a few hundred each: one pass over every
+// pair, each distance serving both directions, costs less than building and querying trees).
+// For each point the first nearest one (lowest index) is taken.
+class NearestBothWays {
+ public:
+  explicit NearestBothWays(const std::vector<Vec3>& a) : x_(a.size()), y_(a.size()), z_(a.size()), d_(a.size()) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      x_[static_cast<Eigen::Index>(i)] = a[i].x();
+      y_[static_cast<Eigen::Index>(i)] = a[i].y();
+      z_[static_cast<Eigen::Index>(i)] = a[i].z();
     }
   }
-  return arg;
-}
+  // a_to_b[i]: the nearest b for a[i]; b_to_a[j]: the nearest a for b[j]; squared distances beside.
+  void run(const std::vector<Vec3>& b, std::vector<int>& a_to_b, std::vector<double>& a_d2, std::vector<int>& b_to_a,
+           std::vector<double>& b_d2) {
+    const Eigen::Index na = x_.size();
+    a_to_b.assign(static_cast<std::size_t>(na), 0);
+    a_d2.assign(static_cast<std::size_t>(na), std::numeric_limits<double>::infinity());
+    b_to_a.assign(b.size(), 0);
+    b_d2.assign(b.size(), std::numeric_limits<double>::infinity());
+    double* best = a_d2.data();
+    int* arg = a_to_b.data();
+    const double* d = d_.data();
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      // The distances and their least in Eigen's packet loops; the rest is rarely-taken branches.
+      d_ = (x_ - b[j].x()).square() + (y_ - b[j].y()).square() + (z_ - b[j].z()).square();
+      const double least = d_.minCoeff();
+      Eigen::Index at = 0;
+      while (at + 1 < na && d[at] != least) ++at;
+      b_to_a[j] = static_cast<int>(at);
+      b_d2[j] = least;
+      const int jj = static_cast<int>(j);
+      for (Eigen::Index i = 0; i < na; ++i) {
+        if (d[i] < best[i]) {
+          best[i] = d[i];
+          arg[i] = jj;
+        }
+      }
+    }
+  }
 
-// Rigid ICP of the two parts' point sets (brute-force nearest points: a few hundred points each,
-// cheaper than building a tree), from `start` turned round the part's axis in `twists` steps.
+ private:
+  Eigen::ArrayXd x_, y_, z_, d_;
+};
+
+// Rigid ICP of the two parts' point sets from `start` turned round the part's axis in `twists`
+// steps.
 // `pairs_src`, `pairs_dst`, `pairs_w`: the fit's weighted pairs (bands and kept descriptor pairs),
 // whose residual under each run says how well it keeps the meaning in place.
 Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const std::vector<Vec3>& loop_pts, const Similarity& start,
@@ -150,7 +194,10 @@ Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const s
   std::vector<Run> runs;
   std::vector<Vec3> src, dst;
   std::vector<double> w;
+  NearestBothWays nearest(a);
   std::vector<Vec3> moved(b.size());
+  std::vector<int> a_to_b, b_to_a;
+  std::vector<double> a_d2, b_d2;
   for (int k = 0; k < twists; ++k) {
     const Eigen::Matrix3d r = Eigen::AngleAxisd(2.0 * M_PI * k / twists, axis).toRotationMatrix();
     Similarity t = start;
@@ -161,17 +208,10 @@ Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const s
       for (std::size_t j = 0; j < b.size(); ++j) moved[j] = t.apply(b[j]);
       // Pairs both ways (each part's points to the other's nearest), the worst fifth dropped:
       // one-way pairs let a smaller part slide inside a larger one.
+      nearest.run(moved, a_to_b, a_d2, b_to_a, b_d2);
       std::vector<std::pair<double, std::pair<int, int>>> pairs;  // (d2, (a index, b index))
-      for (std::size_t i = 0; i < a.size(); ++i) {
-        double d2;
-        const std::size_t j = nearest_point(moved, a[i], d2);
-        pairs.push_back({d2, {static_cast<int>(i), static_cast<int>(j)}});
-      }
-      for (std::size_t j = 0; j < b.size(); ++j) {
-        double d2;
-        const std::size_t i = nearest_point(a, moved[j], d2);
-        pairs.push_back({d2, {static_cast<int>(i), static_cast<int>(j)}});
-      }
+      for (std::size_t i = 0; i < a.size(); ++i) pairs.push_back({a_d2[i], {static_cast<int>(i), a_to_b[i]}});
+      for (std::size_t j = 0; j < b.size(); ++j) pairs.push_back({b_d2[j], {b_to_a[j], static_cast<int>(j)}});
       const std::size_t keep = std::max<std::size_t>(3, pairs.size() * 4 / 5);
       std::nth_element(pairs.begin(), pairs.begin() + static_cast<long>(std::min(keep, pairs.size()) - 1), pairs.end());
       double sum = 0.0;
@@ -359,17 +399,16 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
   }
   double sample_area = 0.0;
   for (int s : samples) sample_area += removed.area[s];
+  // Nearest candidate per sample from one matrix product: |c|^2 - 2 c.s orders the candidates
+  // as their squared distance to s does (|s|^2 is the same for all).
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Eigen::Map<const RowMajor> fs_rows(fs.data(), static_cast<Eigen::Index>(samples.size()), dims + 1);
+  const Eigen::Map<const RowMajor> fc_rows(fc.data(), static_cast<Eigen::Index>(candidates.size()), dims + 1);
+  Eigen::MatrixXd order = -2.0 * fc_rows * fs_rows.transpose();  // candidates x samples
+  order.colwise() += fc_rows.rowwise().squaredNorm();
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    double best = std::numeric_limits<double>::infinity();
-    int arg = 0;
-    for (std::size_t j = 0; j < candidates.size(); ++j) {
-      double d = 0.0;
-      for (int c = 0; c <= dims && d < best; ++c) d += std::pow(fs[i * (dims + 1) + c] - fc[j * (dims + 1) + c], 2);
-      if (d < best) {
-        best = d;
-        arg = static_cast<int>(j);
-      }
-    }
+    Eigen::Index arg = 0;
+    order.col(static_cast<Eigen::Index>(i)).minCoeff(&arg);
     src.push_back(added.position[candidates[arg]]);
     dst.push_back(removed.position[samples[i]]);
     weight.push_back((1.0 - o.band_weight) * removed.area[samples[i]] / std::max(sample_area, 1e-300));

@@ -1,13 +1,18 @@
 #include "core/transfer/seam_cgal.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Polygon_mesh_processing/fair.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Search_traits_3.h>
+#include <CGAL/Search_traits_adapter.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/box_intersection_d.h>
+#include <CGAL/property_map.h>
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
 #include <numeric>
@@ -47,19 +52,36 @@ Vec3 centroid(const SurfaceMesh& sm, FaceIndex f) {
   }
   return c / 3.0;
 }
-// The label of the face (of centroids `cs`, labels `ls`) nearest to `c`; kNone for none.
-int nearest_label(const std::vector<Vec3>& cs, const std::vector<int>& ls, const Vec3& c) {
-  double best = std::numeric_limits<double>::infinity();
-  int out = Labels::kNone;
-  for (std::size_t k = 0; k < cs.size(); ++k) {
-    const double d = (cs[k] - c).squaredNorm();
-    if (d < best) {
-      best = d;
-      out = ls[k];
+// The label of the old face whose centroid is nearest to a point: a kd-tree (CGAL's spatial
+// searching) over the old centroids, since a wide band asks once per new face.
+class NearestSeamLabel {
+ public:
+  NearestSeamLabel(const std::vector<Vec3>& centroids, const std::vector<int>& labels) {
+    std::vector<Entry> entries;
+    entries.reserve(centroids.size());
+    for (std::size_t k = 0; k < centroids.size(); ++k) {
+      const Vec3& c = centroids[k];
+      entries.emplace_back(Kernel::Point_3(c.x(), c.y(), c.z()), labels[k]);
     }
+    tree_.insert(entries.begin(), entries.end());
+    tree_.build();
   }
-  return out;
-}
+  bool empty() const { return tree_.empty(); }
+  // kNone when there are no old faces.
+  int operator()(const Vec3& c) const {
+    if (tree_.empty()) return Labels::kNone;
+    const Search search(tree_, Kernel::Point_3(c.x(), c.y(), c.z()), 1);
+    return search.begin()->first.second;
+  }
+
+ private:
+  using Entry = std::pair<Kernel::Point_3, int>;
+  using EntryPoint = CGAL::First_of_pair_property_map<Entry>;
+  using Traits = CGAL::Search_traits_adapter<Entry, EntryPoint, CGAL::Search_traits_3<Kernel>>;
+  using Distance = CGAL::Distance_adapter<Entry, EntryPoint, CGAL::Euclidean_distance<CGAL::Search_traits_3<Kernel>>>;
+  using Search = CGAL::Orthogonal_k_neighbor_search<Traits, Distance>;
+  Search::Tree tree_;
+};
 }  // namespace
 
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
@@ -169,11 +191,11 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
   }
   // New faces take the label of the nearest old face of their own kind: inside the band a band
   // face, beside split border edges a ring face. fuse() then merges stray label patches.
+  const NearestSeamLabel band_search(band_centroid, band_label), ring_search(ring_centroid, ring_label);
   for (FaceIndex f : sm.faces()) {
     if (patch[f] != 1 && label[f] != kUnset) continue;
     const Vec3 c = centroid(sm, f);
-    label[f] = patch[f] == 1 || ring_centroid.empty() ? nearest_label(band_centroid, band_label, c)
-                                                      : nearest_label(ring_centroid, ring_label, c);
+    label[f] = patch[f] == 1 || ring_search.empty() ? band_search(c) : ring_search(c);
   }
   sm.collect_garbage();
   // Reassemble: the untouched faces in their order, then the local ones; old vertices keep
@@ -271,9 +293,10 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
   deadline.end = std::chrono::steady_clock::now() + std::chrono::milliseconds(kRepairBudgetMs);
   PMP::experimental::remove_self_intersections(
       range, sm, CGAL::parameters::preserve_genus(true).number_of_iterations(kRepairSteps).visitor(deadline));
+  const NearestSeamLabel old_search(old_centroid, old_label);
   for (FaceIndex f : sm.faces()) {
     if (label[f] != kUnset) continue;
-    label[f] = nearest_label(old_centroid, old_label, centroid(sm, f));
+    label[f] = old_search(centroid(sm, f));
   }
   sm.collect_garbage();
   Surface out;
@@ -305,7 +328,8 @@ int count_self_intersections(const Surface& surface) {
   return static_cast<int>(pairs.size());
 }
 
-int count_self_intersections(const Surface& surface, const std::vector<char>& changed) {
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed, std::vector<int>* faces) {
+  if (faces) faces->clear();
   // The pair test of PMP::self_intersections (internal::do_faces_intersect), on vertex indices:
   // faces sharing an edge intersect only when they fold onto each other (coplanar, the third
   // vertices on the same side of the edge), faces sharing a vertex when the edge of one opposite
@@ -351,14 +375,24 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
     const Tri& t = surface.faces[f];
     const Point &p = pts[t[0]], &q = pts[t[1]], &r = pts[t[2]];
     if (CGAL::collinear(p, q, r)) {  // CGAL reports a degenerate face as the pair (f, f), boxes it not
-      count += changed[f] != 0;
+      if (changed[f]) {
+        ++count;
+        if (faces) faces->push_back(f);
+      }
       continue;
     }
     const Box box(p.bbox() + q.bbox() + r.bbox(), f);
     all.push_back(box);
     if (changed[f]) mine.push_back(box);
   }
-  if (mine.empty()) return count;
+  auto finish = [&] {
+    if (faces) {
+      std::sort(faces->begin(), faces->end());
+      faces->erase(std::unique(faces->begin(), faces->end()), faces->end());
+    }
+    return count;
+  };
+  if (mine.empty()) return finish();
   // Boxes by pointer (their id is their address, which sorting would change otherwise).
   std::vector<const Box*> mine_ptr, all_ptr;
   for (const Box& b : mine) mine_ptr.push_back(&b);
@@ -368,13 +402,19 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
   auto callback = [&](const Box* a, const Box* b) {
     const int fa = a->info(), fb = b->info();
     if (fa == fb || (changed[fb] && fb < fa)) return;
-    if (pair_intersects(fa, fb)) ++count;
+    if (pair_intersects(fa, fb)) {
+      ++count;
+      if (faces) {
+        faces->push_back(fa);
+        faces->push_back(fb);
+      }
+    }
   };
   // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: on the bench's
   // cases it ran fewer instructions than PMP's cutoff of 2000.
   CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(10),
                            CGAL::Box_intersection_d::CLOSED);
-  return count;
+  return finish();
 }
 
 }  // namespace graft::transfer

@@ -44,6 +44,8 @@ int count_self_intersections(const Surface& surface);
 // as CGAL counts it. Pairs of two unchanged faces are not looked at: when the unchanged faces
 // are the faces of an earlier surface with the same vertex positions and the same shared
 // vertices, such a pair intersects now if and only if it did there.
-int count_self_intersections(const Surface& surface, const std::vector<char>& changed);
+// With `faces`: the faces of those pairs, each once, ascending.
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed,
+                             std::vector<int>* faces = nullptr);
 
 }  // namespace graft::transfer
