@@ -115,49 +115,75 @@ std::vector<Vec3> spread(const RegionPart& p, int most) {
   return out;
 }
 
-// Nearest points both ways between two small point sets (a few hundred each: one pass over every
-// pair, each distance serving both directions, costs less than building and querying trees).
-// For each point the first nearest one (lowest index) is taken.
-class NearestBothWays {
+// Exact nearest points in a small fixed point set, by Orchard's walk (M. T. Orchard, 1991, "A fast
+// nearest-neighbor search algorithm", ICASSP): every point keeps its nearest others sorted by
+// distance; a query starts at a guess (the ICP's last answer, which an iteration moves little)
+// and steps to the first point of that list nearer to the query, until the list's points lie
+// more than twice the best distance from the current point (by the triangle inequality, none
+// beyond can be nearer). The ICP asks a few hundred points thousands of times; a scan costs
+// each query the whole set, and a tree's descent costs more than this walk at these sizes.
+class NearestInCloud {
  public:
-  explicit NearestBothWays(const std::vector<Vec3>& a) : x_(a.size()), y_(a.size()), z_(a.size()), d_(a.size()) {
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      x_[static_cast<Eigen::Index>(i)] = a[i].x();
-      y_[static_cast<Eigen::Index>(i)] = a[i].y();
-      z_[static_cast<Eigen::Index>(i)] = a[i].z();
+  explicit NearestInCloud(const std::vector<Vec3>& pts)
+      : p_(pts), k_(std::min<int>(kListed, std::max<int>(0, static_cast<int>(pts.size()) - 1))) {
+    const int n = static_cast<int>(p_.size());
+    list_.resize(static_cast<std::size_t>(n) * k_);
+    std::vector<std::pair<double, int>> all(std::max(0, n - 1));
+    for (int i = 0; i < n && k_ > 0; ++i) {
+      int m = 0;
+      for (int j = 0; j < n; ++j) {
+        if (j != i) all[m++] = {(p_[i] - p_[j]).squaredNorm(), j};
+      }
+      std::nth_element(all.begin(), all.begin() + (k_ - 1), all.end());
+      std::sort(all.begin(), all.begin() + k_);
+      auto* l = list_.data() + static_cast<std::ptrdiff_t>(i) * k_;
+      for (int k = 0; k < k_; ++k) l[k] = {std::sqrt(all[k].first), all[k].second};
     }
   }
-  // a_to_b[i]: the nearest b for a[i]; b_to_a[j]: the nearest a for b[j]; squared distances beside.
-  void run(const std::vector<Vec3>& b, std::vector<int>& a_to_b, std::vector<double>& a_d2, std::vector<int>& b_to_a,
-           std::vector<double>& b_d2) {
-    const Eigen::Index na = x_.size();
-    a_to_b.assign(static_cast<std::size_t>(na), 0);
-    a_d2.assign(static_cast<std::size_t>(na), std::numeric_limits<double>::infinity());
-    b_to_a.assign(b.size(), 0);
-    b_d2.assign(b.size(), std::numeric_limits<double>::infinity());
-    double* best = a_d2.data();
-    int* arg = a_to_b.data();
-    const double* d = d_.data();
-    for (std::size_t j = 0; j < b.size(); ++j) {
-      // The distances and their least in Eigen's packet loops; the rest is rarely-taken branches.
-      d_ = (x_ - b[j].x()).square() + (y_ - b[j].y()).square() + (z_ - b[j].z()).square();
-      const double least = d_.minCoeff();
-      Eigen::Index at = 0;
-      while (at + 1 < na && d[at] != least) ++at;
-      b_to_a[j] = static_cast<int>(at);
-      b_d2[j] = least;
-      const int jj = static_cast<int>(j);
-      for (Eigen::Index i = 0; i < na; ++i) {
-        if (d[i] < best[i]) {
-          best[i] = d[i];
-          arg[i] = jj;
+  // The nearest point to `q` (index), its squared distance in `d2`; `guess`: where to start.
+  int nearest(const Vec3& q, int guess, double& d2) const {
+    int at = guess;
+    d2 = (p_[at] - q).squaredNorm();
+    for (;;) {
+      const double reach = 2.0 * std::sqrt(d2);
+      const std::pair<double, int>* l = list_.data() + static_cast<std::ptrdiff_t>(at) * k_;
+      int step = -1;
+      bool bounded = false;
+      for (int m = 0; m < k_; ++m) {
+        if (l[m].first > reach) {
+          bounded = true;
+          break;
+        }
+        const double d = (p_[l[m].second] - q).squaredNorm();
+        if (d < d2) {
+          d2 = d;
+          step = l[m].second;
+          break;
         }
       }
+      if (step >= 0) {
+        at = step;
+        continue;
+      }
+      if (!bounded && k_ + 1 < static_cast<int>(p_.size())) {
+        // The list ended inside the bound: points beyond it may still be nearer.
+        for (std::size_t j = 0; j < p_.size(); ++j) {
+          const double d = (p_[j] - q).squaredNorm();
+          if (d < d2) {
+            d2 = d;
+            at = static_cast<int>(j);
+          }
+        }
+      }
+      return at;
     }
   }
 
  private:
-  Eigen::ArrayXd x_, y_, z_, d_;
+  static constexpr int kListed = 32;  // neighbours listed per point
+  std::vector<Vec3> p_;
+  int k_;
+  std::vector<std::pair<double, int>> list_;  // per point, its k_ nearest others: (distance, index)
 };
 
 // Rigid ICP of the two parts' point sets from `start` turned round the part's axis in `twists`
@@ -194,10 +220,10 @@ Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const s
   std::vector<Run> runs;
   std::vector<Vec3> src, dst;
   std::vector<double> w;
-  NearestBothWays nearest(a);
-  std::vector<Vec3> moved(b.size());
-  std::vector<int> a_to_b, b_to_a;
-  std::vector<double> a_d2, b_d2;
+  // Both sets stay fixed in their own frames: b's nearest to a point of a is found by taking
+  // that point into b's frame (the transform is a similarity, so nearness is kept).
+  const NearestInCloud in_a(a), in_b(b);
+  std::vector<int> a_to_b(a.size(), 0), b_to_a(b.size(), 0);
   for (int k = 0; k < twists; ++k) {
     const Eigen::Matrix3d r = Eigen::AngleAxisd(2.0 * M_PI * k / twists, axis).toRotationMatrix();
     Similarity t = start;
@@ -205,13 +231,21 @@ Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const s
     t.translation = r * (start.translation - rim) + rim;
     double mean = std::numeric_limits<double>::infinity();
     for (int it = 0; it <= o.shape_iterations; ++it) {
-      for (std::size_t j = 0; j < b.size(); ++j) moved[j] = t.apply(b[j]);
       // Pairs both ways (each part's points to the other's nearest), the worst fifth dropped:
       // one-way pairs let a smaller part slide inside a larger one.
-      nearest.run(moved, a_to_b, a_d2, b_to_a, b_d2);
+      const Eigen::Matrix3d back = t.rotation.transpose() / t.scale;
       std::vector<std::pair<double, std::pair<int, int>>> pairs;  // (d2, (a index, b index))
-      for (std::size_t i = 0; i < a.size(); ++i) pairs.push_back({a_d2[i], {static_cast<int>(i), a_to_b[i]}});
-      for (std::size_t j = 0; j < b.size(); ++j) pairs.push_back({b_d2[j], {b_to_a[j], static_cast<int>(j)}});
+      pairs.reserve(a.size() + b.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        double d2;
+        a_to_b[i] = in_b.nearest(back * (a[i] - t.translation), a_to_b[i], d2);
+        pairs.push_back({d2 * t.scale * t.scale, {static_cast<int>(i), a_to_b[i]}});
+      }
+      for (std::size_t j = 0; j < b.size(); ++j) {
+        double d2;
+        b_to_a[j] = in_a.nearest(t.apply(b[j]), b_to_a[j], d2);
+        pairs.push_back({d2, {b_to_a[j], static_cast<int>(j)}});
+      }
       const std::size_t keep = std::max<std::size_t>(3, pairs.size() * 4 / 5);
       std::nth_element(pairs.begin(), pairs.begin() + static_cast<long>(std::min(keep, pairs.size()) - 1), pairs.end());
       double sum = 0.0;
