@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
+
+#include "core/mesh/adjacency.hpp"
 
 namespace graft::label {
 
@@ -24,27 +25,14 @@ FaceGraph face_graph(const Surface& s) {
     g.centroid[f] = (a + b + c) / 3.0;
     g.total_area += g.area[f];
   }
-  // Undirected edge (min, max vertex) -> the faces around it; only edges with exactly two
-  // faces become arcs (boundary and non-manifold edges separate nothing).
-  std::unordered_map<long long, std::array<int, 3>> edge_faces;  // {face0, face1, count}
-  edge_faces.reserve(static_cast<std::size_t>(nf) * 2);
-  const long long nv = s.num_vertices();
-  for (int f = 0; f < nf; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int u = s.faces[f][k], v = s.faces[f][(k + 1) % 3];
-      const long long key = static_cast<long long>(std::min(u, v)) * nv + std::max(u, v);
-      auto [it, fresh] = edge_faces.try_emplace(key, std::array<int, 3>{f, -1, 0});
-      auto& e = it->second;
-      if (!fresh && e[2] == 1) e[1] = f;
-      ++e[2];
-    }
-  }
-  std::vector<std::pair<long long, std::array<int, 3>>> edges(edge_faces.begin(), edge_faces.end());
-  std::sort(edges.begin(), edges.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-  for (const auto& [key, e] : edges) {
-    if (e[2] != 2) continue;
-    const int u = static_cast<int>(key / nv), v = static_cast<int>(key % nv);
-    const int f0 = e[0], f1 = e[1];
+  // Only edges with exactly two faces become arcs (boundary and non-manifold edges separate
+  // nothing); arcs in edge order.
+  const EdgeCorners edges = edge_corners(s.faces, s.num_vertices());
+  for (int e = 0; e < static_cast<int>(edges.ends.size()); ++e) {
+    const Csr::Row corners = edges.corners[e];
+    if (corners.size() != 2) continue;
+    const int u = edges.ends[e][0], v = edges.ends[e][1];
+    const int f0 = corners.begin()[0] / 3, f1 = corners.begin()[1] / 3;
     g.arcs.push_back({f0, f1});
     g.length.push_back((s.vertices[u] - s.vertices[v]).norm());
     const double cosine = std::clamp(g.normal[f0].dot(g.normal[f1]), -1.0, 1.0);

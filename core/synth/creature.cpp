@@ -9,6 +9,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/mesh/adjacency.hpp"
 #include "core/synth/marching_tetrahedra.hpp"
 #include "core/synth/remesh.hpp"
 #include "core/util/error.hpp"
@@ -400,20 +401,7 @@ SurfaceCheck check_surface(const Surface& s) {
     } while (at != link[v][0].first && steps <= static_cast<int>(link[v].size()));
     if (steps != static_cast<int>(link[v].size())) ++out.nonmanifold_vertices;
   }
-  // Components by union-find over face edges.
-  std::vector<int> parent(nv);
-  std::iota(parent.begin(), parent.end(), 0);
-  const auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  for (const Tri& t : s.faces)
-    for (int k = 1; k < 3; ++k) parent[find(t[k])] = find(t[0]);
-  std::vector<char> used(nv, 0);
-  for (const Tri& t : s.faces)
-    for (int v : t) used[v] = 1;
-  for (int v = 0; v < nv; ++v)
-    if (used[v] && find(v) == v) ++out.components;
+  out.components = vertex_components(s.faces, nv).count;
   out.euler = nv - static_cast<int>(undirected.size()) + s.num_faces();
   out.min_angle_deg = s.faces.empty() ? 0 : min_angle;
   out.mean_edge = s.faces.empty() ? 0 : edge_sum / (3.0 * s.num_faces());
@@ -424,17 +412,10 @@ namespace {
 
 // Faces around each vertex, and each vertex's neighbours (both in face order).
 struct Adjacency {
-  std::vector<std::vector<int>> faces;
-  std::vector<std::vector<int>> neighbors;
-  explicit Adjacency(const Surface& s) : faces(s.vertices.size()), neighbors(s.vertices.size()) {
-    for (int f = 0; f < s.num_faces(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        const int v = s.faces[f][k];
-        faces[v].push_back(f);
-        for (int j : {s.faces[f][(k + 1) % 3], s.faces[f][(k + 2) % 3]})
-          if (std::find(neighbors[v].begin(), neighbors[v].end(), j) == neighbors[v].end()) neighbors[v].push_back(j);
-      }
-  }
+  Csr faces;      // per vertex, ascending
+  Csr neighbors;  // per vertex
+  explicit Adjacency(const Surface& s)
+      : faces(vertex_faces(s.faces, s.num_vertices())), neighbors(vertex_neighbours(s.faces, s.num_vertices())) {}
 };
 
 // Whether moving vertex v to `to` keeps every face around it close to its current normal

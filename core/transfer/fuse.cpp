@@ -12,6 +12,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/mesh/adjacency.hpp"
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
@@ -641,18 +642,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       }
     }
     std::sort(seeds.begin(), seeds.end());
-    // Vertex rings through faces (vertex -> faces, CSR), without building a mesh.
-    std::vector<int> first(nv + 1, 0), incident(3 * out.faces.size());
-    for (const Tri& t : out.faces) {
-      for (int v : t) ++first[v + 1];
-    }
-    for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
-    {
-      std::vector<int> fill(first.begin(), first.end() - 1);
-      for (int f = 0; f < static_cast<int>(out.faces.size()); ++f) {
-        for (int v : out.faces[f]) incident[fill[v]++] = f;
-      }
-    }
+    // Vertex rings through faces, without building a mesh.
+    const Csr incident = vertex_faces(out.faces, nv);
     std::vector<int> ring_of(nv, -1);
     std::vector<int> frontier = seeds;
     for (int v : seeds) ring_of[v] = 0;
@@ -661,8 +652,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       for (; reached < rings; ++reached) {
         std::vector<int> next;
         for (int v : frontier) {
-          for (int k = first[v]; k < first[v + 1]; ++k) {
-            for (int w : out.faces[incident[k]]) {
+          for (int f : incident[v]) {
+            for (int w : out.faces[f]) {
               if (ring_of[w] < 0) {
                 ring_of[w] = reached + 1;
                 seam_of[w] = seam_of[v];
