@@ -134,11 +134,6 @@ Labels Mesh::labels() const {
   return out;
 }
 
-void Mesh::clear_labels() {
-  label_names_.clear();
-  for (auto fh : tri_.faces()) tri_.property(label_prop_, fh) = Labels::kNone;
-}
-
 std::vector<int> Mesh::label_vertices(int label) const {
   std::vector<char> mark(tri_.n_vertices(), 0);
   for (auto fh : tri_.faces()) {

@@ -59,7 +59,6 @@ class Mesh {
   // Sets every face's label. Throws InputError if the sizes or indices do not match.
   void set_labels(const Labels& labels);
   Labels labels() const;
-  void clear_labels();
 
   // Vertex indices of the faces that carry `label` (each vertex once, ascending).
   std::vector<int> label_vertices(int label) const;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 
 namespace graft::synth {
@@ -111,33 +110,6 @@ void Skeleton::normalize(double extent) {
   bounds(lo, hi, 0.0);
   const double scale = extent / (hi - lo).maxCoeff();
   transform(scale, -0.5 * (lo + hi) * scale);
-}
-
-std::vector<int> Skeleton::hop_distances() const {
-  const int n = static_cast<int>(bones.size());
-  std::vector<std::vector<int>> adjacent(n);
-  for (int i = 0; i < n; ++i) {
-    if (bones[i].parent >= 0) {
-      adjacent[i].push_back(bones[i].parent);
-      adjacent[bones[i].parent].push_back(i);
-    }
-  }
-  std::vector<int> hops(static_cast<std::size_t>(n) * n, std::numeric_limits<int>::max());
-  for (int src = 0; src < n; ++src) {
-    std::deque<int> queue{src};
-    hops[src * n + src] = 0;
-    while (!queue.empty()) {
-      const int i = queue.front();
-      queue.pop_front();
-      for (int j : adjacent[i]) {
-        if (hops[src * n + j] == std::numeric_limits<int>::max()) {
-          hops[src * n + j] = hops[src * n + i] + 1;
-          queue.push_back(j);
-        }
-      }
-    }
-  }
-  return hops;
 }
 
 std::vector<double> Skeleton::clearances() const {

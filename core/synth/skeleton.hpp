@@ -54,8 +54,6 @@ struct Skeleton {
   void transform(double scale, const Vec3& offset);
   // Centers the skeleton's box at the origin and scales its largest side to `extent`.
   void normalize(double extent);
-  // Number of bone-tree edges between every pair (row-major, bones x bones).
-  std::vector<int> hop_distances() const;
   // Clearance of every pair of bones (segment distance minus the two radii there), row-major
   // bones x bones; +infinity on the diagonal. Negative where two capsules overlap.
   std::vector<double> clearances() const;
