@@ -245,39 +245,13 @@ std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches,
   const Eigen::MatrixXd cost = meaning / mm + place / pm;
   std::vector<int> of_hole(nh, -1);
   if (nh <= 8 && np <= 8) {
-    // Exact: every injective hole -> patch map (at most 8!/0! = 40,320). With three holes or
-    // more, place is how well the map's patch centroids (and the donor's centroid) fit the hole
-    // centroids (and the input's) under one similarity (Umeyama): it does not depend on the
-    // meshes' orientations, which the translate-and-scale place above does.
-    const bool arrangement = nh >= 3;
-    Eigen::Matrix3Xd to(3, nh + 1), from(3, nh + 1);
-    Vec3 input_center = Vec3::Zero(), target_center = Vec3::Zero();
-    for (const Vec3& x : input.position) input_center += x / static_cast<double>(input.position.size());
-    for (const Vec3& x : target.position) target_center += x / static_cast<double>(target.position.size());
-    double spread = 0.0;
-    for (int h = 0; h < nh; ++h) {
-      to.col(h) = cut.holes[h].centroid;
-      spread += (cut.holes[h].centroid - cs).norm() / nh;
-    }
-    to.col(nh) = input_center;
-    from.col(nh) = target_center;
-    spread = std::max(spread, 1e-300);
+    // Exact: every injective hole -> patch map (at most 8!/0! = 40,320).
     std::vector<int> perm(np);
     std::iota(perm.begin(), perm.end(), 0);
     double best = std::numeric_limits<double>::infinity();
     do {
       double c = 0.0;
-      if (arrangement) {
-        for (int h = 0; h < nh; ++h) {
-          c += meaning(h, perm[h]) / mm;
-          from.col(h) = patches[perm[h]].centroid;
-        }
-        const Eigen::Matrix4d t = Eigen::umeyama(from, to, true);
-        const Eigen::Matrix3Xd moved = (t.topLeftCorner<3, 3>() * from).colwise() + t.topRightCorner<3, 1>();
-        for (int h = 0; h < nh; ++h) c += (moved.col(h) - to.col(h)).norm() / spread;
-      } else {
-        for (int h = 0; h < nh; ++h) c += cost(h, perm[h]);
-      }
+      for (int h = 0; h < nh; ++h) c += cost(h, perm[h]);
       if (c < best - 1e-12) {
         best = c;
         of_hole.assign(perm.begin(), perm.begin() + nh);
