@@ -208,6 +208,11 @@ TEST(GuiSettings, RoundTripMissingAndBrokenFiles) {
   const gui::Settings e = gui::load_settings(path);
   EXPECT_DOUBLE_EQ(e.brush_fraction, 1.0);
   EXPECT_EQ(e.up_axis, 2);
+  // The swap iterations: the slider's range (0 skips the soft ICP), beyond it clamped.
+  test::write_file(path, "{\"iterations\": 80}");
+  EXPECT_EQ(gui::load_settings(path).iterations, gui::kMaxSwapIterations);
+  test::write_file(path, "{\"iterations\": 0}");
+  EXPECT_EQ(gui::load_settings(path).iterations, 0);
 }
 
 // The swap runs on a worker: start_swap returns at once, the preview arrives by polling; a

@@ -129,7 +129,7 @@ const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
       {"swap",
        [](Args& a) {
          if (a.more()) a.number("ELASTICITY", 0.0, 1.0);
-         if (a.more()) a.integer("ITERATIONS", 1, 100);
+         if (a.more()) a.integer("ITERATIONS", 0, kMaxSwapIterations);
          if (a.more()) a.number("OVERLAP", 0.0, 2.0);
        }},
       {"adjust",

@@ -83,7 +83,7 @@ Settings load_settings(const fs::path& path, std::string* warning) {
     read_bool(j, "wireframe", s.wireframe);
     read_bool(j, "labels", s.labels);
     read_number(j, "elasticity", "elasticity", s.elasticity, 0.0, 1.0);
-    read_number(j, "iterations", "iterations", s.iterations, 1, 100);
+    read_number(j, "iterations", "iterations", s.iterations, 0, kMaxSwapIterations);
     read_number(j, "overlap", "overlap", s.overlap, 0.0, 2.0);
     read_number(j, "answer_scale", "answer_scale", s.answer_scale, kMinAnswerScale, kMaxAnswerScale);
   } catch (const InputError& e) {

@@ -15,6 +15,10 @@ inline constexpr double kDefaultBrushFraction = 0.04;
 // The results' precise - loose slider (select::AnswerOptions::scale): its range.
 inline constexpr double kMinAnswerScale = 0.25, kMaxAnswerScale = 4.0;
 
+// The soft ICP iterations a swap may run from the window (slider, settings file, replay); 0 skips
+// the soft ICP, as `graft swap --iterations 0` does.
+inline constexpr int kMaxSwapIterations = 50;
+
 // The swap panel's sliders (transfer::SwapOptions), with what a first run starts from.
 struct SwapParams {
   double elasticity = 0.5;  // soft ICP: support shrink per iteration, 0..1 (default 0.5)

@@ -15,7 +15,7 @@ void swap_panel(App& app) {
   ImGui::SetNextItemWidth(150.0f);
   if (ImGui::SliderFloat("Elasticity", &e, 0.0f, 1.0f)) s.elasticity = e;
   ImGui::SetNextItemWidth(150.0f);
-  ImGui::SliderInt("Iterations", &s.iterations, 0, 50);
+  ImGui::SliderInt("Iterations", &s.iterations, 0, kMaxSwapIterations);
   ImGui::SetNextItemWidth(150.0f);
   if (ImGui::SliderFloat("Overlap", &o, 0.0f, 1.0f)) s.overlap = o;
   if (session.swap_running()) {
