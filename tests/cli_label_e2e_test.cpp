@@ -109,8 +109,8 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
   const Mesh truth = load_mesh(held, {true, std::nullopt, true});
   ASSERT_EQ(labeled.num_faces(), truth.num_faces());
 
-  // Against its true labels: the area-weighted fraction of correct faces, and Eq. 5 of seed 000
-  // for the pair (held-out, held-out) -- whether two faces share a predicted label exactly when
+  // Against its true labels: the area-weighted fraction of correct faces, and Eq. 5 of van Kaick
+  // et al. 2011 for the pair (held-out, held-out) -- whether two faces share a predicted label exactly when
   // they share a true one. Measured: 0.947 correct faces, Eq. 5 0.964 (3252 faces).
   std::map<std::string, int> space;
   const std::vector<int> want = keyed(truth.labels(), space), got = keyed(labeled.labels(), space);

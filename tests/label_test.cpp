@@ -1,4 +1,5 @@
-// core/label: features, GentleBoost, alpha-beta swap, model files, accuracy (seed 000).
+// core/label: features, GentleBoost, alpha-beta swap, model files, accuracy (van Kaick et al. 2011,
+// "Prior Knowledge for Part Correspondence").
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
