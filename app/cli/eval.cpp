@@ -8,6 +8,7 @@
 #include <set>
 
 #include "app/cli/command.hpp"
+#include "app/cli/eval_structure.hpp"
 #include "app/cli/eval_transfer.hpp"
 #include "app/cli/options.hpp"
 #include "core/label/evaluate.hpp"
@@ -199,7 +200,7 @@ int run_retrieval(const Args& a) {
   return 0;
 }
 
-const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer)", [](CLI::App& cmd) {
+const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer) and of the structural mode", [](CLI::App& cmd) {
                          auto a = std::make_shared<Args>();
                          cmd.require_subcommand(1);
                          CLI::App* r = cmd.add_subcommand("retrieval", "part retrieval IoU per category and label, baselines beside");
@@ -243,9 +244,12 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer)"
                          add_indexing_flags(*r, a->flags);
                          CLI::App* t = nullptr;
                          auto transfer = eval_transfer::add_subcommand(cmd, t);
-                         return [a, r, t, transfer]() -> int {
+                         CLI::App* st = nullptr;
+                         auto structure = eval_structure::add_subcommand(cmd, st);
+                         return [a, r, t, transfer, st, structure]() -> int {
                            if (r->parsed()) return run_retrieval(*a);
                            if (t->parsed()) return transfer();
+                           if (st->parsed()) return structure();
                            return 2;
                          };
                        }};

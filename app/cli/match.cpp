@@ -1,0 +1,75 @@
+// `graft match --source A --target B --json FILE [--transfer-labels OUT_labels.txt]`: structural
+// sub-part matching of two meshes' Reeb graphs; with --transfer-labels, A's faces get the labels
+// of B's matched nodes (A's own labels are never read).
+#include <chrono>
+#include <iostream>
+
+#include "app/cli/command.hpp"
+#include "app/cli/structure_options.hpp"
+#include "core/mesh/io.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/timing.hpp"
+
+namespace graft::cli::match_command {
+namespace {
+
+struct MatchArgs {
+  std::string source, target, json, transfer, target_labels;
+  ReebFlags flags;
+  structure::MatchOptions match;
+};
+
+int run_match(const MatchArgs& a) {
+  const bool transfer = !a.transfer.empty();
+  LoadOptions lo_source;
+  lo_source.load_labels = false;  // never read: the transfer must not see them
+  LoadOptions lo_target;
+  lo_target.load_labels = transfer;
+  lo_target.require_labels = transfer;
+  if (!a.target_labels.empty()) lo_target.labels = a.target_labels;
+  const Mesh source = load_mesh(a.source, lo_source);
+  const Mesh target = load_mesh(a.target, lo_target);
+  for (const Mesh* m : {&source, &target})
+    for (const auto& w : m->warnings) std::cerr << "warning: " << w << "\n";
+  const auto options = a.flags.resolve();
+  auto t0 = std::chrono::steady_clock::now();
+  const structure::ReebGraph gs = structure::build_reeb_graph(source, options);
+  const double reeb_source = ms_since(t0);
+  t0 = std::chrono::steady_clock::now();
+  const structure::ReebGraph gt = structure::build_reeb_graph(target, options);
+  const double reeb_target = ms_since(t0);
+  for (const auto* g : {&gs, &gt})
+    for (const auto& w : g->warnings) std::cerr << "warning: " << w << "\n";
+  const structure::Matching m = structure::match_graphs(gs, gt, a.match);
+  nlohmann::json j = structure::to_json(m, gs, gt);
+  j["source"] = a.source;
+  j["target"] = a.target;
+  j["function"] = a.flags.function;
+  j["structure"] = a.match.structure;
+  j["timings_ms"] = {{"reeb_source", reeb_source}, {"reeb_target", reeb_target}, {"match", m.ms}};
+  if (transfer) {
+    const Labels labels = structure::transfer_labels(gs, gt, target, m);
+    // Labels first, then the JSON that reports them, each atomically.
+    save_psb_labels(labels, a.transfer);
+    j["transfer_labels"] = a.transfer;
+  }
+  write_file_atomically(a.json, [&](std::ostream& out) { out << j.dump(1) << "\n"; });
+  return 0;
+}
+
+const Registration reg{"match", "structural sub-part matching of two meshes (Reeb graphs)", [](CLI::App& cmd) {
+                         auto a = std::make_shared<MatchArgs>();
+                         cmd.add_option("--source", a->source, "mesh A (its labels are never read)")->required();
+                         cmd.add_option("--target", a->target, "mesh B")->required();
+                         cmd.add_option("--json", a->json, "write the matched node pairs here")->required();
+                         cmd.add_option("--transfer-labels", a->transfer,
+                                        "write A's labels taken from B's matched nodes (PSB _labels.txt)");
+                         cmd.add_option("--target-labels", a->target_labels,
+                                        "B's label file (default: found next to B)");
+                         add_reeb_flags(cmd, a->flags);
+                         add_match_flags(cmd, a->match);
+                         return [a] { return run_match(*a); };
+                       }};
+
+}  // namespace
+}  // namespace graft::cli::match_command

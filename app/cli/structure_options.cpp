@@ -1,0 +1,38 @@
+#include "app/cli/structure_options.hpp"
+
+namespace graft::cli {
+
+structure::ReebOptions ReebFlags::resolve() const {
+  structure::ReebOptions o = options;
+  o.function = structure::parse_function(function);
+  return o;
+}
+
+void add_reeb_flags(CLI::App& cmd, ReebFlags& f) {
+  cmd.add_option("--function", f.function, "function sliced: geodesic (integral geodesic) or centroid")
+      ->check(CLI::IsMember({"geodesic", "centroid"}))
+      ->capture_default_str();
+  cmd.add_option("--bands", f.options.bands, "level bands over the function's range")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd.add_option("--sources", f.options.geodesic_sources, "geodesic: heat-method sources of the integral")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  cmd.add_option("--min-area", f.options.min_area, "patches below this share of the area merge into a neighbour")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd.add_flag("--collapse-chains", f.options.collapse_chains, "merge chains of regular nodes into one");
+}
+
+void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
+  cmd.add_flag("--geometry-only", [&o](std::int64_t) { o.structure = false; },
+               "d without the structural terms St_S and Sz_S");
+  cmd.add_option("--geometry-weight", o.geometry_weight, "weight of the descriptor distance in d")->capture_default_str();
+  cmd.add_option("--function-weight", o.function_weight, "weight of the function-value difference in d")
+      ->capture_default_str();
+  cmd.add_option("--structure-weight", o.structure_weight, "weight of St_S in d")->capture_default_str();
+  cmd.add_option("--size-weight", o.size_weight, "weight of Sz_S in d")->capture_default_str();
+  cmd.add_option("--max-cost", o.max_cost, "pairs with a larger d are never matched");
+}
+
+}  // namespace graft::cli

@@ -1,0 +1,240 @@
+#include "core/structure/match.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <queue>
+#include <set>
+#include <tuple>
+
+#include "core/util/timing.hpp"
+
+namespace graft::structure {
+namespace {
+
+struct MatchCandidate {
+  double cost;
+  int a, b;
+  bool operator>(const MatchCandidate& o) const { return std::tie(cost, a, b) > std::tie(o.cost, o.a, o.b); }
+};
+
+std::set<std::pair<int, int>> match_arc_set(const ReebGraph& g) {
+  std::set<std::pair<int, int>> s;
+  for (const auto& arc : g.arcs) s.insert({arc.from, arc.to});
+  return s;
+}
+
+}  // namespace
+
+double relative_difference(double x1, double x2) {
+  const double m = std::max(x1, x2);
+  return m == 0 ? 0.0 : std::abs(x1 - x2) / m;
+}
+
+std::vector<NodeStructure> node_structure(const ReebGraph& g) {
+  const int n = static_cast<int>(g.nodes.size());
+  std::vector<NodeStructure> s(n);
+  for (const auto& arc : g.arcs) ++s[arc.from].out, ++s[arc.to].in;
+  const auto below = descendants(g);
+  std::vector<int> in_sub(n, -1);
+  for (int v = 0; v < n; ++v) {
+    s[v].sub_n = static_cast<int>(below[v].size());
+    for (int d : below[v]) {
+      s[v].sub_in += s[d].in;
+      s[v].sub_out += s[d].out;
+      in_sub[d] = v;
+    }
+    for (const auto& arc : g.arcs)
+      if (in_sub[arc.from] == v && in_sub[arc.to] == v) s[v].sub_s += g.nodes[arc.to].area;
+  }
+  return s;
+}
+
+double structural_term(const NodeStructure& a, const NodeStructure& b) {
+  return (relative_difference(a.in, b.in) + relative_difference(a.out, b.out) + relative_difference(a.sub_n, b.sub_n) +
+          relative_difference(a.sub_in, b.sub_in) + relative_difference(a.sub_out, b.sub_out)) /
+         5.0;
+}
+
+double size_term(const NodeStructure& a, const NodeStructure& b) { return relative_difference(a.sub_s, b.sub_s); }
+
+double descriptor_distance(const std::vector<double>& d1, const std::vector<double>& d2) {
+  double diff = 0, n1 = 0, n2 = 0;
+  const std::size_t n = std::min(d1.size(), d2.size());
+  for (std::size_t k = 0; k < n; ++k) diff += (d1[k] - d2[k]) * (d1[k] - d2[k]);
+  for (double x : d1) n1 += x * x;
+  for (double x : d2) n2 += x * x;
+  const double den = std::sqrt(n1) + std::sqrt(n2);
+  return den > 0 ? std::sqrt(diff) / den : 0.0;
+}
+
+std::vector<char> relevant_nodes(const std::vector<NodeStructure>& s) {
+  double mean = 0;
+  for (const auto& x : s) mean += x.sub_n;
+  if (!s.empty()) mean /= static_cast<double>(s.size());
+  std::vector<char> r(s.size());
+  for (std::size_t v = 0; v < s.size(); ++v) r[v] = s[v].sub_n >= mean;
+  return r;
+}
+
+Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int na = static_cast<int>(ga.nodes.size()), nb = static_cast<int>(gb.nodes.size());
+  const auto sa = node_structure(ga), sb = node_structure(gb);
+  const auto ra = relevant_nodes(sa), rb = relevant_nodes(sb);
+  const auto ca = ga.children(), cb = gb.children();
+  const auto arcs_a = match_arc_set(ga), arcs_b = match_arc_set(gb);
+  auto pair_of = [&](int a, int b) {
+    NodePair p{a, b, 0, 0, 0, 0, 0};
+    p.geometric = descriptor_distance(ga.nodes[a].descriptor, gb.nodes[b].descriptor);
+    p.function = std::abs(ga.nodes[a].f_mean - gb.nodes[b].f_mean);
+    p.structural = structural_term(sa[a], sb[b]);
+    p.size = size_term(sa[a], sb[b]);
+    p.cost = o.geometry_weight * p.geometric + o.function_weight * p.function;
+    if (o.structure) p.cost += o.structure_weight * p.structural + o.size_weight * p.size;
+    return p;
+  };
+  std::priority_queue<MatchCandidate, std::vector<MatchCandidate>, std::greater<>> candidates;
+  for (int a = 0; a < na; ++a)
+    for (int b = 0; b < nb; ++b)
+      if (ra[a] && rb[b]) candidates.push({pair_of(a, b).cost, a, b});
+
+  Matching m;
+  m.source_to_target.assign(na, -1);
+  std::vector<int> target_to_source(nb, -1);
+  while (!candidates.empty()) {
+    const MatchCandidate c = candidates.top();
+    candidates.pop();
+    if (m.source_to_target[c.a] >= 0 || target_to_source[c.b] >= 0 || c.cost > o.max_cost) continue;
+    if (o.induced) {
+      bool consistent = true;
+      for (const NodePair& p : m.pairs) {
+        if (arcs_a.count({p.source, c.a}) != arcs_b.count({p.target, c.b}) ||
+            arcs_a.count({c.a, p.source}) != arcs_b.count({c.b, p.target})) {
+          consistent = false;
+          break;
+        }
+      }
+      if (!consistent) continue;
+    }
+    m.pairs.push_back(pair_of(c.a, c.b));
+    m.source_to_target[c.a] = c.b;
+    target_to_source[c.b] = c.a;
+    for (int x : ca[c.a])
+      for (int y : cb[c.b])
+        if (m.source_to_target[x] < 0 && target_to_source[y] < 0) candidates.push({pair_of(x, y).cost, x, y});
+  }
+  m.ms = ms_since(t0);
+  return m;
+}
+
+bool is_common_subgraph(const ReebGraph& a, const ReebGraph& b, const std::vector<NodePair>& pairs) {
+  std::set<int> sa, sb;
+  for (const auto& p : pairs) {
+    if (p.source < 0 || p.source >= static_cast<int>(a.nodes.size()) || p.target < 0 ||
+        p.target >= static_cast<int>(b.nodes.size()))
+      return false;
+    if (!sa.insert(p.source).second || !sb.insert(p.target).second) return false;
+  }
+  const auto arcs_a = match_arc_set(a), arcs_b = match_arc_set(b);
+  for (const auto& p : pairs)
+    for (const auto& q : pairs)
+      if (arcs_a.count({p.source, q.source}) != arcs_b.count({p.target, q.target})) return false;
+  return true;
+}
+
+Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const Mesh& target_mesh,
+                       const Matching& matching) {
+  const Labels tl = target_mesh.labels();
+  const int nl = static_cast<int>(tl.names.size());
+  const TriMesh& tri = target_mesh.tri();
+  auto area_of = [&](int f) { return tri.calc_face_area(TriMesh::FaceHandle(f)); };
+  // The label carrying most of each target node's patch, and of the whole target.
+  std::vector<int> node_label(target.nodes.size(), Labels::kNone);
+  std::vector<double> whole(std::max(nl, 1), 0.0);
+  for (std::size_t t = 0; t < target.nodes.size(); ++t) {
+    std::vector<double> share(std::max(nl, 1), 0.0);
+    for (int f : target.nodes[t].faces) {
+      const int l = tl.face.empty() ? Labels::kNone : tl.face[f];
+      if (l == Labels::kNone) continue;
+      share[l] += area_of(f);
+      whole[l] += area_of(f);
+    }
+    const auto best = std::max_element(share.begin(), share.end());
+    if (*best > 0) node_label[t] = static_cast<int>(best - share.begin());
+  }
+  const int fallback = static_cast<int>(std::max_element(whole.begin(), whole.end()) - whole.begin());
+
+  // Unmatched source nodes: breadth-first from all matched nodes at once over the undirected
+  // graph, so each inherits from its nearest matched node; among equally near ones the cheaper
+  // pair wins because matched nodes enter the queue in cost order.
+  const int ns = static_cast<int>(source.nodes.size());
+  std::vector<int> label(ns, Labels::kNone);
+  std::vector<std::vector<int>> nbr(ns);
+  for (const auto& arc : source.arcs) nbr[arc.from].push_back(arc.to), nbr[arc.to].push_back(arc.from);
+  std::vector<NodePair> by_cost = matching.pairs;
+  std::stable_sort(by_cost.begin(), by_cost.end(), [](const NodePair& x, const NodePair& y) { return x.cost < y.cost; });
+  std::deque<int> queue;
+  std::vector<char> seen(ns, 0);
+  for (const auto& p : by_cost) {
+    label[p.source] = node_label[p.target] == Labels::kNone ? fallback : node_label[p.target];
+    seen[p.source] = 1;
+    queue.push_back(p.source);
+  }
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (int w : nbr[v])
+      if (!seen[w]) seen[w] = 1, label[w] = label[v], queue.push_back(w);
+  }
+  Labels out;
+  out.names = tl.names;
+  out.face.assign(source.face_node.size(), Labels::kNone);
+  if (nl == 0) return out;
+  for (std::size_t f = 0; f < source.face_node.size(); ++f) {
+    const int l = label[source.face_node[f]];
+    out.face[f] = l == Labels::kNone ? fallback : l;
+  }
+  return out;
+}
+
+double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Labels& truth) {
+  const TriMesh& tri = mesh.tri();
+  double good = 0, total = 0;
+  for (auto fh : tri.faces()) {
+    const double a = tri.calc_face_area(fh);
+    total += a;
+    const std::size_t f = static_cast<std::size_t>(fh.idx());
+    if (f >= predicted.face.size() || f >= truth.face.size()) continue;
+    const int p = predicted.face[f], t = truth.face[f];
+    if (p == Labels::kNone || t == Labels::kNone) continue;
+    if (label_key(predicted.names[p]) == label_key(truth.names[t])) good += a;
+  }
+  return total > 0 ? good / total : 0.0;
+}
+
+nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGraph& target) {
+  nlohmann::json j;
+  j["pairs"] = nlohmann::json::array();
+  for (const NodePair& p : m.pairs) {
+    j["pairs"].push_back({{"source_node", p.source},
+                          {"target_node", p.target},
+                          {"cost", p.cost},
+                          {"geometric", p.geometric},
+                          {"function", p.function},
+                          {"structural", p.structural},
+                          {"size", p.size},
+                          {"source_faces", source.nodes[p.source].faces},
+                          {"target_faces", target.nodes[p.target].faces}});
+  }
+  std::vector<int> unmatched;
+  for (std::size_t v = 0; v < m.source_to_target.size(); ++v)
+    if (m.source_to_target[v] < 0) unmatched.push_back(static_cast<int>(v));
+  j["unmatched_source_nodes"] = unmatched;
+  j["source_nodes"] = source.nodes.size();
+  j["target_nodes"] = target.nodes.size();
+  return j;
+}
+
+}  // namespace graft::structure

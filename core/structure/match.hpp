@@ -1,0 +1,76 @@
+#pragma once
+// Sub-part correspondence by an approximate maximal common subgraph of two Reeb graphs
+// (Biasotti et al. 2006, Sec. 3.2, specializing the framework of Marini, Spagnuolo and Falcidieno
+// 2005): relevant nodes seed the candidate pairs, the pair of smallest distance d is taken while
+// the mapping stays a common subgraph, and the children of each taken pair join the candidates.
+#include <nlohmann/json.hpp>
+
+#include <vector>
+
+#include "core/structure/reeb_graph.hpp"
+
+namespace graft::structure {
+
+struct MatchOptions {
+  bool structure = true;         // false: d is the node attributes' distance alone (no St_S, Sz_S)
+  double geometry_weight = 1.0;  // relative L2 distance of the sub-part descriptors
+  double function_weight = 1.0;  // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
+  double structure_weight = 1.0; // St_S
+  double size_weight = 1.0;      // Sz_S
+  double max_cost = 1e300;       // pairs with a larger d are never taken
+  bool induced = true;           // a taken pair must keep the arcs among taken nodes identical
+};
+
+// The per-node numbers St_S and Sz_S compare: degrees, and over the node's sub-graph (the node
+// and every node it reaches) the node count, the sums of in- and out-degrees, and sub_s, the sum
+// of its arcs' attributes (an arc's attribute: its head's share of the mesh area).
+struct NodeStructure {
+  int in = 0, out = 0, sub_n = 0, sub_in = 0, sub_out = 0;
+  double sub_s = 0;
+};
+std::vector<NodeStructure> node_structure(const ReebGraph& g);
+
+// |x1 - x2| / max(x1, x2), 0 when both are 0 (the bar of Sec. 3.2).
+double relative_difference(double x1, double x2);
+// St_S = (in + out + sub_n + sub_in + sub_out) / 5, each barred.
+double structural_term(const NodeStructure& s1, const NodeStructure& s2);
+// Sz_S = bar(sub_s).
+double size_term(const NodeStructure& s1, const NodeStructure& s2);
+// ||D1 - D2|| / (||D1|| + ||D2||): 0 for equal descriptors, at most 1.
+double descriptor_distance(const std::vector<double>& d1, const std::vector<double>& d2);
+
+// Nodes whose sub-graph has at least the mean sub-graph node count of their graph.
+std::vector<char> relevant_nodes(const std::vector<NodeStructure>& s);
+
+struct NodePair {
+  int source = 0, target = 0;
+  double cost = 0;                         // d
+  double geometric = 0, structural = 0, size = 0, function = 0;
+};
+
+struct Matching {
+  std::vector<NodePair> pairs;   // in the order taken
+  std::vector<int> source_to_target;  // per source node, the target node or -1
+  double ms = 0;
+};
+
+Matching match_graphs(const ReebGraph& source, const ReebGraph& target, const MatchOptions& options = {});
+
+// True when the pairs form a common subgraph: one-to-one, and an arc joins two taken source nodes
+// exactly when one joins their targets, in the same direction.
+bool is_common_subgraph(const ReebGraph& a, const ReebGraph& b, const std::vector<NodePair>& pairs);
+
+// Each face of the source gets the label that carries most of the area of its node's target
+// patch. A node left unmatched takes the label of the nearest matched node in its own graph
+// (fewest arcs, either direction; ties to the smaller cost); with no match at all, the target's
+// largest label. Returns labels in the target's names; A's own labels are never read.
+Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const Mesh& target_mesh,
+                       const Matching& matching);
+
+// The share of `mesh`'s area whose label in `predicted` has the name (case-insensitively) of its
+// label in `truth`.
+double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Labels& truth);
+
+nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGraph& target);
+
+}  // namespace graft::structure

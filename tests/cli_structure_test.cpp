@@ -1,0 +1,178 @@
+// `graft reeb`, `graft match` and `graft eval structure` through the real executable.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/mesh/io.hpp"
+#include "core/structure/match.hpp"
+#include "core/synth/shapes.hpp"
+#include "tests/support/structure_fixtures.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft {
+namespace {
+
+using test::q;
+using test::run_graft;
+
+fs::path save_surface(const Surface& s, const fs::path& path) {
+  save_mesh(Mesh::from_surface(s), path);
+  return path;
+}
+
+fs::path save_creature(int variant, const fs::path& path) {
+  const auto star = test::labeled_star(variant);
+  Mesh m = Mesh::from_surface(star.surface);
+  m.set_labels(star.labels);
+  save_mesh(m, path);
+  save_psb_labels(m.labels(), psb_labels_path(path));
+  return path;
+}
+
+nlohmann::json reeb_json(const fs::path& mesh, const std::string& extra, int* exit_code, std::string* err) {
+  const fs::path out = mesh.parent_path() / (mesh.stem().string() + "_reeb.json");
+  const auto r = run_graft("reeb " + q(mesh) + " --json " + q(out) + " " + extra);
+  *exit_code = r.exit_code;
+  *err = r.err;
+  return r.exit_code == 0 ? nlohmann::json::parse(test::read_file(out)) : nlohmann::json();
+}
+
+TEST(CliStructure, ReebWritesNodesArcsAndTimings) {
+  const auto dir = test::temp_dir("cli_reeb");
+  const auto mesh = save_surface(test::capsule(), dir / "capsule.off");
+  int code = 0;
+  std::string err;
+  const auto j = reeb_json(mesh, "--collapse-chains", &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  ASSERT_EQ(j["nodes"].size(), 3u);
+  ASSERT_EQ(j["arcs"].size(), 2u);
+  std::size_t faces = 0;
+  for (const auto& n : j["nodes"]) {
+    EXPECT_EQ(n["range"].size(), 2u);
+    EXPECT_LE(n["range"][0].get<double>(), n["range"][1].get<double>());
+    EXPECT_GT(n["area"].get<double>(), 0.0);
+    EXPECT_FALSE(n["descriptor"].empty());
+    faces += n["faces"].size();
+  }
+  EXPECT_EQ(static_cast<int>(faces), j["faces_total"].get<int>());
+  for (const char* key : {"function", "graph", "descriptor", "total"}) EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
+  EXPECT_EQ(j["arcs"][0]["from"], 0);
+}
+
+TEST(CliStructure, GenusComponentsAndPlateauGiveGraphsOrWarnings) {
+  const auto dir = test::temp_dir("cli_reeb_topology");
+  int code = 0;
+  std::string err;
+  const auto torus = reeb_json(save_surface(synth::bumpy_torus(40, 12), dir / "torus.off"), "", &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_GE(torus["nodes"].size(), 2u);
+
+  Surface two = test::icosphere(2);
+  const Surface other = test::icosphere(2, 0.5);
+  const int offset = two.num_vertices();
+  for (const Vec3& p : other.vertices) two.vertices.push_back(p + Vec3(4, 0, 0));
+  for (const Tri& t : other.faces) two.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  const auto parts = reeb_json(save_surface(two, dir / "two.off"), "--function geodesic", &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_GE(parts["nodes"].size(), 2u);
+
+  const auto sphere = reeb_json(save_surface(test::icosphere(3), dir / "sphere.off"), "--function centroid", &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_EQ(sphere["nodes"].size(), 1u);
+  EXPECT_TRUE(sphere["plateau"].get<bool>());
+  EXPECT_NE(err.find("warning: "), std::string::npos);
+  EXPECT_NE(err.find("plateau"), std::string::npos) << err;
+}
+
+TEST(CliStructure, BrokenInputIsAClearError) {
+  const auto dir = test::temp_dir("cli_reeb_broken");
+  test::write_file(dir / "broken.off", "OFF\n3 1 0\n0 0 0\n1 0\n");
+  auto r = run_graft("reeb " + q(dir / "broken.off") + " --json " + q(dir / "o.json"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "o.json"));
+  r = run_graft("reeb " + q(dir / "missing.off") + " --json " + q(dir / "o.json"));
+  EXPECT_EQ(r.exit_code, 1);
+  r = run_graft("reeb " + q(dir / "broken.off") + " --json " + q(dir / "o.json") + " --function height");
+  EXPECT_EQ(r.exit_code, 2);  // usage
+  r = run_graft("match --source " + q(dir / "broken.off") + " --target " + q(dir / "broken.off") + " --json " +
+                q(dir / "m.json"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("broken.off"), std::string::npos) << r.err;
+}
+
+TEST(CliStructure, TransferNeedsLabelsOnTheTarget) {
+  const auto dir = test::temp_dir("cli_match_nolabels");
+  const auto a = save_creature(1, dir / "a.off");
+  const auto b = save_surface(test::labeled_star(2).surface, dir / "b.off");
+  const auto r = run_graft("match --source " + q(a) + " --target " + q(b) + " --json " + q(dir / "m.json") +
+                           " --transfer-labels " + q(dir / "out_labels.txt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("error: "), std::string::npos);
+  EXPECT_NE(r.err.find("no labels"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out_labels.txt"));
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
+  // Without the transfer, no labels are needed.
+  EXPECT_EQ(run_graft("match --source " + q(a) + " --target " + q(b) + " --json " + q(dir / "m.json")).exit_code, 0);
+}
+
+TEST(CliStructure, MatchTransfersLabelsWithoutReadingTheSourcesOwn) {
+  const auto dir = test::temp_dir("cli_match");
+  const auto a = save_creature(4, dir / "a.off");
+  const auto b = save_creature(5, dir / "b.off");
+  // A's own label file is broken: were it read, the command would fail.
+  test::write_file(dir / "a_labels.txt", "head\n999999\n");
+  const auto labels_out = dir / "a_from_b_labels.txt";
+  const auto r = run_graft("match --source " + q(a) + " --target " + q(b) + " --json " + q(dir / "m.json") +
+                           " --transfer-labels " + q(labels_out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  for (const char* key : {"reeb_source", "reeb_target", "match"}) EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
+  ASSERT_FALSE(j["pairs"].empty());
+  for (const auto& p : j["pairs"]) {
+    EXPECT_FALSE(p["source_faces"].empty());
+    EXPECT_FALSE(p["target_faces"].empty());
+    EXPECT_TRUE(p.contains("cost"));
+  }
+  LoadOptions no_labels;
+  no_labels.load_labels = false;
+  const Mesh am = load_mesh(a, no_labels);
+  const Labels got = read_psb_labels(labels_out, am.num_faces());
+  const Labels truth = test::labeled_star(4).labels;
+  EXPECT_GT(structure::labeled_area_share(am, got, truth), 0.85);
+}
+
+TEST(CliStructure, EvalStructureScoresDevAndTestPairs) {
+  const auto db = test::temp_dir("cli_eval_structure");
+  fs::create_directories(db / "Blob");
+  for (int i = 1; i <= 4; ++i) save_creature(10 + i, db / "Blob" / (std::to_string(i) + ".off"));
+  const auto r = run_graft("eval structure --db " + q(db) + " --json " + q(db / "e.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(db / "e.json"));
+  ASSERT_EQ(j["categories"].size(), 4u);  // dev and test, two functions
+  for (const auto& c : j["categories"]) {
+    EXPECT_EQ(c["pairs"], 2);  // two meshes a split, both orders
+    EXPECT_GT(c["accuracy"].get<double>(), 0.7);  // measured 0.80-0.92 on these stars
+    EXPECT_TRUE(c.contains("accuracy_geometry_only"));
+  }
+  EXPECT_EQ(j["pairs"].size(), 8u);
+  EXPECT_EQ(run_graft("eval structure --db " + q(db / "none")).exit_code, 1);
+}
+
+TEST(CliStructure, PsbHumansTransferLabels) {
+  const fs::path psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no ../shared PSB data";
+  const auto dir = test::temp_dir("cli_match_psb");
+  const auto out = dir / "h_labels.txt";
+  const auto r = run_graft("match --source " + q(psb / "Human" / "1.off") + " --target " + q(psb / "Human" / "3.off") +
+                           " --json " + q(dir / "m.json") + " --transfer-labels " + q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  LoadOptions lo;
+  lo.require_labels = true;
+  const Mesh a = load_mesh(psb / "Human" / "1.off", lo);
+  const double share = structure::labeled_area_share(a, read_psb_labels(out, a.num_faces()), a.labels());
+  std::cout << "Human 1 from Human 3: " << share << "\n";
+  EXPECT_GT(share, 0.4);
+}
+
+}  // namespace
+}  // namespace graft
