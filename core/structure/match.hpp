@@ -11,14 +11,19 @@
 
 namespace graft::structure {
 
+// Defaults chosen on the development meshes (PSB 1-5 of seven categories; docs/STRUCTURE.md).
 struct MatchOptions {
   bool structure = true;         // false: d is the node attributes' distance alone (no St_S, Sz_S)
   double geometry_weight = 1.0;  // relative L2 distance of the sub-part descriptors
-  double function_weight = 1.0;  // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
-  double structure_weight = 1.0; // St_S
-  double size_weight = 1.0;      // Sz_S
+  double function_weight = 3.0;  // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
+  double structure_weight = 0.3; // St_S
+  double size_weight = 0.3;      // Sz_S
   double max_cost = 1e300;       // pairs with a larger d are never taken
-  bool induced = true;           // a taken pair must keep the arcs among taken nodes identical
+  // true: a taken pair must keep the arcs among taken nodes identical (a common *induced*
+  // subgraph, what Boost's McGregor search finds). false, the default: any one-to-one map is a
+  // common subgraph whose arcs are those both graphs have, as the paper's definition (by
+  // subgraph isomorphism, not induced) allows; it scored 0.72 against 0.65 on the dev meshes.
+  bool induced = false;
 };
 
 // The per-node numbers St_S and Sz_S compare: degrees, and over the node's sub-graph (the node
