@@ -153,6 +153,7 @@ TEST(CliStructure, EvalStructureScoresDevAndTestPairs) {
     EXPECT_EQ(c["pairs"], 2);  // two meshes a split, both orders
     EXPECT_GT(c["accuracy"].get<double>(), 0.7);  // measured 0.80-0.92 on these stars
     EXPECT_TRUE(c.contains("accuracy_geometry_only"));
+    EXPECT_GE(c["decomposition_bound"].get<double>(), c["accuracy"].get<double>() - 1e-9);
   }
   EXPECT_EQ(j["pairs"].size(), 8u);
   EXPECT_EQ(run_graft("eval structure --db " + q(db / "none")).exit_code, 1);

@@ -44,6 +44,20 @@ bool eval_structure_stem_less(const fs::path& a, const fs::path& b) {
   return sa < sb;
 }
 
+// The best any matching could score with this decomposition: each patch given the label that
+// covers most of its own area.
+double eval_structure_bound(const Mesh& mesh, const structure::ReebGraph& g, const Labels& truth) {
+  std::vector<std::map<int, double>> share(g.nodes.size());
+  const TriMesh& tri = mesh.tri();
+  for (int f = 0; f < mesh.num_faces(); ++f) share[g.face_node[f]][truth.face[f]] += tri.calc_face_area(TriMesh::FaceHandle(f));
+  Labels best = truth;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const auto& m = share[g.face_node[f]];
+    best.face[f] = std::max_element(m.begin(), m.end(), [](const auto& x, const auto& y) { return x.second < y.second; })->first;
+  }
+  return structure::labeled_area_share(mesh, best, truth);
+}
+
 struct EvalStructureMesh {
   fs::path path;
   Mesh mesh;
@@ -66,8 +80,8 @@ int run_eval_structure(const EvalStructureArgs& a) {
   j["categories"] = nlohmann::json::array();
   j["pairs"] = nlohmann::json::array();
   std::map<std::string, std::pair<double, int>> overall;  // split/function/structure -> sum, count
-  std::printf("%-10s %-5s %-9s %6s %10s %10s %8s\n", "category", "split", "function", "pairs", "structure",
-              "geometry", "nodes");
+  std::printf("%-10s %-5s %-9s %6s %10s %10s %8s %8s\n", "category", "split", "function", "pairs", "structure",
+              "geometry", "bound", "nodes");
   for (const fs::path& dir : categories) {
     const std::string category = dir.filename().string();
     if (!a.groups.empty() && std::find(a.groups.begin(), a.groups.end(), category) == a.groups.end()) continue;
@@ -101,12 +115,13 @@ int run_eval_structure(const EvalStructureArgs& a) {
       const std::size_t lo = split == std::string("dev") ? 0 : half, hi = split == std::string("dev") ? half : meshes.size();
       if (hi - lo < 2) continue;
       for (const auto& fn : a.functions) {
-        double sum[2] = {0, 0}, nodes = 0, match_ms = 0, reeb_ms = 0, vertices = 0;
+        double sum[2] = {0, 0}, nodes = 0, match_ms = 0, reeb_ms = 0, vertices = 0, bound = 0;
         int pairs = 0;
         for (std::size_t s = lo; s < hi; ++s) {
           reeb_ms += meshes[s].reeb_ms[fn];
           vertices += meshes[s].mesh.num_vertices();
           nodes += meshes[s].graph[fn].nodes.size();
+          bound += eval_structure_bound(meshes[s].mesh, meshes[s].graph[fn], meshes[s].truth);
           for (std::size_t t = lo; t < hi; ++t) {
             if (s == t) continue;
             const auto& gs = meshes[s].graph[fn];
@@ -137,12 +152,13 @@ int run_eval_structure(const EvalStructureArgs& a) {
                                    {"pairs", pairs},
                                    {"accuracy", acc},
                                    {"accuracy_geometry_only", geo},
+                                   {"decomposition_bound", bound / n},
                                    {"mean_nodes", nodes / n},
                                    {"mean_vertices", vertices / n},
                                    {"mean_reeb_ms", reeb_ms / n},
                                    {"mean_match_ms", match_ms / pairs}});
-        std::printf("%-10s %-5s %-9s %6d %10.3f %10.3f %8.1f\n", category.c_str(), split.c_str(), fn.c_str(), pairs,
-                    acc, geo, nodes / n);
+        std::printf("%-10s %-5s %-9s %6d %10.3f %10.3f %8.3f %8.1f\n", category.c_str(), split.c_str(), fn.c_str(),
+                    pairs, acc, geo, bound / n, nodes / n);
         for (int with = 0; with < 2; ++with) {
           auto& o = overall[split + "/" + fn + (with ? "/structure" : "/geometry_only")];
           o.first += with ? acc : geo;
