@@ -159,6 +159,41 @@ TEST(CliStructure, EvalStructureScoresDevAndTestPairs) {
   EXPECT_EQ(run_graft("eval structure --db " + q(db / "none")).exit_code, 1);
 }
 
+TEST(CliStructure, StructuralQueryFindsThePaintedArmsElsewhere) {
+  const auto dir = test::temp_dir("cli_query_structural");
+  fs::create_directories(dir / "db");
+  // No labels anywhere: the structural mode needs none.
+  const auto a = save_surface(test::labeled_star(21).surface, dir / "a.off");
+  save_surface(test::labeled_star(22).surface, dir / "db" / "b.off");
+  save_surface(test::labeled_star(23).surface, dir / "db" / "c.off");
+  const Mesh am = load_mesh(a);
+  std::string sel;
+  for (int v = 0; v < am.num_vertices(); ++v) {
+    const auto& p = am.tri().point(TriMesh::VertexHandle(v));
+    if (p.norm() > 0.8) sel += std::to_string(v) + "\n";  // the four arms' ends
+  }
+  test::write_file(dir / "sel.txt", sel);
+  const auto r = run_graft("query --mode structural --db " + q(dir / "db") + " --mesh " + q(a) + " --selection " +
+                           q(dir / "sel.txt") + " --json " + q(dir / "q.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "q.json"));
+  EXPECT_EQ(j["mode"], "structural");
+  EXPECT_FALSE(j["painted_nodes"].empty());
+  ASSERT_EQ(j["results"].size(), 2u);
+  for (const auto& res : j["results"]) {
+    const Mesh m = load_mesh(res["mesh"].get<std::string>());
+    ASSERT_FALSE(res["selected"].empty()) << res["mesh"];
+    double mean = 0;
+    for (int v : res["selected"]) mean += m.tri().point(TriMesh::VertexHandle(v)).norm();
+    mean /= static_cast<double>(res["selected"].size());
+    EXPECT_GT(mean, 0.6) << res["mesh"];  // arm ends, not the body (within 0.45 of the centre)
+    EXPECT_GE(res["regions"].size(), 2u);
+  }
+  EXPECT_TRUE(j["timings_ms"].contains("match"));
+  EXPECT_EQ(run_graft("query --mode structural --db " + q(dir / "none") + " --mesh " + q(a) + " --selection " +
+                      q(dir / "sel.txt")).exit_code, 1);
+}
+
 TEST(CliStructure, PsbHumansTransferLabels) {
   const fs::path psb = test::psb_dir();
   if (psb.empty()) GTEST_SKIP() << "no ../shared PSB data";
@@ -172,7 +207,7 @@ TEST(CliStructure, PsbHumansTransferLabels) {
   const Mesh a = load_mesh(psb / "Human" / "1.off", lo);
   const double share = structure::labeled_area_share(a, read_psb_labels(out, a.num_faces()), a.labels());
   std::cout << "Human 1 from Human 3: " << share << "\n";
-  EXPECT_GT(share, 0.4);
+  EXPECT_GT(share, 0.7);  // measured 0.80 (docs/STRUCTURE.md)
 }
 
 }  // namespace

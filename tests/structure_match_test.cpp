@@ -129,8 +129,8 @@ TEST(StructureMatch, RandomDagsStayCommonSubgraphsNearTheMaximum) {
     ASSERT_LE(static_cast<int>(m.pairs.size()), best) << t;
     ratio += static_cast<double>(m.pairs.size()) / best;
   }
-  // A heuristic: measured 0.XX of the maximum on these graphs.
-  EXPECT_GE(ratio / trials, 0.6);
+  // A heuristic: measured 0.84 of the maximum on these graphs.
+  EXPECT_GE(ratio / trials, 0.75);
   std::cout << "mean size / maximum: " << ratio / trials << "\n";
 }
 

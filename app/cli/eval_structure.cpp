@@ -17,6 +17,7 @@
 #include "app/cli/structure_options.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
 #include "core/util/timing.hpp"
 
@@ -181,7 +182,7 @@ int run_eval_structure(const EvalStructureArgs& a) {
                   {"function_weight", a.match.function_weight},
                   {"structure_weight", a.match.structure_weight},
                   {"size_weight", a.match.size_weight}};
-  if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& out) { out << j.dump(1) << "\n"; });
+  if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(j, 1));
   return 0;
 }
 

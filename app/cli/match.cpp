@@ -8,6 +8,7 @@
 #include "app/cli/structure_options.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/timing.hpp"
 
 namespace graft::cli::match_command {
@@ -53,7 +54,7 @@ int run_match(const MatchArgs& a) {
     save_psb_labels(labels, a.transfer);
     j["transfer_labels"] = a.transfer;
   }
-  write_file_atomically(a.json, [&](std::ostream& out) { out << j.dump(1) << "\n"; });
+  write_text_atomically(a.json, json_fields::dump(j, 1));
   return 0;
 }
 

@@ -6,6 +6,7 @@
 
 #include "app/cli/command.hpp"
 #include "app/cli/options.hpp"
+#include "app/cli/query_structural.hpp"
 #include "core/mesh/io.hpp"
 #include "core/select/query.hpp"
 #include "core/util/atomic_file.hpp"
@@ -22,6 +23,8 @@ struct Args {
   std::string normalization = semantic::to_string(semantic::kDefaultNormalization);
   std::string extent = select::to_string(select::kDefaultExtent);
   double scale = 1.0;
+  std::string mode = "semantic";
+  std::string function = "geodesic";
   IndexingFlags flags;
 };
 
@@ -30,6 +33,7 @@ double ms(std::chrono::steady_clock::time_point t0) {
 }
 
 int run(const Args& a) {
+  if (a.mode == "structural") return query_structural::run(a.db, a.mesh, a.selection, a.json, a.function);
   LoadOptions lo;
   if (!a.labels.empty()) lo.labels = a.labels;
   auto mesh = std::make_shared<Mesh>(load_mesh(a.mesh, lo));
@@ -146,6 +150,14 @@ const Registration reg{"query", "fits the ellipsoid to a selection and queries t
                              ->check(CLI::PositiveNumber)
                              ->capture_default_str();
                          cmd.add_option("--json", a->json, "write the result here (default: stdout)");
+                         cmd.add_option("--mode", a->mode,
+                                        "semantic (the ellipsoid; needs labels) or structural (Reeb-graph matching; "
+                                        "labels on neither side)")
+                             ->check(CLI::IsMember({"semantic", "structural"}))
+                             ->capture_default_str();
+                         cmd.add_option("--function", a->function, "structural: geodesic or centroid")
+                             ->check(CLI::IsMember({"geodesic", "centroid"}))
+                             ->capture_default_str();
                          add_indexing_flags(cmd, a->flags);
                          return [a] { return run(*a); };
                        }};

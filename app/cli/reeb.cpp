@@ -5,6 +5,7 @@
 #include "app/cli/structure_options.hpp"
 #include "core/mesh/io.hpp"
 #include "core/util/atomic_file.hpp"
+#include "core/util/json_fields.hpp"
 
 namespace graft::cli::reeb_command {
 namespace {
@@ -33,7 +34,7 @@ int run_reeb(const ReebArgs& a) {
     l.face = g.face_node;
     save_psb_labels(l, a.node_labels);
   }
-  write_file_atomically(a.json, [&](std::ostream& out) { out << j.dump(1) << "\n"; });
+  write_text_atomically(a.json, json_fields::dump(j, 1));
   return 0;
 }
 

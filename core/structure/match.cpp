@@ -214,6 +214,39 @@ double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Label
   return total > 0 ? good / total : 0.0;
 }
 
+std::vector<int> painted_nodes(const Mesh& mesh, const ReebGraph& graph, const std::vector<int>& vertices) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<char> on(tri.n_vertices(), 0);
+  for (int v : vertices)
+    if (v >= 0 && v < static_cast<int>(on.size())) on[v] = 1;
+  std::vector<double> painted(graph.nodes.size(), 0.0), total(graph.nodes.size(), 0.0);
+  for (auto fh : tri.faces()) {
+    int count = 0;
+    for (auto vh : tri.fv_range(fh)) count += on[vh.idx()];
+    const double a = tri.calc_face_area(fh);
+    const int n = graph.face_node[fh.idx()];
+    total[n] += a;
+    if (count >= 2) painted[n] += a;
+  }
+  std::vector<int> out;
+  int best = -1;
+  double best_share = 0;
+  for (std::size_t n = 0; n < graph.nodes.size(); ++n) {
+    const double share = total[n] > 0 ? painted[n] / total[n] : 0.0;
+    if (share >= 0.5) out.push_back(static_cast<int>(n));
+    if (share > best_share) best_share = share, best = static_cast<int>(n);
+  }
+  if (out.empty() && best >= 0) out.push_back(best);
+  if (out.empty() && !vertices.empty() && !graph.nodes.empty()) {
+    // A selection of lone vertices paints no face: take the node of a face around the first one.
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(vertices.front()))) {
+      out.push_back(graph.face_node[fh.idx()]);
+      break;
+    }
+  }
+  return out;
+}
+
 nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGraph& target) {
   nlohmann::json j;
   j["pairs"] = nlohmann::json::array();

@@ -22,7 +22,7 @@ struct MatchOptions {
   // true: a taken pair must keep the arcs among taken nodes identical (a common *induced*
   // subgraph, what Boost's McGregor search finds). false, the default: any one-to-one map is a
   // common subgraph whose arcs are those both graphs have, as the paper's definition (by
-  // subgraph isomorphism, not induced) allows; it scored 0.72 against 0.65 on the dev meshes.
+  // subgraph isomorphism, not induced) allows; it scored 0.719 against 0.668 on the dev meshes.
   bool induced = false;
 };
 
@@ -75,6 +75,11 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
 // The share of `mesh`'s area whose label in `predicted` has the name (case-insensitively) of its
 // label in `truth`.
 double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Labels& truth);
+
+// The nodes a painted vertex set stands for: those with at least half of their patch's area
+// painted (a face counts as painted when two of its vertices are), or else the one node with the
+// largest painted share. Ascending; empty only for an empty selection.
+std::vector<int> painted_nodes(const Mesh& mesh, const ReebGraph& graph, const std::vector<int>& vertices);
 
 nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGraph& target);
 

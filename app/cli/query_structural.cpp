@@ -1,0 +1,104 @@
+#include "app/cli/query_structural.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
+#include "core/structure/match.hpp"
+#include "core/util/atomic_file.hpp"
+#include "core/util/error.hpp"
+#include "core/util/json_fields.hpp"
+#include "core/util/timing.hpp"
+
+namespace graft::cli::query_structural {
+
+namespace fs = std::filesystem;
+
+int run(const std::string& db, const std::string& mesh_path, const std::string& selection_path, const std::string& json,
+        const std::string& function) {
+  if (!fs::is_directory(db)) throw InputError(db + ": not a folder");
+  LoadOptions no_labels;
+  no_labels.load_labels = false;
+  const Mesh source = load_mesh(mesh_path, no_labels);
+  const std::vector<int> selection = read_selection(selection_path, source.num_vertices());
+  if (selection.empty()) throw InputError(selection_path + ": the selection is empty");
+  structure::ReebOptions options;
+  options.function = structure::parse_function(function);
+  auto t0 = std::chrono::steady_clock::now();
+  const structure::ReebGraph gs = structure::build_reeb_graph(source, options);
+  const double reeb_source_ms = ms_since(t0);
+  const std::vector<int> painted = structure::painted_nodes(source, gs, selection);
+
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(db))
+    if (e.is_regular_file() && is_mesh_file(e.path())) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const fs::path source_abs = fs::weakly_canonical(mesh_path);
+  double reeb_ms = 0, match_ms = 0;
+  nlohmann::json results = nlohmann::json::array();
+  for (const fs::path& p : files) {
+    Mesh target;
+    try {
+      target = load_mesh(p, no_labels);
+    } catch (const InputError& e) {
+      std::cerr << "warning: " << e.what() << " (skipped)\n";
+      continue;
+    }
+    t0 = std::chrono::steady_clock::now();
+    const structure::ReebGraph gt = structure::build_reeb_graph(target, options);
+    reeb_ms += ms_since(t0);
+    const structure::Matching m = structure::match_graphs(gs, gt);
+    match_ms += m.ms;
+    std::vector<char> face_on(target.num_faces(), 0);
+    nlohmann::json nodes = nlohmann::json::array();
+    for (int v : painted) {
+      const int t = m.source_to_target[v];
+      if (t < 0) continue;
+      nodes.push_back({{"source_node", v}, {"target_node", t}});
+      for (int f : gt.nodes[t].faces) face_on[f] = 1;
+    }
+    std::vector<int> vertices;
+    const TriMesh& tri = target.tri();
+    for (auto fh : tri.faces())
+      if (face_on[fh.idx()])
+        for (auto vh : tri.fv_range(fh)) vertices.push_back(vh.idx());
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    const std::vector<double> va = vertex_areas(target);
+    nlohmann::json regions = nlohmann::json::array();
+    for (const auto& r : connected_regions(target, vertices)) {
+      double area = 0;
+      for (int v : r) area += va[v];
+      regions.push_back({{"vertices", r}, {"area", area}});
+    }
+    results.push_back({{"mesh", p.string()},
+                       {"vertex_count", target.num_vertices()},
+                       {"selected", vertices},
+                       {"regions", regions},
+                       {"nodes", nodes},
+                       {"is_source", fs::weakly_canonical(p) == source_abs}});
+  }
+  nlohmann::json out{{"source", mesh_path},
+                     {"mode", "structural"},
+                     {"function", function},
+                     {"selection_size", selection.size()},
+                     {"painted_nodes", painted},
+                     {"timings_ms", {{"reeb_source", reeb_source_ms}, {"reeb_database", reeb_ms}, {"match", match_ms}}},
+                     {"results", results}};
+  const std::string text = json_fields::dump(out, 2);
+  if (json.empty()) {
+    std::cout << text;
+  } else {
+    write_text_atomically(json, text);
+    std::cerr << "query: structural, " << painted.size() << " painted nodes matched on " << results.size()
+              << " meshes\n";
+  }
+  return 0;
+}
+
+}  // namespace graft::cli::query_structural
