@@ -14,9 +14,12 @@ namespace graft::structure {
 namespace {
 
 struct MatchCandidate {
+  int tier;  // 0: from an expansion when expand_first, else 1
   double cost;
   int a, b;
-  bool operator>(const MatchCandidate& o) const { return std::tie(cost, a, b) > std::tie(o.cost, o.a, o.b); }
+  bool operator>(const MatchCandidate& o) const {
+    return std::tie(tier, cost, a, b) > std::tie(o.tier, o.cost, o.a, o.b);
+  }
 };
 
 std::set<std::pair<int, int>> match_arc_set(const ReebGraph& g) {
@@ -98,7 +101,7 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
   std::priority_queue<MatchCandidate, std::vector<MatchCandidate>, std::greater<>> candidates;
   for (int a = 0; a < na; ++a)
     for (int b = 0; b < nb; ++b)
-      if (ra[a] && rb[b]) candidates.push({pair_of(a, b).cost, a, b});
+      if (ra[a] && rb[b]) candidates.push({1, pair_of(a, b).cost, a, b});
 
   Matching m;
   m.source_to_target.assign(na, -1);
@@ -123,7 +126,8 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
     target_to_source[c.b] = c.a;
     for (int x : ca[c.a])
       for (int y : cb[c.b])
-        if (m.source_to_target[x] < 0 && target_to_source[y] < 0) candidates.push({pair_of(x, y).cost, x, y});
+        if (m.source_to_target[x] < 0 && target_to_source[y] < 0)
+          candidates.push({o.expand_first ? 0 : 1, pair_of(x, y).cost, x, y});
   }
   m.ms = ms_since(t0);
   return m;

@@ -24,6 +24,9 @@ struct MatchOptions {
   // common subgraph whose arcs are those both graphs have, as the paper's definition (by
   // subgraph isomorphism, not induced) allows; it scored 0.719 against 0.668 on the dev meshes.
   bool induced = false;
+  // true: pairs from the expansion of taken pairs are taken before any further seed pair of
+  // relevant nodes (grow one common subgraph as far as it goes, then start the next).
+  bool expand_first = false;
 };
 
 // The per-node numbers St_S and Sz_S compare: degrees, and over the node's sub-graph (the node
