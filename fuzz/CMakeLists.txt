@@ -43,7 +43,7 @@ set(FUZZ_LINK_ONLY_SOURCES
   core/label/features.cpp core/label/aabb_cgal.cpp core/label/face_graph.cpp core/label/graph_cut.cpp
   core/label/train.cpp core/label/apply.cpp
   core/label/joint.cpp core/geodesic/heat_solver.cpp core/geodesic/intrinsic_triangulation.cpp
-  core/geodesic/mesh_topology.cpp)
+  core/geodesic/mesh_topology.cpp core/mesh/adjacency.cpp)
 list(TRANSFORM FUZZ_READER_SOURCES PREPEND "${GRAFT_ROOT}/")
 list(TRANSFORM FUZZ_LINK_ONLY_SOURCES PREPEND "${GRAFT_ROOT}/")
 set(FUZZ_DEPENDENCIES Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb
