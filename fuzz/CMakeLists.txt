@@ -37,7 +37,7 @@ add_link_options(-fsanitize=address,undefined)
 set(FUZZ_READER_SOURCES
   core/mesh/io.cpp core/mesh/mesh.cpp core/mesh/topology.cpp
   core/util/atomic_file.cpp core/util/progress.cpp core/util/read_file.cpp core/util/text.cpp
-  core/semantic/cache.cpp core/label/model_file.cpp core/label/model_types.cpp core/label/gentle_boost.cpp core/label/context.cpp
+  core/semantic/cache.cpp core/semantic/store_format.cpp core/label/model_file.cpp core/label/model_types.cpp core/label/gentle_boost.cpp core/label/context.cpp
   core/label/assignment.cpp app/gui/settings.cpp app/gui/replay_script.cpp fuzz/harness.cpp)
 set(FUZZ_LINK_ONLY_SOURCES
   core/label/features.cpp core/label/aabb_cgal.cpp core/label/face_graph.cpp core/label/graph_cut.cpp
@@ -60,7 +60,7 @@ target_compile_options(fuzz_core PRIVATE ${GRAFT_FUZZ_SANITIZE})
 target_link_libraries(fuzz_core PUBLIC fuzz_link_only)
 
 # One executable per harness of fuzz/harness.cpp.
-set(GRAFT_FUZZ_TARGETS off obj ply stl psb_labels seg_labels selection cache_entry model settings replay_script)
+set(GRAFT_FUZZ_TARGETS off obj ply stl psb_labels seg_labels selection cache_entry store_segment model settings replay_script)
 foreach(target ${GRAFT_FUZZ_TARGETS})
   add_executable(fuzz_${target} fuzzer.cpp)
   set_target_properties(fuzz_${target} PROPERTIES UNITY_BUILD OFF)

@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +14,7 @@
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 #include "core/semantic/cache.hpp"
+#include "core/semantic/store.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::fuzz {
@@ -123,6 +126,54 @@ void cache_entry(const std::uint8_t* data, std::size_t size) {
   fs::remove(cache.file_for(key), ec);
 }
 
+// A store segment (core/semantic/store_format.cpp), read from memory as the store maps it. Unless
+// its size is odd, the harness sets the header's method and size and repairs the entries', the
+// table's and the header's checksums, so that the fuzzer reaches the checks behind them. Damage
+// must drop entries, never throw or crash, and what is kept must be safe to scan.
+void store_segment(const std::uint8_t* data, std::size_t size) {
+  std::vector<std::uint64_t> buffer(size / 8 + 1, 0);
+  char* p = reinterpret_cast<char*>(buffer.data());
+  std::memcpy(p, data, size);
+  if (size >= 64 && size % 2 == 0) {
+    const std::uint64_t method = static_cast<std::uint64_t>(geodesic::Method::Heat), total = size;
+    std::memcpy(p + 24, &method, 8);
+    std::memcpy(p + 32, &total, 8);
+    std::uint32_t count = 0;
+    std::memcpy(&count, p + 12, 4);
+    const std::size_t rows = std::min<std::size_t>(count, (size - 64) / 24);
+    for (std::size_t i = 0; i < rows; ++i) {
+      std::uint64_t off = 0, len = 0;
+      std::memcpy(&off, p + 64 + 24 * i, 8);
+      std::memcpy(&len, p + 64 + 24 * i + 8, 8);
+      if (off > size || len > size - off) continue;
+      const std::uint64_t sum = semantic::store_checksum(p + off, len);
+      std::memcpy(p + 64 + 24 * i + 16, &sum, 8);
+    }
+    if (rows == count) {
+      const std::uint64_t sum = semantic::store_checksum(p + 64, 24 * rows);
+      std::memcpy(p + 40, &sum, 8);
+    }
+    std::memset(p + 56, 0, 8);
+    const std::uint64_t head = semantic::store_checksum(p, 64);
+    std::memcpy(p + 56, &head, 8);
+  }
+  std::uint64_t sequence = 0;
+  int rejected = 0;
+  std::string why;
+  const auto meshes = semantic::decode_store_segment(p, size, geodesic::Method::Heat, &sequence, &rejected, &why);
+  for (const auto& m : meshes) {
+    // What the query reads: every neighbour and every value.
+    for (int v = 0; v < m.num_vertices; ++v) {
+      for (int k = m.adjacency_offset[v]; k < m.adjacency_offset[v + 1]; ++k) {
+        if (m.adjacency[k] < 0 || m.adjacency[k] >= m.num_vertices) std::abort();
+      }
+    }
+    for (std::size_t k = 0; k < m.labels.size() * static_cast<std::size_t>(m.num_vertices); ++k) {
+      if (!(m.values[k] <= m.far)) std::abort();
+    }
+  }
+}
+
 void model(const std::uint8_t* data, std::size_t size) {
   const fs::path p = put("model.json", data, size);
   expect_input_errors_only([&] { label::load_model(p); });
@@ -167,6 +218,7 @@ const std::vector<Target>& targets() {
       {"seg_labels", seg_labels},
       {"selection", selection},
       {"cache_entry", cache_entry},
+      {"store_segment", store_segment},
       {"model", model},
       {"settings", settings},
       {"replay_script", replay_script},

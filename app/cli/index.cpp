@@ -23,8 +23,26 @@ struct Args {
 
 int run(const Args& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  const auto db = semantic::Database::open(a.db, database_options(a.flags, "index"));
+  const auto options = database_options(a.flags, "index");
+  const auto db = semantic::Database::open(a.db, options);
   const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // The store (docs/STORE.md) is what `graft query` and the window open; it lives with the cache.
+  nlohmann::json store_json;
+  if (options.use_cache) {
+    const auto t1 = std::chrono::steady_clock::now();
+    semantic::StoreOptions so;
+    so.database = options;
+    so.database.progress = nullptr;
+    so.loaded = &db;
+    semantic::StoreReport report;
+    const auto store = semantic::Store::update(a.db, so, &report);
+    store_json = {{"folder", escape_text(store.folder().string())},
+                  {"bytes", store.mapped_bytes()},
+                  {"kept", report.kept},
+                  {"written", report.indexed.size()},
+                  {"rejected", report.rejected},
+                  {"timings_ms", {{"update", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count()}}}};
+  }
   warn_about_entries(db);
   nlohmann::json meshes = nlohmann::json::array();
   int broken = 0;
@@ -52,7 +70,7 @@ int run(const Args& a) {
   }
   std::vector<std::string> skipped;
   for (const auto& why : db.skipped()) skipped.push_back(escape_text(why));
-  const nlohmann::json out{{"db", escape_text(a.db)},
+  nlohmann::json out{{"db", escape_text(a.db)},
                            {"method", a.flags.method},
                            {"label_space", db.label_space()},
                            {"meshes", meshes},
@@ -61,6 +79,7 @@ int run(const Args& a) {
                            {"broken", broken},
                            {"skipped", skipped},
                            {"timings_ms", {{"total", total_ms}}}};
+  if (!store_json.is_null()) out["store"] = store_json;
   // Label names are checked to be UTF-8 when read; `replace` is the net for anything else.
   if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(out, 2));
   std::printf("indexed %zu meshes (%d labeled, %d broken) with %zu labels in %.0f ms\n", db.entries().size(),

@@ -46,6 +46,19 @@ void warn_about_entries(const semantic::Database& db) {
   }
 }
 
+void warn_about_store_entries(const semantic::Store& store) {
+  for (const auto& why : store.skipped()) std::cerr << "warning: skipped " << escape_text(why) << "\n";
+  for (const auto& e : store.entries()) {
+    if (!e.mesh) {
+      std::cerr << "warning: " << escape_text(e.path.string()) << " is not indexed yet: skipped by queries\n";
+    } else if (e.mesh->status == semantic::StoredMesh::Broken) {
+      std::cerr << "warning: skipped " << escape_text(e.mesh->message) << "\n";
+    } else if (!e.mesh->labeled()) {
+      std::cerr << "warning: " << escape_text(e.path.string()) << " has no labels: listed as unlabeled, skipped by queries\n";
+    }
+  }
+}
+
 std::vector<std::string> entry_categories(const semantic::Database& db, const std::string& dir,
                                           const std::vector<std::string>& only) {
   namespace fs = std::filesystem;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/semantic/database.hpp"
+#include "core/semantic/store.hpp"
 
 namespace graft::cli {
 
@@ -23,6 +24,8 @@ semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std
 
 // Prints one `warning:` line per broken or unlabeled database entry on stderr.
 void warn_about_entries(const semantic::Database& db);
+// The same for the entries of a store.
+void warn_about_store_entries(const semantic::Store& store);
 
 // Each entry's category: its folder relative to the database folder `dir` (PSB: Human,
 // FourLeg, ...; the folder's own name for meshes at its top). With `only` non-empty, entries of

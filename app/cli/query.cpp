@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <iostream>
+#include <optional>
 
 #include "app/cli/command.hpp"
 #include "app/cli/options.hpp"
@@ -15,6 +16,8 @@
 
 namespace graft::cli::query_command {
 namespace {
+
+namespace fs = std::filesystem;
 
 struct Args {
   std::string db, mesh, labels, selection, json;
@@ -46,31 +49,75 @@ int run(const Args& a) {
   if (a.k_ring < 0) throw InputError("--k-ring must be 0 or more");
 
   const auto options = database_options(a.flags, "index");
-  semantic::Database db = semantic::Database::open(a.db, options);
-  warn_about_entries(db);
-  if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
-  int source = -1;
-  if (const auto* e = db.find(a.mesh); e && a.labels.empty()) {
-    source = static_cast<int>(e - db.entries().data());
-  } else {
-    db.add(mesh, options);
-    source = static_cast<int>(db.entries().size()) - 1;
-  }
-  const select::QueryIndex index(db, semantic::parse_normalization(a.normalization));
-
+  const bool use_store = options.use_cache && a.normalization == semantic::to_string(semantic::kDefaultNormalization);
   select::FitOptions fit;
   fit.k_ring = a.k_ring;
   fit.energy = select::parse_energy(a.energy);
-  const auto t0 = std::chrono::steady_clock::now();
-  const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*db.entries()[source].mesh, index.descriptor(source), selection, fit);
-  const double fit_ms = ms(t0);
   select::AnswerOptions answer;
   answer.extent = select::parse_extent(a.extent);
   answer.scale = a.scale;
-  const select::Painted painted = select::painted_region(*db.entries()[source].mesh, index.descriptor(source), selection);
+
+  // Two ways to the same answer: the store (mapped, nothing rebuilt; the default normalization)
+  // or the database opened in memory (another normalization, or --no-cache).
+  std::optional<semantic::Database> db;
+  std::optional<semantic::Store> store;
+  std::unique_ptr<select::QueryIndex> index;
+  std::unique_ptr<select::StoreIndex> store_index;
+  std::vector<fs::path> paths;  // per entry
+  int source = -1;
+  Eigen::MatrixXd source_descriptor;
+  const Mesh* source_mesh = mesh.get();
+  if (use_store) {
+    semantic::StoreOptions so;
+    so.database = options;
+    store = semantic::Store::update(a.db, so);
+    warn_about_store_entries(*store);
+    if (store->num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
+    store_index = std::make_unique<select::StoreIndex>(*store);
+    for (const auto& e : store->entries()) paths.push_back(e.path);
+    if (a.labels.empty()) {
+      std::error_code ec;
+      const fs::path want = fs::weakly_canonical(a.mesh, ec);
+      for (std::size_t i = 0; i < paths.size() && source < 0; ++i) {
+        if (paths[i].filename() == want.filename() && fs::weakly_canonical(paths[i], ec) == want && store->entries()[i].mesh &&
+            store->entries()[i].mesh->labeled()) {
+          source = static_cast<int>(i);
+        }
+      }
+    }
+    const auto descriptor = semantic::cached_descriptor(*mesh, options);
+    if (source < 0) {
+      source = store_index->add(*mesh, *descriptor);
+      paths.push_back(a.mesh);
+    }
+    source_descriptor = semantic::aligned_descriptor(*descriptor, store_index->label_space(), semantic::kDefaultNormalization);
+  } else {
+    db = semantic::Database::open(a.db, options);
+    warn_about_entries(*db);
+    if (db->num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
+    if (const auto* e = db->find(a.mesh); e && a.labels.empty()) {
+      source = static_cast<int>(e - db->entries().data());
+    } else {
+      db->add(mesh, options);
+      source = static_cast<int>(db->entries().size()) - 1;
+    }
+    index = std::make_unique<select::QueryIndex>(*db, semantic::parse_normalization(a.normalization));
+    for (const auto& e : db->entries()) paths.push_back(e.path);
+    source_mesh = db->entries()[source].mesh.get();
+    source_descriptor = index->descriptor(source);
+  }
+  const std::vector<std::string> label_space = store_index ? store_index->label_space() : db->label_space();
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*source_mesh, source_descriptor, selection, fit);
+  const double fit_ms = ms(t0);
+  const select::Painted painted = select::painted_region(*source_mesh, source_descriptor, selection);
   const auto t1 = std::chrono::steady_clock::now();
-  const auto results = index.query(ellipsoid, painted, answer);
+  const auto results = store_index ? store_index->query(ellipsoid, painted, answer) : index->query(ellipsoid, painted, answer);
   const double query_ms = ms(t1);
+  const std::function<double(int)> total_area = [&](int entry) {
+    return store_index ? store_index->total_area(entry) : index->total_area(entry);
+  };
 
   nlohmann::json center = nlohmann::json::array(), axes = nlohmann::json::array();
   for (int i = 0; i < ellipsoid.dims(); ++i) {
@@ -79,7 +126,7 @@ int run(const Args& a) {
     axes.push_back(std::isfinite(ellipsoid.axes[i]) ? nlohmann::json(ellipsoid.axes[i]) : nlohmann::json());
   }
   nlohmann::json out{{"source", a.mesh},
-                     {"labels", db.label_space()},
+                     {"labels", label_space},
                      {"ellipsoid", {{"center", center}, {"axes", axes}, {"evaluations", ellipsoid.evaluations},
                                     {"energy", ellipsoid.energy}}},
                      {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
@@ -91,18 +138,17 @@ int run(const Args& a) {
                      {"painted_share", painted.share}};
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : results) {
-    const auto& e = db.entries()[r.entry];
     // The source added for this query is reported under its own path like any other mesh.
     nlohmann::json regions = nlohmann::json::array();
     for (const auto& g : r.regions) regions.push_back({{"vertices", g.vertices}, {"area", g.area}, {"mean_q", g.mean_q}});
-    list.push_back({{"mesh", e.path.string()}, {"vertex_count", r.vertex_count}, {"selected", r.selected},
+    list.push_back({{"mesh", paths[static_cast<std::size_t>(r.entry)].string()}, {"vertex_count", r.vertex_count}, {"selected", r.selected},
                     {"regions", regions}, {"is_source", r.entry == source}});
   }
   out["results"] = list;
   // The regions of every other mesh in the order the window lists them (select::rank_hits).
   nlohmann::json ranked = nlohmann::json::array();
-  for (const auto& h : select::rank_hits(results, index, painted.share, source)) {
-    ranked.push_back({{"mesh", db.entries()[h.entry].path.string()}, {"region", h.region}, {"share", h.share},
+  for (const auto& h : select::rank_hits(results, total_area, painted.share, source)) {
+    ranked.push_back({{"mesh", paths[static_cast<std::size_t>(h.entry)].string()}, {"region", h.region}, {"share", h.share},
                       {"mean_q", h.mean_q}});
   }
   out["ranked"] = ranked;

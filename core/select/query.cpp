@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -134,29 +135,44 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     const int dims = static_cast<int>(p.descriptor.cols());
     const long n = p.descriptor.rows();
     double far = 0.0;
-    p.present.assign(dims, 0);
+    MeshView& view = p.view;
+    view.entry = p.entry;
+    view.n = n;
+    view.present.assign(dims, 0);
     for (int i = 0; i < dims; ++i) {
       for (long v = 0; v < n; ++v) {
         const double x = p.descriptor(v, i);
         if (!std::isfinite(x)) continue;
-        p.present[i] = 1;
+        view.present[i] = 1;
         far = std::max(far, x);
       }
     }
     if (far <= 0.0) far = 1.0;
+    view.far = static_cast<float>(far);
     p.values = p.descriptor.cast<float>();
-    p.lo = Eigen::VectorXd::Constant(dims, std::numeric_limits<double>::infinity());
-    p.hi = Eigen::VectorXd::Constant(dims, -std::numeric_limits<double>::infinity());
+    constexpr long kBlock = semantic::kStoreClusterSize;
+    view.clusters = (n + kBlock - 1) / kBlock;
+    p.cluster_lo.assign(static_cast<std::size_t>(dims * view.clusters), std::numeric_limits<float>::infinity());
+    p.cluster_hi.assign(static_cast<std::size_t>(dims * view.clusters), -std::numeric_limits<float>::infinity());
+    view.lo.assign(dims, std::numeric_limits<double>::infinity());
+    view.hi.assign(dims, -std::numeric_limits<double>::infinity());
     for (int i = 0; i < dims; ++i) {
       float* col = p.values.col(i).data();
       for (long v = 0; v < n; ++v) {
         if (!std::isfinite(col[v])) col[v] = static_cast<float>(far);
-        p.lo[i] = std::min(p.lo[i], static_cast<double>(col[v]));
-        p.hi[i] = std::max(p.hi[i], static_cast<double>(col[v]));
+        view.lo[i] = std::min(view.lo[i], static_cast<double>(col[v]));
+        view.hi[i] = std::max(view.hi[i], static_cast<double>(col[v]));
+        const std::size_t c = static_cast<std::size_t>(i * view.clusters + v / kBlock);
+        p.cluster_lo[c] = std::min(p.cluster_lo[c], col[v]);
+        p.cluster_hi[c] = std::max(p.cluster_hi[c], col[v]);
       }
+      view.column.push_back(col);
+      view.cluster_lo.push_back(p.cluster_lo.data() + i * view.clusters);
+      view.cluster_hi.push_back(p.cluster_hi.data() + i * view.clusters);
     }
     p.areas = graft::vertex_areas(*e.mesh);
-    for (double a : p.areas) p.total_area += a;
+    for (double a : p.areas) view.total_area += a;
+    view.areas = p.areas.data();
     const TriMesh& tri = e.mesh->tri();
     p.adjacency_offset.assign(static_cast<std::size_t>(n) + 1, 0);
     for (auto vh : tri.vertices()) {
@@ -173,6 +189,8 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       int at = p.adjacency_offset[static_cast<std::size_t>(vh.idx())];
       for (auto w : tri.vv_range(vh)) p.adjacency[static_cast<std::size_t>(at++)] = w.idx();
     }
+    view.adjacency_offset = p.adjacency_offset.data();
+    view.adjacency = p.adjacency.data();
   });
 }
 
@@ -191,16 +209,21 @@ const std::vector<double>& QueryIndex::vertex_areas(int entry) const {
 double QueryIndex::total_area(int entry) const {
   const int s = slot_of_entry_.at(entry);
   if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
-  return prepared_[s].total_area;
+  return prepared_[s].view.total_area;
 }
 
 std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIndex& index, double painted_share,
                            int skip) {
+  return rank_hits(results, [&](int entry) { return index.total_area(entry); }, painted_share, skip);
+}
+
+std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::function<double(int)>& total_area,
+                           double painted_share, int skip) {
   std::vector<Hit> hits;
   const double share = std::max(painted_share, 1e-12);
   for (const auto& r : results) {
     if (r.entry == skip) continue;
-    const double total = index.total_area(r.entry);
+    const double total = total_area(r.entry);
     for (std::size_t k = 0; k < r.regions.size(); ++k) {
       Hit h;
       h.entry = r.entry;
@@ -222,11 +245,19 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIn
   return hits;
 }
 
-QueryIndex::Terms QueryIndex::terms(const Prepared& p, const Ellipsoid& e) const {
-  Terms t;
+namespace {
+
+// The dimensions a query on one mesh scans, with their centers and 1/a^2, as floats.
+struct ScanTerms {
+  std::vector<int> dims;
+  std::vector<float> center, inv2;
+};
+
+ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent) {
+  ScanTerms t;
   for (int i = 0; i < e.dims(); ++i) {
     if (!std::isfinite(e.axes[i])) continue;
-    if (!p.present[i] && absent_ == AbsentLabel::Skip) continue;
+    if (!p.present[i] && absent == AbsentLabel::Skip) continue;
     t.dims.push_back(i);
     t.center.push_back(static_cast<float>(e.center[i]));
     t.inv2.push_back(static_cast<float>(1.0 / (e.axes[i] * e.axes[i])));
@@ -234,9 +265,14 @@ QueryIndex::Terms QueryIndex::terms(const Prepared& p, const Ellipsoid& e) const
   return t;
 }
 
+void cap_scan_axes(ScanTerms& t, double cap) {
+  if (cap <= 0.0) return;
+  for (float& w : t.inv2) w = std::max(w, static_cast<float>(1.0 / (cap * cap)));
+}
+
 // The box of a mesh's descriptors misses the ellipsoid if even its closest point to the center
 // has q >= 1: nothing inside, skip the mesh.
-bool QueryIndex::may_intersect(const Prepared& p, const Terms& t) const {
+bool view_may_intersect(const MeshView& p, const ScanTerms& t) {
   if (t.dims.empty()) return false;  // no constrained label on this mesh: no evidence, nothing retrieved
   double q = 0.0;
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
@@ -248,39 +284,67 @@ bool QueryIndex::may_intersect(const Prepared& p, const Terms& t) const {
   return q < 1.0;
 }
 
-double QueryIndex::q_of(const Prepared& p, const Terms& t, int v) const {
+double view_q(const MeshView& p, const ScanTerms& t, int v) {
   double q = 0.0;
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
-    const double d = static_cast<double>(p.values(v, t.dims[k])) - t.center[k];
+    const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
+    const double d = static_cast<double>(col ? col[v] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
   return q;
 }
 
-// Blocks of rows: each block's q lives in L1 while the scanned columns stream through it once,
-// in float, vectorized; large meshes split their blocks over the threads.
-std::vector<int> QueryIndex::inside(const Prepared& p, const Terms& t) const {
-  constexpr long kBlock = 512;
+// No vertex of block `c` has a float q below this. The bound is the box's in double, lowered by
+// far more than the float sum's rounding (a relative 2^-24 per term), so pruning never drops a
+// vertex the full scan keeps.
+double cluster_floor(const MeshView& p, const ScanTerms& t, long c) {
+  double q = 0.0;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const std::size_t i = static_cast<std::size_t>(t.dims[k]);
+    const double lo = p.cluster_lo[i] ? p.cluster_lo[i][c] : p.far;
+    const double hi = p.cluster_hi[i] ? p.cluster_hi[i][c] : p.far;
+    const double d = std::clamp(static_cast<double>(t.center[k]), lo, hi) - t.center[k];
+    q += d * d * t.inv2[k];
+  }
+  return q * (1.0 - 1e-4) - 1e-30;
+}
+
+// Every q of vertices [b, b + len) into q[0..len), in float, one column at a time (vectorized).
+void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) {
+  for (long j = 0; j < len; ++j) q[j] = 0.0f;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
+    const float c = t.center[k], w = t.inv2[k];
+    if (col) {
+      col += b;
+      for (long j = 0; j < len; ++j) {
+        const float d = col[j] - c;
+        q[j] += d * d * w;
+      }
+    } else {
+      const float d = p.far - c;
+      for (long j = 0; j < len; ++j) q[j] += d * d * w;
+    }
+  }
+}
+
+// Blocks of rows (one block per cluster): each block's q lives in L1 while the scanned columns
+// stream through it once; blocks whose bounds keep them outside are not read (with `prune`);
+// large meshes split their blocks over the threads.
+std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) {
+  constexpr long kBlock = semantic::kStoreClusterSize;
   constexpr long kChunk = 32 * kBlock;  // rows per parallel task
-  const long n = p.values.rows();
+  const long n = p.n;
   const long chunks = (n + kChunk - 1) / kChunk;
   std::vector<std::vector<int>> found(static_cast<std::size_t>(chunks));
-  const std::size_t nt = t.dims.size();
   auto scan = [&](long chunk) {
     std::vector<int>& out = found[static_cast<std::size_t>(chunk)];
     alignas(64) float q[kBlock];
     const long end = std::min(n, (chunk + 1) * kChunk);
     for (long b = chunk * kChunk; b < end; b += kBlock) {
+      if (prune && cluster_floor(p, t, b / kBlock) >= 1.0) continue;
       const long len = std::min(kBlock, end - b);
-      for (long j = 0; j < len; ++j) q[j] = 0.0f;
-      for (std::size_t k = 0; k < nt; ++k) {
-        const float* col = p.values.col(t.dims[k]).data() + b;
-        const float c = t.center[k], w = t.inv2[k];
-        for (long j = 0; j < len; ++j) {
-          const float d = col[j] - c;
-          q[j] += d * d * w;
-        }
-      }
+      block_q(p, t, b, len, q);
       for (long j = 0; j < len; ++j) {
         if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
       }
@@ -297,31 +361,66 @@ std::vector<int> QueryIndex::inside(const Prepared& p, const Terms& t) const {
   return out;
 }
 
-std::vector<float> QueryIndex::all_q(const Prepared& p, const Terms& t) const {
-  const long n = p.values.rows();
-  std::vector<float> q(static_cast<std::size_t>(n), 0.0f);
-  for (std::size_t k = 0; k < t.dims.size(); ++k) {
-    const float* col = p.values.col(t.dims[k]).data();
-    const float c = t.center[k], w = t.inv2[k];
-    for (long j = 0; j < n; ++j) {
-      const float d = col[j] - c;
-      q[static_cast<std::size_t>(j)] += d * d * w;
-    }
-  }
-  return q;
-}
-
-void QueryIndex::cap_axes(Terms& t, double cap) {
-  if (cap <= 0.0) return;
-  for (float& w : t.inv2) w = std::max(w, static_cast<float>(1.0 / (cap * cap)));
-}
-
-bool QueryIndex::has_meaning(const Prepared& p, const Painted& painted) const {
+bool view_has_meaning(const MeshView& p, const Painted& painted) {
   if (painted.labels.empty()) return true;  // painted off every label: nothing to require
   for (int l : painted.labels) {
     if (l >= 0 && l < static_cast<int>(p.present.size()) && p.present[static_cast<std::size_t>(l)]) return true;
   }
   return false;
+}
+
+// connected_regions over the view's adjacency (the mesh's vv order, so the same regions in the
+// same order).
+std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<int>& vertices) {
+  std::vector<int> region(static_cast<std::size_t>(p.n), -2);  // -2: not in the set
+  for (int v : vertices) region[static_cast<std::size_t>(v)] = -1;
+  std::vector<std::vector<int>> out;
+  std::vector<int> stack;
+  for (int start : vertices) {
+    if (region[static_cast<std::size_t>(start)] != -1) continue;
+    const int id = static_cast<int>(out.size());
+    out.emplace_back();
+    region[static_cast<std::size_t>(start)] = id;
+    stack.push_back(start);
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      out[static_cast<std::size_t>(id)].push_back(v);
+      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
+        const int w = p.adjacency[k];
+        if (region[static_cast<std::size_t>(w)] == -1) {
+          region[static_cast<std::size_t>(w)] = id;
+          stack.push_back(w);
+        }
+      }
+    }
+    std::sort(out[static_cast<std::size_t>(id)].begin(), out[static_cast<std::size_t>(id)].end());
+  }
+  return out;
+}
+
+// Per-thread arrays of the sweep, kept between meshes at their defaults (parent -1, area 0, no
+// group, no block computed) and reset only where a sweep touched them, so that a mesh costs what
+// its answer touches, not its size.
+struct SweepScratch {
+  std::vector<int> parent, group_of;
+  std::vector<double> area;
+  std::vector<float> q;
+  std::vector<char> block_done;
+  void reserve(long n, long blocks) {
+    if (static_cast<long>(parent.size()) < n) {
+      parent.resize(static_cast<std::size_t>(n), -1);
+      group_of.resize(static_cast<std::size_t>(n), -1);
+      area.resize(static_cast<std::size_t>(n), 0.0);
+      q.resize(static_cast<std::size_t>(n), 0.0f);
+    }
+    if (static_cast<long>(block_done.size()) < blocks) block_done.resize(static_cast<std::size_t>(blocks), 0);
+  }
+};
+
+SweepScratch& sweep_scratch() {
+  thread_local SweepScratch s;
+  return s;
 }
 
 // The sub-level sets of q, swept upwards with a union-find over the mesh's edges (a watershed):
@@ -332,21 +431,52 @@ bool QueryIndex::has_meaning(const Prepared& p, const Painted& painted) const {
 // share of the mesh. Written here because no packaged library sweeps a vertex function's
 // sub-level sets on a mesh graph (Boost's incremental components lack the area bookkeeping
 // and the early stop).
-std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& t, const Painted& painted,
-                                                const AnswerOptions& o) const {
-  const int n = static_cast<int>(p.values.rows());
+//
+// With `prune`, q is computed block by block in the order of the blocks' lower bounds, only until
+// the vertices the sweep takes are known to be the lowest (the next block's bound lies above
+// them), and for the neighbours the growth reaches. The vertices taken, their order (q, then
+// index) and so the regions are those of the full scan.
+std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
+                                         const AnswerOptions& o, bool prune) {
+  const long n = p.n;
   if (n == 0) return {};
+  constexpr long kBlock = semantic::kStoreClusterSize;
   const double need = std::clamp(painted.share * o.scale / std::max(painted.pieces, 1), 0.0, 1.0) * p.total_area;
-  const std::vector<float> q = all_q(p, t);
-  std::vector<int> order(static_cast<std::size_t>(n));
-  for (int v = 0; v < n; ++v) order[static_cast<std::size_t>(v)] = v;
+  SweepScratch& s = sweep_scratch();
+  const long blocks = (n + kBlock - 1) / kBlock;
+  s.reserve(n, blocks);
+  float* q = s.q.data();
+  std::vector<long> computed;
+  auto compute = [&](long c) {
+    if (s.block_done[static_cast<std::size_t>(c)]) return false;
+    s.block_done[static_cast<std::size_t>(c)] = 1;
+    computed.push_back(c);
+    block_q(p, t, c * kBlock, std::min(kBlock, n - c * kBlock), q + c * kBlock);
+    return true;
+  };
   auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
-  std::vector<int> parent(static_cast<std::size_t>(n), -1);
-  std::vector<double> area(static_cast<std::size_t>(n), 0.0);
+  // Blocks by their lower bound; without pruning every block is computed at once.
+  std::vector<std::pair<double, long>> floors;
+  std::vector<int> pool;  // computed vertices not yet taken
+  if (prune) {
+    floors.reserve(static_cast<std::size_t>(blocks));
+    for (long c = 0; c < blocks; ++c) floors.emplace_back(cluster_floor(p, t, c), c);
+    std::sort(floors.begin(), floors.end());
+  } else {
+    for (long c = 0; c < blocks; ++c) compute(c);
+    pool.resize(static_cast<std::size_t>(n));
+    for (long v = 0; v < n; ++v) pool[static_cast<std::size_t>(v)] = static_cast<int>(v);
+  }
+  std::size_t next = 0;  // next block of `floors`
+  auto add_block = [&](long c) {
+    if (!compute(c)) return;
+    for (long v = c * kBlock; v < std::min(n, (c + 1) * kBlock); ++v) pool.push_back(static_cast<int>(v));
+  };
+  std::vector<int> order;  // the vertices taken, lowest q first
   auto find = [&](int v) {
-    while (parent[v] != v) {
-      parent[v] = parent[parent[v]];
-      v = parent[v];
+    while (s.parent[v] != v) {
+      s.parent[v] = s.parent[s.parent[v]];
+      v = s.parent[v];
     }
     return v;
   };
@@ -356,22 +486,34 @@ std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& 
   int core = -1;
   long added = 0;
   while (core < 0) {
-    // [0, added) holds the smallest already, in order; pick the next ones from the rest.
-    std::nth_element(order.begin() + added, order.begin() + (m - 1), order.end(), by_q);
-    std::sort(order.begin() + added, order.begin() + m, by_q);
+    const std::size_t want = static_cast<std::size_t>(m) - order.size();
+    if (prune) {
+      // Blocks join until the `want`-th lowest of the pool is below every block left.
+      while (next < floors.size()) {
+        if (pool.size() >= want) {
+          std::nth_element(pool.begin(), pool.begin() + static_cast<long>(want - 1), pool.end(), by_q);
+          if (q[pool[want - 1]] < floors[next].first) break;
+        }
+        add_block(floors[next++].second);
+      }
+    }
+    std::nth_element(pool.begin(), pool.begin() + static_cast<long>(want - 1), pool.end(), by_q);
+    std::sort(pool.begin(), pool.begin() + static_cast<long>(want), by_q);
+    order.insert(order.end(), pool.begin(), pool.begin() + static_cast<long>(want));
+    pool.erase(pool.begin(), pool.begin() + static_cast<long>(want));
     for (; added < m && core < 0; ++added) {
       const int v = order[static_cast<std::size_t>(added)];
-      parent[v] = v;
-      area[v] = p.areas[v];
+      s.parent[v] = v;
+      s.area[v] = p.areas[v];
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
-        const int w = p.adjacency[static_cast<std::size_t>(k)];
-        if (parent[w] < 0) continue;
+        const int w = p.adjacency[k];
+        if (s.parent[w] < 0) continue;
         const int a = find(v), b = find(w);
         if (a == b) continue;
-        parent[a] = b;
-        area[b] += area[a];
+        s.parent[a] = b;
+        s.area[b] += s.area[a];
       }
-      if (area[find(v)] >= need) core = find(v);
+      if (s.area[find(v)] >= need) core = find(v);
     }
     if (core >= 0 || m == n) break;
     m = std::min<long>(n, 2 * m);
@@ -379,28 +521,28 @@ std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& 
   if (core < 0) {  // the whole mesh is too small a component for the share: take its largest part
     for (long i = 0; i < added; ++i) {
       const int r = find(order[static_cast<std::size_t>(i)]);
-      if (core < 0 || area[r] > area[core]) core = r;
+      if (core < 0 || s.area[r] > s.area[core]) core = r;
     }
   }
   // The occurrences: the core, then every comparably large region at the core's level.
   std::vector<int> roots{core};
   for (long i = 0; i < added; ++i) {
     const int v = order[static_cast<std::size_t>(i)];
-    if (parent[v] == v && v != core && area[v] >= o.instance_fraction * need) roots.push_back(v);
+    if (s.parent[v] == v && v != core && s.area[v] >= o.instance_fraction * need) roots.push_back(v);
   }
-  std::vector<int> group_of(static_cast<std::size_t>(n), -1);
   std::vector<std::vector<int>> groups(roots.size());
   std::vector<double> group_area(roots.size(), 0.0);
-  for (std::size_t g = 0; g < roots.size(); ++g) group_of[roots[g]] = static_cast<int>(g);
   for (long i = 0; i < added; ++i) {
     const int v = order[static_cast<std::size_t>(i)];
-    const int g = group_of[find(v)];
-    if (g < 0) continue;
+    const int r = find(v);
+    const auto it = std::find(roots.begin(), roots.end(), r);
+    if (it == roots.end()) continue;
+    const std::size_t g = static_cast<std::size_t>(it - roots.begin());
     groups[g].push_back(v);
     group_area[g] += p.areas[v];
   }
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    for (int v : groups[g]) group_of[v] = static_cast<int>(g);
+    for (int v : groups[g]) s.group_of[v] = static_cast<int>(g);
   }
   // Grow each further occurrence to the needed area through its lowest-q neighbours.
   for (std::size_t g = 1; g < groups.size(); ++g) {
@@ -408,95 +550,84 @@ std::vector<std::vector<int>> QueryIndex::sized(const Prepared& p, const Terms& 
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> frontier;
     auto push_neighbours = [&](int v) {
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
-        const int w = p.adjacency[static_cast<std::size_t>(k)];
-        if (group_of[w] < 0) frontier.emplace(q[w], w);
+        const int w = p.adjacency[k];
+        if (s.group_of[w] >= 0) continue;
+        compute(w / kBlock);
+        frontier.emplace(q[w], w);
       }
     };
     for (int v : groups[g]) push_neighbours(v);
     while (group_area[g] < need && !frontier.empty()) {
       const int v = frontier.top().second;
       frontier.pop();
-      if (group_of[v] >= 0) continue;
-      group_of[v] = static_cast<int>(g);
+      if (s.group_of[v] >= 0) continue;
+      s.group_of[v] = static_cast<int>(g);
       groups[g].push_back(v);
       group_area[g] += p.areas[v];
       push_neighbours(v);
     }
   }
+  // Back to the defaults where this sweep wrote.
+  for (const int v : order) {
+    s.parent[v] = -1;
+    s.area[v] = 0.0;
+  }
+  for (const auto& g : groups) {
+    for (int v : g) s.group_of[v] = -1;
+  }
+  for (long c : computed) s.block_done[static_cast<std::size_t>(c)] = 0;
   for (auto& g : groups) std::sort(g.begin(), g.end());
   return groups;
 }
 
-std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Painted& painted,
-                                         const AnswerOptions& options) const {
-  if (options.extent == Extent::Ellipsoid) return query_entry(e, entry);
-  const int s = slot_of_entry_.at(entry);
-  if (s < 0) return {};
-  const Prepared& p = prepared_[s];
-  Terms t = terms(p, e);
-  if (t.dims.empty() || !has_meaning(p, painted)) return {};
-  cap_axes(t, options.axis_cap);
-  std::vector<int> out;
-  for (auto& g : sized(p, t, painted, options)) out.insert(out.end(), g.begin(), g.end());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry) const {
-  const int s = slot_of_entry_.at(entry);
-  if (s < 0) return {};
-  const Prepared& p = prepared_[s];
-  const Terms t = terms(p, e);
-  if (!may_intersect(p, t)) return {};
-  return inside(p, t);
-}
-
-MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted,
-                                 const AnswerOptions& options, bool with_regions) const {
+// One mesh's answer. `on_label(v, l)`: vertex v lies on label l (d_l = 0).
+MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
+                       bool with_regions, AbsentLabel absent) {
   MeshResult r;
   r.entry = p.entry;
-  r.vertex_count = static_cast<int>(p.descriptor.rows());
-  Terms t = terms(p, e);
+  r.vertex_count = static_cast<int>(p.n);
+  ScanTerms t = scan_terms(p, e, absent);
   std::vector<std::vector<int>> groups;
   if (options.extent == Extent::Share) {
-    if (t.dims.empty() || !has_meaning(p, painted)) {
+    if (t.dims.empty() || !view_has_meaning(p, painted)) {
       r.rejected = true;
       return r;
     }
-    cap_axes(t, options.axis_cap);
+    cap_scan_axes(t, options.axis_cap);
     if (painted.whole_labels) {
       // Whole parts painted ask for those parts: each mesh answers with its own vertices of the
       // same labels (d_l = 0), whatever their share of it (a pig's legs are shorter than a cow's).
       std::vector<int> own;
-      for (int v = 0; v < static_cast<int>(p.descriptor.rows()); ++v) {
+      for (int v = 0; v < static_cast<int>(p.n); ++v) {
         for (int l : painted.labels) {
-          if (l < p.descriptor.cols() && p.descriptor(v, l) <= 0.0) {
+          const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
+          if (col && col[v] <= 0.0f) {
             own.push_back(v);
             break;
           }
         }
       }
-      groups = connected_regions(*db_.entries()[p.entry].mesh, own);
+      groups = view_regions(p, own);
     } else {
-      groups = sized(p, t, painted, options);
+      groups = view_sized(p, t, painted, options, options.prune);
     }
     for (const auto& g : groups) r.selected.insert(r.selected.end(), g.begin(), g.end());
     std::sort(r.selected.begin(), r.selected.end());
   } else {
-    if (!may_intersect(p, t)) {
+    if (!view_may_intersect(p, t)) {
       r.rejected = true;
       return r;
     }
-    r.selected = inside(p, t);
+    r.selected = view_inside(p, t, options.prune);
     if (!with_regions) return r;
-    groups = connected_regions(*db_.entries()[p.entry].mesh, r.selected);
+    groups = view_regions(p, r.selected);
   }
   if (!with_regions) return r;
   for (auto& verts : groups) {
     Region region;
     for (int v : verts) {
       region.area += p.areas[v];
-      region.mean_q += q_of(p, t, v);
+      region.mean_q += view_q(p, t, v);
     }
     region.mean_q /= static_cast<double>(verts.size());
     region.vertices = std::move(verts);
@@ -504,6 +635,37 @@ MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Pa
   }
   std::sort(r.regions.begin(), r.regions.end(), [](const Region& a, const Region& b) { return a.area > b.area; });
   return r;
+}
+
+}  // namespace
+
+std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Painted& painted,
+                                         const AnswerOptions& options) const {
+  if (options.extent == Extent::Ellipsoid) return query_entry(e, entry);
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) return {};
+  const MeshView& p = prepared_[s].view;
+  ScanTerms t = scan_terms(p, e, absent_);
+  if (t.dims.empty() || !view_has_meaning(p, painted)) return {};
+  cap_scan_axes(t, options.axis_cap);
+  std::vector<int> out;
+  for (auto& g : view_sized(p, t, painted, options, options.prune)) out.insert(out.end(), g.begin(), g.end());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry) const {
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) return {};
+  const MeshView& p = prepared_[s].view;
+  const ScanTerms t = scan_terms(p, e, absent_);
+  if (!view_may_intersect(p, t)) return {};
+  return view_inside(p, t, true);
+}
+
+MeshResult QueryIndex::result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted,
+                                 const AnswerOptions& options, bool with_regions) const {
+  return view_result(p.view, e, painted, options, with_regions, absent_);
 }
 
 MeshResult QueryIndex::query_one(const Ellipsoid& e, int entry, const Painted& painted,
@@ -553,6 +715,84 @@ std::vector<int> donor_region(const QueryIndex& index, int source, const std::ve
   if (fit_ms) *fit_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   if (query_ms) *query_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
   return region;
+}
+
+StoreIndex::StoreIndex(const semantic::Store& store, AbsentLabel absent) : absent_(absent) {
+  for (const auto& e : store.entries()) meshes_.push_back(e.mesh);
+  label_space_ = store.label_space();
+  rebuild_views();
+}
+
+int StoreIndex::add(const Mesh& mesh, const semantic::Descriptor& descriptor) {
+  const std::string bytes = semantic::encode_stored_mesh(mesh.origin, 0, 0, &mesh, &descriptor,
+                                                         semantic::StoredMesh::Labeled, "");
+  added_.emplace_back((bytes.size() + 7) / 8, 0);
+  std::memcpy(added_.back().data(), bytes.data(), bytes.size());
+  auto m = std::make_unique<semantic::StoredMesh>();
+  std::string why;
+  if (!semantic::decode_stored_mesh(reinterpret_cast<const char*>(added_.back().data()), bytes.size(), *m, &why)) {
+    throw InputError(mesh.origin + ": cannot lay out its descriptor (" + why + ")");
+  }
+  for (const auto& l : m->labels) label_space_.push_back(l);
+  std::sort(label_space_.begin(), label_space_.end());
+  label_space_.erase(std::unique(label_space_.begin(), label_space_.end()), label_space_.end());
+  meshes_.push_back(m.get());
+  added_meshes_.push_back(std::move(m));
+  rebuild_views();
+  return static_cast<int>(meshes_.size()) - 1;
+}
+
+void StoreIndex::rebuild_views() {
+  views_.clear();
+  const std::size_t dims = label_space_.size();
+  for (std::size_t i = 0; i < meshes_.size(); ++i) {
+    const semantic::StoredMesh* m = meshes_[i];
+    if (!m || !m->labeled()) continue;
+    MeshView v;
+    v.entry = static_cast<int>(i);
+    v.n = m->num_vertices;
+    v.far = m->far;
+    v.clusters = m->num_clusters;
+    v.column.assign(dims, nullptr);
+    v.cluster_lo.assign(dims, nullptr);
+    v.cluster_hi.assign(dims, nullptr);
+    v.present.assign(dims, 0);
+    v.lo.assign(dims, static_cast<double>(m->far));
+    v.hi.assign(dims, static_cast<double>(m->far));
+    for (std::size_t l = 0; l < m->labels.size(); ++l) {
+      const auto it = std::lower_bound(label_space_.begin(), label_space_.end(), m->labels[l]);
+      const std::size_t d = static_cast<std::size_t>(it - label_space_.begin());
+      v.column[d] = m->values + l * static_cast<std::size_t>(m->num_vertices);
+      v.cluster_lo[d] = m->cluster_lo + l * static_cast<std::size_t>(m->num_clusters);
+      v.cluster_hi[d] = m->cluster_hi + l * static_cast<std::size_t>(m->num_clusters);
+      v.present[d] = static_cast<char>(m->present[l]);
+      v.lo[d] = m->lo[l];
+      v.hi[d] = m->hi[l];
+    }
+    v.areas = m->areas;
+    v.total_area = m->total_area;
+    v.adjacency_offset = m->adjacency_offset;
+    v.adjacency = m->adjacency;
+    views_.push_back(std::move(v));
+  }
+}
+
+double StoreIndex::total_area(int entry) const {
+  const semantic::StoredMesh* m = meshes_.at(static_cast<std::size_t>(entry));
+  return m ? m->total_area : 0.0;
+}
+
+std::vector<MeshResult> StoreIndex::query(const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
+                                          bool with_regions) const {
+  if (views_.empty()) throw InputError("the database has no labeled mesh to query");
+  if (e.dims() != dims()) {
+    throw InputError("the ellipsoid has " + std::to_string(e.dims()) + " dimensions, the database " +
+                     std::to_string(dims()));
+  }
+  std::vector<MeshResult> results(views_.size());
+  tbb::parallel_for(std::size_t{0}, views_.size(),
+                    [&](std::size_t k) { results[k] = view_result(views_[k], e, painted, options, with_regions, absent_); });
+  return results;
 }
 
 }  // namespace graft::select

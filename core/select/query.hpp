@@ -1,11 +1,13 @@
 #pragma once
 // The database query (Léon et al. 2016, Sec. 5.3): a vertex of any mesh is retrieved iff its
 // descriptor lies inside the ellipsoid (q < 1). Retrieved vertices form connected regions, ranked.
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "core/select/ellipsoid.hpp"
 #include "core/semantic/database.hpp"
+#include "core/semantic/store.hpp"
 
 namespace graft::select {
 
@@ -62,6 +64,9 @@ struct AnswerOptions {
   // separates the painting from its ring, so a dimension that does not vary there gets a huge
   // axis and is ignored; yet it is what tells the chest (near the neck) from the rump. 0 = off.
   double axis_cap = 0.0;
+  // Skip the meshes' vertex blocks whose descriptor ranges cannot reach the answer (the same
+  // answer; off only to measure the full scan against it).
+  bool prune = true;
 };
 
 // What a label the target mesh lacks means for a query (a FourLeg without a tail, a Human
@@ -93,6 +98,27 @@ struct Hit {
 class QueryIndex;
 std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIndex& index, double painted_share,
                            int skip = -1);
+// The same with each entry's surface area given by `total_area`.
+std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::function<double(int)>& total_area,
+                           double painted_share, int skip = -1);
+
+// One labeled mesh as a query scans it, wherever its arrays live (a QueryIndex's own memory or a
+// mapped store): a column of floats per dimension of the label space, the ranges that let the
+// query skip the mesh or a block of its vertices, vertex areas and adjacency for the regions.
+struct MeshView {
+  int entry = -1;
+  long n = 0;
+  std::vector<const float*> column;  // per dimension; null: the mesh lacks the label (every value `far`)
+  float far = 1.0f;
+  std::vector<char> present;         // per dimension: the mesh has a finite value there
+  std::vector<double> lo, hi;        // per dimension: range of the column
+  long clusters = 0;                 // blocks of semantic::kStoreClusterSize vertices
+  std::vector<const float*> cluster_lo, cluster_hi;  // per dimension (null with `column`): per block
+  const double* areas = nullptr;
+  double total_area = 0.0;
+  const int* adjacency_offset = nullptr;
+  const int* adjacency = nullptr;
+};
 
 // Every labeled mesh of a database prepared for fast queries: descriptors laid out in the
 // database's label space and normalized once, with their bounding boxes for the cheap per-mesh
@@ -105,6 +131,8 @@ class QueryIndex {
   // cannot be laid out this way, so neither the window nor `graft query` uses it.
   QueryIndex(const semantic::Database& db, semantic::Normalization normalization = semantic::kDefaultNormalization,
              AbsentLabel absent = kDefaultAbsent, bool tip_dims = false);
+  QueryIndex(const QueryIndex&) = delete;  // the views point into the prepared arrays
+  QueryIndex& operator=(const QueryIndex&) = delete;
 
   // Throws InputError if the database holds no labeled mesh.
   // The paper's answer (q < 1 everywhere):
@@ -133,28 +161,11 @@ class QueryIndex {
     int entry = -1;
     Eigen::MatrixXd descriptor;  // +inf where absent or unreachable (what a fit on this mesh sees)
     Eigen::MatrixXf values;      // the same, infinities replaced by the mesh's "far" value: what queries scan
-    std::vector<char> present;   // per dimension: the mesh has the label
-    Eigen::VectorXd lo, hi;      // per-dimension range of `values`
+    std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
     std::vector<double> areas;
-    double total_area = 0.0;
     std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions
+    MeshView view;               // over the arrays above
   };
-  // The dimensions a query on `p` scans, with their centers and 1/a^2, as floats.
-  struct Terms {
-    std::vector<int> dims;
-    std::vector<float> center, inv2;
-  };
-  Terms terms(const Prepared& p, const Ellipsoid& e) const;
-  bool may_intersect(const Prepared& p, const Terms& t) const;
-  std::vector<int> inside(const Prepared& p, const Terms& t) const;
-  double q_of(const Prepared& p, const Terms& t, int v) const;
-  // Every vertex's q (float).
-  std::vector<float> all_q(const Prepared& p, const Terms& t) const;
-  // Extent::Share on one mesh: the answer's connected regions (each sorted).
-  std::vector<std::vector<int>> sized(const Prepared& p, const Terms& t, const Painted& painted,
-                                      const AnswerOptions& options) const;
-  bool has_meaning(const Prepared& p, const Painted& painted) const;
-  static void cap_axes(Terms& t, double cap);  // AnswerOptions::axis_cap
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
                        bool with_regions) const;
 
@@ -164,6 +175,40 @@ class QueryIndex {
   bool tip_dims_ = false;
   std::vector<Prepared> prepared_;
   std::vector<int> slot_of_entry_;
+};
+
+// The query over a database store (semantic::Store): the same answers as a QueryIndex over the
+// same database with the default normalization (tests/select_store_test.cpp compares them), read
+// from the mapped segments without loading a mesh. Entries are the store's, in its order; a mesh
+// from outside (the source of a query) can be added after them.
+class StoreIndex {
+ public:
+  explicit StoreIndex(const semantic::Store& store, AbsentLabel absent = kDefaultAbsent);
+
+  // Lays `mesh` (labeled) out with the others; the label space grows by its new labels. Returns
+  // its entry index (after the store's entries).
+  int add(const Mesh& mesh, const semantic::Descriptor& descriptor);
+
+  int num_entries() const { return static_cast<int>(meshes_.size()); }
+  // Null for entries that are not ready, broken or unlabeled.
+  const semantic::StoredMesh* stored(int entry) const { return meshes_.at(static_cast<std::size_t>(entry)); }
+  const std::vector<std::string>& label_space() const { return label_space_; }
+  int dims() const { return static_cast<int>(label_space_.size()); }
+  int num_labeled() const { return static_cast<int>(views_.size()); }
+  double total_area(int entry) const;
+  // The answer of every labeled entry, as QueryIndex::query gives it.
+  std::vector<MeshResult> query(const Ellipsoid& ellipsoid, const Painted& painted, const AnswerOptions& options,
+                                bool with_regions = true) const;
+
+ private:
+  void rebuild_views();
+
+  AbsentLabel absent_;
+  std::vector<const semantic::StoredMesh*> meshes_;
+  std::vector<std::vector<std::uint64_t>> added_;  // encoded entries of added meshes (8-byte aligned)
+  std::vector<std::unique_ptr<semantic::StoredMesh>> added_meshes_;
+  std::vector<std::string> label_space_;
+  std::vector<MeshView> views_;
 };
 
 // The donor of a swap: a selection painted on database entry `source` queried on entry `goal`,
