@@ -162,11 +162,19 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
         if (!std::isfinite(col[v])) col[v] = static_cast<float>(far);
         view.lo[i] = std::min(view.lo[i], static_cast<double>(col[v]));
         view.hi[i] = std::max(view.hi[i], static_cast<double>(col[v]));
-        const std::size_t c = static_cast<std::size_t>(i * view.clusters + v / kBlock);
-        p.cluster_lo[c] = std::min(p.cluster_lo[c], col[v]);
-        p.cluster_hi[c] = std::max(p.cluster_hi[c], col[v]);
       }
       view.column.push_back(col);
+    }
+    p.cluster_vertices = semantic::descriptor_cluster_order(view.column, static_cast<int>(n));
+    view.cluster_vertices = p.cluster_vertices.data();
+    for (int i = 0; i < dims; ++i) {
+      const float* col = view.column[static_cast<std::size_t>(i)];
+      for (long k = 0; k < n; ++k) {
+        const std::size_t c = static_cast<std::size_t>(i * view.clusters + k / kBlock);
+        const float x = col[p.cluster_vertices[static_cast<std::size_t>(k)]];
+        p.cluster_lo[c] = std::min(p.cluster_lo[c], x);
+        p.cluster_hi[c] = std::max(p.cluster_hi[c], x);
+      }
       view.cluster_lo.push_back(p.cluster_lo.data() + i * view.clusters);
       view.cluster_hi.push_back(p.cluster_hi.data() + i * view.clusters);
     }
@@ -328,6 +336,35 @@ void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) 
   }
 }
 
+// The same for the vertices `members[0..len)` (a cluster), into q[0..len): the same float
+// operations per vertex, so the same q.
+void gathered_q(const MeshView& p, const ScanTerms& t, const int* members, long len, float* q) {
+  for (long j = 0; j < len; ++j) q[j] = 0.0f;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
+    const float c = t.center[k], w = t.inv2[k];
+    if (col) {
+      for (long j = 0; j < len; ++j) {
+        const float d = col[members[j]] - c;
+        q[j] += d * d * w;
+      }
+    } else {
+      const float d = p.far - c;
+      for (long j = 0; j < len; ++j) q[j] += d * d * w;
+    }
+  }
+}
+
+float single_q(const MeshView& p, const ScanTerms& t, int v) {
+  float q = 0.0f;
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
+    const float d = (col ? col[v] : p.far) - t.center[k];
+    q += d * d * t.inv2[k];
+  }
+  return q;
+}
+
 // Blocks of rows (one block per cluster): each block's q lives in L1 while the scanned columns
 // stream through it once; blocks whose bounds keep them outside are not read (with `prune`);
 // large meshes split their blocks over the threads.
@@ -342,11 +379,20 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
     alignas(64) float q[kBlock];
     const long end = std::min(n, (chunk + 1) * kChunk);
     for (long b = chunk * kChunk; b < end; b += kBlock) {
-      if (prune && cluster_floor(p, t, b / kBlock) >= 1.0) continue;
       const long len = std::min(kBlock, end - b);
-      block_q(p, t, b, len, q);
-      for (long j = 0; j < len; ++j) {
-        if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
+      if (prune) {
+        // Cluster by cluster, each in its vertices' own order.
+        if (cluster_floor(p, t, b / kBlock) >= 1.0) continue;
+        const int* members = p.cluster_vertices + b;
+        gathered_q(p, t, members, len, q);
+        for (long j = 0; j < len; ++j) {
+          if (q[j] < 1.0f) out.push_back(members[j]);
+        }
+      } else {
+        block_q(p, t, b, len, q);
+        for (long j = 0; j < len; ++j) {
+          if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
+        }
       }
     }
   };
@@ -355,9 +401,13 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
   } else {
     tbb::parallel_for(long{0}, chunks, scan);
   }
-  if (chunks == 1) return std::move(found[0]);
   std::vector<int> out;
-  for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
+  if (chunks == 1) {
+    out = std::move(found[0]);
+  } else {
+    for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
+  }
+  if (prune) std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -406,6 +456,7 @@ struct SweepScratch {
   std::vector<int> parent, group_of;
   std::vector<double> area;
   std::vector<float> q;
+  std::vector<char> known;  // q[v] computed
   std::vector<char> block_done;
   void reserve(long n, long blocks) {
     if (static_cast<long>(parent.size()) < n) {
@@ -413,6 +464,7 @@ struct SweepScratch {
       group_of.resize(static_cast<std::size_t>(n), -1);
       area.resize(static_cast<std::size_t>(n), 0.0);
       q.resize(static_cast<std::size_t>(n), 0.0f);
+      known.resize(static_cast<std::size_t>(n), 0);
     }
     if (static_cast<long>(block_done.size()) < blocks) block_done.resize(static_cast<std::size_t>(blocks), 0);
   }
@@ -447,12 +499,29 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   s.reserve(n, blocks);
   float* q = s.q.data();
   std::vector<long> computed;
+  std::vector<int> singles;  // vertices computed one by one (neighbours the growth reaches)
+  alignas(64) float block[kBlock];
+  // Block c: with pruning a cluster (its vertices scattered), else consecutive vertices.
+  auto members_of = [&](long c, long j) { return prune ? p.cluster_vertices[c * kBlock + j] : static_cast<int>(c * kBlock + j); };
   auto compute = [&](long c) {
     if (s.block_done[static_cast<std::size_t>(c)]) return false;
     s.block_done[static_cast<std::size_t>(c)] = 1;
     computed.push_back(c);
-    block_q(p, t, c * kBlock, std::min(kBlock, n - c * kBlock), q + c * kBlock);
+    const long len = std::min(kBlock, n - c * kBlock);
+    if (prune) {
+      gathered_q(p, t, p.cluster_vertices + c * kBlock, len, block);
+      for (long j = 0; j < len; ++j) q[p.cluster_vertices[c * kBlock + j]] = block[j];
+    } else {
+      block_q(p, t, c * kBlock, len, q + c * kBlock);
+    }
+    for (long j = 0; j < len; ++j) s.known[static_cast<std::size_t>(members_of(c, j))] = 1;
     return true;
+  };
+  auto ensure_q = [&](int v) {
+    if (s.known[static_cast<std::size_t>(v)]) return;
+    s.known[static_cast<std::size_t>(v)] = 1;
+    singles.push_back(v);
+    q[v] = single_q(p, t, v);
   };
   auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
   // Blocks by their lower bound; without pruning every block is computed at once.
@@ -470,7 +539,7 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   std::size_t next = 0;  // next block of `floors`
   auto add_block = [&](long c) {
     if (!compute(c)) return;
-    for (long v = c * kBlock; v < std::min(n, (c + 1) * kBlock); ++v) pool.push_back(static_cast<int>(v));
+    for (long j = 0; j < std::min(kBlock, n - c * kBlock); ++j) pool.push_back(members_of(c, j));
   };
   std::vector<int> order;  // the vertices taken, lowest q first
   auto find = [&](int v) {
@@ -552,7 +621,7 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
         const int w = p.adjacency[k];
         if (s.group_of[w] >= 0) continue;
-        compute(w / kBlock);
+        ensure_q(w);
         frontier.emplace(q[w], w);
       }
     };
@@ -575,7 +644,11 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   for (const auto& g : groups) {
     for (int v : g) s.group_of[v] = -1;
   }
-  for (long c : computed) s.block_done[static_cast<std::size_t>(c)] = 0;
+  for (long c : computed) {
+    s.block_done[static_cast<std::size_t>(c)] = 0;
+    for (long j = 0; j < std::min(kBlock, n - c * kBlock); ++j) s.known[static_cast<std::size_t>(members_of(c, j))] = 0;
+  }
+  for (int v : singles) s.known[static_cast<std::size_t>(v)] = 0;
   for (auto& g : groups) std::sort(g.begin(), g.end());
   return groups;
 }
@@ -753,6 +826,7 @@ void StoreIndex::rebuild_views() {
     v.n = m->num_vertices;
     v.far = m->far;
     v.clusters = m->num_clusters;
+    v.cluster_vertices = m->cluster_vertices;
     v.column.assign(dims, nullptr);
     v.cluster_lo.assign(dims, nullptr);
     v.cluster_hi.assign(dims, nullptr);

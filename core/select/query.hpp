@@ -113,6 +113,7 @@ struct MeshView {
   std::vector<char> present;         // per dimension: the mesh has a finite value there
   std::vector<double> lo, hi;        // per dimension: range of the column
   long clusters = 0;                 // blocks of semantic::kStoreClusterSize vertices
+  const int* cluster_vertices = nullptr;  // semantic::descriptor_cluster_order: block c's vertices
   std::vector<const float*> cluster_lo, cluster_hi;  // per dimension (null with `column`): per block
   const double* areas = nullptr;
   double total_area = 0.0;
@@ -161,6 +162,7 @@ class QueryIndex {
     int entry = -1;
     Eigen::MatrixXd descriptor;  // +inf where absent or unreachable (what a fit on this mesh sees)
     Eigen::MatrixXf values;      // the same, infinities replaced by the mesh's "far" value: what queries scan
+    std::vector<int> cluster_vertices;          // semantic::descriptor_cluster_order
     std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
     std::vector<double> areas;
     std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions

@@ -73,6 +73,44 @@ std::uint64_t file_stamp(const fs::path& mesh_path) {
   return h;
 }
 
+std::vector<std::int32_t> descriptor_cluster_order(const std::vector<const float*>& columns, int n) {
+  std::vector<std::int32_t> order(static_cast<std::size_t>(std::max(n, 0)));
+  for (int v = 0; v < n; ++v) order[static_cast<std::size_t>(v)] = v;
+  // Explicit stack of [begin, end) ranges; every split point is a multiple of the cluster size, so
+  // the leaves are whole clusters (the last one may be short).
+  std::vector<std::pair<int, int>> todo{{0, n}};
+  while (!todo.empty()) {
+    const auto [b, e] = todo.back();
+    todo.pop_back();
+    if (e - b <= kStoreClusterSize) continue;
+    std::size_t widest = 0;
+    float width = -1.0f;
+    for (std::size_t d = 0; d < columns.size(); ++d) {
+      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      for (int i = b; i < e; ++i) {
+        const float x = columns[d][order[static_cast<std::size_t>(i)]];
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+      if (hi - lo > width) {
+        width = hi - lo;
+        widest = d;
+      }
+    }
+    const int blocks = (e - b + kStoreClusterSize - 1) / kStoreClusterSize;
+    const int mid = b + (blocks / 2) * kStoreClusterSize;
+    if (!columns.empty() && width > 0.0f) {
+      const float* col = columns[widest];
+      // Ties by index: the same order on every run and every machine.
+      std::nth_element(order.begin() + b, order.begin() + mid, order.begin() + e,
+                       [col](std::int32_t x, std::int32_t y) { return col[x] < col[y] || (col[x] == col[y] && x < y); });
+    }
+    todo.emplace_back(b, mid);
+    todo.emplace_back(mid, e);
+  }
+  return order;
+}
+
 std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std::uint64_t key, const Mesh* mesh,
                                const Descriptor* descriptor, StoredMesh::Status status, const std::string& message) {
   if (status == StoredMesh::Labeled && (!mesh || !descriptor)) status = StoredMesh::Broken;
@@ -102,6 +140,9 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
     if (!std::isfinite(values.data()[k])) values.data()[k] = static_cast<float>(far);
   }
   const int clusters = (n + kStoreClusterSize - 1) / kStoreClusterSize;
+  std::vector<const float*> columns;
+  for (int l = 0; l < labels; ++l) columns.push_back(values.col(l).data());
+  const std::vector<std::int32_t> members = descriptor_cluster_order(columns, n);
   std::vector<float> lo(labels), hi(labels), clo(static_cast<std::size_t>(labels) * clusters),
       chi(static_cast<std::size_t>(labels) * clusters);
   for (int l = 0; l < labels; ++l) {
@@ -110,9 +151,10 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
     hi[l] = -std::numeric_limits<float>::infinity();
     for (int c = 0; c < clusters; ++c) {
       float a = std::numeric_limits<float>::infinity(), b = -a;
-      for (int v = c * kStoreClusterSize; v < std::min(n, (c + 1) * kStoreClusterSize); ++v) {
-        a = std::min(a, col[v]);
-        b = std::max(b, col[v]);
+      for (int i = c * kStoreClusterSize; i < std::min(n, (c + 1) * kStoreClusterSize); ++i) {
+        const float x = col[members[static_cast<std::size_t>(i)]];
+        a = std::min(a, x);
+        b = std::max(b, x);
       }
       clo[static_cast<std::size_t>(l) * clusters + c] = a;
       chi[static_cast<std::size_t>(l) * clusters + c] = b;
@@ -158,6 +200,8 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   w.put_bytes(hi.data(), hi.size() * sizeof(float));
   w.align();
   w.put_bytes(present.data(), present.size());
+  w.align();
+  w.put_bytes(members.data(), members.size() * sizeof(std::int32_t));
   w.align();
   w.put_bytes(clo.data(), clo.size() * sizeof(float));
   w.align();

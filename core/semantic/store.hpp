@@ -29,6 +29,13 @@ inline constexpr std::uint64_t kStoreEntryMagic = 0x4853454d54465247ull;
 // Vertices per cluster: one block of the query's scan.
 inline constexpr int kStoreClusterSize = 512;
 
+// The clusters of a mesh's vertices: a permutation whose consecutive blocks of kStoreClusterSize
+// are the leaves of a median split in descriptor space (the widest dimension each time), so
+// that each block's box is tight and the query can reject it. Vertex order on a mesh is no guide
+// (a remeshed surface numbers its vertices in no spatial order). `columns`: `dims` pointers to n
+// floats each.
+std::vector<std::int32_t> descriptor_cluster_order(const std::vector<const float*>& columns, int n);
+
 // One mesh file as the store keeps it. The arrays point into a mapped segment (or into the
 // caller's buffer for decode_stored_mesh) and live as long as it.
 struct StoredMesh {
@@ -49,6 +56,7 @@ struct StoredMesh {
   const float* hi = nullptr;
   const std::uint8_t* present = nullptr;  // per label: some vertex has a finite distance to it
   int num_clusters = 0;             // ceil(num_vertices / kStoreClusterSize)
+  const std::int32_t* cluster_vertices = nullptr;  // descriptor_cluster_order: cluster c is [c * size, (c + 1) * size)
   const float* cluster_lo = nullptr;  // labels x clusters: [l * num_clusters + c]
   const float* cluster_hi = nullptr;
   const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 #include "core/semantic/store.hpp"
 
@@ -125,12 +126,13 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   m.lo = r.array<float>(labels);
   m.hi = r.array<float>(labels);
   m.present = r.array<std::uint8_t>(labels);
+  m.cluster_vertices = r.array<std::int32_t>(n);
   m.cluster_lo = r.array<float>(ccells);
   m.cluster_hi = r.array<float>(ccells);
   m.adjacency_offset = r.array<std::int32_t>(static_cast<std::size_t>(n) + 1);
   m.adjacency = r.array<std::int32_t>(adjacency);
   r.align();
-  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_lo || !m.cluster_hi || !m.adjacency_offset || !m.adjacency) {
+  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.cluster_lo || !m.cluster_hi || !m.adjacency_offset || !m.adjacency) {
     return fail("truncated arrays");
   }
   if (r.pos != size) return fail("trailing bytes");
@@ -146,14 +148,23 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   for (std::size_t k = 0; k < cells; ++k) {
     if (!(m.values[k] >= 0.0f && m.values[k] <= m.far)) return fail("a descriptor value out of range");
   }
+  {
+    std::vector<char> seen(n, 0);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::int32_t v = m.cluster_vertices[i];
+      if (v < 0 || static_cast<std::uint32_t>(v) >= n || seen[static_cast<std::size_t>(v)]) return fail("clusters not a permutation");
+      seen[static_cast<std::size_t>(v)] = 1;
+    }
+  }
   for (std::uint32_t l = 0; l < labels; ++l) {
     const float* col = m.values + static_cast<std::size_t>(l) * n;
     float a = std::numeric_limits<float>::infinity(), b = -a;
     for (std::uint32_t c = 0; c < clusters; ++c) {
       float ca = std::numeric_limits<float>::infinity(), cb = -ca;
-      for (std::uint32_t v = c * kStoreClusterSize; v < std::min<std::uint32_t>(n, (c + 1) * kStoreClusterSize); ++v) {
-        ca = std::min(ca, col[v]);
-        cb = std::max(cb, col[v]);
+      for (std::uint32_t i = c * kStoreClusterSize; i < std::min<std::uint32_t>(n, (c + 1) * kStoreClusterSize); ++i) {
+        const float x = col[m.cluster_vertices[i]];
+        ca = std::min(ca, x);
+        cb = std::max(cb, x);
       }
       // Pruning trusts these bounds: a wrong one would silently drop answers.
       if (m.cluster_lo[l * clusters + c] != ca || m.cluster_hi[l * clusters + c] != cb) return fail("cluster bounds wrong");
