@@ -3,7 +3,7 @@
 // memory-mapped segment files so that opening a database of thousands of meshes reads no mesh
 // and builds no index. Per mesh: the descriptor normalized the default way (float32, +inf
 // replaced by the mesh's "far" value: exactly the values the query scans), its per-label range,
-// per-cluster ranges (blocks of kStoreClusterSize consecutive vertices) for pruning, vertex areas
+// per-cluster ranges (descriptor_cluster_order) for pruning, vertex areas
 // and the vertex adjacency (for the answer's connected regions).
 //
 // Segments are immutable once written (atomically); an update writes new segments for the meshes
