@@ -184,7 +184,8 @@ void settings(const std::uint8_t* data, std::size_t size) {
   const fs::path p = put("settings.json", data, size);
   std::string warning;
   const gui::Settings s = gui::load_settings(p, &warning);
-  if (s.window_width < 320 || s.window_height < 240 || s.iterations < 1 || !(s.brush_fraction > 0))
+  if (s.window_width < 320 || s.window_height < 240 || s.iterations < 0 || s.iterations > gui::kMaxSwapIterations ||
+      !(s.brush_fraction > 0))
     std::abort();
 }
 
