@@ -292,8 +292,7 @@ TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
                                       (dir / "session.json").string() + "\n");
   const auto p = replay(dir, q(dir / "p.txt"));
   expect_one_error(p, {"p.txt:1", "pipe.off", "not a regular file", "and 1 more failed actions"});
-  EXPECT_NE(p.err.find("p.txt:2: " + (dir / "session.json").string() +
-                       ": not a session file (a field of an unexpected type)"),
+  EXPECT_NE(p.err.find("p.txt:2: " + (dir / "session.json").string() + ": history[0].mesh is 5, not a string"),
             std::string::npos)
       << p.err;
 }
@@ -349,6 +348,40 @@ TEST(HostileInput, DatabaseScanSaysWhatItSkips) {
   }
   const auto j = nlohmann::json::parse(test::read_file(dir / "i.json"));
   EXPECT_EQ(j["skipped"].size(), 4u) << j.dump();
+  EXPECT_EQ(j["labeled"], 1);
+}
+
+// A folder the user cannot read is named with the reason, and the rest of the database is used.
+// Root reads any folder, so as root the command runs as `nobody` (setpriv, util-linux), for whom
+// the folder's mode 000 holds.
+TEST(HostileInput, AnUnreadableFolderIsNamedAndTheRestIndexed) {
+  const auto dir = test::temp_dir("hostile_unreadable");
+  const fs::path db = dir / "db";
+  test::write_file(db / "t.off", kTetra);
+  test::write_file(db / "t_labels.txt", kTetraLabels);
+  test::write_file(db / "locked" / "u.off", kTetra);
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  fs::permissions(out, fs::perms::all);  // writable by `nobody` too
+  fs::permissions(db / "locked", fs::perms::none);
+  std::string as_user;
+  if (::geteuid() == 0) {
+    ASSERT_EQ(std::system("setpriv --reuid=65534 --regid=65534 --clear-groups true"), 0)
+        << "setpriv cannot switch to the user nobody";
+    as_user = "--reuid=65534 --regid=65534 --clear-groups ";
+  }
+  const std::string cmd = (as_user.empty() ? std::string() : "setpriv " + as_user) + "'" + GRAFT_EXE +
+                          "' index --db " + q(db) + " --method heat --no-cache --json " + q(out / "i.json") +
+                          " 2>" + q(out / "err.txt");
+  const int status = std::system(cmd.c_str());
+  fs::permissions(db / "locked", fs::perms::owner_all);  // so that the temp folder can be removed
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string err = test::read_file(out / "err.txt");
+  ASSERT_EQ(WEXITSTATUS(status), 0) << err;
+  EXPECT_NE(err.find((db / "locked").string() + ": cannot read the folder (Permission denied)"), std::string::npos) << err;
+  const auto j = nlohmann::json::parse(test::read_file(out / "i.json"));
+  ASSERT_EQ(j["skipped"].size(), 1u) << j.dump();
+  EXPECT_NE(j["skipped"][0].get<std::string>().find("locked: cannot read the folder"), std::string::npos) << j.dump();
   EXPECT_EQ(j["labeled"], 1);
 }
 

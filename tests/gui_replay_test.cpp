@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -392,6 +393,31 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
   EXPECT_EQ(fs::path(t["history"].back()["mesh"].get<std::string>()).filename(), "biped_01_lo.off");
   EXPECT_EQ(replay(dir, "drop " + (dir / "nothing_here").string() + "\n", err), 1);
   EXPECT_NE(err.find("neither a folder nor a file"), std::string::npos) << err;
+}
+
+// The window lists what `graft index` would take and says what it leaves out: a FIFO named like a
+// mesh (which once was dropped without a word) and a dangling link, in the status line and in
+// the database panel.
+TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_skipped");
+  const fs::path db2 = dir / "db";
+  fs::create_directories(db2);
+  for (const char* ext : {".off", "_labels.txt"})
+    fs::copy_file(fs::path(GRAFT_DEFAULT_DB) / "biped" / (std::string("biped_01_lo") + ext),
+                  db2 / (std::string("biped_01_lo") + ext));
+  ASSERT_EQ(::mkfifo((db2 / "fifo.off").c_str(), 0600), 0);
+  fs::create_symlink(db2 / "nowhere.off", db2 / "dangling.off");
+  std::string err;
+  ASSERT_EQ(replay(dir, "drop " + db2.string() + "\npanels " + (dir / "p.json").string() + "\n", err), 0) << err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
+  // The status line says it when the folder is read (echoed to stderr; the indexing's own
+  // message may have replaced it by the time the panels are written).
+  EXPECT_NE(err.find("graft: 1 meshes in " + db2.string() + "; skipped 2: "), std::string::npos) << err;
+  EXPECT_FALSE(j["status_is_error"].get<bool>());
+  ASSERT_EQ(j["database_skipped"].size(), 2u) << j.dump(1);
+  EXPECT_NE(j["database_skipped"][0].get<std::string>().find("dangling.off: a dangling"), std::string::npos) << j.dump(1);
+  EXPECT_NE(j["database_skipped"][1].get<std::string>().find("fifo.off: not a regular file"), std::string::npos) << j.dump(1);
 }
 
 // Learned labels in the application: an unlabeled biped of a small database is labeled from the

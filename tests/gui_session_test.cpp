@@ -1,6 +1,7 @@
 // The GUI's session without any UI: brush strokes, undo/redo, swap-free history, save/restore.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "app/gui/session.hpp"
@@ -147,6 +148,60 @@ TEST(GuiSession, ErrorsAreInputErrors) {
   EXPECT_THROW(s.start_query(), InputError);  // nothing painted
   s.paint({0, Vec3(1, 0, 0)}, 0.3);
   EXPECT_THROW(s.start_query(), InputError);  // no database yet
+}
+
+// A session file's numbers are range-checked, each error naming the file and the field, and a
+// refused file leaves the open session as it was.
+TEST(GuiSession, SessionFileNumbersAreRangeChecked) {
+  const fs::path dir = test::temp_dir("gui_session_ranges");
+  const fs::path ball = write_ball(dir);
+  gui::Session s;
+  s.open(ball);
+  s.paint({0, Vec3(1, 0, 0)}, 0.3);
+  const std::vector<int> painted = s.selection();
+  ASSERT_FALSE(painted.empty());
+  s.save(dir / "good.json");
+  const std::string good = test::read_file(dir / "good.json");
+  const std::string radius = "\"brush_radius\": " + nlohmann::json(s.brush_radius).dump();
+  ASSERT_NE(good.find(radius), std::string::npos) << good;
+  ASSERT_NE(good.find("\"history_position\": 1"), std::string::npos) << good;
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = good;
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+    return text;
+  };
+  const std::string first_vertex = "\"selection\": [\n    " + std::to_string(painted.front());
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {with("\"history_position\": 1", "\"history_position\": 1e20"), "history_position"},
+      {with("\"history_position\": 1", "\"history_position\": -1"), "history_position"},
+      {with("\"history_position\": 1", "\"history_position\": 0.5"), "history_position"},
+      {with(radius, "\"brush_radius\": 1e300"), "brush_radius"},
+      {with(radius, "\"brush_radius\": -0.1"), "brush_radius"},
+      {with(radius, "\"brush_radius\": \"big\""), "brush_radius"},
+      {with("\"graft_session\": 1", "\"graft_session\": 2"), "graft_session"},
+      {with(first_vertex, "\"selection\": [\n    1e20"), "history[1].selection"},
+      {with(first_vertex, "\"selection\": [\n    -3"), "history[1].selection"},
+      {with(first_vertex, "\"selection\": [\n    2.5"), "history[1].selection"},
+  };
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    const fs::path file = dir / ("bad" + std::to_string(i) + ".json");
+    test::write_file(file, bad[i].first);
+    try {
+      s.restore(file);
+      ADD_FAILURE() << "accepted " << bad[i].second << " in " << bad[i].first;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+      EXPECT_NE(what.find(bad[i].second), std::string::npos) << what;
+    }
+    EXPECT_EQ(s.selection(), painted) << "a refused file changed the session";
+  }
+  gui::Session r;
+  r.restore(dir / "good.json");
+  EXPECT_EQ(r.selection(), painted);
+  EXPECT_DOUBLE_EQ(r.brush_radius, s.brush_radius);
 }
 
 }  // namespace

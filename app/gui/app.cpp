@@ -126,7 +126,13 @@ void App::rescan() {
     set_status(scan.error, true);
     return;
   }
-  set_status(std::to_string(scan.entries.size()) + " meshes in " + ui.database_text, false);
+  std::string text = std::to_string(scan.entries.size()) + " meshes in " + ui.database_text;
+  // What the folder holds but the database leaves out is said, not dropped in silence (a FIFO,
+  // a dangling link, an unreadable folder); the database panel lists them all.
+  if (!scan.skipped.empty())
+    text += "; skipped " + std::to_string(scan.skipped.size()) + ": " + scan.skipped.front() +
+            (scan.skipped.size() > 1 ? " (and more: see the database panel)" : "");
+  set_status(text, false);
   if (!scan.entries.empty()) session.database().start(ui.database_text);
 }
 
@@ -341,6 +347,7 @@ nlohmann::json App::panel_text() const {
     if (!r->error.empty()) j["results_error"] = r->error;
   }
   j["picked"] = session.picked();
+  j["database_skipped"] = scan.skipped;
   j["history"] = nlohmann::json::array();
   for (std::size_t i = 0; i < session.history().entries().size(); ++i)
     j["history"].push_back(history_row(i));

@@ -15,6 +15,7 @@ struct DatabaseEntry {
 struct DatabaseScan {
   std::vector<DatabaseEntry> entries;  // sorted by display_name
   std::string error;                   // why the folder could not be read (empty = fine)
+  std::vector<std::string> skipped;    // "PATH: why" for each file or folder left out, sorted
 };
 
 // Never throws: an unreadable or missing folder comes back as `error`.

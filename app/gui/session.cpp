@@ -12,6 +12,7 @@
 #include "core/mesh/topology.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
+#include "core/util/json_fields.hpp"
 #include "core/util/read_file.hpp"
 
 namespace graft::gui {
@@ -559,34 +560,54 @@ void Session::restore(const fs::path& file) {
   } catch (const nlohmann::json::exception&) {
     throw InputError(file.string() + ": not a session file (not valid JSON)");
   }
-  if (!j.contains("graft_session") || !j.contains("history"))
+  if (!j.is_object() || !j.contains("graft_session") || !j.contains("history"))
     throw InputError(file.string() + ": not a session file");
   History h;
   std::shared_ptr<const Mesh> last;
   std::string last_path;
-  // A field of the wrong type is the file's fault: a message naming it, not the library's text.
+  double radius = brush_radius;
+  // Every field is checked for its type and range (json_fields names it): nlohmann's get<int>()
+  // of 1e20 is undefined, and a brush of 1e300 or NaN would reach the painting unchecked.
   try {
-    for (const auto& e : j["history"]) {
-      const std::string path = e.at("mesh").get<std::string>();
+    const std::string where = file.string() + ": ";
+    if (json_fields::integer(j["graft_session"], "graft_session", 1, 1) != 1)
+      throw InputError("graft_session is not 1");
+    const nlohmann::json& history = j["history"];
+    if (!history.is_array()) throw InputError("history is not a list");
+    for (std::size_t i = 0; i < history.size(); ++i) {
+      const nlohmann::json& e = history[i];
+      const std::string name = "history[" + std::to_string(i) + "]";
+      const std::string path = json_fields::text(json_fields::member(e, "mesh", name + ".mesh"), name + ".mesh");
       if (!last || path != last_path) {
         last = std::make_shared<const Mesh>(load_mesh(path));
         last_path = path;
       }
-      std::vector<int> sel = e.at("selection").get<std::vector<int>>();
-      for (int v : sel) {
-        if (v < 0 || v >= last->num_vertices())
-          throw InputError(file.string() + ": selection vertex out of range");
-      }
-      const bool swapped = e.value("swapped", false);
-      h.push(Snapshot{e.at("action").get<std::string>(), last,
+      const nlohmann::json& vertices = json_fields::member(e, "selection", name + ".selection");
+      if (!vertices.is_array()) throw InputError(name + ".selection is not a list");
+      std::vector<int> sel;
+      sel.reserve(vertices.size());
+      for (const auto& v : vertices)
+        sel.push_back(static_cast<int>(json_fields::integer(v, name + ".selection", 0, last->num_vertices() - 1)));
+      const bool swapped = e.contains("swapped") && json_fields::boolean(e["swapped"], name + ".swapped");
+      h.push(Snapshot{json_fields::text(json_fields::member(e, "action", name + ".action"), name + ".action"), last,
                       swapped ? fs::path() : fs::path(path), std::move(sel)});
     }
-    if (h.empty()) throw InputError(file.string() + ": the session has no history");
-    h.set_position(j.value("history_position", static_cast<int>(h.entries().size()) - 1));
-    brush_radius = j.value("brush_radius", brush_radius);
+    if (h.empty()) throw InputError("the session has no history");
+    const int last_entry = static_cast<int>(h.entries().size()) - 1;
+    h.set_position(j.contains("history_position")
+                       ? json_fields::integer_field(j, "history_position", "history_position", 0, last_entry)
+                       : last_entry);
+    // The brush is in the current mesh's units: any positive size up to its whole extent.
+    if (j.contains("brush_radius")) {
+      const double diagonal = bounding_diagonal(*h.current().mesh);
+      radius = json_fields::number_field(j, "brush_radius", "brush_radius", 1e-9 * diagonal, diagonal);
+    }
+  } catch (const InputError& e) {
+    throw InputError(file.string() + ": " + e.what());
   } catch (const nlohmann::json::exception&) {
     throw InputError(file.string() + ": not a session file (a field of an unexpected type)");
   }
+  brush_radius = radius;
   history_ = std::move(h);
   stroke_.reset();
   results_.reset();

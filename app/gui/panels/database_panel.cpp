@@ -109,6 +109,14 @@ void database_panel(App& app) {
   ImGui::SameLine();
   ImGui::TextDisabled("or drop a folder on the window");
   folder_picker(app);
+  if (!app.scan.skipped.empty()) {
+    ImGui::TextColored(kErrorText, "%zu skipped (hover for why)", app.scan.skipped.size());
+    if (ImGui::IsItemHovered()) {
+      ImGui::BeginTooltip();
+      for (const std::string& why : app.scan.skipped) ImGui::TextUnformatted(why.c_str());
+      ImGui::EndTooltip();
+    }
+  }
   const auto& db = app.session.database();
   if (db.running()) {
     ImGui::ProgressBar(db.progress(), ImVec2(-1, 0), "indexing...");
