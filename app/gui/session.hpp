@@ -130,7 +130,6 @@ class Session {
   void begin_stroke(bool erase);
   void dab(const select::SurfacePoint& p, double radius);
   void end_stroke();  // pushes the stroke if it changed anything
-  bool stroking() const { return stroke_.has_value(); }
   const std::vector<int>& live_selection() const;  // during a stroke: with the stroke so far
   void paint(const select::SurfacePoint& p, double radius, bool erase = false);  // one-dab stroke
   void clear_selection();
@@ -200,7 +199,6 @@ class Session {
   double brush_fraction = kDefaultBrushFraction;  // the radius a newly opened mesh gets, times its
                                                   // bounding box diagonal
   double diagonal() const { return diagonal_; }   // of the open mesh (0 without one)
-  float index_progress() const { return db_.progress(); }
 
  private:
   void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
@@ -246,7 +244,6 @@ class Session {
   std::string label_stage_;
   std::map<std::string, std::shared_ptr<const label::Model>>
       trained_models_;                                       // by database folder + category
-  std::vector<std::shared_ptr<const Mesh>> swapped_meshes_;  // by history index, for saving
   // Last: it is destroyed first, so the labeling worker ends before the members its progress
   // callback writes.
   BackgroundJob<LabelOutcome> label_job_;
