@@ -35,7 +35,7 @@ set(GRAFT_FUZZ_SANITIZE -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link
                         -fno-sanitize-recover=undefined)
 add_link_options(-fsanitize=address,undefined)
 set(FUZZ_READER_SOURCES
-  core/mesh/io.cpp core/mesh/mesh.cpp core/mesh/topology.cpp
+  core/mesh/io.cpp core/mesh/io_detail.cpp core/mesh/io_labels.cpp core/mesh/io_off_obj_stl.cpp core/mesh/io_ply.cpp core/mesh/mesh.cpp core/mesh/topology.cpp
   core/util/atomic_file.cpp core/util/progress.cpp core/util/read_file.cpp core/util/text.cpp
   core/semantic/cache.cpp core/semantic/store_format.cpp core/label/model_file.cpp core/label/model_types.cpp core/label/gentle_boost.cpp core/label/context.cpp
   core/label/assignment.cpp app/gui/settings.cpp app/gui/replay_script.cpp fuzz/harness.cpp)
