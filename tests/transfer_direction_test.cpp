@@ -75,6 +75,33 @@ TEST(TransferDirection, NewPartsPointWhereTheRemovedOnesDid) {
   }
 }
 
+// A leg whose removed part stands only 0.43 rim radii off its rim (a short thick leg cut high):
+// below the depth at which the whole-region fit alone is trusted, the rim alone turned the new leg
+// 51 degrees off. Both fits are made there now and the one pointing where the removed leg did is
+// kept; with that comparison switched off the case still fails, so the test shows what it guards.
+TEST(TransferDirection, AShallowLegIsAlignedBothWaysAndKeepsTheRightOne) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const Mesh input = load_mesh(psb / "FourLeg/383.off");
+  const Mesh target = load_mesh(psb / "FourLeg/385.off");
+  const auto p = test::index_pair(input, target);
+  const std::vector<int> selection = input.label_vertices(input.labels().find("leg"));
+  const std::vector<int> region = select::donor_region(*p->index, 0, selection, 1);
+  SwapOptions o;
+  const SwapResult both = swap_region(input, p->da(), selection, target, p->db_(), region, o);
+  o.align.min_compared_depth = o.align.min_region_depth;  // the rim alone below the region's depth
+  const SwapResult single = swap_region(input, p->da(), selection, target, p->db_(), region, o);
+  std::printf("worst leg direction: compared %.1f deg, rim alone when shallow %.1f deg\n", worst_direction(both),
+              worst_direction(single));
+  ASSERT_EQ(both.report.components, 4);
+  EXPECT_GT(worst_direction(single), 40.0) << "the shallow leg no longer fails without the comparison";
+  EXPECT_LE(worst_direction(both), 40.0);
+  const SurfaceCheck check = check_surface(both.mesh);
+  EXPECT_EQ(check.components, 1);
+  EXPECT_EQ(check.boundary_loops, 0);
+  EXPECT_TRUE(check.manifold);
+}
+
 // The measure itself: a swap of a part for a copy of itself is in place (a few degrees at most,
 // from the seam's re-fit), and the user's tilt turns the new part by about as much.
 TEST(TransferDirection, TiltAroundTheRimTurnsTheNewPartByItsAngle) {

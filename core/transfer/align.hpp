@@ -39,6 +39,9 @@ struct AlignOptions {
   // The whole-region fit applies to parts whose removed centroid stands at least this far off the
   // rim's plane, in rim radii; shallower patches are aligned by the rim alone.
   double min_region_depth = 0.5;
+  // Parts from this depth up to `min_region_depth` are aligned both ways, by the region and by the
+  // rim alone, and keep the alignment whose part points closer to the removed part's direction.
+  double min_compared_depth = 0.25;
 };
 
 // Per-vertex quantities Eq. 8 compares, for one whole mesh.

@@ -397,10 +397,10 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
 
   // A part that stands off its rim (a head, a leg) has a direction to keep; a shallow patch (a
   // disk painted on a cheek) has none, and its seam is all there is to fit.
-  if (o.whole_region && hole_side >= o.min_region_depth) {
-    const RegionFit region = fit_region(input, cut, hole, target, patch, out.ring, coarse_scale);
+  auto from_region = [&](Alignment& r) {
+    const RegionFit region = fit_region(input, cut, hole, target, patch, r.ring, coarse_scale);
     if (region.ok) {
-      out.from_region = true;
+      r.from_region = true;
       // The part's direction under a transform: rim centre to the new part's centroid.
       auto direction = [&](const Similarity& t) {
         const Vec3 d = t.apply(inner_centroid) - loop_center;
@@ -418,7 +418,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
       const double rotated =
           Eigen::AngleAxisd(best.transform.rotation * region.transform.rotation.transpose()).angle() * 180.0 / M_PI;
       if (rotated <= o.max_turn_deg) {
-        out.turn_deg = turn(best.transform);
+        r.turn_deg = turn(best.transform);
         found = true;
       }
       if (!found) {
@@ -434,17 +434,20 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
         clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
         best.transform = clamped;
         best.rms = region.rms;
-        out.turn_deg = turn(best.transform);
-        out.rim_refined = false;
+        r.turn_deg = turn(best.transform);
+        r.rim_refined = false;
       }
-      out.side = side(best.transform);
-      out.transform = best.transform;
-      out.iterations = best.iterations;
-      out.residual = best.residual;
-      out.rms = best.rms;
-      return out;
+      r.side = side(best.transform);
+      r.transform = best.transform;
+      r.iterations = best.iterations;
+      r.residual = best.residual;
+      r.rms = best.rms;
+      return true;
     }
-  }
+    return false;
+  };
+  const bool deep = hole_side >= o.min_region_depth;
+  if (o.whole_region && deep && from_region(out)) return out;
 
   IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
   std::vector<Similarity> starts{coarse};
@@ -496,6 +499,17 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
   out.iterations = best.iterations;
   out.residual = best.residual;
   out.rms = best.rms;
+  // Between a cap and a part (a short thick leg, a stub of a fin) neither fit is sure to hold: both
+  // are made, and the one whose part points closer to where the removed part did is kept.
+  if (o.whole_region && !deep && hole_side >= o.min_compared_depth) {
+    const Vec3 removed = (h.centroid - loop_center).normalized();
+    auto off = [&](const Alignment& r) {
+      const Vec3 d = r.transform.apply(inner_centroid) - loop_center;
+      return d.norm() > 0 ? std::acos(std::clamp(d.normalized().dot(removed), -1.0, 1.0)) : M_PI;
+    };
+    Alignment alt = out;
+    if (from_region(alt) && off(alt) < off(out)) return alt;
+  }
   return out;
 }
 
