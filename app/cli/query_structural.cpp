@@ -9,10 +9,13 @@
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
+#include "core/semantic/database.hpp"
 #include "core/structure/match.hpp"
+#include "core/structure/query.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 #include "core/util/json_fields.hpp"
+#include "core/util/text.hpp"
 #include "core/util/timing.hpp"
 
 namespace graft::cli::query_structural {
@@ -34,10 +37,10 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
   const double reeb_source_ms = ms_since(t0);
   const std::vector<int> painted = structure::painted_nodes(source, gs, selection);
 
-  std::vector<fs::path> files;
-  for (const auto& e : fs::recursive_directory_iterator(db))
-    if (e.is_regular_file() && is_mesh_file(e.path())) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
+  // The database's own walk: what it leaves out (a FIFO, an unreadable folder) is said.
+  std::vector<std::string> skipped;
+  const std::vector<fs::path> files = semantic::Database::scan(db, &skipped);
+  for (const auto& why : skipped) std::cerr << "warning: skipped " << escape_text(why) << "\n";
   const fs::path source_abs = fs::weakly_canonical(mesh_path);
   double reeb_ms = 0, match_ms = 0;
   nlohmann::json results = nlohmann::json::array();
@@ -52,30 +55,13 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
     t0 = std::chrono::steady_clock::now();
     const structure::ReebGraph gt = structure::build_reeb_graph(target, options);
     reeb_ms += ms_since(t0);
-    const structure::Matching m = structure::match_graphs(gs, gt);
-    match_ms += m.ms;
-    std::vector<char> face_on(target.num_faces(), 0);
+    const structure::StructuralAnswer a = structure::answer_on(gs, painted, target, gt);
+    match_ms += a.match_ms;
     nlohmann::json nodes = nlohmann::json::array();
-    for (int v : painted) {
-      const int t = m.source_to_target[v];
-      if (t < 0) continue;
-      nodes.push_back({{"source_node", v}, {"target_node", t}});
-      for (int f : gt.nodes[t].faces) face_on[f] = 1;
-    }
-    std::vector<int> vertices;
-    const TriMesh& tri = target.tri();
-    for (auto fh : tri.faces())
-      if (face_on[fh.idx()])
-        for (auto vh : tri.fv_range(fh)) vertices.push_back(vh.idx());
-    std::sort(vertices.begin(), vertices.end());
-    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
-    const std::vector<double> va = vertex_areas(target);
+    for (const auto& [v, t] : a.nodes) nodes.push_back({{"source_node", v}, {"target_node", t}});
+    const std::vector<int>& vertices = a.selected;
     nlohmann::json regions = nlohmann::json::array();
-    for (const auto& r : connected_regions(target, vertices)) {
-      double area = 0;
-      for (int v : r) area += va[v];
-      regions.push_back({{"vertices", r}, {"area", area}});
-    }
+    for (const auto& r : a.regions) regions.push_back({{"vertices", r.vertices}, {"area", r.area}});
     results.push_back({{"mesh", p.string()},
                        {"vertex_count", target.num_vertices()},
                        {"selected", vertices},
