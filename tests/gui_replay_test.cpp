@@ -420,6 +420,41 @@ TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
   EXPECT_NE(j["database_skipped"][1].get<std::string>().find("fifo.off: not a regular file"), std::string::npos) << j.dump(1);
 }
 
+// A database nobody labeled: the semantic query has nothing to work with and says so; the
+// structural mode (Reeb graphs on both sides) answers on the other meshes, in the same browser.
+TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
+  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_structural");
+  const fs::path db2 = dir / "bare";
+  fs::create_directories(db2);
+  for (const char* stem : {"biped_00_lo", "biped_01_lo", "biped_02_lo"})
+    fs::copy_file(fs::path(GRAFT_DEFAULT_DB) / "biped" / (std::string(stem) + ".off"), db2 / (std::string(stem) + ".off"));
+  const std::string start = "drop " + db2.string() + "\nwait_index\nopen " + (db2 / "biped_00_lo.off").string() +
+                            "\nview front\nstroke 640 220 670 250 0.08\n";
+  std::string err;
+  EXPECT_EQ(replay(dir, start + "query\n", err), 1) << err;
+  EXPECT_NE(err.find("no labels"), std::string::npos) << err;
+  ASSERT_EQ(replay(dir, start + "structural on\nquery\npick_result 0\npanels " + (dir / "p.json").string() + "\n", err), 0)
+      << err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
+  EXPECT_TRUE(j["results_error"].is_null()) << j.dump(1);
+  std::set<std::string> meshes;
+  for (const auto& row : j["results"]) {
+    char name[128] = "";
+    int number = 0, vertices = 0;
+    double percent = -1;
+    const std::string text = row.get<std::string>();
+    ASSERT_EQ(std::sscanf(text.c_str(), "%d %127s %d v, %lf%% of its mesh", &number, name, &vertices, &percent), 4) << text;
+    EXPECT_GT(vertices, 0) << text;
+    EXPECT_LT(percent, 100.0) << text;
+    EXPECT_NE(std::string(name), "biped_00_lo") << "the painted mesh answers itself";
+    meshes.insert(name);
+  }
+  EXPECT_EQ(meshes, (std::set<std::string>{"biped_01_lo", "biped_02_lo"})) << j.dump(1);
+  EXPECT_EQ(replay(dir, "structural maybe\n", err), 1);
+  EXPECT_NE(err.find("not on or off"), std::string::npos) << err;
+}
+
 // Learned labels in the application: an unlabeled biped of a small database is labeled from the
 // database's labeled bipeds (in the background, as the Label button does), the labels are
 // corrected with the brush, and the correction is undone; every state exported and compared.

@@ -377,10 +377,12 @@ void App::collect_jobs() {
     thumbs->drop("r:");
     const auto& r = *session.results();
     if (r.error.empty()) {
-      std::string text = std::to_string(r.hits.size()) + " regions retrieved (" +
-                         std::to_string(int(r.ms)) + " ms)";
+      std::string text = std::to_string(r.hits.size()) + " regions retrieved" +
+                         (r.structural ? " by structure" : "") + " (" + std::to_string(int(r.ms)) + " ms)";
       if (r.meshes_without > 0)
-        text += "; " + std::to_string(r.meshes_without) + " meshes have none of the painted labels";
+        text += "; " + std::to_string(r.meshes_without) +
+                (r.structural ? " meshes have no node matching the painted ones"
+                              : " meshes have none of the painted labels");
       set_status(text, false);
     } else {
       set_status("query: " + r.error, true);

@@ -175,6 +175,13 @@ const std::map<std::string, Action>& actions() {
          }
          app.session.answer.scale = scale;
        }},
+      {"structural",
+       [](App& app, Line& line) {
+         std::string v;
+         line.need(v, "on|off");
+         if (v != "on" && v != "off") throw InputError("structural takes on or off, not '" + v + "'");
+         app.session.structural = v == "on";
+       }},
       {"clear", [](App& app, Line&) { app.session.clear_selection(); }},
       {"wait_index", [](App& app, Line&) { app.session.database().wait(); }},
       {"query",

@@ -123,6 +123,11 @@ const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
          optional_radius(a);
        }},
       {"pick_result", [](Args& a) { a.integer("N", 0, 1000000); }},
+      {"structural",
+       [](Args& a) {
+         const std::string& v = a.word("on|off");
+         if (v != "on" && v != "off") throw InputError("`structural`: '" + quote_excerpt(v) + "' is not on or off");
+       }},
       // The results' precise - loose slider.
       {"answer_scale", [](Args& a) { a.number("S", kMinAnswerScale, kMaxAnswerScale); }},
       // The ranges of the swap panel's sliders.

@@ -228,6 +228,7 @@ void Session::start_query() {
   if (selection().empty()) throw InputError("paint a selection first");
   if (!db_.index()) throw InputError("the database is not indexed yet");
   query_.wait();  // a result still on its way is dropped for the new one
+  if (structural) return start_structural_query();
   int entry = -1;
   Eigen::MatrixXd descriptor = source_descriptor(&entry);
   auto mesh = mesh_ptr();
@@ -265,6 +266,61 @@ void Session::start_query() {
     }
     out.ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  });
+}
+
+// The structural answer on every other database mesh, labeled or not: the painted region's
+// Reeb-graph nodes matched onto each mesh's graph (graphs cached across queries), each matched
+// piece a hit, ranked by how close its share of its mesh is to the painted share.
+void Session::start_structural_query() {
+  auto mesh = mesh_ptr();
+  std::vector<int> sel = selection();
+  const semantic::Database* database = &db_.index()->database();
+  int entry = -1;
+  if (!mesh_path().empty()) {
+    if (const auto* e = database->find(mesh_path())) entry = static_cast<int>(e - database->entries().data());
+  }
+  query_.start(history_.key(), [mesh, sel, database, entry, graphs = graphs_] {
+    QueryOutcome out;
+    out.structural = true;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      const structure::ReebGraph source = structure::build_reeb_graph(*mesh, graphs->options());
+      const std::vector<int> painted = structure::painted_nodes(*mesh, source, sel);
+      const std::vector<double> areas = vertex_areas(*mesh);
+      double painted_area = 0.0, total = 0.0;
+      for (int v : sel) painted_area += areas[static_cast<std::size_t>(v)];
+      for (double a : areas) total += a;
+      out.share = total > 0 ? painted_area / total : 0.0;
+      const auto& entries = database->entries();
+      for (std::size_t i = 0; i < entries.size(); ++i) {
+        const auto& e = entries[i];
+        if (!e.mesh || static_cast<int>(i) == entry) continue;
+        const auto graph = graphs->get(e.path.string(), *e.mesh);
+        const structure::StructuralAnswer a = structure::answer_on(source, painted, *e.mesh, *graph);
+        if (a.regions.empty()) ++out.meshes_without;
+        double mesh_area = 0.0;
+        for (double x : vertex_areas(*e.mesh)) mesh_area += x;
+        for (std::size_t k = 0; k < a.regions.size(); ++k) {
+          QueryOutcome::Hit hit;
+          hit.entry = static_cast<int>(i);
+          hit.name = e.path.stem().string();
+          hit.region = static_cast<int>(k);
+          hit.area = a.regions[k].area;
+          hit.share = mesh_area > 0 ? hit.area / mesh_area : 0.0;
+          hit.vertices = a.regions[k].vertices;
+          out.hits.push_back(std::move(hit));
+        }
+      }
+      const double share = std::max(out.share, 1e-12);
+      std::stable_sort(out.hits.begin(), out.hits.end(), [share](const auto& a, const auto& b) {
+        return std::abs(std::log(std::max(a.share, 1e-12) / share)) < std::abs(std::log(std::max(b.share, 1e-12) / share));
+      });
+    } catch (const std::exception& e) {
+      out.error = e.what();
+    }
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
   });
 }

@@ -19,6 +19,7 @@
 #include "core/label/model.hpp"
 #include "core/mesh/mesh.hpp"
 #include "core/select/brush.hpp"
+#include "core/structure/query.hpp"
 #include "core/select/ellipsoid.hpp"
 #include "core/select/query.hpp"
 #include "core/semantic/database.hpp"
@@ -104,6 +105,7 @@ struct QueryOutcome {
   int meshes_without =
       0;  // meshes searched that lack the painted meaning (nothing retrieved there)
   double ms = 0.0;
+  bool structural = false;  // answered by Reeb-graph matching (Session::structural)
 };
 
 class Session {
@@ -195,12 +197,16 @@ class Session {
 
   // How the answers are sized (select::AnswerOptions: scale below 1 precise, above 1 loose).
   select::AnswerOptions answer;
+  // Match by structure (core/structure: Reeb graphs of the painted mesh and of each database
+  // mesh, matched) instead of by the semantic descriptor: needs labels on neither side.
+  bool structural = false;
   double brush_radius = 0.05;                     // in mesh units
   double brush_fraction = kDefaultBrushFraction;  // the radius a newly opened mesh gets, times its
                                                   // bounding box diagonal
   double diagonal() const { return diagonal_; }   // of the open mesh (0 without one)
 
  private:
+  void start_structural_query();  // start_query with `structural` set
   void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
             std::vector<int> selection);
   // Marks a change of the scene (changed_answer: of the results, the pick or the swap preview).
@@ -220,6 +226,8 @@ class Session {
   BackgroundIndex db_;
   std::uint64_t revision_ = 0, answer_revision_ = 0;
   BackgroundJob<QueryOutcome> query_;
+  // The database meshes' Reeb graphs, kept across structural queries (by path).
+  std::shared_ptr<structure::GraphCache> graphs_ = std::make_shared<structure::GraphCache>();
   std::optional<QueryOutcome> results_;
   int picked_ = -1;
   std::optional<transfer::SwapResult> swap_;

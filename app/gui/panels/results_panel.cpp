@@ -21,6 +21,10 @@ void results_panel(App& app) {
                      "%.2fx", ImGuiSliderFlags_Logarithmic);
   session.answer.scale = scale;
   if (ImGui::IsItemDeactivatedAfterEdit()) app.query_now();
+  // By the parts' structure (Reeb graphs) instead of their labels: for databases nobody labeled.
+  if (ImGui::Checkbox("by structure", &session.structural)) app.query_now();
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("match the painted region's Reeb-graph nodes on every mesh (no labels needed)");
   const auto& results = session.results();
   ImGui::BeginChild("results", ImVec2(0, ImGui::GetContentRegionAvail().y * 0.45f), true);
   if (!results) {
