@@ -167,6 +167,31 @@ TEST(CliQuery, LabelsNoOtherMeshHasRetrieveNothingAndSaySo) {
   }
 }
 
+// The two ends of a painting through the executable: the whole mesh and one vertex each get an
+// answer on the other mesh and a line saying what was understood.
+TEST(CliQuery, WholeMeshAndOneVertexAnswerAndSaySo) {
+  const auto db = make_query_db("cli_query_ends");
+  const Mesh m0 = load_mesh(db / "m0.off"), m1 = load_mesh(db / "m1.off");
+  std::vector<int> all;
+  for (int v = 0; v < m0.num_vertices(); ++v) all.push_back(v);
+  save_selection(all, db / "all.txt");
+  save_selection({0}, db / "one.txt");
+  auto query = [&](const std::string& sel, const std::string& out) {
+    const auto r = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / sel) +
+                             " --method heat --cache-dir " + q(db / "cache") + " --json " + q(db / out));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return std::make_pair(r.err, nlohmann::json::parse(test::read_file(db / out)));
+  };
+  const auto [all_err, all_json] = query("all.txt", "all.json");
+  EXPECT_NE(all_err.find("the selection is the whole mesh"), std::string::npos) << all_err;
+  EXPECT_EQ(all_json["results"][1]["selected"].size(), static_cast<std::size_t>(m1.num_vertices()));
+  const auto [one_err, one_json] = query("one.txt", "one.json");
+  EXPECT_NE(one_err.find("the selection is one vertex"), std::string::npos) << one_err;
+  const auto& got = one_json["results"][1]["selected"];
+  ASSERT_FALSE(got.empty());
+  EXPECT_LT(selected_area(m1, got), 0.05 * surface_area(m1));
+}
+
 // The landmark protocol through the executable: per radius IoU, hit rate, empty answers and
 // distance, each a fraction in [0, 1]; the caps of the two spheres are tip parts.
 TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {

@@ -553,6 +553,64 @@ TEST(SelectQuery, WholePartsPaintedRetrieveTheSameLabelsWhateverTheirShare) {
   EXPECT_FALSE(part.whole_labels);
 }
 
+// A sphere of radius `scale` with a small cap (a tenth of its area) and the rest.
+Mesh small_cap(int sub, double scale) {
+  Surface s = test::icosphere(sub);
+  for (auto& p : s.vertices) p *= scale;
+  Mesh m = Mesh::from_surface(s, "small_cap");
+  Labels l;
+  l.names = {"cap", "rest"};
+  for (const Tri& t : s.faces) {
+    const double z = (s.vertices[t[0]].z() + s.vertices[t[1]].z() + s.vertices[t[2]].z()) / (3 * scale);
+    l.face.push_back(z > 0.8 ? 0 : 1);
+  }
+  m.set_labels(l);
+  return m;
+}
+
+// The two ends of what can be painted. The whole mesh: every mesh answers with all of itself,
+// though the cap holds too little of the painting to count as a label it lies on. One vertex, on
+// a mesh whose areas are below 1 (PSB's scale): a small place around the same point, not a whole
+// label (its vertex count was once compared with the labels' areas, and a single vertex retrieved
+// whole labels).
+TEST(SelectQuery, WholeMeshAndOneVertexPaintedGetSensibleAnswers) {
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_ends_cache");
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(small_cap(3, 0.1)), opt);
+  db.add(std::make_shared<Mesh>(small_cap(4, 0.12)), opt);
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const Mesh& target = *db.entries()[1].mesh;
+  std::vector<int> all(static_cast<std::size_t>(source.num_vertices()));
+  for (int v = 0; v < source.num_vertices(); ++v) all[static_cast<std::size_t>(v)] = v;
+  const Painted whole = painted_region(source, index.descriptor(0), all);
+  EXPECT_EQ(whole.labels.size(), 1u);  // the cap is a tenth of the painting
+  EXPECT_TRUE(whole.whole_labels);
+  EXPECT_EQ(whole.whole.size(), 2u);
+  const auto r = index.query_one(fit_ellipsoid(source, index.descriptor(0), all), 1, whole, AnswerOptions{});
+  EXPECT_EQ(static_cast<int>(r.selected.size()), target.num_vertices());
+
+  const int top = [&] {
+    int best = 0;
+    for (auto vh : source.tri().vertices()) {
+      if (source.tri().point(vh)[2] > source.tri().point(TriMesh::VertexHandle(best))[2]) best = vh.idx();
+    }
+    return best;
+  }();
+  const Painted one = painted_region(source, index.descriptor(0), {top});
+  EXPECT_FALSE(one.whole_labels);
+  EXPECT_TRUE(one.whole.empty());
+  const auto r1 = index.query_one(fit_ellipsoid(source, index.descriptor(0), {top}), 1, one, AnswerOptions{});
+  ASSERT_FALSE(r1.selected.empty());
+  const std::vector<double> area = vertex_areas(target);
+  double total = 0.0;
+  for (double a : area) total += a;
+  EXPECT_LT(area_of(r1.selected, area), 0.02 * total);
+  for (int v : r1.selected) EXPECT_GT(target.tri().point(TriMesh::VertexHandle(v))[2], 0.9 * 0.12) << v;
+}
+
 // A mesh that has none of the labels the painted region lies on retrieves nothing (a tail
 // painted on a four-legged animal, queried on one without a tail), even with sized answers.
 TEST(SelectQuery, SizedAnswerIsEmptyWhereTheMeaningIsAbsent) {

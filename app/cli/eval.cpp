@@ -5,13 +5,16 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "app/cli/command.hpp"
 #include "app/cli/eval_structure.hpp"
 #include "app/cli/eval_transfer.hpp"
 #include "app/cli/options.hpp"
 #include "core/label/evaluate.hpp"
+#include "core/mesh/io.hpp"
 #include "core/select/evaluate.hpp"
 #include "core/synth/canonical.hpp"
 #include "core/util/atomic_file.hpp"
@@ -33,11 +36,52 @@ struct Args {
   std::string protocol = "auto";  // part | subpart | landmarks | auto (subpart when the db has canonical coordinates)
   std::string extent = select::to_string(select::kDefaultExtent);
   select::AnswerOptions answer;
-  bool tip_dims = false;
+  bool tip_dims = false;       // the older spelling of --extra-dims tips
+  std::string extra_dims = "none";  // none | tips | balls | part | part+mesh
+  int worst = 0;                     // landmarks: write this many of the worst answers
+  std::string worst_dir;
   select::SubpartOptions subpart;
   select::FitOptions fit;
   IndexingFlags flags;
 };
+
+// The `a.worst` lowest-IoU answers of the first fitted retriever at the smallest radius: the
+// disk, the answer and the truth as selection files in `a.worst_dir` (for `graft render`), and a
+// line each in the JSON and on stderr.
+void write_worst_cases(const Args& a, const select::QueryIndex& index, const std::vector<select::Retriever>& retrievers,
+                       const select::FitOptions& fit, const select::AnswerOptions& answer,
+                       std::vector<select::LandmarkCase>& cases, nlohmann::json& out) {
+  const select::Retriever* chosen = nullptr;
+  for (const auto& r : retrievers) {
+    if (!r.same_label && !r.hypersphere && !chosen) chosen = &r;
+  }
+  if (!chosen || a.subpart.radii.empty()) return;
+  const double radius = *std::min_element(a.subpart.radii.begin(), a.subpart.radii.end());
+  std::vector<select::LandmarkCase> pick;
+  for (const auto& c : cases) {
+    if (c.retriever == chosen->name && c.radius == radius) pick.push_back(c);
+  }
+  std::sort(pick.begin(), pick.end(), [](const auto& x, const auto& y) {
+    return std::tie(x.iou, x.source, x.target, x.landmark) < std::tie(y.iou, y.source, y.target, y.landmark);
+  });
+  if (pick.size() > static_cast<std::size_t>(a.worst)) pick.resize(static_cast<std::size_t>(a.worst));
+  const fs::path dir = a.worst_dir.empty() ? fs::path(".") : fs::path(a.worst_dir);
+  fs::create_directories(dir);
+  const auto& entries = index.database().entries();
+  for (std::size_t k = 0; k < pick.size(); ++k) {
+    const auto& c = pick[k];
+    const auto sets = select::landmark_case_sets(index, c, *chosen, fit, answer);
+    const std::string stem = "worst" + std::to_string(k);
+    save_selection(sets.disk, dir / (stem + "_disk.txt"));
+    save_selection(sets.answer, dir / (stem + "_answer.txt"));
+    save_selection(sets.truth, dir / (stem + "_truth.txt"));
+    out["worst"].push_back({{"landmark", c.landmark}, {"source", entries[c.source].path.string()},
+                            {"target", entries[c.target].path.string()}, {"radius", c.radius}, {"iou", c.iou},
+                            {"hit", c.hit}, {"files", (dir / stem).string() + "_{disk,answer,truth}.txt"}});
+    std::cerr << "worst " << k << ": " << c.landmark << " " << entries[c.source].path.string() << " -> "
+              << entries[c.target].path.string() << " IoU " << c.iou << (c.hit ? " (hit)" : "") << "\n";
+  }
+}
 
 int run_retrieval(const Args& a) {
   const auto options = database_options(a.flags, "index");
@@ -85,7 +129,7 @@ int run_retrieval(const Args& a) {
                      {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
                                   : subpart ? "sub-part retrieval (METHOD §5)"
                                             : "part retrieval (METHOD §5)"},
-                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap},
+                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"extra_dims", a.tip_dims ? "tips" : a.extra_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap},
                      {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
@@ -101,12 +145,24 @@ int run_retrieval(const Args& a) {
     }
     out["twins_kept_apart"] = !keys.empty();
   }
+  using Extra = select::QueryIndex::Extra;
+  const std::string extra_name = a.tip_dims ? "tips" : a.extra_dims;
+  const std::map<std::string, Extra> extras{{"none", Extra::None}, {"tips", Extra::Tips}, {"balls", Extra::Balls},
+                                            {"part", Extra::Part}, {"part+mesh", Extra::PartBoth}};
+  if (!extras.count(extra_name)) {
+    throw InputError("unknown --extra-dims '" + extra_name + "' (use none, tips, balls, part or part+mesh)");
+  }
+  const Extra extra = extras.at(extra_name);
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
-    const select::QueryIndex index(db, semantic::parse_normalization(n), absent, a.tip_dims);
+    const select::QueryIndex index(db, semantic::parse_normalization(n), absent, extra);
     select::ScoreTable scores;
     if (landmarks) {
-      select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores);
+      std::vector<select::LandmarkCase> cases;
+      const bool keep = a.worst > 0 && n == a.normalizations.front();
+      select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores,
+                                          keep ? &cases : nullptr);
+      if (keep) write_worst_cases(a, index, retrievers, fit, answer, cases, out);
     } else if (subpart) {
       select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores, creature);
     } else {
@@ -219,7 +275,17 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer) 
                          r->add_option("--scale", a->answer.scale, "share: answer size times the painted share")
                              ->capture_default_str();
                          r->add_flag("--tip-dims", a->tip_dims,
-                                     "experiment: add the distance to each label's tips to the descriptor");
+                                     "experiment: add the distance to each label's tips to the descriptor (= --extra-dims tips)");
+                         r->add_option("--extra-dims", a->extra_dims,
+                                       "experiment: dimensions beside the label distances (none; tips; balls, the area "
+                                       "of edge-distance balls at two scales; part, the distances normalized per "
+                                       "part instead; part+mesh, both)")
+                             ->capture_default_str();
+                         r->add_option("--worst", a->worst,
+                                       "landmarks: write the disk, answer and truth of this many worst answers "
+                                       "(smallest radius) as selection files")
+                             ->capture_default_str();
+                         r->add_option("--worst-dir", a->worst_dir, "landmarks: folder of the --worst files");
                          r->add_option("--axis-cap", a->answer.axis_cap,
                                        "share: longest axis when ranking by q (normalized units; 0 = off)")
                              ->capture_default_str();

@@ -165,6 +165,13 @@ int run(const Args& a) {
     std::cerr << "query: " << found << " regions on " << results.size() << " meshes (fit " << fit_ms << " ms, query "
               << query_ms << " ms)\n";
   }
+  // The two ends of what a painting can be, said in words (the answers are in the JSON).
+  if (painted.whole_labels && painted.share >= 0.999) {
+    std::cerr << "query: the selection is the whole mesh; every mesh answers with all of its parts of the same labels\n";
+  } else if (selection.size() == 1) {
+    std::cerr << "query: the selection is one vertex; each mesh answers with its closest place, sized like that "
+                 "vertex's share of its mesh (--scale enlarges it)\n";
+  }
   if (without > 0) {
     std::cerr << "query: " << without << " of " << results.size() - 1
               << " other meshes lack every label the selection lies on; nothing retrieved there\n";

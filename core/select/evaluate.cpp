@@ -224,9 +224,54 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
   }
 }
 
+namespace {
+
+// A surface point exactly at vertex `at`: one of its faces, weight 1 on that corner.
+SurfacePoint evaluate_point_at_vertex(const Mesh& mesh, int at) {
+  SurfacePoint c;
+  const TriMesh& tri = mesh.tri();
+  const auto vh = tri.vertex_handle(static_cast<unsigned>(at));
+  for (auto fh : tri.vf_range(vh)) {
+    c.face = fh.idx();
+    int corner = 0;
+    for (auto w : tri.fv_range(fh)) {
+      c.bary[corner] = w == vh ? 1.0 : 0.0;
+      ++corner;
+    }
+    break;
+  }
+  return c;
+}
+
+}  // namespace
+
+LandmarkCaseSets landmark_case_sets(const QueryIndex& index, const LandmarkCase& c, const Retriever& r,
+                                    const FitOptions& fit, const AnswerOptions& answer) {
+  const auto& entries = index.database().entries();
+  const Mesh& source = *entries.at(c.source).mesh;
+  const Mesh& target = *entries.at(c.target).mesh;
+  LandmarkCaseSets out;
+  out.disk = brush_disk(source, evaluate_point_at_vertex(source, c.at), c.radius * bounding_diagonal(source));
+  if (out.disk.empty()) return out;
+  const Painted painted = painted_region(source, index.descriptor(c.source), out.disk);
+  FitOptions f = fit;
+  f.energy = r.energy;
+  const Ellipsoid e = r.hypersphere ? hypersphere(index.descriptor(c.source), out.disk)
+                                    : fit_ellipsoid(source, index.descriptor(c.source), out.disk, f);
+  out.answer = index.query_entry(e, c.target, painted, answer);
+  for (auto& l : find_landmarks(target)) {
+    if (l.name != c.landmark) continue;
+    const std::vector<double>& area = index.vertex_areas(c.target);
+    out.truth = grow_by_area(target, area, l.vertices, painted.share * index.total_area(c.target), true);
+  }
+  std::sort(out.truth.begin(), out.truth.end());
+  return out;
+}
+
 void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                  const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores) {
+                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores,
+                                 std::vector<LandmarkCase>* cases) {
   const auto& entries = index.database().entries();
   const int n = static_cast<int>(entries.size());
   auto usable = [&](int e) { return entries[e].labeled() && !group_of_entry[e].empty(); };
@@ -240,23 +285,12 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
   tbb::parallel_for(0, n, [&](int s) {
     if (!usable(s)) return;
     ScoreTable mine;
+    std::vector<LandmarkCase> my_cases;
     const Mesh& source = *entries[s].mesh;
     const double diagonal = bounding_diagonal(source);
-    const TriMesh& tri = source.tri();
     for (const auto& [name, occurrences] : landmarks[s]) {
       const int at = occurrences.front();
-      // A surface point exactly at the landmark vertex: one of its faces, weight 1 on that corner.
-      SurfacePoint c;
-      const auto vh = tri.vertex_handle(static_cast<unsigned>(at));
-      for (auto fh : tri.vf_range(vh)) {
-        c.face = fh.idx();
-        int corner = 0;
-        for (auto w : tri.fv_range(fh)) {
-          c.bary[corner] = w == vh ? 1.0 : 0.0;
-          ++corner;
-        }
-        break;
-      }
+      const SurfacePoint c = evaluate_point_at_vertex(source, at);
       if (c.face < 0) continue;
       for (double radius : radii) {
         const std::string key = radius_key(radius);
@@ -295,6 +329,7 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
             for (int v : it->second) hit = hit || std::binary_search(got.begin(), got.end(), v);
             cell[key + "/hit"].sum += hit ? 1.0 : 0.0;
             ++cell[key + "/hit"].count;
+            if (cases) my_cases.push_back({r.name, name, s, t, at, radius, iou, hit});
             if (!got.empty()) {
               const std::vector<double> d = edge_distances(target, got);
               double best = std::numeric_limits<double>::infinity();
@@ -309,6 +344,7 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
       }
     }
     const std::lock_guard<std::mutex> guard(lock);
+    if (cases) cases->insert(cases->end(), my_cases.begin(), my_cases.end());
     for (auto& [r, by_group] : mine) {
       for (auto& [g, by_key] : by_group) {
         for (auto& [k, sc] : by_key) {

@@ -70,9 +70,27 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
 // [k + "/empty"] the share of empty answers, [k + "/distance"] the edge distance from the
 // nearest occurrence to the answer over sqrt(target area), non-empty answers only;
 // [k + "/at/" + landmark] the IoU of one landmark.
+// One scored answer of the landmark protocol, to find and look at the worst ones.
+struct LandmarkCase {
+  std::string retriever, landmark;
+  int source = -1, target = -1;  // entries
+  int at = -1;                   // the source vertex the disk is painted around
+  double radius = 0.0;           // fraction of the source's bounding diagonal
+  double iou = 0.0;
+  bool hit = false;
+};
+// With `cases`, every scored answer is appended there too.
 void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                  const std::vector<Retriever>& retrievers, const FitOptions& fit,
-                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores);
+                                 const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores,
+                                 std::vector<LandmarkCase>* cases = nullptr);
+// The vertex sets of one case again (deterministic): the painted disk on the source, the answer
+// and the truth on the target (sorted). `retriever` must not be the same-label baseline.
+struct LandmarkCaseSets {
+  std::vector<int> disk, answer, truth;
+};
+LandmarkCaseSets landmark_case_sets(const QueryIndex& index, const LandmarkCase& c, const Retriever& retriever,
+                                    const FitOptions& fit, const AnswerOptions& answer);
 
 // The mirror image of a creature's canonical coordinates: bones *_l <-> *_r (and _fl <-> _fr,
 // _hl <-> _hr), rest x negated. map_vertex_set(mirrored(a), S, b) is S's mirror image on b.

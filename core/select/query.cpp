@@ -1,5 +1,6 @@
 #include "core/select/query.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -81,7 +82,9 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
     }
     if (painted) faces += a;
   }
-  if (faces == 0.0) {
+  // Whole labels are judged by painted faces only: a selection of vertices covers no area.
+  const bool by_faces = faces > 0.0;
+  if (!by_faces) {
     for (int v : selection) {
       for (int l = 0; l < descriptor.cols(); ++l) on[static_cast<std::size_t>(l)] += descriptor(v, l) <= 0.0 ? 1.0 : 0.0;
       faces += 1.0;
@@ -92,17 +95,148 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
     const double a = on[static_cast<std::size_t>(l)];
     if (a > 0.0 && (a >= 0.2 * faces || a == most)) out.labels.push_back(l);
   }
+  for (int l = 0; l < descriptor.cols() && by_faces; ++l) {
+    const double a = label_area[static_cast<std::size_t>(l)];
+    if (a > 0.0 && on[static_cast<std::size_t>(l)] >= kWholeLabel * a) out.whole.push_back(l);
+  }
   out.whole_labels = !out.labels.empty();
   for (int l : out.labels) {
-    const double whole = label_area[static_cast<std::size_t>(l)];
-    out.whole_labels = out.whole_labels && on[static_cast<std::size_t>(l)] >= kWholeLabel * whole;
+    out.whole_labels = out.whole_labels && std::binary_search(out.whole.begin(), out.whole.end(), l);
   }
   return out;
 }
 
+namespace {
+
+// QueryIndex::Extra::Balls: per vertex, the area within edge distance rho over pi rho^2, by a
+// Dijkstra cut off at rho from every vertex (the ball of rho = 0.1 sqrt(area) holds about 3% of
+// the vertices, so a mesh costs n times that).
+Eigen::MatrixXd query_ball_ratios(const Mesh& mesh, const std::vector<double>& area) {
+  const TriMesh& tri = mesh.tri();
+  const int n = mesh.num_vertices();
+  double total = 0.0;
+  for (double a : area) total += a;
+  std::vector<int> offset(static_cast<std::size_t>(n) + 1, 0), next;
+  std::vector<double> length;
+  for (auto vh : tri.vertices()) {
+    for (auto w : tri.vv_range(vh)) {
+      next.push_back(w.idx());
+      length.push_back((tri.point(w) - tri.point(vh)).norm());
+    }
+    offset[static_cast<std::size_t>(vh.idx()) + 1] = static_cast<int>(next.size());
+  }
+  Eigen::MatrixXd out(n, QueryIndex::kBallScales);
+  const double kPi = 3.14159265358979323846;
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& range) {
+    std::vector<double> dist(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+    std::vector<int> touched;
+    using Item = std::pair<double, int>;
+    std::vector<Item> heap;
+    for (int v = range.begin(); v < range.end(); ++v) {
+      const double largest = QueryIndex::kBallRadii[QueryIndex::kBallScales - 1] * std::sqrt(total);
+      double inside[QueryIndex::kBallScales] = {};
+      heap.clear();
+      heap.emplace_back(0.0, v);
+      dist[v] = 0.0;
+      touched.push_back(v);
+      while (!heap.empty()) {
+        std::pop_heap(heap.begin(), heap.end(), std::greater<Item>());
+        const auto [d, u] = heap.back();
+        heap.pop_back();
+        if (d > dist[u]) continue;
+        for (int i = 0; i < QueryIndex::kBallScales; ++i) {
+          if (d < QueryIndex::kBallRadii[i] * std::sqrt(total)) inside[i] += area[static_cast<std::size_t>(u)];
+        }
+        for (int k = offset[u]; k < offset[u + 1]; ++k) {
+          const int w = next[static_cast<std::size_t>(k)];
+          const double nd = d + length[static_cast<std::size_t>(k)];
+          if (nd >= largest || nd >= dist[w]) continue;
+          if (!std::isfinite(dist[w])) touched.push_back(w);
+          dist[w] = nd;
+          heap.emplace_back(nd, w);
+          std::push_heap(heap.begin(), heap.end(), std::greater<Item>());
+        }
+      }
+      for (int i = 0; i < QueryIndex::kBallScales; ++i) {
+        const double rho = QueryIndex::kBallRadii[i] * std::sqrt(total);
+        out(v, i) = inside[i] / (kPi * rho * rho);
+      }
+      for (int u : touched) dist[static_cast<std::size_t>(u)] = std::numeric_limits<double>::infinity();
+      touched.clear();
+    }
+  });
+  return out;
+}
+
+// QueryIndex::Extra::Part: the parts are the connected pieces of the vertices that lie on one
+// label only (d = 0 in that column alone); a border vertex, on two labels, joins the part of
+// its first neighbour that has one, so every vertex is in a part.
+Eigen::MatrixXd query_part_relative(const Mesh& mesh, const Eigen::MatrixXd& d) {
+  const TriMesh& tri = mesh.tri();
+  const long n = d.rows(), dims = d.cols();
+  std::vector<int> own(static_cast<std::size_t>(n), -1);
+  for (long v = 0; v < n; ++v) {
+    int count = 0;
+    for (long l = 0; l < dims; ++l) {
+      if (d(v, l) <= 0.0) {
+        own[static_cast<std::size_t>(v)] = static_cast<int>(l);
+        ++count;
+      }
+    }
+    if (count > 1) own[static_cast<std::size_t>(v)] = -1;
+  }
+  std::vector<int> part(static_cast<std::size_t>(n), -1);
+  int parts = 0;
+  std::vector<int> stack;
+  for (long s = 0; s < n; ++s) {
+    if (own[static_cast<std::size_t>(s)] < 0 || part[static_cast<std::size_t>(s)] >= 0) continue;
+    part[static_cast<std::size_t>(s)] = parts;
+    stack.push_back(static_cast<int>(s));
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      for (auto w : tri.vv_range(tri.vertex_handle(static_cast<unsigned>(v)))) {
+        const int u = w.idx();
+        if (part[static_cast<std::size_t>(u)] < 0 && own[static_cast<std::size_t>(u)] == own[static_cast<std::size_t>(s)]) {
+          part[static_cast<std::size_t>(u)] = parts;
+          stack.push_back(u);
+        }
+      }
+    }
+    ++parts;
+  }
+  for (long v = 0; v < n; ++v) {
+    if (part[static_cast<std::size_t>(v)] >= 0) continue;
+    for (auto w : tri.vv_range(tri.vertex_handle(static_cast<unsigned>(v)))) {
+      if (own[static_cast<std::size_t>(w.idx())] >= 0 && part[static_cast<std::size_t>(w.idx())] >= 0) {
+        part[static_cast<std::size_t>(v)] = part[static_cast<std::size_t>(w.idx())];
+        break;
+      }
+    }
+    if (part[static_cast<std::size_t>(v)] < 0) part[static_cast<std::size_t>(v)] = parts++;  // no labeled neighbour
+  }
+  Eigen::MatrixXd top = Eigen::MatrixXd::Zero(parts, dims);
+  for (long v = 0; v < n; ++v) {
+    for (long l = 0; l < dims; ++l) {
+      const double x = d(v, l);
+      if (std::isfinite(x)) top(part[static_cast<std::size_t>(v)], l) = std::max(top(part[static_cast<std::size_t>(v)], l), x);
+    }
+  }
+  Eigen::MatrixXd out = d;
+  for (long v = 0; v < n; ++v) {
+    for (long l = 0; l < dims; ++l) {
+      const double t = top(part[static_cast<std::size_t>(v)], l);
+      if (std::isfinite(out(v, l))) out(v, l) = t > 0.0 ? out(v, l) / t : 0.0;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent,
-                       bool tip_dims)
-    : db_(db), normalization_(normalization), absent_(absent), tip_dims_(tip_dims) {
+                       Extra extra)
+    : db_(db), normalization_(normalization), absent_(absent), extra_(extra) {
   const auto& entries = db.entries();
   slot_of_entry_.assign(entries.size(), -1);
   for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -115,7 +249,20 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     Prepared& p = prepared_[k];
     const auto& e = entries[p.entry];
     p.descriptor = semantic::aligned_descriptor(*e.descriptor, db.label_space(), normalization);
-    if (tip_dims) {
+    if (extra == Extra::Part) p.descriptor = query_part_relative(*e.mesh, p.descriptor);
+    if (extra == Extra::PartBoth) {
+      const Eigen::MatrixXd rel = query_part_relative(*e.mesh, p.descriptor);
+      Eigen::MatrixXd both(p.descriptor.rows(), 2 * p.descriptor.cols());
+      both << p.descriptor, rel;
+      p.descriptor = std::move(both);
+    }
+    if (extra == Extra::Balls) {
+      const Eigen::MatrixXd balls = query_ball_ratios(*e.mesh, graft::vertex_areas(*e.mesh));
+      Eigen::MatrixXd both(p.descriptor.rows(), p.descriptor.cols() + balls.cols());
+      both << p.descriptor, balls;
+      p.descriptor = std::move(both);
+    }
+    if (extra == Extra::Tips) {
       const long labels = p.descriptor.cols();
       Eigen::MatrixXd tips = Eigen::MatrixXd::Constant(p.descriptor.rows(), labels, std::numeric_limits<double>::infinity());
       for (const auto& l : find_landmarks(*e.mesh)) {
@@ -549,19 +696,25 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     }
     return v;
   };
-  // Only the lowest-q vertices take part: a count for about four times the needed area (room for
-  // further occurrences), doubled until the sweep completes.
-  long m = std::min<long>(n, static_cast<long>(4.0 * n * need / std::max(p.total_area, 1e-300)) + 64);
+  // Only the lowest-q vertices take part: a count for about one and a half times the needed area,
+  // doubled until the sweep completes. The vertices are taken in the same order whatever the
+  // batches, so the count changes the cost only: a compact core completes within the first batch,
+  // and every vertex counted beyond it is computed, selected and sorted for nothing.
+  long m = std::min<long>(n, static_cast<long>(1.5 * n * need / std::max(p.total_area, 1e-300)) + 64);
   int core = -1;
   long added = 0;
   while (core < 0) {
     const std::size_t want = static_cast<std::size_t>(m) - order.size();
     if (prune) {
       // Blocks join until the `want`-th lowest of the pool is below every block left.
+      // (The `want`-th lowest is below a bound iff `want` of the pool are: a count, cheaper than
+      // a selection after every block.)
       while (next < floors.size()) {
         if (pool.size() >= want) {
-          std::nth_element(pool.begin(), pool.begin() + static_cast<long>(want - 1), pool.end(), by_q);
-          if (q[pool[want - 1]] < floors[next].first) break;
+          const double bound = floors[next].first;
+          std::size_t below = 0;
+          for (int v : pool) below += q[v] < bound ? 1 : 0;
+          if (below >= want) break;
         }
         add_block(floors[next++].second);
       }
@@ -571,6 +724,27 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     order.insert(order.end(), pool.begin(), pool.begin() + static_cast<long>(want));
     pool.erase(pool.begin(), pool.begin() + static_cast<long>(want));
     for (; added < m && core < 0; ++added) {
+      // The vertices come in order of q, scattered over the mesh's arrays, and the sweep waited
+      // on memory for each one's area and neighbours (perf: most of its time on the query
+      // benchmark). Fetch them a few vertices ahead: the same work, overlapped.
+      constexpr long kAhead = 16;
+      if (added + kAhead < static_cast<long>(order.size())) {
+        const int u = order[static_cast<std::size_t>(added + kAhead)];
+        __builtin_prefetch(p.areas + u);
+        __builtin_prefetch(p.adjacency_offset + u);
+        __builtin_prefetch(&s.parent[static_cast<std::size_t>(u)]);
+        __builtin_prefetch(&s.area[static_cast<std::size_t>(u)]);
+      }
+      if (added + kAhead / 2 < static_cast<long>(order.size())) {
+        const int u = order[static_cast<std::size_t>(added + kAhead / 2)];
+        __builtin_prefetch(p.adjacency + p.adjacency_offset[u]);
+      }
+      if (added + kAhead / 4 < static_cast<long>(order.size())) {
+        const int u = order[static_cast<std::size_t>(added + kAhead / 4)];
+        for (int k = p.adjacency_offset[u]; k < p.adjacency_offset[u + 1]; ++k) {
+          __builtin_prefetch(&s.parent[static_cast<std::size_t>(p.adjacency[k])]);
+        }
+      }
       const int v = order[static_cast<std::size_t>(added)];
       s.parent[v] = v;
       s.area[v] = p.areas[v];
@@ -672,7 +846,7 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       // same labels (d_l = 0), whatever their share of it (a pig's legs are shorter than a cow's).
       std::vector<int> own;
       for (int v = 0; v < static_cast<int>(p.n); ++v) {
-        for (int l : painted.labels) {
+        for (int l : painted.whole) {
           const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
           if (col && col[v] <= 0.0f) {
             own.push_back(v);

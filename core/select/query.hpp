@@ -33,8 +33,11 @@ struct Painted {
                             // is sized like one piece, share / pieces
   std::vector<int> labels;  // label-space columns it lies on (a fifth of its faces' area or more)
   // Every one of those labels painted whole (nine tenths of its area or more): the painting asks
-  // for those parts, and each mesh answers with its own parts of the same labels.
+  // for those parts, and each mesh answers with its own parts of the labels in `whole`.
   bool whole_labels = false;
+  // Every label painted whole, those holding less than a fifth of the painting too (the whole
+  // mesh painted: all of them, so that each mesh answers with all of itself).
+  std::vector<int> whole;
 };
 // `descriptor` is the source's normalized descriptor in the database's label space.
 Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection);
@@ -126,12 +129,30 @@ struct MeshView {
 // rejection, and vertex areas for the regions.
 class QueryIndex {
  public:
-  // `tip_dims` (an experiment of the evaluation, off by default): one more dimension per label,
-  // the distance along mesh edges to the nearest tip of that label (find_landmarks' `tip:`),
-  // normalized by its largest value on the mesh. Not cached, and meshes outside the database
-  // cannot be laid out this way, so neither the window nor `graft query` uses it.
+  // Experiments of the evaluation, off by default (docs/RETRIEVAL.md says what they scored): more
+  // dimensions beside the label distances. Not cached, and meshes outside the database cannot be
+  // laid out this way, so neither the window nor `graft query` uses them.
+  enum class Extra {
+    None,
+    // One more dimension per label: the distance along mesh edges to the nearest tip of that
+    // label (find_landmarks' `tip:`), normalized by its largest value on the mesh.
+    Tips,
+    // kBallScales more: the area of the edge-distance ball of radius rho around each vertex over
+    // pi rho^2, rho = kBallRadii[i] * sqrt(mesh area): an intrinsic measure of the shape at that
+    // scale (below 1 on caps and tips, above 1 in saddles such as an armpit), independent of
+    // the labels, so that it can tell apart places the label distances see alike.
+    Balls,
+    // Every label distance divided by its largest value over the part the vertex lies on (a
+    // connected piece of one label) instead of over the mesh: the middle of a forearm is 0.5
+    // of the way from the hand on every mesh, whatever the forearm's length against the body's.
+    // `PartBoth` keeps the mesh-normalized distances beside them.
+    Part,
+    PartBoth,
+  };
+  static constexpr int kBallScales = 2;
+  static constexpr double kBallRadii[kBallScales] = {0.05, 0.1};
   QueryIndex(const semantic::Database& db, semantic::Normalization normalization = semantic::kDefaultNormalization,
-             AbsentLabel absent = kDefaultAbsent, bool tip_dims = false);
+             AbsentLabel absent = kDefaultAbsent, Extra extra = Extra::None);
   QueryIndex(const QueryIndex&) = delete;  // the views point into the prepared arrays
   QueryIndex& operator=(const QueryIndex&) = delete;
 
@@ -155,7 +176,11 @@ class QueryIndex {
   const semantic::Database& database() const { return db_; }
   semantic::Normalization normalization() const { return normalization_; }
   AbsentLabel absent() const { return absent_; }
-  int dims() const { return static_cast<int>(db_.label_space().size()) * (tip_dims_ ? 2 : 1); }
+  int dims() const {
+    const int labels = static_cast<int>(db_.label_space().size());
+    if (extra_ == Extra::Tips || extra_ == Extra::PartBoth) return 2 * labels;
+    return extra_ == Extra::Balls ? labels + kBallScales : labels;
+  }
 
  private:
   struct Prepared {
@@ -174,7 +199,7 @@ class QueryIndex {
   const semantic::Database& db_;
   semantic::Normalization normalization_;
   AbsentLabel absent_;
-  bool tip_dims_ = false;
+  Extra extra_ = Extra::None;
   std::vector<Prepared> prepared_;
   std::vector<int> slot_of_entry_;
 };

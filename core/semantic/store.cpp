@@ -108,6 +108,12 @@ std::vector<std::int32_t> descriptor_cluster_order(const std::vector<const float
     todo.emplace_back(b, mid);
     todo.emplace_back(mid, e);
   }
+  // Each cluster's vertices in increasing index: a query gathers a cluster's values column by
+  // column, and ascending addresses share cache lines and prefetch (which cluster a vertex is in
+  // is unchanged, and no answer depends on the order inside one).
+  for (int b = 0; b < n; b += kStoreClusterSize) {
+    std::sort(order.begin() + b, order.begin() + std::min(n, b + kStoreClusterSize));
+  }
   return order;
 }
 
