@@ -120,7 +120,8 @@ const Registration query_case{"select/query", [](const Context& ctx) {
     }
     const select::QueryIndex index(db);
     std::size_t found = 0, found_paper = 0;
-    const double share = median_ms(ctx.repeats, [&] {
+    // CPU time beside the wall: on this shared machine the wall mostly measures the others.
+    const Timing share = measure(ctx.repeats, [&] {
       found = 0;
       for (const auto& r : index.query(e, painted, sized)) found += r.selected.size();
     });
@@ -135,9 +136,9 @@ const Registration query_case{"select/query", [](const Context& ctx) {
     r.name = "select/query/share+regions/db" + std::to_string(total / 1000) + "k";
     r.sizes = {{"db_vertices", total}, {"meshes", db.num_labeled()}, {"labels", index.dims()},
                {"selection", sel.size()}};
-    r.median_ms = share;
+    r.median_ms = share.wall_ms;
     r.target_ms = total <= 250000 ? kQueryTargetMs : 0.0;  // the goal: 5 ms for a database of about 200k vertices
-    r.extra = {{"retrieved", found}, {"ellipsoid_retrieved", found_paper}, {"ellipsoid+regions_ms", with},
+    r.extra = {{"cpu_ms", share.cpu_ms}, {"retrieved", found}, {"ellipsoid_retrieved", found_paper}, {"ellipsoid+regions_ms", with},
                {"ellipsoid_no_regions_ms", without}, {"paper_ms", kPaperQueryMs}};
     rows.push_back(r);
   }

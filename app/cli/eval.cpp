@@ -129,7 +129,7 @@ int run_retrieval(const Args& a) {
                      {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
                                   : subpart ? "sub-part retrieval (METHOD §5)"
                                             : "part retrieval (METHOD §5)"},
-                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"extra_dims", a.tip_dims ? "tips" : a.extra_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap},
+                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"extra_dims", a.tip_dims ? "tips" : a.extra_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap}, {"keep_to_labels", answer.keep_to_labels},
                      {"method", a.flags.method},
                      {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
                      {"fit_center", fit.fit_center}};
@@ -286,6 +286,8 @@ const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer) 
                                        "(smallest radius) as selection files")
                              ->capture_default_str();
                          r->add_option("--worst-dir", a->worst_dir, "landmarks: folder of the --worst files");
+                         r->add_flag("--keep-to-labels", a->answer.keep_to_labels,
+                                     "experiment, share: the answer keeps to the labels the painting lies on");
                          r->add_option("--axis-cap", a->answer.axis_cap,
                                        "share: longest axis when ranking by q (normalized units; 0 = off)")
                              ->capture_default_str();

@@ -650,6 +650,15 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   alignas(64) float block[kBlock];
   // Block c: with pruning a cluster (its vertices scattered), else consecutive vertices.
   auto members_of = [&](long c, long j) { return prune ? p.cluster_vertices[c * kBlock + j] : static_cast<int>(c * kBlock + j); };
+  // keep_to_labels: a vertex off every painted label is taken last.
+  const bool keep = o.keep_to_labels && !painted.labels.empty();
+  auto off_labels = [&](int v) {
+    for (int l : painted.labels) {
+      const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
+      if (col && col[v] <= 0.0f) return false;
+    }
+    return true;
+  };
   auto compute = [&](long c) {
     if (s.block_done[static_cast<std::size_t>(c)]) return false;
     s.block_done[static_cast<std::size_t>(c)] = 1;
@@ -662,13 +671,19 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
       block_q(p, t, c * kBlock, len, q + c * kBlock);
     }
     for (long j = 0; j < len; ++j) s.known[static_cast<std::size_t>(members_of(c, j))] = 1;
+    if (keep) {
+      for (long j = 0; j < len; ++j) {
+        const int v = members_of(c, j);
+        if (off_labels(v)) q[v] = std::numeric_limits<float>::infinity();
+      }
+    }
     return true;
   };
   auto ensure_q = [&](int v) {
     if (s.known[static_cast<std::size_t>(v)]) return;
     s.known[static_cast<std::size_t>(v)] = 1;
     singles.push_back(v);
-    q[v] = single_q(p, t, v);
+    q[v] = keep && off_labels(v) ? std::numeric_limits<float>::infinity() : single_q(p, t, v);
   };
   auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
   // Blocks by their lower bound; without pruning every block is computed at once.

@@ -67,6 +67,10 @@ struct AnswerOptions {
   // separates the painting from its ring, so a dimension that does not vary there gets a huge
   // axis and is ignored; yet it is what tells the chest (near the neck) from the rump. 0 = off.
   double axis_cap = 0.0;
+  // Share only, an experiment (off): the answer keeps to the vertices on the labels the painting
+  // lies on (d_l = 0 for one of Painted::labels). The fit leaves free a dimension that is 0 over
+  // both the painting and its ring (a disk at a tail's tip), so the lowest q can lie off the label.
+  bool keep_to_labels = false;
   // Skip the meshes' vertex blocks whose descriptor ranges cannot reach the answer (the same
   // answer; off only to measure the full scan against it).
   bool prune = true;
