@@ -75,6 +75,9 @@ set(GRAFT_PCH_COMMON
 # ---------------------------------------------------------------- graft_core
 # Every room of core/ is globbed so that a new file needs no edit here.
 file(GLOB_RECURSE GRAFT_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
+# core/correspond/ is a library of its own (graft_correspond, below): it links libtorch, which the
+# rest of the core never needs.
+list(FILTER GRAFT_CORE_SOURCES EXCLUDE REGEX "/core/correspond/")
 # The CGAL translation units (*_cgal.cpp) cost the most by far; listed together, they share one
 # unity batch, so its CGAL headers are parsed and their common instantiations compiled once.
 set(GRAFT_CORE_CGAL_SOURCES ${GRAFT_CORE_SOURCES})
@@ -90,6 +93,18 @@ target_link_libraries(graft_core
 # OpenMesh headers define M_PI on their own; keep its math constants available.
 target_compile_definitions(graft_core PUBLIC _USE_MATH_DEFINES)
 target_precompile_headers(graft_core PRIVATE ${GRAFT_PCH_COMMON})
+
+# ---------------------------------------------------------------- graft_correspond
+# Dense correspondence (TC-NET, core/correspond/). Only the *_torch.cpp files include libtorch
+# (about 20 s a file to compile); the others see the network through network.hpp, which does not.
+find_package(Torch REQUIRED)
+file(GLOB GRAFT_CORRESPOND_SOURCES CONFIGURE_DEPENDS core/correspond/*.cpp)
+add_library(graft_correspond STATIC ${GRAFT_CORRESPOND_SOURCES})
+target_include_directories(graft_correspond PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(graft_correspond PUBLIC graft_core PRIVATE graft_warnings "${TORCH_LIBRARIES}")
+# Torch's headers are not warning-clean under -Wpedantic: include them as system headers.
+target_include_directories(graft_correspond SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_precompile_headers(graft_correspond PRIVATE ${GRAFT_PCH_COMMON})
 
 # ---------------------------------------------------------------- glad (OpenGL 3.3 core loader)
 # Generated at build time by Debian's python3-glad; --reproducible keeps it offline.
@@ -143,7 +158,7 @@ target_compile_definitions(graft PRIVATE
   GRAFT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   GRAFT_SHARED_DIR="${GRAFT_SHARED_DIR}")
 # The ImGui backend objects go first so that they win over the copies inside libimgui.a.
-target_link_libraries(graft PRIVATE graft_imgui_gl3 graft_core graft_render glfw PkgConfig::IMGUI
+target_link_libraries(graft PRIVATE graft_imgui_gl3 graft_correspond graft_core graft_render glfw PkgConfig::IMGUI
                                     NLopt::nlopt CLI11::CLI11 graft_warnings)
 target_precompile_headers(graft PRIVATE ${GRAFT_PCH_COMMON} <CLI/CLI.hpp>)
 
@@ -175,7 +190,7 @@ if(GRAFT_BUILD_TESTS)
   add_executable(graft_tests ${GRAFT_TEST_SOURCES} app/gui/session.cpp app/gui/settings.cpp app/gui/replay_script.cpp
                              fuzz/harness.cpp)
   target_include_directories(graft_tests PRIVATE ${CMAKE_SOURCE_DIR})
-  target_link_libraries(graft_tests PRIVATE graft_core graft_render GTest::gtest_main GTest::gmock graft_warnings)
+  target_link_libraries(graft_tests PRIVATE graft_correspond graft_core graft_render GTest::gtest_main GTest::gmock graft_warnings)
   target_compile_definitions(graft_tests PRIVATE
     GRAFT_EXE="$<TARGET_FILE:graft>"
     GRAFT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -1,0 +1,164 @@
+// `graft correspond generate|train|eval` and `graft correspond --source --target` through the
+// real executable: a small FAUST-shaped split, a model trained in seconds, the map, and the bad
+// inputs that must end in one error line with nothing written.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include "core/mesh/io.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace graft {
+namespace {
+
+using test::q;
+using test::run_graft;
+
+struct SplitFixture {
+  fs::path dir, model;
+};
+
+// One split and one xyz model for the whole suite (generating and training once: a few seconds).
+const SplitFixture& split_fixture() {
+  static const SplitFixture f = [] {
+    SplitFixture s;
+    s.dir = test::temp_dir("cli_correspond_split");
+    const auto g = run_graft("correspond generate --out " + q(s.dir / "split") + " --vertices 400");
+    EXPECT_EQ(g.exit_code, 0) << g.err;
+    s.model = s.dir / "xyz.gcm";
+    const auto t = run_graft("correspond train --db " + q(s.dir / "split" / "train") + " --out " + q(s.model) +
+                             " --features xyz --steps 80 --lr 3e-3 --threads 1");
+    EXPECT_EQ(t.exit_code, 0) << t.err;
+    return s;
+  }();
+  return f;
+}
+
+std::vector<int> read_map(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<int> m;
+  int v;
+  while (in >> v) m.push_back(v);
+  return m;
+}
+
+TEST(CliCorrespond, SplitHasFaustShapeAndSharedConnectivity) {
+  const auto& f = split_fixture();
+  const auto manifest = nlohmann::json::parse(test::read_file(f.dir / "split" / "split.json"));
+  EXPECT_EQ(manifest["shapes"].size(), 100u);
+  int train = 0, test_count = 0;
+  for (const auto& e : fs::directory_iterator(f.dir / "split" / "train")) train += e.path().extension() == ".off";
+  for (const auto& e : fs::directory_iterator(f.dir / "split" / "test")) test_count += e.path().extension() == ".off";
+  EXPECT_EQ(train, 80);
+  EXPECT_EQ(test_count, 20);
+  const Mesh a = load_mesh(f.dir / "split" / "train" / "shape_000.off");
+  const Mesh b = load_mesh(f.dir / "split" / "test" / "shape_099.off");
+  ASSERT_EQ(a.num_vertices(), b.num_vertices());
+  const Surface sa = a.to_surface(), sb = b.to_surface();
+  EXPECT_EQ(sa.faces, sb.faces);
+  // Another body in another pose: the vertices moved.
+  double moved = 0;
+  for (int v = 0; v < sa.num_vertices(); ++v) moved = std::max(moved, (sa.vertices[v] - sb.vertices[v]).norm());
+  EXPECT_GT(moved, 0.1);
+}
+
+TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
+  const auto& f = split_fixture();
+  ASSERT_TRUE(fs::is_regular_file(f.model));
+  const auto log = nlohmann::json::parse(test::read_file(fs::path(f.model.string() + ".log.json")));
+  const auto& steps = log["steps"];
+  ASSERT_EQ(steps.size(), 80u);
+  double first = 0, last = 0;
+  for (int i = 0; i < 10; ++i)
+    first += steps[i]["classification"].get<double>(), last += steps[steps.size() - 1 - i]["classification"].get<double>();
+  // Measured: 5.89 -> 4.20 over 80 steps (a factor 1.40).
+  EXPECT_GT(first / last, 1.25) << first / 10 << " -> " << last / 10;
+  EXPECT_FALSE(fs::exists(f.model.string() + ".checkpoint"));
+
+  const fs::path out = f.dir / "map.txt", json = f.dir / "map.json";
+  const fs::path source = f.dir / "split" / "test" / "shape_085.off";
+  const fs::path target = f.dir / "split" / "train" / "shape_000.off";
+  const auto r = run_graft("correspond --source " + q(source) + " --target " + q(target) + " --out " + q(out) +
+                           " --model " + q(f.model) + " --json " + q(json));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<int> map = read_map(out);
+  const int n = load_mesh(source).num_vertices();
+  ASSERT_EQ(static_cast<int>(map.size()), n);
+  // Ground truth: the identity (one connectivity). Share exactly right, and within 2 edges'
+  // worth of distance on the target.
+  const Surface t = load_mesh(target).to_surface();
+  double mean_edge = 0;
+  for (const Tri& tr : t.faces) mean_edge += (t.vertices[tr[0]] - t.vertices[tr[1]]).norm();
+  mean_edge /= t.num_faces();
+  int exact = 0, near = 0;
+  for (int v = 0; v < n; ++v) {
+    ASSERT_GE(map[v], 0);
+    ASSERT_LT(map[v], n);
+    exact += map[v] == v;
+    near += (t.vertices[map[v]] - t.vertices[v]).norm() <= 2 * mean_edge;
+  }
+  // Measured after 80 steps: 35% within two mean edges (3% exact); the thresholds only say that
+  // the command learned and the map carries it (docs/CORRESPONDENCE.md has the real recipe).
+  EXPECT_GT(static_cast<double>(near) / n, 0.25) << "exact " << exact << " near " << near << " of " << n;
+  const auto j = nlohmann::json::parse(test::read_file(json));
+  for (const char* k : {"features", "network", "assignment", "refinement", "total"})
+    EXPECT_GE(j["timings_ms"][k].get<double>(), 0.0) << k;
+  EXPECT_EQ(j["model"], f.model.string());
+  EXPECT_EQ(j["source_vertices"], n);
+
+  const fs::path scores = f.dir / "eval.json";
+  const auto e = run_graft("correspond eval --model " + q(f.model) + " --db " + q(f.dir / "split" / "test") +
+                           " --json " + q(scores));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const auto s = nlohmann::json::parse(test::read_file(scores));
+  EXPECT_EQ(s["meshes"], 20);
+  EXPECT_GE(s["lap_refined"]["within_0.25"].get<double>(), s["lap_refined"]["zero_error"].get<double>());
+}
+
+void expect_refused(const std::string& args, const fs::path& out, const std::string& says) {
+  const auto r = run_graft(args);
+  EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(out)) << out;
+}
+
+TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
+  const auto& f = split_fixture();
+  const fs::path dir = test::temp_dir("cli_correspond_bad");
+  const fs::path a = f.dir / "split" / "test" / "shape_080.off";
+  const fs::path b = f.dir / "split" / "train" / "shape_000.off";
+  const fs::path out = dir / "map.txt";
+  const std::string pair = "correspond --source " + q(a) + " --target " + q(b) + " --out " + q(out) + " --json " +
+                           q(dir / "map.json") + " --model ";
+  const std::string bytes = test::read_file(f.model);
+  test::write_file(dir / "truncated.gcm", bytes.substr(0, bytes.size() - 100));
+  expect_refused(pair + q(dir / "truncated.gcm"), out, "checksum");
+  std::string other = bytes;
+  other[8] = 9;
+  test::write_file(dir / "v9.gcm", other);
+  expect_refused(pair + q(dir / "v9.gcm"), out, "version 9");
+
+  // 16 times the reference's vertices (two 1-to-4 subdivisions).
+  const Surface big = test::midpoint_subdivide(test::midpoint_subdivide(load_mesh(a).to_surface()));
+  save_mesh(Mesh::from_surface(big), dir / "big.off");
+  expect_refused("correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " +
+                     q(f.model),
+                 out, "times the model's reference");
+
+  // A label-distance model and a mesh without labels.
+  const fs::path labels_model = dir / "labels.gcm";
+  const auto t = run_graft("correspond train --db " + q(f.dir / "split" / "train") + " --out " + q(labels_model) +
+                           " --steps 3 --threads 1");
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  save_mesh(load_mesh(a), dir / "bare.off");  // no _labels.txt beside it
+  expect_refused("correspond --source " + q(dir / "bare.off") + " --target " + q(b) + " --out " + q(out) +
+                     " --model " + q(labels_model),
+                 out, "no labels");
+}
+
+}  // namespace
+}  // namespace graft
