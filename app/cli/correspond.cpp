@@ -44,6 +44,7 @@ struct Args {
   // eval
   std::string protocol = "ground-truth";
   int pair_meshes = 5;
+  double max_ratio = cr::MapOptions{}.max_size_ratio;
 };
 
 double ms_since_cli(std::chrono::steady_clock::time_point t0) {
@@ -96,6 +97,7 @@ int run_map(const Args& a) {
   o.assignment = a.assignment == "argmax" ? cr::Assignment::Argmax : cr::Assignment::Lap;
   o.refine = !a.no_refine;
   o.candidates = a.candidates;
+  o.max_size_ratio = a.max_ratio;
   const cr::PairMap pm = cr::correspond_pair(net, model, source, target, o);
   std::string text;
   text.reserve(pm.map.size() * 6);
@@ -211,6 +213,7 @@ int run_eval_landmarks(const Args& a, const cr::CorrespondModel& model) {
   cr::MapOptions o;
   o.assignment = a.assignment == "argmax" ? cr::Assignment::Argmax : cr::Assignment::Lap;
   o.refine = !a.no_refine;
+  o.max_size_ratio = a.max_ratio;
   const cr::LandmarkScore s = cr::evaluate_landmarks(net, model, pairs, o);
   std::printf("%d ordered pairs, %d landmark points: %.1f%% within 0.1, %.1f%% within 0.25, mean error %.4f, %.0f ms a pair\n",
               s.pairs, s.points, 100 * s.within_01, 100 * s.within_025, s.mean_error, s.mean_pair_ms);
@@ -271,6 +274,8 @@ const Registration reg{
       cmd.add_flag("--no-refine", a->no_refine, "skip the outlier refinement of Eqs. 6-7");
       cmd.add_option("--candidates", a->candidates, "reference vertices kept per vertex")->capture_default_str();
       cmd.add_option("--threads", a->threads, "libtorch threads (0: every core)")->capture_default_str();
+      cmd.add_option("--max-ratio", a->max_ratio, "refuse meshes with more than this many times the reference's vertices")
+          ->capture_default_str();
 
       CLI::App* train = cmd.add_subcommand("train", "trains the dense-correspondence network (progress, resumable)");
       train->add_option("--db", a->db, "folder of meshes with <stem>_canonical.csv (recursive)")->required();
@@ -312,6 +317,7 @@ const Registration reg{
           ->check(CLI::IsMember({"argmax", "lap"}))
           ->capture_default_str();
       eval->add_flag("--no-refine", a->no_refine, "landmarks: skip the refinement");
+      eval->add_option("--max-ratio", a->max_ratio, "landmarks: as for the map")->capture_default_str();
       eval->add_option("--threads", a->threads, "libtorch threads (0: every core)")->capture_default_str();
       return [a, train, gen, eval]() -> int {
         if (train->parsed()) return run_train(*a);
