@@ -17,23 +17,31 @@ using test::q;
 using test::run_graft;
 
 struct SplitFixture {
-  fs::path dir, model;
+  fs::path dir;
 };
 
-// One split and one xyz model for the whole suite (generating and training once: a few seconds).
+// One split for the whole suite (each ctest case is its own process, so a case pays only for the
+// fixtures it uses): generating takes a few seconds, training the model below about 8 s of CPU.
 const SplitFixture& split_fixture() {
   static const SplitFixture f = [] {
     SplitFixture s;
     s.dir = test::temp_dir("cli_correspond_split");
     const auto g = run_graft("correspond generate --out " + q(s.dir / "split") + " --vertices 400");
     EXPECT_EQ(g.exit_code, 0) << g.err;
-    s.model = s.dir / "xyz.gcm";
-    const auto t = run_graft("correspond train --db " + q(s.dir / "split" / "train") + " --out " + q(s.model) +
-                             " --features xyz --steps 80 --lr 3e-3 --threads 1");
-    EXPECT_EQ(t.exit_code, 0) << t.err;
     return s;
   }();
   return f;
+}
+
+// An xyz model trained on the split for `steps` steps.
+fs::path trained_model(int steps) {
+  const auto& f = split_fixture();
+  const fs::path model = f.dir / ("xyz_" + std::to_string(steps) + ".gcm");
+  if (fs::exists(model)) return model;
+  const auto t = run_graft("correspond train --db " + q(f.dir / "split" / "train") + " --out " + q(model) +
+                           " --features xyz --steps " + std::to_string(steps) + " --lr 3e-3 --threads 1");
+  EXPECT_EQ(t.exit_code, 0) << t.err;
+  return model;
 }
 
 std::vector<int> read_map(const fs::path& p) {
@@ -66,8 +74,9 @@ TEST(CliCorrespond, SplitHasFaustShapeAndSharedConnectivity) {
 
 TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   const auto& f = split_fixture();
-  ASSERT_TRUE(fs::is_regular_file(f.model));
-  const auto log = nlohmann::json::parse(test::read_file(fs::path(f.model.string() + ".log.json")));
+  const fs::path model = trained_model(80);
+  ASSERT_TRUE(fs::is_regular_file(model));
+  const auto log = nlohmann::json::parse(test::read_file(fs::path(model.string() + ".log.json")));
   const auto& steps = log["steps"];
   ASSERT_EQ(steps.size(), 80u);
   double first = 0, last = 0;
@@ -75,13 +84,13 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
     first += steps[i]["classification"].get<double>(), last += steps[steps.size() - 1 - i]["classification"].get<double>();
   // Measured: 5.89 -> 4.20 over 80 steps (a factor 1.40).
   EXPECT_GT(first / last, 1.25) << first / 10 << " -> " << last / 10;
-  EXPECT_FALSE(fs::exists(f.model.string() + ".checkpoint"));
+  EXPECT_FALSE(fs::exists(model.string() + ".checkpoint"));
 
   const fs::path out = f.dir / "map.txt", json = f.dir / "map.json";
   const fs::path source = f.dir / "split" / "test" / "shape_085.off";
   const fs::path target = f.dir / "split" / "train" / "shape_000.off";
   const auto r = run_graft("correspond --source " + q(source) + " --target " + q(target) + " --out " + q(out) +
-                           " --model " + q(f.model) + " --json " + q(json));
+                           " --model " + q(model) + " --json " + q(json));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<int> map = read_map(out);
   const int n = load_mesh(source).num_vertices();
@@ -105,11 +114,11 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   const auto j = nlohmann::json::parse(test::read_file(json));
   for (const char* k : {"features", "network", "assignment", "refinement", "total"})
     EXPECT_GE(j["timings_ms"][k].get<double>(), 0.0) << k;
-  EXPECT_EQ(j["model"], f.model.string());
+  EXPECT_EQ(j["model"], model.string());
   EXPECT_EQ(j["source_vertices"], n);
 
   const fs::path scores = f.dir / "eval.json";
-  const auto e = run_graft("correspond eval --model " + q(f.model) + " --db " + q(f.dir / "split" / "test") +
+  const auto e = run_graft("correspond eval --model " + q(model) + " --db " + q(f.dir / "split" / "test") +
                            " --json " + q(scores));
   ASSERT_EQ(e.exit_code, 0) << e.err;
   const auto s = nlohmann::json::parse(test::read_file(scores));
@@ -128,13 +137,14 @@ void expect_refused(const std::string& args, const fs::path& out, const std::str
 
 TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
   const auto& f = split_fixture();
+  const fs::path model = trained_model(2);  // any valid model file will do
   const fs::path dir = test::temp_dir("cli_correspond_bad");
   const fs::path a = f.dir / "split" / "test" / "shape_080.off";
   const fs::path b = f.dir / "split" / "train" / "shape_000.off";
   const fs::path out = dir / "map.txt";
   const std::string pair = "correspond --source " + q(a) + " --target " + q(b) + " --out " + q(out) + " --json " +
                            q(dir / "map.json") + " --model ";
-  const std::string bytes = test::read_file(f.model);
+  const std::string bytes = test::read_file(model);
   test::write_file(dir / "truncated.gcm", bytes.substr(0, bytes.size() - 100));
   expect_refused(pair + q(dir / "truncated.gcm"), out, "checksum");
   std::string other = bytes;
@@ -146,7 +156,7 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
   const Surface big = test::midpoint_subdivide(test::midpoint_subdivide(load_mesh(a).to_surface()));
   save_mesh(Mesh::from_surface(big), dir / "big.off");
   expect_refused("correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " +
-                     q(f.model),
+                     q(model),
                  out, "times the model's reference");
 
   // A label-distance model and a mesh without labels.
