@@ -16,15 +16,15 @@ namespace {
 using test::q;
 using test::run_graft;
 
-struct SplitFixture {
+struct CorrespondSplitFixture {
   fs::path dir;
 };
 
 // One split for the whole suite (each ctest case is its own process, so a case pays only for the
 // fixtures it uses): generating takes a few seconds, training the model below about 8 s of CPU.
-const SplitFixture& split_fixture() {
-  static const SplitFixture f = [] {
-    SplitFixture s;
+const CorrespondSplitFixture& correspond_split_fixture() {
+  static const CorrespondSplitFixture f = [] {
+    CorrespondSplitFixture s;
     s.dir = test::temp_dir("cli_correspond_split");
     const auto g = run_graft("correspond generate --out " + q(s.dir / "split") + " --vertices 400");
     EXPECT_EQ(g.exit_code, 0) << g.err;
@@ -34,8 +34,8 @@ const SplitFixture& split_fixture() {
 }
 
 // An xyz model trained on the split for `steps` steps.
-fs::path trained_model(int steps) {
-  const auto& f = split_fixture();
+fs::path trained_correspond_model(int steps) {
+  const auto& f = correspond_split_fixture();
   const fs::path model = f.dir / ("xyz_" + std::to_string(steps) + ".gcm");
   if (fs::exists(model)) return model;
   const auto t = run_graft("correspond train --db " + q(f.dir / "split" / "train") + " --out " + q(model) +
@@ -44,7 +44,7 @@ fs::path trained_model(int steps) {
   return model;
 }
 
-std::vector<int> read_map(const fs::path& p) {
+std::vector<int> read_correspond_map(const fs::path& p) {
   std::ifstream in(p);
   std::vector<int> m;
   int v;
@@ -53,7 +53,7 @@ std::vector<int> read_map(const fs::path& p) {
 }
 
 TEST(CliCorrespond, SplitHasFaustShapeAndSharedConnectivity) {
-  const auto& f = split_fixture();
+  const auto& f = correspond_split_fixture();
   const auto manifest = nlohmann::json::parse(test::read_file(f.dir / "split" / "split.json"));
   EXPECT_EQ(manifest["shapes"].size(), 100u);
   int train = 0, test_count = 0;
@@ -73,8 +73,8 @@ TEST(CliCorrespond, SplitHasFaustShapeAndSharedConnectivity) {
 }
 
 TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
-  const auto& f = split_fixture();
-  const fs::path model = trained_model(80);
+  const auto& f = correspond_split_fixture();
+  const fs::path model = trained_correspond_model(80);
   ASSERT_TRUE(fs::is_regular_file(model));
   const auto log = nlohmann::json::parse(test::read_file(fs::path(model.string() + ".log.json")));
   const auto& steps = log["steps"];
@@ -92,7 +92,7 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   const auto r = run_graft("correspond --source " + q(source) + " --target " + q(target) + " --out " + q(out) +
                            " --model " + q(model) + " --json " + q(json));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::vector<int> map = read_map(out);
+  const std::vector<int> map = read_correspond_map(out);
   const int n = load_mesh(source).num_vertices();
   ASSERT_EQ(static_cast<int>(map.size()), n);
   // Ground truth: the identity (one connectivity). Share exactly right, and within 2 edges'
@@ -126,7 +126,7 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   EXPECT_GE(s["lap_refined"]["within_0.25"].get<double>(), s["lap_refined"]["zero_error"].get<double>());
 }
 
-void expect_refused(const std::string& args, const fs::path& out, const std::string& says) {
+void expect_correspond_refused(const std::string& args, const fs::path& out, const std::string& says) {
   const auto r = run_graft(args);
   EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.err;
   EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
@@ -136,8 +136,8 @@ void expect_refused(const std::string& args, const fs::path& out, const std::str
 }
 
 TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
-  const auto& f = split_fixture();
-  const fs::path model = trained_model(2);  // any valid model file will do
+  const auto& f = correspond_split_fixture();
+  const fs::path model = trained_correspond_model(2);  // any valid model file will do
   const fs::path dir = test::temp_dir("cli_correspond_bad");
   const fs::path a = f.dir / "split" / "test" / "shape_080.off";
   const fs::path b = f.dir / "split" / "train" / "shape_000.off";
@@ -146,16 +146,16 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
                            q(dir / "map.json") + " --model ";
   const std::string bytes = test::read_file(model);
   test::write_file(dir / "truncated.gcm", bytes.substr(0, bytes.size() - 100));
-  expect_refused(pair + q(dir / "truncated.gcm"), out, "checksum");
+  expect_correspond_refused(pair + q(dir / "truncated.gcm"), out, "checksum");
   std::string other = bytes;
   other[8] = 9;
   test::write_file(dir / "v9.gcm", other);
-  expect_refused(pair + q(dir / "v9.gcm"), out, "version 9");
+  expect_correspond_refused(pair + q(dir / "v9.gcm"), out, "version 9");
 
   // 16 times the reference's vertices (two 1-to-4 subdivisions).
   const Surface big = test::midpoint_subdivide(test::midpoint_subdivide(load_mesh(a).to_surface()));
   save_mesh(Mesh::from_surface(big), dir / "big.off");
-  expect_refused("correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " +
+  expect_correspond_refused("correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " +
                      q(model),
                  out, "times the model's reference");
 
@@ -165,7 +165,7 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
                            " --steps 3 --threads 1");
   ASSERT_EQ(t.exit_code, 0) << t.err;
   save_mesh(load_mesh(a), dir / "bare.off");  // no _labels.txt beside it
-  expect_refused("correspond --source " + q(dir / "bare.off") + " --target " + q(b) + " --out " + q(out) +
+  expect_correspond_refused("correspond --source " + q(dir / "bare.off") + " --target " + q(b) + " --out " + q(out) +
                      " --model " + q(labels_model),
                  out, "no labels");
 }

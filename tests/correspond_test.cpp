@@ -188,7 +188,7 @@ TEST(CorrespondCompose, MapsThroughTheReference) {
 }
 
 // A sphere bent and stretched: the same connectivity, ground truth the identity.
-Surface deformed_sphere(std::mt19937& rng, int subdivisions) {
+Surface deformed_correspond_sphere(std::mt19937& rng, int subdivisions) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Surface s = test::icosphere(subdivisions);
   const Vec3 scale(1 + 0.1 * u(rng), 1 + 0.1 * u(rng), 1 + 0.1 * u(rng));
@@ -204,7 +204,7 @@ Surface deformed_sphere(std::mt19937& rng, int subdivisions) {
   return s;
 }
 
-cr::CorrespondModel tiny_model(const Surface& reference, cr::FeatureKind features) {
+cr::CorrespondModel tiny_correspond_model(const Surface& reference, cr::FeatureKind features) {
   cr::CorrespondModel m;
   m.features = features;
   m.reference = reference;
@@ -220,10 +220,10 @@ TEST(CorrespondNetwork, TinyModelLearnsAToyCorrespondence) {
   cr::set_torch_threads(1);
   std::mt19937 rng(3);
   const Surface reference = test::icosphere(3);  // 258 vertices
-  cr::CorrespondModel model = tiny_model(reference, cr::FeatureKind::Xyz);
+  cr::CorrespondModel model = tiny_correspond_model(reference, cr::FeatureKind::Xyz);
   std::vector<cr::TrainSample> train;
   for (int i = 0; i < 12; ++i) {
-    const Surface s = deformed_sphere(rng, 3);
+    const Surface s = deformed_correspond_sphere(rng, 3);
     cr::TrainSample t;
     t.input = cr::prepare_input(Mesh::from_surface(s), s, model);
     t.target.resize(s.num_vertices());
@@ -253,7 +253,7 @@ TEST(CorrespondNetwork, TinyModelLearnsAToyCorrespondence) {
   const cr::Network loaded = cr::network_from_model(model);
   double argmax_right = 0, lap_right = 0, total = 0;
   for (int i = 0; i < 3; ++i) {
-    const Surface s = deformed_sphere(rng, 3);
+    const Surface s = deformed_correspond_sphere(rng, 3);
     cr::MapOptions argmax;
     argmax.assignment = cr::Assignment::Argmax;
     argmax.refine = false;
@@ -276,7 +276,7 @@ TEST(CorrespondNetwork, TinyModelLearnsAToyCorrespondence) {
 TEST(CorrespondModelFile, RoundTripsAndRefusesBadFiles) {
   const auto dir = test::temp_dir("correspond_model");
   const Surface reference = test::icosphere(1);
-  cr::CorrespondModel m = tiny_model(reference, cr::FeatureKind::Xyz);
+  cr::CorrespondModel m = tiny_correspond_model(reference, cr::FeatureKind::Xyz);
   cr::Network net(m.shape, 5);
   m.weights = net.weights();
   m.training = {{"note", "test"}};

@@ -11,7 +11,9 @@
 #include "core/util/error.hpp"
 
 namespace graft::correspond {
-namespace {
+// A named namespace, not an anonymous one: Network::Impl (declared in the header) holds a TcNet,
+// and GCC refuses a member whose type has internal linkage when a unity batch includes this file.
+namespace torch_detail {
 
 // FeaStNet's feature-steered convolution (Verma et al. 2018, Eq. 3-4), over fixed-size
 // neighbourhoods (the vertex and its k nearest), so every step is a dense batched product.
@@ -105,7 +107,9 @@ Batch make_batch(const std::vector<const TrainSample*>& samples) {
   return {torch::cat(x), torch::cat(nbr), torch::cat(li), torch::cat(lw), torch::cat(tg)};
 }
 
-}  // namespace
+}  // namespace torch_detail
+
+using namespace torch_detail;
 
 struct Network::Impl {
   NetShape shape;
