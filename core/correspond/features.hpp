@@ -20,8 +20,8 @@ const char* to_string(FeatureKind kind);
 FeatureKind parse_feature_kind(const std::string& name);  // "labels" | "xyz"; throws InputError
 
 // vertices x dimensions (Labels: label_names.size(); Xyz: 3). For Labels the mesh must carry
-// every name of `label_names` (matched case-insensitively); throws InputError naming the mesh
-// and the label otherwise.
+// labels and at least one name of `label_names` (matched case-insensitively), else InputError
+// naming the mesh; a label it lacks gets the farthest distance everywhere (with a warning).
 Eigen::MatrixXf input_features(const Mesh& mesh, const Surface& surface, FeatureKind kind,
                                const std::vector<std::string>& label_names);
 
