@@ -1,0 +1,32 @@
+#pragma once
+// The scan of one mesh's prepared arrays (MeshView) by an ellipsoid, shared by QueryIndex (an
+// in-memory database) and StoreIndex (the memory-mapped store): core/select/query.cpp.
+#include <vector>
+
+#include "core/select/query.hpp"
+
+namespace graft::select::view_scan {
+
+// The dimensions a query on one mesh scans, with their centers and 1/a^2, as floats.
+struct ScanTerms {
+  std::vector<int> dims;
+  std::vector<float> center, inv2;
+};
+
+ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent);
+// Every scanned axis at most `cap` long, in descriptor units (0: no cap).
+void cap_scan_axes(ScanTerms& t, double cap);
+// False when no vertex of the mesh can be inside (its bounds are outside the ellipsoid).
+bool view_may_intersect(const MeshView& p, const ScanTerms& t);
+double view_q(const MeshView& p, const ScanTerms& t, int v);
+// The vertices with q < 1; `prune` skips the clusters whose lower bound is 1 or more.
+std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune);
+// Whether the mesh has a label the painting lies on (true when the painting lies on none).
+bool view_has_meaning(const MeshView& p, const Painted& painted);
+// The sized answer (Extent::Share): regions swept by increasing q up to the painted share.
+std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
+                                         const AnswerOptions& o, bool prune);
+MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
+                       bool with_regions, AbsentLabel absent);
+
+}  // namespace graft::select::view_scan
