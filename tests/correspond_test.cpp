@@ -1,5 +1,6 @@
 // core/correspond: the LAP against brute force, LLE weights, the input graph, the refinement,
-// the model file, and a tiny network that must learn a toy correspondence.
+// the model file, a tiny network that must learn a toy correspondence, and the same path at a
+// size the sanitizer run can afford.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -271,6 +272,54 @@ TEST(CorrespondNetwork, TinyModelLearnsAToyCorrespondence) {
   EXPECT_GT(argmax_right / total, 0.45) << "lap " << lap_right / total;
   EXPECT_GT(lap_right / total, 0.62) << "argmax " << argmax_right / total;
   EXPECT_GT(lap_right, argmax_right + 0.05 * total);
+}
+
+// The same path as the test above (training, the model's weights, a map with the LAP and the
+// refinement) at a size the sanitizer run can afford; that run leaves the long training out.
+TEST(CorrespondNetwork, AFewStepsLowerTheLossAndGiveAValidMap) {
+  cr::set_torch_threads(1);
+  std::mt19937 rng(5);
+  const Surface reference = test::icosphere(2);  // 162 vertices
+  cr::CorrespondModel model = tiny_correspond_model(reference, cr::FeatureKind::Xyz);
+  std::vector<cr::TrainSample> train;
+  for (int i = 0; i < 3; ++i) {
+    const Surface s = deformed_correspond_sphere(rng, 2);
+    cr::TrainSample t;
+    t.input = cr::prepare_input(Mesh::from_surface(s), s, model);
+    t.target.resize(s.num_vertices());
+    for (int v = 0; v < s.num_vertices(); ++v) t.target[v] = v;
+    train.push_back(std::move(t));
+  }
+  cr::Network net(model.shape, 1);
+  cr::TrainOptions o;
+  o.steps = 40;
+  o.learning_rate = 3e-3;
+  std::vector<cr::StepLoss> log;
+  net.train(train, o, [&](const cr::StepLoss& s) {
+    log.push_back(s);
+    return true;
+  });
+  ASSERT_EQ(static_cast<int>(log.size()), o.steps);
+  double first = 0, last = 0;
+  for (int i = 0; i < 5; ++i) first += log[i].classification, last += log[log.size() - 1 - i].classification;
+  EXPECT_LT(last, first) << first / 5 << " -> " << last / 5;
+  for (const cr::StepLoss& s : log) ASSERT_TRUE(std::isfinite(s.classification) && std::isfinite(s.topo));
+
+  model.weights = net.weights();
+  const cr::Network loaded = cr::network_from_model(model);
+  const Surface s = deformed_correspond_sphere(rng, 2);
+  const cr::ReferenceMap m = cr::map_to_reference(loaded, model, Mesh::from_surface(s));
+  const int n = reference.num_vertices();
+  ASSERT_EQ(static_cast<int>(m.map.size()), s.num_vertices());
+  ASSERT_EQ(m.assigned.size(), m.map.size());
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    ASSERT_GE(m.map[v], 0);
+    ASSERT_LT(m.map[v], n);
+  }
+  // The LAP's map is injective but for the vertices it left on their argmax.
+  const std::set<int> distinct(m.assigned.begin(), m.assigned.end());
+  EXPECT_GE(static_cast<int>(distinct.size()), s.num_vertices() - m.lap_kept_argmax) << m.lap_kept_argmax << " kept";
+  EXPECT_LT(m.lap_kept_argmax, s.num_vertices());
 }
 
 TEST(CorrespondModelFile, RoundTripsAndRefusesBadFiles) {
