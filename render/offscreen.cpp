@@ -6,7 +6,15 @@ OffscreenRenderer::OffscreenRenderer()
     : renderer_(std::make_unique<Renderer>()), target_(std::make_unique<RenderTarget>()) {}
 
 OffscreenRenderer::~OffscreenRenderer() {
-  context_.make_current();
+  try {
+    context_.make_current();
+  } catch (...) {
+    // Without its context the GL objects cannot be deleted, and deleting them on another (or no)
+    // context is undefined; they go with the context when it is destroyed.
+    (void)target_.release();
+    (void)renderer_.release();
+    return;
+  }
   target_.reset();
   renderer_.reset();
 }

@@ -15,7 +15,7 @@ constexpr int kBufferSize = 16;  // the default framebuffer; real drawing goes t
 
 struct OffscreenContext::Impl {
   OSMesaContext context = nullptr;
-  std::vector<unsigned char> buffer = std::vector<unsigned char>(kBufferSize * kBufferSize * 4);
+  std::vector<unsigned char> buffer = std::vector<unsigned char>(static_cast<std::size_t>(kBufferSize) * kBufferSize * 4);
 };
 
 OffscreenContext::OffscreenContext() : impl_(std::make_unique<Impl>()) {

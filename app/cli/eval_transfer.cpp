@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -144,7 +145,7 @@ int run(const Args& a) {
   for (const auto& c : result.cases) {
     if (c.in_place) continue;
     std::string dirs;
-    for (double d : c.direction_deg) dirs += (dirs.empty() ? "" : " ") + std::to_string(static_cast<int>(d + 0.5));
+    for (double d : c.direction_deg) dirs += (dirs.empty() ? "" : " ") + std::to_string(std::lround(d));
     std::printf("  not in place: %s %s %s -> %s: %s%s\n", c.group.c_str(), c.label.c_str(),
                 entries[c.source].path.filename().string().c_str(), entries[c.target].path.filename().string().c_str(),
                 c.refused ? c.reason.c_str() : (c.clean ? "direction" : "not clean"),

@@ -21,7 +21,7 @@ namespace graft::gui {
 
 void History::push(Snapshot s) {
   if (position_ + 1 < static_cast<int>(entries_.size()))
-    entries_.resize(static_cast<std::size_t>(position_ + 1));
+    entries_.resize(static_cast<std::size_t>(position_) + 1);
   entries_.push_back(std::move(s));
   position_ = static_cast<int>(entries_.size()) - 1;
 }

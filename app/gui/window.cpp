@@ -57,6 +57,7 @@ void setup_imgui_style() {
 }  // namespace graft::gui
 
 // Read by LeakSanitizer's runtime in sanitized builds; an unused function otherwise.
+// NOLINTNEXTLINE(bugprone-reserved-identifier): the name is the runtime's, not ours to choose.
 extern "C" const char* __lsan_default_suppressions() {
   return "leak:libOSMesa.so\nleak:swrast_dri.so\nleak:libGLX_mesa.so\nleak:libX11.so\n";
 }

@@ -99,14 +99,19 @@ class PlyReader {
   std::size_t tok_ = 0;
 };
 
-}  // namespace
-
-MeshFile read_ply(const fs::path& path, const std::string& data) {
-  std::size_t pos = 0;
-  int line_no = 0;
-  int format = -1;
+// What the header says; `body` is the offset of the first byte after end_header.
+struct PlyHeader {
+  int format = -1;  // 0 ascii, 1 little endian, 2 big endian
   std::vector<PlyElement> elements;
   std::vector<std::string> label_names;
+  std::size_t body = 0;
+  int lines = 0;
+};
+
+PlyHeader read_ply_header(const fs::path& path, const std::string& data) {
+  PlyHeader h;
+  std::size_t pos = 0;
+  int line_no = 0;
   bool ended = false;
   while (pos < data.size()) {
     const std::size_t eol = data.find('\n', pos);
@@ -124,23 +129,23 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
     if (word == "format") {
       std::string f;
       ls >> f;
-      format = f == "ascii" ? 0 : f == "binary_little_endian" ? 1 : f == "binary_big_endian" ? 2 : -1;
-      if (format < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + quote_excerpt(f) + "'");
+      h.format = f == "ascii" ? 0 : f == "binary_little_endian" ? 1 : f == "binary_big_endian" ? 2 : -1;
+      if (h.format < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + quote_excerpt(f) + "'");
     } else if (word == "comment") {
       std::string key;
       ls >> key;
       if (key == "graft_label_names") {
         std::string n;
-        while (ls >> n) label_names.push_back(n);
-        check_label_names(path, line_no, label_names);
+        while (ls >> n) h.label_names.push_back(n);
+        check_label_names(path, line_no, h.label_names);
       }
     } else if (word == "element") {
       PlyElement e;
       ls >> e.name >> e.count;
       if (!ls || e.count < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": bad element line");
-      elements.push_back(e);
+      h.elements.push_back(e);
     } else if (word == "property") {
-      if (elements.empty()) throw InputError(path.string() + ":" + std::to_string(line_no) + ": property before any element");
+      if (h.elements.empty()) throw InputError(path.string() + ":" + std::to_string(line_no) + ": property before any element");
       PlyProperty p;
       std::string t;
       ls >> t;
@@ -154,22 +159,25 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
         p.type = ply_type(path, t);
         ls >> p.name;
       }
-      elements.back().properties.push_back(p);
+      h.elements.back().properties.push_back(p);
     } else if (word == "end_header") {
       ended = true;
       break;
     }
   }
   if (!ended) throw InputError(path.string() + ": truncated: no end_header in the PLY header");
-  if (format < 0) throw InputError(path.string() + ": the PLY header has no format line");
+  if (h.format < 0) throw InputError(path.string() + ": the PLY header has no format line");
+  h.body = pos;
+  h.lines = line_no;
+  return h;
+}
 
-  // Element counts are checked against what is left of the file before anything is read or
-  // allocated for them: every element with a property takes at least one byte (binary) or one
-  // number (ascii).
-  PlyReader reader(path, data, pos, format, line_no + 1);
-  const std::size_t left = format == 0 ? reader.tokens_left() : data.size() - pos;
+// Element counts are checked against what is left of the file before anything is read or
+// allocated for them: every element with a property takes at least one byte (binary) or one
+// number (ascii). Returns the number of faces the header promises.
+long check_ply_counts(const fs::path& path, const PlyHeader& h, std::size_t left) {
   long face_count = 0;
-  for (const auto& e : elements) {
+  for (const auto& e : h.elements) {
     if (e.count > 0 && e.properties.empty()) {
       throw InputError(path.string() + ": element '" + quote_excerpt(e.name) + "' has " + std::to_string(e.count) +
                        " entries but no properties");
@@ -177,15 +185,22 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
     if (static_cast<unsigned long>(e.count) > left) {
       throw InputError(path.string() + ": truncated: the header promises " + std::to_string(e.count) + " " +
                        quote_excerpt(e.name) + " elements, but only " + std::to_string(left) +
-                       (format == 0 ? " numbers follow it" : " bytes follow it"));
+                       (h.format == 0 ? " numbers follow it" : " bytes follow it"));
     }
     if (e.name == "face") face_count = e.count;
   }
-  // Labels index the header's names, else they are ids that cannot outnumber the faces.
-  const long label_limit = label_names.empty() ? std::max(1L, face_count) : static_cast<long>(label_names.size());
-  MeshFile file;
-  std::vector<int> vertex_label, face_label;
-  for (const auto& e : elements) {
+  return face_count;
+}
+
+// The label each vertex and face of the body carries (Labels::kNone where it has none).
+struct PlyBodyLabels {
+  std::vector<int> vertex, face;
+};
+
+PlyBodyLabels read_ply_body(const fs::path& path, const PlyHeader& h, PlyReader& reader, long label_limit,
+                            MeshFile& file) {
+  PlyBodyLabels labels;
+  for (const auto& e : h.elements) {
     const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
     const long vertex_count = static_cast<long>(file.vertices.size());
     for (long k = 0; k < e.count; ++k) {
@@ -222,7 +237,7 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
             if (!(v < static_cast<double>(label_limit)) || v != std::floor(v)) {
               throw InputError(at_line(path, line) + ": " + what + " has label " + format_number(v) +
                                ", out of range (labels are 0.." + std::to_string(label_limit - 1) +
-                               (label_names.empty() ? ", at most one per face)" : ", one per name of graft_label_names)"));
+                               (h.label_names.empty() ? ", at most one per face)" : ", one per name of graft_label_names)"));
             }
             label = static_cast<int>(v);
           }
@@ -231,45 +246,62 @@ MeshFile read_ply(const fs::path& path, const std::string& data) {
       if (is_vertex) {
         if (!p.allFinite()) throw InputError(path.string() + ": vertex " + std::to_string(k) + " has a coordinate that is not finite");
         file.vertices.push_back(p);
-        vertex_label.push_back(label);
+        labels.vertex.push_back(label);
       } else if (is_face) {
         file.polygons.push_back(std::move(poly));
         file.polygon_line.push_back(line);
-        face_label.push_back(label);
+        labels.face.push_back(label);
       }
     }
   }
-  check_vertex_indices(path, file);
+  return labels;
+}
+
+// Face labels from the file's face labels, or else from its vertex labels; none if it has neither.
+void attach_ply_labels(const fs::path& path, const PlyHeader& h, const PlyBodyLabels& body, MeshFile& file) {
   auto has_label = [](const PlyElement& e) {
     return std::any_of(e.properties.begin(), e.properties.end(), [](const PlyProperty& p) { return p.name == "label"; });
   };
-  const bool face_labels = std::any_of(elements.begin(), elements.end(), [&](const PlyElement& e) { return e.name == "face" && has_label(e); });
-  const bool vertex_labels = std::any_of(elements.begin(), elements.end(), [&](const PlyElement& e) { return e.name == "vertex" && has_label(e); });
-  if (face_labels || vertex_labels) {
-    Labels labels;
-    labels.face.resize(file.polygons.size());
-    for (std::size_t f = 0; f < file.polygons.size(); ++f) {
-      if (face_labels) {
-        labels.face[f] = face_label[f];
-      } else {
-        // A per-vertex label becomes the face's majority label (the first vertex's on a tie).
-        std::map<int, int> votes;
-        for (int v : file.polygons[f]) ++votes[vertex_label[v]];
-        int best = vertex_label[file.polygons[f][0]];
-        for (auto [l, c] : votes) if (c > votes[best]) best = l;
-        labels.face[f] = best;
-      }
+  const bool face_labels = std::any_of(h.elements.begin(), h.elements.end(), [&](const PlyElement& e) { return e.name == "face" && has_label(e); });
+  const bool vertex_labels = std::any_of(h.elements.begin(), h.elements.end(), [&](const PlyElement& e) { return e.name == "vertex" && has_label(e); });
+  if (!face_labels && !vertex_labels) return;
+  Labels labels;
+  labels.face.resize(file.polygons.size());
+  for (std::size_t f = 0; f < file.polygons.size(); ++f) {
+    if (face_labels) {
+      labels.face[f] = body.face[f];
+    } else {
+      // A per-vertex label becomes the face's majority label (the first vertex's on a tie).
+      std::map<int, int> votes;
+      for (int v : file.polygons[f]) ++votes[body.vertex[v]];
+      int best = body.vertex[file.polygons[f][0]];
+      for (auto [l, c] : votes) if (c > votes[best]) best = l;
+      labels.face[f] = best;
     }
-    int max_label = -1;
-    for (std::size_t f = 0; f < labels.face.size(); ++f) {
-      // Each label was range-checked as read; this guards what the vote above made of them.
-      if (labels.face[f] < 0) throw InputError(path.string() + ": face " + std::to_string(f) + " has a negative label");
-      max_label = std::max(max_label, labels.face[f]);
-    }
-    for (int l = static_cast<int>(label_names.size()); l <= max_label; ++l) label_names.push_back("label" + std::to_string(l));
-    labels.names = label_names;
-    file.labels = labels;
   }
+  int max_label = -1;
+  for (std::size_t f = 0; f < labels.face.size(); ++f) {
+    // Each label was range-checked as read; this guards what the vote above made of them.
+    if (labels.face[f] < 0) throw InputError(path.string() + ": face " + std::to_string(f) + " has a negative label");
+    max_label = std::max(max_label, labels.face[f]);
+  }
+  labels.names = h.label_names;
+  for (int l = static_cast<int>(labels.names.size()); l <= max_label; ++l) labels.names.push_back("label" + std::to_string(l));
+  file.labels = labels;
+}
+
+}  // namespace
+
+MeshFile read_ply(const fs::path& path, const std::string& data) {
+  const PlyHeader h = read_ply_header(path, data);
+  PlyReader reader(path, data, h.body, h.format, h.lines + 1);
+  const long face_count = check_ply_counts(path, h, h.format == 0 ? reader.tokens_left() : data.size() - h.body);
+  // Labels index the header's names, else they are ids that cannot outnumber the faces.
+  const long label_limit = h.label_names.empty() ? std::max(1L, face_count) : static_cast<long>(h.label_names.size());
+  MeshFile file;
+  const PlyBodyLabels body = read_ply_body(path, h, reader, label_limit, file);
+  check_vertex_indices(path, file);
+  attach_ply_labels(path, h, body, file);
   return file;
 }
 
