@@ -28,7 +28,10 @@ std::string default_database_dir() {
 
 }  // namespace graft::cli
 
-int main(int argc, char** argv) {
+namespace {
+
+// The command line parsed and the chosen command run; main() turns what it throws into one line.
+int run_graft(int argc, char** argv) {
   using namespace graft::cli;
   spdlog::set_pattern("%^%l%$: %v");
   spdlog::set_level(spdlog::level::warn);
@@ -39,8 +42,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
 
   auto& commands = registry();
-  std::sort(commands.begin(), commands.end(),
-            [](const Command& a, const Command& b) { return a.name < b.name; });
+  std::sort(commands.begin(), commands.end(), [](const Command& a, const Command& b) { return a.name < b.name; });
   std::map<CLI::App*, Action> actions;
   for (const auto& command : commands) {
     CLI::App* sub = app.add_subcommand(command.name, command.description);
@@ -54,16 +56,22 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  for (auto& [sub, action] : actions) {
+    if (sub->parsed()) return action();
+  }
+  // No subcommand: the desktop application on the default database.
+  for (auto& [sub, action] : actions) {
+    if (sub->get_name() == "gui") return action();
+  }
+  std::cerr << "error: this build has no desktop application\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
   try {
-    for (auto& [sub, action] : actions) {
-      if (sub->parsed()) return action();
-    }
-    // No subcommand: the desktop application on the default database.
-    for (auto& [sub, action] : actions) {
-      if (sub->get_name() == "gui") return action();
-    }
-    std::cerr << "error: this build has no desktop application\n";
-    return 1;
+    return run_graft(argc, argv);
   } catch (const graft::InputError& e) {
     // Escaped: messages quote file content, and the error must stay one line of UTF-8.
     std::cerr << "error: " << graft::escape_text(e.what()) << "\n";
@@ -75,8 +83,9 @@ int main(int argc, char** argv) {
   } catch (const nlohmann::json::exception& e) {
     // Readers check their JSON and the writers escape what they echo; this is a net for a writer
     // that does not, without the library's "[json.exception...]" text.
-    std::cerr << "error: " << (e.id == 316 ? "a file name or text to write as JSON is not valid UTF-8"
-                                           : "a JSON file has an unexpected structure")
+    std::cerr << "error: "
+              << (e.id == 316 ? "a file name or text to write as JSON is not valid UTF-8"
+                              : "a JSON file has an unexpected structure")
               << "\n";
     return 1;
   } catch (const std::filesystem::filesystem_error& e) {

@@ -29,16 +29,16 @@ Image OffscreenRenderer::render(const DrawableMesh& mesh, const OrbitCamera& cam
 }
 
 Image OffscreenRenderer::render(const DrawableMesh& mesh, const OffscreenSettings& settings) {
-  return render(mesh, framed_camera(mesh, settings), settings.width, settings.height, settings.draw,
-                settings.samples);
+  return render(mesh, framed_camera(mesh, settings), settings.width, settings.height, settings.draw, settings.samples);
 }
 
 OrbitCamera framed_camera(const DrawableMesh& mesh, const OffscreenSettings& settings) {
   OrbitCamera camera;
   camera.set_view(settings.view);
-  camera.frame_points(mesh.positions(),
-                      static_cast<float>(settings.width) / static_cast<float>(settings.height > 0 ? settings.height : 1),
-                      settings.margin);
+  camera.frame_points(
+      mesh.positions(),
+      static_cast<float>(settings.width) / static_cast<float>(settings.height > 0 ? settings.height : 1),
+      settings.margin);
   return camera;
 }
 

@@ -15,7 +15,8 @@ constexpr int kBufferSize = 16;  // the default framebuffer; real drawing goes t
 
 struct OffscreenContext::Impl {
   OSMesaContext context = nullptr;
-  std::vector<unsigned char> buffer = std::vector<unsigned char>(static_cast<std::size_t>(kBufferSize) * kBufferSize * 4);
+  std::vector<unsigned char> buffer =
+      std::vector<unsigned char>(static_cast<std::size_t>(kBufferSize) * kBufferSize * 4);
 };
 
 OffscreenContext::OffscreenContext() : impl_(std::make_unique<Impl>()) {
@@ -60,4 +61,3 @@ std::string OffscreenContext::description() const {
 }
 
 }  // namespace graft::render
-

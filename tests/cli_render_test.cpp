@@ -59,14 +59,14 @@ TEST(CliRender, WritesAPictureWithMeshPixels) {
   EXPECT_EQ(image.width, 200);
   EXPECT_EQ(image.height, 150);
   EXPECT_TRUE(is_background(image.pixel(0, 0)));
-  const long mesh_pixels = image.width * image.height - count_pixels(image, is_background);
+  const long mesh_pixels = static_cast<long>(image.width) * image.height - count_pixels(image, is_background);
   EXPECT_GT(mesh_pixels, 200 * 150 / 4) << "the sphere should fill a good part of the picture";
   // Two labels: the upper and lower halves differ in color.
   const std::uint8_t* up = image.pixel(100, 45);
   const std::uint8_t* down = image.pixel(100, 105);
-  EXPECT_GT(std::abs(int(up[0]) - int(down[0])) + std::abs(int(up[1]) - int(down[1])) +
-                std::abs(int(up[2]) - int(down[2])),
-            40);
+  EXPECT_GT(
+      std::abs(int(up[0]) - int(down[0])) + std::abs(int(up[1]) - int(down[1])) + std::abs(int(up[2]) - int(down[2])),
+      40);
   // No temporary files left beside the output.
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) files += entry.path().extension() == ".png" ? 1 : 0;
@@ -85,7 +85,8 @@ TEST(CliRender, SelectionIsDrawnBright) {
   auto r = test::run_graft("render '" + mesh.string() + "' --selection '" + (dir / "front.sel").string() +
                            "' --view front --width 120 --height 120 --out '" + with.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = test::run_graft("render '" + mesh.string() + "' --view front --width 120 --height 120 --out '" + without.string() + "'");
+  r = test::run_graft("render '" + mesh.string() + "' --view front --width 120 --height 120 --out '" +
+                      without.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GT(count_pixels(render::read_png(with), is_selection), 500);
   EXPECT_EQ(count_pixels(render::read_png(without), is_selection), 0);
@@ -173,8 +174,8 @@ TEST(CliRender, WorksWithoutADisplay) {
   const char* display = std::getenv("DISPLAY");
   const std::string saved = display ? display : "";
   ::unsetenv("DISPLAY");  // the child inherits the environment
-  const auto r = test::run_graft("render '" + mesh.string() + "' --width 64 --height 64 --out '" +
-                                 (dir / "a.png").string() + "'");
+  const auto r =
+      test::run_graft("render '" + mesh.string() + "' --width 64 --height 64 --out '" + (dir / "a.png").string() + "'");
   if (display) ::setenv("DISPLAY", saved.c_str(), 1);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "a.png"));

@@ -36,9 +36,9 @@ struct Args {
   std::string protocol = "auto";  // part | subpart | landmarks | auto (subpart when the db has canonical coordinates)
   std::string extent = select::to_string(select::kDefaultExtent);
   select::AnswerOptions answer;
-  bool tip_dims = false;       // the older spelling of --extra-dims tips
+  bool tip_dims = false;            // the older spelling of --extra-dims tips
   std::string extra_dims = "none";  // none | tips | balls | part | part+mesh
-  int worst = 0;                     // landmarks: write this many of the worst answers
+  int worst = 0;                    // landmarks: write this many of the worst answers
   std::string worst_dir;
   select::SubpartOptions subpart;
   select::FitOptions fit;
@@ -75,118 +75,46 @@ void write_worst_cases(const Args& a, const select::QueryIndex& index, const std
     save_selection(sets.disk, dir / (stem + "_disk.txt"));
     save_selection(sets.answer, dir / (stem + "_answer.txt"));
     save_selection(sets.truth, dir / (stem + "_truth.txt"));
-    out["worst"].push_back({{"landmark", c.landmark}, {"source", entries[c.source].path.string()},
-                            {"target", entries[c.target].path.string()}, {"radius", c.radius}, {"iou", c.iou},
-                            {"hit", c.hit}, {"files", (dir / stem).string() + "_{disk,answer,truth}.txt"}});
+    out["worst"].push_back({{"landmark", c.landmark},
+                            {"source", entries[c.source].path.string()},
+                            {"target", entries[c.target].path.string()},
+                            {"radius", c.radius},
+                            {"iou", c.iou},
+                            {"hit", c.hit},
+                            {"files", (dir / stem).string() + "_{disk,answer,truth}.txt"}});
     std::cerr << "worst " << k << ": " << c.landmark << " " << entries[c.source].path.string() << " -> "
               << entries[c.target].path.string() << " IoU " << c.iou << (c.hit ? " (hit)" : "") << "\n";
   }
 }
 
-int run_retrieval(const Args& a) {
-  const auto options = database_options(a.flags, "index");
-  const semantic::Database db = semantic::Database::open(a.db, options);
-  warn_about_entries(db);
-  if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
-  const std::vector<std::string> group = entry_categories(db, a.db, a.groups);
-  select::FitOptions fit = a.fit;
-  fit.k_ring = a.k_ring;
-  // The retrievers compared: the hypersphere, the chosen energies, the same-label bound.
-  std::vector<select::Retriever> retrievers;
-  for (const auto& r : select::default_retrievers()) {
-    if (r.hypersphere || r.same_label) {
-      retrievers.push_back(r);
-      continue;
-    }
-    if (std::find(a.energies.begin(), a.energies.end(), select::to_string(r.energy)) != a.energies.end()) {
-      retrievers.push_back(r);
-    }
-  }
-  for (const auto& e : a.energies) select::parse_energy(e);  // an unknown name is an error
-  const select::AbsentLabel absent = select::parse_absent(a.absent);
-  // Sub-part retrieval needs the generator's canonical coordinates next to every mesh.
-  std::vector<synth::CanonicalCoords> canonical(db.entries().size());
-  bool any_canonical = false;
-  for (std::size_t i = 0; i < db.entries().size(); ++i) {
-    const fs::path& p = db.entries()[i].path;
-    const fs::path c = p.parent_path() / (p.stem().string() + "_canonical.csv");
-    if (fs::exists(c)) {
-      canonical[i] = synth::read_canonical_csv(c);
-      any_canonical = true;
-    }
-  }
-  if (a.protocol != "part" && a.protocol != "subpart" && a.protocol != "landmarks" && a.protocol != "auto") {
-    throw InputError("unknown protocol '" + a.protocol + "' (use part, subpart, landmarks or auto)");
-  }
-  const bool landmarks = a.protocol == "landmarks";
-  const bool subpart = a.protocol == "subpart" || (a.protocol == "auto" && any_canonical);
-  if (subpart && !any_canonical) throw InputError(a.db + ": no <stem>_canonical.csv beside the meshes (sub-part retrieval needs a generated database)");
-  select::AnswerOptions answer = a.answer;
-  answer.extent = select::parse_extent(a.extent);
-  if (!(answer.scale > 0.0)) throw InputError("--scale must be above 0");
-  const bool per_radius = subpart || landmarks;
-  nlohmann::json out{{"db", a.db},
-                     {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
-                                  : subpart ? "sub-part retrieval (METHOD §5)"
-                                            : "part retrieval (METHOD §5)"},
-                     {"extent", a.extent}, {"tip_dims", a.tip_dims}, {"extra_dims", a.tip_dims ? "tips" : a.extra_dims}, {"scale", answer.scale}, {"instance_fraction", answer.instance_fraction}, {"axis_cap", answer.axis_cap}, {"keep_to_labels", answer.keep_to_labels},
-                     {"method", a.flags.method},
-                     {"absent", a.absent}, {"k_ring", a.k_ring}, {"margin", fit.margin}, {"growth", fit.growth},
-                     {"fit_center", fit.fit_center}};
-  // The generator's twins (manifest.json's same_creature_as) are never each other's targets.
-  std::vector<std::string> creature(db.entries().size());
-  if (subpart) {
-    std::vector<std::string> warnings;
-    const auto keys = label::creature_keys(a.db, warnings);
-    for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
-    for (std::size_t i = 0; i < db.entries().size(); ++i) {
-      const auto it = keys.find(fs::absolute(db.entries()[i].path).lexically_normal());
-      creature[i] = it != keys.end() ? it->second : db.entries()[i].path.string();
-    }
-    out["twins_kept_apart"] = !keys.empty();
-  }
-  using Extra = select::QueryIndex::Extra;
-  const std::string extra_name = a.tip_dims ? "tips" : a.extra_dims;
-  const std::map<std::string, Extra> extras{{"none", Extra::None}, {"tips", Extra::Tips}, {"balls", Extra::Balls},
-                                            {"part", Extra::Part}, {"part+mesh", Extra::PartBoth}};
-  if (!extras.count(extra_name)) {
-    throw InputError("unknown --extra-dims '" + extra_name + "' (use none, tips, balls, part or part+mesh)");
-  }
-  const Extra extra = extras.at(extra_name);
-  std::set<std::string> categories;
-  for (const auto& n : a.normalizations) {
-    const select::QueryIndex index(db, semantic::parse_normalization(n), absent, extra);
-    select::ScoreTable scores;
-    if (landmarks) {
-      std::vector<select::LandmarkCase> cases;
-      const bool keep = a.worst > 0 && n == a.normalizations.front();
-      select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores,
-                                          keep ? &cases : nullptr);
-      if (keep) write_worst_cases(a, index, retrievers, fit, answer, cases, out);
-    } else if (subpart) {
-      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores, creature);
-    } else {
-      select::evaluate_part_retrieval(index, group, retrievers, fit, answer, scores);
-    }
-    for (auto& [retriever, by_group] : scores) {
-      for (auto& [g, by_label] : by_group) {
-        if (g.empty()) continue;
-        categories.insert(g);
-        double sum = 0;
-        int count = 0;
-        for (auto& [label, sc] : by_label) {
-          out["scores"][n][retriever][g]["labels"][label] = sc.mean();
-          out["scores"][n][retriever][g]["counts"][label] = sc.count;
-          // The category's mean is over the IoU keys (labels, or radii), not the hit rates.
-          if (label.find('/') != std::string::npos) continue;
-          sum += sc.mean();
-          ++count;
-        }
-        out["scores"][n][retriever][g]["mean"] = count ? sum / count : 0.0;
+// One normalization's scores into out["scores"][n], with each category's mean; the categories
+// seen are added to `categories`.
+void record_retrieval_scores(const select::ScoreTable& scores, const std::string& n, std::set<std::string>& categories,
+                             nlohmann::json& out) {
+  for (const auto& [retriever, by_group] : scores) {
+    for (const auto& [g, by_label] : by_group) {
+      if (g.empty()) continue;
+      categories.insert(g);
+      double sum = 0;
+      int count = 0;
+      for (const auto& [label, sc] : by_label) {
+        out["scores"][n][retriever][g]["labels"][label] = sc.mean();
+        out["scores"][n][retriever][g]["counts"][label] = sc.count;
+        // The category's mean is over the IoU keys (labels, or radii), not the hit rates.
+        if (label.find('/') != std::string::npos) continue;
+        sum += sc.mean();
+        ++count;
       }
+      out["scores"][n][retriever][g]["mean"] = count ? sum / count : 0.0;
     }
   }
-  // The table: one row per category, one column per normalization x retriever.
+}
+
+// The tables on stdout, one row per category and (sub-part protocols) per radius, one column per
+// normalization x retriever; the per-radius and overall means also go into `out`.
+void print_retrieval_tables(const Args& a, const std::vector<select::Retriever>& retrievers,
+                            const std::set<std::string>& categories, bool per_radius, bool subpart, bool landmarks,
+                            nlohmann::json& out) {
   std::printf("%-12s", "category");
   std::vector<std::pair<std::string, std::string>> columns;
   for (const auto& n : a.normalizations) {
@@ -252,75 +180,174 @@ int run_retrieval(const Args& a) {
     std::printf(" %22.3f", m);
   }
   std::printf("\n");
+}
+
+// The retrievers compared: the hypersphere, the chosen energies, the same-label bound.
+std::vector<select::Retriever> compared_retrievers(const std::vector<std::string>& energies) {
+  for (const auto& e : energies) select::parse_energy(e);  // an unknown name is an error
+  std::vector<select::Retriever> retrievers;
+  for (const auto& r : select::default_retrievers()) {
+    if (r.hypersphere || r.same_label ||
+        std::find(energies.begin(), energies.end(), select::to_string(r.energy)) != energies.end()) {
+      retrievers.push_back(r);
+    }
+  }
+  return retrievers;
+}
+
+int run_retrieval(const Args& a) {
+  const auto options = database_options(a.flags, "index");
+  const semantic::Database db = semantic::Database::open(a.db, options);
+  warn_about_entries(db);
+  if (db.num_labeled() == 0) throw InputError(a.db + ": the database has no labeled mesh");
+  const std::vector<std::string> group = entry_categories(db, a.db, a.groups);
+  select::FitOptions fit = a.fit;
+  fit.k_ring = a.k_ring;
+  const std::vector<select::Retriever> retrievers = compared_retrievers(a.energies);
+  const select::AbsentLabel absent = select::parse_absent(a.absent);
+  // Sub-part retrieval needs the generator's canonical coordinates next to every mesh.
+  std::vector<synth::CanonicalCoords> canonical(db.entries().size());
+  bool any_canonical = false;
+  for (std::size_t i = 0; i < db.entries().size(); ++i) {
+    const fs::path& p = db.entries()[i].path;
+    const fs::path c = p.parent_path() / (p.stem().string() + "_canonical.csv");
+    if (fs::exists(c)) {
+      canonical[i] = synth::read_canonical_csv(c);
+      any_canonical = true;
+    }
+  }
+  if (a.protocol != "part" && a.protocol != "subpart" && a.protocol != "landmarks" && a.protocol != "auto") {
+    throw InputError("unknown protocol '" + a.protocol + "' (use part, subpart, landmarks or auto)");
+  }
+  const bool landmarks = a.protocol == "landmarks";
+  const bool subpart = a.protocol == "subpart" || (a.protocol == "auto" && any_canonical);
+  if (subpart && !any_canonical)
+    throw InputError(a.db +
+                     ": no <stem>_canonical.csv beside the meshes (sub-part retrieval needs a generated database)");
+  select::AnswerOptions answer = a.answer;
+  answer.extent = select::parse_extent(a.extent);
+  if (!(answer.scale > 0.0)) throw InputError("--scale must be above 0");
+  const bool per_radius = subpart || landmarks;
+  nlohmann::json out{{"db", a.db},
+                     {"protocol", landmarks ? "landmark sub-part retrieval on labeled meshes (METHOD §5)"
+                                  : subpart ? "sub-part retrieval (METHOD §5)"
+                                            : "part retrieval (METHOD §5)"},
+                     {"extent", a.extent},
+                     {"tip_dims", a.tip_dims},
+                     {"extra_dims", a.tip_dims ? "tips" : a.extra_dims},
+                     {"scale", answer.scale},
+                     {"instance_fraction", answer.instance_fraction},
+                     {"axis_cap", answer.axis_cap},
+                     {"keep_to_labels", answer.keep_to_labels},
+                     {"method", a.flags.method},
+                     {"absent", a.absent},
+                     {"k_ring", a.k_ring},
+                     {"margin", fit.margin},
+                     {"growth", fit.growth},
+                     {"fit_center", fit.fit_center}};
+  // The generator's twins (manifest.json's same_creature_as) are never each other's targets.
+  std::vector<std::string> creature(db.entries().size());
+  if (subpart) {
+    std::vector<std::string> warnings;
+    const auto keys = label::creature_keys(a.db, warnings);
+    for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+    for (std::size_t i = 0; i < db.entries().size(); ++i) {
+      const auto it = keys.find(fs::absolute(db.entries()[i].path).lexically_normal());
+      creature[i] = it != keys.end() ? it->second : db.entries()[i].path.string();
+    }
+    out["twins_kept_apart"] = !keys.empty();
+  }
+  using Extra = select::QueryIndex::Extra;
+  const std::string extra_name = a.tip_dims ? "tips" : a.extra_dims;
+  const std::map<std::string, Extra> extras{{"none", Extra::None},
+                                            {"tips", Extra::Tips},
+                                            {"balls", Extra::Balls},
+                                            {"part", Extra::Part},
+                                            {"part+mesh", Extra::PartBoth}};
+  if (!extras.count(extra_name)) {
+    throw InputError("unknown --extra-dims '" + extra_name + "' (use none, tips, balls, part or part+mesh)");
+  }
+  const Extra extra = extras.at(extra_name);
+  std::set<std::string> categories;
+  for (const auto& n : a.normalizations) {
+    const select::QueryIndex index(db, semantic::parse_normalization(n), absent, extra);
+    select::ScoreTable scores;
+    if (landmarks) {
+      std::vector<select::LandmarkCase> cases;
+      const bool keep = a.worst > 0 && n == a.normalizations.front();
+      select::evaluate_landmark_retrieval(index, group, retrievers, fit, answer, a.subpart.radii, scores,
+                                          keep ? &cases : nullptr);
+      if (keep) write_worst_cases(a, index, retrievers, fit, answer, cases, out);
+    } else if (subpart) {
+      select::evaluate_subpart_retrieval(index, group, canonical, retrievers, fit, answer, a.subpart, scores, creature);
+    } else {
+      select::evaluate_part_retrieval(index, group, retrievers, fit, answer, scores);
+    }
+    record_retrieval_scores(scores, n, categories, out);
+  }
+  print_retrieval_tables(a, retrievers, categories, per_radius, subpart, landmarks, out);
   if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(out, 2));
   return 0;
 }
 
-const Registration reg{"eval", "evaluations of METHOD §5 (retrieval, transfer) and of the structural mode", [](CLI::App& cmd) {
-                         auto a = std::make_shared<Args>();
-                         cmd.require_subcommand(1);
-                         CLI::App* r = cmd.add_subcommand("retrieval", "part retrieval IoU per category and label, baselines beside");
-                         r->add_option("--db", a->db, "labeled database; categories are its sub-folders")->required();
-                         r->add_option("--json", a->json, "write every score here");
-                         r->add_option("--normalization", a->normalizations, "normalizations to compare (max, area, none)")
-                             ->capture_default_str();
-                         r->add_option("--category", a->groups, "only these categories (sub-folder names)");
-                         r->add_option("--protocol", a->protocol,
-                                       "part (PSB labels), subpart (brush disks, generated database), landmarks "
-                                       "(brush disks around landmarks of labeled meshes), auto")
-                             ->capture_default_str();
-                         r->add_option("--extent", a->extent,
-                                       "answer size: share (the painted share of each mesh) or ellipsoid (q < 1)")
-                             ->capture_default_str();
-                         r->add_option("--scale", a->answer.scale, "share: answer size times the painted share")
-                             ->capture_default_str();
-                         r->add_flag("--tip-dims", a->tip_dims,
-                                     "experiment: add the distance to each label's tips to the descriptor (= --extra-dims tips)");
-                         r->add_option("--extra-dims", a->extra_dims,
-                                       "experiment: dimensions beside the label distances (none; tips; balls, the area "
-                                       "of edge-distance balls at two scales; part, the distances normalized per "
-                                       "part instead; part+mesh, both)")
-                             ->capture_default_str();
-                         r->add_option("--worst", a->worst,
-                                       "landmarks: write the disk, answer and truth of this many worst answers "
-                                       "(smallest radius) as selection files")
-                             ->capture_default_str();
-                         r->add_option("--worst-dir", a->worst_dir, "landmarks: folder of the --worst files");
-                         r->add_flag("--keep-to-labels", a->answer.keep_to_labels,
-                                     "experiment, share: the answer keeps to the labels the painting lies on");
-                         r->add_option("--axis-cap", a->answer.axis_cap,
-                                       "share: longest axis when ranking by q (normalized units; 0 = off)")
-                             ->capture_default_str();
-                         r->add_option("--instance-fraction", a->answer.instance_fraction,
-                                       "share: size a further occurrence must reach to be kept")
-                             ->capture_default_str();
-                         r->add_option("--radius", a->subpart.radii, "subpart, landmarks: disk radii, fractions of the bounding diagonal")
-                             ->capture_default_str();
-                         r->add_option("--seeds", a->subpart.seeds, "subpart: disks per source mesh and radius")
-                             ->capture_default_str();
-                         r->add_option("--k-ring", a->k_ring, "rings of negatives")->capture_default_str();
-                         r->add_option("--energy", a->energies, "energies to compare (balanced, code, paper)")
-                             ->capture_default_str();
-                         r->add_option("--absent", a->absent, "what a label the target lacks means (far, skip)")
-                             ->capture_default_str();
-                         r->add_option("--margin", a->fit.margin, "balanced energy: margin around q = 1")
-                             ->capture_default_str();
-                         r->add_option("--growth", a->fit.growth, "balanced energy: reward for larger axes")
-                             ->capture_default_str();
-                         r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")
-                             ->capture_default_str();
-                         add_indexing_flags(*r, a->flags);
-                         CLI::App* t = nullptr;
-                         auto transfer = eval_transfer::add_subcommand(cmd, t);
-                         CLI::App* st = nullptr;
-                         auto structure = eval_structure::add_subcommand(cmd, st);
-                         return [a, r, t, transfer, st, structure]() -> int {
-                           if (r->parsed()) return run_retrieval(*a);
-                           if (t->parsed()) return transfer();
-                           if (st->parsed()) return structure();
-                           return 2;
-                         };
-                       }};
+const Registration reg{
+    "eval", "evaluations of METHOD §5 (retrieval, transfer) and of the structural mode", [](CLI::App& cmd) {
+      auto a = std::make_shared<Args>();
+      cmd.require_subcommand(1);
+      CLI::App* r = cmd.add_subcommand("retrieval", "part retrieval IoU per category and label, baselines beside");
+      r->add_option("--db", a->db, "labeled database; categories are its sub-folders")->required();
+      r->add_option("--json", a->json, "write every score here");
+      r->add_option("--normalization", a->normalizations, "normalizations to compare (max, area, none)")
+          ->capture_default_str();
+      r->add_option("--category", a->groups, "only these categories (sub-folder names)");
+      r->add_option("--protocol", a->protocol,
+                    "part (PSB labels), subpart (brush disks, generated database), landmarks "
+                    "(brush disks around landmarks of labeled meshes), auto")
+          ->capture_default_str();
+      r->add_option("--extent", a->extent, "answer size: share (the painted share of each mesh) or ellipsoid (q < 1)")
+          ->capture_default_str();
+      r->add_option("--scale", a->answer.scale, "share: answer size times the painted share")->capture_default_str();
+      r->add_flag("--tip-dims", a->tip_dims,
+                  "experiment: add the distance to each label's tips to the descriptor (= --extra-dims tips)");
+      r->add_option("--extra-dims", a->extra_dims,
+                    "experiment: dimensions beside the label distances (none; tips; balls, the area "
+                    "of edge-distance balls at two scales; part, the distances normalized per "
+                    "part instead; part+mesh, both)")
+          ->capture_default_str();
+      r->add_option("--worst", a->worst,
+                    "landmarks: write the disk, answer and truth of this many worst answers "
+                    "(smallest radius) as selection files")
+          ->capture_default_str();
+      r->add_option("--worst-dir", a->worst_dir, "landmarks: folder of the --worst files");
+      r->add_flag("--keep-to-labels", a->answer.keep_to_labels,
+                  "experiment, share: the answer keeps to the labels the painting lies on");
+      r->add_option("--axis-cap", a->answer.axis_cap,
+                    "share: longest axis when ranking by q (normalized units; 0 = off)")
+          ->capture_default_str();
+      r->add_option("--instance-fraction", a->answer.instance_fraction,
+                    "share: size a further occurrence must reach to be kept")
+          ->capture_default_str();
+      r->add_option("--radius", a->subpart.radii, "subpart, landmarks: disk radii, fractions of the bounding diagonal")
+          ->capture_default_str();
+      r->add_option("--seeds", a->subpart.seeds, "subpart: disks per source mesh and radius")->capture_default_str();
+      r->add_option("--k-ring", a->k_ring, "rings of negatives")->capture_default_str();
+      r->add_option("--energy", a->energies, "energies to compare (balanced, code, paper)")->capture_default_str();
+      r->add_option("--absent", a->absent, "what a label the target lacks means (far, skip)")->capture_default_str();
+      r->add_option("--margin", a->fit.margin, "balanced energy: margin around q = 1")->capture_default_str();
+      r->add_option("--growth", a->fit.growth, "balanced energy: reward for larger axes")->capture_default_str();
+      r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")->capture_default_str();
+      add_indexing_flags(*r, a->flags);
+      CLI::App* t = nullptr;
+      auto transfer = eval_transfer::add_subcommand(cmd, t);
+      CLI::App* st = nullptr;
+      auto structure = eval_structure::add_subcommand(cmd, st);
+      return [a, r, t, transfer, st, structure]() -> int {
+        if (r->parsed()) return run_retrieval(*a);
+        if (t->parsed()) return transfer();
+        if (st->parsed()) return structure();
+        return 2;
+      };
+    }};
 
 }  // namespace
 }  // namespace graft::cli::eval_command

@@ -24,10 +24,10 @@ enum class PlyType { I8, U8, I16, U16, I32, U32, F32, F64 };
 
 PlyType ply_type(const fs::path& path, const std::string& name) {
   static const std::map<std::string, PlyType> types = {
-      {"char", PlyType::I8},    {"int8", PlyType::I8},     {"uchar", PlyType::U8},   {"uint8", PlyType::U8},
-      {"short", PlyType::I16},  {"int16", PlyType::I16},   {"ushort", PlyType::U16}, {"uint16", PlyType::U16},
-      {"int", PlyType::I32},    {"int32", PlyType::I32},   {"uint", PlyType::U32},   {"uint32", PlyType::U32},
-      {"float", PlyType::F32},  {"float32", PlyType::F32}, {"double", PlyType::F64}, {"float64", PlyType::F64}};
+      {"char", PlyType::I8},   {"int8", PlyType::I8},     {"uchar", PlyType::U8},   {"uint8", PlyType::U8},
+      {"short", PlyType::I16}, {"int16", PlyType::I16},   {"ushort", PlyType::U16}, {"uint16", PlyType::U16},
+      {"int", PlyType::I32},   {"int32", PlyType::I32},   {"uint", PlyType::U32},   {"uint32", PlyType::U32},
+      {"float", PlyType::F32}, {"float32", PlyType::F32}, {"double", PlyType::F64}, {"float64", PlyType::F64}};
   auto it = types.find(name);
   if (it == types.end()) throw InputError(path.string() + ": unknown PLY property type '" + quote_excerpt(name) + "'");
   return it->second;
@@ -35,10 +35,18 @@ PlyType ply_type(const fs::path& path, const std::string& name) {
 
 int ply_size(PlyType t) {
   switch (t) {
-    case PlyType::I8: case PlyType::U8: return 1;
-    case PlyType::I16: case PlyType::U16: return 2;
-    case PlyType::I32: case PlyType::U32: case PlyType::F32: return 4;
-    case PlyType::F64: return 8;
+    case PlyType::I8:
+    case PlyType::U8:
+      return 1;
+    case PlyType::I16:
+    case PlyType::U16:
+      return 2;
+    case PlyType::I32:
+    case PlyType::U32:
+    case PlyType::F32:
+      return 4;
+    case PlyType::F64:
+      return 8;
   }
   return 0;
 }
@@ -75,14 +83,46 @@ class PlyReader {
     pos_ += n;
     if (format_ == 2) std::reverse(b, b + n);  // big endian
     switch (t) {
-      case PlyType::I8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
-      case PlyType::U8: { std::uint8_t v; std::memcpy(&v, b, 1); return v; }
-      case PlyType::I16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-      case PlyType::U16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case PlyType::I32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::U32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::F32: { float v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::F64: { double v; std::memcpy(&v, b, 8); return v; }
+      case PlyType::I8: {
+        std::int8_t v;
+        std::memcpy(&v, b, 1);
+        return v;
+      }
+      case PlyType::U8: {
+        std::uint8_t v;
+        std::memcpy(&v, b, 1);
+        return v;
+      }
+      case PlyType::I16: {
+        std::int16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PlyType::U16: {
+        std::uint16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PlyType::I32: {
+        std::int32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::U32: {
+        std::uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::F32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::F64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        return v;
+      }
     }
     return 0.0;
   }
@@ -130,7 +170,9 @@ PlyHeader read_ply_header(const fs::path& path, const std::string& data) {
       std::string f;
       ls >> f;
       h.format = f == "ascii" ? 0 : f == "binary_little_endian" ? 1 : f == "binary_big_endian" ? 2 : -1;
-      if (h.format < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + quote_excerpt(f) + "'");
+      if (h.format < 0)
+        throw InputError(path.string() + ":" + std::to_string(line_no) + ": unknown PLY format '" + quote_excerpt(f) +
+                         "'");
     } else if (word == "comment") {
       std::string key;
       ls >> key;
@@ -145,7 +187,8 @@ PlyHeader read_ply_header(const fs::path& path, const std::string& data) {
       if (!ls || e.count < 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": bad element line");
       h.elements.push_back(e);
     } else if (word == "property") {
-      if (h.elements.empty()) throw InputError(path.string() + ":" + std::to_string(line_no) + ": property before any element");
+      if (h.elements.empty())
+        throw InputError(path.string() + ":" + std::to_string(line_no) + ": property before any element");
       PlyProperty p;
       std::string t;
       ls >> t;
@@ -221,8 +264,7 @@ PlyBodyLabels read_ply_body(const fs::path& path, const PlyHeader& h, PlyReader&
               // Checked before the narrowing to int, which is undefined for 1e30 or NaN.
               if (!(v >= 0 && v < static_cast<double>(vertex_count)) || v != std::floor(v)) {
                 throw InputError(at_line(path, line) + ": face " + std::to_string(k) + " refers to vertex " +
-                                 format_number(v) + ", but the file has " + std::to_string(vertex_count) +
-                                 " vertices");
+                                 format_number(v) + ", but the file has " + std::to_string(vertex_count) + " vertices");
               }
               poly.push_back(static_cast<int>(v));
             }
@@ -235,16 +277,18 @@ PlyBodyLabels read_ply_body(const fs::path& path, const PlyHeader& h, PlyReader&
           if (prop.name == "label" && (is_vertex || is_face)) {
             if (v < 0) throw InputError(at_line(path, line) + ": " + what + " has a negative label");
             if (!(v < static_cast<double>(label_limit)) || v != std::floor(v)) {
-              throw InputError(at_line(path, line) + ": " + what + " has label " + format_number(v) +
-                               ", out of range (labels are 0.." + std::to_string(label_limit - 1) +
-                               (h.label_names.empty() ? ", at most one per face)" : ", one per name of graft_label_names)"));
+              throw InputError(
+                  at_line(path, line) + ": " + what + " has label " + format_number(v) +
+                  ", out of range (labels are 0.." + std::to_string(label_limit - 1) +
+                  (h.label_names.empty() ? ", at most one per face)" : ", one per name of graft_label_names)"));
             }
             label = static_cast<int>(v);
           }
         }
       }
       if (is_vertex) {
-        if (!p.allFinite()) throw InputError(path.string() + ": vertex " + std::to_string(k) + " has a coordinate that is not finite");
+        if (!p.allFinite())
+          throw InputError(path.string() + ": vertex " + std::to_string(k) + " has a coordinate that is not finite");
         file.vertices.push_back(p);
         labels.vertex.push_back(label);
       } else if (is_face) {
@@ -260,10 +304,13 @@ PlyBodyLabels read_ply_body(const fs::path& path, const PlyHeader& h, PlyReader&
 // Face labels from the file's face labels, or else from its vertex labels; none if it has neither.
 void attach_ply_labels(const fs::path& path, const PlyHeader& h, const PlyBodyLabels& body, MeshFile& file) {
   auto has_label = [](const PlyElement& e) {
-    return std::any_of(e.properties.begin(), e.properties.end(), [](const PlyProperty& p) { return p.name == "label"; });
+    return std::any_of(e.properties.begin(), e.properties.end(),
+                       [](const PlyProperty& p) { return p.name == "label"; });
   };
-  const bool face_labels = std::any_of(h.elements.begin(), h.elements.end(), [&](const PlyElement& e) { return e.name == "face" && has_label(e); });
-  const bool vertex_labels = std::any_of(h.elements.begin(), h.elements.end(), [&](const PlyElement& e) { return e.name == "vertex" && has_label(e); });
+  const bool face_labels = std::any_of(h.elements.begin(), h.elements.end(),
+                                       [&](const PlyElement& e) { return e.name == "face" && has_label(e); });
+  const bool vertex_labels = std::any_of(h.elements.begin(), h.elements.end(),
+                                         [&](const PlyElement& e) { return e.name == "vertex" && has_label(e); });
   if (!face_labels && !vertex_labels) return;
   Labels labels;
   labels.face.resize(file.polygons.size());
@@ -275,7 +322,8 @@ void attach_ply_labels(const fs::path& path, const PlyHeader& h, const PlyBodyLa
       std::map<int, int> votes;
       for (int v : file.polygons[f]) ++votes[body.vertex[v]];
       int best = body.vertex[file.polygons[f][0]];
-      for (auto [l, c] : votes) if (c > votes[best]) best = l;
+      for (auto [l, c] : votes)
+        if (c > votes[best]) best = l;
       labels.face[f] = best;
     }
   }
@@ -286,7 +334,8 @@ void attach_ply_labels(const fs::path& path, const PlyHeader& h, const PlyBodyLa
     max_label = std::max(max_label, labels.face[f]);
   }
   labels.names = h.label_names;
-  for (int l = static_cast<int>(labels.names.size()); l <= max_label; ++l) labels.names.push_back("label" + std::to_string(l));
+  for (int l = static_cast<int>(labels.names.size()); l <= max_label; ++l)
+    labels.names.push_back("label" + std::to_string(l));
   file.labels = labels;
 }
 
