@@ -50,11 +50,13 @@ bool eval_structure_stem_less(const fs::path& a, const fs::path& b) {
 double eval_structure_bound(const Mesh& mesh, const structure::ReebGraph& g, const Labels& truth) {
   std::vector<std::map<int, double>> share(g.nodes.size());
   const TriMesh& tri = mesh.tri();
-  for (int f = 0; f < mesh.num_faces(); ++f) share[g.face_node[f]][truth.face[f]] += tri.calc_face_area(TriMesh::FaceHandle(f));
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    share[g.face_node[f]][truth.face[f]] += tri.calc_face_area(TriMesh::FaceHandle(f));
   Labels best = truth;
   for (int f = 0; f < mesh.num_faces(); ++f) {
     const auto& m = share[g.face_node[f]];
-    best.face[f] = std::max_element(m.begin(), m.end(), [](const auto& x, const auto& y) { return x.second < y.second; })->first;
+    best.face[f] =
+        std::max_element(m.begin(), m.end(), [](const auto& x, const auto& y) { return x.second < y.second; })->first;
   }
   return structure::labeled_area_share(mesh, best, truth);
 }
@@ -66,6 +68,36 @@ struct EvalStructureMesh {
   std::map<std::string, structure::ReebGraph> graph;  // by function
   std::map<std::string, double> reeb_ms;
 };
+
+// The labeled meshes of one category folder in name order, each with its graph per function.
+std::vector<EvalStructureMesh> load_eval_structure_meshes(const EvalStructureArgs& a, const fs::path& dir) {
+  const std::string category = dir.filename().string();
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && is_mesh_file(e.path()) && find_label_file(e.path())) files.push_back(e.path());
+  std::sort(files.begin(), files.end(), eval_structure_stem_less);
+  if (files.size() < 2) return {};
+  std::vector<EvalStructureMesh> meshes;
+  for (const auto& p : files) {
+    EvalStructureMesh m;
+    m.path = p;
+    LoadOptions lo;
+    lo.require_labels = true;
+    m.mesh = load_mesh(p, lo);
+    m.truth = m.mesh.labels();
+    for (const auto& fn : a.functions) {
+      ReebFlags flags = a.flags;
+      flags.function = fn;
+      const auto t0 = std::chrono::steady_clock::now();
+      m.graph[fn] = structure::build_reeb_graph(m.mesh, flags.resolve());
+      m.reeb_ms[fn] = ms_since(t0);
+    }
+    std::cerr << "eval structure: " << category << " " << p.filename().string() << " (" << m.mesh.num_vertices()
+              << " vertices)\n";
+    meshes.push_back(std::move(m));
+  }
+  return meshes;
+}
 
 int run_eval_structure(const EvalStructureArgs& a) {
   if (!fs::is_directory(a.db)) throw InputError(a.db + ": not a folder");
@@ -86,34 +118,13 @@ int run_eval_structure(const EvalStructureArgs& a) {
   for (const fs::path& dir : categories) {
     const std::string category = dir.filename().string();
     if (!a.groups.empty() && std::find(a.groups.begin(), a.groups.end(), category) == a.groups.end()) continue;
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.is_regular_file() && is_mesh_file(e.path()) && find_label_file(e.path())) files.push_back(e.path());
-    std::sort(files.begin(), files.end(), eval_structure_stem_less);
-    if (files.size() < 2) continue;
-    std::vector<EvalStructureMesh> meshes;
-    for (const auto& p : files) {
-      EvalStructureMesh m;
-      m.path = p;
-      LoadOptions lo;
-      lo.require_labels = true;
-      m.mesh = load_mesh(p, lo);
-      m.truth = m.mesh.labels();
-      for (const auto& fn : a.functions) {
-        ReebFlags flags = a.flags;
-        flags.function = fn;
-        const auto t0 = std::chrono::steady_clock::now();
-        m.graph[fn] = structure::build_reeb_graph(m.mesh, flags.resolve());
-        m.reeb_ms[fn] = ms_since(t0);
-      }
-      std::cerr << "eval structure: " << category << " " << p.filename().string() << " ("
-                << m.mesh.num_vertices() << " vertices)\n";
-      meshes.push_back(std::move(m));
-    }
+    std::vector<EvalStructureMesh> meshes = load_eval_structure_meshes(a, dir);
+    if (meshes.size() < 2) continue;
     const std::size_t half = (meshes.size() + 1) / 2;
     for (const std::string split : {"dev", "test"}) {
       if (a.split != "both" && a.split != split) continue;
-      const std::size_t lo = split == std::string("dev") ? 0 : half, hi = split == std::string("dev") ? half : meshes.size();
+      const std::size_t lo = split == std::string("dev") ? 0 : half,
+                        hi = split == std::string("dev") ? half : meshes.size();
       if (hi - lo < 2) continue;
       for (const auto& fn : a.functions) {
         double sum[2] = {0, 0}, nodes = 0, match_ms = 0, reeb_ms = 0, vertices = 0, bound = 0;
@@ -127,8 +138,11 @@ int run_eval_structure(const EvalStructureArgs& a) {
             if (s == t) continue;
             const auto& gs = meshes[s].graph[fn];
             const auto& gt = meshes[t].graph[fn];
-            nlohmann::json pj = {{"category", category}, {"split", split}, {"function", fn},
-                                 {"source", meshes[s].path.string()}, {"target", meshes[t].path.string()}};
+            nlohmann::json pj = {{"category", category},
+                                 {"split", split},
+                                 {"function", fn},
+                                 {"source", meshes[s].path.string()},
+                                 {"target", meshes[t].path.string()}};
             for (int with = 0; with < 2; ++with) {
               structure::MatchOptions o = a.match;
               o.structure = with == 1;
@@ -190,8 +204,9 @@ int run_eval_structure(const EvalStructureArgs& a) {
 
 std::function<int()> add_subcommand(CLI::App& eval, CLI::App*& sub) {
   auto a = std::make_shared<EvalStructureArgs>();
-  sub = eval.add_subcommand("structure", "label transfer through the structural matching, per category, with and "
-                                         "without the structural terms");
+  sub = eval.add_subcommand("structure",
+                            "label transfer through the structural matching, per category, with and "
+                            "without the structural terms");
   sub->add_option("--db", a->db, "labeled meshes; categories are its sub-folders")->required();
   sub->add_option("--json", a->json, "write every pair's score here");
   sub->add_option("--category", a->groups, "only these categories (sub-folder names)");

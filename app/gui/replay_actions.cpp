@@ -141,6 +141,7 @@ void screenshot(App& app, Line& line) {
 
 // One entry per verb, most of them a few lines: a table, read entry by entry, so it stays one
 // function however many verbs there are (the longer actions are functions above).
+// NOLINTNEXTLINE(readability-function-size): see above.
 const std::map<std::string, Action>& actions() {
   static const std::map<std::string, Action> table = {
       {"open",

@@ -114,7 +114,7 @@ bool trim_by_point(Window& w, double qx, double qy, double dq, double lo, double
     }
   }
   if (all_tied && std::abs(hlo) <= tol && std::abs(hhi) <= tol) {  // the same paths twice
-    if (lo > w.b0 && hi < w.b1) return true;  // covered in the middle only: keep it all
+    if (lo > w.b0 && hi < w.b1) return true;                       // covered in the middle only: keep it all
     keep0 = kInf;
     keep1 = -kInf;
     keep_outside();
@@ -153,7 +153,8 @@ ExactSolver::Impl::Impl(const Surface& s) : surface(s) {
     if (!adjacency.usable[f]) continue;
     const Tri& t = surface.faces[f];
     double l[3];
-    for (int k = 0; k < 3; ++k) l[k] = len[3 * f + k] = (surface.vertices[t[(k + 1) % 3]] - surface.vertices[t[k]]).norm();
+    for (int k = 0; k < 3; ++k)
+      l[k] = len[3 * f + k] = (surface.vertices[t[(k + 1) % 3]] - surface.vertices[t[k]]).norm();
     const double lmax = std::max({l[0], l[1], l[2]});
     bool flat = !(lmax > 0.0);
     for (int k = 0; k < 3 && !flat; ++k) {
@@ -192,6 +193,10 @@ ExactSolver::Impl::Impl(const Surface& s) : surface(s) {
       for (int c = 0; c < 3; ++c) corners[fill[surface.faces[f][c]]++] = 3 * f + c;
 }
 
+// One loop over the window queue, its steps (relax, trim, emit) lambdas over the state they share:
+// the window pool, the heap, the propagated windows and the distances. As separate functions
+// they would take all of it as arguments, in the loop the descriptor spends its time in.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<double> ExactSolver::Impl::solve(const std::vector<int>& sources) const {
   detail::validate_sources(sources, surface.num_vertices());
   std::vector<double> dist(surface.num_vertices(), kInf);

@@ -110,7 +110,8 @@ std::vector<double> shape_diameter(const Surface& s, const FaceGraph& g, int ray
     if (valid_flipped > valid) sdf.swap(flipped);
   }
   std::vector<double> found;
-  for (double x : sdf) if (x >= 0) found.push_back(x);
+  for (double x : sdf)
+    if (x >= 0) found.push_back(x);
   double median = 0.0;
   if (!found.empty()) {
     std::nth_element(found.begin(), found.begin() + found.size() / 2, found.end());
@@ -118,7 +119,8 @@ std::vector<double> shape_diameter(const Surface& s, const FaceGraph& g, int ray
   } else {
     median = std::sqrt(g.total_area) * 0.1;  // an open sheet: no inside anywhere
   }
-  for (double& x : sdf) if (x < 0) x = median;
+  for (double& x : sdf)
+    if (x < 0) x = median;
   return sdf;
 }
 
@@ -130,8 +132,8 @@ namespace {
 // 0 for a perfect mirror, 1 when nothing matches. Deterministic: distances are summed in order.
 // A plane that most samples lie in (a flat sheet's own plane) mirrors the mesh onto itself
 // trivially; it costs 1, as if nothing matched.
-double mirror_cost(const Tree& tree, const std::vector<Vec3>& samples, std::size_t count, const Vec3& n,
-                   double offset, double cap, std::vector<double>& scratch) {
+double mirror_cost(const Tree& tree, const std::vector<Vec3>& samples, std::size_t count, const Vec3& n, double offset,
+                   double cap, std::vector<double>& scratch) {
   count = std::min(count, samples.size());
   scratch.assign(count, 0.0);
   const double cap2 = cap * cap, flat = 0.02 * cap;
@@ -152,6 +154,9 @@ double mirror_cost(const Tree& tree, const std::vector<Vec3>& samples, std::size
 
 }  // namespace
 
+// The search in its three steps (samples, coarse candidates, refinement), each commented below;
+// they share the AABB tree, the samples and the principal frame.
+// NOLINTNEXTLINE(readability-function-size): see above.
 SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   SymmetryPlane out;
   const int nf = s.num_faces();
@@ -173,11 +178,13 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   std::vector<Vec3> samples;
   samples.reserve(kSamples);
   for (std::size_t i = 0; i < kSamples; ++i) {
-    const int f = static_cast<int>(std::lower_bound(cumulative.begin(), cumulative.end(), uni(rng) * acc) - cumulative.begin());
+    const int f =
+        static_cast<int>(std::lower_bound(cumulative.begin(), cumulative.end(), uni(rng) * acc) - cumulative.begin());
     const Tri& t = s.faces[std::min(f, nf - 1)];
     double a = uni(rng), b = uni(rng);
     if (a + b > 1) a = 1 - a, b = 1 - b;
-    samples.push_back(s.vertices[t[0]] + a * (s.vertices[t[1]] - s.vertices[t[0]]) + b * (s.vertices[t[2]] - s.vertices[t[0]]));
+    samples.push_back(s.vertices[t[0]] + a * (s.vertices[t[1]] - s.vertices[t[0]]) +
+                      b * (s.vertices[t[2]] - s.vertices[t[0]]));
   }
   // Candidate planes through the area centroid: the principal axes, and directions spread over a
   // hemisphere in the principal frame. Each axis points to the side its samples lean to (the sign
@@ -208,7 +215,8 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
   std::vector<double> scratch;
   std::vector<std::pair<double, int>> coarse;
   for (int i = 0; i < static_cast<int>(normals.size()); ++i)
-    coarse.emplace_back(mirror_cost(tree, samples, kCoarseSamples, normals[i], normals[i].dot(centre), cap, scratch), i);
+    coarse.emplace_back(mirror_cost(tree, samples, kCoarseSamples, normals[i], normals[i].dot(centre), cap, scratch),
+                        i);
   std::sort(coarse.begin(), coarse.end());
   // Refine the best three distinct candidates (at least 15 degrees apart) by Nelder-Mead over
   // the normal's tilt and the plane's offset; the final score is on every sample. (With two
@@ -269,4 +277,3 @@ SymmetryPlane reflective_symmetry(const Surface& s, const FaceGraph& g) {
 }
 
 }  // namespace graft::label
-

@@ -13,7 +13,7 @@
 namespace graft::label {
 namespace {
 
-constexpr int kPerScale = 9;             // 3 PCA ratios, 5 curvature values, normal spread
+constexpr int kPerScale = 9;                           // 3 PCA ratios, 5 curvature values, normal spread
 constexpr int kDistanceBins = SourceGeometry::kRings;  // geodesic shape context: distance x angle bins
 constexpr int kAngleBins = 3;
 constexpr double kDistanceEdges[kDistanceBins - 1] = {0.1, 0.2, 0.4, 0.8};  // x sqrt(area)
@@ -157,7 +157,7 @@ void local_features(const FaceGraph& g, int f, const std::vector<double>& radii,
 
 std::vector<std::string> feature_names(const FeatureOptions& o) {
   std::vector<std::string> names;
-  const char* per[kPerScale] = {"pca.l2/l1", "pca.l3/l1", "pca.l3/sum", "curv.k1", "curv.k2",
+  const char* per[kPerScale] = {"pca.l2/l1", "pca.l3/l1",  "pca.l3/sum",       "curv.k1",      "curv.k2",
                                 "curv.mean", "curv.gauss", "curv.shape-index", "normal.spread"};
   for (double s : o.scales) {
     char buf[32];
@@ -174,13 +174,17 @@ std::vector<std::string> feature_names(const FeatureOptions& o) {
     char at[32];
     std::snprintf(at, sizeof at, "@%g", *std::max_element(o.scales.begin(), o.scales.end()));
     for (int r = 0; r < kSpinRadial; ++r)
-      for (int h = 0; h < kSpinHeight; ++h) names.push_back("spin.r" + std::to_string(r) + ".h" + std::to_string(h) + at);
+      for (int h = 0; h < kSpinHeight; ++h)
+        names.push_back("spin.r" + std::to_string(r) + ".h" + std::to_string(h) + at);
   }
   return names;
 }
 
 FeatureMatrix face_features(const Surface& s, const FeatureOptions& o) { return face_features(s, face_graph(s), o); }
 
+// One section (marked "---") per feature family, each filling its columns of X in the order
+// feature_names() gives; keeping them in one function keeps that order in one place.
+// NOLINTNEXTLINE(readability-function-size): see above.
 FeatureMatrix face_features(const Surface& s, const FaceGraph& g, const FeatureOptions& o, SourceGeometry* geo) {
   const int nf = s.num_faces(), nv = s.num_vertices();
   if (geo) *geo = SourceGeometry{};

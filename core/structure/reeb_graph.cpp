@@ -287,6 +287,9 @@ std::vector<double> subpart_descriptor(const Mesh& mesh, const std::vector<int>&
   return reeb_descriptor(reeb_face_geometry(mesh), faces, options);
 }
 
+// The construction in its order (the function, bands, patches, simplification, nodes and arcs),
+// the steps marked below; they hand each other the per-face patch ids and the patch adjacency.
+// NOLINTNEXTLINE(readability-function-size): see above.
 ReebGraph build_reeb_graph(const Mesh& mesh, const ReebOptions& options) {
   if (mesh.num_faces() == 0) throw InputError(mesh.origin + ": the mesh has no faces");
   if (options.bands < 1) throw InputError("the Reeb graph needs at least one band");
@@ -294,8 +297,9 @@ ReebGraph build_reeb_graph(const Mesh& mesh, const ReebOptions& options) {
   ReebGraph g;
   auto t0 = std::chrono::steady_clock::now();
   g.vertex_f = scalar_function(mesh, options, &g.plateau);
-  if (g.plateau) g.warnings.push_back(mesh.origin + ": the function " + to_string(options.function) +
-                                      " is constant (a plateau): the graph is one node");
+  if (g.plateau)
+    g.warnings.push_back(mesh.origin + ": the function " + to_string(options.function) +
+                         " is constant (a plateau): the graph is one node");
   g.function_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
 
@@ -417,9 +421,8 @@ ReebGraph build_reeb_graph(const Mesh& mesh, const ReebOptions& options) {
       if (other > k) g.arcs.push_back({k, other, len / sqrt_area});
     }
   }
-  std::sort(g.arcs.begin(), g.arcs.end(), [](const ReebArc& a, const ReebArc& b) {
-    return std::tie(a.from, a.to) < std::tie(b.from, b.to);
-  });
+  std::sort(g.arcs.begin(), g.arcs.end(),
+            [](const ReebArc& a, const ReebArc& b) { return std::tie(a.from, a.to) < std::tie(b.from, b.to); });
   g.graph_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
 

@@ -46,6 +46,9 @@ CreatureParams creature_params(std::uint64_t seed, const std::string& family, in
   return random_valid_params(family, rng);
 }
 
+// The whole run in order: the checks, the creatures in parallel, stale files removed, the
+// manifest written last.
+// NOLINTNEXTLINE(readability-function-size): see above.
 nlohmann::json generate_database(const fs::path& out, const DatabaseOptions& options) {
   if (options.count < 1 || options.count > 1000)
     throw InputError("--count must be between 1 and 1000 (got " + std::to_string(options.count) + ")");
@@ -96,7 +99,8 @@ nlohmann::json generate_database(const fs::path& out, const DatabaseOptions& opt
     }
 
     std::vector<std::string> files;
-    for (std::size_t r = 0; r < meshes.size(); ++r) files.push_back(job.family + "/" + creature + "_" + resolutions[r] + ".off");
+    for (std::size_t r = 0; r < meshes.size(); ++r)
+      files.push_back(job.family + "/" + creature + "_" + resolutions[r] + ".off");
     for (std::size_t r = 0; r < meshes.size(); ++r) {
       const Creature& c = meshes[r];
       const std::string name = creature + "_" + resolutions[r];
@@ -169,8 +173,7 @@ nlohmann::json generate_database(const fs::path& out, const DatabaseOptions& opt
       {"count", options.count},
       {"up", "+y"},
       {"forward", "+z"},
-      {"canonical_columns",
-       {"bone", "bone_name", "part", "t", "angle", "radial", "cap", "rest_x", "rest_y", "rest_z"}},
+      {"canonical_columns", {"bone", "bone_name", "part", "t", "angle", "radial", "cap", "rest_x", "rest_y", "rest_z"}},
       {"families", families_json},
       {"meshes", meshes}};
   write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
