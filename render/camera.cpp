@@ -102,16 +102,4 @@ glm::mat4 OrbitCamera::projection_matrix(float aspect) const {
   return glm::perspective(fov_y, std::max(aspect, 1e-3f), near_plane(), far_plane());
 }
 
-Ray OrbitCamera::ray_through(float x, float y, int width, int height) const {
-  const float aspect = static_cast<float>(width) / static_cast<float>(std::max(height, 1));
-  const glm::mat4 inverse = glm::inverse(projection_matrix(aspect) * view_matrix());
-  const float ndc_x = 2.0f * x / static_cast<float>(width) - 1.0f;
-  const float ndc_y = 1.0f - 2.0f * y / static_cast<float>(height);
-  glm::vec4 a = inverse * glm::vec4(ndc_x, ndc_y, -1.0f, 1.0f);
-  glm::vec4 b = inverse * glm::vec4(ndc_x, ndc_y, 1.0f, 1.0f);
-  a /= a.w;
-  b /= b.w;
-  return {glm::vec3(a), glm::normalize(glm::vec3(b - a))};
-}
-
 }  // namespace graft::render

@@ -15,11 +15,6 @@ enum class View { front, side, top, iso };
 // "front" | "side" | "top" | "iso" -> View; throws InputError otherwise.
 View parse_view(const std::string& name);
 
-struct Ray {
-  glm::vec3 origin;
-  glm::vec3 direction;  // unit
-};
-
 class OrbitCamera {
  public:
   glm::vec3 target{0.0f};   // the point looked at and orbited around (default origin)
@@ -51,9 +46,6 @@ class OrbitCamera {
   glm::mat4 projection_matrix(float aspect) const;
   float near_plane() const;
   float far_plane() const;
-
-  // The ray through pixel (x, y) of a width x height image, y down from the top edge.
-  Ray ray_through(float x, float y, int width, int height) const;
 };
 
 }  // namespace graft::render
