@@ -101,8 +101,8 @@ TEST(CorrespondLap, CandidatesWithConflictsBecomeABijection) {
   EXPECT_EQ(lap.kept_argmax, 0);
   // Total 0.6 + 0.3 beats 0.5 + 0.3: the odd row keeps the shared column.
   for (int t = 0; t < n / 2; ++t) {
-    EXPECT_EQ(lap.map[2 * t + 1], 2 * t);
-    EXPECT_EQ(lap.map[2 * t], 2 * t + 1);
+    EXPECT_EQ(lap.map[2 * static_cast<std::size_t>(t) + 1], 2 * t);
+    EXPECT_EQ(lap.map[2 * static_cast<std::size_t>(t)], 2 * t + 1);
   }
 }
 

@@ -41,7 +41,7 @@ TEST(GeodesicRobustness, OtherComponentAndIsolatedVertexAreInfinite) {
     // A source on each component, and the isolated vertex as a source of its own.
     const auto both = geo::distance(s, {0, n, 2 * n}, m);
     for (int v = 0; v < 2 * n; ++v) EXPECT_TRUE(std::isfinite(both[v])) << name(m) << " vertex " << v;
-    EXPECT_EQ(both[2 * n], 0.0) << name(m);
+    EXPECT_EQ(both[2 * static_cast<std::size_t>(n)], 0.0) << name(m);
     const auto one = geo::distance(s, {0}, m);  // the second sphere is a copy of the first
     EXPECT_NEAR(both[n + 7], one[7], 1e-9) << name(m);
   }

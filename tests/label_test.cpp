@@ -788,7 +788,7 @@ TEST(LabelContext, PoolsAFirstLabelingOverGeodesicRings) {
   for (int f = 0; f < nf; ++f) {
     for (int k = 0; k < K; ++k) ASSERT_EQ(C(f, k), static_cast<float>(P(f, k)));
     for (int r = 0; r < rings; ++r) {
-      const double sum = C.row(f).segment(K * (1 + r), K).sum();
+      const double sum = C.row(f).segment(static_cast<Eigen::Index>(K) * (1 + r), K).sum();
       ASSERT_TRUE(std::abs(sum - 1) < 1e-4 || sum == 0) << "face " << f << " ring " << r << ": " << sum;
     }
     if (l.face[f] != 0) continue;  // tip faces

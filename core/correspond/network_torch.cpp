@@ -19,7 +19,7 @@ namespace torch_detail {
 // neighbourhoods (the vertex and its k nearest), so every step is a dense batched product.
 struct FeaStConvImpl : torch::nn::Module {
   FeaStConvImpl(int in, int out, int kernels) : in_(in), out_(out), kernels_(kernels) {
-    weight = register_parameter("weight", torch::randn({kernels * in, out}) * std::sqrt(2.0 / in));
+    weight = register_parameter("weight", torch::randn({static_cast<std::int64_t>(kernels) * in, out}) * std::sqrt(2.0 / in));
     u = register_parameter("u", torch::randn({in, kernels}) / std::sqrt(static_cast<double>(in)));
     c = register_parameter("c", torch::zeros({kernels}));
     bias = register_parameter("bias", torch::zeros({out}));
@@ -30,7 +30,7 @@ struct FeaStConvImpl : torch::nn::Module {
     const torch::Tensor xj = x.index_select(0, nbr.reshape({-1})).reshape({n, k, in_});
     const torch::Tensor q = torch::softmax(torch::matmul(xj - x.unsqueeze(1), u) + c, -1);  // n x K x M
     const torch::Tensor z = torch::bmm(q.transpose(1, 2), xj);                              // n x M x in
-    return torch::matmul(z.reshape({n, kernels_ * in_}), weight) / static_cast<double>(k) + bias;
+    return torch::matmul(z.reshape({n, static_cast<std::int64_t>(kernels_) * in_}), weight) / static_cast<double>(k) + bias;
   }
   int in_, out_, kernels_;
   torch::Tensor weight, u, c, bias;

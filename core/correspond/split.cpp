@@ -110,7 +110,7 @@ nlohmann::json generate_correspondence_split(const fs::path& out, const SplitOpt
       save_mesh_and_labels(mesh, mesh_path);
       manifest["shapes"].push_back({{"name", shape_name_split(index)}, {"creature", c}, {"pose", p},
                                     {"split", train ? "train" : "test"}});
-      if (o.progress) o.progress(static_cast<std::size_t>(index + 1), static_cast<std::size_t>(total), "shape");
+      if (o.progress) o.progress(static_cast<std::size_t>(index) + 1, static_cast<std::size_t>(total), "shape");
     }
   }
   write_text_atomically(out / "split.json", manifest.dump(2) + "\n");

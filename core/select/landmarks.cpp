@@ -137,7 +137,9 @@ std::vector<Landmark> find_landmarks(const Mesh& mesh) {
     if (!k) continue;
     for (auto vh : tri.fv_range(fh)) vertices_of_key[*k].push_back(vh.idx());
   }
-  for (auto& [key, verts] : vertices_of_key) {
+  for (auto& [key_binding, verts] : vertices_of_key) {
+    // A named reference to the binding: C++17 lambdas cannot capture structured bindings.
+    const std::string& key = key_binding;
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     for (const auto& part : connected_regions(mesh, verts)) {

@@ -29,7 +29,7 @@ std::uint64_t store_checksum(const char* p, std::size_t n) {
   for (; i + 32 <= n; i += 32) {
     for (int l = 0; l < 4; ++l) {
       std::uint64_t w;
-      std::memcpy(&w, p + i + 8 * l, 8);
+      std::memcpy(&w, p + i + static_cast<std::size_t>(8 * l), 8);
       h[l] = rotl(h[l] ^ (w * kP2), 31) * kP1;
     }
   }
