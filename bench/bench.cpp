@@ -17,9 +17,7 @@ std::vector<NamedCase>& cases() {
   return all;
 }
 
-Registration::Registration(std::string name, Case run) {
-  cases().push_back({std::move(name), std::move(run)});
-}
+Registration::Registration(std::string name, Case run) { cases().push_back({std::move(name), std::move(run)}); }
 
 double median_ms(int repeats, const std::function<void()>& fn) {
   fn();
@@ -60,8 +58,7 @@ const cli::Registration reg{
       auto json_path = std::make_shared<std::string>();
       auto ctx = std::make_shared<Context>();
       cmd.add_option("--json", *json_path, "also write the rows as JSON to this file");
-      cmd.add_option("--repeats", ctx->repeats, "timed repetitions per case (median reported)")
-          ->capture_default_str();
+      cmd.add_option("--repeats", ctx->repeats, "timed repetitions per case (median reported)")->capture_default_str();
       cmd.add_option("--filter", ctx->filter, "only run cases whose name contains this");
       return [json_path, ctx]() {
         ctx->shared_dir = GRAFT_SHARED_DIR;
@@ -79,8 +76,11 @@ const cli::Registration reg{
             if (row.target_ms > 0) std::snprintf(target, sizeof target, "%.1f", row.target_ms);
             std::printf("%-44s %12.3f %10s  %s\n", row.name.c_str(), row.median_ms, target, info.c_str());
             std::fflush(stdout);
-            out.push_back({{"name", row.name}, {"sizes", row.sizes}, {"median_ms", row.median_ms},
-                           {"target_ms", row.target_ms}, {"extra", row.extra}});
+            out.push_back({{"name", row.name},
+                           {"sizes", row.sizes},
+                           {"median_ms", row.median_ms},
+                           {"target_ms", row.target_ms},
+                           {"extra", row.extra}});
           }
         }
         if (!json_path->empty()) write_text_atomically(*json_path, out.dump(2) + "\n");

@@ -16,11 +16,11 @@ struct Context {
 
 // One printed row: what was measured, on what (sizes), the median, and the target if any.
 struct Row {
-  std::string name;                 // e.g. "descriptor/exact/psb-human"
-  nlohmann::json sizes;             // e.g. {"vertices": 15k, "labels": 8}
-  double median_ms = 0.0;           // median over Context::repeats runs
-  double target_ms = 0.0;           // 0 = no target
-  nlohmann::json extra;             // accuracy numbers and the like
+  std::string name;        // e.g. "descriptor/exact/psb-human"
+  nlohmann::json sizes;    // e.g. {"vertices": 15k, "labels": 8}
+  double median_ms = 0.0;  // median over Context::repeats runs
+  double target_ms = 0.0;  // 0 = no target
+  nlohmann::json extra;    // accuracy numbers and the like
 };
 
 using Case = std::function<std::vector<Row>(const Context&)>;

@@ -45,12 +45,18 @@ std::vector<Row> psb_human_pair(const Context& ctx) {
   cr::PairMap pm;
   const Timing t = measure(ctx.repeats, [&] { pm = cr::correspond_pair(net, model, a, b); });
   return {{"correspond/pair/psb-human-15k",
-           {{"source_vertices", a.num_vertices()}, {"target_vertices", b.num_vertices()},
-            {"reference_vertices", model.reference.num_vertices()}, {"candidates", cr::MapOptions{}.candidates}},
+           {{"source_vertices", a.num_vertices()},
+            {"target_vertices", b.num_vertices()},
+            {"reference_vertices", model.reference.num_vertices()},
+            {"candidates", cr::MapOptions{}.candidates}},
            t.wall_ms,
            2000.0,
-           {{"cpu_ms", t.cpu_ms}, {"model", which}, {"features_ms", pm.times.features}, {"network_ms", pm.times.network},
-            {"assignment_ms", pm.times.assignment}, {"refinement_ms", pm.times.refinement}}}};
+           {{"cpu_ms", t.cpu_ms},
+            {"model", which},
+            {"features_ms", pm.times.features},
+            {"network_ms", pm.times.network},
+            {"assignment_ms", pm.times.assignment},
+            {"refinement_ms", pm.times.refinement}}}};
 }
 
 const Registration reg_pair("correspond/psb-human", psb_human_pair);

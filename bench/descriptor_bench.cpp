@@ -16,8 +16,8 @@ namespace fs = std::filesystem;
 std::vector<Row> descriptor_rows(const std::string& name, const Mesh& mesh, const Context& ctx) {
   using semantic::compute_descriptor;
   std::vector<Row> rows;
-  const nlohmann::json sizes{{"vertices", mesh.num_vertices()}, {"faces", mesh.num_faces()},
-                             {"labels", mesh.label_names().size()}};
+  const nlohmann::json sizes{
+      {"vertices", mesh.num_vertices()}, {"faces", mesh.num_faces()}, {"labels", mesh.label_names().size()}};
   semantic::Descriptor exact, heat;
   const Timing exact_t = measure(ctx.repeats, [&] { exact = compute_descriptor(mesh, {geodesic::Method::Exact}); });
   const Timing heat_t = measure(ctx.repeats, [&] { heat = compute_descriptor(mesh, {geodesic::Method::Heat}); });
@@ -35,8 +35,13 @@ std::vector<Row> descriptor_rows(const std::string& name, const Mesh& mesh, cons
     }
   }
   Row re{"descriptor/exact/" + name, sizes, exact_t.wall_ms, 1500.0, {{"cpu_ms", exact_t.cpu_ms}}};
-  Row rh{"descriptor/heat/" + name, sizes, heat_t.wall_ms, 150.0,
-         {{"cpu_ms", heat_t.cpu_ms}, {"mean_error_vs_exact", n ? sum / n / largest : 0.0}, {"max_error_vs_exact", largest > 0 ? worst / largest : 0.0},
+  Row rh{"descriptor/heat/" + name,
+         sizes,
+         heat_t.wall_ms,
+         150.0,
+         {{"cpu_ms", heat_t.cpu_ms},
+          {"mean_error_vs_exact", n ? sum / n / largest : 0.0},
+          {"max_error_vs_exact", largest > 0 ? worst / largest : 0.0},
           {"error_unit", "largest exact distance"}}};
   rows.push_back(re);
   rows.push_back(rh);
@@ -48,7 +53,8 @@ const Registration reg{"descriptor", [](const Context& ctx) {
                          // A generated creature of the default database (always there after a build).
                          const fs::path gen = fs::path(cli::default_database_dir()) / "biped" / "biped_00_hi.off";
                          if (fs::exists(gen)) {
-                           for (auto& r : descriptor_rows("generated-biped-00-hi", load_mesh(gen), ctx)) rows.push_back(r);
+                           for (auto& r : descriptor_rows("generated-biped-00-hi", load_mesh(gen), ctx))
+                             rows.push_back(r);
                          }
                          if (ctx.shared_dir.empty()) return rows;
                          const fs::path human = fs::path(ctx.shared_dir) / "data" / "psb" / "Human" / "19.off";

@@ -49,7 +49,8 @@ LabeledInput sphere_input(int rings) {
   for (int i = 1; i < rings; ++i)
     for (int j = 0; j < segments; ++j) {
       const double theta = M_PI * i / rings, phi = 2 * M_PI * (j + 0.37 * (i % 3)) / segments;
-      in.surface.vertices.push_back(Vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
+      in.surface.vertices.push_back(
+          Vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
     }
   in.surface.vertices.push_back(Vec3(0, 0, -1));
   const int south = static_cast<int>(in.surface.vertices.size()) - 1;
@@ -111,6 +112,9 @@ const std::vector<LabeledInput>& inputs_for(const Context& ctx) {
   return inputs;
 }
 
+// Every solver on the same inputs, one after the other, so that their rows stay comparable (the
+// same meshes, sources and repetitions); each solver's block is marked.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<Row> run(const Context& ctx, Part part) {
   std::vector<Row> rows;
   for (const LabeledInput& in : inputs_for(ctx)) {
@@ -137,7 +141,10 @@ std::vector<Row> run(const Context& ctx, Part part) {
       solve_all();
     } else {
       const double exact_label = median_ms(ctx.repeats, solve_all) / labels;
-      rows.push_back({"geodesic/exact/label/" + in.name, sizes, exact_label, 350.0,
+      rows.push_back({"geodesic/exact/label/" + in.name,
+                      sizes,
+                      exact_label,
+                      350.0,
                       {{"windows_per_label", windows / std::max(1, labels)},
                        {"cpu_ms", cpu_ms(solve_all) / labels},
                        {"note", "one thread, mean over labels"}}});
@@ -146,7 +153,10 @@ std::vector<Row> run(const Context& ctx, Part part) {
         descriptor(solver, in);
       };
       const double exact_descriptor = median_ms(ctx.repeats, whole);
-      rows.push_back({"geodesic/exact/descriptor/" + in.name, sizes, exact_descriptor, 1500.0,
+      rows.push_back({"geodesic/exact/descriptor/" + in.name,
+                      sizes,
+                      exact_descriptor,
+                      1500.0,
                       {{"cpu_ms", cpu_ms(whole)}, {"note", "constructor + all labels, tbb::parallel_for"}}});
     }
 
@@ -163,7 +173,10 @@ std::vector<Row> run(const Context& ctx, Part part) {
             largest = std::max(largest, d[v]);
           }
       }
-      rows.push_back({"geodesic/cgal-exact/descriptor/" + in.name, sizes, ms_since(t0), 0.0,
+      rows.push_back({"geodesic/cgal-exact/descriptor/" + in.name,
+                      sizes,
+                      ms_since(t0),
+                      0.0,
                       {{"note", "one sequential run"}, {"max_diff_vs_ours_rel", worst / std::max(largest, 1e-300)}}});
     }
 
@@ -195,18 +208,30 @@ std::vector<Row> run(const Context& ctx, Part part) {
       mean_err += sum / std::max(1, count) / labels;
       max_err = std::max(max_err, worst);
     }
-    rows.push_back({"geodesic/heat/precompute/" + in.name, sizes, heat_pre, 0.0,
+    rows.push_back({"geodesic/heat/precompute/" + in.name,
+                    sizes,
+                    heat_pre,
+                    0.0,
                     {{"flips", heat.flips()}, {"cpu_ms", heat_pre_cpu}}});
-    rows.push_back({"geodesic/heat/label/" + in.name, sizes, heat_label, 0.0,
+    rows.push_back({"geodesic/heat/label/" + in.name,
+                    sizes,
+                    heat_label,
+                    0.0,
                     {{"cpu_ms", heat_label_cpu}, {"note", "one thread, mean over labels"}}});
     auto heat_whole = [&] {
       const geodesic::HeatSolver solver(in.surface);
       descriptor(solver, in);
     };
     const double heat_descriptor = median_ms(ctx.repeats, heat_whole);
-    rows.push_back({"geodesic/heat/descriptor/" + in.name, sizes, heat_descriptor, 150.0,
-                    {{"mean_err_vs_exact_rel", mean_err}, {"max_err_vs_exact_rel", max_err}, {"cpu_ms", cpu_ms(heat_whole)},
-                     {"note", "constructor + all labels, tbb::parallel_for; errors per label / its largest distance"}}});
+    rows.push_back(
+        {"geodesic/heat/descriptor/" + in.name,
+         sizes,
+         heat_descriptor,
+         150.0,
+         {{"mean_err_vs_exact_rel", mean_err},
+          {"max_err_vs_exact_rel", max_err},
+          {"cpu_ms", cpu_ms(heat_whole)},
+          {"note", "constructor + all labels, tbb::parallel_for; errors per label / its largest distance"}}});
   }
   return rows;
 }

@@ -63,7 +63,10 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   }
   const int n = static_cast<int>(meshes.size());
   std::vector<Row> rows;
-  rows.push_back({"label/features/generated-biped", {{"meshes", n}, {"faces_mean", faces / n}}, feature_ms / n, 0.0,
+  rows.push_back({"label/features/generated-biped",
+                  {{"meshes", n}, {"faces_mean", faces / n}},
+                  feature_ms / n,
+                  0.0,
                   {{"cpu_ms", feature_cpu / n}}});
   std::vector<const label::LabeledMesh*> train_set;
   long train_faces = 0;
@@ -76,31 +79,41 @@ std::vector<Row> generated_bipeds(const Context& ctx) {
   label::Model model;
   const auto t0 = std::chrono::steady_clock::now();
   const double train_cpu = cpu_ms([&] { model = label::train(names, ex, o); });
-  rows.push_back({"label/train-features-excluded/generated-biped",
-                  {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()},
-                   {"rounds", o.boost.rounds}},
-                  ms_since(t0), 0.0,
-                  {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda},
-                   {"mu", model.params.mu}, {"nu", model.params.nu}}});
+  rows.push_back(
+      {"label/train-features-excluded/generated-biped",
+       {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()}, {"rounds", o.boost.rounds}},
+       ms_since(t0),
+       0.0,
+       {{"cpu_ms", train_cpu},
+        {"features_excluded", true},
+        {"lambda", model.params.lambda},
+        {"mu", model.params.mu},
+        {"nu", model.params.nu}}});
   const auto& held = meshes.back();
   label::LabelResult r;
   const Timing t = measure(ctx.repeats, [&] { r = label::apply(model, held.prepared); });
   const std::vector<int> truth = label::model_labels_of(model, held.labels, held.path.string());
-  rows.push_back({"label/apply-features-excluded/generated-biped", {{"faces", held.prepared.surface.num_faces()}, {"labels", names.size()}},
-                  t.wall_ms, 0.0,
-                  {{"cpu_ms", t.cpu_ms}, {"features_ms", held.prepared.feature_ms},
+  rows.push_back({"label/apply-features-excluded/generated-biped",
+                  {{"faces", held.prepared.surface.num_faces()}, {"labels", names.size()}},
+                  t.wall_ms,
+                  0.0,
+                  {{"cpu_ms", t.cpu_ms},
+                   {"features_ms", held.prepared.feature_ms},
                    {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, r.labels)}}});
   // Joint labeling (Sec. 5) of the held-out biped with the one before it: classifiers and graph
   // cuts of both, feature pairing, joint graph cut (features excluded).
   const auto& partner = meshes[n - 2];
   label::JointResult j;
   const Timing tj = measure(ctx.repeats, [&] { j = label::label_pair(model, partner.prepared, held.prepared); });
-  rows.push_back({"label/pair-features-excluded/generated-biped",
-                  {{"faces", partner.prepared.surface.num_faces() + held.prepared.surface.num_faces()},
-                   {"labels", names.size()}},
-                  tj.wall_ms, 0.0,
-                  {{"cpu_ms", tj.cpu_ms}, {"inter_arcs", j.inter_arcs}, {"nu", j.nu},
-                   {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, j.b.labels)}}});
+  rows.push_back(
+      {"label/pair-features-excluded/generated-biped",
+       {{"faces", partner.prepared.surface.num_faces() + held.prepared.surface.num_faces()}, {"labels", names.size()}},
+       tj.wall_ms,
+       0.0,
+       {{"cpu_ms", tj.cpu_ms},
+        {"inter_arcs", j.inter_arcs},
+        {"nu", j.nu},
+        {"accuracy", label::labeling_accuracy(held.prepared.graph.area, truth, j.b.labels)}}});
   return rows;
 }
 
@@ -121,13 +134,19 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
     feature_ms += m.prepared.feature_ms;
   }
   const int n = static_cast<int>(data.meshes.size());
-  rows.push_back({"label/features/psb-" + category, {{"meshes", n}, {"faces_mean", faces / std::max(1, n)}},
-                  feature_ms / std::max(1, n), 0.0, nullptr});
+  rows.push_back({"label/features/psb-" + category,
+                  {{"meshes", n}, {"faces_mean", faces / std::max(1, n)}},
+                  feature_ms / std::max(1, n),
+                  0.0,
+                  nullptr});
   // The mirror plane alone (part of the features above): candidates, refinement, CGAL queries.
   const label::PreparedMesh& first = data.meshes.front().prepared;
   label::SymmetryPlane plane;
   const Timing sym = measure(ctx.repeats, [&] { plane = label::reflective_symmetry(first.surface, first.graph); });
-  rows.push_back({"label/symmetry-plane/psb-" + category, {{"faces", first.surface.num_faces()}}, sym.wall_ms, 0.0,
+  rows.push_back({"label/symmetry-plane/psb-" + category,
+                  {{"faces", first.surface.num_faces()}},
+                  sym.wall_ms,
+                  0.0,
                   {{"cpu_ms", sym.cpu_ms}, {"mirror_cost", plane.cost}}});
   std::vector<const label::LabeledMesh*> train_set, test_set;
   for (int i = 0; i < n; ++i) (i < std::min(6, n - 1) ? train_set : test_set).push_back(&data.meshes[i]);
@@ -139,18 +158,27 @@ std::vector<Row> psb_category(const Context& ctx, const std::string& category) {
   label::Model model;
   const double train_cpu = cpu_ms([&] { model = label::train(names, ex, o); });
   const double train_ms = ms_since(t0);
-  rows.push_back({"label/train-features-excluded/psb-" + category,
-                  {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()},
-                   {"rounds", o.boost.rounds}},
-                  train_ms + 0.0, 0.0, {{"cpu_ms", train_cpu}, {"features_excluded", true}, {"lambda", model.params.lambda}, {"mu", model.params.mu},
-                                    {"nu", model.params.nu}}});
+  rows.push_back(
+      {"label/train-features-excluded/psb-" + category,
+       {{"meshes", train_set.size()}, {"faces", train_faces}, {"labels", names.size()}, {"rounds", o.boost.rounds}},
+       train_ms + 0.0,
+       0.0,
+       {{"cpu_ms", train_cpu},
+        {"features_excluded", true},
+        {"lambda", model.params.lambda},
+        {"mu", model.params.mu},
+        {"nu", model.params.nu}}});
   if (test_set.empty()) return rows;
   const auto* m = test_set.front();
   const Timing label_t = measure(ctx.repeats, [&] { label::apply(model, m->prepared); });
   const double label_ms = label_t.wall_ms;
-  rows.push_back({"label/apply-features-excluded/psb-" + category, {{"faces", m->prepared.surface.num_faces()}, {"labels", names.size()}},
-                  label_ms, 0.0, {{"cpu_ms", label_t.cpu_ms}, {"features_ms", m->prepared.feature_ms},
-                                  {"total_ms", label_ms + m->prepared.feature_ms}}});
+  rows.push_back({"label/apply-features-excluded/psb-" + category,
+                  {{"faces", m->prepared.surface.num_faces()}, {"labels", names.size()}},
+                  label_ms,
+                  0.0,
+                  {{"cpu_ms", label_t.cpu_ms},
+                   {"features_ms", m->prepared.feature_ms},
+                   {"total_ms", label_ms + m->prepared.feature_ms}}});
   return rows;
 }
 

@@ -39,108 +39,109 @@ std::vector<int> hand_disk(const Mesh& mesh) {
   return select::brush_disk(mesh, p, 8.0 * mean_edge_length(mesh));
 }
 
-const Registration store_case{"store", [](const Context& ctx) {
-  std::vector<Row> rows;
-  semantic::StoreOptions opt;
-  opt.database.method = geodesic::Method::Heat;
-  fs::path dir;
-  const char* given = std::getenv("GRAFT_BENCH_STORE_DB");
-  const bool generated = !(given && *given);
-  if (generated) {
-    const char* count = std::getenv("GRAFT_BENCH_STORE_COUNT");
-    const fs::path base = fs::temp_directory_path() / ("graft-bench-store-" + std::to_string(::getpid()));
-    dir = base / "db";
-    synth::DatabaseOptions g;
-    g.seed = 7;
-    g.count = count && *count ? std::atoi(count) : 10;
-    synth::generate_database(dir, g);
-    opt.database.cache_dir = base / "cache";
-  } else {
-    dir = given;
-  }
-  // Indexing: from nothing (generated) or an update with nothing to do (a given, indexed folder).
-  semantic::StoreReport report;
-  const Timing indexing = measure(1, [&] {
-    if (generated) fs::remove_all(opt.database.cache_dir);
-    semantic::Store::update(dir, opt, &report);
-  });
-  semantic::Store store = semantic::Store::update(dir, opt);
-  const nlohmann::json sizes{{"meshes", store.entries().size()},
-                             {"labeled", store.num_labeled()},
-                             {"db_vertices", store.total_labeled_vertices()},
-                             {"labels", store.label_space().size()},
-                             {"store_bytes", store.mapped_bytes()}};
-  {
-    Row r;
-    r.name = generated ? "store/index/heat/cold" : "store/update/nothing-changed";
-    r.sizes = sizes;
-    r.median_ms = indexing.wall_ms;
-    r.extra = {{"cpu_ms", indexing.cpu_ms}, {"indexed", report.indexed.size()}};
-    rows.push_back(r);
-  }
-  {
-    Row r;
-    r.name = "store/open/warm";
-    r.sizes = sizes;
-    const Timing t = measure(ctx.repeats, [&] { (void)semantic::Store::open(dir, opt); });
-    r.median_ms = t.wall_ms;
-    r.target_ms = 3000.0;
-    r.extra = {{"cpu_ms", t.cpu_ms}};
-    rows.push_back(r);
-  }
-  // The query: a disk on the hand of the first biped, as `graft query` runs it.
-  int source = -1;
-  for (int i = 0; i < static_cast<int>(store.entries().size()) && source < 0; ++i) {
-    const auto* m = store.entries()[i].mesh;
-    if (m && m->labeled() && store.entries()[i].path.filename().string().rfind("biped", 0) == 0) source = i;
-  }
-  if (source < 0) return rows;
-  const Mesh mesh = load_mesh(store.entries()[source].path);
-  const auto descriptor = semantic::cached_descriptor(mesh, opt.database);
-  const select::StoreIndex index(store);
-  const Eigen::MatrixXd aligned =
-      semantic::aligned_descriptor(*descriptor, index.label_space(), semantic::kDefaultNormalization);
-  const std::vector<int> sel = hand_disk(mesh);
-  const select::Ellipsoid e = select::fit_ellipsoid(mesh, aligned, sel);
-  const select::Painted painted = select::painted_region(mesh, aligned, sel);
-  for (const select::Extent extent : {select::Extent::Share, select::Extent::Ellipsoid}) {
-    select::AnswerOptions pruned;
-    pruned.extent = extent;
-    select::AnswerOptions full = pruned;
-    full.prune = false;
-    std::size_t found = 0;
-    const Timing t = measure(ctx.repeats, [&] {
-      found = 0;
-      for (const auto& r : index.query(e, painted, pruned)) found += r.selected.size();
-    });
-    const Timing f = measure(ctx.repeats, [&] { (void)index.query(e, painted, full); });
-    Row r;
-    r.name = std::string("store/query/") + select::to_string(extent) + "+regions";
-    r.sizes = sizes;
-    r.sizes["selection"] = sel.size();
-    r.median_ms = t.wall_ms;
-    r.target_ms = 20.0;
-    r.extra = {{"cpu_ms", t.cpu_ms}, {"full_scan_ms", f.wall_ms}, {"retrieved", found}};
-    rows.push_back(r);
-  }
-  if (generated) {
-    // What the store replaces: every mesh and cache file loaded, the in-memory index built.
-    Row r;
-    r.name = "store/before/database-open+index";
-    r.sizes = sizes;
-    semantic::DatabaseOptions d = opt.database;
-    const Timing t = measure(1, [&] {
-      const auto db = semantic::Database::open(dir, d);
-      const select::QueryIndex q(db);
-    });
-    r.median_ms = t.wall_ms;
-    r.extra = {{"cpu_ms", t.cpu_ms}};
-    rows.push_back(r);
-    std::error_code ec;
-    fs::remove_all(dir.parent_path(), ec);
-  }
-  return rows;
-}};
+const Registration store_case{
+    "store", [](const Context& ctx) {
+      std::vector<Row> rows;
+      semantic::StoreOptions opt;
+      opt.database.method = geodesic::Method::Heat;
+      fs::path dir;
+      const char* given = std::getenv("GRAFT_BENCH_STORE_DB");
+      const bool generated = !(given && *given);
+      if (generated) {
+        const char* count = std::getenv("GRAFT_BENCH_STORE_COUNT");
+        const fs::path base = fs::temp_directory_path() / ("graft-bench-store-" + std::to_string(::getpid()));
+        dir = base / "db";
+        synth::DatabaseOptions g;
+        g.seed = 7;
+        g.count = count && *count ? std::atoi(count) : 10;
+        synth::generate_database(dir, g);
+        opt.database.cache_dir = base / "cache";
+      } else {
+        dir = given;
+      }
+      // Indexing: from nothing (generated) or an update with nothing to do (a given, indexed folder).
+      semantic::StoreReport report;
+      const Timing indexing = measure(1, [&] {
+        if (generated) fs::remove_all(opt.database.cache_dir);
+        semantic::Store::update(dir, opt, &report);
+      });
+      semantic::Store store = semantic::Store::update(dir, opt);
+      const nlohmann::json sizes{{"meshes", store.entries().size()},
+                                 {"labeled", store.num_labeled()},
+                                 {"db_vertices", store.total_labeled_vertices()},
+                                 {"labels", store.label_space().size()},
+                                 {"store_bytes", store.mapped_bytes()}};
+      {
+        Row r;
+        r.name = generated ? "store/index/heat/cold" : "store/update/nothing-changed";
+        r.sizes = sizes;
+        r.median_ms = indexing.wall_ms;
+        r.extra = {{"cpu_ms", indexing.cpu_ms}, {"indexed", report.indexed.size()}};
+        rows.push_back(r);
+      }
+      {
+        Row r;
+        r.name = "store/open/warm";
+        r.sizes = sizes;
+        const Timing t = measure(ctx.repeats, [&] { (void)semantic::Store::open(dir, opt); });
+        r.median_ms = t.wall_ms;
+        r.target_ms = 3000.0;
+        r.extra = {{"cpu_ms", t.cpu_ms}};
+        rows.push_back(r);
+      }
+      // The query: a disk on the hand of the first biped, as `graft query` runs it.
+      int source = -1;
+      for (int i = 0; i < static_cast<int>(store.entries().size()) && source < 0; ++i) {
+        const auto* m = store.entries()[i].mesh;
+        if (m && m->labeled() && store.entries()[i].path.filename().string().rfind("biped", 0) == 0) source = i;
+      }
+      if (source < 0) return rows;
+      const Mesh mesh = load_mesh(store.entries()[source].path);
+      const auto descriptor = semantic::cached_descriptor(mesh, opt.database);
+      const select::StoreIndex index(store);
+      const Eigen::MatrixXd aligned =
+          semantic::aligned_descriptor(*descriptor, index.label_space(), semantic::kDefaultNormalization);
+      const std::vector<int> sel = hand_disk(mesh);
+      const select::Ellipsoid e = select::fit_ellipsoid(mesh, aligned, sel);
+      const select::Painted painted = select::painted_region(mesh, aligned, sel);
+      for (const select::Extent extent : {select::Extent::Share, select::Extent::Ellipsoid}) {
+        select::AnswerOptions pruned;
+        pruned.extent = extent;
+        select::AnswerOptions full = pruned;
+        full.prune = false;
+        std::size_t found = 0;
+        const Timing t = measure(ctx.repeats, [&] {
+          found = 0;
+          for (const auto& r : index.query(e, painted, pruned)) found += r.selected.size();
+        });
+        const Timing f = measure(ctx.repeats, [&] { (void)index.query(e, painted, full); });
+        Row r;
+        r.name = std::string("store/query/") + select::to_string(extent) + "+regions";
+        r.sizes = sizes;
+        r.sizes["selection"] = sel.size();
+        r.median_ms = t.wall_ms;
+        r.target_ms = 20.0;
+        r.extra = {{"cpu_ms", t.cpu_ms}, {"full_scan_ms", f.wall_ms}, {"retrieved", found}};
+        rows.push_back(r);
+      }
+      if (generated) {
+        // What the store replaces: every mesh and cache file loaded, the in-memory index built.
+        Row r;
+        r.name = "store/before/database-open+index";
+        r.sizes = sizes;
+        semantic::DatabaseOptions d = opt.database;
+        const Timing t = measure(1, [&] {
+          const auto db = semantic::Database::open(dir, d);
+          const select::QueryIndex q(db);
+        });
+        r.median_ms = t.wall_ms;
+        r.extra = {{"cpu_ms", t.cpu_ms}};
+        rows.push_back(r);
+        std::error_code ec;
+        fs::remove_all(dir.parent_path(), ec);
+      }
+      return rows;
+    }};
 
 }  // namespace
 }  // namespace graft::bench::store_bench

@@ -11,6 +11,8 @@
 namespace graft::bench::transfer_bench {
 namespace {
 
+// The swap's stages timed in order on the same pair, each row beside the stage it is part of.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<Row> run(const Context& ctx) {
   if (ctx.shared_dir.empty()) return {};
   const std::filesystem::path psb = std::filesystem::path(ctx.shared_dir) / "data" / "psb";
@@ -71,7 +73,10 @@ std::vector<Row> run(const Context& ctx) {
                          {"holes", cut.holes.size()},
                          {"loop_vertices", cut.holes.empty() ? 0 : cut.holes[0].loop.size()}};
     // The machine is shared: CPU time is the number to read, wall time stands beside it.
-    rows.push_back({std::string("transfer/align/") + c.name, sizes, align_t.cpu_ms, 5.0,
+    rows.push_back({std::string("transfer/align/") + c.name,
+                    sizes,
+                    align_t.cpu_ms,
+                    5.0,
                     {{"wall_ms", align_t.wall_ms},
                      {"ring_choice_and_icp_cpu_ms", icp_t.cpu_ms},
                      {"ring_choice_and_icp_wall_ms", icp_t.wall_ms},
@@ -81,7 +86,10 @@ std::vector<Row> run(const Context& ctx) {
                      {"patches_wall_ms", patch_t.wall_ms},
                      {"paper_ms", 17.9},
                      {"note", "patch meshes are built in fuse"}}});
-    rows.push_back({std::string("transfer/fuse/") + c.name, sizes, fuse_t.cpu_ms, 300.0,
+    rows.push_back({std::string("transfer/fuse/") + c.name,
+                    sizes,
+                    fuse_t.cpu_ms,
+                    300.0,
                     {{"wall_ms", fuse_t.wall_ms},
                      {"note", "includes building the patch meshes"},
                      {"max_gap", gap},
@@ -100,13 +108,16 @@ std::vector<Row> run(const Context& ctx) {
     // a fused surface that intersects itself gets.
     transfer::SwapReport report;
     const Timing swap_t = measure(ctx.repeats, [&] {
-      report = transfer::swap_region(*input, index.descriptor(0), selection, *target, index.descriptor(1), region,
-                                     options)
-                   .report;
+      report =
+          transfer::swap_region(*input, index.descriptor(0), selection, *target, index.descriptor(1), region, options)
+              .report;
     });
     double direction = 0.0;
     for (const auto& s : report.seams) direction = std::max(direction, s.direction_deg);
-    rows.push_back({std::string("transfer/swap/") + c.name, sizes, swap_t.cpu_ms, 300.0,
+    rows.push_back({std::string("transfer/swap/") + c.name,
+                    sizes,
+                    swap_t.cpu_ms,
+                    300.0,
                     {{"wall_ms", swap_t.wall_ms},
                      {"tries", report.tries},
                      {"max_direction_deg", direction},

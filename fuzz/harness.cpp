@@ -27,8 +27,7 @@ namespace fs = std::filesystem;
 const fs::path& work_dir() {
   static const fs::path dir = [] {
     std::error_code ec;
-    const fs::path base =
-        fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
+    const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
     const fs::path d = base / ("graft-fuzz-" + std::to_string(::getpid()));
     fs::create_directories(d);
     spdlog::set_level(spdlog::level::off);  // the readers' warnings are not findings
@@ -118,11 +117,10 @@ void cache_entry(const std::uint8_t* data, std::size_t size) {
   const semantic::DescriptorCache cache(work_dir() / "cache");
   std::error_code ec;
   fs::create_directories(cache.dir(), ec);
-  put("cache/" + cache.file_for(key).filename().string(),
-      reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  put("cache/" + cache.file_for(key).filename().string(), reinterpret_cast<const std::uint8_t*>(bytes.data()),
+      bytes.size());
   const auto d = cache.load(key, rows);
-  if (d && (d->distance.rows() != rows || d->distance.cols() != static_cast<int>(d->labels.size())))
-    std::abort();
+  if (d && (d->distance.rows() != rows || d->distance.cols() != static_cast<int>(d->labels.size()))) std::abort();
   fs::remove(cache.file_for(key), ec);
 }
 
@@ -199,8 +197,7 @@ void replay_script(const std::uint8_t* data, std::size_t size) {
     }
   });
   expect_input_errors_only([&] {
-    const fs::path shot =
-        gui::screenshot_path("shots", std::string(reinterpret_cast<const char*>(data), size));
+    const fs::path shot = gui::screenshot_path("shots", std::string(reinterpret_cast<const char*>(data), size));
     for (const auto& part : shot.lexically_normal()) {
       if (part == "..") std::abort();
     }
@@ -211,18 +208,10 @@ void replay_script(const std::uint8_t* data, std::size_t size) {
 
 const std::vector<Target>& targets() {
   static const std::vector<Target> all = {
-      {"off", mesh<kOff>},
-      {"obj", mesh<kObj>},
-      {"ply", mesh<kPly>},
-      {"stl", mesh<kStl>},
-      {"psb_labels", psb_labels},
-      {"seg_labels", seg_labels},
-      {"selection", selection},
-      {"cache_entry", cache_entry},
-      {"store_segment", store_segment},
-      {"model", model},
-      {"settings", settings},
-      {"replay_script", replay_script},
+      {"off", mesh<kOff>},      {"obj", mesh<kObj>},          {"ply", mesh<kPly>},
+      {"stl", mesh<kStl>},      {"psb_labels", psb_labels},   {"seg_labels", seg_labels},
+      {"selection", selection}, {"cache_entry", cache_entry}, {"store_segment", store_segment},
+      {"model", model},         {"settings", settings},       {"replay_script", replay_script},
   };
   return all;
 }

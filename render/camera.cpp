@@ -60,10 +60,22 @@ void OrbitCamera::frame_points(const std::vector<glm::vec3>& points, float aspec
 
 void OrbitCamera::set_view(View view) {
   switch (view) {
-    case View::front: yaw = 0.0f; pitch = 0.0f; break;
-    case View::side: yaw = glm::radians(90.0f); pitch = 0.0f; break;
-    case View::top: yaw = 0.0f; pitch = glm::radians(90.0f); break;
-    case View::iso: yaw = glm::radians(45.0f); pitch = std::atan(1.0f / std::sqrt(2.0f)); break;
+    case View::front:
+      yaw = 0.0f;
+      pitch = 0.0f;
+      break;
+    case View::side:
+      yaw = glm::radians(90.0f);
+      pitch = 0.0f;
+      break;
+    case View::top:
+      yaw = 0.0f;
+      pitch = glm::radians(90.0f);
+      break;
+    case View::iso:
+      yaw = glm::radians(45.0f);
+      pitch = std::atan(1.0f / std::sqrt(2.0f));
+      break;
   }
 }
 

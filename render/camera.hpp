@@ -17,12 +17,12 @@ View parse_view(const std::string& name);
 
 class OrbitCamera {
  public:
-  glm::vec3 target{0.0f};   // the point looked at and orbited around (default origin)
-  float distance = 3.0f;    // from eye to target, in scene units (default 3)
-  float yaw = 0.0f;         // radians around +Y; 0 = eye on +Z (default 0)
-  float pitch = 0.0f;       // radians, clamped to [-pi/2, pi/2] (default 0)
+  glm::vec3 target{0.0f};             // the point looked at and orbited around (default origin)
+  float distance = 3.0f;              // from eye to target, in scene units (default 3)
+  float yaw = 0.0f;                   // radians around +Y; 0 = eye on +Z (default 0)
+  float pitch = 0.0f;                 // radians, clamped to [-pi/2, pi/2] (default 0)
   float fov_y = glm::radians(35.0f);  // vertical field of view (default 35 degrees)
-  float scene_radius = 1.0f;  // size of what is shown: sets near and far planes (default 1)
+  float scene_radius = 1.0f;          // size of what is shown: sets near and far planes (default 1)
 
   // Centers on the box and backs off so that its bounding sphere fits the narrower field of
   // view of an image of the given aspect (width / height), with `margin` (1 = touching).

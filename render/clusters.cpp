@@ -59,8 +59,9 @@ FaceAdjacency face_adjacency(const std::vector<std::array<std::uint32_t, 3>>& tr
   return adjacency;
 }
 
-void fit_bounds(TriangleCluster& cluster, const std::vector<std::uint32_t>& faces, const std::vector<glm::vec3>& positions,
-                const std::vector<std::array<std::uint32_t, 3>>& triangles, const std::vector<glm::vec3>& normals) {
+void fit_bounds(TriangleCluster& cluster, const std::vector<std::uint32_t>& faces,
+                const std::vector<glm::vec3>& positions, const std::vector<std::array<std::uint32_t, 3>>& triangles,
+                const std::vector<glm::vec3>& normals) {
   glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
   glm::vec3 sum(0.0f);
   for (std::uint32_t f : faces) {

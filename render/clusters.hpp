@@ -21,7 +21,7 @@ struct TriangleCluster {
   std::uint32_t count = 0;  // its faces
   glm::vec3 center{0.0f};   // bounding sphere
   float radius = 0.0f;
-  glm::vec3 axis{0.0f, 0.0f, 1.0f};  // unit; every face normal is within `cone_angle` of it
+  glm::vec3 axis{0.0f, 0.0f, 1.0f};        // unit; every face normal is within `cone_angle` of it
   float cone_sin = 1.0f, cone_cos = 0.0f;  // of the cone's half angle; cone_cos <= 0: no cone
 };
 

@@ -13,7 +13,14 @@ namespace {
 
 enum Attribute : GLuint { kPosition = 0, kNormal = 1, kColor = 2, kOverlay = 3, kScalar = 4, kFace = 5 };
 enum Buffer {
-  kPositionBuffer = 0, kNormalBuffer, kColorBuffer, kOverlayBuffer, kScalarBuffer, kFaceBuffer, kElementBuffer, kCornerBuffer,
+  kPositionBuffer = 0,
+  kNormalBuffer,
+  kColorBuffer,
+  kOverlayBuffer,
+  kScalarBuffer,
+  kFaceBuffer,
+  kElementBuffer,
+  kCornerBuffer,
   kBufferCount
 };
 enum Texture { kPositionTexture = 0, kIndexTexture };
@@ -42,7 +49,8 @@ bool is_closed_outward(const std::vector<glm::vec3>& positions, const std::vecto
   double volume = 0.0;
   for (const auto& t : tris) {
     for (int k = 0; k < 3; ++k) edges.push_back(std::uint64_t{t[k]} << 32 | t[(k + 1) % 3]);
-    volume += glm::dot(glm::dvec3(positions[t[0]]), glm::cross(glm::dvec3(positions[t[1]]), glm::dvec3(positions[t[2]])));
+    volume +=
+        glm::dot(glm::dvec3(positions[t[0]]), glm::cross(glm::dvec3(positions[t[1]]), glm::dvec3(positions[t[2]])));
   }
   if (!(volume > 0.0)) return false;
   std::sort(edges.begin(), edges.end());
@@ -78,7 +86,8 @@ DrawableMesh::DrawableMesh(const MeshData& data) {
   for (const auto& t : triangles_) {
     for (int k = 0; k < 3; ++k) edge_sum += glm::length(positions_[t[k]] - positions_[t[(k + 1) % 3]]);
   }
-  mean_edge_length_ = triangles_.empty() ? 0.0f : static_cast<float>(edge_sum / (3.0 * static_cast<double>(triangles_.size())));
+  mean_edge_length_ =
+      triangles_.empty() ? 0.0f : static_cast<float>(edge_sum / (3.0 * static_cast<double>(triangles_.size())));
 
   // Each face starts with a vertex that starts no other face (see the header): the first free
   // corner, rotated to the front (the winding stays), or else a copy of its first corner.
@@ -263,8 +272,10 @@ void DrawableMesh::bind() const {
   glBindVertexArray(vao_);
   // Absent quantities read a constant generic attribute instead of an array.
   auto toggle = [](GLuint index, bool on) {
-    if (on) glEnableVertexAttribArray(index);
-    else glDisableVertexAttribArray(index);
+    if (on)
+      glEnableVertexAttribArray(index);
+    else
+      glDisableVertexAttribArray(index);
   };
   toggle(kColor, has_vertex_colors_ || has_face_colors_);
   toggle(kOverlay, has_overlay_);

@@ -42,7 +42,7 @@ class DrawableMesh {
   std::size_t face_count() const { return triangles_.size(); }
   std::size_t vertex_count() const { return positions_.size(); }
   const Bounds& bounds() const { return bounds_; }
-  float mean_edge_length() const { return mean_edge_length_; }  // over face corners, in mesh units
+  float mean_edge_length() const { return mean_edge_length_; }            // over face corners, in mesh units
   const std::vector<glm::vec3>& positions() const { return positions_; }  // CPU copy, for framing
   const std::vector<std::array<std::uint32_t, 3>>& triangles() const { return triangles_; }
   bool has_colors() const { return has_vertex_colors_ || has_face_colors_; }
@@ -75,10 +75,10 @@ class DrawableMesh {
   GLuint vao_ = 0;
   // position, normal, color, overlay, scalar, face, element (cluster order), corners (face order)
   GLuint buffers_[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  GLuint textures_[2] = {0, 0};                // positions, indices (buffer textures)
+  GLuint textures_[2] = {0, 0};                          // positions, indices (buffer textures)
   std::vector<std::array<std::uint32_t, 3>> triangles_;  // as given (picking reports these corners)
-  std::vector<glm::vec3> positions_;                      // as given
-  std::vector<std::uint32_t> copied_from_;   // GPU vertex positions_.size() + i copies vertex copied_from_[i]
+  std::vector<glm::vec3> positions_;                     // as given
+  std::vector<std::uint32_t> copied_from_;    // GPU vertex positions_.size() + i copies vertex copied_from_[i]
   std::vector<std::uint32_t> provoked_face_;  // GPU vertex -> the face it starts (or ~0u)
   ClusterSet clusters_;
   Bounds bounds_;

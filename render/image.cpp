@@ -17,8 +17,7 @@ void write_png(const Image& image, const std::filesystem::path& path) {
     auto* buffer = static_cast<std::vector<char>*>(context);
     buffer->insert(buffer->end(), static_cast<char*>(data), static_cast<char*>(data) + size);
   };
-  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 4, image.rgba.data(),
-                              image.width * 4)) {
+  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 4, image.rgba.data(), image.width * 4)) {
     throw InputError("cannot encode PNG for " + path.string());
   }
   write_file_atomically(

@@ -12,9 +12,7 @@ struct Image {
   std::vector<std::uint8_t> rgba;  // width * height * 4, first row is the top of the picture
 
   std::uint8_t* pixel(int x, int y) { return &rgba[(static_cast<std::size_t>(y) * width + x) * 4]; }
-  const std::uint8_t* pixel(int x, int y) const {
-    return &rgba[(static_cast<std::size_t>(y) * width + x) * 4];
-  }
+  const std::uint8_t* pixel(int x, int y) const { return &rgba[(static_cast<std::size_t>(y) * width + x) * 4]; }
 };
 
 // Writes a PNG atomically (temporary file, then rename). Throws InputError on failure.

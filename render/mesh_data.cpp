@@ -14,8 +14,8 @@ void MeshData::validate() const {
   const std::size_t n = positions.size();
   auto check = [&](std::size_t size, std::size_t expected, const char* what) {
     if (size != 0 && size != expected) {
-      throw InputError(std::string("render mesh: ") + what + " has " + std::to_string(size) +
-                       " entries, expected " + std::to_string(expected));
+      throw InputError(std::string("render mesh: ") + what + " has " + std::to_string(size) + " entries, expected " +
+                       std::to_string(expected));
     }
   };
   check(normals.size(), n, "normals");
@@ -26,8 +26,8 @@ void MeshData::validate() const {
   for (std::size_t f = 0; f < triangles.size(); ++f) {
     for (std::uint32_t v : triangles[f]) {
       if (v >= n) {
-        throw InputError("render mesh: triangle " + std::to_string(f) + " uses vertex " + std::to_string(v) +
-                         " of " + std::to_string(n));
+        throw InputError("render mesh: triangle " + std::to_string(f) + " uses vertex " + std::to_string(v) + " of " +
+                         std::to_string(n));
       }
     }
   }
@@ -74,8 +74,8 @@ MeshData mesh_data_from(const Surface& surface) {
   }
   data.triangles.reserve(surface.faces.size());
   for (const Tri& f : surface.faces) {
-    data.triangles.push_back({static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]),
-                              static_cast<std::uint32_t>(f[2])});
+    data.triangles.push_back(
+        {static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]), static_cast<std::uint32_t>(f[2])});
   }
   return data;
 }

@@ -16,13 +16,13 @@ using Rgb8 = std::array<std::uint8_t, 3>;
 using Rgba8 = std::array<std::uint8_t, 4>;
 
 struct MeshData {
-  std::vector<glm::vec3> positions;                  // required
+  std::vector<glm::vec3> positions;                     // required
   std::vector<std::array<std::uint32_t, 3>> triangles;  // required, counter-clockwise from outside
-  std::vector<glm::vec3> normals;        // per vertex; empty = area-weighted face normals
-  std::vector<Rgb8> vertex_colors;       // per vertex, optional (interpolated across faces)
-  std::vector<Rgb8> face_colors;         // per face, optional; wins over vertex_colors (crisp borders)
-  std::vector<Rgba8> overlay;            // per vertex, optional; alpha 0 = no overlay there
-  std::vector<float> scalar;             // per vertex, optional; drawn by ColorMode::scalar
+  std::vector<glm::vec3> normals;                       // per vertex; empty = area-weighted face normals
+  std::vector<Rgb8> vertex_colors;                      // per vertex, optional (interpolated across faces)
+  std::vector<Rgb8> face_colors;                        // per face, optional; wins over vertex_colors (crisp borders)
+  std::vector<Rgba8> overlay;                           // per vertex, optional; alpha 0 = no overlay there
+  std::vector<float> scalar;                            // per vertex, optional; drawn by ColorMode::scalar
 
   // Throws InputError naming the first array whose size does not match, or an index out of range.
   void validate() const;

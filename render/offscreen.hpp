@@ -10,12 +10,12 @@
 namespace graft::render {
 
 struct OffscreenSettings {
-  int width = 800;           // pixels, default 800
-  int height = 600;          // pixels, default 600
-  View view = View::iso;     // default iso
-  float margin = 1.2f;       // framing margin around the bounding sphere (1 = touching), default 1.2
-  int samples = 4;           // multisampling, default 4 (0 = off)
-  DrawOptions draw;          // shading, colors, overlay, wireframe
+  int width = 800;        // pixels, default 800
+  int height = 600;       // pixels, default 600
+  View view = View::iso;  // default iso
+  float margin = 1.2f;    // framing margin around the bounding sphere (1 = touching), default 1.2
+  int samples = 4;        // multisampling, default 4 (0 = off)
+  DrawOptions draw;       // shading, colors, overlay, wireframe
 };
 
 // Owns an OSMesa context, a Renderer and a RenderTarget: for many pictures in a row.
@@ -26,8 +26,8 @@ class OffscreenRenderer {
   ~OffscreenRenderer();
 
   // Draws the mesh (created while this renderer's context is current) and reads it back.
-  Image render(const DrawableMesh& mesh, const OrbitCamera& camera, int width, int height,
-               const DrawOptions& options, int samples = 4);
+  Image render(const DrawableMesh& mesh, const OrbitCamera& camera, int width, int height, const DrawOptions& options,
+               int samples = 4);
   // Frames the mesh for the settings' view and size, then renders.
   Image render(const DrawableMesh& mesh, const OffscreenSettings& settings);
 

@@ -80,11 +80,10 @@ struct NamedColor {
   int entry;         // into kPalette
 };
 constexpr NamedColor kNamedColors[] = {
-    {"head", 0},        {"torso", 1},    {"body", 1},    {"upperarm", 2}, {"wing", 2},
-    {"fin", 2},         {"lowerarm", 3}, {"hand", 4},    {"upperleg", 5}, {"leg", 5},
-    {"lowerleg", 6},    {"neck", 6},     {"foot", 7},    {"thumb", 7},    {"back", 8},
-    {"rudder", 8},      {"ear", 9},      {"earhorn", 9}, {"antenna", 9},  {"tail", 10},
-    {"stabilizer", 10}, {"finger1", 2},  {"finger2", 3}, {"finger3", 5},  {"finger4", 6},
+    {"head", 0},    {"torso", 1},    {"body", 1},    {"upperarm", 2}, {"wing", 2},    {"fin", 2},   {"lowerarm", 3},
+    {"hand", 4},    {"upperleg", 5}, {"leg", 5},     {"lowerleg", 6}, {"neck", 6},    {"foot", 7},  {"thumb", 7},
+    {"back", 8},    {"rudder", 8},   {"ear", 9},     {"earhorn", 9},  {"antenna", 9}, {"tail", 10}, {"stabilizer", 10},
+    {"finger1", 2}, {"finger2", 3},  {"finger3", 5}, {"finger4", 6},
 };
 
 // FNV-1a: stable across runs, platforms and compilers (std::hash is not).

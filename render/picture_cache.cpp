@@ -66,10 +66,10 @@ std::vector<Viewport> rects_around(const Viewport& inner, int frame_width, int f
   auto add = [&](int x, int y, int w, int h) {
     if (w > 0 && h > 0) out.push_back({x, y, w, h});
   };
-  add(0, 0, x0, frame_height);                  // left
-  add(x1, 0, frame_width - x1, frame_height);   // right
-  add(x0, 0, x1 - x0, y0);                      // below
-  add(x0, y1, x1 - x0, frame_height - y1);      // above
+  add(0, 0, x0, frame_height);                 // left
+  add(x1, 0, frame_width - x1, frame_height);  // right
+  add(x0, 0, x1 - x0, y0);                     // below
+  add(x0, y1, x1 - x0, frame_height - y1);     // above
   return out;
 }
 

@@ -52,7 +52,9 @@ void draw_faces(const DrawableMesh& mesh, const glm::mat4& view_projection, cons
 Renderer::Renderer() {
   if (!gl_loaded()) throw std::runtime_error("Renderer needs a current OpenGL context loaded through glad");
   background_program_ = link_program(shaders::background_vs, shaders::background_fs, "background");
-  pick_program_ = link_program(with_defines(shaders::mesh_vs, "#define COLOR_MODE 0\n#define FACE_ID 1\n#define VERTEX_LIGHTING 0\n").c_str(), shaders::pick_fs, "pick");
+  pick_program_ = link_program(
+      with_defines(shaders::mesh_vs, "#define COLOR_MODE 0\n#define FACE_ID 1\n#define VERTEX_LIGHTING 0\n").c_str(),
+      shaders::pick_fs, "pick");
   mesh_program(MeshVariant{});  // the default variant, so that a broken shader fails here
   glGenVertexArrays(1, &empty_vao_);
   check_gl("Renderer setup");
@@ -138,7 +140,8 @@ void Renderer::draw(const DrawableMesh& mesh, const OrbitCamera& camera, const V
   // the screen (at the distance of the orbit target). On llvmpipe it saves a few percent of a
   // large mesh's frame (docs/RENDER.md has the measurement).
   if (mesh.closed_outward() && !variant.flat && !variant.wireframe) {
-    const float pixels_per_unit = static_cast<float>(vp.height) / (2.0f * camera.distance * std::tan(0.5f * camera.fov_y));
+    const float pixels_per_unit =
+        static_cast<float>(vp.height) / (2.0f * camera.distance * std::tan(0.5f * camera.fov_y));
     variant.vertex_lighting = mesh.mean_edge_length() * pixels_per_unit < kVertexLightingEdgePixels;
   }
   const GLuint program = mesh_program(variant);
@@ -166,14 +169,14 @@ GLuint Renderer::mesh_program(const MeshVariant& v) {
                   (v.color_mode << 4);
   const auto found = mesh_programs_.find(key);
   if (found != mesh_programs_.end()) return found->second;
-  const std::string defines = "#define FLAT " + std::to_string(v.flat ? 1 : 0) + "\n#define OVERLAY " +
-                              std::to_string(v.overlay ? 1 : 0) + "\n#define WIREFRAME " +
-                              std::to_string(v.wireframe ? 1 : 0) + "\n#define COLOR_MODE " +
-                              std::to_string(v.color_mode) + "\n#define FACE_ID " + std::to_string(v.wireframe ? 1 : 0) +
-                              "\n#define VERTEX_LIGHTING " + std::to_string(v.vertex_lighting ? 1 : 0) + "\n" +
-                              shaders::lighting;
-  const GLuint program = link_program(with_defines(shaders::mesh_vs, defines).c_str(),
-                                      with_defines(shaders::mesh_fs, defines).c_str(), "mesh (" + std::to_string(key) + ")");
+  const std::string defines =
+      "#define FLAT " + std::to_string(v.flat ? 1 : 0) + "\n#define OVERLAY " + std::to_string(v.overlay ? 1 : 0) +
+      "\n#define WIREFRAME " + std::to_string(v.wireframe ? 1 : 0) + "\n#define COLOR_MODE " +
+      std::to_string(v.color_mode) + "\n#define FACE_ID " + std::to_string(v.wireframe ? 1 : 0) +
+      "\n#define VERTEX_LIGHTING " + std::to_string(v.vertex_lighting ? 1 : 0) + "\n" + shaders::lighting;
+  const GLuint program =
+      link_program(with_defines(shaders::mesh_vs, defines).c_str(), with_defines(shaders::mesh_fs, defines).c_str(),
+                   "mesh (" + std::to_string(key) + ")");
   GLint previous = 0;
   glGetIntegerv(GL_CURRENT_PROGRAM, &previous);
   glUseProgram(program);

@@ -44,9 +44,9 @@ struct Viewport {
 
 struct PickResult {
   bool hit = false;
-  int face = -1;                  // triangle index into MeshData::triangles
-  glm::vec3 barycentric{0.0f};    // weights of the triangle's three corners, in order
-  glm::vec3 point{0.0f};          // the point in mesh coordinates (from the depth buffer)
+  int face = -1;                // triangle index into MeshData::triangles
+  glm::vec3 barycentric{0.0f};  // weights of the triangle's three corners, in order
+  glm::vec3 point{0.0f};        // the point in mesh coordinates (from the depth buffer)
 };
 
 // Meshes whose mean edge is shorter than this on the screen are lit per vertex (Renderer::draw).
@@ -67,8 +67,7 @@ class Renderer {
 
   // Clears depth (if options.clear_depth; and, if options.background, paints the gradient) inside the viewport, then
   // draws the mesh. Leaves the bound framebuffer bound.
-  void draw(const DrawableMesh& mesh, const OrbitCamera& camera, const Viewport& viewport,
-            const DrawOptions& options);
+  void draw(const DrawableMesh& mesh, const OrbitCamera& camera, const Viewport& viewport, const DrawOptions& options);
   // The gradient over the viewport; `behind`: only where the depth buffer is still clear.
   void draw_background(const Viewport& viewport, bool behind = false);
 

@@ -81,7 +81,8 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   ASSERT_EQ(steps.size(), 80u);
   double first = 0, last = 0;
   for (int i = 0; i < 10; ++i)
-    first += steps[i]["classification"].get<double>(), last += steps[steps.size() - 1 - i]["classification"].get<double>();
+    first += steps[i]["classification"].get<double>(),
+        last += steps[steps.size() - 1 - i]["classification"].get<double>();
   // Measured: 5.89 -> 4.20 over 80 steps (a factor 1.40).
   EXPECT_GT(first / last, 1.25) << first / 10 << " -> " << last / 10;
   EXPECT_FALSE(fs::exists(model.string() + ".checkpoint"));
@@ -118,8 +119,8 @@ TEST(CliCorrespond, TrainsLogsAndMapsATestShapeOntoTheReference) {
   EXPECT_EQ(j["source_vertices"], n);
 
   const fs::path scores = f.dir / "eval.json";
-  const auto e = run_graft("correspond eval --model " + q(model) + " --db " + q(f.dir / "split" / "test") +
-                           " --json " + q(scores));
+  const auto e = run_graft("correspond eval --model " + q(model) + " --db " + q(f.dir / "split" / "test") + " --json " +
+                           q(scores));
   ASSERT_EQ(e.exit_code, 0) << e.err;
   const auto s = nlohmann::json::parse(test::read_file(scores));
   EXPECT_EQ(s["meshes"], 20);
@@ -155,9 +156,9 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
   // 16 times the reference's vertices (two 1-to-4 subdivisions).
   const Surface big = test::midpoint_subdivide(test::midpoint_subdivide(load_mesh(a).to_surface()));
   save_mesh(Mesh::from_surface(big), dir / "big.off");
-  expect_correspond_refused("correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " +
-                     q(model),
-                 out, "times the model's reference");
+  expect_correspond_refused(
+      "correspond --source " + q(dir / "big.off") + " --target " + q(b) + " --out " + q(out) + " --model " + q(model),
+      out, "times the model's reference");
 
   // A label-distance model and a mesh without labels.
   const fs::path labels_model = dir / "labels.gcm";
@@ -166,8 +167,8 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
   ASSERT_EQ(t.exit_code, 0) << t.err;
   save_mesh(load_mesh(a), dir / "bare.off");  // no _labels.txt beside it
   expect_correspond_refused("correspond --source " + q(dir / "bare.off") + " --target " + q(b) + " --out " + q(out) +
-                     " --model " + q(labels_model),
-                 out, "no labels");
+                                " --model " + q(labels_model),
+                            out, "no labels");
 }
 
 }  // namespace

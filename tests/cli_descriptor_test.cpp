@@ -70,7 +70,8 @@ TEST(CliDescriptor, WritesOneRowPerVertexWithAHeader) {
   EXPECT_EQ(rows, 66);
   EXPECT_GT(zeros, 0);
   // Normalized: every value at most 1.
-  const auto rn = run_graft("descriptor '" + (db / "m0.off").string() + "' --no-cache --normalized --out '" + csv.string() + "'");
+  const auto rn =
+      run_graft("descriptor '" + (db / "m0.off").string() + "' --no-cache --normalized --out '" + csv.string() + "'");
   ASSERT_EQ(rn.exit_code, 0) << rn.err;
   std::istringstream nin(test::read_file(csv));
   std::getline(nin, line);

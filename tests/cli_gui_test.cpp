@@ -48,11 +48,10 @@ TEST(CliGui, RunsUnderXvfbAndQuitsWhenScripted) {
   write_db(dir / "db");
   const fs::path shot = dir / "gui.png";
   int code = -1;
-  const std::string err =
-      run_shell(xvfb() + "'" + GRAFT_EXE + "' gui --db '" + (dir / "db").string() + "' --mesh '" +
-                    (dir / "db" / "spheres" / "ball.off").string() + "' --quit-after-frames 10 --screenshot '" +
-                    shot.string() + "'",
-                code, dir);
+  const std::string err = run_shell(xvfb() + "'" + GRAFT_EXE + "' gui --db '" + (dir / "db").string() + "' --mesh '" +
+                                        (dir / "db" / "spheres" / "ball.off").string() +
+                                        "' --quit-after-frames 10 --screenshot '" + shot.string() + "'",
+                                    code, dir);
   ASSERT_EQ(code, 0) << err;
   ASSERT_TRUE(fs::exists(shot));
   const render::Image image = render::read_png(shot);
@@ -97,8 +96,8 @@ TEST(CliGui, NoSubcommandOpensTheGui) {
 TEST(CliGui, WithoutADisplayItFailsClearly) {
   const fs::path dir = test::temp_dir("cli_gui_nodisplay");
   int code = -1;
-  const std::string err =
-      run_shell(std::string("env -u DISPLAY -u WAYLAND_DISPLAY '") + GRAFT_EXE + "' gui --quit-after-frames 1", code, dir);
+  const std::string err = run_shell(
+      std::string("env -u DISPLAY -u WAYLAND_DISPLAY '") + GRAFT_EXE + "' gui --quit-after-frames 1", code, dir);
   EXPECT_EQ(code, 1);
   EXPECT_NE(err.find("error: cannot open a window (no display)"), std::string::npos) << err;
 }

@@ -27,8 +27,7 @@ using test::q;
 using test::run_graft;
 
 // A closed tetrahedron: 4 vertices, 4 faces.
-const char* const kTetra =
-    "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+const char* const kTetra = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
 const char* const kTetraLabels = "a\n1 2\nb\n3 4\n";
 
 // `graft ARGS` under a 20 s limit (a hang fails the test instead of blocking the suite), timed.
@@ -65,8 +64,7 @@ void expect_one_error(const test::RunResult& r, const std::vector<std::string>& 
   EXPECT_EQ(r.exit_code, 1) << r.err;
   const std::string errors = lines_starting_with(r.err, "error: ");
   EXPECT_EQ(count_lines(errors), 1) << r.err;
-  for (const auto& w : what)
-    EXPECT_NE(errors.find(w), std::string::npos) << "missing '" << w << "' in: " << r.err;
+  for (const auto& w : what) EXPECT_NE(errors.find(w), std::string::npos) << "missing '" << w << "' in: " << r.err;
   EXPECT_EQ(r.err.find("std::"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("json.exception"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("basic_filebuf"), std::string::npos) << r.err;
@@ -93,8 +91,8 @@ std::string binary_ply(const std::vector<std::int32_t>& labels) {
 TEST(HostileInput, PlyLabelOutOfRangeIsRefusedAtOnce) {
   const auto dir = test::temp_dir("hostile_ply_label");
   test::write_file(dir / "ok.ply", binary_ply({0, 0, 1, 1}));
-  const auto ok = run_limited("descriptor " + q(dir / "ok.ply") +
-                              " --method heat --no-cache --out " + q(dir / "d.csv"));
+  const auto ok =
+      run_limited("descriptor " + q(dir / "ok.ply") + " --method heat --no-cache --out " + q(dir / "d.csv"));
   ASSERT_EQ(ok.r.exit_code, 0) << ok.r.err;
   test::write_file(dir / "big.ply", binary_ply({0, 2147483647, 1, 1}));
   for (const std::string cmd : {"descriptor", "render"}) {
@@ -135,11 +133,11 @@ TEST(HostileInput, FifosAndFoldersAreNotFiles) {
   expect_one_error(t.r, {"x.off", "not a regular file"});
   t = run_limited("render " + q(dir / "folder.off") + " --out " + q(dir / "x.png"));
   expect_one_error(t.r, {"folder.off", "is a folder"});
-  t = run_limited("descriptor " + q(dir / "t.off") + " --labels " + q(dir / "x_labels.txt") +
-                  " --out " + q(dir / "d.csv"));
+  t = run_limited("descriptor " + q(dir / "t.off") + " --labels " + q(dir / "x_labels.txt") + " --out " +
+                  q(dir / "d.csv"));
   expect_one_error(t.r, {"x_labels.txt", "not a regular file"});
-  t = run_limited("render " + q(dir / "t.off") + " --selection " + q(dir / "x_labels.txt") +
-                  " --out " + q(dir / "x.png"));
+  t = run_limited("render " + q(dir / "t.off") + " --selection " + q(dir / "x_labels.txt") + " --out " +
+                  q(dir / "x.png"));
   expect_one_error(t.r, {"x_labels.txt", "not a regular file"});
 }
 
@@ -150,43 +148,36 @@ TEST(HostileInput, IndexJsonSurvivesABinaryLabelFile) {
   test::write_file(dir / "db" / "bad.off", kTetra);
   std::mt19937 rng(21);
   std::string junk;
-  for (int k = 0; k < 200; ++k)
-    junk += static_cast<char>(0x80 + rng() % 0x40);  // continuation bytes: never UTF-8
+  for (int k = 0; k < 200; ++k) junk += static_cast<char>(0x80 + rng() % 0x40);  // continuation bytes: never UTF-8
   test::write_file(dir / "db" / "bad_labels.txt", junk);
-  const auto r = run_graft("index --db " + q(dir / "db") + " --method heat --no-cache --json " +
-                           q(dir / "i.json"));
+  const auto r = run_graft("index --db " + q(dir / "db") + " --method heat --no-cache --json " + q(dir / "i.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(
-      r.err.find("warning: skipped " + (dir / "db" / "bad_labels.txt").string() + ":1: label name"),
-      std::string::npos)
+  EXPECT_NE(r.err.find("warning: skipped " + (dir / "db" / "bad_labels.txt").string() + ":1: label name"),
+            std::string::npos)
       << r.err;
-  const auto j =
-      nlohmann::json::parse(test::read_file(dir / "i.json"));  // valid UTF-8, or this throws
+  const auto j = nlohmann::json::parse(test::read_file(dir / "i.json"));  // valid UTF-8, or this throws
   EXPECT_EQ(j["broken"], 1);
   EXPECT_EQ(j["labeled"], 1);
   EXPECT_NE(j["meshes"][0]["error"].get<std::string>().find("\\x"), std::string::npos) << j.dump();
   // A file name that is not UTF-8 (Latin-1 here) is escaped in the JSON, not a writer's exception.
   test::write_file(dir / "db" / "caf\xe9.off", kTetra);
-  const auto latin = run_graft("index --db " + q(dir / "db") + " --method heat --no-cache --json " +
-                               q(dir / "i.json"));
+  const auto latin = run_graft("index --db " + q(dir / "db") + " --method heat --no-cache --json " + q(dir / "i.json"));
   ASSERT_EQ(latin.exit_code, 0) << latin.err;
   const std::string text = test::read_file(dir / "i.json");
-  EXPECT_NE(text.find("caf\\\\xE9.off"), std::string::npos)
-      << text;  // the escape, its backslash doubled by JSON
+  EXPECT_NE(text.find("caf\\\\xE9.off"), std::string::npos) << text;  // the escape, its backslash doubled by JSON
   // A label name that is not UTF-8 is refused by name, the bytes escaped.
   test::write_file(dir / "n.off", kTetra);
   test::write_file(dir / "n_labels.txt", "a\n1 2\nb\xff\xfe\n3 4\n");
-  expect_one_error(
-      run_graft("descriptor " + q(dir / "n.off") + " --no-cache --out " + q(dir / "d.csv")),
-      {"n_labels.txt:3", "b\\xFF\\xFE", "not printable UTF-8"});
+  expect_one_error(run_graft("descriptor " + q(dir / "n.off") + " --no-cache --out " + q(dir / "d.csv")),
+                   {"n_labels.txt:3", "b\\xFF\\xFE", "not printable UTF-8"});
 }
 
 TEST(HostileInput, ACacheEntryThatIsAFolderIsAMiss) {
   const auto dir = test::temp_dir("hostile_cache_folder");
   test::write_file(dir / "db" / "t.off", kTetra);
   test::write_file(dir / "db" / "t_labels.txt", kTetraLabels);
-  const std::string index = "index --db " + q(dir / "db") + " --method heat --cache-dir " +
-                            q(dir / "cache") + " --json " + q(dir / "i.json");
+  const std::string index =
+      "index --db " + q(dir / "db") + " --method heat --cache-dir " + q(dir / "cache") + " --json " + q(dir / "i.json");
   ASSERT_EQ(run_graft(index).exit_code, 0);
   int entries = 0;
   for (const auto& e : fs::directory_iterator(dir / "cache")) {
@@ -246,8 +237,8 @@ TEST(HostileInput, EveryModelFieldIsRangeChecked) {
     nlohmann::json j = good;
     j[nlohmann::json::json_pointer(c.pointer)] = c.value;
     test::write_file(dir / "bad.json", j.dump());
-    const auto t = run_limited("label apply --model " + q(dir / "bad.json") + " " +
-                               q(dir / "t.off") + " --out " + q(dir / "l.txt"));
+    const auto t = run_limited("label apply --model " + q(dir / "bad.json") + " " + q(dir / "t.off") + " --out " +
+                               q(dir / "l.txt"));
     expect_one_error(t.r, {"bad.json", "corrupt labeling model", c.expected});
     EXPECT_LT(t.seconds, 10.0) << c.pointer;
   }
@@ -256,8 +247,8 @@ TEST(HostileInput, EveryModelFieldIsRangeChecked) {
 // Runs `graft gui --headless --replay SCRIPT` on a one-mesh database.
 test::RunResult replay(const fs::path& dir, const std::string& script_arg) {
   test::write_file(dir / "db" / "t.off", kTetra);
-  return run_graft("gui --db " + q(dir / "db") + " --headless --no-settings --replay " +
-                   script_arg + " --screenshot-dir " + q(dir / "shots"));
+  return run_graft("gui --db " + q(dir / "db") + " --headless --no-settings --replay " + script_arg +
+                   " --screenshot-dir " + q(dir / "shots"));
 }
 
 TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
@@ -275,8 +266,7 @@ TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
                                       "screenshot inside\n");
   const auto r = replay(dir, q(dir / "s.txt"));
   expect_one_error(r, {"s.txt:2", "leaves the screenshot folder", "and 3 more failed actions"});
-  EXPECT_NE(r.err.find("replay: " + (dir / "s.txt").string() +
-                       ":3: `frames`: N 99999999 is out of range"),
+  EXPECT_NE(r.err.find("replay: " + (dir / "s.txt").string() + ":3: `frames`: N 99999999 is out of range"),
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find(":4: `swap`: ELASTICITY 7 is out of range"), std::string::npos) << r.err;
@@ -288,8 +278,8 @@ TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
   ASSERT_EQ(::mkfifo((dir / "pipe.off").c_str(), 0600), 0);
   // And a session file whose fields have the wrong types.
   test::write_file(dir / "session.json", "{\"graft_session\": 1, \"history\": [{\"mesh\": 5}]}");
-  test::write_file(dir / "p.txt", "open " + (dir / "pipe.off").string() + "\nload_session " +
-                                      (dir / "session.json").string() + "\n");
+  test::write_file(dir / "p.txt",
+                   "open " + (dir / "pipe.off").string() + "\nload_session " + (dir / "session.json").string() + "\n");
   const auto p = replay(dir, q(dir / "p.txt"));
   expect_one_error(p, {"p.txt:1", "pipe.off", "not a regular file", "and 1 more failed actions"});
   EXPECT_NE(p.err.find("p.txt:2: " + (dir / "session.json").string() + ": history[0].mesh is 5, not a string"),
@@ -309,22 +299,19 @@ TEST(HostileInput, ALabelWithAnEmptyFaceLineHasNoFaces) {
   const auto dir = test::temp_dir("hostile_empty_label");
   test::write_file(dir / "t.off", kTetra);
   test::write_file(dir / "t_labels.txt", "a\n1 2 3 4\nempty\n\nb\n\n");
-  const auto r = run_graft("descriptor " + q(dir / "t.off") + " --method heat --no-cache --out " +
-                           q(dir / "d.csv"));
+  const auto r = run_graft("descriptor " + q(dir / "t.off") + " --method heat --no-cache --out " + q(dir / "d.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(test::read_file(dir / "d.csv").substr(0, 2), "a\n");  // the empty labels carry nothing
   // A face line that is not one names its own line.
   test::write_file(dir / "t_labels.txt", "a\n1 2\nb\n3 x\n");
-  expect_one_error(
-      run_graft("descriptor " + q(dir / "t.off") + " --no-cache --out " + q(dir / "d.csv")),
-      {"t_labels.txt:4", "'x'"});
+  expect_one_error(run_graft("descriptor " + q(dir / "t.off") + " --no-cache --out " + q(dir / "d.csv")),
+                   {"t_labels.txt:4", "'x'"});
 }
 
 TEST(HostileInput, OpenMeshKeepsItsMessagesToItself) {
   const auto dir = test::temp_dir("hostile_openmesh");
   // Three faces on one edge: OpenMesh refuses the third with a line of its own on stderr.
-  test::write_file(dir / "nm.off",
-                   "OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n");
+  test::write_file(dir / "nm.off", "OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n");
   const auto r = run_graft("render " + q(dir / "nm.off") + " --out " + q(dir / "x.png"));
   expect_one_error(r, {"nm.off", "face 2", "non-manifold"});
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
@@ -339,11 +326,10 @@ TEST(HostileInput, DatabaseScanSaysWhatItSkips) {
   fs::create_symlink(db / "nowhere.off", db / "dangling.off");
   fs::create_symlink(db / "loop.off", db / "loop.off");
   ASSERT_EQ(::mkfifo((db / "fifo.off").c_str(), 0600), 0);
-  const auto r =
-      run_graft("index --db " + q(db) + " --method heat --no-cache --json " + q(dir / "i.json"));
+  const auto r = run_graft("index --db " + q(db) + " --method heat --no-cache --json " + q(dir / "i.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* name : {"dir.off: is a folder", "dangling.off: a dangling",
-                           "loop.off: a dangling or looping", "fifo.off: not a regular file"}) {
+  for (const char* name : {"dir.off: is a folder", "dangling.off: a dangling", "loop.off: a dangling or looping",
+                           "fifo.off: not a regular file"}) {
     EXPECT_NE(r.err.find(name), std::string::npos) << name << " in " << r.err;
   }
   const auto j = nlohmann::json::parse(test::read_file(dir / "i.json"));
@@ -370,15 +356,15 @@ TEST(HostileInput, AnUnreadableFolderIsNamedAndTheRestIndexed) {
         << "setpriv cannot switch to the user nobody";
     as_user = "--reuid=65534 --regid=65534 --clear-groups ";
   }
-  const std::string cmd = (as_user.empty() ? std::string() : "setpriv " + as_user) + "'" + GRAFT_EXE +
-                          "' index --db " + q(db) + " --method heat --no-cache --json " + q(out / "i.json") +
-                          " 2>" + q(out / "err.txt");
+  const std::string cmd = (as_user.empty() ? std::string() : "setpriv " + as_user) + "'" + GRAFT_EXE + "' index --db " +
+                          q(db) + " --method heat --no-cache --json " + q(out / "i.json") + " 2>" + q(out / "err.txt");
   const int status = std::system(cmd.c_str());
   fs::permissions(db / "locked", fs::perms::owner_all);  // so that the temp folder can be removed
   ASSERT_TRUE(WIFEXITED(status));
   const std::string err = test::read_file(out / "err.txt");
   ASSERT_EQ(WEXITSTATUS(status), 0) << err;
-  EXPECT_NE(err.find((db / "locked").string() + ": cannot read the folder (Permission denied)"), std::string::npos) << err;
+  EXPECT_NE(err.find((db / "locked").string() + ": cannot read the folder (Permission denied)"), std::string::npos)
+      << err;
   const auto j = nlohmann::json::parse(test::read_file(out / "i.json"));
   ASSERT_EQ(j["skipped"].size(), 1u) << j.dump();
   EXPECT_NE(j["skipped"][0].get<std::string>().find("locked: cannot read the folder"), std::string::npos) << j.dump();
@@ -388,18 +374,16 @@ TEST(HostileInput, AnUnreadableFolderIsNamedAndTheRestIndexed) {
 TEST(HostileInput, SelectionFilesHoldOneIndexPerLine) {
   const auto dir = test::temp_dir("hostile_selection");
   test::write_file(dir / "t.off", kTetra);
-  const std::string render = "render " + q(dir / "t.off") + " --width 64 --height 48 --out " +
-                             q(dir / "x.png") + " --selection ";
+  const std::string render =
+      "render " + q(dir / "t.off") + " --width 64 --height 48 --out " + q(dir / "x.png") + " --selection ";
   test::write_file(dir / "bom.txt",
                    "\xEF\xBB\xBF"
                    "1\n2\n");
   EXPECT_EQ(run_graft(render + q(dir / "bom.txt")).exit_code, 0);
   test::write_file(dir / "row.txt", "0\n1 2 3\n");
-  expect_one_error(run_graft(render + q(dir / "row.txt")),
-                   {"row.txt:2", "one vertex index per line"});
+  expect_one_error(run_graft(render + q(dir / "row.txt")), {"row.txt:2", "one vertex index per line"});
   test::write_file(dir / "empty.txt", "# nothing\n\n");
-  expect_one_error(run_graft(render + q(dir / "empty.txt")),
-                   {"empty.txt", "the selection is empty"});
+  expect_one_error(run_graft(render + q(dir / "empty.txt")), {"empty.txt", "the selection is empty"});
 }
 
 // A killed writer must leave a mesh and labels that agree. Before, the labels were written after
@@ -456,8 +440,7 @@ TEST(HostileInput, MeshAndLabelsAreSavedAsOneUnit) {
   ::waitpid(dead, nullptr, 0);
   const fs::path stale = dir / (".d.csv.tmp." + std::to_string(dead) + ".0.1");
   test::write_file(stale, "half a descriptor");
-  const auto r =
-      run_graft("descriptor " + q(out) + " --method heat --no-cache --out " + q(dir / "d.csv"));
+  const auto r = run_graft("descriptor " + q(out) + " --method heat --no-cache --out " + q(dir / "d.csv"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(fs::exists(stale));
 }

@@ -143,8 +143,8 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
     // On each other biped: both hands found, and what is found is (nearly all) their true hands
     // (measured: precision 0.955-1.0, recall 0.988-1.0).
     const Mesh other = load_mesh(res["mesh"].get<std::string>());
-    const auto [precision, recall] = overlap(res["selected"].get<std::vector<int>>(),
-                                             other.label_vertices(other.labels().find("hand")));
+    const auto [precision, recall] =
+        overlap(res["selected"].get<std::vector<int>>(), other.label_vertices(other.labels().find("hand")));
     std::printf("query on %s: %zu regions, precision %.3f recall %.3f\n", res["mesh"].get<std::string>().c_str(),
                 res["regions"].size(), precision, recall);
     EXPECT_GE(res["regions"].size(), 2u) << res["mesh"];
@@ -160,8 +160,8 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
   save_selection(labeled.label_vertices(labeled.labels().find("head")), dir / "head.txt");
   save_selection(other_mesh.label_vertices(other_mesh.labels().find("head")), dir / "other_head.txt");
   fs::create_directories(dir / "swap");
-  r = run_graft("swap --mesh " + q(mesh) + " --selection " + q(dir / "head.txt") + " --target " + q(other) +
-                " --db " + q(dir / "db") + indexing + " --out " + q(dir / "swap" / "from.off") + " --json " +
+  r = run_graft("swap --mesh " + q(mesh) + " --selection " + q(dir / "head.txt") + " --target " + q(other) + " --db " +
+                q(dir / "db") + indexing + " --out " + q(dir / "swap" / "from.off") + " --json " +
                 q(dir / "swap" / "from.json"));
   expect_swap_written(r, dir / "swap" / "from.off", dir / "swap" / "from.json");
   r = run_graft("swap --mesh " + q(other) + " --selection " + q(dir / "other_head.txt") + " --target " + q(mesh) +

@@ -47,8 +47,10 @@ double accuracy(const Mesh& truth, const fs::path& labels_file) {
 
 TEST(CliLabel, TrainApplyEval) {
   const auto dir = test::temp_dir("cli_label");
-  for (int i = 0; i < 3; ++i) write_labeled(labeled_creature(20 + i), dir / "train" / "Creature" / ("c" + std::to_string(i) + ".off"));
-  for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(30 + i), dir / "test" / "Creature" / ("t" + std::to_string(i) + ".off"));
+  for (int i = 0; i < 3; ++i)
+    write_labeled(labeled_creature(20 + i), dir / "train" / "Creature" / ("c" + std::to_string(i) + ".off"));
+  for (int i = 0; i < 2; ++i)
+    write_labeled(labeled_creature(30 + i), dir / "test" / "Creature" / ("t" + std::to_string(i) + ".off"));
   save_mesh(labeled_creature(40), dir / "train" / "Creature" / "unlabeled.off");
 
   auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "model.json") + " --rounds 60");
@@ -83,8 +85,9 @@ TEST(CliLabel, TrainApplyEval) {
   ASSERT_EQ(ev["pairs"].size(), 1u);
   const auto& pair = ev["pairs"][0];
   EXPECT_EQ(pair["category"], "Creature");
-  EXPECT_EQ(std::set<std::string>({pair["a"].get<std::string>(), pair["b"].get<std::string>()}),
-            std::set<std::string>({ev["meshes"][0]["path"].get<std::string>(), ev["meshes"][1]["path"].get<std::string>()}));
+  EXPECT_EQ(
+      std::set<std::string>({pair["a"].get<std::string>(), pair["b"].get<std::string>()}),
+      std::set<std::string>({ev["meshes"][0]["path"].get<std::string>(), ev["meshes"][1]["path"].get<std::string>()}));
   EXPECT_NE(pair["a"], pair["b"]);
   EXPECT_DOUBLE_EQ(pair["eq5"].get<double>(), ev["categories"]["Creature"]["eq5"].get<double>());
   EXPECT_DOUBLE_EQ(pair["eq5_joint"].get<double>(), ev["categories"]["Creature"]["eq5_joint"].get<double>());
@@ -128,8 +131,8 @@ TEST(CliLabel, ClearErrors) {
   const auto dir = test::temp_dir("cli_label_errors");
   for (int i = 0; i < 2; ++i) write_labeled(labeled_creature(50 + i), dir / "db" / ("c" + std::to_string(i) + ".off"));
   // Without context, as the version 1 file made from it below had none.
-  auto r = run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") +
-                     " --rounds 20 --context off");
+  auto r =
+      run_graft("label train --db " + q(dir / "db") + " --out " + q(dir / "model.json") + " --rounds 20 --context off");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(nlohmann::json::parse(test::read_file(dir / "model.json"))["context"].is_null());
 

@@ -74,9 +74,11 @@ TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
     std::string args, message;
   } cases[] = {
       {"--db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "empty.txt"), "selection is empty"},
-      {"--db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "range.txt"), "range.txt:2: vertex index 999999 is out of range"},
+      {"--db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "range.txt"),
+       "range.txt:2: vertex index 999999 is out of range"},
       {"--db " + q(db) + " --mesh " + q(db / "plain.off") + " --selection " + q(db / "ok.txt"), "has no labels"},
-      {"--db " + q(db / "nothing") + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "ok.txt"), "not a folder"},
+      {"--db " + q(db / "nothing") + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "ok.txt"),
+       "not a folder"},
   };
   for (const auto& c : cases) {
     const auto r = run_graft("query " + c.args + base);
@@ -88,7 +90,8 @@ TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
   // A database whose only mesh is unlabeled.
   const auto lonely = test::temp_dir("cli_query_unlabeled_db");
   save_mesh(Mesh::from_surface(test::icosphere(1)), lonely / "plain.off");
-  const auto r = run_graft("query --db " + q(lonely) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "ok.txt") + base);
+  const auto r =
+      run_graft("query --db " + q(lonely) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "ok.txt") + base);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no labeled mesh"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
@@ -114,8 +117,9 @@ TEST(CliQuery, AnswersAreSizedLikeThePaintedShare) {
   ASSERT_GT(top.size(), 3u);
   save_selection(top, db / "top.txt");
   auto query = [&](const std::string& extra, const std::string& out) {
-    const auto r = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "top.txt") +
-                             " --method heat --cache-dir " + q(db / "cache") + " --json " + q(db / out) + extra);
+    const auto r =
+        run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "top.txt") +
+                  " --method heat --cache-dir " + q(db / "cache") + " --json " + q(db / out) + extra);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(test::read_file(db / out));
   };
@@ -135,8 +139,8 @@ TEST(CliQuery, AnswersAreSizedLikeThePaintedShare) {
   EXPECT_NEAR(selected_area(m1, half["results"][1]["selected"]), 0.5 * full, 0.25 * full);
   const auto paper = query(" --extent ellipsoid", "paper.json");
   EXPECT_EQ(paper["extent"], "ellipsoid");
-  const auto bad = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "top.txt") +
-                             " --method heat --cache-dir " + q(db / "cache") + " --scale 0");
+  const auto bad = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " +
+                             q(db / "top.txt") + " --method heat --cache-dir " + q(db / "cache") + " --scale 0");
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
 }
 
@@ -152,9 +156,9 @@ TEST(CliQuery, LabelsNoOtherMeshHasRetrieveNothingAndSaySo) {
   save_mesh(wing, other / "wing.off");
   save_psb_labels(wing.labels(), psb_labels_path(other / "wing.off"));
   save_selection({0, 1, 2}, other / "sel.txt");
-  const auto r = run_graft("query --db " + q(db) + " --mesh " + q(other / "wing.off") + " --selection " +
-                           q(other / "sel.txt") + " --method heat --cache-dir " + q(db / "cache") + " --json " +
-                           q(other / "q.json"));
+  const auto r =
+      run_graft("query --db " + q(db) + " --mesh " + q(other / "wing.off") + " --selection " + q(other / "sel.txt") +
+                " --method heat --cache-dir " + q(db / "cache") + " --json " + q(other / "q.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("2 of 2 other meshes lack every label the selection lies on"), std::string::npos) << r.err;
   const auto j = nlohmann::json::parse(test::read_file(other / "q.json"));
@@ -196,8 +200,10 @@ TEST(CliQuery, WholeMeshAndOneVertexAnswerAndSaySo) {
 // distance, each a fraction in [0, 1]; the caps of the two spheres are tip parts.
 TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
   const auto db = make_query_db("cli_eval_landmarks");
-  const auto r = run_graft("eval retrieval --db " + q(db) + " --protocol landmarks --energy balanced --normalization max "
-                           "--method heat --cache-dir " + q(db / "cache") + " --json " + q(db / "eval.json"));
+  const auto r = run_graft("eval retrieval --db " + q(db) +
+                           " --protocol landmarks --energy balanced --normalization max "
+                           "--method heat --cache-dir " +
+                           q(db / "cache") + " --json " + q(db / "eval.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("r=0.05/hit"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
@@ -219,8 +225,8 @@ TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
 
 TEST(CliEval, RetrievalPrintsATableAndWritesScores) {
   const auto db = make_query_db("cli_eval");
-  const auto r = run_graft("eval retrieval --db " + q(db) + " --method heat --cache-dir " + q(db / "cache") + " --json " +
-                           q(db / "eval.json"));
+  const auto r = run_graft("eval retrieval --db " + q(db) + " --method heat --cache-dir " + q(db / "cache") +
+                           " --json " + q(db / "eval.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("ellipsoid/code/max"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));

@@ -54,7 +54,8 @@ TEST(CliStructure, ReebWritesNodesArcsAndTimings) {
     faces += n["faces"].size();
   }
   EXPECT_EQ(static_cast<int>(faces), j["faces_total"].get<int>());
-  for (const char* key : {"function", "graph", "descriptor", "total"}) EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
+  for (const char* key : {"function", "graph", "descriptor", "total"})
+    EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
   EXPECT_EQ(j["arcs"][0]["from"], 0);
 }
 
@@ -75,7 +76,8 @@ TEST(CliStructure, GenusComponentsAndPlateauGiveGraphsOrWarnings) {
   ASSERT_EQ(code, 0) << err;
   EXPECT_GE(parts["nodes"].size(), 2u);
 
-  const auto sphere = reeb_json(save_surface(test::icosphere(3), dir / "sphere.off"), "--function centroid", &code, &err);
+  const auto sphere =
+      reeb_json(save_surface(test::icosphere(3), dir / "sphere.off"), "--function centroid", &code, &err);
   ASSERT_EQ(code, 0) << err;
   EXPECT_EQ(sphere["nodes"].size(), 1u);
   EXPECT_TRUE(sphere["plateau"].get<bool>());
@@ -150,7 +152,7 @@ TEST(CliStructure, EvalStructureScoresDevAndTestPairs) {
   const auto j = nlohmann::json::parse(test::read_file(db / "e.json"));
   ASSERT_EQ(j["categories"].size(), 4u);  // dev and test, two functions
   for (const auto& c : j["categories"]) {
-    EXPECT_EQ(c["pairs"], 2);  // two meshes a split, both orders
+    EXPECT_EQ(c["pairs"], 2);                     // two meshes a split, both orders
     EXPECT_GT(c["accuracy"].get<double>(), 0.7);  // measured 0.80-0.92 on these stars
     EXPECT_TRUE(c.contains("accuracy_geometry_only"));
     EXPECT_GE(c["decomposition_bound"].get<double>(), c["accuracy"].get<double>() - 1e-9);
@@ -191,7 +193,9 @@ TEST(CliStructure, StructuralQueryFindsThePaintedArmsElsewhere) {
   }
   EXPECT_TRUE(j["timings_ms"].contains("match"));
   EXPECT_EQ(run_graft("query --mode structural --db " + q(dir / "none") + " --mesh " + q(a) + " --selection " +
-                      q(dir / "sel.txt")).exit_code, 1);
+                      q(dir / "sel.txt"))
+                .exit_code,
+            1);
 }
 
 TEST(CliStructure, PsbHumansTransferLabels) {

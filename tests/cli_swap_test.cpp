@@ -161,12 +161,12 @@ TEST(CliSwap, TheDonorsDomeReplacesThePlainHead) {
   const fs::path a = write_labeled_sphere(dir, "plain"), b = write_labeled_sphere(dir, "domed", false, true);
   const Mesh ma = load_mesh(a), mb = load_mesh(b);
   const fs::path out = dir / "out.off";
-  const auto r = test::run_graft(
-      "swap --mesh " + a.string() + " --selection " +
-      selection_file(dir, "head.txt", ma.label_vertices(ma.labels().find("head"))) + " --target " + b.string() +
-      " --region " + selection_file(dir, "dome.txt", mb.label_vertices(mb.labels().find("head"))) +
-      " --method heat --cache-dir " + (dir / "cache").string() + " --out " + out.string() + " --json " +
-      (dir / "swap.json").string());
+  const auto r = test::run_graft("swap --mesh " + a.string() + " --selection " +
+                                 selection_file(dir, "head.txt", ma.label_vertices(ma.labels().find("head"))) +
+                                 " --target " + b.string() + " --region " +
+                                 selection_file(dir, "dome.txt", mb.label_vertices(mb.labels().find("head"))) +
+                                 " --method heat --cache-dir " + (dir / "cache").string() + " --out " + out.string() +
+                                 " --json " + (dir / "swap.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Mesh back = load_mesh(out, {true, std::nullopt, true});
   const Surface s = back.to_surface();
@@ -275,21 +275,27 @@ TEST(CliSwap, BadInputsFailCleanlyAndWriteNothing) {
     const char* message;
   };
   const Bad cases[] = {
-      {"empty selection", "--mesh " + a.string() + " --selection " + selection_file(dir, "empty.txt", {}) +
-                              " --target " + b.string(), "empty"},
-      {"whole mesh", "--mesh " + a.string() + " --selection " + selection_file(dir, "all.txt", all) + " --target " +
-                         b.string(), "whole mesh"},
-      {"target without a matching region", "--mesh " + a.string() + " --selection " +
-                                               selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}) + " --target " +
-                                               foreign.string(),
+      {"empty selection",
+       "--mesh " + a.string() + " --selection " + selection_file(dir, "empty.txt", {}) + " --target " + b.string(),
+       "empty"},
+      {"whole mesh",
+       "--mesh " + a.string() + " --selection " + selection_file(dir, "all.txt", all) + " --target " + b.string(),
+       "whole mesh"},
+      {"target without a matching region",
+       "--mesh " + a.string() + " --selection " + selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}) + " --target " +
+           foreign.string(),
        "the target has none of the labels the selection lies on"},
-      {"touches a border", "--mesh " + open.string() + " --selection " + (dir / "rim.txt").string() + " --target " +
-                               b.string() + " --region " + selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}),
+      {"touches a border",
+       "--mesh " + open.string() + " --selection " + (dir / "rim.txt").string() + " --target " + b.string() +
+           " --region " + selection_file(dir, "cap.txt", {0, 1, 2, 3, 4, 5}),
        "boundary"},
-      {"empty region", "--mesh " + a.string() + " --selection " + selection_file(dir, "one.txt", {0, 1, 2}) +
-                           " --target " + b.string() + " --region " + (dir / "empty.txt").string(), "empty"},
-      {"region is a whole closed mesh", "--mesh " + a.string() + " --selection " + (dir / "one.txt").string() +
-                                            " --target " + b.string() + " --region " + (dir / "all.txt").string(),
+      {"empty region",
+       "--mesh " + a.string() + " --selection " + selection_file(dir, "one.txt", {0, 1, 2}) + " --target " +
+           b.string() + " --region " + (dir / "empty.txt").string(),
+       "empty"},
+      {"region is a whole closed mesh",
+       "--mesh " + a.string() + " --selection " + (dir / "one.txt").string() + " --target " + b.string() +
+           " --region " + (dir / "all.txt").string(),
        "whole closed component"},
   };
   for (const auto& c : cases) {

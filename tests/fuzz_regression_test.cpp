@@ -25,8 +25,7 @@ TEST(FuzzRegressions, EverySeedAndEveryPastFindingIsAnAnswer) {
         SCOPED_TRACE(e.path().string());
         // A failure here aborts or throws something other than InputError: the trace names the
         // file.
-        EXPECT_NO_THROW(
-            target.run(reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
+        EXPECT_NO_THROW(target.run(reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
         ++inputs;
         seeds += kind == std::string("corpus");
       }

@@ -43,7 +43,7 @@ TEST(GeodesicExact, IrregularPlaneMatchesEuclideanWhereDijkstraDoesNot) {
   std::printf("plane %zu vertices: exact mean %.3g max %.3g; Dijkstra mean %.3g max %.3g (of %.4f)\n", d.size(),
               e.mean / e.largest, e.max / e.largest, g.mean / g.largest, g.max / g.largest, e.largest);
   EXPECT_LT(e.mean, 1e-3 * e.largest);
-  EXPECT_LT(e.max, 1e-6 * e.largest);  // a plane has no curvature: window propagation is exact
+  EXPECT_LT(e.max, 1e-6 * e.largest);   // a plane has no curvature: window propagation is exact
   EXPECT_GT(g.mean, 2e-2 * g.largest);  // the edge graph is several percent off
 }
 
@@ -136,10 +136,10 @@ TEST(GeodesicExact, MatchesCgalOnGeneratedMeshes) {
   for (const auto& [surface, sources] :
        {std::pair{sphere, std::vector<int>{5}}, std::pair{sphere, std::vector<int>{1, 2, 3, 50, 51, 300}},
         std::pair{plane, std::vector<int>{0}}, std::pair{plane, std::vector<int>{30, 400, 624}}}) {
-    const auto e = compare(geo::ExactSolver(surface).distance(sources),
-                           geo::ExactReferenceSolver(surface).distance(sources));
-    std::printf("%d vertices, %zu sources: max |ours - CGAL| %.3g of %.4f\n", surface.num_vertices(),
-                sources.size(), e.max / e.largest, e.largest);
+    const auto e =
+        compare(geo::ExactSolver(surface).distance(sources), geo::ExactReferenceSolver(surface).distance(sources));
+    std::printf("%d vertices, %zu sources: max |ours - CGAL| %.3g of %.4f\n", surface.num_vertices(), sources.size(),
+                e.max / e.largest, e.largest);
     EXPECT_LT(e.max, 1e-9 * e.largest);
   }
 }

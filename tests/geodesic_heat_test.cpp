@@ -107,7 +107,8 @@ TEST(GeodesicHeat, IntrinsicDelaunayKeepsAreaAndEndsDelaunay) {
       const int kk = t % 3;
       ASSERT_EQ(G.twin[kk], 3 * f + k);
       EXPECT_NEAR(G.len[kk], F.len[k], 1e-12);
-      EXPECT_GE(cot(F.len[k], F.len[(k + 1) % 3], F.len[(k + 2) % 3]) + cot(G.len[kk], G.len[(kk + 1) % 3], G.len[(kk + 2) % 3]),
+      EXPECT_GE(cot(F.len[k], F.len[(k + 1) % 3], F.len[(k + 2) % 3]) +
+                    cot(G.len[kk], G.len[(kk + 1) % 3], G.len[(kk + 2) % 3]),
                 -1e-9);
       ++interior;
     }

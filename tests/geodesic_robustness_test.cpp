@@ -127,8 +127,14 @@ TEST(GeodesicRobustness, SolversAreSafeToShareAcrossThreads) {
   const auto e1 = exact.distance({1}), e2 = exact.distance({200});
   const auto h1 = heat.distance({1}), h2 = heat.distance({200});
   std::vector<double> r[4];
-  std::thread t0([&] { r[0] = exact.distance({1}); r[2] = heat.distance({1}); });
-  std::thread t1([&] { r[1] = exact.distance({200}); r[3] = heat.distance({200}); });
+  std::thread t0([&] {
+    r[0] = exact.distance({1});
+    r[2] = heat.distance({1});
+  });
+  std::thread t1([&] {
+    r[1] = exact.distance({200});
+    r[3] = heat.distance({200});
+  });
   t0.join();
   t1.join();
   EXPECT_EQ(r[0], e1);

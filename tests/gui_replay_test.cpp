@@ -56,7 +56,9 @@ render::Image crop(const render::Image& im, int x0, int y0, int w, int h) {
 // The selection overlay (255, 64, 32) blended over a shaded label color: clearly red.
 bool is_selection_red(const std::uint8_t* p) { return p[0] > 170 && p[0] - p[1] > 90 && p[0] - p[2] > 90; }
 // The retrieved overlay (32, 120, 255): clearly blue.
-bool is_retrieved_magenta(const std::uint8_t* p) { return p[0] > 150 && p[2] > 120 && p[0] - p[1] > 100 && p[2] - p[1] > 70; }
+bool is_retrieved_magenta(const std::uint8_t* p) {
+  return p[0] > 150 && p[2] > 120 && p[0] - p[1] > 100 && p[2] - p[1] > 70;
+}
 
 long count(const render::Image& im, int x0, int x1, bool (*pred)(const std::uint8_t*)) {
   long n = 0;
@@ -83,8 +85,11 @@ class GuiReplay : public ::testing::Test {
                    "query\n"
                    "pick_result 0\n"
                    "screenshot results\n"
-                   "panels " + (*dir_ / "panels.json").string() + "\n"
-                   "save_session " + (*dir_ / "session.json").string() + "\n",
+                   "panels " +
+                       (*dir_ / "panels.json").string() +
+                       "\n"
+                       "save_session " +
+                       (*dir_ / "session.json").string() + "\n",
                    err_);
   }
   void SetUp() override {
@@ -170,8 +175,8 @@ TEST_F(GuiReplay, PanelsListTheRegionsAndTheHistory) {
   }
   EXPECT_GE(meshes.size(), 2u) << "the regions come from several meshes";
   const auto session = nlohmann::json::parse(test::read_file(*dir_ / "session.json"));
-  EXPECT_EQ(j["history"], (std::vector<std::string>{"1. open (0 v)", "2. paint (" +
-                                                        std::to_string(session["selection"].size()) + " v)"}));
+  EXPECT_EQ(j["history"], (std::vector<std::string>{
+                              "1. open (0 v)", "2. paint (" + std::to_string(session["selection"].size()) + " v)"}));
   EXPECT_EQ(j["history_position"], 1);
 }
 
@@ -205,15 +210,14 @@ TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
   const fs::path dir = test::temp_dir("gui_replay_adjust");
   std::string err;
   ASSERT_EQ(replay(dir,
-                   std::string(kPaintedHead) +
-                       "query\n"
-                       "pick_result 0\n"
-                       "swap 0.5 10 0.3\n"
-                       "screenshot plain\n"
-                   "adjust 0 40 1.5\n"
-                   "screenshot adjusted\n"
-                   "undo_adjust\n"
-                   "screenshot undone\n",
+                   std::string(kPaintedHead) + "query\n"
+                                               "pick_result 0\n"
+                                               "swap 0.5 10 0.3\n"
+                                               "screenshot plain\n"
+                                               "adjust 0 40 1.5\n"
+                                               "screenshot adjusted\n"
+                                               "undo_adjust\n"
+                                               "screenshot undone\n",
                    err),
             0)
       << err;
@@ -235,16 +239,17 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   ASSERT_EQ(replay(dir,
                    std::string(kPaintedHead) +
                        "screenshot before\n"
-                   "query\n"
-                   "pick_result 0\n"
-                   "swap 0.5 10 0.3\n"
-                   "screenshot swap_preview\n"
-                   "accept\n"
-                   "screenshot swapped\n"
-                   "undo\n"
-                   "screenshot undone\n"
-                   "redo\n"
-                   "export " + (dir / "out.off").string() + "\n",
+                       "query\n"
+                       "pick_result 0\n"
+                       "swap 0.5 10 0.3\n"
+                       "screenshot swap_preview\n"
+                       "accept\n"
+                       "screenshot swapped\n"
+                       "undo\n"
+                       "screenshot undone\n"
+                       "redo\n"
+                       "export " +
+                       (dir / "out.off").string() + "\n",
                    err),
             0)
       << err;
@@ -361,7 +366,9 @@ TEST(GuiSessionFile, SigkillWhileSavingLeavesAParsableFile) {
   }
 }
 
-bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
+bool have(const char* tool) {
+  return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0;
+}
 
 // A folder dropped on the window becomes the database (indexed in the background); a dropped
 // mesh file is opened; a dropped path that does not exist is an error in the status bar.
@@ -378,12 +385,18 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
   }
   std::string err;
   ASSERT_EQ(replay(dir,
-                   "drop " + db2.string() + "\n"
-                   "wait_index\n"
-                   "open biped_02_lo.off\n"
-                   "save_session " + (dir / "s.json").string() + "\n"
-                   "drop " + (db2 / "biped_01_lo.off").string() + "\n"
-                   "save_session " + (dir / "t.json").string() + "\n",
+                   "drop " + db2.string() +
+                       "\n"
+                       "wait_index\n"
+                       "open biped_02_lo.off\n"
+                       "save_session " +
+                       (dir / "s.json").string() +
+                       "\n"
+                       "drop " +
+                       (db2 / "biped_01_lo.off").string() +
+                       "\n"
+                       "save_session " +
+                       (dir / "t.json").string() + "\n",
                    err),
             0)
       << err;
@@ -416,8 +429,10 @@ TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
   EXPECT_NE(err.find("graft: 1 meshes in " + db2.string() + "; skipped 2: "), std::string::npos) << err;
   EXPECT_FALSE(j["status_is_error"].get<bool>());
   ASSERT_EQ(j["database_skipped"].size(), 2u) << j.dump(1);
-  EXPECT_NE(j["database_skipped"][0].get<std::string>().find("dangling.off: a dangling"), std::string::npos) << j.dump(1);
-  EXPECT_NE(j["database_skipped"][1].get<std::string>().find("fifo.off: not a regular file"), std::string::npos) << j.dump(1);
+  EXPECT_NE(j["database_skipped"][0].get<std::string>().find("dangling.off: a dangling"), std::string::npos)
+      << j.dump(1);
+  EXPECT_NE(j["database_skipped"][1].get<std::string>().find("fifo.off: not a regular file"), std::string::npos)
+      << j.dump(1);
 }
 
 // A database nobody labeled: the semantic query has nothing to work with and says so; the
@@ -428,13 +443,15 @@ TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
   const fs::path db2 = dir / "bare";
   fs::create_directories(db2);
   for (const char* stem : {"biped_00_lo", "biped_01_lo", "biped_02_lo"})
-    fs::copy_file(fs::path(GRAFT_DEFAULT_DB) / "biped" / (std::string(stem) + ".off"), db2 / (std::string(stem) + ".off"));
+    fs::copy_file(fs::path(GRAFT_DEFAULT_DB) / "biped" / (std::string(stem) + ".off"),
+                  db2 / (std::string(stem) + ".off"));
   const std::string start = "drop " + db2.string() + "\nwait_index\nopen " + (db2 / "biped_00_lo.off").string() +
                             "\nview front\nstroke 640 220 670 250 0.08\n";
   std::string err;
   EXPECT_EQ(replay(dir, start + "query\n", err), 1) << err;
   EXPECT_NE(err.find("no labels"), std::string::npos) << err;
-  ASSERT_EQ(replay(dir, start + "structural on\nquery\npick_result 0\npanels " + (dir / "p.json").string() + "\n", err), 0)
+  ASSERT_EQ(replay(dir, start + "structural on\nquery\npick_result 0\npanels " + (dir / "p.json").string() + "\n", err),
+            0)
       << err;
   const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
   EXPECT_TRUE(j["results_error"].is_null()) << j.dump(1);
@@ -444,7 +461,8 @@ TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
     int number = 0, vertices = 0;
     double percent = -1;
     const std::string text = row.get<std::string>();
-    ASSERT_EQ(std::sscanf(text.c_str(), "%d %127s %d v, %lf%% of its mesh", &number, name, &vertices, &percent), 4) << text;
+    ASSERT_EQ(std::sscanf(text.c_str(), "%d %127s %d v, %lf%% of its mesh", &number, name, &vertices, &percent), 4)
+        << text;
     EXPECT_GT(vertices, 0) << text;
     EXPECT_LT(percent, 100.0) << text;
     EXPECT_NE(std::string(name), "biped_00_lo") << "the painted mesh answers itself";
@@ -465,23 +483,32 @@ TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
   fs::create_directories(db / "biped");
   const fs::path src = fs::path(GRAFT_DEFAULT_DB) / "biped";
   for (const char* stem : {"biped_00_lo", "biped_01_lo", "biped_02_lo"}) {
-    for (const char* ext : {".off", "_labels.txt"}) fs::copy_file(src / (std::string(stem) + ext), db / "biped" / (std::string(stem) + ext));
+    for (const char* ext : {".off", "_labels.txt"})
+      fs::copy_file(src / (std::string(stem) + ext), db / "biped" / (std::string(stem) + ext));
   }
   fs::copy_file(src / "biped_05_lo.off", db / "biped" / "biped_05_lo.off");  // its labels stay out
   std::string err;
   ASSERT_EQ(replay(dir,
-                   "drop " + db.string() + "\n"
-                   "wait_index\n"
-                   "open " + (db / "biped" / "biped_05_lo.off").string() + "\n"
-                   "label\n"
-                   "export " + (dir / "labeled.off").string() + "\n"
-                   "view front\n"
-                   "paint 640 300 0.15\n"
-                   "relabel head\n"
-                   "export " + (dir / "relabeled.off").string() + "\n"
-                   "undo\n"
-                   "undo\n"
-                   "export " + (dir / "undone.off").string() + "\n",
+                   "drop " + db.string() +
+                       "\n"
+                       "wait_index\n"
+                       "open " +
+                       (db / "biped" / "biped_05_lo.off").string() +
+                       "\n"
+                       "label\n"
+                       "export " +
+                       (dir / "labeled.off").string() +
+                       "\n"
+                       "view front\n"
+                       "paint 640 300 0.15\n"
+                       "relabel head\n"
+                       "export " +
+                       (dir / "relabeled.off").string() +
+                       "\n"
+                       "undo\n"
+                       "undo\n"
+                       "export " +
+                       (dir / "undone.off").string() + "\n",
                    err),
             0)
       << err;
@@ -495,7 +522,8 @@ TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
   // The learned labels: most faces as the generator labeled them.
   int right = 0;
   for (int f = 0; f < truth.num_faces(); ++f) {
-    right += label_key(truth.label_names()[truth.face_label(f)]) == label_key(labeled.label_names()[labeled.face_label(f)]);
+    right +=
+        label_key(truth.label_names()[truth.face_label(f)]) == label_key(labeled.label_names()[labeled.face_label(f)]);
   }
   const double accuracy = double(right) / truth.num_faces();
   std::printf("learned labels in the GUI: %.3f of %d faces right\n", accuracy, truth.num_faces());
@@ -528,32 +556,34 @@ TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
   const fs::path db = GRAFT_DEFAULT_DB;
   // Pixel positions for the 1280x800 window and the default camera on biped_00_lo: the chest
   // at (720, 260) in the whole view, the torso at x = 525-530 in the split view.
-  const std::string drive =
-      "timeout 300 '" + std::string(GRAFT_EXE) + "' gui --db '" + db.string() + "' --mesh '" +
-      (db / "biped" / "biped_00_lo.off").string() + "' --save-session '" + session.string() +
-      "' 2>'" + (dir / "app.log").string() + "' & app=$!\n"
-      // Waits (at most 180 s) for a line of the app's status log: indexing and querying run in
-      // the background and take longer on a loaded machine or under sanitizers.
-      "wait_for() { for i in $(seq 1800); do grep -q \"$1\" '" + (dir / "app.log").string() +
-      "' && return 0; sleep 0.1; done; return 1; }\n"
-      "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
-      "wait_for 'database indexed' || exit 3\n"
-      "sleep 0.5\n"
-      "xdotool windowfocus --sync $w\n"
-      "xdotool mousemove --window $w 720 260 sleep 0.5 click 1\n"
-      "wait_for 'regions retrieved' || exit 4\n"
-      "sleep 0.5\n"
-      "xdotool mousemove --window $w 525 300 sleep 0.5 mousedown 1 sleep 0.3\n"
-      "for y in 310 320 330 340 350; do xdotool mousemove --window $w 530 $y sleep 0.1; done\n"
-      "xdotool sleep 0.3 mouseup 1 sleep 1 key ctrl+z sleep 0.5 key ctrl+q\n"
-      "wait $app\n";
+  const std::string drive = "timeout 300 '" + std::string(GRAFT_EXE) + "' gui --db '" + db.string() + "' --mesh '" +
+                            (db / "biped" / "biped_00_lo.off").string() + "' --save-session '" + session.string() +
+                            "' 2>'" + (dir / "app.log").string() +
+                            "' & app=$!\n"
+                            // Waits (at most 180 s) for a line of the app's status log: indexing and querying run in
+                            // the background and take longer on a loaded machine or under sanitizers.
+                            "wait_for() { for i in $(seq 1800); do grep -q \"$1\" '" +
+                            (dir / "app.log").string() +
+                            "' && return 0; sleep 0.1; done; return 1; }\n"
+                            "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
+                            "wait_for 'database indexed' || exit 3\n"
+                            "sleep 0.5\n"
+                            "xdotool windowfocus --sync $w\n"
+                            "xdotool mousemove --window $w 720 260 sleep 0.5 click 1\n"
+                            "wait_for 'regions retrieved' || exit 4\n"
+                            "sleep 0.5\n"
+                            "xdotool mousemove --window $w 525 300 sleep 0.5 mousedown 1 sleep 0.3\n"
+                            "for y in 310 320 330 340 350; do xdotool mousemove --window $w 530 $y sleep 0.1; done\n"
+                            "xdotool sleep 0.3 mouseup 1 sleep 1 key ctrl+z sleep 0.5 key ctrl+q\n"
+                            "wait $app\n";
   test::write_file(dir / "drive.sh", drive);
   const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + ::getpid() % 800) +
                           " -s '-screen 0 1280x800x24' sh '" + (dir / "drive.sh").string() + "' >'" +
                           (dir / "out.txt").string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
-      << "exit " << WEXITSTATUS(status) << "\n" << test::read_file(dir / "out.txt") << test::read_file(dir / "app.log");
+      << "exit " << WEXITSTATUS(status) << "\n"
+      << test::read_file(dir / "out.txt") << test::read_file(dir / "app.log");
   ASSERT_TRUE(fs::exists(session)) << test::read_file(dir / "out.txt");
   const auto j = nlohmann::json::parse(test::read_file(session));
   ASSERT_EQ(j["history"].size(), 3u) << j.dump(1).substr(0, 400);
@@ -573,23 +603,27 @@ TEST(GuiXvfb, SettingsPersistBetweenRuns) {
   const fs::path config = dir / "config";
   const fs::path db = GRAFT_DEFAULT_DB;
   const std::string app = "GRAFT_CONFIG_DIR='" + config.string() + "' timeout 300 '" + std::string(GRAFT_EXE) +
-                          "' gui --db '" + db.string() + "' --mesh '" + (db / "biped" / "biped_00_lo.off").string() + "'";
-  const std::string drive =
-      app + " --size 1000 --height 700 2>'" + (dir / "app1.log").string() + "' & pid=$!\n"
-      "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
-      "sleep 1\n"
-      "xdotool windowfocus --sync $w\n"
-      "xdotool key bracketright sleep 0.3 key bracketright sleep 0.3 key ctrl+q\n"
-      "wait $pid || exit 3\n"
-      "cp '" + (config / "settings.json").string() + "' '" + (dir / "first.json").string() + "' || exit 4\n" +
-      app + " --quit-after-frames 5 2>'" + (dir / "app2.log").string() + "' || exit 5\n";
+                          "' gui --db '" + db.string() + "' --mesh '" + (db / "biped" / "biped_00_lo.off").string() +
+                          "'";
+  const std::string drive = app + " --size 1000 --height 700 2>'" + (dir / "app1.log").string() +
+                            "' & pid=$!\n"
+                            "w=$(xdotool search --sync --name '^Graft$' | head -1)\n"
+                            "sleep 1\n"
+                            "xdotool windowfocus --sync $w\n"
+                            "xdotool key bracketright sleep 0.3 key bracketright sleep 0.3 key ctrl+q\n"
+                            "wait $pid || exit 3\n"
+                            "cp '" +
+                            (config / "settings.json").string() + "' '" + (dir / "first.json").string() +
+                            "' || exit 4\n" + app + " --quit-after-frames 5 2>'" + (dir / "app2.log").string() +
+                            "' || exit 5\n";
   test::write_file(dir / "drive.sh", drive);
   const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + (::getpid() + 400) % 800) +
                           " -s '-screen 0 1280x800x24' sh '" + (dir / "drive.sh").string() + "' >'" +
                           (dir / "out.txt").string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
-      << "exit " << WEXITSTATUS(status) << "\n" << test::read_file(dir / "out.txt") << test::read_file(dir / "app1.log");
+      << "exit " << WEXITSTATUS(status) << "\n"
+      << test::read_file(dir / "out.txt") << test::read_file(dir / "app1.log");
   const auto first = nlohmann::json::parse(test::read_file(dir / "first.json"));
   EXPECT_EQ(first["window"]["width"], 1000);
   EXPECT_EQ(first["window"]["height"], 700);

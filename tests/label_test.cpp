@@ -50,8 +50,10 @@ TEST(LabelFeatures, SeparateThinFromThick) {
   double head = 0, body = 0;
   int nh = 0, nb = 0;
   for (int f = 0; f < s.num_faces(); ++f) {
-    if (l.face[f] == 2) body += X(f, sdf), ++nb;
-    else head += X(f, sdf), ++nh;
+    if (l.face[f] == 2)
+      body += X(f, sdf), ++nb;
+    else
+      head += X(f, sdf), ++nh;
   }
   EXPECT_LT(head / nh, 0.9 * body / nb);  // the head is thinner
 }
@@ -163,10 +165,12 @@ TEST(LabelSymmetry, AnOddPartDoesNotTurnThePlaneAndASheetIsNotItsOwnMirror) {
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   Vec3 centre = Vec3::Zero();
   for (int f = 0; f < s.num_faces(); ++f) centre += g.area[f] * g.centroid[f] / g.total_area;
-  for (int f = 0; f < s.num_faces(); ++f) cov += g.area[f] * (g.centroid[f] - centre) * (g.centroid[f] - centre).transpose();
+  for (int f = 0; f < s.num_faces(); ++f)
+    cov += g.area[f] * (g.centroid[f] - centre) * (g.centroid[f] - centre).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   double nearest_axis = 90;
-  for (int k = 0; k < 3; ++k) nearest_axis = std::min(nearest_axis, angle_degrees(es.eigenvectors().col(k), Vec3(1, 0, 0)));
+  for (int k = 0; k < 3; ++k)
+    nearest_axis = std::min(nearest_axis, angle_degrees(es.eigenvectors().col(k), Vec3(1, 0, 0)));
   EXPECT_GT(nearest_axis, 4.0);  // the ball turns the axes off the mirror's normal
   const SymmetryPlane p = reflective_symmetry(s, g);
   EXPECT_LT(angle_degrees(p.normal, Vec3(1, 0, 0)), 2.0) << "axes off by " << nearest_axis << " degrees";
@@ -629,7 +633,7 @@ TEST(LabelAssignment, KeepsTheCandidatesThatMatchParts) {
   const Candidates c = candidate_assignments(m, S, fs, T, ft);
   ASSERT_EQ(c.distance.rows(), static_cast<Eigen::Index>(c.pairs.size()));
   ASSERT_EQ(c.distance.cols(), static_cast<Eigen::Index>(m.descriptors.size()));
-  EXPECT_GE(c.pairs.size(), fs.size() * 10);                        // at least k per face
+  EXPECT_GE(c.pairs.size(), fs.size() * 10);                         // at least k per face
   EXPECT_LE(c.pairs.size(), fs.size() * 10 * m.descriptors.size());  // at most k per descriptor
   const std::vector<InterArc> arcs = inter_mesh_arcs(m, S, T);
   EXPECT_EQ(arcs.size(), static_cast<std::size_t>(0.2 * c.pairs.size()));
@@ -684,7 +688,8 @@ TEST(LabelJoint, LabelsAPairWithMatchingParts) {
         want_b += (l.face[f] == label) * other.graph.area[f];
       }
       EXPECT_NEAR(got_a / a.graph.total_area, want_a / a.graph.total_area, 0.05) << "label " << label << " nu " << nu;
-      EXPECT_NEAR(got_b / other.graph.total_area, want_b / other.graph.total_area, 0.05) << "label " << label << " nu " << nu;
+      EXPECT_NEAR(got_b / other.graph.total_area, want_b / other.graph.total_area, 0.05)
+          << "label " << label << " nu " << nu;
     }
     if (nu == 0.0) {
       // Without the inter-mesh term the joint labeling is each mesh's own graph cut.

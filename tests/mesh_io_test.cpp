@@ -14,8 +14,7 @@ namespace {
 using test::temp_dir;
 using test::write_file;
 
-const char* kTetra =
-    "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+const char* kTetra = "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
 
 // Expects load to throw an InputError whose message contains every fragment.
 void expect_error(const fs::path& path, std::initializer_list<std::string> fragments, LoadOptions opt = {}) {

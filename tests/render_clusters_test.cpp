@@ -71,7 +71,8 @@ TEST(RenderClusters, EveryFaceIsInExactlyOneClusterOfBoundedSize) {
     for (std::uint32_t i = c.first; i < c.first + c.count; ++i) {
       const auto& t = m.triangles[set.order[i]];
       for (std::uint32_t v : t) EXPECT_LE(glm::length(m.positions[v] - c.center), c.radius);
-      const glm::vec3 n = glm::normalize(glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
+      const glm::vec3 n =
+          glm::normalize(glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
       EXPECT_GE(glm::dot(n, c.axis), c.cone_cos);
     }
   }

@@ -24,7 +24,8 @@ int channel_distance(const std::uint8_t* p, const Rgb8& c) {
 
 // GRAFT_TEST_DUMP=DIR writes the pictures of these tests there, to look at them.
 void dump(const Image& image, const std::string& name) {
-  if (const char* dir = std::getenv("GRAFT_TEST_DUMP"); dir && *dir) write_png(image, std::string(dir) + "/" + name + ".png");
+  if (const char* dir = std::getenv("GRAFT_TEST_DUMP"); dir && *dir)
+    write_png(image, std::string(dir) + "/" + name + ".png");
 }
 
 MeshData sphere(int subdivisions = 3) { return mesh_data_from(test::icosphere(subdivisions)); }
@@ -246,8 +247,9 @@ TEST_F(Offscreen, ClusterCullingLeavesEveryPixelAsItWas) {
         // ... while it did leave faces out: the far side of the closed sphere, the parts outside
         // the picture close up.
         std::size_t drawn = 0;
-        for (const auto& run : visible_face_runs(mesh.clusters(), camera.projection_matrix(1.25f) * camera.view_matrix(),
-                                                 camera.eye(), mesh.closed_outward())) {
+        for (const auto& run :
+             visible_face_runs(mesh.clusters(), camera.projection_matrix(1.25f) * camera.view_matrix(), camera.eye(),
+                               mesh.closed_outward())) {
           drawn += run[1];
         }
         if (data == &closed || zoom < 1.0f) {
@@ -410,17 +412,17 @@ TEST(Palette, LabelColorsFollowTheNameAndDifferWithinACategory) {
   EXPECT_EQ(label_color("tentacle"), label_color("tentacle"));
   EXPECT_NE(label_color("tentacle"), label_color("sucker"));
   const std::vector<std::vector<std::string>> categories = {
-      {"wing", "stabilizer", "rudder", "body"},                                   // Airplane
-      {"torso", "leg", "head", "back", "antenna"},                                // Ant
+      {"wing", "stabilizer", "rudder", "body"},     // Airplane
+      {"torso", "leg", "head", "back", "antenna"},  // Ant
       {"upperLeg", "upperArm", "torso", "lowerLeg", "lowerArm", "hand", "foot", "back", "head", "ear",
-       "tail"},                                                                   // Armadillo
-      {"wing", "tail", "head", "body", "leg"},                                    // Bird
-      {"tail", "fin", "body"},                                                    // Fish
-      {"torso", "leg", "head", "earhorn", "neck", "tail"},                        // FourLeg
-      {"thumb", "hand", "finger1", "finger2", "finger3", "finger4"},              // Hand
+       "tail"},                                                                           // Armadillo
+      {"wing", "tail", "head", "body", "leg"},                                            // Bird
+      {"tail", "fin", "body"},                                                            // Fish
+      {"torso", "leg", "head", "earhorn", "neck", "tail"},                                // FourLeg
+      {"thumb", "hand", "finger1", "finger2", "finger3", "finger4"},                      // Hand
       {"upperleg", "upperarm", "torso", "lowerleg", "lowerarm", "head", "hand", "foot"},  // Human
-      {"leg", "body"},                                                            // Octopus
-      {"torso", "leg", "head", "hand", "ear"},                                    // Teddy
+      {"leg", "body"},                                                                    // Octopus
+      {"torso", "leg", "head", "hand", "ear"},                                            // Teddy
       synth::family_labels("biped"),
       synth::family_labels("quadruped"),
   };

@@ -285,7 +285,8 @@ TEST(SelectQuery, AbsentLabelsSkipOrFar) {
   Ellipsoid without_base = e;
   without_base.axes[base_dim] = std::numeric_limits<double>::infinity();
   EXPECT_EQ(skip.query_entry(e, 1), skip.query_entry(without_base, 0));
-  std::printf("cap with the base skipped: IoU %.3f\n", weighted_iou(skip.query_entry(e, 1), truth, skip.vertex_areas(1)));
+  std::printf("cap with the base skipped: IoU %.3f\n",
+              weighted_iou(skip.query_entry(e, 1), truth, skip.vertex_areas(1)));
   // An ellipsoid hugging the base: Far finds nothing where the base is absent, Skip falls back on
   // the other labels.
   const auto base = vertices_with_label(source, "base");
@@ -398,8 +399,8 @@ TEST(SelectSubpart, WristDiskRetrievesTheWristsOfTheOtherBipeds) {
     EXPECT_GT(iou, 0.3) << entries[t].path << " retrieved " << got_area << " truth " << truth_area;
   }
   ASSERT_GE(n, 5);
-  std::printf("wrist disk (%zu vertices): mean IoU %.3f over %d bipeds (hypersphere %.3f)\n", disk.size(),
-              iou_sum / n, n, sphere_sum / n);
+  std::printf("wrist disk (%zu vertices): mean IoU %.3f over %d bipeds (hypersphere %.3f)\n", disk.size(), iou_sum / n,
+              n, sphere_sum / n);
   EXPECT_GT(iou_sum / n, 0.5);
 }
 
@@ -637,7 +638,8 @@ TEST(SelectQuery, SizedAnswerIsEmptyWhereTheMeaningIsAbsent) {
   // A region on "upper" is found on both.
   const auto upper = vertices_with_label(source, "upper");
   const Painted on_upper = painted_region(source, index.descriptor(0), upper);
-  EXPECT_FALSE(index.query_entry(fit_ellipsoid(source, index.descriptor(0), upper), 1, on_upper, AnswerOptions{}).empty());
+  EXPECT_FALSE(
+      index.query_entry(fit_ellipsoid(source, index.descriptor(0), upper), 1, on_upper, AnswerOptions{}).empty());
 }
 
 // Landmarks from labels alone, on the two-armed sphere: a tip per arm (each other's partner),
@@ -698,8 +700,8 @@ TEST(SelectEvaluate, SizedAnswersBeatTheEllipsoidOnPsbHumanLandmarks) {
     auto& s = sized["balanced"]["Human"];
     auto& p = paper["balanced"]["Human"];
     std::printf("PSB Human landmarks %s: IoU %.3f (q<1: %.3f), hit %.3f (%.3f), empty %.3f (%.3f), %d cases\n",
-                k.c_str(), s[k].mean(), p[k].mean(), s[k + "/hit"].mean(), p[k + "/hit"].mean(),
-                s[k + "/empty"].mean(), p[k + "/empty"].mean(), s[k].count);
+                k.c_str(), s[k].mean(), p[k].mean(), s[k + "/hit"].mean(), p[k + "/hit"].mean(), s[k + "/empty"].mean(),
+                p[k + "/empty"].mean(), s[k].count);
     EXPECT_GT(s[k].count, 400);
     EXPECT_EQ(s[k + "/empty"].mean(), 0.0);
     EXPECT_GT(s[k].mean(), p[k].mean());

@@ -304,8 +304,8 @@ TEST(SemanticStore, EntryDecodingRejectsDamage) {
   semantic::DescriptorOptions d;
   d.method = geodesic::Method::Heat;
   const auto descriptor = semantic::compute_descriptor(mesh, d);
-  const std::string bytes = semantic::encode_stored_mesh("biped_00_lo.off", 1, 2, &mesh, &descriptor,
-                                                         semantic::StoredMesh::Labeled, "");
+  const std::string bytes =
+      semantic::encode_stored_mesh("biped_00_lo.off", 1, 2, &mesh, &descriptor, semantic::StoredMesh::Labeled, "");
   std::vector<std::uint64_t> buffer((bytes.size() + 7) / 8);
   std::memcpy(buffer.data(), bytes.data(), bytes.size());
   const char* data = reinterpret_cast<const char*>(buffer.data());

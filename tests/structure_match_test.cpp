@@ -20,7 +20,8 @@ using structure::NodePair;
 using structure::ReebGraph;
 
 // A hand-made graph: node k gets f_mean k / 10, area 1 / n and a descriptor from `desc`.
-ReebGraph small_graph(int n, const std::vector<std::pair<int, int>>& arcs, const std::vector<std::vector<double>>& desc) {
+ReebGraph small_graph(int n, const std::vector<std::pair<int, int>>& arcs,
+                      const std::vector<std::vector<double>>& desc) {
   ReebGraph g;
   g.nodes.resize(n);
   for (int k = 0; k < n; ++k) {
@@ -47,11 +48,10 @@ BoostDag to_boost(const ReebGraph& g) {
 int oracle_size(const ReebGraph& a, const ReebGraph& b) {
   const BoostDag da = to_boost(a), db = to_boost(b);
   int best = 0;
-  boost::mcgregor_common_subgraphs_maximum_unique(
-      da, db, false, [&](auto, auto, std::size_t size) {
-        best = std::max(best, static_cast<int>(size));
-        return true;
-      });
+  boost::mcgregor_common_subgraphs_maximum_unique(da, db, false, [&](auto, auto, std::size_t size) {
+    best = std::max(best, static_cast<int>(size));
+    return true;
+  });
   return best;
 }
 
@@ -72,10 +72,10 @@ TEST(StructureMatch, NodeStructureCountsTheSubgraph) {
   EXPECT_EQ(s[0].sub_n, 5);
   EXPECT_EQ(s[0].out, 2);
   EXPECT_EQ(s[3].in, 2);
-  EXPECT_EQ(s[1].sub_n, 3);          // 1, 3, 4
+  EXPECT_EQ(s[1].sub_n, 3);  // 1, 3, 4
   EXPECT_EQ(s[1].sub_in, 1 + 2 + 1);
   EXPECT_EQ(s[1].sub_out, 1 + 1 + 0);
-  EXPECT_DOUBLE_EQ(s[1].sub_s, 0.4);  // arcs 1->3 and 3->4, heads of area 0.2
+  EXPECT_DOUBLE_EQ(s[1].sub_s, 0.4);            // arcs 1->3 and 3->4, heads of area 0.2
   const auto r = structure::relevant_nodes(s);  // mean sub_n = (5 + 3 + 3 + 2 + 1) / 5
   EXPECT_EQ(std::vector<char>(r.begin(), r.end()), (std::vector<char>{1, 1, 1, 0, 0}));
 }

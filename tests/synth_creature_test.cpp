@@ -150,8 +150,9 @@ TEST_P(SynthFamily, CreaturesAreCleanLabeledManifolds) {
       EXPECT_GE(q.t, 0.0);
       EXPECT_LE(q.t, 1.0);
       EXPECT_LE(std::abs(q.angle), M_PI + 1e-12);
-      const int label = static_cast<int>(std::find(c.label_names.begin(), c.label_names.end(),
-                                                   c.canonical.bone_parts[q.bone]) - c.label_names.begin());
+      const int label =
+          static_cast<int>(std::find(c.label_names.begin(), c.label_names.end(), c.canonical.bone_parts[q.bone]) -
+                           c.label_names.begin());
       agree += vertex_labels[v].count(label) > 0;
     }
     EXPECT_EQ(agree, s.num_vertices());
@@ -164,7 +165,8 @@ TEST_P(SynthFamily, SameParametersGiveIdenticalMeshes) {
   const Creature ca = make_creature(pa), cb = make_creature(pb);
   ASSERT_EQ(ca.surface.vertices.size(), cb.surface.vertices.size());
   ASSERT_EQ(ca.surface.faces, cb.surface.faces);
-  for (std::size_t v = 0; v < ca.surface.vertices.size(); ++v) ASSERT_EQ(ca.surface.vertices[v], cb.surface.vertices[v]);
+  for (std::size_t v = 0; v < ca.surface.vertices.size(); ++v)
+    ASSERT_EQ(ca.surface.vertices[v], cb.surface.vertices[v]);
   EXPECT_EQ(ca.face_label, cb.face_label);
   EXPECT_EQ(canonical_csv(ca.canonical), canonical_csv(cb.canonical));
 }

@@ -118,10 +118,11 @@ TEST(TransferDirection, TiltAroundTheRimTurnsTheNewPartByItsAngle) {
   o.adjust.twist_deg = 90.0;
   o.adjust.scale = 1.2;
   const SwapResult twisted = swap_region(input, p->da(), head, input, p->db_(), head, o);
-  std::printf("[head onto itself] direction %.1f deg; tilted 30: %.1f deg; twisted 90 and scaled 1.2: %.1f deg, scale "
-              "%.3f\n",
-              worst_direction(same), worst_direction(tilted), worst_direction(twisted),
-              twisted.report.alignments[0].transform.scale);
+  std::printf(
+      "[head onto itself] direction %.1f deg; tilted 30: %.1f deg; twisted 90 and scaled 1.2: %.1f deg, scale "
+      "%.3f\n",
+      worst_direction(same), worst_direction(tilted), worst_direction(twisted),
+      twisted.report.alignments[0].transform.scale);
   EXPECT_LT(worst_direction(same), 5.0);
   EXPECT_NEAR(worst_direction(tilted), 30.0, 8.0);
   EXPECT_NEAR(twisted.report.alignments[0].transform.scale / same.report.alignments[0].transform.scale, 1.2, 1e-9);

@@ -60,9 +60,10 @@ TEST(TransferSynth, SemanticAlignmentAcrossResolutionsIsNotWorseThanGeometric) {
         err[variant][1] = std::max(err[variant][1], (al.transform.apply(rot * c + shift) - c).norm());
       }
     }
-    std::printf("[creature %s, 1.5k -> 4k vertices] rotation error: rim semantic %.4f rad, rim geometric %.4f rad, "
-                "whole region %.4f rad; translation error: %.4f, %.4f, %.4f\n",
-                label, err[0][0], err[1][0], err[2][0], err[0][1], err[1][1], err[2][1]);
+    std::printf(
+        "[creature %s, 1.5k -> 4k vertices] rotation error: rim semantic %.4f rad, rim geometric %.4f rad, "
+        "whole region %.4f rad; translation error: %.4f, %.4f, %.4f\n",
+        label, err[0][0], err[1][0], err[2][0], err[0][1], err[1][1], err[2][1]);
     EXPECT_LE(err[0][0], err[1][0] + 0.02) << label;
     EXPECT_LE(err[0][1], err[1][1] + 0.005) << label;
     // The rim alone leaves the hands' roll free (nearly circular wrists, mirrored descriptors);
@@ -83,8 +84,8 @@ TEST(TransferSynth, HeadSwapBetweenTwoCreaturesIsOneCleanSurface) {
   const auto b = synth::make_creature(synth::random_valid_params("biped", rng), {3000});
   const Mesh input = to_mesh(a), target = to_mesh(b);
   auto p = index_pair(input, target);
-  const auto r = swap_region(input, p->index->descriptor(0), input.label_vertices(input.labels().find("head")),
-                             target, p->index->descriptor(1), target.label_vertices(target.labels().find("head")));
+  const auto r = swap_region(input, p->index->descriptor(0), input.label_vertices(input.labels().find("head")), target,
+                             p->index->descriptor(1), target.label_vertices(target.labels().find("head")));
   const SurfaceCheck c = check_surface(r.mesh);
   std::printf("[creature head swap] %d vertices, max gap %.4g, self-intersections %d\n", r.mesh.num_vertices(),
               r.report.max_gap, c.self_intersections);

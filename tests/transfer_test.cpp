@@ -262,11 +262,11 @@ TEST(TransferAlign, SemanticAlignmentIsNotWorseThanGeometricWithKnownMotion) {
 
 TEST(TransferSwap, SphereHeadSwapIsOneCleanLabeledSurface) {
   const Mesh input = quadrant_sphere(3);
-  const Mesh target = moved(quadrant_sphere(3, true), Eigen::AngleAxisd(0.5, Vec3::UnitZ()).toRotationMatrix(),
-                            Vec3(2, 0, 0));
+  const Mesh target =
+      moved(quadrant_sphere(3, true), Eigen::AngleAxisd(0.5, Vec3::UnitZ()).toRotationMatrix(), Vec3(2, 0, 0));
   auto p = index_pair(input, target);
-  const auto r = swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(),
-                             label_vertices(target, "head"));
+  const auto r =
+      swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(), label_vertices(target, "head"));
   expect_clean(input, r, "sphere", 0.05);  // as for PSB swaps; 0.073 of 3.46 measured
   EXPECT_EQ(r.report.components, 1);
   EXPECT_LT(r.report.max_gap, 0.1);
@@ -283,8 +283,8 @@ TEST(TransferSwap, TheDonorsPartReplacesTheRemovedOne) {
   const Vec3 shift(2, 0, 0);
   const Mesh target = moved(domed_quadrant_sphere(3), rot, shift);
   auto p = index_pair(input, target);
-  const auto r = swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(),
-                             label_vertices(target, "head"));
+  const auto r =
+      swap_region(input, p->da(), label_vertices(input, "head"), target, p->db_(), label_vertices(target, "head"));
   // The donor's patch is cut at the ring Eq. 5-6 choose, up the dome where its loop is narrower
   // than the hole's: 0.24 of 3.46 measured.
   expect_clean(input, r, "domed head", 0.1);
@@ -317,9 +317,10 @@ TEST(TransferSwap, TheDonorsPartReplacesTheRemovedOne) {
   ASSERT_GT(gaps.size(), 20u);
   std::sort(gaps.begin(), gaps.end());
   const double gap_max = gaps.back();
-  std::printf("[domed head] apex %.4f from the donor's, old top %.3f from the result, new head vertices above "
-              "z = 0.8: %zu, max %.4f from the donor's head (scale %.3f)\n",
-              apex_gap, old_top_gap, gaps.size(), gap_max, to_input.scale);
+  std::printf(
+      "[domed head] apex %.4f from the donor's, old top %.3f from the result, new head vertices above "
+      "z = 0.8: %zu, max %.4f from the donor's head (scale %.3f)\n",
+      apex_gap, old_top_gap, gaps.size(), gap_max, to_input.scale);
   EXPECT_LT(apex_gap, 0.02);
   EXPECT_GT(apex.z(), 1.5);
   EXPECT_GT(old_top_gap, 0.3);
@@ -383,8 +384,8 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
     // it plus one per hole.
     const auto in_p = label_patches(input), tg_p = label_patches(target);
     for (const auto& [name, count] : label_patches(r.mesh)) {
-      const int allowed = (in_p.count(name) ? in_p.at(name) : 0) + (tg_p.count(name) ? tg_p.at(name) : 0) +
-                          r.report.components;
+      const int allowed =
+          (in_p.count(name) ? in_p.at(name) : 0) + (tg_p.count(name) ? tg_p.at(name) : 0) + r.report.components;
       EXPECT_LE(count, allowed) << c.name << ": label " << name;
     }
     // Seam smoothness is measured.

@@ -82,7 +82,8 @@ fs::path shipped_model_for(const Mesh& mesh) {
 
 int run_map(const Args& a) {
   if (a.source.empty() || a.target.empty() || a.out.empty()) {
-    std::cerr << "error: graft correspond needs --source, --target and --out (or a subcommand: train, generate, eval)\n";
+    std::cerr
+        << "error: graft correspond needs --source, --target and --out (or a subcommand: train, generate, eval)\n";
     return 2;
   }
   cr::set_torch_threads(a.threads);
@@ -134,7 +135,8 @@ int run_train(const Args& a) {
   cr::set_torch_threads(a.threads);
   const std::vector<fs::path> paths = cr::ground_truth_meshes(a.db);
   if (paths.empty())
-    throw InputError(a.db + ": no mesh with a <stem>_canonical.csv beside it (generate them with `graft correspond "
+    throw InputError(a.db +
+                     ": no mesh with a <stem>_canonical.csv beside it (generate them with `graft correspond "
                      "generate` or `graft generate`)");
   std::vector<cr::GroundTruthMesh> meshes;
   for (const fs::path& p : paths) meshes.push_back(cr::load_ground_truth_mesh(p));
@@ -215,13 +217,21 @@ int run_eval_landmarks(const Args& a, const cr::CorrespondModel& model) {
   o.refine = !a.no_refine;
   o.max_size_ratio = a.max_ratio;
   const cr::LandmarkScore s = cr::evaluate_landmarks(net, model, pairs, o);
-  std::printf("%d ordered pairs, %d landmark points: %.1f%% within 0.1, %.1f%% within 0.25, mean error %.4f, %.0f ms a pair\n",
-              s.pairs, s.points, 100 * s.within_01, 100 * s.within_025, s.mean_error, s.mean_pair_ms);
+  std::printf(
+      "%d ordered pairs, %d landmark points: %.1f%% within 0.1, %.1f%% within 0.25, mean error %.4f, %.0f ms a pair\n",
+      s.pairs, s.points, 100 * s.within_01, 100 * s.within_025, s.mean_error, s.mean_pair_ms);
   if (!a.json.empty()) {
-    nlohmann::json j = {{"model", a.model}, {"db", a.db}, {"protocol", "landmarks"}, {"pairs", s.pairs},
-                        {"points", s.points}, {"within_0.1", s.within_01}, {"within_0.25", s.within_025},
-                        {"mean_error", s.mean_error}, {"mean_pair_ms", s.mean_pair_ms},
-                        {"assignment", a.assignment}, {"refinement", !a.no_refine}};
+    nlohmann::json j = {{"model", a.model},
+                        {"db", a.db},
+                        {"protocol", "landmarks"},
+                        {"pairs", s.pairs},
+                        {"points", s.points},
+                        {"within_0.1", s.within_01},
+                        {"within_0.25", s.within_025},
+                        {"mean_error", s.mean_error},
+                        {"mean_pair_ms", s.mean_pair_ms},
+                        {"assignment", a.assignment},
+                        {"refinement", !a.no_refine}};
     write_text_atomically(a.json, json_fields::dump(j, 2) + "\n");
   }
   return 0;
@@ -274,7 +284,8 @@ const Registration reg{
       cmd.add_flag("--no-refine", a->no_refine, "skip the outlier refinement of Eqs. 6-7");
       cmd.add_option("--candidates", a->candidates, "reference vertices kept per vertex")->capture_default_str();
       cmd.add_option("--threads", a->threads, "libtorch threads (0: every core)")->capture_default_str();
-      cmd.add_option("--max-ratio", a->max_ratio, "refuse meshes with more than this many times the reference's vertices")
+      cmd.add_option("--max-ratio", a->max_ratio,
+                     "refuse meshes with more than this many times the reference's vertices")
           ->capture_default_str();
 
       CLI::App* train = cmd.add_subcommand("train", "trains the dense-correspondence network (progress, resumable)");

@@ -51,18 +51,19 @@ int run(const Args& a) {
   return 0;
 }
 
-const Registration reg{"descriptor", "writes the per-vertex semantic descriptor as CSV", [](CLI::App& cmd) {
-                         auto a = std::make_shared<Args>();
-                         cmd.add_option("mesh", a->mesh, "labeled mesh (.off .obj .ply .stl)")->required();
-                         cmd.add_option("--labels", a->labels, "label file (default: found next to the mesh)");
-                         cmd.add_option("--out", a->out, "CSV: a header of label names, one row per vertex")->required();
-                         cmd.add_flag("--normalized", a->normalized, "scale the distances (see --normalization)");
-                         cmd.add_option("--normalization", a->normalization, "with --normalized: max (per label) or area")
-                             ->check(CLI::IsMember({"max", "area", "none"}))
-                             ->capture_default_str();
-                         add_indexing_flags(cmd, a->flags);
-                         return [a] { return run(*a); };
-                       }};
+const Registration reg{
+    "descriptor", "writes the per-vertex semantic descriptor as CSV", [](CLI::App& cmd) {
+      auto a = std::make_shared<Args>();
+      cmd.add_option("mesh", a->mesh, "labeled mesh (.off .obj .ply .stl)")->required();
+      cmd.add_option("--labels", a->labels, "label file (default: found next to the mesh)");
+      cmd.add_option("--out", a->out, "CSV: a header of label names, one row per vertex")->required();
+      cmd.add_flag("--normalized", a->normalized, "scale the distances (see --normalization)");
+      cmd.add_option("--normalization", a->normalization, "with --normalized: max (per label) or area")
+          ->check(CLI::IsMember({"max", "area", "none"}))
+          ->capture_default_str();
+      add_indexing_flags(cmd, a->flags);
+      return [a] { return run(*a); };
+    }};
 
 }  // namespace
 }  // namespace graft::cli::descriptor_command

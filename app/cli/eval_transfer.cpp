@@ -139,9 +139,10 @@ int run(const Args& a) {
   }
   all.print("all");
   out["overall"] = all.json();
-  std::printf("(direction error in degrees, gap over the bounding diagonal, align and fuse in ms; %zu labels skipped "
-              "as not parts)\n",
-              result.skipped.size());
+  std::printf(
+      "(direction error in degrees, gap over the bounding diagonal, align and fuse in ms; %zu labels skipped "
+      "as not parts)\n",
+      result.skipped.size());
   for (const auto& c : result.cases) {
     if (c.in_place) continue;
     std::string dirs;
@@ -159,8 +160,9 @@ int run(const Args& a) {
 
 std::function<int()> add_subcommand(CLI::App& eval, CLI::App*& sub) {
   auto a = std::make_shared<Args>();
-  sub = eval.add_subcommand("transfer", "swaps of every part label between meshes of a category: clean, refused, "
-                                        "direction error, seam gap, times");
+  sub = eval.add_subcommand("transfer",
+                            "swaps of every part label between meshes of a category: clean, refused, "
+                            "direction error, seam gap, times");
   sub->add_option("--db", a->db, "labeled database; categories are its sub-folders")->required();
   sub->add_option("--json", a->json, "write every swap here");
   sub->add_option("--category", a->groups, "only these categories (sub-folder names)");

@@ -58,8 +58,7 @@ const Registration reg{"generate", "writes a labeled synthetic database (meshes,
                          auto a = std::make_shared<Args>();
                          cmd.add_option("--out", a->out, "output folder (created if missing)")->required();
                          cmd.add_option("--seed", a->seed, "random seed")->capture_default_str();
-                         cmd.add_option("--count", a->count, "creatures per family (1..1000)")
-                             ->capture_default_str();
+                         cmd.add_option("--count", a->count, "creatures per family (1..1000)")->capture_default_str();
                          cmd.footer(kFooter);
                          return [a] { return run(*a); };
                        }};

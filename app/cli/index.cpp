@@ -36,12 +36,14 @@ int run(const Args& a) {
     so.loaded = &db;
     semantic::StoreReport report;
     const auto store = semantic::Store::update(a.db, so, &report);
-    store_json = {{"folder", escape_text(store.folder().string())},
-                  {"bytes", store.mapped_bytes()},
-                  {"kept", report.kept},
-                  {"written", report.indexed.size()},
-                  {"rejected", report.rejected},
-                  {"timings_ms", {{"update", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count()}}}};
+    store_json = {
+        {"folder", escape_text(store.folder().string())},
+        {"bytes", store.mapped_bytes()},
+        {"kept", report.kept},
+        {"written", report.indexed.size()},
+        {"rejected", report.rejected},
+        {"timings_ms",
+         {{"update", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count()}}}};
   }
   warn_about_entries(db);
   nlohmann::json meshes = nlohmann::json::array();
@@ -71,14 +73,14 @@ int run(const Args& a) {
   std::vector<std::string> skipped;
   for (const auto& why : db.skipped()) skipped.push_back(escape_text(why));
   nlohmann::json out{{"db", escape_text(a.db)},
-                           {"method", a.flags.method},
-                           {"label_space", db.label_space()},
-                           {"meshes", meshes},
-                           {"labeled", db.num_labeled()},
-                           {"unlabeled", static_cast<int>(db.entries().size()) - db.num_labeled() - broken},
-                           {"broken", broken},
-                           {"skipped", skipped},
-                           {"timings_ms", {{"total", total_ms}}}};
+                     {"method", a.flags.method},
+                     {"label_space", db.label_space()},
+                     {"meshes", meshes},
+                     {"labeled", db.num_labeled()},
+                     {"unlabeled", static_cast<int>(db.entries().size()) - db.num_labeled() - broken},
+                     {"broken", broken},
+                     {"skipped", skipped},
+                     {"timings_ms", {{"total", total_ms}}}};
   if (!store_json.is_null()) out["store"] = store_json;
   // Label names are checked to be UTF-8 when read; `replace` is the net for anything else.
   if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(out, 2));

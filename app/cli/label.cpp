@@ -53,7 +53,7 @@ label::TrainOptions train_options(const Args& a) {
   label::TrainOptions o;
   o.boost.rounds = a.rounds;
   o.max_faces_per_mesh = a.faces_per_mesh;
-  o.context = a.context == "on" ? label::TrainOptions::Context::on
+  o.context = a.context == "on"    ? label::TrainOptions::Context::on
               : a.context == "off" ? label::TrainOptions::Context::off
                                    : label::TrainOptions::Context::choose;
   return o;
@@ -71,10 +71,11 @@ int run_train(const Args& a) {
   to.progress = stderr_progress("training");
   const label::Model model = label::train(names, label::examples(meshes, names), to);
   label::save_model(model, a.out);
-  std::printf("trained %zu classifiers on %zu meshes in %.1f s (%s, lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
-              model.labels.size(), meshes.size(), ms_since(t0) / 1000.0,
-              model.stage1.empty() ? "one stage" : "two stages with context", model.params.lambda, model.params.mu,
-              model.params.nu, model.info.value("holdout_accuracy", -1.0), a.out.c_str());
+  std::printf(
+      "trained %zu classifiers on %zu meshes in %.1f s (%s, lambda %g, mu %g, nu %g, held-out accuracy %.3f): %s\n",
+      model.labels.size(), meshes.size(), ms_since(t0) / 1000.0,
+      model.stage1.empty() ? "one stage" : "two stages with context", model.params.lambda, model.params.mu,
+      model.params.nu, model.info.value("holdout_accuracy", -1.0), a.out.c_str());
   return 0;
 }
 
@@ -90,8 +91,8 @@ int run_apply(const Args& a) {
   const label::LabelResult r = label::apply(model, p);
   const double label_ms = ms_since(t1);
   save_psb_labels(label::to_labels(model, r.labels), a.out);
-  std::printf("labeled %d faces in %.0f ms (features %.0f ms, classifiers + graph cut %.0f ms): %s\n",
-              mesh.num_faces(), ms_since(t0), p.feature_ms, label_ms, a.out.c_str());
+  std::printf("labeled %d faces in %.0f ms (features %.0f ms, classifiers + graph cut %.0f ms): %s\n", mesh.num_faces(),
+              ms_since(t0), p.feature_ms, label_ms, a.out.c_str());
   return 0;
 }
 
@@ -99,8 +100,9 @@ int run_pair(const Args& a) {
   const label::Model model = label::load_model(a.model);
   // Before any feature is computed.
   if (!model.assignment.trained)
-    throw InputError(a.model + ": the labeling model has no assignment classifier for joint labeling (it was "
-                               "trained on fewer than two meshes, or by an older graft: model version 1); train it again");
+    throw InputError(a.model +
+                     ": the labeling model has no assignment classifier for joint labeling (it was "
+                     "trained on fewer than two meshes, or by an older graft: model version 1); train it again");
   const Mesh ma = load_mesh(a.mesh, bare_mesh()), mb = load_mesh(a.mesh_b, bare_mesh());
   const auto t0 = std::chrono::steady_clock::now();
   const label::PreparedMesh pa = label::prepare(ma.to_surface(), model.features);
@@ -124,12 +126,19 @@ int run_pair(const Args& a) {
     for (std::size_t f = 0; f < r.b.labels.size(); ++f)
       if (r.b.labels[f] == l) area_b += pb.graph.area[f], ++fb;
     if (fa == 0 && fb == 0) continue;
-    parts.push_back({{"label", model.labels[l]}, {"faces_a", fa}, {"faces_b", fb},
-                     {"area_fraction_a", area_a / pa.graph.total_area}, {"area_fraction_b", area_b / pb.graph.total_area},
+    parts.push_back({{"label", model.labels[l]},
+                     {"faces_a", fa},
+                     {"faces_b", fb},
+                     {"area_fraction_a", area_a / pa.graph.total_area},
+                     {"area_fraction_b", area_b / pb.graph.total_area},
                      {"matched", fa > 0 && fb > 0}});
   }
-  const nlohmann::json out{{"mesh_a", a.mesh}, {"mesh_b", a.mesh_b}, {"labels_a", la.string()},
-                           {"labels_b", lb.string()}, {"inter_mesh_arcs", r.inter_arcs}, {"nu", r.nu},
+  const nlohmann::json out{{"mesh_a", a.mesh},
+                           {"mesh_b", a.mesh_b},
+                           {"labels_a", la.string()},
+                           {"labels_b", lb.string()},
+                           {"inter_mesh_arcs", r.inter_arcs},
+                           {"nu", r.nu},
                            {"parts", parts}};
   write_text_atomically(fs::path(a.out) / "correspondence.json", json_fields::dump(out, 2));
   std::printf("jointly labeled %d + %d faces in %.0f ms (%d inter-mesh arcs, nu %g): %s\n", ma.num_faces(),
@@ -172,7 +181,8 @@ void print_table(const label::Evaluation& ev, bool cross) {
 
 int run_eval(const Args& a) {
   label::Evaluation ev;
-  nlohmann::json out{{"db", a.db}, {"protocol", "Eq. 5 of van Kaick et al. 2011 per pair of meshes, mean per category"}};
+  nlohmann::json out{{"db", a.db},
+                     {"protocol", "Eq. 5 of van Kaick et al. 2011 per pair of meshes, mean per category"}};
   if (!a.model.empty()) {
     const label::Model model = label::load_model(a.model);
     const label::Dataset data = label::load_dataset(a.db, model.features, stderr_progress("features"), a.categories);
@@ -210,9 +220,10 @@ const Registration reg{
       train->add_option("--category", a->categories, "only these sub-folders");
       train->add_option("--rounds", a->rounds, "boosting rounds per label")->capture_default_str();
       train->add_option("--faces-per-mesh", a->faces_per_mesh, "training faces drawn per mesh")->capture_default_str();
-      train->add_option("--context", a->context,
-                        "contextual label features (a second classifier stage): on, off, or choose (kept if "
-                        "better on the held-out meshes)")
+      train
+          ->add_option("--context", a->context,
+                       "contextual label features (a second classifier stage): on, off, or choose (kept if "
+                       "better on the held-out meshes)")
           ->check(CLI::IsMember({"choose", "on", "off"}))
           ->capture_default_str();
 
@@ -222,12 +233,14 @@ const Registration reg{
       apply->add_option("--out", a->out, "labels file to write (PSB format)")->required();
       apply->add_flag("--unary-only", a->unary_only, "most probable label per face, no graph cut");
 
-      CLI::App* pair = cmd.add_subcommand("pair", "joint labeling of two meshes: both label files and the part correspondence");
+      CLI::App* pair =
+          cmd.add_subcommand("pair", "joint labeling of two meshes: both label files and the part correspondence");
       pair->add_option("--model", a->model, "model from `graft label train`")->required();
       pair->add_option("mesh_a", a->mesh, "first mesh")->required();
       pair->add_option("mesh_b", a->mesh_b, "second mesh")->required();
       pair->add_option("--out-dir", a->out, "folder for <stem>_labels.txt of both and correspondence.json")->required();
-      pair->add_option("--nu", a->nu, "weight of the inter-mesh term (Eq. 4); default: the model's, from its grid search");
+      pair->add_option("--nu", a->nu,
+                       "weight of the inter-mesh term (Eq. 4); default: the model's, from its grid search");
 
       CLI::App* eval = cmd.add_subcommand("eval", "Eq. 5 accuracy (van Kaick et al. 2011) per pair and per category");
       eval->add_option("--model", a->model, "model to evaluate; without it, train and test on splits of each category");

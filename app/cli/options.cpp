@@ -13,7 +13,8 @@ void add_indexing_flags(CLI::App& cmd, IndexingFlags& flags) {
   cmd.add_option("--method", flags.method, "geodesics: exact (window propagation) or heat (fast)")
       ->check(CLI::IsMember({"exact", "heat"}))
       ->capture_default_str();
-  cmd.add_option("--cache-dir", flags.cache_dir, "descriptor cache folder (default: $GRAFT_CACHE_DIR or ~/.cache/graft)");
+  cmd.add_option("--cache-dir", flags.cache_dir,
+                 "descriptor cache folder (default: $GRAFT_CACHE_DIR or ~/.cache/graft)");
   cmd.add_flag("--no-cache", flags.no_cache, "neither read nor write the descriptor cache");
   cmd.add_option("--threads", flags.threads, "worker threads (0: every core)")->capture_default_str();
 }
@@ -41,7 +42,8 @@ void warn_about_entries(const semantic::Database& db) {
     if (!e.error.empty()) {
       std::cerr << "warning: skipped " << escape_text(e.error) << "\n";
     } else if (!e.labeled()) {
-      std::cerr << "warning: " << escape_text(e.path.string()) << " has no labels: listed as unlabeled, skipped by queries\n";
+      std::cerr << "warning: " << escape_text(e.path.string())
+                << " has no labels: listed as unlabeled, skipped by queries\n";
     }
   }
 }
@@ -54,7 +56,8 @@ void warn_about_store_entries(const semantic::Store& store) {
     } else if (e.mesh->status == semantic::StoredMesh::Broken) {
       std::cerr << "warning: skipped " << escape_text(e.mesh->message) << "\n";
     } else if (!e.mesh->labeled()) {
-      std::cerr << "warning: " << escape_text(e.path.string()) << " has no labels: listed as unlabeled, skipped by queries\n";
+      std::cerr << "warning: " << escape_text(e.path.string())
+                << " has no labels: listed as unlabeled, skipped by queries\n";
     }
   }
 }

@@ -35,13 +35,17 @@ double ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The command in the order its JSON reports it (mesh, index, fit, answers, timings), each step a few
+// lines over core/select that adds its fields to the one JSON object.
+// NOLINTNEXTLINE(readability-function-size): see above.
 int run(const Args& a) {
   if (a.mode == "structural") return query_structural::run(a.db, a.mesh, a.selection, a.json, a.function);
   LoadOptions lo;
   if (!a.labels.empty()) lo.labels = a.labels;
   auto mesh = std::make_shared<Mesh>(load_mesh(a.mesh, lo));
   if (!mesh->has_labels()) {
-    throw InputError(a.mesh + ": the mesh has no labels, so a selection on it has no semantic descriptor "
+    throw InputError(a.mesh +
+                     ": the mesh has no labels, so a selection on it has no semantic descriptor "
                      "(give --labels, or label it with `graft label apply`)");
   }
   const std::vector<int> selection = read_selection(a.selection, mesh->num_vertices());
@@ -79,8 +83,8 @@ int run(const Args& a) {
       std::error_code ec;
       const fs::path want = fs::weakly_canonical(a.mesh, ec);
       for (std::size_t i = 0; i < paths.size() && source < 0; ++i) {
-        if (paths[i].filename() == want.filename() && fs::weakly_canonical(paths[i], ec) == want && store->entries()[i].mesh &&
-            store->entries()[i].mesh->labeled()) {
+        if (paths[i].filename() == want.filename() && fs::weakly_canonical(paths[i], ec) == want &&
+            store->entries()[i].mesh && store->entries()[i].mesh->labeled()) {
           source = static_cast<int>(i);
         }
       }
@@ -90,7 +94,8 @@ int run(const Args& a) {
       source = store_index->add(*mesh, *descriptor);
       paths.push_back(a.mesh);
     }
-    source_descriptor = semantic::aligned_descriptor(*descriptor, store_index->label_space(), semantic::kDefaultNormalization);
+    source_descriptor =
+        semantic::aligned_descriptor(*descriptor, store_index->label_space(), semantic::kDefaultNormalization);
   } else {
     db = semantic::Database::open(a.db, options);
     warn_about_entries(*db);
@@ -113,7 +118,8 @@ int run(const Args& a) {
   const double fit_ms = ms(t0);
   const select::Painted painted = select::painted_region(*source_mesh, source_descriptor, selection);
   const auto t1 = std::chrono::steady_clock::now();
-  const auto results = store_index ? store_index->query(ellipsoid, painted, answer) : index->query(ellipsoid, painted, answer);
+  const auto results =
+      store_index ? store_index->query(ellipsoid, painted, answer) : index->query(ellipsoid, painted, answer);
   const double query_ms = ms(t1);
   const std::function<double(int)> total_area = [&](int entry) {
     return store_index ? store_index->total_area(entry) : index->total_area(entry);
@@ -125,30 +131,37 @@ int run(const Args& a) {
     // JSON has no infinity: an unconstrained axis is written as null.
     axes.push_back(std::isfinite(ellipsoid.axes[i]) ? nlohmann::json(ellipsoid.axes[i]) : nlohmann::json());
   }
-  nlohmann::json out{{"source", a.mesh},
-                     {"labels", label_space},
-                     {"ellipsoid", {{"center", center}, {"axes", axes}, {"evaluations", ellipsoid.evaluations},
-                                    {"energy", ellipsoid.energy}}},
-                     {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
-                     {"selection_size", selection.size()},
-                     {"normalization", a.normalization},
-                     {"energy", a.energy},
-                     {"extent", a.extent},
-                     {"scale", a.scale},
-                     {"painted_share", painted.share}};
+  nlohmann::json out{
+      {"source", a.mesh},
+      {"labels", label_space},
+      {"ellipsoid",
+       {{"center", center}, {"axes", axes}, {"evaluations", ellipsoid.evaluations}, {"energy", ellipsoid.energy}}},
+      {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
+      {"selection_size", selection.size()},
+      {"normalization", a.normalization},
+      {"energy", a.energy},
+      {"extent", a.extent},
+      {"scale", a.scale},
+      {"painted_share", painted.share}};
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : results) {
     // The source added for this query is reported under its own path like any other mesh.
     nlohmann::json regions = nlohmann::json::array();
-    for (const auto& g : r.regions) regions.push_back({{"vertices", g.vertices}, {"area", g.area}, {"mean_q", g.mean_q}});
-    list.push_back({{"mesh", paths[static_cast<std::size_t>(r.entry)].string()}, {"vertex_count", r.vertex_count}, {"selected", r.selected},
-                    {"regions", regions}, {"is_source", r.entry == source}});
+    for (const auto& g : r.regions)
+      regions.push_back({{"vertices", g.vertices}, {"area", g.area}, {"mean_q", g.mean_q}});
+    list.push_back({{"mesh", paths[static_cast<std::size_t>(r.entry)].string()},
+                    {"vertex_count", r.vertex_count},
+                    {"selected", r.selected},
+                    {"regions", regions},
+                    {"is_source", r.entry == source}});
   }
   out["results"] = list;
   // The regions of every other mesh in the order the window lists them (select::rank_hits).
   nlohmann::json ranked = nlohmann::json::array();
   for (const auto& h : select::rank_hits(results, total_area, painted.share, source)) {
-    ranked.push_back({{"mesh", paths[static_cast<std::size_t>(h.entry)].string()}, {"region", h.region}, {"share", h.share},
+    ranked.push_back({{"mesh", paths[static_cast<std::size_t>(h.entry)].string()},
+                      {"region", h.region},
+                      {"share", h.share},
                       {"mean_q", h.mean_q}});
   }
   out["ranked"] = ranked;
@@ -167,7 +180,8 @@ int run(const Args& a) {
   }
   // The two ends of what a painting can be, said in words (the answers are in the JSON).
   if (painted.whole_labels && painted.share >= 0.999) {
-    std::cerr << "query: the selection is the whole mesh; every mesh answers with all of its parts of the same labels\n";
+    std::cerr
+        << "query: the selection is the whole mesh; every mesh answers with all of its parts of the same labels\n";
   } else if (selection.size() == 1) {
     std::cerr << "query: the selection is one vertex; each mesh answers with its closest place, sized like that "
                  "vertex's share of its mesh (--scale enlarges it)\n";
@@ -179,41 +193,40 @@ int run(const Args& a) {
   return 0;
 }
 
-const Registration reg{"query", "fits the ellipsoid to a selection and queries the database", [](CLI::App& cmd) {
-                         auto a = std::make_shared<Args>();
-                         cmd.add_option("--db", a->db, "database folder")->required();
-                         cmd.add_option("--mesh", a->mesh, "the mesh the selection was painted on")->required();
-                         cmd.add_option("--labels", a->labels, "label file of --mesh (default: found next to it)");
-                         cmd.add_option("--selection", a->selection, "selection file: one 0-based vertex index per line")
-                             ->required();
-                         cmd.add_option("--k-ring", a->k_ring, "rings of negative examples around the selection")
-                             ->capture_default_str();
-                         cmd.add_option("--energy", a->energy, "energy of the fit: balanced (default), code or paper")
-                             ->check(CLI::IsMember({"balanced", "code", "paper"}))
-                             ->capture_default_str();
-                         cmd.add_option("--normalization", a->normalization, "descriptor scaling: max, area or none")
-                             ->check(CLI::IsMember({"max", "area", "none"}))
-                             ->capture_default_str();
-                         cmd.add_option("--extent", a->extent,
-                                        "answer size: share (each region the painted share of its mesh) or "
-                                        "ellipsoid (every vertex with q < 1, the paper's)")
-                             ->check(CLI::IsMember({"share", "ellipsoid"}))
-                             ->capture_default_str();
-                         cmd.add_option("--scale", a->scale, "share: region size times the painted share (below 1 precise, above 1 loose)")
-                             ->check(CLI::PositiveNumber)
-                             ->capture_default_str();
-                         cmd.add_option("--json", a->json, "write the result here (default: stdout)");
-                         cmd.add_option("--mode", a->mode,
-                                        "semantic (the ellipsoid; needs labels) or structural (Reeb-graph matching; "
-                                        "labels on neither side)")
-                             ->check(CLI::IsMember({"semantic", "structural"}))
-                             ->capture_default_str();
-                         cmd.add_option("--function", a->function, "structural: geodesic or centroid")
-                             ->check(CLI::IsMember({"geodesic", "centroid"}))
-                             ->capture_default_str();
-                         add_indexing_flags(cmd, a->flags);
-                         return [a] { return run(*a); };
-                       }};
+const Registration reg{
+    "query", "fits the ellipsoid to a selection and queries the database", [](CLI::App& cmd) {
+      auto a = std::make_shared<Args>();
+      cmd.add_option("--db", a->db, "database folder")->required();
+      cmd.add_option("--mesh", a->mesh, "the mesh the selection was painted on")->required();
+      cmd.add_option("--labels", a->labels, "label file of --mesh (default: found next to it)");
+      cmd.add_option("--selection", a->selection, "selection file: one 0-based vertex index per line")->required();
+      cmd.add_option("--k-ring", a->k_ring, "rings of negative examples around the selection")->capture_default_str();
+      cmd.add_option("--energy", a->energy, "energy of the fit: balanced (default), code or paper")
+          ->check(CLI::IsMember({"balanced", "code", "paper"}))
+          ->capture_default_str();
+      cmd.add_option("--normalization", a->normalization, "descriptor scaling: max, area or none")
+          ->check(CLI::IsMember({"max", "area", "none"}))
+          ->capture_default_str();
+      cmd.add_option("--extent", a->extent,
+                     "answer size: share (each region the painted share of its mesh) or "
+                     "ellipsoid (every vertex with q < 1, the paper's)")
+          ->check(CLI::IsMember({"share", "ellipsoid"}))
+          ->capture_default_str();
+      cmd.add_option("--scale", a->scale, "share: region size times the painted share (below 1 precise, above 1 loose)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      cmd.add_option("--json", a->json, "write the result here (default: stdout)");
+      cmd.add_option("--mode", a->mode,
+                     "semantic (the ellipsoid; needs labels) or structural (Reeb-graph matching; "
+                     "labels on neither side)")
+          ->check(CLI::IsMember({"semantic", "structural"}))
+          ->capture_default_str();
+      cmd.add_option("--function", a->function, "structural: geodesic or centroid")
+          ->check(CLI::IsMember({"geodesic", "centroid"}))
+          ->capture_default_str();
+      add_indexing_flags(cmd, a->flags);
+      return [a] { return run(*a); };
+    }};
 
 }  // namespace
 }  // namespace graft::cli::query_command

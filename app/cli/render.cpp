@@ -56,8 +56,12 @@ const Registration reg{
       cmd.add_option("MESH", a->mesh, "the mesh (.off .obj .ply .stl)")->required();
       cmd.add_option("--labels", a->labels, "face labels (default: found next to the mesh)");
       cmd.add_option("--selection", a->selection, "selected vertices, one 0-based index per line (drawn bright)");
-      cmd.add_option("--width", a->width, "picture width in pixels")->capture_default_str()->check(CLI::Range(16, 8192));
-      cmd.add_option("--height", a->height, "picture height in pixels")->capture_default_str()->check(CLI::Range(16, 8192));
+      cmd.add_option("--width", a->width, "picture width in pixels")
+          ->capture_default_str()
+          ->check(CLI::Range(16, 8192));
+      cmd.add_option("--height", a->height, "picture height in pixels")
+          ->capture_default_str()
+          ->check(CLI::Range(16, 8192));
       cmd.add_option("--view", a->view, "front, side, top or iso")
           ->capture_default_str()
           ->check(CLI::IsMember({"front", "side", "top", "iso"}));

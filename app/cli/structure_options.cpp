@@ -25,9 +25,10 @@ void add_reeb_flags(CLI::App& cmd, ReebFlags& f) {
 }
 
 void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
-  cmd.add_flag("--geometry-only", [&o](std::int64_t) { o.structure = false; },
-               "d without the structural terms St_S and Sz_S");
-  cmd.add_option("--geometry-weight", o.geometry_weight, "weight of the descriptor distance in d")->capture_default_str();
+  cmd.add_flag(
+      "--geometry-only", [&o](std::int64_t) { o.structure = false; }, "d without the structural terms St_S and Sz_S");
+  cmd.add_option("--geometry-weight", o.geometry_weight, "weight of the descriptor distance in d")
+      ->capture_default_str();
   cmd.add_option("--function-weight", o.function_weight, "weight of the function-value difference in d")
       ->capture_default_str();
   cmd.add_option("--structure-weight", o.structure_weight, "weight of St_S in d")->capture_default_str();

@@ -42,11 +42,15 @@ std::shared_ptr<Mesh> load_labeled(const std::string& path, const std::string& l
 // The entry of `path` in the database, or a new one for `mesh` (explicit labels always add).
 int entry_of(semantic::Database& db, const std::shared_ptr<Mesh>& mesh, const std::string& path, bool explicit_labels,
              const semantic::DatabaseOptions& options) {
-  if (const auto* e = db.find(path); e && !explicit_labels && e->labeled()) return static_cast<int>(e - db.entries().data());
+  if (const auto* e = db.find(path); e && !explicit_labels && e->labeled())
+    return static_cast<int>(e - db.entries().data());
   db.add(mesh, options);
   return static_cast<int>(db.entries().size()) - 1;
 }
 
+// The command in the order its report gives it (inputs, target, swap, checks, files), each step a
+// few lines over core/transfer that adds its fields to the one report.
+// NOLINTNEXTLINE(readability-function-size): see above.
 int run(Args a) {
   if (a.swap.fuse.elasticity < 0 || a.swap.fuse.elasticity > 1) throw InputError("--elasticity must be within [0, 1]");
   if (a.swap.fuse.iterations < 0) throw InputError("--iterations must be 0 or more");
@@ -87,8 +91,8 @@ int run(Args a) {
   a.swap.align.whole_region = !a.rim_only;
   a.swap.fuse.remesh = !a.no_remesh;
   a.swap.fuse.weights = a.swap.align.weights;
-  const auto result =
-      transfer::swap_region(in_mesh, index.descriptor(source), selection, tg_mesh, index.descriptor(goal), region, a.swap);
+  const auto result = transfer::swap_region(in_mesh, index.descriptor(source), selection, tg_mesh,
+                                            index.descriptor(goal), region, a.swap);
   const auto check = transfer::check_surface(result.mesh);
   const auto& r = result.report;
 
@@ -107,12 +111,23 @@ int run(Args a) {
   for (std::size_t h = 0; h < r.seams.size(); ++h) {
     const auto& s = r.seams[h];
     const auto& al = r.alignments[h];
-    seams.push_back({{"hole", s.hole}, {"patch", r.patch_of_hole[h]}, {"loop_vertices", s.loop_vertices},
-                     {"ring", s.ring}, {"gap_before", s.gap_before}, {"max_gap", s.max_gap},
-                     {"band_width", s.band_width}, {"bridge_faces", s.bridge_faces},
-                     {"icp_iterations", al.iterations}, {"icp_rms", al.rms}, {"scale", al.transform.scale},
-                     {"side", al.side}, {"turned", al.turned}, {"direction_deg", s.direction_deg},
-                     {"from_region", al.from_region}, {"turn_deg", al.turn_deg}, {"rim_refined", al.rim_refined}});
+    seams.push_back({{"hole", s.hole},
+                     {"patch", r.patch_of_hole[h]},
+                     {"loop_vertices", s.loop_vertices},
+                     {"ring", s.ring},
+                     {"gap_before", s.gap_before},
+                     {"max_gap", s.max_gap},
+                     {"band_width", s.band_width},
+                     {"bridge_faces", s.bridge_faces},
+                     {"icp_iterations", al.iterations},
+                     {"icp_rms", al.rms},
+                     {"scale", al.transform.scale},
+                     {"side", al.side},
+                     {"turned", al.turned},
+                     {"direction_deg", s.direction_deg},
+                     {"from_region", al.from_region},
+                     {"turn_deg", al.turn_deg},
+                     {"rim_refined", al.rim_refined}});
   }
   nlohmann::json out{
       {"out", a.out},
@@ -151,11 +166,12 @@ int run(Args a) {
             << r.max_gap << ", " << check.self_intersections << " self-intersections (align " << r.align_ms
             << " ms, fuse " << r.fuse_ms << " ms)\n";
   if (broken) {
-    throw InputError("the fused surface intersects itself (" + std::to_string(made) +
-                     " intersecting face pairs made by the swap, after " + std::to_string(r.tries) +
-                     " tries with other overlaps and patch rings, the re-meshed seam band widened to " +
-                     std::to_string(r.seam_rings) + " rings); " + a.out +
-                     " was not written (try another --region or --overlap, or pass --allow-self-intersections to keep it)");
+    throw InputError(
+        "the fused surface intersects itself (" + std::to_string(made) +
+        " intersecting face pairs made by the swap, after " + std::to_string(r.tries) +
+        " tries with other overlaps and patch rings, the re-meshed seam band widened to " +
+        std::to_string(r.seam_rings) + " rings); " + a.out +
+        " was not written (try another --region or --overlap, or pass --allow-self-intersections to keep it)");
   }
   return 0;
 }
@@ -185,13 +201,15 @@ const Registration reg{
       cmd.add_option("--curvature-weight", w.curvature, "Eq. 8 a3")->capture_default_str();
       cmd.add_option("--semantic-weight", w.semantic, "Eq. 8 a4 (0: the purely geometric variant)")
           ->capture_default_str();
-      cmd.add_option("--seam-rings", a->swap.fuse.seam_rings, "rings on each side of the bridge that are re-meshed and faired")
+      cmd.add_option("--seam-rings", a->swap.fuse.seam_rings,
+                     "rings on each side of the bridge that are re-meshed and faired")
           ->capture_default_str();
       cmd.add_option("--twist", a->swap.adjust.twist_deg, "turn the new part round its rim's normal, degrees")
           ->capture_default_str();
       cmd.add_option("--tilt", a->swap.adjust.tilt_deg, "tilt the new part about its rim's longest axis, degrees")
           ->capture_default_str();
-      cmd.add_option("--scale", a->swap.adjust.scale, "scale the new part about its rim's centre")->capture_default_str();
+      cmd.add_option("--scale", a->swap.adjust.scale, "scale the new part about its rim's centre")
+          ->capture_default_str();
       cmd.add_flag("--rim-only", a->rim_only,
                    "align by the rim alone (the paper's Sec. 6.1), without the whole-region fit");
       cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");

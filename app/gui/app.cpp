@@ -70,8 +70,7 @@ void App::remember_settings() {
     glfwGetWindowSize(surface.window, &s.window_width, &s.window_height);
   }
   // The session owns these two while it runs (a new mesh resizes the brush from its fraction).
-  if (session.has_mesh() && session.diagonal() > 0.0)
-    s.brush_fraction = session.brush_radius / session.diagonal();
+  if (session.has_mesh() && session.diagonal() > 0.0) s.brush_fraction = session.brush_radius / session.diagonal();
   s.answer_scale = session.answer.scale;
   try {
     save_settings(settings_path(), s);
@@ -100,8 +99,7 @@ void App::set_status(const std::string& raw, bool error) {
   // The status bar, echoed to stderr (a terminal that started graft keeps the log; scripts wait
   // on it). In a replay the failing action reports its error itself (run_replay), as one line.
   if (text != status.text)
-    std::cerr << (error && options.replay.empty() ? "graft: error: " : "graft: ") << text
-              << std::endl;
+    std::cerr << (error && options.replay.empty() ? "graft: error: " : "graft: ") << text << std::endl;
   status.text = std::move(text);
   status.error = error;
 }
@@ -141,10 +139,9 @@ void App::open(const fs::path& path) {
     session.open(path);
     scene->reset_camera(render::View::iso);
     const Mesh& m = session.mesh();
-    std::string text = path.filename().string() + ": " + std::to_string(m.num_vertices()) +
-                       " vertices, " + std::to_string(m.num_faces()) + " faces, " +
-                       (m.has_labels() ? std::to_string(m.label_names().size()) + " labels"
-                                       : std::string("unlabeled"));
+    std::string text = path.filename().string() + ": " + std::to_string(m.num_vertices()) + " vertices, " +
+                       std::to_string(m.num_faces()) + " faces, " +
+                       (m.has_labels() ? std::to_string(m.label_names().size()) + " labels" : std::string("unlabeled"));
     if (!m.warnings.empty()) text += "; warning: " + m.warnings.front();
     set_status(text, false);
   } catch (const std::exception& e) {
@@ -235,9 +232,8 @@ void App::report_swap() {
   if (!session.swap_error().empty()) {
     set_status("swap: " + session.swap_error(), true);
   } else if (session.swap_preview()) {
-    set_status("swap preview: " + std::to_string(session.swap_preview()->mesh.num_vertices()) +
-                   " vertices (" + std::to_string(int(session.swap_ms())) +
-                   " ms); accept or cancel",
+    set_status("swap preview: " + std::to_string(session.swap_preview()->mesh.num_vertices()) + " vertices (" +
+                   std::to_string(int(session.swap_ms())) + " ms); accept or cancel",
                false);
   }
 }
@@ -246,8 +242,7 @@ void App::start_labeling(const std::string& model) {
   try {
     session.start_labeling(model);
     set_status("labeling " +
-                   (session.mesh_path().empty() ? std::string("the mesh")
-                                                : session.mesh_path().filename().string()) +
+                   (session.mesh_path().empty() ? std::string("the mesh") : session.mesh_path().filename().string()) +
                    (model.empty() ? " from the database's labeled meshes" : " with " + model),
                false);
   } catch (const std::exception& e) {
@@ -298,8 +293,7 @@ std::optional<select::SurfacePoint> App::pick_at(float x, float y) {
   return p;
 }
 
-GLuint App::thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh,
-                      const std::vector<int>* region) {
+GLuint App::thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh, const std::vector<int>* region) {
   if (!mesh) return 0;
   std::vector<int> vertices = region ? *region : std::vector<int>{};
   const char up = kUpAxes[settings.up_axis];
@@ -312,10 +306,8 @@ GLuint App::thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh,
         o.up = up;
         render::MeshData data = scene::render_mesh_data(*mesh, o);
         if (!vertices.empty()) {
-          data.overlay.assign(static_cast<std::size_t>(mesh->num_vertices()),
-                              render::Rgba8{0, 0, 0, 0});
-          for (int v : vertices)
-            data.overlay[static_cast<std::size_t>(v)] = render::kRetrievedOverlay;
+          data.overlay.assign(static_cast<std::size_t>(mesh->num_vertices()), render::Rgba8{0, 0, 0, 0});
+          for (int v : vertices) data.overlay[static_cast<std::size_t>(v)] = render::kRetrievedOverlay;
         }
         return data;
       },
@@ -324,15 +316,14 @@ GLuint App::thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh,
 
 std::string App::result_row(std::size_t i, const QueryOutcome::Hit& h) {
   char text[256];
-  std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh", i + 1, h.name.c_str(),
-                h.vertices.size(), 100.0 * h.share);
+  std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh", i + 1, h.name.c_str(), h.vertices.size(),
+                100.0 * h.share);
   return text;
 }
 
 std::string App::history_row(std::size_t i) const {
   const auto& e = session.history().entries()[i];
-  return std::to_string(i + 1) + ". " + e.action + " (" + std::to_string(e.selection.size()) +
-         " v)";
+  return std::to_string(i + 1) + ". " + e.action + " (" + std::to_string(e.selection.size()) + " v)";
 }
 
 // The status line, the browser's rows (and which one is picked), the history's rows (and which
@@ -342,15 +333,13 @@ nlohmann::json App::panel_text() const {
   j["results"] = nlohmann::json::array();
   j["results_error"] = nullptr;
   if (const auto& r = session.results()) {
-    for (std::size_t i = 0; i < r->hits.size(); ++i)
-      j["results"].push_back(result_row(i, r->hits[i]));
+    for (std::size_t i = 0; i < r->hits.size(); ++i) j["results"].push_back(result_row(i, r->hits[i]));
     if (!r->error.empty()) j["results_error"] = r->error;
   }
   j["picked"] = session.picked();
   j["database_skipped"] = scan.skipped;
   j["history"] = nlohmann::json::array();
-  for (std::size_t i = 0; i < session.history().entries().size(); ++i)
-    j["history"].push_back(history_row(i));
+  for (std::size_t i = 0; i < session.history().entries().size(); ++i) j["history"].push_back(history_row(i));
   j["history_position"] = session.history().position();
   return j;
 }
@@ -360,8 +349,7 @@ nlohmann::json App::panel_text() const {
 // What the workers finished since the last frame, onto the status bar.
 void App::collect_jobs() {
   if (session.database().poll()) {
-    set_status("database indexed: " + std::to_string(session.database().database()->num_labeled()) +
-                   " labeled meshes",
+    set_status("database indexed: " + std::to_string(session.database().database()->num_labeled()) + " labeled meshes",
                false);
     scene->refresh_heat();
   }
@@ -377,8 +365,8 @@ void App::collect_jobs() {
     thumbs->drop("r:");
     const auto& r = *session.results();
     if (r.error.empty()) {
-      std::string text = std::to_string(r.hits.size()) + " regions retrieved" +
-                         (r.structural ? " by structure" : "") + " (" + std::to_string(int(r.ms)) + " ms)";
+      std::string text = std::to_string(r.hits.size()) + " regions retrieved" + (r.structural ? " by structure" : "") +
+                         " (" + std::to_string(int(r.ms)) + " ms)";
       if (r.meshes_without > 0)
         text += "; " + std::to_string(r.meshes_without) +
                 (r.structural ? " meshes have no node matching the painted ones"
@@ -406,8 +394,7 @@ void App::new_frame() {
       glfwGetCursorPos(surface.window, &cx, &cy);
       int ww = 0, wh = 0;
       glfwGetWindowSize(surface.window, &ww, &wh);
-      if (cx >= 0 && cy >= 0 && cx < ww && cy < wh)
-        ImGui::GetIO().MousePos = ImVec2(float(cx), float(cy));
+      if (cx >= 0 && cy >= 0 && cx < ww && cy < wh) ImGui::GetIO().MousePos = ImVec2(float(cx), float(cy));
     }
   } else {
     ImGuiIO& io = ImGui::GetIO();
@@ -508,10 +495,8 @@ void App::draw_ui(const Rect& view, const render::Viewport& vp, int fw, int fh, 
   append(&data->FramebufferScale, sizeof(data->FramebufferScale));
   for (int i = 0; i < data->CmdListsCount; ++i) {
     const ImDrawList* list = data->CmdLists[i];
-    append(list->VtxBuffer.Data,
-           sizeof(ImDrawVert) * static_cast<std::size_t>(list->VtxBuffer.Size));
-    append(list->IdxBuffer.Data,
-           sizeof(ImDrawIdx) * static_cast<std::size_t>(list->IdxBuffer.Size));
+    append(list->VtxBuffer.Data, sizeof(ImDrawVert) * static_cast<std::size_t>(list->VtxBuffer.Size));
+    append(list->IdxBuffer.Data, sizeof(ImDrawIdx) * static_cast<std::size_t>(list->IdxBuffer.Size));
     for (const ImDrawCmd& cmd : list->CmdBuffer) {
       append(&cmd.ClipRect, sizeof(cmd.ClipRect));
       append(&cmd.TextureId, sizeof(cmd.TextureId));
@@ -520,8 +505,7 @@ void App::draw_ui(const Rect& view, const render::Viewport& vp, int fw, int fh, 
       append(&cmd.ElemCount, sizeof(cmd.ElemCount));
       if (cmd.UserCallback) outside = false;
       const ImVec4& c = cmd.ClipRect;
-      if (c.z > view.x && c.x < view.x + view.w && c.w > view.y && c.y < view.y + view.h)
-        outside = false;
+      if (c.z > view.x && c.x < view.x + view.w && c.w > view.y && c.y < view.y + view.h) outside = false;
     }
   }
   const bool same = outside && ui_bytes_ == last_ui_bytes_;

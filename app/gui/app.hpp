@@ -54,13 +54,13 @@ class App {
   void query_now();
   bool undo();
   bool redo();
-  void compute_swap();  // synchronous (scripts): the preview is there when it returns
+  void compute_swap();             // synchronous (scripts): the preview is there when it returns
   SwapParams swap_params() const;  // the panel's values and the preview's twist, tilt and scale
   // The preview's twist, tilt and scale set (the previous ones kept for undo_adjustment) and
   // the swap run again with them; `wait`: synchronously (scripts).
   void adjust_swap(double twist_deg, double tilt_deg, double scale, bool wait);
   void undo_adjustment();
-  void start_swap();    // the Swap button: on a worker, draw_frame() collects it
+  void start_swap();  // the Swap button: on a worker, draw_frame() collects it
   void report_swap();
   void start_labeling(const std::string& model);
   void report_labeling();
@@ -73,8 +73,7 @@ class App {
   // The surface point under window point (x, y) of the open mesh; sets ui.hover_face.
   std::optional<select::SurfacePoint> pick_at(float x, float y);
   // The thumbnail texture of a mesh (with `region` in the retrieved color), 0 until rendered.
-  GLuint thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh,
-                   const std::vector<int>* region);
+  GLuint thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh, const std::vector<int>* region);
   void draw_frames(int n);  // n whole frames, as the window would (scripts)
 
   // The rows of the results browser and of the history as the panels show them, and all the

@@ -31,8 +31,7 @@ class BackgroundJob {
   bool running() const { return future_.valid(); }
   // The result once the work is done, exactly once; nothing while it runs or when none started.
   std::optional<Result> poll() {
-    if (!future_.valid() ||
-        future_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+    if (!future_.valid() || future_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
       return std::nullopt;
     }
     return future_.get();

@@ -14,9 +14,7 @@
 namespace graft::gui {
 namespace {
 
-InputQueue* queue_of(GLFWwindow* window) {
-  return static_cast<InputQueue*>(glfwGetWindowUserPointer(window));
-}
+InputQueue* queue_of(GLFWwindow* window) { return static_cast<InputQueue*>(glfwGetWindowUserPointer(window)); }
 
 void on_drop(GLFWwindow* window, int count, const char** paths) {
   InputQueue* queue = queue_of(window);
@@ -25,8 +23,7 @@ void on_drop(GLFWwindow* window, int count, const char** paths) {
 
 void on_key(GLFWwindow* window, int key, int, int action, int mods) {
   InputQueue* queue = queue_of(window);
-  if (queue && (action == GLFW_PRESS || action == GLFW_REPEAT))
-    queue->press({key, mods, action == GLFW_REPEAT});
+  if (queue && (action == GLFW_PRESS || action == GLFW_REPEAT)) queue->press({key, mods, action == GLFW_REPEAT});
 }
 
 }  // namespace
@@ -57,13 +54,11 @@ void handle_keys(App& app) {
     if (ctrl && k.key == GLFW_KEY_Y && first) app.redo();
     if (k.key == GLFW_KEY_LEFT_BRACKET) app.session.brush_radius /= 1.15;
     if (k.key == GLFW_KEY_RIGHT_BRACKET) app.session.brush_radius *= 1.15;
-    if (first && (k.key == GLFW_KEY_F1 || (shift && k.key == GLFW_KEY_SLASH)))
-      app.ui.show_help = !app.ui.show_help;
+    if (first && (k.key == GLFW_KEY_F1 || (shift && k.key == GLFW_KEY_SLASH))) app.ui.show_help = !app.ui.show_help;
     if (!ctrl && first && k.key == GLFW_KEY_E) app.ui.erase_mode = !app.ui.erase_mode;
     if (!ctrl && first && k.key == GLFW_KEY_F) app.scene->reset_camera(render::View::iso);
     if (first && k.key == GLFW_KEY_ESCAPE) app.session.cancel_swap();
-    if (ctrl && first && k.key == GLFW_KEY_Q && app.surface.window)
-      glfwSetWindowShouldClose(app.surface.window, 1);
+    if (ctrl && first && k.key == GLFW_KEY_Q && app.surface.window) glfwSetWindowShouldClose(app.surface.window, 1);
   }
 }
 
@@ -93,8 +88,7 @@ void handle_mouse(App& app) {
   // left drag off the surface orbits, middle drag or alt-drag pans.
   if (drag.button >= 0 && ImGui::IsMouseClicked(drag.button)) {
     drag.painting = (drag.button == 0 || drag.button == 1) && under.has_value() && !io.KeyAlt;
-    if (drag.painting)
-      app.session.begin_stroke(drag.button == 1 || io.KeyShift || app.ui.erase_mode);
+    if (drag.painting) app.session.begin_stroke(drag.button == 1 || io.KeyShift || app.ui.erase_mode);
   }
   if (drag.button >= 0 && !ImGui::IsMouseDown(drag.button)) {
     drag.button = -1;

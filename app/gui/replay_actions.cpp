@@ -73,9 +73,7 @@ void paint_at(App& app, Line& line) {
   line.maybe_radius(app);
   app.draw_frames(1);
   const auto hit = app.pick_at(x, y);
-  if (!hit)
-    throw InputError("paint: nothing under pixel " + std::to_string(int(x)) + "," +
-                     std::to_string(int(y)));
+  if (!hit) throw InputError("paint: nothing under pixel " + std::to_string(int(x)) + "," + std::to_string(int(y)));
   app.session.paint(*hit, app.session.brush_radius, line.verb() == "erase");
   app.after_stroke();
 }
@@ -130,8 +128,7 @@ void paint_vertex(App& app, Line& line) {
 void screenshot(App& app, Line& line) {
   std::string name;
   line.need(name, "NAME");
-  const fs::path dir =
-      app.options.screenshot_dir.empty() ? fs::path(".") : app.options.screenshot_dir;
+  const fs::path dir = app.options.screenshot_dir.empty() ? fs::path(".") : app.options.screenshot_dir;
   const fs::path file = screenshot_path(dir, name);  // refuses names that leave the folder
   app.draw_frames(2);
   std::error_code ec;
@@ -171,8 +168,8 @@ const std::map<std::string, Action>& actions() {
          double scale = 1.0;
          line.need(scale, "S");
          if (!(scale >= kMinAnswerScale && scale <= kMaxAnswerScale)) {
-           throw InputError("answer_scale must be within [" + std::to_string(kMinAnswerScale) +
-                            ", " + std::to_string(kMaxAnswerScale) + "]");
+           throw InputError("answer_scale must be within [" + std::to_string(kMinAnswerScale) + ", " +
+                            std::to_string(kMaxAnswerScale) + "]");
          }
          app.session.answer.scale = scale;
        }},
@@ -322,8 +319,7 @@ void check_tables_agree() {
   for (const auto& n : run) {
     if (!checked.count(n)) diff += " " + n + " (run, not checked)";
   }
-  throw std::logic_error("the replay actions of replay_script.cpp and replay_actions.cpp differ:" +
-                         diff);
+  throw std::logic_error("the replay actions of replay_script.cpp and replay_actions.cpp differ:" + diff);
 }
 
 void run_action(App& app, const std::string& text) {
@@ -349,8 +345,7 @@ int App::run_replay() {
   std::string first;
   draw_frames(2);
   for (std::size_t i = 0; i < lines.size() && !ui.quit; ++i) {
-    const std::string where =
-        options.replay.string() + ":" + std::to_string(lines[i].number) + ": ";
+    const std::string where = options.replay.string() + ":" + std::to_string(lines[i].number) + ": ";
     try {
       check_replay_line(lines[i].text);
       run_action(*this, lines[i].text);
@@ -363,9 +358,7 @@ int App::run_replay() {
     if (surface.window && glfwWindowShouldClose(surface.window)) break;
   }
   if (failures > 0) {
-    throw InputError(
-        first +
-        (failures > 1 ? " (and " + std::to_string(failures - 1) + " more failed actions)" : ""));
+    throw InputError(first + (failures > 1 ? " (and " + std::to_string(failures - 1) + " more failed actions)" : ""));
   }
   return 0;
 }

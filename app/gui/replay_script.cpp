@@ -28,8 +28,7 @@ std::string trim_line(const std::string& s) {
 // The arguments of one line, read in order with the checks of its action.
 class Args {
  public:
-  Args(const std::string& verb, std::vector<std::string> words)
-      : verb_(verb), words_(std::move(words)) {}
+  Args(const std::string& verb, std::vector<std::string> words) : verb_(verb), words_(std::move(words)) {}
 
   bool more() const { return next_ < words_.size(); }
   const std::string& word(const char* what) {
@@ -44,8 +43,8 @@ class Args {
       throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) + "' is not a number");
     }
     if (v < lo || v > hi) {
-      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" +
-                       format(lo) + " to " + format(hi) + ")");
+      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" + format(lo) +
+                       " to " + format(hi) + ")");
     }
     return v;
   }
@@ -55,19 +54,17 @@ class Args {
     errno = 0;
     const long v = std::strtol(w.c_str(), &end, 10);
     if (end == w.c_str() || *end != '\0') {
-      throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) +
-                       "' is not an integer");
+      throw InputError("`" + verb_ + "`: " + what + " '" + quote_excerpt(w) + "' is not an integer");
     }
     if (errno == ERANGE || v < lo || v > hi) {
-      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" +
-                       std::to_string(lo) + " to " + std::to_string(hi) + ")");
+      throw InputError("`" + verb_ + "`: " + what + " " + quote_excerpt(w) + " is out of range (" + std::to_string(lo) +
+                       " to " + std::to_string(hi) + ")");
     }
     return v;
   }
   void done() const {
     if (more())
-      throw InputError("`" + verb_ + "`: unexpected '" + quote_excerpt(words_[next_]) +
-                       "' after its arguments");
+      throw InputError("`" + verb_ + "`: unexpected '" + quote_excerpt(words_[next_]) + "' after its arguments");
   }
 
  private:
@@ -148,8 +145,7 @@ const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
        [](Args& a) {
          const std::string& name = a.word("NAME");
          if (!is_printable_utf8(name))
-           throw InputError("`relabel`: the name '" + quote_excerpt(name) +
-                            "' is not printable text");
+           throw InputError("`relabel`: the name '" + quote_excerpt(name) + "' is not printable text");
        }},
       {"heatmap", [](Args& a) { a.integer("DIMENSION (-1: off)", -1, 100000); }},
       {"frames", [](Args& a) { a.integer("N", 0, 10000); }},
@@ -174,8 +170,7 @@ std::vector<ScriptLine> read_replay_script(const fs::path& path) {
     throw InputError(path.string() + ": " + std::to_string(data.size()) +
                      " bytes is too long for a replay script (at most 1 MB)");
   }
-  if (data.find('\0') != std::string::npos)
-    throw InputError(path.string() + ": not a text file (it holds a NUL byte)");
+  if (data.find('\0') != std::string::npos) throw InputError(path.string() + ": not a text file (it holds a NUL byte)");
   std::vector<ScriptLine> lines;
   std::istringstream in(data);
   int number = 0;

@@ -15,15 +15,9 @@ constexpr float kFrameMargin = 1.15f;  // how much room the framed mesh leaves a
 
 }  // namespace
 
-Scene::Scene(const Session& session, const Settings& view, const UiState& ui,
-             render::Renderer& renderer, const RenderSurface& surface,
-             std::function<void(const std::string&)> on_error)
-    : session_(session),
-      view_(view),
-      ui_(ui),
-      renderer_(renderer),
-      surface_(surface),
-      on_error_(std::move(on_error)) {}
+Scene::Scene(const Session& session, const Settings& view, const UiState& ui, render::Renderer& renderer,
+             const RenderSurface& surface, std::function<void(const std::string&)> on_error)
+    : session_(session), view_(view), ui_(ui), renderer_(renderer), surface_(surface), on_error_(std::move(on_error)) {}
 
 Scene::~Scene() = default;
 
@@ -42,9 +36,7 @@ void Scene::sync() {
 
 void Scene::sync_source() {
   const auto mesh = session_.mesh_ptr();
-  if (source_ && source_mesh_ == mesh && source_up_ == view_.up_axis &&
-      source_labels_ == view_.labels)
-    return;
+  if (source_ && source_mesh_ == mesh && source_up_ == view_.up_axis && source_labels_ == view_.labels) return;
   scene::RenderMeshOptions o;
   o.label_colors = view_.labels;
   o.up = kUpAxes[view_.up_axis];
@@ -62,8 +54,7 @@ void Scene::sync_source() {
 // The selection (a stroke's too, while it runs) plus the brush preview under the cursor.
 void Scene::sync_overlay() {
   if (overlay_revision_ == session_.revision() && overlay_brush_ == ui_.brush_preview) return;
-  auto overlay =
-      scene::selection_overlay(session_.mesh().num_vertices(), session_.live_selection());
+  auto overlay = scene::selection_overlay(session_.mesh().num_vertices(), session_.live_selection());
   for (int v : ui_.brush_preview) {
     auto& o = overlay[static_cast<std::size_t>(v)];
     if (o[3] == 0) o = kBrushPreview;
@@ -116,8 +107,8 @@ void Scene::sync_target() {
     }
     return;
   }
-  const std::array<std::uint64_t, 3> key = {
-      session_.answer_revision(), std::uint64_t(view_.up_axis), std::uint64_t(view_.labels)};
+  const std::array<std::uint64_t, 3> key = {session_.answer_revision(), std::uint64_t(view_.up_axis),
+                                            std::uint64_t(view_.labels)};
   if (target_key_ == key) return;  // also after a failed build: not retried every frame
   target_key_ = key;
   scene::RenderMeshOptions o;
@@ -125,12 +116,10 @@ void Scene::sync_target() {
   o.up = kUpAxes[view_.up_axis];
   try {
     if (session_.swap_preview()) {
-      target_ = std::make_unique<render::DrawableMesh>(
-          scene::render_mesh_data(session_.swap_preview()->mesh, o));
+      target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(session_.swap_preview()->mesh, o));
     } else {
       const auto& hit = results->hits[static_cast<std::size_t>(session_.picked())];
-      const auto& entry =
-          session_.database().database()->entries()[static_cast<std::size_t>(hit.entry)];
+      const auto& entry = session_.database().database()->entries()[static_cast<std::size_t>(hit.entry)];
       target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(*entry.mesh, o));
       std::vector<render::Rgba8> overlay(static_cast<std::size_t>(entry.mesh->num_vertices()),
                                          render::Rgba8{0, 0, 0, 0});
@@ -164,8 +153,7 @@ void Scene::reset_camera(render::View view) {
   camera_.set_view(view);
   sync();
   const Rect r = view_rect();
-  if (source_)
-    camera_.frame_points(source_->positions(), (target_ ? r.w * 0.5f : r.w) / r.h, kFrameMargin);
+  if (source_) camera_.frame_points(source_->positions(), (target_ ? r.w * 0.5f : r.w) / r.h, kFrameMargin);
   target_key_.reset();
   saved_camera_.reset();
 }
@@ -192,8 +180,8 @@ std::optional<select::SurfacePoint> Scene::pick(float mx, float my) {
   surface_.window_size(ww, wh);
   const float sx = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
   const float sy = static_cast<float>(fh) / static_cast<float>(std::max(wh, 1));
-  const render::PickResult pick = renderer_.pick(*source_, camera_, int(v.w * sx), int(v.h * sy),
-                                                 int((mx - v.x) * sx), int((my - v.y) * sy));
+  const render::PickResult pick =
+      renderer_.pick(*source_, camera_, int(v.w * sx), int(v.h * sy), int((mx - v.x) * sx), int((my - v.y) * sy));
   if (!pick.hit) return std::nullopt;
   select::SurfacePoint p;
   p.face = pick.face;
@@ -232,18 +220,15 @@ std::vector<double> Scene::view_key(const render::Viewport& vp) const {
                            source_ ? double(source_->revision()) : 0.0,
                            target_ ? double(target_->revision()) : 0.0};
   auto add_camera = [&](const render::OrbitCamera& c) {
-    k.insert(k.end(), {c.target.x, c.target.y, c.target.z, c.distance, c.yaw, c.pitch, c.fov_y,
-                       c.scene_radius});
+    k.insert(k.end(), {c.target.x, c.target.y, c.target.z, c.distance, c.yaw, c.pitch, c.fov_y, c.scene_radius});
   };
   add_camera(camera_);
   if (target_) add_camera(target_camera_);
   const render::DrawOptions& o = draw_;
-  k.insert(k.end(),
-           {double(o.shading), double(o.color_mode), double(o.show_overlay), double(o.wireframe),
-            double(o.wire_width), double(o.background), double(o.scalar_range.has_value()),
-            o.scalar_range ? o.scalar_range->x : 0.0, o.scalar_range ? o.scalar_range->y : 0.0});
-  for (const render::Rgb8& c :
-       {o.base_color, o.wire_color, renderer_.background_top, renderer_.background_bottom}) {
+  k.insert(k.end(), {double(o.shading), double(o.color_mode), double(o.show_overlay), double(o.wireframe),
+                     double(o.wire_width), double(o.background), double(o.scalar_range.has_value()),
+                     o.scalar_range ? o.scalar_range->x : 0.0, o.scalar_range ? o.scalar_range->y : 0.0});
+  for (const render::Rgb8& c : {o.base_color, o.wire_color, renderer_.background_top, renderer_.background_bottom}) {
     k.insert(k.end(), {double(c[0]), double(c[1]), double(c[2])});
   }
   return k;
@@ -257,10 +242,9 @@ void Scene::draw_meshes(const render::Viewport& vp, GLuint fbo, int fw, int fh) 
     bool background = draw_.background;
     if (background) {
       const std::vector<render::Viewport> rects = {vp};
-      const std::array<int, 6> colors = {
-          renderer_.background_top[0],    renderer_.background_top[1],
-          renderer_.background_top[2],    renderer_.background_bottom[0],
-          renderer_.background_bottom[1], renderer_.background_bottom[2]};
+      const std::array<int, 6> colors = {renderer_.background_top[0],    renderer_.background_top[1],
+                                         renderer_.background_top[2],    renderer_.background_bottom[0],
+                                         renderer_.background_bottom[1], renderer_.background_bottom[2]};
       if (colors != background_colors_ || !background_cache_.restore(fbo, fw, fh, rects)) {
         renderer_.draw_background(vp);
         background_cache_.store(fbo, fw, fh, rects);

@@ -87,7 +87,7 @@ class Scene {
   render::DrawOptions draw_;
 
   render::PictureCache view_cache_, background_cache_;
-  std::vector<double> view_key_;  // what the last frame's 3D view showed (view_key)
+  std::vector<double> view_key_;                                     // what the last frame's 3D view showed (view_key)
   std::array<int, 6> background_colors_ = {-1, -1, -1, -1, -1, -1};  // what background_cache_ holds
 };
 

@@ -20,8 +20,7 @@ namespace graft::gui {
 // ---------------------------------------------------------------- History
 
 void History::push(Snapshot s) {
-  if (position_ + 1 < static_cast<int>(entries_.size()))
-    entries_.resize(static_cast<std::size_t>(position_) + 1);
+  if (position_ + 1 < static_cast<int>(entries_.size())) entries_.resize(static_cast<std::size_t>(position_) + 1);
   entries_.push_back(std::move(s));
   position_ = static_cast<int>(entries_.size()) - 1;
 }
@@ -111,10 +110,8 @@ std::string BackgroundIndex::error() const {
 Session::Session() = default;
 Session::~Session() = default;  // the jobs wait for their workers (BackgroundJob)
 
-void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
-                   std::vector<int> selection) {
-  history_.push(
-      Snapshot{std::move(action), std::move(mesh), std::move(path), std::move(selection)});
+void Session::push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection) {
+  history_.push(Snapshot{std::move(action), std::move(mesh), std::move(path), std::move(selection)});
   changed();
 }
 
@@ -169,9 +166,7 @@ void Session::end_stroke() {
   push(stroke_erase_ ? "erase" : "paint", mesh_ptr(), mesh_path(), std::move(result));
 }
 
-const std::vector<int>& Session::live_selection() const {
-  return stroke_ ? stroke_view_ : selection();
-}
+const std::vector<int>& Session::live_selection() const { return stroke_ ? stroke_view_ : selection(); }
 
 void Session::paint(const select::SurfacePoint& p, double radius, bool erase) {
   begin_stroke(erase);
@@ -235,8 +230,7 @@ void Session::start_query() {
   std::vector<int> sel = selection();
   const select::QueryIndex* index = db_.index();
   const select::AnswerOptions answer = this->answer;
-  query_.start(history_.key(), [mesh, sel, index, entry, answer,
-                                descriptor = std::move(descriptor)] {
+  query_.start(history_.key(), [mesh, sel, index, entry, answer, descriptor = std::move(descriptor)] {
     QueryOutcome out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
@@ -249,8 +243,8 @@ void Session::start_query() {
         if (r.entry != entry && r.rejected) ++out.meshes_without;
       }
       for (const auto& h : select::rank_hits(results, *index, painted.share, entry)) {
-        const auto& r = *std::find_if(results.begin(), results.end(),
-                                      [&](const auto& x) { return x.entry == h.entry; });
+        const auto& r =
+            *std::find_if(results.begin(), results.end(), [&](const auto& x) { return x.entry == h.entry; });
         QueryOutcome::Hit hit;
         hit.entry = h.entry;
         hit.name = entries[static_cast<std::size_t>(h.entry)].path.stem().string();
@@ -264,8 +258,7 @@ void Session::start_query() {
     } catch (const std::exception& e) {
       out.error = e.what();
     }
-    out.ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
   });
 }
@@ -315,7 +308,8 @@ void Session::start_structural_query() {
       }
       const double share = std::max(out.share, 1e-12);
       std::stable_sort(out.hits.begin(), out.hits.end(), [share](const auto& a, const auto& b) {
-        return std::abs(std::log(std::max(a.share, 1e-12) / share)) < std::abs(std::log(std::max(b.share, 1e-12) / share));
+        return std::abs(std::log(std::max(a.share, 1e-12) / share)) <
+               std::abs(std::log(std::max(b.share, 1e-12) / share));
       });
     } catch (const std::exception& e) {
       out.error = e.what();
@@ -355,8 +349,7 @@ void Session::pick_result(int n) {
 void Session::start_swap(const SwapParams& params) {
   if (swap_job_.running()) throw InputError("a swap is already running");
   if (!results_ || picked_ < 0) throw InputError("pick a retrieved region first");
-  if (params.elasticity < 0 || params.elasticity > 1)
-    throw InputError("elasticity must be within [0, 1]");
+  if (params.elasticity < 0 || params.elasticity > 1) throw InputError("elasticity must be within [0, 1]");
   const select::QueryIndex* index = db_.index();
   if (!index) throw InputError("the database is not indexed yet");
   const auto& hit = results_->hits[static_cast<std::size_t>(picked_)];
@@ -379,18 +372,15 @@ void Session::start_swap(const SwapParams& params) {
   std::vector<int> sel = selection(), region = hit.vertices;
   swap_error_.clear();
   drop_swap_preview();
-  swap_job_.start(history_.key(), [=, source = std::move(source),
-                                   target_descriptor = std::move(target_descriptor)] {
+  swap_job_.start(history_.key(), [=, source = std::move(source), target_descriptor = std::move(target_descriptor)] {
     SwapOutcome out;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      out.result = transfer::swap_region(*input, source, sel, *target_mesh, target_descriptor,
-                                         region, options);
+      out.result = transfer::swap_region(*input, source, sel, *target_mesh, target_descriptor, region, options);
     } catch (const std::exception& e) {
       out.error = e.what();
     }
-    out.ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
   });
 }
@@ -456,18 +446,14 @@ void Session::start_labeling(const fs::path& model_file) {
     train_dir = db->dir();
     // The mesh's category: its folder inside the database, if it is inside.
     std::error_code ec;
-    const fs::path rel =
-        mesh_path().empty() ? fs::path() : fs::relative(mesh_path(), train_dir, ec);
+    const fs::path rel = mesh_path().empty() ? fs::path() : fs::relative(mesh_path(), train_dir, ec);
     if (!ec && !rel.empty() && *rel.begin() != ".." && rel.has_parent_path()) {
       categories.push_back(rel.parent_path().generic_string());
     }
-    key = fs::absolute(train_dir).lexically_normal().string() + "|" +
-          (categories.empty() ? "" : categories[0]);
-    if (const auto found = trained_models_.find(key); found != trained_models_.end())
-      model = found->second;
+    key = fs::absolute(train_dir).lexically_normal().string() + "|" + (categories.empty() ? "" : categories[0]);
+    if (const auto found = trained_models_.find(key); found != trained_models_.end()) model = found->second;
   }
-  if (model && mesh().has_labels())
-    label::model_labels_of(*model, mesh().labels(), mesh_path().string());
+  if (model && mesh().has_labels()) label::model_labels_of(*model, mesh().labels(), mesh_path().string());
   label_error_.clear();
   label_progress_ = 0.0f;
   auto mesh = mesh_ptr();
@@ -490,15 +476,13 @@ void Session::start_labeling(const fs::path& model_file) {
         const label::Dataset data = label::load_dataset(
             train_dir, options.features,
             [&](std::size_t done, std::size_t total, const std::string&) {
-              stage("features of the labeled meshes",
-                    0.5f * float(done) / float(std::max<std::size_t>(total, 1)));
+              stage("features of the labeled meshes", 0.5f * float(done) / float(std::max<std::size_t>(total, 1)));
             },
             categories);
         std::vector<const label::LabeledMesh*> meshes;
         for (const auto& lm : data.meshes) meshes.push_back(&lm);
         if (meshes.empty()) {
-          throw InputError("no labeled mesh in " +
-                           (train_dir / (categories.empty() ? "" : categories[0])).string() +
+          throw InputError("no labeled mesh in " + (train_dir / (categories.empty() ? "" : categories[0])).string() +
                            " to learn labels from");
         }
         const auto names = label::label_space(meshes);
@@ -506,8 +490,7 @@ void Session::start_labeling(const fs::path& model_file) {
           stage("training on " + std::to_string(meshes.size()) + " meshes",
                 0.5f + 0.35f * float(done) / float(std::max<std::size_t>(total, 1)));
         };
-        m = std::make_shared<const label::Model>(
-            label::train(names, label::examples(meshes, names), options));
+        m = std::make_shared<const label::Model>(label::train(names, label::examples(meshes, names), options));
         out.model = m;
         out.model_key = key;
       }
@@ -550,8 +533,7 @@ void Session::relabel_selection(const std::string& label) {
   if (selection().empty()) throw InputError("relabel: paint the faces to relabel first");
   const Mesh& m = mesh();
   Labels labels = m.has_labels() ? m.labels() : Labels{};
-  if (labels.face.empty())
-    labels.face.assign(static_cast<std::size_t>(m.num_faces()), Labels::kNone);
+  if (labels.face.empty()) labels.face.assign(static_cast<std::size_t>(m.num_faces()), Labels::kNone);
   int index = labels.find(label);
   if (index == Labels::kNone) {
     labels.names.push_back(label);
@@ -594,10 +576,8 @@ void Session::save(const fs::path& file) const {
       else
         path = entries.back()["mesh"].get<std::string>();
     }
-    entries.push_back({{"action", s.action},
-                       {"mesh", path.string()},
-                       {"selection", s.selection},
-                       {"swapped", s.mesh_path.empty()}});
+    entries.push_back(
+        {{"action", s.action}, {"mesh", path.string()}, {"selection", s.selection}, {"swapped", s.mesh_path.empty()}});
   }
   const nlohmann::json j{{"graft_session", 1},
                          {"mesh", has_mesh() ? mesh_path().string() : std::string()},

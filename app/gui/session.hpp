@@ -100,10 +100,9 @@ struct QueryOutcome {
     double share = 0.0;  // area / the mesh's area
     std::vector<int> vertices;
   };
-  std::vector<Hit> hits;  // every region of every mesh, ranked by select::rank_hits
-  double share = 0.0;     // the painted share of its mesh the answers were sized to
-  int meshes_without =
-      0;  // meshes searched that lack the painted meaning (nothing retrieved there)
+  std::vector<Hit> hits;   // every region of every mesh, ranked by select::rank_hits
+  double share = 0.0;      // the painted share of its mesh the answers were sized to
+  int meshes_without = 0;  // meshes searched that lack the painted meaning (nothing retrieved there)
   double ms = 0.0;
   bool structural = false;  // answered by Reeb-graph matching (Session::structural)
 };
@@ -131,7 +130,7 @@ class Session {
   // A brush stroke: every dab's disk, added (or erased) in one history entry.
   void begin_stroke(bool erase);
   void dab(const select::SurfacePoint& p, double radius);
-  void end_stroke();  // pushes the stroke if it changed anything
+  void end_stroke();                               // pushes the stroke if it changed anything
   const std::vector<int>& live_selection() const;  // during a stroke: with the stroke so far
   void paint(const select::SurfacePoint& p, double radius, bool erase = false);  // one-dab stroke
   void clear_selection();
@@ -207,8 +206,7 @@ class Session {
 
  private:
   void start_structural_query();  // start_query with `structural` set
-  void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path,
-            std::vector<int> selection);
+  void push(std::string action, std::shared_ptr<const Mesh> mesh, fs::path path, std::vector<int> selection);
   // Marks a change of the scene (changed_answer: of the results, the pick or the swap preview).
   void changed() { ++revision_; }
   void changed_answer() {
@@ -250,8 +248,7 @@ class Session {
   std::atomic<float> label_progress_{0.0f};
   mutable std::mutex label_stage_mutex_;
   std::string label_stage_;
-  std::map<std::string, std::shared_ptr<const label::Model>>
-      trained_models_;                                       // by database folder + category
+  std::map<std::string, std::shared_ptr<const label::Model>> trained_models_;  // by database folder + category
   // Last: it is destroyed first, so the labeling worker ends before the members its progress
   // callback writes.
   BackgroundJob<LabelOutcome> label_job_;

@@ -100,18 +100,19 @@ void save_settings(const fs::path& path, const Settings& s) {
   std::error_code ec;
   fs::create_directories(path.parent_path(), ec);
   if (ec) throw InputError(path.parent_path().string() + ": cannot create the settings folder: " + ec.message());
-  const nlohmann::json j = {{"version", 1},
-                            {"database", s.database},
-                            {"window", {{"x", s.window_x}, {"y", s.window_y}, {"width", s.window_width}, {"height", s.window_height}}},
-                            {"brush_fraction", s.brush_fraction},
-                            {"up_axis", s.up_axis},
-                            {"flat", s.flat},
-                            {"wireframe", s.wireframe},
-                            {"labels", s.labels},
-                            {"elasticity", s.elasticity},
-                            {"answer_scale", s.answer_scale},
-                            {"iterations", s.iterations},
-                            {"overlap", s.overlap}};
+  const nlohmann::json j = {
+      {"version", 1},
+      {"database", s.database},
+      {"window", {{"x", s.window_x}, {"y", s.window_y}, {"width", s.window_width}, {"height", s.window_height}}},
+      {"brush_fraction", s.brush_fraction},
+      {"up_axis", s.up_axis},
+      {"flat", s.flat},
+      {"wireframe", s.wireframe},
+      {"labels", s.labels},
+      {"elasticity", s.elasticity},
+      {"answer_scale", s.answer_scale},
+      {"iterations", s.iterations},
+      {"overlap", s.overlap}};
   write_text_atomically(path, j.dump(2) + "\n");
 }
 

@@ -25,9 +25,9 @@ struct SwapParams {
   int iterations = 10;      // soft ICP iterations (default 10)
   double overlap = 0.3;     // the target region grows to (1 + overlap) times its area (default 0.3)
   // The user's correction of the new part around its rim (not remembered: it belongs to one swap).
-  double twist_deg = 0.0;   // about the rim's normal
-  double tilt_deg = 0.0;    // about the rim's longest in-plane axis
-  double scale = 1.0;       // about the rim's centre
+  double twist_deg = 0.0;  // about the rim's normal
+  double tilt_deg = 0.0;   // about the rim's longest in-plane axis
+  double scale = 1.0;      // about the rim's centre
 };
 
 // Also the window's live state of these values: the panels edit it, and it is saved as it is.
@@ -35,9 +35,8 @@ struct Settings {
   std::string database;              // last database folder opened ("" = the built-in one)
   int window_x = -1, window_y = -1;  // -1: wherever the window manager puts it
   int window_width = kDefaultWindowWidth, window_height = kDefaultWindowHeight;
-  double brush_fraction =
-      kDefaultBrushFraction;  // brush radius / bounding box diagonal of the mesh
-  int up_axis = 0;            // index into the Up axis combo (y, z, x)
+  double brush_fraction = kDefaultBrushFraction;  // brush radius / bounding box diagonal of the mesh
+  int up_axis = 0;                                // index into the Up axis combo (y, z, x)
   bool flat = false, wireframe = false, labels = true;
   double elasticity = SwapParams{}.elasticity;  // the swap panel's sliders
   int iterations = SwapParams{}.iterations;

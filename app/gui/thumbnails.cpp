@@ -47,7 +47,8 @@ int Thumbnails::render_pending(render::Renderer& renderer, const render::OrbitCa
       render::OrbitCamera camera = view;
       std::vector<glm::vec3> framed;
       for (int v : job.focus) {
-        if (v >= 0 && static_cast<std::size_t>(v) < mesh.positions().size()) framed.push_back(mesh.positions()[static_cast<std::size_t>(v)]);
+        if (v >= 0 && static_cast<std::size_t>(v) < mesh.positions().size())
+          framed.push_back(mesh.positions()[static_cast<std::size_t>(v)]);
       }
       if (framed.empty()) {
         camera.frame_points(mesh.positions(), 1.0f, 1.1f);

@@ -26,8 +26,7 @@ int run_gui(const GuiOptions& options) {
     settings = load_settings(settings_path(), &warning);
     if (!warning.empty()) std::cerr << "graft: warning: " << warning << std::endl;
     std::error_code ec;
-    if (!opts.database_given && !settings.database.empty() &&
-        fs::is_directory(settings.database, ec)) {
+    if (!opts.database_given && !settings.database.empty() && fs::is_directory(settings.database, ec)) {
       opts.database = settings.database;
     }
     if (!opts.size_given) {
@@ -43,8 +42,7 @@ int run_gui(const GuiOptions& options) {
   return app.run();
 }
 
-void bench_frames(const GuiOptions& options,
-                  const std::function<void(const std::function<void()>& frame)>& time_it,
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
                   float orbit_radians_per_frame) {
   HeadlessSession session(options);
   App app(session.surface(), options);

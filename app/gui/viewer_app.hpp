@@ -20,9 +20,9 @@ struct GuiOptions {
   std::filesystem::path screenshot_dir;  // where the script's `screenshot NAME` goes (default .)
   bool headless = false;                 // render through OSMesa, no window (needs replay)
   std::filesystem::path session_out;     // written when the window closes (tests)
-  bool remember = false;        // read settings at start, write them on exit (settings.hpp)
-  bool database_given = false;  // --db was given: it wins over the remembered one
-  bool size_given = false;      // --size / --height were given
+  bool remember = false;                 // read settings at start, write them on exit (settings.hpp)
+  bool database_given = false;           // --db was given: it wins over the remembered one
+  bool size_given = false;               // --size / --height were given
 };
 
 // Opens the window and runs until it is closed. Returns the exit code. Throws
@@ -32,8 +32,7 @@ int run_gui(const GuiOptions& options);
 // Headless, for benchmarks: opens the application and hands `time_it` a function that draws one
 // frame (UI and 3D view) and waits for it to be finished. With `orbit_radians_per_frame`, each
 // frame first turns the camera by that much, as dragging in the view does.
-void bench_frames(const GuiOptions& options,
-                  const std::function<void(const std::function<void()>& frame)>& time_it,
+void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
                   float orbit_radians_per_frame = 0.0f);
 
 }  // namespace graft::gui

@@ -23,8 +23,7 @@ namespace {
 // glfwInit's failure, before there is one), so the last message waits here for the thrower.
 std::string g_glfw_error;
 void on_glfw_error(int code, const char* message) {
-  g_glfw_error =
-      std::string(message ? message : "unknown") + " (GLFW error " + std::to_string(code) + ")";
+  g_glfw_error = std::string(message ? message : "unknown") + " (GLFW error " + std::to_string(code) + ")";
 }
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -35,8 +34,7 @@ void pin_gl_driver() {
   dl_iterate_phdr(
       [](dl_phdr_info* info, std::size_t, void*) {
         const std::string name = info->dlpi_name ? info->dlpi_name : "";
-        if (name.find("_dri.so") != std::string::npos)
-          dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+        if (name.find("_dri.so") != std::string::npos) dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
         return 0;
       },
       nullptr);
@@ -82,8 +80,7 @@ void RenderSurface::framebuffer_size(int& w, int& h) const {
   }
 }
 
-HeadlessSession::HeadlessSession(const GuiOptions& options)
-    : width_(options.width), height_(options.height) {
+HeadlessSession::HeadlessSession(const GuiOptions& options) : width_(options.width), height_(options.height) {
   context_ = std::make_unique<render::OffscreenContext>();
   target_ = std::make_unique<render::RenderTarget>();
   target_->resize(options.width, options.height, 0);
@@ -111,9 +108,8 @@ RenderSurface HeadlessSession::surface() const {
 WindowSession::WindowSession(const GuiOptions& options) {
   glfwSetErrorCallback(on_glfw_error);
   if (!glfwInit()) {
-    throw std::runtime_error(
-        "cannot open a window (no display): " +
-        (g_glfw_error.empty() ? std::string("GLFW could not start") : g_glfw_error));
+    throw std::runtime_error("cannot open a window (no display): " +
+                             (g_glfw_error.empty() ? std::string("GLFW could not start") : g_glfw_error));
   }
   glfw_ = true;
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -125,9 +121,8 @@ WindowSession::WindowSession(const GuiOptions& options) {
   glfwWindowHint(GLFW_SAMPLES, 0);
   window_ = glfwCreateWindow(options.width, options.height, "Graft", nullptr, nullptr);
   if (!window_) {
-    throw std::runtime_error(
-        "cannot open a window: " +
-        (g_glfw_error.empty() ? std::string("no OpenGL 3.3 core context") : g_glfw_error));
+    throw std::runtime_error("cannot open a window: " +
+                             (g_glfw_error.empty() ? std::string("no OpenGL 3.3 core context") : g_glfw_error));
   }
   glfwMakeContextCurrent(window_);
   pin_gl_driver();

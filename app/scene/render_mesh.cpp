@@ -21,14 +21,16 @@ std::vector<render::Rgba8> selection_overlay(int num_vertices, const std::vector
 
 void rotate_up_axis(std::vector<glm::vec3>& positions, char up) {
   switch (up) {
-    case 'y': return;
+    case 'y':
+      return;
     case 'z':
       for (glm::vec3& p : positions) p = glm::vec3(p.x, p.z, -p.y);
       return;
     case 'x':
       for (glm::vec3& p : positions) p = glm::vec3(-p.y, p.x, p.z);
       return;
-    default: throw InputError(std::string("unknown up axis '") + up + "' (expected x, y or z)");
+    default:
+      throw InputError(std::string("unknown up axis '") + up + "' (expected x, y or z)");
   }
 }
 

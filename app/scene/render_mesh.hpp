@@ -9,7 +9,7 @@
 namespace graft::scene {
 
 struct RenderMeshOptions {
-  bool label_colors = true;               // color faces by label (default on, if labeled)
+  bool label_colors = true;                     // color faces by label (default on, if labeled)
   const std::vector<int>* selection = nullptr;  // 0-based vertices to overlay (default none)
   char up = 'y';  // the mesh axis drawn upward: 'x', 'y' or 'z' (default 'y'; PSB meshes vary)
 };

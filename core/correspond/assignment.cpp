@@ -14,6 +14,9 @@ std::vector<int> argmax_assignment(const Candidates& c) {
   return map;
 }
 
+// The algorithm's phases (greedy start, Dijkstra on reduced costs, potentials, augmentation), marked
+// below, share the duals and the scratch arrays that make an augmentation cost what it explores.
+// NOLINTNEXTLINE(readability-function-size): see above.
 LapSolution solve_sparse_lap(const SparseCosts& p, double unassigned_cost) {
   // Columns 0..columns-1 are real; column columns + r is row r's private "unassigned" column,
   // which makes every instance feasible. Dual feasibility: cost - u_row - v_col >= 0 on every

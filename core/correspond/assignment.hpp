@@ -15,8 +15,8 @@ namespace graft::correspond {
 struct Candidates {
   int rows = 0;
   int k = 0;
-  std::vector<int> column;   // rows * k reference vertices
-  std::vector<float> prob;   // rows * k probabilities, descending per row
+  std::vector<int> column;  // rows * k reference vertices
+  std::vector<float> prob;  // rows * k probabilities, descending per row
 };
 
 // pi_i = argmax_j B_ij.
@@ -35,7 +35,7 @@ struct LapSolution {
   std::vector<int> column;  // per row, -1 when unassigned
   double cost = 0;          // the objective, unassigned rows included
   int unassigned = 0;
-  int augmentations = 0;    // rows that needed a shortest augmenting path after the greedy start
+  int augmentations = 0;  // rows that needed a shortest augmenting path after the greedy start
 };
 // Exact: successive shortest augmenting paths with Dijkstra on reduced costs (the augmentation
 // phase of Jonker and Volgenant 1987, "A shortest augmenting path algorithm for dense and sparse

@@ -29,8 +29,7 @@ Network network_from_model(const CorrespondModel& model) {
   return net;
 }
 
-ReferenceMap map_to_reference(const Network& net, const CorrespondModel& model, const Mesh& mesh,
-                              const MapOptions& o) {
+ReferenceMap map_to_reference(const Network& net, const CorrespondModel& model, const Mesh& mesh, const MapOptions& o) {
   const int nr = model.reference.num_vertices();
   if (mesh.num_vertices() > o.max_size_ratio * nr)
     throw InputError(mesh.origin + ": " + std::to_string(mesh.num_vertices()) + " vertices, more than " +
@@ -56,9 +55,8 @@ ReferenceMap map_to_reference(const Network& net, const CorrespondModel& model, 
   out.times.assignment = ms_since_correspond(t0);
   t0 = Clock::now();
   if (o.refine) {
-    const Refinement r =
-        refine_outliers(surface, in.neighbours, out.assigned, model.reference.vertices, surface_area(model.reference),
-                        o.theta, o.beta);
+    const Refinement r = refine_outliers(surface, in.neighbours, out.assigned, model.reference.vertices,
+                                         surface_area(model.reference), o.theta, o.beta);
     out.map = r.map;
     out.outliers = r.outliers;
   } else {

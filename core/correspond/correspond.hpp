@@ -17,10 +17,10 @@ enum class Assignment { Argmax, Lap };
 struct MapOptions {
   Assignment assignment = Assignment::Lap;
   bool refine = true;
-  int candidates = 16;           // reference vertices kept per vertex (the LAP's sparsity)
-  double theta = 0.1;            // Eq. 6's distance threshold, times sqrt(area) of the reference
-  double beta = 0.5;             // Eq. 6's share of far neighbours
-  double max_size_ratio = 4.0;   // meshes above this many times the reference's vertices are refused
+  int candidates = 16;          // reference vertices kept per vertex (the LAP's sparsity)
+  double theta = 0.1;           // Eq. 6's distance threshold, times sqrt(area) of the reference
+  double beta = 0.5;            // Eq. 6's share of far neighbours
+  double max_size_ratio = 4.0;  // meshes above this many times the reference's vertices are refused
 };
 
 // The network's input for a mesh: features, the k nearest vertices along the surface, LLE weights.
@@ -34,12 +34,12 @@ struct StepTimes {
 };
 
 struct ReferenceMap {
-  std::vector<int> argmax;     // pi_i = argmax B_i
-  std::vector<int> assigned;   // after the assignment chosen (argmax or LAP)
-  std::vector<int> map;        // after the refinement (if on)
-  int lap_kept_argmax = 0;     // vertices the LAP left on their argmax
-  int outliers = 0;            // Eq. 6 outliers replaced
-  StepTimes times;             // milliseconds
+  std::vector<int> argmax;    // pi_i = argmax B_i
+  std::vector<int> assigned;  // after the assignment chosen (argmax or LAP)
+  std::vector<int> map;       // after the refinement (if on)
+  int lap_kept_argmax = 0;    // vertices the LAP left on their argmax
+  int outliers = 0;           // Eq. 6 outliers replaced
+  StepTimes times;            // milliseconds
 };
 
 // Throws InputError naming the mesh if it is far larger than the reference (max_size_ratio) or

@@ -30,7 +30,9 @@ struct ErrorTally {
 };
 
 nlohmann::json method_json(const MethodScore& s) {
-  return {{"zero_error", s.zero_error}, {"within_0.1", s.within_01}, {"within_0.25", s.within_025},
+  return {{"zero_error", s.zero_error},
+          {"within_0.1", s.within_01},
+          {"within_0.25", s.within_025},
           {"mean_error", s.mean_error}};
 }
 

@@ -74,8 +74,10 @@ std::vector<float> lle_weights(const std::vector<Vec3>& points, const Neighbourh
     gram.diagonal().array() += reg;
     Eigen::VectorXd sol = gram.ldlt().solve(Eigen::VectorXd::Ones(k));
     const double sum = sol.sum();
-    if (!std::isfinite(sum) || std::abs(sum) < 1e-300) sol.setConstant(1.0), sol /= k;
-    else sol /= sum;
+    if (!std::isfinite(sum) || std::abs(sum) < 1e-300)
+      sol.setConstant(1.0), sol /= k;
+    else
+      sol /= sum;
     for (int j = 0; j < k; ++j) w[static_cast<std::size_t>(i) * k + j] = static_cast<float>(sol[j]);
   }
   return w;
@@ -84,7 +86,9 @@ std::vector<float> lle_weights(const std::vector<Vec3>& points, const Neighbourh
 double surface_area(const Surface& surface) {
   double a = 0;
   for (const Tri& t : surface.faces)
-    a += 0.5 * (surface.vertices[t[1]] - surface.vertices[t[0]]).cross(surface.vertices[t[2]] - surface.vertices[t[0]]).norm();
+    a +=
+        0.5 *
+        (surface.vertices[t[1]] - surface.vertices[t[0]]).cross(surface.vertices[t[2]] - surface.vertices[t[0]]).norm();
   return a;
 }
 

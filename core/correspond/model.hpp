@@ -37,7 +37,7 @@ struct CorrespondModel {
   int neighbours = 6;                    // k of the input graph (the paper's 6)
   Surface reference;                     // the mesh whose vertices are the classes
   std::string reference_name;
-  nlohmann::json training;               // recipe, steps done, last losses (free-form)
+  nlohmann::json training;  // recipe, steps done, last losses (free-form)
   std::vector<NamedTensor> weights;
 };
 

@@ -51,8 +51,8 @@ void save_correspond_model(const CorrespondModel& m, const fs::path& path) {
   bytes += header;
   for (const NamedTensor& t : m.weights) bytes.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * 4);
   append_pod_model(bytes, fnv1a64(bytes.data(), bytes.size()));
-  write_file_atomically(path, [&](std::ostream& os) { os.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); },
-                        true);
+  write_file_atomically(
+      path, [&](std::ostream& os) { os.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); }, true);
 }
 
 CorrespondModel load_correspond_model(const fs::path& path) {
@@ -68,8 +68,8 @@ CorrespondModel load_correspond_model(const fs::path& path) {
   std::uint32_t version;
   std::memcpy(&version, bytes.data() + 8, 4);
   if (version != kCorrespondModelVersion)
-    throw InputError(where + ": correspondence model version " + std::to_string(version) + ", this build reads version " +
-                     std::to_string(kCorrespondModelVersion));
+    throw InputError(where + ": correspondence model version " + std::to_string(version) +
+                     ", this build reads version " + std::to_string(kCorrespondModelVersion));
   std::uint64_t header_size;
   std::memcpy(&header_size, bytes.data() + 12, 8);
   if (header_size > bytes.size() - 28) throw InputError(where + ": truncated correspondence model (header)");
@@ -92,8 +92,10 @@ CorrespondModel load_correspond_model(const fs::path& path) {
     m.neighbours = h.at("neighbours").get<int>();
     const auto& r = h.at("reference");
     m.reference_name = r.at("name").get<std::string>();
-    for (const auto& p : r.at("vertices")) m.reference.vertices.emplace_back(p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>());
-    for (const auto& t : r.at("faces")) m.reference.faces.push_back({t.at(0).get<int>(), t.at(1).get<int>(), t.at(2).get<int>()});
+    for (const auto& p : r.at("vertices"))
+      m.reference.vertices.emplace_back(p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>());
+    for (const auto& t : r.at("faces"))
+      m.reference.faces.push_back({t.at(0).get<int>(), t.at(1).get<int>(), t.at(2).get<int>()});
     m.training = h.value("training", nlohmann::json::object());
     std::size_t offset = 20 + header_size;
     for (const auto& t : h.at("tensors")) {
@@ -102,7 +104,8 @@ CorrespondModel load_correspond_model(const fs::path& path) {
       nt.shape = t.at("shape").get<std::vector<std::int64_t>>();
       std::uint64_t count = 1;
       for (auto s : nt.shape) {
-        if (s < 0 || s > (1 << 26)) throw InputError(where + ": correspondence model tensor '" + nt.name + "' has a bad shape");
+        if (s < 0 || s > (1 << 26))
+          throw InputError(where + ": correspondence model tensor '" + nt.name + "' has a bad shape");
         count *= static_cast<std::uint64_t>(s);
       }
       if (count > (bytes.size() - 8 - offset) / 4)

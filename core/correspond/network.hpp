@@ -25,9 +25,9 @@
 namespace graft::correspond {
 
 struct NetShape {
-  int input_dim = 3;            // per-vertex input features
-  int reference_vertices = 0;   // N, the classes
-  int kernels = 32;             // M, the FeaStNet weight matrices per convolution (the paper's 32)
+  int input_dim = 3;                             // per-vertex input features
+  int reference_vertices = 0;                    // N, the classes
+  int kernels = 32;                              // M, the FeaStNet weight matrices per convolution (the paper's 32)
   std::vector<int> widths{8, 32, 64, 128, 256};  // MLP, GConv x3, MLP: the paper's single scale
 };
 
@@ -40,9 +40,9 @@ struct NamedTensor {
 
 // What the network sees of one mesh.
 struct NetInput {
-  Eigen::MatrixXf features;     // vertices x input_dim
-  Neighbourhoods neighbours;    // the graph convolutions' neighbours (the vertex itself is added)
-  std::vector<float> lle;       // LLE weights over `neighbours` (for the Topo-Loss)
+  Eigen::MatrixXf features;   // vertices x input_dim
+  Neighbourhoods neighbours;  // the graph convolutions' neighbours (the vertex itself is added)
+  std::vector<float> lle;     // LLE weights over `neighbours` (for the Topo-Loss)
 };
 
 struct TrainSample {
@@ -51,14 +51,14 @@ struct TrainSample {
 };
 
 struct TrainOptions {
-  int steps = 2000;              // optimizer steps
-  int batch = 2;                 // meshes per step (the paper's batch size)
-  double learning_rate = 1e-2;   // Adam's initial rate (the paper's)
-  int decay_every = 30000;       // the rate is divided by 10 every this many steps (the paper's)
-  double weight_decay = 1e-5;    // the paper's L2 factor
-  double topo_lambda = 1e-3;     // 0 turns the Topo-Loss off
-  std::uint64_t seed = 1;        // initial weights and the order of the meshes
-  int first_step = 0;            // > 0 when resuming from a checkpoint
+  int steps = 2000;             // optimizer steps
+  int batch = 2;                // meshes per step (the paper's batch size)
+  double learning_rate = 1e-2;  // Adam's initial rate (the paper's)
+  int decay_every = 30000;      // the rate is divided by 10 every this many steps (the paper's)
+  double weight_decay = 1e-5;   // the paper's L2 factor
+  double topo_lambda = 1e-3;    // 0 turns the Topo-Loss off
+  std::uint64_t seed = 1;       // initial weights and the order of the meshes
+  int first_step = 0;           // > 0 when resuming from a checkpoint
 };
 
 struct StepLoss {

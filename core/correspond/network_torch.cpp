@@ -19,7 +19,8 @@ namespace torch_detail {
 // neighbourhoods (the vertex and its k nearest), so every step is a dense batched product.
 struct FeaStConvImpl : torch::nn::Module {
   FeaStConvImpl(int in, int out, int kernels) : in_(in), out_(out), kernels_(kernels) {
-    weight = register_parameter("weight", torch::randn({static_cast<std::int64_t>(kernels) * in, out}) * std::sqrt(2.0 / in));
+    weight = register_parameter("weight",
+                                torch::randn({static_cast<std::int64_t>(kernels) * in, out}) * std::sqrt(2.0 / in));
     u = register_parameter("u", torch::randn({in, kernels}) / std::sqrt(static_cast<double>(in)));
     c = register_parameter("c", torch::zeros({kernels}));
     bias = register_parameter("bias", torch::zeros({out}));
@@ -30,7 +31,8 @@ struct FeaStConvImpl : torch::nn::Module {
     const torch::Tensor xj = x.index_select(0, nbr.reshape({-1})).reshape({n, k, in_});
     const torch::Tensor q = torch::softmax(torch::matmul(xj - x.unsqueeze(1), u) + c, -1);  // n x K x M
     const torch::Tensor z = torch::bmm(q.transpose(1, 2), xj);                              // n x M x in
-    return torch::matmul(z.reshape({n, static_cast<std::int64_t>(kernels_) * in_}), weight) / static_cast<double>(k) + bias;
+    return torch::matmul(z.reshape({n, static_cast<std::int64_t>(kernels_) * in_}), weight) / static_cast<double>(k) +
+           bias;
   }
   int in_, out_, kernels_;
   torch::Tensor weight, u, c, bias;
@@ -96,9 +98,9 @@ Batch make_batch(const std::vector<const TrainSample*>& samples) {
     for (int i = 0; i < in.neighbours.rows; ++i)
       for (int j = 0; j < in.neighbours.k; ++j) a[i][j] = base + in.neighbours.row(i)[j];
     li.push_back(idx);
-    lw.push_back(torch::from_blob(const_cast<float*>(in.lle.data()), {in.neighbours.rows, in.neighbours.k},
-                                  torch::kFloat)
-                     .clone());
+    lw.push_back(
+        torch::from_blob(const_cast<float*>(in.lle.data()), {in.neighbours.rows, in.neighbours.k}, torch::kFloat)
+            .clone());
     torch::Tensor t = torch::empty({static_cast<std::int64_t>(s->target.size())}, torch::kLong);
     for (std::size_t i = 0; i < s->target.size(); ++i) t[static_cast<std::int64_t>(i)] = s->target[i];
     tg.push_back(t);
@@ -140,8 +142,7 @@ void Network::train(const std::vector<TrainSample>& samples, const TrainOptions&
   torch::manual_seed(o.seed + static_cast<std::uint64_t>(o.first_step));
   TcNet& net = impl_->net;
   net->train();
-  torch::optim::Adam adam(net->parameters(),
-                          torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
   // The order of the meshes: a fresh permutation per pass, from the seed alone, so that a resumed
   // run sees the same sequence as an uninterrupted one.
   std::mt19937_64 rng(o.seed);

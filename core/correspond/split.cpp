@@ -79,9 +79,13 @@ nlohmann::json generate_correspondence_split(const fs::path& out, const SplitOpt
     fs::create_directories(out / sub, ec);
     if (ec) throw InputError("cannot create the folder " + (out / sub).string() + ": " + ec.message());
   }
-  nlohmann::json manifest = {{"family", o.family}, {"creatures", o.creatures}, {"poses", o.poses},
-                             {"train_creatures", o.train_creatures}, {"seed", o.seed},
-                             {"vertices", tmpl.surface.num_vertices()}, {"faces", tmpl.surface.num_faces()},
+  nlohmann::json manifest = {{"family", o.family},
+                             {"creatures", o.creatures},
+                             {"poses", o.poses},
+                             {"train_creatures", o.train_creatures},
+                             {"seed", o.seed},
+                             {"vertices", tmpl.surface.num_vertices()},
+                             {"faces", tmpl.surface.num_faces()},
                              {"shapes", nlohmann::json::array()}};
   const int total = o.creatures * o.poses;
   for (int c = 0; c < o.creatures; ++c) {
@@ -108,8 +112,8 @@ nlohmann::json generate_correspondence_split(const fs::path& out, const SplitOpt
       canon.replace_filename(shape_name_split(index) + "_canonical.csv");
       write_text_atomically(canon, canonical);
       save_mesh_and_labels(mesh, mesh_path);
-      manifest["shapes"].push_back({{"name", shape_name_split(index)}, {"creature", c}, {"pose", p},
-                                    {"split", train ? "train" : "test"}});
+      manifest["shapes"].push_back(
+          {{"name", shape_name_split(index)}, {"creature", c}, {"pose", p}, {"split", train ? "train" : "test"}});
       if (o.progress) o.progress(static_cast<std::size_t>(index) + 1, static_cast<std::size_t>(total), "shape");
     }
   }

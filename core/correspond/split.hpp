@@ -25,8 +25,8 @@ struct SplitOptions {
   std::string family = "biped";
   int creatures = 10;
   int poses = 10;
-  int train_creatures = 8;     // the first 8 bodies (80 shapes) train, the rest test
-  int vertices = 1000;         // the template's vertex count (aimed at, within about 10%)
+  int train_creatures = 8;  // the first 8 bodies (80 shapes) train, the rest test
+  int vertices = 1000;      // the template's vertex count (aimed at, within about 10%)
   std::uint64_t seed = 1;
   ProgressFn progress;
 };

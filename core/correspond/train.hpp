@@ -29,13 +29,13 @@ GroundTruthMesh load_ground_truth_mesh(const fs::path& mesh_path);
 std::vector<fs::path> ground_truth_meshes(const fs::path& dir);
 
 struct CorrespondTrainOptions {
-  TrainOptions net;                           // steps, rate, Topo-Loss lambda, ...
+  TrainOptions net;  // steps, rate, Topo-Loss lambda, ...
   FeatureKind features = FeatureKind::Labels;
-  int neighbours = 6;                         // the paper's 6
-  int kernels = 32;                           // M
-  fs::path checkpoint;                        // written every checkpoint_every steps (empty: none)
+  int neighbours = 6;   // the paper's 6
+  int kernels = 32;     // M
+  fs::path checkpoint;  // written every checkpoint_every steps (empty: none)
   int checkpoint_every = 200;
-  bool resume = false;                        // continue from `checkpoint` if it exists
+  bool resume = false;  // continue from `checkpoint` if it exists
   std::function<void(const StepLoss&)> on_step;
 };
 

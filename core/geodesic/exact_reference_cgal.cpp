@@ -30,8 +30,8 @@ struct ExactReferenceSolver::Impl {
 
   int n = 0;
   std::vector<Piece> pieces;
-  std::vector<int> piece_of;   // per vertex, -1 when on no face CGAL accepted
-  std::vector<int> local_of;   // per vertex, its CGAL vertex index in that piece
+  std::vector<int> piece_of;  // per vertex, -1 when on no face CGAL accepted
+  std::vector<int> local_of;  // per vertex, its CGAL vertex index in that piece
 
   explicit Impl(const Surface& surface) : n(surface.num_vertices()) {
     detail::validate_faces(surface);

@@ -36,12 +36,12 @@ struct HeatSolver::Impl {
   HeatOptions options;
   detail::Components components;
   std::vector<FaceGeometry> faces;
-  Eigen::VectorXd mass;             // lumped (a third of the incident intrinsic areas)
+  Eigen::VectorXd mass;  // lumped (a third of the incident intrinsic areas)
   Eigen::VectorXd laplace_diagonal;
-  SpMat laplace_permuted;           // P L P^T, P a fill-reducing ordering of L
-  Eigen::VectorXi permuted_index;   // vertex v sits at permuted_index[v]
-  Eigen::SimplicialLDLT<SpMat> heat;      // M + t L
-  Eigen::SimplicialLDLT<SpMat> neumann;   // L + eps M, for options.dirichlet == false
+  SpMat laplace_permuted;                // P L P^T, P a fill-reducing ordering of L
+  Eigen::VectorXi permuted_index;        // vertex v sits at permuted_index[v]
+  Eigen::SimplicialLDLT<SpMat> heat;     // M + t L
+  Eigen::SimplicialLDLT<SpMat> neumann;  // L + eps M, for options.dirichlet == false
   int flips = 0;
 
   Impl(const Surface& surface, HeatOptions opts);
@@ -166,8 +166,10 @@ std::vector<double> HeatSolver::Impl::solve(const std::vector<int>& sources) con
       }
     for (int v = 0; v < n; ++v) {
       const int c = components.id[v];
-      if (is_source[v]) dist[v] = 0.0;
-      else if (c >= 0 && reached[c] && std::isfinite(phi[v])) dist[v] = std::max(0.0, phi[v] - shift[c] / count[c]);
+      if (is_source[v])
+        dist[v] = 0.0;
+      else if (c >= 0 && reached[c] && std::isfinite(phi[v]))
+        dist[v] = std::max(0.0, phi[v] - shift[c] / count[c]);
     }
     return dist;
   }

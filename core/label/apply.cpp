@@ -18,8 +18,7 @@ double crease(double angle, bool concave) { return concave ? std::exp(-angle / 0
 
 }  // namespace
 
-Eigen::MatrixXd stage_probabilities(const std::vector<GentleBoost>& classifiers,
-                                    const FeatureMatrix& X) {
+Eigen::MatrixXd stage_probabilities(const std::vector<GentleBoost>& classifiers, const FeatureMatrix& X) {
   const int n = static_cast<int>(X.rows()), K = static_cast<int>(classifiers.size());
   Eigen::MatrixXd P(n, K);
   tbb::parallel_for(0, n, [&](int i) {
@@ -74,8 +73,7 @@ LabelingEnergy labeling_energy(const Model& m, const PreparedMesh& mesh, const E
   return E;
 }
 
-LabelResult apply(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P,
-                  const EnergyParams& params) {
+LabelResult apply(const Model& m, const PreparedMesh& mesh, const Eigen::MatrixXd& P, const EnergyParams& params) {
   LabelResult r;
   r.prob = P;
   r.unary = unary_labels(-P);
@@ -97,8 +95,7 @@ LabelResult apply(const Model& m, const PreparedMesh& mesh) {
   return apply(m, mesh, probabilities(m, mesh), m.params);
 }
 
-double labeling_accuracy(const std::vector<double>& area, const std::vector<int>& truth,
-                         const std::vector<int>& pred) {
+double labeling_accuracy(const std::vector<double>& area, const std::vector<int>& truth, const std::vector<int>& pred) {
   double good = 0, total = 0;
   for (std::size_t f = 0; f < truth.size(); ++f) {
     if (truth[f] < 0) continue;
@@ -108,13 +105,11 @@ double labeling_accuracy(const std::vector<double>& area, const std::vector<int>
   return total > 0 ? good / total : 0.0;
 }
 
-double pair_accuracy(const std::vector<double>& as, const std::vector<int>& ts,
-                     const std::vector<int>& ps, const std::vector<double>& at,
-                     const std::vector<int>& tt, const std::vector<int>& pt) {
+double pair_accuracy(const std::vector<double>& as, const std::vector<int>& ts, const std::vector<int>& ps,
+                     const std::vector<double>& at, const std::vector<int>& tt, const std::vector<int>& pt) {
   // Face pairs agree when (same predicted label) == (same true label); with the area of each
   // (predicted, true) cell of both meshes this is a sum over cell pairs, not face pairs.
-  auto cells = [](const std::vector<double>& a, const std::vector<int>& t,
-                  const std::vector<int>& p) {
+  auto cells = [](const std::vector<double>& a, const std::vector<int>& t, const std::vector<int>& p) {
     std::map<std::pair<int, int>, double> c;
     for (std::size_t f = 0; f < t.size(); ++f)
       if (t[f] >= 0) c[{p[f], t[f]}] += a[f];

@@ -12,8 +12,8 @@ namespace graft::label {
 // P(l | x) per face: softmax over labels of twice the boosted scores (2F is the log-odds); with
 // context, the normalized geometric mean of both stages' softmax.
 Eigen::MatrixXd probabilities(const Model& model, const PreparedMesh& mesh);
-LabelingEnergy labeling_energy(const Model& model, const PreparedMesh& mesh,
-                               const Eigen::MatrixXd& prob, const EnergyParams& params);
+LabelingEnergy labeling_energy(const Model& model, const PreparedMesh& mesh, const Eigen::MatrixXd& prob,
+                               const EnergyParams& params);
 
 struct LabelResult {
   std::vector<int> labels;  // graph-cut labeling (Eq. 1 without the inter-mesh term)
@@ -27,8 +27,7 @@ LabelResult apply(const Model& model, const PreparedMesh& mesh, const Eigen::Mat
                   const EnergyParams& params);
 
 // The per-face softmax of one classifier stage (twice the boosted scores: 2F is the log-odds).
-Eigen::MatrixXd stage_probabilities(const std::vector<GentleBoost>& classifiers,
-                                    const FeatureMatrix& X);
+Eigen::MatrixXd stage_probabilities(const std::vector<GentleBoost>& classifiers, const FeatureMatrix& X);
 // The mesh's features followed by the contextual label features of the probabilities `P1`.
 FeatureMatrix with_context(const PreparedMesh& mesh, const Eigen::MatrixXd& P1);
 
@@ -37,8 +36,8 @@ double labeling_accuracy(const std::vector<double>& area, const std::vector<int>
                          const std::vector<int>& predicted);
 // Eq. 5 of van Kaick et al. 2011 for a pair (S, T): over all face pairs (i in S, j in T), weighted
 // by a_i a_j, the fraction where "same predicted label" agrees with "same true label".
-double pair_accuracy(const std::vector<double>& area_s, const std::vector<int>& truth_s,
-                     const std::vector<int>& pred_s, const std::vector<double>& area_t,
-                     const std::vector<int>& truth_t, const std::vector<int>& pred_t);
+double pair_accuracy(const std::vector<double>& area_s, const std::vector<int>& truth_s, const std::vector<int>& pred_s,
+                     const std::vector<double>& area_t, const std::vector<int>& truth_t,
+                     const std::vector<int>& pred_t);
 
 }  // namespace graft::label

@@ -83,9 +83,8 @@ Candidates candidate_assignments(const AssignmentModel& m, const FeatureMatrix& 
     for (int g = 0; g < G; ++g) {
       const float* dg = &sc.d2[static_cast<std::size_t>(g) * nt];
       std::iota(sc.idx.begin(), sc.idx.end(), 0);
-      std::nth_element(sc.idx.begin(), sc.idx.begin() + (k - 1), sc.idx.end(), [&](int a, int b) {
-        return dg[a] < dg[b] || (dg[a] == dg[b] && a < b);
-      });
+      std::nth_element(sc.idx.begin(), sc.idx.begin() + (k - 1), sc.idx.end(),
+                       [&](int a, int b) { return dg[a] < dg[b] || (dg[a] == dg[b] && a < b); });
       sc.chosen.insert(sc.chosen.end(), sc.idx.begin(), sc.idx.begin() + k);
     }
     std::sort(sc.chosen.begin(), sc.chosen.end());
@@ -147,8 +146,8 @@ AssignmentModel train_assignments(const FeatureOptions& features, const std::vec
   const int G = static_cast<int>(m.descriptors.size());
   // Faces of S per pair so that all pairs give about training_rows candidates (each face has at
   // most G k of them, fewer where descriptors agree).
-  const int per_pair = std::max(16, o.training_rows / std::max<int>(1, static_cast<int>(pairs.size())) /
-                                        std::max(1, G * o.candidates / 2));
+  const int per_pair = std::max(
+      16, o.training_rows / std::max<int>(1, static_cast<int>(pairs.size())) / std::max(1, G * o.candidates / 2));
   std::vector<std::vector<float>> rows;  // per pair: its candidates' distances, row-major
   std::vector<std::vector<float>> ys;
   for (const auto& [a, b] : pairs) {
@@ -186,7 +185,7 @@ AssignmentModel train_assignments(const FeatureOptions& features, const std::vec
       w[i] = 1.0 / static_cast<double>(ys[p].size());  // every mesh pair weighs the same
       (y[i] > 0 ? pos : neg) += w[i];
     }
-  if (pos <= 0 || neg <= 0) return m;  // nothing to tell apart
+  if (pos <= 0 || neg <= 0) return m;                                // nothing to tell apart
   for (std::size_t k = 0; k < n; ++k) w[k] /= y[k] > 0 ? pos : neg;  // true and false weigh alike
   m.classifier = GentleBoost::train(bin_features(X, boost.bins), y, std::move(w), boost);
   m.trained = true;
@@ -195,19 +194,20 @@ AssignmentModel train_assignments(const FeatureOptions& features, const std::vec
 
 std::vector<InterArc> inter_mesh_arcs(const AssignmentModel& m, const FeatureMatrix& S, const FeatureMatrix& T) {
   if (!m.trained)
-    throw InputError("the labeling model has no assignment classifier for joint labeling (it was trained on fewer "
-                     "than two meshes, or by an older graft: model version 1); train it again");
+    throw InputError(
+        "the labeling model has no assignment classifier for joint labeling (it was trained on fewer "
+        "than two meshes, or by an older graft: model version 1); train it again");
   const Candidates c = candidate_assignments(m, S, evenly_spaced(static_cast<int>(S.rows()), m.options.max_faces), T,
                                              evenly_spaced(static_cast<int>(T.rows()), m.options.max_faces));
   const std::size_t n = c.pairs.size();
   std::vector<double> F(n);
-  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t k) { F[k] = m.classifier.score(c.distance, static_cast<int>(k)); });
+  tbb::parallel_for(std::size_t{0}, n,
+                    [&](std::size_t k) { F[k] = m.classifier.score(c.distance, static_cast<int>(k)); });
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
   const std::size_t keep = n == 0 ? 0 : std::max<std::size_t>(1, static_cast<std::size_t>(m.options.keep * n));
-  std::partial_sort(order.begin(), order.begin() + keep, order.end(), [&](std::size_t a, std::size_t b) {
-    return F[a] > F[b] || (F[a] == F[b] && a < b);
-  });
+  std::partial_sort(order.begin(), order.begin() + keep, order.end(),
+                    [&](std::size_t a, std::size_t b) { return F[a] > F[b] || (F[a] == F[b] && a < b); });
   std::vector<InterArc> out(keep);
   for (std::size_t k = 0; k < keep; ++k) {
     const std::size_t r = order[k];

@@ -29,11 +29,11 @@ struct Descriptor {
 std::vector<Descriptor> descriptors(const FeatureOptions& options);
 
 struct AssignmentOptions {
-  int candidates = 10;        // k nearest faces per face and descriptor (the paper: k = 10)
-  double keep = 0.2;          // fraction of a pair's candidates kept as inter-mesh arcs (20 %)
-  int max_faces = 3000;       // faces of each mesh considered (evenly subsampled)
-  int training_rows = 200000; // candidate assignments drawn for training, over all mesh pairs
-  int max_pairs = 30;         // ordered pairs of training meshes used (at random beyond that)
+  int candidates = 10;         // k nearest faces per face and descriptor (the paper: k = 10)
+  double keep = 0.2;           // fraction of a pair's candidates kept as inter-mesh arcs (20 %)
+  int max_faces = 3000;        // faces of each mesh considered (evenly subsampled)
+  int training_rows = 200000;  // candidate assignments drawn for training, over all mesh pairs
+  int max_pairs = 30;          // ordered pairs of training meshes used (at random beyond that)
 };
 
 struct AssignmentModel {
@@ -41,7 +41,7 @@ struct AssignmentModel {
   std::vector<float> scale;  // per feature column: standard deviation over the training faces
   GentleBoost classifier;    // on per-descriptor distances; > 0: same label
   AssignmentOptions options;
-  bool trained = false;      // false: the model has none (docs/MODEL_FORMAT.md says when)
+  bool trained = false;  // false: the model has none (docs/MODEL_FORMAT.md says when)
 };
 
 // A candidate assignment of face i of S to face j of T.

@@ -222,7 +222,8 @@ Evaluation evaluate(const Model& model, const Dataset& data) {
   for (const auto& m : data.meshes) {
     by_cat[m.category].push_back(static_cast<int>(ev.meshes.size()));
     ptrs.push_back(&m);
-    ev.meshes.push_back(score_mesh(model, m, model_labels_of(model, m.labels, m.path.string()), &results[ptrs.size() - 1]));
+    ev.meshes.push_back(
+        score_mesh(model, m, model_labels_of(model, m.labels, m.path.string()), &results[ptrs.size() - 1]));
   }
   for (const auto& [cat, idx] : by_cat) {
     CategoryScore c;
@@ -344,24 +345,44 @@ nlohmann::json Evaluation::to_json() const {
   nlohmann::json j;
   j["meshes"] = nlohmann::json::array();
   for (const auto& m : meshes)
-    j["meshes"].push_back({{"path", m.path}, {"category", m.category}, {"faces", m.faces}, {"accuracy", m.accuracy},
-                           {"accuracy_unary", m.accuracy_unary}, {"label_ms", m.label_ms}, {"feature_ms", m.feature_ms}});
+    j["meshes"].push_back({{"path", m.path},
+                           {"category", m.category},
+                           {"faces", m.faces},
+                           {"accuracy", m.accuracy},
+                           {"accuracy_unary", m.accuracy_unary},
+                           {"label_ms", m.label_ms},
+                           {"feature_ms", m.feature_ms}});
   auto number_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
   j["pairs"] = nlohmann::json::array();
   for (const auto& p : pairs)
-    j["pairs"].push_back({{"category", p.category}, {"a", p.a}, {"b", p.b}, {"split", p.split}, {"eq5", p.eq5},
-                          {"eq5_unary", p.eq5_unary}, {"eq5_joint", number_or_null(p.eq5_joint)},
-                          {"accuracy_joint", number_or_null(p.accuracy_joint)}, {"inter_arcs", p.inter_arcs}});
+    j["pairs"].push_back({{"category", p.category},
+                          {"a", p.a},
+                          {"b", p.b},
+                          {"split", p.split},
+                          {"eq5", p.eq5},
+                          {"eq5_unary", p.eq5_unary},
+                          {"eq5_joint", number_or_null(p.eq5_joint)},
+                          {"accuracy_joint", number_or_null(p.accuracy_joint)},
+                          {"inter_arcs", p.inter_arcs}});
   j["categories"] = nlohmann::json::object();
   for (const auto& c : categories) {
-    j["categories"][c.category] = {{"meshes", c.meshes}, {"pairs", c.pairs}, {"faces_mean", c.faces_mean},
-                                   {"eq5", c.eq5}, {"eq5_unary", c.eq5_unary}, {"accuracy", c.accuracy},
-                                   {"accuracy_unary", c.accuracy_unary}, {"train_ms", c.train_ms},
+    j["categories"][c.category] = {{"meshes", c.meshes},
+                                   {"pairs", c.pairs},
+                                   {"faces_mean", c.faces_mean},
+                                   {"eq5", c.eq5},
+                                   {"eq5_unary", c.eq5_unary},
+                                   {"accuracy", c.accuracy},
+                                   {"accuracy_unary", c.accuracy_unary},
+                                   {"train_ms", c.train_ms},
                                    // null (NaN) without an assignment classifier
                                    {"eq5_joint", number_or_null(c.eq5_joint)},
                                    {"accuracy_joint", number_or_null(c.accuracy_joint)},
-                                   {"joint_ms", c.joint_ms}, {"inter_arcs", c.inter_arcs}, {"nu", c.nu},
-                                   {"lambda", c.lambda}, {"mu", c.mu}, {"context", c.context}};
+                                   {"joint_ms", c.joint_ms},
+                                   {"inter_arcs", c.inter_arcs},
+                                   {"nu", c.nu},
+                                   {"lambda", c.lambda},
+                                   {"mu", c.mu},
+                                   {"context", c.context}};
     if (!c.split_labels.empty()) j["categories"][c.category]["labels_per_split"] = c.split_labels;
     if (!c.confusion.empty())
       j["categories"][c.category]["confusion"] = {{"labels", c.labels}, {"truth_x_predicted", c.confusion}};

@@ -54,7 +54,7 @@ struct MeshScore {
   double accuracy = 0, accuracy_unary = 0;  // area-weighted fraction of correct faces
   double label_ms = 0;                      // classifiers + graph cut (features excluded)
   double feature_ms = 0;
-  std::vector<int> labels, unary, truth;    // in the model's label space
+  std::vector<int> labels, unary, truth;  // in the model's label space
 };
 
 struct CategoryScore {
@@ -67,14 +67,14 @@ struct CategoryScore {
   // pair, and the area-weighted accuracy of its two meshes, means over the pairs. NaN when the
   // model has no assignment classifier.
   double eq5_joint = 0, accuracy_joint = 0;
-  double joint_ms = 0;     // mean per pair: feature pairing + joint graph cut (classifiers excluded)
-  double inter_arcs = 0;   // mean per pair
-  std::vector<double> nu;  // the model's nu, per split (one value with --model)
+  double joint_ms = 0;             // mean per pair: feature pairing + joint graph cut (classifiers excluded)
+  double inter_arcs = 0;           // mean per pair
+  std::vector<double> nu;          // the model's nu, per split (one value with --model)
   std::vector<double> lambda, mu;  // likewise
   std::vector<bool> context;       // whether the model has two stages (contextual features)
   // Cross-validation only: each split's model labels, those of its training meshes.
   std::vector<std::vector<std::string>> split_labels;
-  double train_ms = 0;     // mean per split
+  double train_ms = 0;  // mean per split
   // Cross-validation only: the category's labels, and the graph-cut labeling's confusion
   // (rows: true label, columns: predicted), area fractions averaged over the test meshes.
   std::vector<std::string> labels;

@@ -9,13 +9,13 @@
 namespace graft::label {
 
 struct FaceGraph {
-  std::vector<std::array<int, 2>> arcs;  // the two faces of each interior manifold edge
-  std::vector<double> length;            // that edge's length, mesh units
-  std::vector<double> angle;             // angle between the two face normals, radians, in [0, pi]
-  std::vector<bool> concave;             // true when the edge folds inward (a crease between parts)
+  std::vector<std::array<int, 2>> arcs;    // the two faces of each interior manifold edge
+  std::vector<double> length;              // that edge's length, mesh units
+  std::vector<double> angle;               // angle between the two face normals, radians, in [0, pi]
+  std::vector<bool> concave;               // true when the edge folds inward (a crease between parts)
   std::vector<std::vector<int>> adjacent;  // face -> neighbouring faces
-  std::vector<Vec3> centroid, normal;    // per face
-  std::vector<double> area;              // per face
+  std::vector<Vec3> centroid, normal;      // per face
+  std::vector<double> area;                // per face
   double total_area = 0.0;
 };
 

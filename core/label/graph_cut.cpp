@@ -14,10 +14,11 @@ namespace {
 using Traits = boost::adjacency_list_traits<boost::vecS, boost::vecS, boost::directedS>;
 using Graph = boost::adjacency_list<
     boost::vecS, boost::vecS, boost::directedS,
-    boost::property<boost::vertex_index_t, long,
-                    boost::property<boost::vertex_color_t, boost::default_color_type,
-                                    boost::property<boost::vertex_distance_t, long,
-                                                    boost::property<boost::vertex_predecessor_t, Traits::edge_descriptor>>>>,
+    boost::property<
+        boost::vertex_index_t, long,
+        boost::property<boost::vertex_color_t, boost::default_color_type,
+                        boost::property<boost::vertex_distance_t, long,
+                                        boost::property<boost::vertex_predecessor_t, Traits::edge_descriptor>>>>,
     boost::property<boost::edge_capacity_t, double,
                     boost::property<boost::edge_residual_capacity_t, double,
                                     boost::property<boost::edge_reverse_t, Traits::edge_descriptor>>>>;
@@ -129,7 +130,8 @@ SwapResult alpha_beta_swap(const LabelingEnergy& E, std::vector<int> initial, in
     throw InputError("labeling energy: arcs, weights and compatibilities do not match");
   SwapResult r;
   r.labels = initial.empty() ? unary_labels(E.unary) : std::move(initial);
-  if (static_cast<int>(r.labels.size()) != n) throw InputError("labeling energy: the initial labeling has the wrong size");
+  if (static_cast<int>(r.labels.size()) != n)
+    throw InputError("labeling energy: the initial labeling has the wrong size");
   const Incidence inc = incidence(E);
   double current = E.value(r.labels);
   r.energies.push_back(current);

@@ -10,10 +10,10 @@
 namespace graft::label {
 
 struct LabelingEnergy {
-  Eigen::MatrixXd unary;                  // node x label cost U(i, l) (Eq. 2)
-  std::vector<std::array<int, 2>> arcs;   // pairs of nodes
-  std::vector<double> weight;             // per arc, >= 0: the bracket of Eq. 3 (or sigma of Eq. 4)
-  Eigen::MatrixXd compat;                 // label x label L(l, l') >= 0, L(l, l) = 0
+  Eigen::MatrixXd unary;                 // node x label cost U(i, l) (Eq. 2)
+  std::vector<std::array<int, 2>> arcs;  // pairs of nodes
+  std::vector<double> weight;            // per arc, >= 0: the bracket of Eq. 3 (or sigma of Eq. 4)
+  Eigen::MatrixXd compat;                // label x label L(l, l') >= 0, L(l, l) = 0
 
   int num_nodes() const { return static_cast<int>(unary.rows()); }
   int num_labels() const { return static_cast<int>(unary.cols()); }

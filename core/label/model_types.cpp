@@ -43,11 +43,10 @@ std::vector<int> model_labels_of(const Model& m, const Labels& labels, const std
     if (map[i] < 0 && used.count(static_cast<int>(i))) missing.push_back(labels.names[i]);
   }
   if (!missing.empty())
-    throw InputError(origin + ": the model was trained for other labels: it lacks " +
-                     join(missing) + " (model labels: " + join(m.labels) + ")");
+    throw InputError(origin + ": the model was trained for other labels: it lacks " + join(missing) +
+                     " (model labels: " + join(m.labels) + ")");
   std::vector<int> out(labels.face.size(), -1);
-  for (std::size_t f = 0; f < labels.face.size(); ++f)
-    out[f] = labels.face[f] >= 0 ? map[labels.face[f]] : -1;
+  for (std::size_t f = 0; f < labels.face.size(); ++f) out[f] = labels.face[f] >= 0 ? map[labels.face[f]] : -1;
   return out;
 }
 

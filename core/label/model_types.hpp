@@ -55,8 +55,7 @@ struct Model {
 
 // The mesh's labels in the model's label space. Throws InputError, naming the mesh, the labels
 // the model lacks and the model's labels, when the mesh needs labels the model does not have.
-std::vector<int> model_labels_of(const Model& model, const Labels& labels,
-                                 const std::string& origin);
+std::vector<int> model_labels_of(const Model& model, const Labels& labels, const std::string& origin);
 // The labeling in the model's names, ready for save_psb_labels.
 Labels to_labels(const Model& model, const std::vector<int>& face_labels);
 

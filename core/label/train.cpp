@@ -33,15 +33,13 @@ Eigen::MatrixXd compatibility(int K, const std::vector<Example>& examples) {
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(K, K);
   for (int a = 0; a < K; ++a)
     for (int b = 0; b < K; ++b)
-      if (a != b)
-        L(a, b) = count(a, b) > 0 ? std::min(4.0, 1.0 + std::log(mx / count(a, b)) / 3.0) : 4.0;
+      if (a != b) L(a, b) = count(a, b) > 0 ? std::min(4.0, 1.0 + std::log(mx / count(a, b)) / 3.0) : 4.0;
   return L;
 }
 
 // `features[i]`, if given, replaces examples[i]->mesh->features (the second stage's features
 // with context).
-std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Example*>& examples,
-                                           const TrainOptions& o,
+std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Example*>& examples, const TrainOptions& o,
                                            const std::vector<const FeatureMatrix*>& features = {}) {
   auto X_of = [&](std::size_t i) -> const FeatureMatrix& {
     return features.empty() ? examples[i]->mesh->features : *features[i];
@@ -101,8 +99,7 @@ std::vector<GentleBoost> train_classifiers(int K, const std::vector<const Exampl
 struct Stages {
   std::vector<GentleBoost> first, second;
 };
-Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOptions& o,
-                    bool context) {
+Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOptions& o, bool context) {
   Stages s;
   s.first = train_classifiers(K, set, o);
   const int folds = std::min<int>(o.context_folds, static_cast<int>(set.size()));
@@ -115,8 +112,7 @@ Stages train_stages(int K, const std::vector<const Example*>& set, const TrainOp
     const std::vector<GentleBoost> partial = train_classifiers(K, rest, o);
     for (std::size_t i = 0; i < set.size(); ++i)
       if (static_cast<int>(i) % folds == fold)
-        augmented[i] =
-            with_context(*set[i]->mesh, stage_probabilities(partial, set[i]->mesh->features));
+        augmented[i] = with_context(*set[i]->mesh, stage_probabilities(partial, set[i]->mesh->features));
   }
   std::vector<const FeatureMatrix*> X;
   for (const auto& a : augmented) X.push_back(&a);
@@ -213,9 +209,8 @@ LambdaMu choose_lambda_mu(const Model& m, int K, const std::vector<const Example
 
 // nu for the classifiers and the lambda and mu of `probe` (the paper's two-level search);
 // writes its trials and grid into `info`. 0 when no pair could be scored.
-double choose_nu(Model& probe, const std::vector<const Example*>& learn,
-                 const std::vector<const Example*>& holdout, const TrainOptions& o,
-                 nlohmann::json& info) {
+double choose_nu(Model& probe, const std::vector<const Example*>& learn, const std::vector<const Example*>& holdout,
+                 const TrainOptions& o, nlohmann::json& info) {
   const EnergyParams best = probe.params;
   double chosen_nu = 0.0;
   // nu, with lambda and mu fixed: joint labelings of pairs of held-out meshes (all their
@@ -223,8 +218,7 @@ double choose_nu(Model& probe, const std::vector<const Example*>& learn,
   // meshes (only the held-out one scored: the other was trained on). The assignment classifier
   // is learned on the classifier-training meshes, like the per-label ones.
   if (o.joint) {
-    probe.assignment =
-        train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
+    probe.assignment = train_assignments(o.features, assignment_examples(learn), o.boost, o.assignment, o.seed);
   }
   struct Trial {
     const Example *a, *b;
@@ -234,9 +228,7 @@ double choose_nu(Model& probe, const std::vector<const Example*>& learn,
   };
   std::vector<Trial> trials;
   if (probe.assignment.trained) {
-    auto single = [&](const Example* e) {
-      return apply(probe, *e->mesh, probabilities(probe, *e->mesh), best);
-    };
+    auto single = [&](const Example* e) { return apply(probe, *e->mesh, probabilities(probe, *e->mesh), best); };
     if (holdout.size() >= 2) {
       for (std::size_t i = 0; i < holdout.size(); ++i)
         for (std::size_t k = i + 1; k < holdout.size(); ++k)
@@ -261,13 +253,9 @@ double choose_nu(Model& probe, const std::vector<const Example*>& learn,
       const Trial& tr = trials[k % trials.size()];
       EnergyParams p = best;
       p.nu = o.nus[c];
-      const JointResult j =
-          joint_labeling(probe, *tr.a->mesh, tr.ra, *tr.b->mesh, tr.rb, tr.arcs, p);
+      const JointResult j = joint_labeling(probe, *tr.a->mesh, tr.ra, *tr.b->mesh, tr.rb, tr.arcs, p);
       const double sa = labeling_accuracy(tr.a->mesh->graph.area, tr.a->labels, j.a.labels);
-      nu_score[k] =
-          tr.score_b
-              ? 0.5 * (sa + labeling_accuracy(tr.b->mesh->graph.area, tr.b->labels, j.b.labels))
-              : sa;
+      nu_score[k] = tr.score_b ? 0.5 * (sa + labeling_accuracy(tr.b->mesh->graph.area, tr.b->labels, j.b.labels)) : sa;
     });
     double best_nu_score = -1;
     for (std::size_t c = 0; c < o.nus.size(); ++c) {
@@ -289,11 +277,9 @@ double choose_nu(Model& probe, const std::vector<const Example*>& learn,
 
 }  // namespace
 
-Model train(const std::vector<std::string>& names, const std::vector<Example>& examples,
-            const TrainOptions& o) {
+Model train(const std::vector<std::string>& names, const std::vector<Example>& examples, const TrainOptions& o) {
   if (examples.empty()) throw InputError("label train: no labeled training mesh");
-  if (names.size() < 2)
-    throw InputError("label train: the training meshes have fewer than two labels");
+  if (names.size() < 2) throw InputError("label train: the training meshes have fewer than two labels");
   const auto t0 = std::chrono::steady_clock::now();
   const int K = static_cast<int>(names.size());
   Model m;
@@ -309,9 +295,7 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   std::mt19937 rng(o.seed);
   std::shuffle(order.begin(), order.end(), rng);
   const int held =
-      order.size() >= 2
-          ? std::max(1, static_cast<int>(std::lround(o.holdout_fraction * order.size())))
-          : 0;
+      order.size() >= 2 ? std::max(1, static_cast<int>(std::lround(o.holdout_fraction * order.size()))) : 0;
   nlohmann::json grid = nlohmann::json::array();
   nlohmann::json grid_info = nlohmann::json::object();
   double best_score = -1;
@@ -329,15 +313,12 @@ Model train(const std::vector<std::string>& names, const std::vector<Example>& e
   }
   // Final classifiers on every training mesh.
   set_stages(m, train_stages(K, all, o, use_context));
-  if (o.joint)
-    m.assignment =
-        train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
+  if (o.joint) m.assignment = train_assignments(o.features, assignment_examples(all), o.boost, o.assignment, o.seed);
   if (o.progress) o.progress(3, 3, "classifiers");
   nlohmann::json meshes = nlohmann::json::array();
   for (const auto& e : examples) meshes.push_back(e.name);
-  m.info = {
-      {"training_meshes", meshes},      {"holdout_meshes", held},       {"grid", grid},
-      {"holdout_accuracy", best_score}, {"context", !m.stage1.empty()}, {"train_ms", ms_since(t0)}};
+  m.info = {{"training_meshes", meshes},      {"holdout_meshes", held},       {"grid", grid},
+            {"holdout_accuracy", best_score}, {"context", !m.stage1.empty()}, {"train_ms", ms_since(t0)}};
   m.info.update(grid_info);
   return m;
 }

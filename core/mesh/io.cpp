@@ -21,7 +21,6 @@
 #include "core/util/read_file.hpp"
 #include "core/util/text.hpp"
 
-
 // The readers are ours, not OpenMesh's: OpenMesh's readers drop non-manifold faces and bad
 // indices with a console message, while Graft must reject or repair them with an error that
 // names the file, the line and the element.
@@ -34,7 +33,6 @@ std::string format_double(double v) {
   std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
-
 
 }  // namespace
 
@@ -55,7 +53,6 @@ MeshFile read_mesh_file(const fs::path& path) {
   if (ext == ".ply") return io_detail::read_ply(path, data);
   return io_detail::read_stl(path, data);
 }
-
 
 Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
   MeshFile file = read_mesh_file(path);
@@ -98,17 +95,21 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
 
   // Remove isolated vertices: geodesic solvers (CGAL's among them) fail on them.
   std::vector<int> remap(surface.vertices.size(), -1);
-  for (const Tri& t : surface.faces) for (int v : t) remap[v] = 0;
+  for (const Tri& t : surface.faces)
+    for (int v : t) remap[v] = 0;
   int kept = 0;
   for (int& r : remap) r = r == 0 ? kept++ : -1;
   const int isolated = static_cast<int>(surface.vertices.size()) - kept;
   if (isolated > 0) {
     std::vector<Vec3> vertices;
     vertices.reserve(kept);
-    for (std::size_t v = 0; v < remap.size(); ++v) if (remap[v] >= 0) vertices.push_back(surface.vertices[v]);
+    for (std::size_t v = 0; v < remap.size(); ++v)
+      if (remap[v] >= 0) vertices.push_back(surface.vertices[v]);
     surface.vertices = std::move(vertices);
-    for (Tri& t : surface.faces) for (int& v : t) v = remap[v];
-    warnings.push_back(std::to_string(isolated) + " isolated vertices were removed (vertex indices refer to the repaired mesh)");
+    for (Tri& t : surface.faces)
+      for (int& v : t) v = remap[v];
+    warnings.push_back(std::to_string(isolated) +
+                       " isolated vertices were removed (vertex indices refer to the repaired mesh)");
   }
 
   Mesh mesh = Mesh::from_surface(surface, origin);
@@ -119,10 +120,12 @@ Mesh load_mesh(const fs::path& path, const LoadOptions& options) {
     mesh.set_labels(l);
   }
   int degenerate = 0;
-  for (auto fh : mesh.tri().faces()) if (mesh.tri().calc_face_area(fh) <= 1e-14) ++degenerate;
+  for (auto fh : mesh.tri().faces())
+    if (mesh.tri().calc_face_area(fh) <= 1e-14) ++degenerate;
   if (degenerate) warnings.push_back(std::to_string(degenerate) + " faces have zero area");
   const auto loops = boundary_loops(mesh);
-  if (!loops.empty()) warnings.push_back("the mesh has " + std::to_string(loops.size()) + " boundary loops (holes or open borders)");
+  if (!loops.empty())
+    warnings.push_back("the mesh has " + std::to_string(loops.size()) + " boundary loops (holes or open borders)");
   const int components = connected_components(mesh).count;
   if (components > 1) warnings.push_back("the mesh has " + std::to_string(components) + " connected components");
   for (const auto& w : warnings) spdlog::warn("{}: {}", origin, w);
@@ -137,58 +140,65 @@ AtomicWrite mesh_write(const Mesh& mesh, const Surface& s, const fs::path& path)
   const std::string ext = io_detail::lower(path.extension().string());
   if (ext == ".off" || ext == ".obj") {
     return {path, [&s, ext](std::ostream& out) {
-      std::string buf;
-      buf.reserve(s.vertices.size() * 40 + s.faces.size() * 24);
-      if (ext == ".off") {
-        buf += "OFF\n" + std::to_string(s.num_vertices()) + " " + std::to_string(s.num_faces()) + " 0\n";
-      }
-      const char* vp = ext == ".off" ? "" : "v ";
-      for (const Vec3& p : s.vertices) {
-        buf += vp + format_double(p.x()) + " " + format_double(p.y()) + " " + format_double(p.z()) + "\n";
-      }
-      const int base = ext == ".off" ? 0 : 1;
-      const char* fp = ext == ".off" ? "3 " : "f ";
-      for (const Tri& t : s.faces) {
-        buf += fp + std::to_string(t[0] + base) + " " + std::to_string(t[1] + base) + " " + std::to_string(t[2] + base) + "\n";
-      }
-      out << buf;
-    }};
+              std::string buf;
+              buf.reserve(s.vertices.size() * 40 + s.faces.size() * 24);
+              if (ext == ".off") {
+                buf += "OFF\n" + std::to_string(s.num_vertices()) + " " + std::to_string(s.num_faces()) + " 0\n";
+              }
+              const char* vp = ext == ".off" ? "" : "v ";
+              for (const Vec3& p : s.vertices) {
+                buf += vp + format_double(p.x()) + " " + format_double(p.y()) + " " + format_double(p.z()) + "\n";
+              }
+              const int base = ext == ".off" ? 0 : 1;
+              const char* fp = ext == ".off" ? "3 " : "f ";
+              for (const Tri& t : s.faces) {
+                buf += fp + std::to_string(t[0] + base) + " " + std::to_string(t[1] + base) + " " +
+                       std::to_string(t[2] + base) + "\n";
+              }
+              out << buf;
+            }};
   } else if (ext == ".ply") {
     return {path, [&mesh, &s](std::ostream& out) {
-      const bool labeled = mesh.has_labels();
-      out << "ply\nformat ascii 1.0\ncomment written by graft\n";
-      if (labeled) {
-        out << "comment graft_label_names";
-        for (const auto& n : mesh.label_names()) out << " " << n;
-        out << "\n";
-      }
-      out << "element vertex " << s.num_vertices() << "\nproperty double x\nproperty double y\nproperty double z\n";
-      out << "element face " << s.num_faces() << "\nproperty list uchar int vertex_indices\n";
-      if (labeled) out << "property int label\n";
-      out << "end_header\n";
-      for (const Vec3& p : s.vertices) out << format_double(p.x()) << " " << format_double(p.y()) << " " << format_double(p.z()) << "\n";
-      for (int f = 0; f < s.num_faces(); ++f) {
-        out << "3 " << s.faces[f][0] << " " << s.faces[f][1] << " " << s.faces[f][2];
-        if (labeled) out << " " << std::max(0, mesh.face_label(f));
-        out << "\n";
-      }
-    }};
+              const bool labeled = mesh.has_labels();
+              out << "ply\nformat ascii 1.0\ncomment written by graft\n";
+              if (labeled) {
+                out << "comment graft_label_names";
+                for (const auto& n : mesh.label_names()) out << " " << n;
+                out << "\n";
+              }
+              out << "element vertex " << s.num_vertices()
+                  << "\nproperty double x\nproperty double y\nproperty double z\n";
+              out << "element face " << s.num_faces() << "\nproperty list uchar int vertex_indices\n";
+              if (labeled) out << "property int label\n";
+              out << "end_header\n";
+              for (const Vec3& p : s.vertices)
+                out << format_double(p.x()) << " " << format_double(p.y()) << " " << format_double(p.z()) << "\n";
+              for (int f = 0; f < s.num_faces(); ++f) {
+                out << "3 " << s.faces[f][0] << " " << s.faces[f][1] << " " << s.faces[f][2];
+                if (labeled) out << " " << std::max(0, mesh.face_label(f));
+                out << "\n";
+              }
+            }};
   } else if (ext == ".stl") {
-    return {path, [&s](std::ostream& out) {
-      char header[80] = "binary STL written by graft";
-      out.write(header, 80);
-      const std::uint32_t n = static_cast<std::uint32_t>(s.num_faces());
-      out.write(reinterpret_cast<const char*>(&n), 4);
-      for (const Tri& t : s.faces) {
-        const Vec3 nrm = (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]).normalized();
-        float rec[12];
-        for (int k = 0; k < 3; ++k) rec[k] = static_cast<float>(nrm[k]);
-        for (int c = 0; c < 3; ++c) for (int k = 0; k < 3; ++k) rec[3 + 3 * c + k] = static_cast<float>(s.vertices[t[c]][k]);
-        out.write(reinterpret_cast<const char*>(rec), sizeof rec);
-        const std::uint16_t attr = 0;
-        out.write(reinterpret_cast<const char*>(&attr), 2);
-      }
-    }, /*binary=*/true};
+    return {path,
+            [&s](std::ostream& out) {
+              char header[80] = "binary STL written by graft";
+              out.write(header, 80);
+              const std::uint32_t n = static_cast<std::uint32_t>(s.num_faces());
+              out.write(reinterpret_cast<const char*>(&n), 4);
+              for (const Tri& t : s.faces) {
+                const Vec3 nrm =
+                    (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]).normalized();
+                float rec[12];
+                for (int k = 0; k < 3; ++k) rec[k] = static_cast<float>(nrm[k]);
+                for (int c = 0; c < 3; ++c)
+                  for (int k = 0; k < 3; ++k) rec[3 + 3 * c + k] = static_cast<float>(s.vertices[t[c]][k]);
+                out.write(reinterpret_cast<const char*>(rec), sizeof rec);
+                const std::uint16_t attr = 0;
+                out.write(reinterpret_cast<const char*>(&attr), 2);
+              }
+            },
+            /*binary=*/true};
   }
   throw InputError(path.string() + ": unknown mesh format '" + ext + "' (use .off, .obj, .ply or .stl)");
 }
@@ -215,15 +225,17 @@ void save_mesh(const Mesh& mesh, const fs::path& path) {
   write_files_atomically({mesh_write(mesh, s, path)});
 }
 
-void save_psb_labels(const Labels& labels, const fs::path& path) { write_text_atomically(path, psb_labels_text(labels)); }
+void save_psb_labels(const Labels& labels, const fs::path& path) {
+  write_text_atomically(path, psb_labels_text(labels));
+}
 
 void save_mesh_and_labels(const Mesh& mesh, const fs::path& path) {
   if (!mesh.has_labels()) return save_mesh(mesh, path);
   const Surface s = mesh.to_surface();
   const std::string text = psb_labels_text(mesh.labels());
   // Labels first, the mesh last: a reader finds the mesh only once its labels are in place.
-  write_files_atomically({{psb_labels_path(path), [&text](std::ostream& out) { out << text; }, false},
-                          mesh_write(mesh, s, path)});
+  write_files_atomically(
+      {{psb_labels_path(path), [&text](std::ostream& out) { out << text; }, false}, mesh_write(mesh, s, path)});
 }
 
 std::vector<int> read_selection(const fs::path& path, int num_vertices) {

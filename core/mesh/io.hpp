@@ -30,9 +30,9 @@ bool is_mesh_file(const fs::path& path);
 MeshFile read_mesh_file(const fs::path& path);
 
 struct LoadOptions {
-  bool load_labels = true;        // look for labels next to the mesh (CLI.md order)
-  std::optional<fs::path> labels; // explicit label file, overrides the search
-  bool require_labels = false;    // throw if no labels are found
+  bool load_labels = true;         // look for labels next to the mesh (CLI.md order)
+  std::optional<fs::path> labels;  // explicit label file, overrides the search
+  bool require_labels = false;     // throw if no labels are found
 };
 
 // Reads a mesh and its labels, validates and repairs it: polygons are fan-triangulated,

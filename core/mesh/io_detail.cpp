@@ -94,8 +94,7 @@ void check_label_names(const fs::path& path, int line, const std::vector<std::st
   std::set<std::string> seen;
   for (const auto& n : names) {
     if (!is_printable_utf8(n)) {
-      throw InputError(at_line(path, line) + ": label name '" + quote_excerpt(n) +
-                       "' is not printable UTF-8 text");
+      throw InputError(at_line(path, line) + ": label name '" + quote_excerpt(n) + "' is not printable UTF-8 text");
     }
     if (!seen.insert(label_key(n)).second) {
       throw InputError(at_line(path, line) + ": label name '" + quote_excerpt(n) + "' is given twice");

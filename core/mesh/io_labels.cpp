@@ -77,8 +77,9 @@ Labels read_psb_labels(const fs::path& path, int num_faces) {
                          std::to_string(f) + ", but the mesh has faces 1.." + std::to_string(num_faces));
       }
       if (labels.face[f - 1] != Labels::kNone) {
-        throw InputError(path.string() + ":" + std::to_string(line_no) + ": face " + std::to_string(f) + " is labeled twice ('" +
-                         labels.names[labels.face[f - 1]] + "' on line " + std::to_string(face_line[f - 1]) + ", '" + pending + "' here)");
+        throw InputError(path.string() + ":" + std::to_string(line_no) + ": face " + std::to_string(f) +
+                         " is labeled twice ('" + labels.names[labels.face[f - 1]] + "' on line " +
+                         std::to_string(face_line[f - 1]) + ", '" + pending + "' here)");
       }
       labels.face[f - 1] = label;
       face_line[f - 1] = line_no;
@@ -86,7 +87,8 @@ Labels read_psb_labels(const fs::path& path, int num_faces) {
     pending.clear();
   }
   if (!pending.empty()) {
-    throw InputError(path.string() + ":" + std::to_string(pending_line) + ": truncated: label '" + pending + "' has no face line");
+    throw InputError(path.string() + ":" + std::to_string(pending_line) + ": truncated: label '" + pending +
+                     "' has no face line");
   }
   std::vector<int> missing;
   for (int f = 0; f < num_faces; ++f) {
@@ -106,8 +108,8 @@ Labels read_seg_labels(const fs::path& path, int num_faces) {
   const std::string data = io_detail::read_all(path);
   const auto tok = io_detail::tokenize(data);
   if (static_cast<int>(tok.size()) != num_faces) {
-    throw InputError(path.string() + ": " + std::to_string(tok.size()) + " labels for a mesh of " + std::to_string(num_faces) +
-                     " faces (a .seg file has one label per face)");
+    throw InputError(path.string() + ": " + std::to_string(tok.size()) + " labels for a mesh of " +
+                     std::to_string(num_faces) + " faces (a .seg file has one label per face)");
   }
   std::vector<std::string> names;
   const fs::path names_path = fs::path(path.string() + ".names");
@@ -124,8 +126,9 @@ Labels read_seg_labels(const fs::path& path, int num_faces) {
     const long v = io_detail::parse_long(path, tok[f], "label");
     if (!names.empty()) {
       if (v < 0 || v >= static_cast<long>(names.size())) {
-        throw InputError(path.string() + ":" + std::to_string(tok[f].line) + ": face " + std::to_string(f + 1) + " has label " +
-                         std::to_string(v) + ", but " + names_path.string() + " names labels 0.." + std::to_string(names.size() - 1));
+        throw InputError(path.string() + ":" + std::to_string(tok[f].line) + ": face " + std::to_string(f + 1) +
+                         " has label " + std::to_string(v) + ", but " + names_path.string() + " names labels 0.." +
+                         std::to_string(names.size() - 1));
       }
       labels.face[f] = static_cast<int>(v);
     } else {
@@ -138,7 +141,8 @@ Labels read_seg_labels(const fs::path& path, int num_faces) {
       id = k++;
       names.push_back("label" + std::to_string(value));
     }
-    for (int f = 0; f < num_faces; ++f) labels.face[f] = index[std::strtol(std::string(tok[f].text).c_str(), nullptr, 10)];
+    for (int f = 0; f < num_faces; ++f)
+      labels.face[f] = index[std::strtol(std::string(tok[f].text).c_str(), nullptr, 10)];
   }
   labels.names = names;
   return labels;
@@ -148,6 +152,5 @@ Labels read_labels(const fs::path& path, int num_faces) {
   if (io_detail::lower(path.extension().string()) == ".seg") return read_seg_labels(path, num_faces);
   return read_psb_labels(path, num_faces);
 }
-
 
 }  // namespace graft

@@ -16,7 +16,6 @@
 #include "core/util/error.hpp"
 #include "core/util/text.hpp"
 
-
 // The readers are ours, not OpenMesh's: OpenMesh's readers drop non-manifold faces and bad
 // indices with a console message, while Graft must reject or repair them with an error that
 // names the file, the line and the element.
@@ -29,8 +28,7 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
   std::size_t i = 0;
   auto need = [&](const char* what) -> const Token& {
     if (i >= tok.size()) {
-      throw InputError(path.string() + ": truncated: the file ends where " + std::string(what) +
-                       " was expected");
+      throw InputError(path.string() + ": truncated: the file ends where " + std::string(what) + " was expected");
     }
     return tok[i++];
   };
@@ -75,9 +73,8 @@ MeshFile read_off(const fs::path& path, const std::string& data) {
     const Token& tc = need(what.c_str());
     const long count = parse_long(path, tc, "face size");
     if (count < 3 || static_cast<unsigned long>(count) > tok.size() - i) {
-      throw InputError(path.string() + ":" + std::to_string(tc.line) + ": face " + std::to_string(f) +
-                       " has size " + std::to_string(count) +
-                       (count < 3 ? " (at least 3 needed)" : " (more than the file holds)"));
+      throw InputError(path.string() + ":" + std::to_string(tc.line) + ": face " + std::to_string(f) + " has size " +
+                       std::to_string(count) + (count < 3 ? " (at least 3 needed)" : " (more than the file holds)"));
     }
     std::vector<int> poly(count);
     for (long k = 0; k < count; ++k) {
@@ -116,7 +113,8 @@ MeshFile read_obj(const fs::path& path, const std::string& data) {
     const auto tok = tokenize(line, 0, line_no);
     if (tok.empty()) continue;
     if (tok[0].text == "v") {
-      if (tok.size() < 4) throw InputError(path.string() + ":" + std::to_string(line_no) + ": vertex with fewer than 3 coordinates");
+      if (tok.size() < 4)
+        throw InputError(path.string() + ":" + std::to_string(line_no) + ": vertex with fewer than 3 coordinates");
       file.vertices.emplace_back(parse_double(path, tok[1], "coordinate"), parse_double(path, tok[2], "coordinate"),
                                  parse_double(path, tok[3], "coordinate"));
     } else if (tok[0].text == "f") {
@@ -125,13 +123,15 @@ MeshFile read_obj(const fs::path& path, const std::string& data) {
         const std::string_view ref = tok[k].text.substr(0, tok[k].text.find('/'));
         const long idx = parse_long(path, {ref, line_no}, "vertex index");
         const long n = static_cast<long>(file.vertices.size());
-        if (idx == 0) throw InputError(path.string() + ":" + std::to_string(line_no) + ": vertex index 0 (OBJ indices start at 1)");
+        if (idx == 0)
+          throw InputError(path.string() + ":" + std::to_string(line_no) + ": vertex index 0 (OBJ indices start at 1)");
         const long v = idx > 0 ? idx - 1 : n + idx;
         // A relative index must name a vertex before the face; an absolute one is checked against
         // the whole file below, once it fits an int (so that 2^32 + 1 cannot wrap to a valid one).
         if (v < 0 || v > std::numeric_limits<int>::max()) {
-          throw InputError(path.string() + ":" + std::to_string(line_no) + ": face " + std::to_string(file.polygons.size()) +
-                           " refers to vertex " + quote_excerpt(std::string(ref)) + ", which does not exist");
+          throw InputError(path.string() + ":" + std::to_string(line_no) + ": face " +
+                           std::to_string(file.polygons.size()) + " refers to vertex " +
+                           quote_excerpt(std::string(ref)) + ", which does not exist");
         }
         poly.push_back(static_cast<int>(v));
       }
@@ -149,7 +149,8 @@ MeshFile read_stl(const fs::path& path, const std::string& data) {
   std::map<std::array<double, 3>, int> index;
   auto vertex = [&](double x, double y, double z) {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
-      throw InputError(path.string() + ": a vertex of facet " + std::to_string(file.polygons.size()) + " is not finite");
+      throw InputError(path.string() + ": a vertex of facet " + std::to_string(file.polygons.size()) +
+                       " is not finite");
     }
     auto [it, inserted] = index.try_emplace({x, y, z}, static_cast<int>(file.vertices.size()));
     if (inserted) file.vertices.emplace_back(x, y, z);
@@ -183,7 +184,8 @@ MeshFile read_stl(const fs::path& path, const std::string& data) {
   std::vector<int> poly;
   for (std::size_t i = 0; i < tok.size(); ++i) {
     if (tok[i].text == "vertex") {
-      if (i + 3 >= tok.size()) throw InputError(path.string() + ":" + std::to_string(tok[i].line) + ": truncated vertex");
+      if (i + 3 >= tok.size())
+        throw InputError(path.string() + ":" + std::to_string(tok[i].line) + ": truncated vertex");
       poly.push_back(vertex(parse_double(path, tok[i + 1], "coordinate"), parse_double(path, tok[i + 2], "coordinate"),
                             parse_double(path, tok[i + 3], "coordinate")));
       i += 3;

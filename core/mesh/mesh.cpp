@@ -64,15 +64,13 @@ Mesh Mesh::from_surface(const Surface& surface, const std::string& origin) {
     const Tri& t = surface.faces[f];
     for (int v : t) {
       if (v < 0 || v >= n) {
-        throw InputError(origin + ": face " + std::to_string(f) + " refers to vertex " +
-                         std::to_string(v) + ", but there are only " + std::to_string(n) +
-                         " vertices");
+        throw InputError(origin + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                         ", but there are only " + std::to_string(n) + " vertices");
       }
     }
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      throw InputError(origin + ": face " + std::to_string(f) + " repeats a vertex (" +
-                       std::to_string(t[0]) + " " + std::to_string(t[1]) + " " +
-                       std::to_string(t[2]) + ")");
+      throw InputError(origin + ": face " + std::to_string(f) + " repeats a vertex (" + std::to_string(t[0]) + " " +
+                       std::to_string(t[1]) + " " + std::to_string(t[2]) + ")");
     }
     const auto fh = tri.add_face(handles[t[0]], handles[t[1]], handles[t[2]]);
     if (!fh.is_valid()) {
@@ -104,21 +102,19 @@ Surface Mesh::to_surface() const {
   return s;
 }
 
-int Mesh::face_label(int face) const {
-  return tri_.property(label_prop_, TriMesh::FaceHandle(face));
-}
+int Mesh::face_label(int face) const { return tri_.property(label_prop_, TriMesh::FaceHandle(face)); }
 
 void Mesh::set_labels(const Labels& labels) {
   if (static_cast<int>(labels.face.size()) != num_faces()) {
-    throw InputError(origin + ": labels cover " + std::to_string(labels.face.size()) +
-                     " faces but the mesh has " + std::to_string(num_faces()));
+    throw InputError(origin + ": labels cover " + std::to_string(labels.face.size()) + " faces but the mesh has " +
+                     std::to_string(num_faces()));
   }
   const int count = static_cast<int>(labels.names.size());
   for (std::size_t f = 0; f < labels.face.size(); ++f) {
     const int l = labels.face[f];
     if (l != Labels::kNone && (l < 0 || l >= count)) {
-      throw InputError(origin + ": face " + std::to_string(f) + " has label " +
-                       std::to_string(l) + " but only " + std::to_string(count) + " names exist");
+      throw InputError(origin + ": face " + std::to_string(f) + " has label " + std::to_string(l) + " but only " +
+                       std::to_string(count) + " names exist");
     }
   }
   label_names_ = labels.names;

@@ -39,9 +39,11 @@ std::vector<int> brush_disk(const Mesh& mesh, const SurfacePoint& center, double
   // A radius smaller than the face: paint its nearest corner so that a click always paints.
   if (stack.empty()) {
     int best = 0;
-    for (int k = 1; k < 3; ++k) if (center.bary[k] > center.bary[best]) best = k;
+    for (int k = 1; k < 3; ++k)
+      if (center.bary[k] > center.bary[best]) best = k;
     int k = 0;
-    for (auto vh : tri.fv_range(TriMesh::FaceHandle(center.face))) if (k++ == best) stack.push_back(vh.idx());
+    for (auto vh : tri.fv_range(TriMesh::FaceHandle(center.face)))
+      if (k++ == best) stack.push_back(vh.idx());
   }
   while (!stack.empty()) {
     const int v = stack.back();

@@ -13,9 +13,12 @@ namespace graft::select {
 
 const char* to_string(Energy e) {
   switch (e) {
-    case Energy::Code: return "code";
-    case Energy::Paper: return "paper";
-    case Energy::Balanced: return "balanced";
+    case Energy::Code:
+      return "code";
+    case Energy::Paper:
+      return "paper";
+    case Energy::Balanced:
+      return "balanced";
   }
   return "?";
 }
@@ -82,12 +85,12 @@ namespace {
 
 // Code and Paper readings: the author's parametrization (linear axes, center fixed at the mean).
 struct Problem {
-  Eigen::MatrixXd sq;        // (d_i(s) - p_i)^2 for s in S_hat (rows) and the fitted dimensions
-  int positives = 0;         // the first `positives` rows are S, the rest its k-ring
+  Eigen::MatrixXd sq;  // (d_i(s) - p_i)^2 for s in S_hat (rows) and the fitted dimensions
+  int positives = 0;   // the first `positives` rows are S, the rest its k-ring
   Energy energy = Energy::Code;
   int evaluations = 0;
-  Eigen::VectorXd inv2;      // scratch: 1 / a_i^2
-  Eigen::VectorXd q;         // scratch
+  Eigen::VectorXd inv2;  // scratch: 1 / a_i^2
+  Eigen::VectorXd q;     // scratch
 
   double operator()(const double* a) {
     ++evaluations;
@@ -116,15 +119,15 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
 // Balanced: x = [log(a_k / r0) for each fitted dimension, then (p_k - p0_k) / r0 if the center
 // is fitted]. Rows hold raw descriptors so that the center can move.
 struct BalancedProblem {
-  Eigen::MatrixXd d;         // rows x fitted dimensions
-  Eigen::VectorXd w;         // per-row weight, each class summing to 1
-  Eigen::VectorXd p0;        // the hypersphere's center
+  Eigen::MatrixXd d;   // rows x fitted dimensions
+  Eigen::VectorXd w;   // per-row weight, each class summing to 1
+  Eigen::VectorXd p0;  // the hypersphere's center
   int positives = 0;
   double r0 = 1.0, margin = 0.1, growth = 0.01;
   bool fit_center = true;
   int evaluations = 0;
-  Eigen::VectorXd a, p;      // scratch
-  Eigen::ArrayXd q;          // scratch
+  Eigen::VectorXd a, p;  // scratch
+  Eigen::ArrayXd q;      // scratch
 
   void decode(const double* x) {
     const long n = d.cols();
@@ -159,12 +162,12 @@ struct BalancedProblem {
 // Balanced with the center fixed (the default): rows hold squared centered descriptors as
 // floats, so q is one matrix-vector product per evaluation.
 struct FixedCenterProblem {
-  Eigen::MatrixXf sq;        // rows x fitted dimensions: (d - p)^2
-  Eigen::ArrayXf w;          // per-row weight
+  Eigen::MatrixXf sq;  // rows x fitted dimensions: (d - p)^2
+  Eigen::ArrayXf w;    // per-row weight
   int positives = 0;
   double r0 = 1.0, margin = 0.9;
   int evaluations = 0;
-  Eigen::VectorXf inv2, q;   // scratch
+  Eigen::VectorXf inv2, q;  // scratch
 
   // The hinge energy of per-row q values.
   double hinge(const Eigen::VectorXf& qv) const {
@@ -256,6 +259,9 @@ double balanced_energy(const Eigen::MatrixXd& d, const Eigen::VectorXd& w, int p
   return b.energy_of(a, p);
 }
 
+// The fit's steps (the ring, the rows and their weights, COBYLA, the axes), marked below, share the
+// sampled rows and their area weights.
+// NOLINTNEXTLINE(readability-function-size): see above.
 Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection,
                         const FitOptions& options) {
   Ellipsoid e = hypersphere(descriptor, selection);

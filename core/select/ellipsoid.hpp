@@ -37,29 +37,29 @@ const char* to_string(Energy e);
 Energy parse_energy(const std::string& name);  // "code" | "paper" | "balanced"; throws InputError
 
 struct FitOptions {
-  int k_ring = 3;                 // rings of negatives around the selection
-  Energy energy = kDefaultEnergy; // what to minimize
-  double xtol_rel = 1e-3;         // COBYLA's relative tolerance on the axes (the author's value)
-  double min_axis = 1e-4;         // lower bound of every axis, in descriptor units
-  int max_evaluations = 5000;     // COBYLA's budget
+  int k_ring = 3;                  // rings of negatives around the selection
+  Energy energy = kDefaultEnergy;  // what to minimize
+  double xtol_rel = 1e-3;          // COBYLA's relative tolerance on the axes (the author's value)
+  double min_axis = 1e-4;          // lower bound of every axis, in descriptor units
+  int max_evaluations = 5000;      // COBYLA's budget
   // Balanced only.
-  double margin = 0.2;            // selected vertices should reach sqrt(q) <= 1 - margin, ring ones >= 1 + margin
-                                  // (0.2 chosen on the sub-part protocol, docs/RETRIEVAL.md)
-  double growth = 0.0;            // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
-  bool fit_center = false;        // optimize the center too (measured: the selection's mean is better)
-  double max_axis_factor = 100.0; // upper bound of the axes, times the hypersphere radius
+  double margin = 0.2;             // selected vertices should reach sqrt(q) <= 1 - margin, ring ones >= 1 + margin
+                                   // (0.2 chosen on the sub-part protocol, docs/RETRIEVAL.md)
+  double growth = 0.0;             // reward per unit of mean log axis for larger ellipsoids (measured: hurts)
+  bool fit_center = false;         // optimize the center too (measured: the selection's mean is better)
+  double max_axis_factor = 100.0;  // upper bound of the axes, times the hypersphere radius
   // COBYLA's tolerance on the log axes (0.1% of each axis; a coarser one stops before the axes
   // have grown, docs/RETRIEVAL.md).
   double xtol_log = 1e-3;
-  double ftol_rel = 0.0;          // and on the energy (0 = off: a relative stop ends far from the optimum)
-  int max_rows_per_class = 512;   // larger selections / rings are subsampled evenly (the weights of the
-                                  // skipped rows go to the kept ones); 0 = every row
-  int start_sweeps = 2;           // balanced, fixed center: coordinate sweeps over a grid of log axes
-                                  // before COBYLA (0 = start COBYLA from the hypersphere)
-  double start_grid = 0.25;       // grid step of the sweeps in log axis units
-  double polish_step = 0.125;     // COBYLA's initial step after the sweeps (0.5 from the hypersphere)
-  double polish_xtol = 1e-2;      // and its tolerance on the log axes (xtol_log without the sweeps)
-  int polish_evaluations = 600;   // and its budget (max_evaluations without the sweeps)
+  double ftol_rel = 0.0;         // and on the energy (0 = off: a relative stop ends far from the optimum)
+  int max_rows_per_class = 512;  // larger selections / rings are subsampled evenly (the weights of the
+                                 // skipped rows go to the kept ones); 0 = every row
+  int start_sweeps = 2;          // balanced, fixed center: coordinate sweeps over a grid of log axes
+                                 // before COBYLA (0 = start COBYLA from the hypersphere)
+  double start_grid = 0.25;      // grid step of the sweeps in log axis units
+  double polish_step = 0.125;    // COBYLA's initial step after the sweeps (0.5 from the hypersphere)
+  double polish_xtol = 1e-2;     // and its tolerance on the log axes (xtol_log without the sweeps)
+  int polish_evaluations = 600;  // and its budget (max_evaluations without the sweeps)
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor

@@ -67,8 +67,8 @@ std::vector<int> vertices_with_label(const Mesh& mesh, const std::string& key) {
 }
 
 void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
-                             const std::vector<Retriever>& retrievers, const FitOptions& fit, const AnswerOptions& answer,
-                             ScoreTable& scores) {
+                             const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                             const AnswerOptions& answer, ScoreTable& scores) {
   const auto& entries = index.database().entries();
   for (std::size_t s = 0; s < entries.size(); ++s) {
     if (!entries[s].labeled()) continue;
@@ -94,7 +94,8 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
           const Mesh& target = *entries[t].mesh;
           const std::vector<int> truth = vertices_with_label(target, key);
           if (truth.empty()) continue;  // the target lacks the part: nothing to score against
-          const std::vector<int> got = r.same_label ? truth : index.query_entry(e, static_cast<int>(t), painted, answer);
+          const std::vector<int> got =
+              r.same_label ? truth : index.query_entry(e, static_cast<int>(t), painted, answer);
           Score& sc = scores[r.name][group_of_entry[s]][key];
           sc.sum += weighted_iou(got, truth, index.vertex_areas(static_cast<int>(t)));
           ++sc.count;
@@ -116,7 +117,8 @@ std::uint64_t splitmix(std::uint64_t& state) {
 std::string mirror_name(const std::string& n) {
   for (const auto& [a, b] : std::vector<std::pair<std::string, std::string>>{
            {"_fl", "_fr"}, {"_fr", "_fl"}, {"_hl", "_hr"}, {"_hr", "_hl"}, {"_l", "_r"}, {"_r", "_l"}}) {
-    if (n.size() > a.size() && n.compare(n.size() - a.size(), a.size(), a) == 0) return n.substr(0, n.size() - a.size()) + b;
+    if (n.size() > a.size() && n.compare(n.size() - a.size(), a.size(), a) == 0)
+      return n.substr(0, n.size() - a.size()) + b;
   }
   return n;
 }
@@ -177,7 +179,8 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
     std::map<int, std::pair<std::vector<int>, std::vector<int>>> nearest;
     for (int t = 0; t < n; ++t) {
       if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s] || twins(s, t)) continue;
-      nearest[t] = {synth::nearest_canonical(canonical[s], canonical[t]), synth::nearest_canonical(mirror, canonical[t])};
+      nearest[t] = {synth::nearest_canonical(canonical[s], canonical[t]),
+                    synth::nearest_canonical(mirror, canonical[t])};
     }
     if (nearest.empty()) continue;
     const double diagonal = bounding_diagonal(source);
@@ -303,7 +306,8 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
           if (!r.same_label) {
             FitOptions f = fit;
             f.energy = r.energy;
-            e = r.hypersphere ? hypersphere(index.descriptor(s), disk) : fit_ellipsoid(source, index.descriptor(s), disk, f);
+            e = r.hypersphere ? hypersphere(index.descriptor(s), disk)
+                              : fit_ellipsoid(source, index.descriptor(s), disk, f);
           }
           for (int t = 0; t < n; ++t) {
             if (t == s || !usable(t) || group_of_entry[t] != group_of_entry[s]) continue;

@@ -15,10 +15,10 @@ double weighted_iou(const std::vector<int>& a, const std::vector<int>& b, const 
 
 // One way of turning a selection into retrieved vertices on a target.
 struct Retriever {
-  std::string name;            // e.g. "ellipsoid/code/max"
-  bool hypersphere = false;    // stop at the initialization (Eq. 2)
+  std::string name;          // e.g. "ellipsoid/code/max"
+  bool hypersphere = false;  // stop at the initialization (Eq. 2)
   Energy energy = Energy::Code;
-  bool same_label = false;     // baseline: every target vertex of the selection's majority label
+  bool same_label = false;  // baseline: every target vertex of the selection's majority label
 };
 
 // The default set compared: hypersphere, the three energies, and the same-label baseline.
@@ -37,8 +37,8 @@ using ScoreTable = std::map<std::string, std::map<std::string, std::map<std::str
 // every other mesh of the same group (category), score against that mesh's vertices of l.
 // `group_of_entry` names each entry's category (e.g. its folder).
 void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
-                             const std::vector<Retriever>& retrievers, const FitOptions& fit, const AnswerOptions& answer,
-                             ScoreTable& scores);
+                             const std::vector<Retriever>& retrievers, const FitOptions& fit,
+                             const AnswerOptions& answer, ScoreTable& scores);
 
 // Sub-part retrieval (METHOD §5) on a generated database: on every source mesh, brush disks of
 // each radius (a fraction of the source's bounding-box diagonal) around `seeds` deterministic
@@ -49,8 +49,8 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
 // scores[retriever][group]["r=<radius>"].
 struct SubpartOptions {
   std::vector<double> radii{0.05, 0.1, 0.2};
-  int seeds = 6;             // disks per source mesh and radius
-  unsigned long seed = 1;    // of the disk centers
+  int seeds = 6;           // disks per source mesh and radius
+  unsigned long seed = 1;  // of the disk centers
 };
 // `creature_of_entry` (optional, one key per entry): meshes of one creature (a generated
 // database's `_lo` and `_hi` twins) are never each other's targets, so that a disk is not

@@ -56,7 +56,8 @@ int at_fraction(const Mesh& mesh, const std::vector<int>& path, double fraction)
   const TriMesh& tri = mesh.tri();
   std::vector<double> along{0.0};
   for (std::size_t i = 1; i < path.size(); ++i) {
-    along.push_back(along.back() + (tri.point(tri.vertex_handle(path[i])) - tri.point(tri.vertex_handle(path[i - 1]))).norm());
+    along.push_back(along.back() +
+                    (tri.point(tri.vertex_handle(path[i])) - tri.point(tri.vertex_handle(path[i - 1]))).norm());
   }
   const double goal = fraction * along.back();
   std::size_t best = 0;

@@ -50,7 +50,8 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   double total = 0.0, selected = 0.0;
   for (double a : area) total += a;
   for (int v : selection) {
-    if (v < 0 || v >= mesh.num_vertices()) throw InputError("selected vertex " + std::to_string(v) + " is not on the mesh");
+    if (v < 0 || v >= mesh.num_vertices())
+      throw InputError("selected vertex " + std::to_string(v) + " is not on the mesh");
     selected += area[static_cast<std::size_t>(v)];
   }
   // A selection of isolated or degenerate vertices has no area; it still stands for a point.
@@ -74,7 +75,7 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
       c[k++] = vh.idx();
       painted = painted && in[static_cast<std::size_t>(vh.idx())];
     }
-      const double a = std::max(tri.calc_face_area(fh), 1e-300);
+    const double a = std::max(tri.calc_face_area(fh), 1e-300);
     for (int l = 0; l < descriptor.cols(); ++l) {
       if (descriptor(c[0], l) <= 0.0 && descriptor(c[1], l) <= 0.0 && descriptor(c[2], l) <= 0.0) {
         label_area[static_cast<std::size_t>(l)] += a;
@@ -87,7 +88,8 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   const bool by_faces = faces > 0.0;
   if (!by_faces) {
     for (int v : selection) {
-      for (int l = 0; l < descriptor.cols(); ++l) on[static_cast<std::size_t>(l)] += descriptor(v, l) <= 0.0 ? 1.0 : 0.0;
+      for (int l = 0; l < descriptor.cols(); ++l)
+        on[static_cast<std::size_t>(l)] += descriptor(v, l) <= 0.0 ? 1.0 : 0.0;
       faces += 1.0;
     }
   }
@@ -198,7 +200,8 @@ Eigen::MatrixXd query_part_relative(const Mesh& mesh, const Eigen::MatrixXd& d) 
       stack.pop_back();
       for (auto w : tri.vv_range(tri.vertex_handle(static_cast<unsigned>(v)))) {
         const int u = w.idx();
-        if (part[static_cast<std::size_t>(u)] < 0 && own[static_cast<std::size_t>(u)] == own[static_cast<std::size_t>(s)]) {
+        if (part[static_cast<std::size_t>(u)] < 0 &&
+            own[static_cast<std::size_t>(u)] == own[static_cast<std::size_t>(s)]) {
           part[static_cast<std::size_t>(u)] = parts;
           stack.push_back(u);
         }
@@ -220,7 +223,8 @@ Eigen::MatrixXd query_part_relative(const Mesh& mesh, const Eigen::MatrixXd& d) 
   for (long v = 0; v < n; ++v) {
     for (long l = 0; l < dims; ++l) {
       const double x = d(v, l);
-      if (std::isfinite(x)) top(part[static_cast<std::size_t>(v)], l) = std::max(top(part[static_cast<std::size_t>(v)], l), x);
+      if (std::isfinite(x))
+        top(part[static_cast<std::size_t>(v)], l) = std::max(top(part[static_cast<std::size_t>(v)], l), x);
     }
   }
   Eigen::MatrixXd out = d;
@@ -235,6 +239,9 @@ Eigen::MatrixXd query_part_relative(const Mesh& mesh, const Eigen::MatrixXd& d) 
 
 }  // namespace
 
+// Every mesh's view is filled in one pass over the database, the columns in the order the scan
+// reads them; the extra dimensions are a few lines each.
+// NOLINTNEXTLINE(readability-function-size): see above.
 QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization normalization, AbsentLabel absent,
                        Extra extra)
     : db_(db), normalization_(normalization), absent_(absent), extra_(extra) {
@@ -265,7 +272,8 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     }
     if (extra == Extra::Tips) {
       const long labels = p.descriptor.cols();
-      Eigen::MatrixXd tips = Eigen::MatrixXd::Constant(p.descriptor.rows(), labels, std::numeric_limits<double>::infinity());
+      Eigen::MatrixXd tips =
+          Eigen::MatrixXd::Constant(p.descriptor.rows(), labels, std::numeric_limits<double>::infinity());
       for (const auto& l : find_landmarks(*e.mesh)) {
         if (l.name.rfind("tip:", 0) != 0) continue;
         const auto it = std::lower_bound(db.label_space().begin(), db.label_space().end(), l.name.substr(4));
@@ -370,7 +378,8 @@ double QueryIndex::total_area(int entry) const {
 
 std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const QueryIndex& index, double painted_share,
                            int skip) {
-  return rank_hits(results, [&](int entry) { return index.total_area(entry); }, painted_share, skip);
+  return rank_hits(
+      results, [&](int entry) { return index.total_area(entry); }, painted_share, skip);
 }
 
 std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::function<double(int)>& total_area,
@@ -401,7 +410,6 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::fu
   return hits;
 }
 
-
 std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Painted& painted,
                                          const AnswerOptions& options) const {
   if (options.extent == Extent::Ellipsoid) return query_entry(e, entry);
@@ -412,7 +420,8 @@ std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Pa
   if (t.dims.empty() || !view_scan::view_has_meaning(p, painted)) return {};
   view_scan::cap_scan_axes(t, options.axis_cap);
   std::vector<int> out;
-  for (auto& g : view_scan::view_sized(p, t, painted, options, options.prune)) out.insert(out.end(), g.begin(), g.end());
+  for (auto& g : view_scan::view_sized(p, t, painted, options, options.prune))
+    out.insert(out.end(), g.begin(), g.end());
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -468,7 +477,8 @@ std::vector<int> donor_region(const QueryIndex& index, int source, const std::ve
   const auto t1 = std::chrono::steady_clock::now();
   const Painted painted = painted_region(mesh, index.descriptor(source), selection);
   auto answer = index.query_one(ellipsoid, goal, painted, AnswerOptions{});
-  std::sort(answer.regions.begin(), answer.regions.end(), [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
+  std::sort(answer.regions.begin(), answer.regions.end(),
+            [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
   std::vector<int> region;
   for (std::size_t k = 0; k < answer.regions.size() && k < static_cast<std::size_t>(painted.pieces); ++k) {
     region.insert(region.end(), answer.regions[k].vertices.begin(), answer.regions[k].vertices.end());
@@ -487,8 +497,8 @@ StoreIndex::StoreIndex(const semantic::Store& store, AbsentLabel absent) : absen
 }
 
 int StoreIndex::add(const Mesh& mesh, const semantic::Descriptor& descriptor) {
-  const std::string bytes = semantic::encode_stored_mesh(mesh.origin, 0, 0, &mesh, &descriptor,
-                                                         semantic::StoredMesh::Labeled, "");
+  const std::string bytes =
+      semantic::encode_stored_mesh(mesh.origin, 0, 0, &mesh, &descriptor, semantic::StoredMesh::Labeled, "");
   added_.emplace_back((bytes.size() + 7) / 8, 0);
   std::memcpy(added_.back().data(), bytes.data(), bytes.size());
   auto m = std::make_unique<semantic::StoredMesh>();
@@ -554,8 +564,9 @@ std::vector<MeshResult> StoreIndex::query(const Ellipsoid& e, const Painted& pai
                      std::to_string(dims()));
   }
   std::vector<MeshResult> results(views_.size());
-  tbb::parallel_for(std::size_t{0}, views_.size(),
-                    [&](std::size_t k) { results[k] = view_scan::view_result(views_[k], e, painted, options, with_regions, absent_); });
+  tbb::parallel_for(std::size_t{0}, views_.size(), [&](std::size_t k) {
+    results[k] = view_scan::view_result(views_[k], e, painted, options, with_regions, absent_);
+  });
   return results;
 }
 

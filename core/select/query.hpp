@@ -18,7 +18,7 @@ struct Region {
 };
 
 struct MeshResult {
-  int entry = -1;               // index into Database::entries()
+  int entry = -1;  // index into Database::entries()
   int vertex_count = 0;
   std::vector<int> selected;    // every retrieved vertex, sorted
   std::vector<Region> regions;  // connected components of `selected`, largest first
@@ -92,10 +92,10 @@ AbsentLabel parse_absent(const std::string& name);  // "skip" | "far"; throws In
 
 // One retrieved region in a list ranked across the database.
 struct Hit {
-  int entry = -1;       // index into Database::entries()
-  int region = -1;      // index into that mesh's MeshResult::regions
+  int entry = -1;   // index into Database::entries()
+  int region = -1;  // index into that mesh's MeshResult::regions
   double area = 0.0;
-  double share = 0.0;   // the region's area over its mesh's
+  double share = 0.0;  // the region's area over its mesh's
   double mean_q = 0.0;
 };
 // Every region of `results` but those of entry `skip` (the source itself): the closest share of
@@ -117,10 +117,10 @@ struct MeshView {
   long n = 0;
   std::vector<const float*> column;  // per dimension; null: the mesh lacks the label (every value `far`)
   float far = 1.0f;
-  std::vector<char> present;         // per dimension: the mesh has a finite value there
-  std::vector<double> lo, hi;        // per dimension: range of the column
-  long clusters = 0;                 // blocks of semantic::kStoreClusterSize vertices
-  const int* cluster_vertices = nullptr;  // semantic::descriptor_cluster_order: block c's vertices
+  std::vector<char> present;                         // per dimension: the mesh has a finite value there
+  std::vector<double> lo, hi;                        // per dimension: range of the column
+  long clusters = 0;                                 // blocks of semantic::kStoreClusterSize vertices
+  const int* cluster_vertices = nullptr;             // semantic::descriptor_cluster_order: block c's vertices
   std::vector<const float*> cluster_lo, cluster_hi;  // per dimension (null with `column`): per block
   const double* areas = nullptr;
   double total_area = 0.0;
@@ -167,7 +167,8 @@ class QueryIndex {
   std::vector<MeshResult> query(const Ellipsoid& ellipsoid, const Painted& painted, const AnswerOptions& options,
                                 bool with_regions = true) const;
   // One entry's answer with its regions.
-  MeshResult query_one(const Ellipsoid& ellipsoid, int entry, const Painted& painted, const AnswerOptions& options) const;
+  MeshResult query_one(const Ellipsoid& ellipsoid, int entry, const Painted& painted,
+                       const AnswerOptions& options) const;
   // Retrieved vertices of one entry (sorted, no regions), for evaluation loops.
   std::vector<int> query_entry(const Ellipsoid& ellipsoid, int entry) const;
   std::vector<int> query_entry(const Ellipsoid& ellipsoid, int entry, const Painted& painted,
@@ -189,13 +190,13 @@ class QueryIndex {
  private:
   struct Prepared {
     int entry = -1;
-    Eigen::MatrixXd descriptor;  // +inf where absent or unreachable (what a fit on this mesh sees)
-    Eigen::MatrixXf values;      // the same, infinities replaced by the mesh's "far" value: what queries scan
-    std::vector<int> cluster_vertices;          // semantic::descriptor_cluster_order
+    Eigen::MatrixXd descriptor;         // +inf where absent or unreachable (what a fit on this mesh sees)
+    Eigen::MatrixXf values;             // the same, infinities replaced by the mesh's "far" value: what queries scan
+    std::vector<int> cluster_vertices;  // semantic::descriptor_cluster_order
     std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
     std::vector<double> areas;
     std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions
-    MeshView view;               // over the arrays above
+    MeshView view;                                 // over the arrays above
   };
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
                        bool with_regions) const;

@@ -17,8 +17,6 @@
 
 namespace graft::select::view_scan {
 
-
-
 ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent) {
   ScanTerms t;
   for (int i = 0; i < e.dims(); ++i) {
@@ -246,6 +244,9 @@ SweepScratch& sweep_scratch() {
 // the vertices the sweep takes are known to be the lowest (the next block's bound lies above
 // them), and for the neighbours the growth reaches. The vertices taken, their order (q, then
 // index) and so the regions are those of the full scan.
+// The sweep and its occurrences (marked below) share the blocks' bounds, the per-vertex q and the
+// scratch arrays that keep a query from allocating.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
                                          const AnswerOptions& o, bool prune) {
   const long n = p.n;
@@ -260,7 +261,9 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   std::vector<int> singles;  // vertices computed one by one (neighbours the growth reaches)
   alignas(64) float block[kBlock];
   // Block c: with pruning a cluster (its vertices scattered), else consecutive vertices.
-  auto members_of = [&](long c, long j) { return prune ? p.cluster_vertices[c * kBlock + j] : static_cast<int>(c * kBlock + j); };
+  auto members_of = [&](long c, long j) {
+    return prune ? p.cluster_vertices[c * kBlock + j] : static_cast<int>(c * kBlock + j);
+  };
   // keep_to_labels: a vertex off every painted label is taken last.
   const bool keep = o.keep_to_labels && !painted.labels.empty();
   auto off_labels = [&](int v) {
@@ -509,6 +512,5 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
   std::sort(r.regions.begin(), r.regions.end(), [](const Region& a, const Region& b) { return a.area > b.area; });
   return r;
 }
-
 
 }  // namespace graft::select::view_scan

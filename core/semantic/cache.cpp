@@ -26,7 +26,9 @@ struct Fnv {
     }
   }
   template <class T>
-  void value(const T& v) { bytes(&v, sizeof v); }
+  void value(const T& v) {
+    bytes(&v, sizeof v);
+  }
 };
 
 template <class T>
@@ -96,7 +98,8 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
     spdlog::info("descriptor cache {}: {}; recomputing", file.string(), why);
     return std::nullopt;
   };
-  if (data.size() < sizeof kMagic + 8 || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0) return reject("not a cache file");
+  if (data.size() < sizeof kMagic + 8 || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0)
+    return reject("not a cache file");
   pos = sizeof kMagic;
   std::uint32_t version = 0;
   std::uint64_t stored_key = 0;
@@ -154,7 +157,8 @@ void DescriptorCache::store(std::uint64_t key, const Descriptor& d) const {
   try {
     std::error_code ec;
     fs::create_directories(dir_, ec);
-    write_file_atomically(file_for(key), [&](std::ostream& o) { o.write(out.data(), static_cast<std::streamsize>(out.size())); }, true);
+    write_file_atomically(
+        file_for(key), [&](std::ostream& o) { o.write(out.data(), static_cast<std::streamsize>(out.size())); }, true);
   } catch (const std::exception& e) {
     spdlog::warn("cannot write the descriptor cache: {}", e.what());
   }

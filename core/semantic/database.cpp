@@ -26,7 +26,8 @@ std::unique_ptr<tbb::global_control> limit_threads(int threads) {
 
 }  // namespace
 
-std::shared_ptr<const Descriptor> cached_descriptor(const Mesh& mesh, const DatabaseOptions& options, bool* from_cache) {
+std::shared_ptr<const Descriptor> cached_descriptor(const Mesh& mesh, const DatabaseOptions& options,
+                                                    bool* from_cache) {
   if (from_cache) *from_cache = false;
   const DescriptorCache cache(options.cache_dir.empty() ? default_cache_dir() : options.cache_dir);
   const std::uint64_t key = descriptor_key(mesh, options.method);
@@ -73,10 +74,13 @@ void scan_folder(const fs::path& dir, std::vector<fs::path>& files, std::vector<
     if (!is_mesh_file(path) || path.filename().string()[0] == '.') continue;
     const fs::file_status target = fs::status(path, ec);
     if (ec || !fs::exists(target)) {
-      skip(path.string() + (fs::is_symlink(own) ? ": a dangling or looping symbolic link" : ": cannot read (" + ec.message() + ")"));
+      skip(path.string() +
+           (fs::is_symlink(own) ? ": a dangling or looping symbolic link" : ": cannot read (" + ec.message() + ")"));
     } else if (fs::is_directory(target)) {
-      if (!fs::is_symlink(own)) skip(path.string() + ": is a folder, not a mesh file");
-      else skip(path.string() + ": a link to a folder, not a mesh file");
+      if (!fs::is_symlink(own))
+        skip(path.string() + ": is a folder, not a mesh file");
+      else
+        skip(path.string() + ": a link to a folder, not a mesh file");
     } else if (!fs::is_regular_file(target)) {
       skip(path.string() + ": not a regular file (a FIFO, device or socket)");
     } else {
@@ -148,26 +152,29 @@ const DatabaseEntry& Database::add(std::shared_ptr<const Mesh> mesh, const Datab
 void Database::rebuild_label_space() {
   std::set<std::string> keys;
   for (const auto& e : entries_) {
-    if (e.descriptor) for (const auto& n : e.descriptor->labels) keys.insert(label_key(n));
+    if (e.descriptor)
+      for (const auto& n : e.descriptor->labels) keys.insert(label_key(n));
   }
   label_space_.assign(keys.begin(), keys.end());
   for (auto& e : entries_) {
     e.label_index.clear();
     if (!e.descriptor) continue;
     for (const auto& n : e.descriptor->labels) {
-      e.label_index.push_back(static_cast<int>(std::lower_bound(label_space_.begin(), label_space_.end(), label_key(n)) -
-                                               label_space_.begin()));
+      e.label_index.push_back(static_cast<int>(
+          std::lower_bound(label_space_.begin(), label_space_.end(), label_key(n)) - label_space_.begin()));
     }
   }
 }
 
 int Database::num_labeled() const {
-  return static_cast<int>(std::count_if(entries_.begin(), entries_.end(), [](const DatabaseEntry& e) { return e.labeled(); }));
+  return static_cast<int>(
+      std::count_if(entries_.begin(), entries_.end(), [](const DatabaseEntry& e) { return e.labeled(); }));
 }
 
 long Database::total_labeled_vertices() const {
   long n = 0;
-  for (const auto& e : entries_) if (e.labeled()) n += e.mesh->num_vertices();
+  for (const auto& e : entries_)
+    if (e.labeled()) n += e.mesh->num_vertices();
   return n;
 }
 
@@ -180,7 +187,8 @@ const DatabaseEntry* Database::find(const fs::path& path) const {
   return nullptr;
 }
 
-Eigen::MatrixXd aligned_descriptor(const Descriptor& d, const std::vector<std::string>& space, Normalization normalization) {
+Eigen::MatrixXd aligned_descriptor(const Descriptor& d, const std::vector<std::string>& space,
+                                   Normalization normalization) {
   Eigen::MatrixXd out = Eigen::MatrixXd::Constant(d.num_vertices(), static_cast<int>(space.size()),
                                                   std::numeric_limits<double>::infinity());
   const Eigen::VectorXd s = d.scale(normalization);

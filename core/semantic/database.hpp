@@ -23,13 +23,13 @@ struct DatabaseOptions {
 
 struct DatabaseEntry {
   fs::path path;
-  std::string error;                   // why it could not be loaded; empty when fine
-  std::vector<std::string> warnings;   // what loading noticed
-  std::shared_ptr<const Mesh> mesh;    // null when `error` is set
+  std::string error;                             // why it could not be loaded; empty when fine
+  std::vector<std::string> warnings;             // what loading noticed
+  std::shared_ptr<const Mesh> mesh;              // null when `error` is set
   std::shared_ptr<const Descriptor> descriptor;  // null for unlabeled meshes
-  std::vector<int> label_index;        // own label -> index in the database label space
+  std::vector<int> label_index;                  // own label -> index in the database label space
   double load_ms = 0.0;
-  double descriptor_ms = 0.0;          // 0 when read from the cache
+  double descriptor_ms = 0.0;  // 0 when read from the cache
   bool from_cache = false;
 
   bool labeled() const { return descriptor != nullptr; }

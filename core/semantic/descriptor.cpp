@@ -12,9 +12,12 @@ namespace graft::semantic {
 
 const char* to_string(Normalization n) {
   switch (n) {
-    case Normalization::None: return "none";
-    case Normalization::MaxPerLabel: return "max";
-    case Normalization::SqrtArea: return "area";
+    case Normalization::None:
+      return "none";
+    case Normalization::MaxPerLabel:
+      return "max";
+    case Normalization::SqrtArea:
+      return "area";
   }
   return "?";
 }
@@ -68,9 +71,15 @@ Descriptor compute_descriptor(const Mesh& mesh, const DescriptorOptions& options
     tbb::parallel_for(0, nl, [&](int l) { fill(l, solver.distance(sources[l])); });
   };
   switch (options.method) {
-    case geodesic::Method::Heat: solve_all(geodesic::HeatSolver(surface)); break;
-    case geodesic::Method::ExactCgal: solve_all(geodesic::ExactReferenceSolver(surface)); break;
-    case geodesic::Method::Exact: solve_all(geodesic::ExactSolver(surface)); break;
+    case geodesic::Method::Heat:
+      solve_all(geodesic::HeatSolver(surface));
+      break;
+    case geodesic::Method::ExactCgal:
+      solve_all(geodesic::ExactReferenceSolver(surface));
+      break;
+    case geodesic::Method::Exact:
+      solve_all(geodesic::ExactSolver(surface));
+      break;
   }
   return d;
 }

@@ -28,7 +28,9 @@ namespace {
 struct StoreWriter {
   std::string out;
   template <class T>
-  void put(const T& v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void put(const T& v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
   void put_bytes(const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); }
   void put_string(const std::string& s) {
     put(static_cast<std::uint32_t>(s.size()));
@@ -102,8 +104,9 @@ std::vector<std::int32_t> descriptor_cluster_order(const std::vector<const float
     if (!columns.empty() && width > 0.0f) {
       const float* col = columns[widest];
       // Ties by index: the same order on every run and every machine.
-      std::nth_element(order.begin() + b, order.begin() + mid, order.begin() + e,
-                       [col](std::int32_t x, std::int32_t y) { return col[x] < col[y] || (col[x] == col[y] && x < y); });
+      std::nth_element(
+          order.begin() + b, order.begin() + mid, order.begin() + e,
+          [col](std::int32_t x, std::int32_t y) { return col[x] < col[y] || (col[x] == col[y] && x < y); });
     }
     todo.emplace_back(b, mid);
     todo.emplace_back(mid, e);
@@ -296,6 +299,9 @@ Store Store::update(const fs::path& dir, const StoreOptions& options, StoreRepor
   return load(dir, options, true, report);
 }
 
+// The opening in order (segments oldest first, each checked, then the index by path hash), marked
+// below; every step can drop a damaged segment and say so in the report.
+// NOLINTNEXTLINE(readability-function-size): see above.
 Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, StoreReport* report) {
   StoreReport local;
   StoreReport& rep = report ? *report : local;
@@ -388,7 +394,8 @@ Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, 
       const std::uint64_t seq = next_seq++;
       const fs::path path = s.folder_ / segment_name(seq);
       const std::string bytes = encode_store_segment(seq, options.database.method, pending);
-      write_file_atomically(path, [&](std::ostream& o) { o.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); }, true);
+      write_file_atomically(
+          path, [&](std::ostream& o) { o.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); }, true);
       ++rep.segments_written;
       auto seg = std::make_shared<Segment>();
       seg->path = path;
@@ -433,20 +440,21 @@ Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, 
           } else {
             blob = encode_stored_mesh(rel[i], stamps[i], 0, e.mesh.get(), nullptr, StoredMesh::Unlabeled, warnings);
           }
-        } else try {
-          const auto mesh = std::make_shared<Mesh>(load_mesh(files[i]));
-          std::string warnings;
-          for (const auto& w : mesh->warnings) warnings += w + "\n";
-          if (mesh->has_labels()) {
-            const auto d = cached_descriptor(*mesh, options.database);
-            blob = encode_stored_mesh(rel[i], stamps[i], descriptor_key(*mesh, options.database.method), mesh.get(),
-                                      d.get(), StoredMesh::Labeled, warnings);
-          } else {
-            blob = encode_stored_mesh(rel[i], stamps[i], 0, mesh.get(), nullptr, StoredMesh::Unlabeled, warnings);
+        } else
+          try {
+            const auto mesh = std::make_shared<Mesh>(load_mesh(files[i]));
+            std::string warnings;
+            for (const auto& w : mesh->warnings) warnings += w + "\n";
+            if (mesh->has_labels()) {
+              const auto d = cached_descriptor(*mesh, options.database);
+              blob = encode_stored_mesh(rel[i], stamps[i], descriptor_key(*mesh, options.database.method), mesh.get(),
+                                        d.get(), StoredMesh::Labeled, warnings);
+            } else {
+              blob = encode_stored_mesh(rel[i], stamps[i], 0, mesh.get(), nullptr, StoredMesh::Unlabeled, warnings);
+            }
+          } catch (const std::exception& ex) {
+            blob = encode_stored_mesh(rel[i], stamps[i], 0, nullptr, nullptr, StoredMesh::Broken, ex.what());
           }
-        } catch (const std::exception& ex) {
-          blob = encode_stored_mesh(rel[i], stamps[i], 0, nullptr, nullptr, StoredMesh::Broken, ex.what());
-        }
         blobs[k - b] = std::move(blob);
         const std::size_t n = ++done;
         if (options.database.progress) options.database.progress(n, todo.size(), files[i].filename().string());
@@ -475,7 +483,8 @@ Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, 
     flush();
     segments.erase(std::remove_if(segments.begin(), segments.end(),
                                   [&](const auto& seg) {
-                                    if (std::find(retire.begin(), retire.end(), seg.get()) == retire.end()) return false;
+                                    if (std::find(retire.begin(), retire.end(), seg.get()) == retire.end())
+                                      return false;
                                     fs::remove(seg->path, ec);
                                     ++rep.segments_removed;
                                     return true;
@@ -491,7 +500,8 @@ Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, 
 }
 
 int Store::num_ready() const {
-  return static_cast<int>(std::count_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.mesh != nullptr; }));
+  return static_cast<int>(
+      std::count_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.mesh != nullptr; }));
 }
 
 int Store::num_labeled() const {

@@ -44,27 +44,27 @@ struct StoredMesh {
   std::uint64_t stamp = 0;  // file_stamp() when indexed
   std::uint64_t key = 0;    // descriptor_key() of the mesh
   Status status = Broken;
-  std::string message;      // Broken: the error; otherwise the load warnings, one per line
+  std::string message;  // Broken: the error; otherwise the load warnings, one per line
   int num_vertices = 0;
   int num_faces = 0;
   std::vector<std::string> labels;  // label keys (lower-cased), sorted: one column each
   float far = 1.0f;                 // what +inf became
   double total_area = 0.0;
-  const double* areas = nullptr;    // num_vertices
-  const float* values = nullptr;    // num_vertices x labels, column-major
-  const float* lo = nullptr;        // per label: range of the column
+  const double* areas = nullptr;  // num_vertices
+  const float* values = nullptr;  // num_vertices x labels, column-major
+  const float* lo = nullptr;      // per label: range of the column
   const float* hi = nullptr;
-  const std::uint8_t* present = nullptr;  // per label: some vertex has a finite distance to it
-  int num_clusters = 0;             // ceil(num_vertices / kStoreClusterSize)
+  const std::uint8_t* present = nullptr;           // per label: some vertex has a finite distance to it
+  int num_clusters = 0;                            // ceil(num_vertices / kStoreClusterSize)
   const std::int32_t* cluster_vertices = nullptr;  // descriptor_cluster_order: cluster c is [c * size, (c + 1) * size)
-  const float* cluster_lo = nullptr;  // labels x clusters: [l * num_clusters + c]
+  const float* cluster_lo = nullptr;               // labels x clusters: [l * num_clusters + c]
   const float* cluster_hi = nullptr;
   const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1
   const std::int32_t* adjacency = nullptr;         // neighbours in OpenMesh's vv order
 
   bool labeled() const { return status == Labeled; }
-  std::size_t bytes = 0;            // the encoded entry's size
-  const char* encoded = nullptr;    // and where it starts
+  std::size_t bytes = 0;          // the encoded entry's size
+  const char* encoded = nullptr;  // and where it starts
 };
 
 // The checksum of entries and tables: word-at-a-time in four lanes, since the store is checked at
@@ -83,7 +83,8 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
 bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& out, std::string* why = nullptr);
 
 // A segment file's bytes from entries already encoded.
-std::string encode_store_segment(std::uint64_t sequence, geodesic::Method method, const std::vector<std::string>& entries);
+std::string encode_store_segment(std::uint64_t sequence, geodesic::Method method,
+                                 const std::vector<std::string>& entries);
 // The entries of a segment's bytes that pass their checks; `rejected` counts those that do not
 // (every entry when the header or the table is damaged) and `why` says what was wrong first.
 // `data` must be 8-byte aligned.
@@ -91,9 +92,9 @@ std::vector<StoredMesh> decode_store_segment(const char* data, std::size_t size,
                                              std::uint64_t* sequence, int* rejected, std::string* why);
 
 struct StoreOptions {
-  DatabaseOptions database;              // method, cache folder, threads, progress (per mesh indexed)
+  DatabaseOptions database;                // method, cache folder, threads, progress (per mesh indexed)
   std::size_t segment_bytes = 256u << 20;  // a segment is closed once its entries reach this size
-  int batch = 16;                        // meshes indexed together before they join a segment
+  int batch = 16;                          // meshes indexed together before they join a segment
   // Meshes and descriptors already in memory (`graft index` opens the database first): taken
   // from here, by path, instead of being loaded again.
   const Database* loaded = nullptr;
@@ -107,14 +108,14 @@ struct StoreReport {
   int rejected = 0;                  // entries dropped by their checks (corrupt, truncated)
   int segments_written = 0;
   int segments_removed = 0;
-  std::vector<std::string> notes;    // why entries or segments were dropped
+  std::vector<std::string> notes;  // why entries or segments were dropped
 };
 
 class Store {
  public:
   struct Entry {
-    fs::path path;                       // as Database::scan gives it
-    const StoredMesh* mesh = nullptr;    // null: not in the store, or stale
+    fs::path path;                     // as Database::scan gives it
+    const StoredMesh* mesh = nullptr;  // null: not in the store, or stale
   };
 
   // Opens what the store of `dir` holds (no indexing): entries of changed or new files have no

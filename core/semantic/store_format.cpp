@@ -34,7 +34,8 @@ std::uint64_t store_checksum(const char* p, std::size_t n) {
     }
   }
   std::uint64_t tail = 0;
-  for (int s = 0; i < n; ++i, s = (s + 8) % 64) tail ^= static_cast<std::uint64_t>(static_cast<unsigned char>(p[i])) << s;
+  for (int s = 0; i < n; ++i, s = (s + 8) % 64)
+    tail ^= static_cast<std::uint64_t>(static_cast<unsigned char>(p[i])) << s;
   std::uint64_t out = n * kP1;
   for (int l = 0; l < 4; ++l) out = rotl(out ^ (h[l] * kP2), 27) * kP1 + 0x165667B19E3779F9ull;
   out ^= tail * kP2;
@@ -49,7 +50,9 @@ namespace {
 struct SegmentWriter {
   std::string out;
   template <class T>
-  void put(const T& v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void put(const T& v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
   void put_bytes(const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); }
   void align() { out.append((8 - out.size() % 8) % 8, '\0'); }
 };
@@ -85,6 +88,9 @@ struct StoreReader {
 
 }  // namespace
 
+// The record's fields in file order, each checked where it is read, so that the format is read in
+// one place.
+// NOLINTNEXTLINE(readability-function-size): see above.
 bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::string* why) {
   auto fail = [&](const char* what) {
     if (why) *why = what;
@@ -95,7 +101,8 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   std::uint64_t magic = 0;
   std::uint32_t status = 0, n = 0, faces = 0, labels = 0;
   if (!r.get(magic) || magic != kStoreEntryMagic) return fail("not a store entry");
-  if (!r.get(m.stamp) || !r.get(m.key) || !r.get(status) || !r.get(n) || !r.get(faces) || !r.get(labels)) return fail("truncated");
+  if (!r.get(m.stamp) || !r.get(m.key) || !r.get(status) || !r.get(n) || !r.get(faces) || !r.get(labels))
+    return fail("truncated");
   if (status > StoredMesh::Broken) return fail("unknown status");
   // Limits no real mesh reaches; they keep a damaged count from asking for absurd allocations.
   if (n > (1u << 28) || labels > 4096 || faces > (1u << 29)) return fail("counts out of range");
@@ -132,7 +139,8 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   m.adjacency_offset = r.array<std::int32_t>(static_cast<std::size_t>(n) + 1);
   m.adjacency = r.array<std::int32_t>(adjacency);
   r.align();
-  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.cluster_lo || !m.cluster_hi || !m.adjacency_offset || !m.adjacency) {
+  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.cluster_lo || !m.cluster_hi ||
+      !m.adjacency_offset || !m.adjacency) {
     return fail("truncated arrays");
   }
   if (r.pos != size) return fail("trailing bytes");
@@ -152,7 +160,8 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
     std::vector<char> seen(n, 0);
     for (std::uint32_t i = 0; i < n; ++i) {
       const std::int32_t v = m.cluster_vertices[i];
-      if (v < 0 || static_cast<std::uint32_t>(v) >= n || seen[static_cast<std::size_t>(v)]) return fail("clusters not a permutation");
+      if (v < 0 || static_cast<std::uint32_t>(v) >= n || seen[static_cast<std::size_t>(v)])
+        return fail("clusters not a permutation");
       seen[static_cast<std::size_t>(v)] = 1;
     }
   }
@@ -167,7 +176,8 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
         cb = std::max(cb, x);
       }
       // Pruning trusts these bounds: a wrong one would silently drop answers.
-      if (m.cluster_lo[l * clusters + c] != ca || m.cluster_hi[l * clusters + c] != cb) return fail("cluster bounds wrong");
+      if (m.cluster_lo[l * clusters + c] != ca || m.cluster_hi[l * clusters + c] != cb)
+        return fail("cluster bounds wrong");
       a = std::min(a, ca);
       b = std::max(b, cb);
     }
@@ -188,7 +198,8 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   return true;
 }
 
-std::string encode_store_segment(std::uint64_t sequence, geodesic::Method method, const std::vector<std::string>& entries) {
+std::string encode_store_segment(std::uint64_t sequence, geodesic::Method method,
+                                 const std::vector<std::string>& entries) {
   std::string table;
   std::uint64_t offset = kSegmentHeader + entries.size() * kTableRow;
   offset += (8 - offset % 8) % 8;
@@ -229,7 +240,8 @@ std::vector<StoredMesh> decode_store_segment(const char* data, std::size_t size,
     if (rejected) *rejected += static_cast<int>(std::min<std::uint32_t>(count, 1u << 20));
     return std::vector<StoredMesh>{};
   };
-  if (size < kSegmentHeader || std::memcmp(data, kSegmentMagic, sizeof kSegmentMagic) != 0) return whole("not a store segment", 0);
+  if (size < kSegmentHeader || std::memcmp(data, kSegmentMagic, sizeof kSegmentMagic) != 0)
+    return whole("not a store segment", 0);
   StoreReader r{data, size, sizeof kSegmentMagic};
   std::uint32_t version = 0, count = 0;
   std::uint64_t seq = 0, m = 0, total = 0, table_sum = 0, zero = 0, header_sum = 0;
@@ -250,7 +262,8 @@ std::vector<StoredMesh> decode_store_segment(const char* data, std::size_t size,
   if (total != size) return whole(total > size ? "truncated" : "trailing bytes", count);
   if (count > (size - kSegmentHeader) / kTableRow) return whole("damaged table", count);
   const char* table = data + kSegmentHeader;
-  if (store_checksum(table, static_cast<std::size_t>(count) * kTableRow) != table_sum) return whole("damaged table", count);
+  if (store_checksum(table, static_cast<std::size_t>(count) * kTableRow) != table_sum)
+    return whole("damaged table", count);
   out.resize(count);
   std::vector<char> ok(count, 0);
   std::vector<std::string> whys(count);

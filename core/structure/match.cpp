@@ -178,7 +178,8 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
   std::vector<std::vector<int>> nbr(ns);
   for (const auto& arc : source.arcs) nbr[arc.from].push_back(arc.to), nbr[arc.to].push_back(arc.from);
   std::vector<NodePair> by_cost = matching.pairs;
-  std::stable_sort(by_cost.begin(), by_cost.end(), [](const NodePair& x, const NodePair& y) { return x.cost < y.cost; });
+  std::stable_sort(by_cost.begin(), by_cost.end(),
+                   [](const NodePair& x, const NodePair& y) { return x.cost < y.cost; });
   std::deque<int> queue;
   std::vector<char> seen(ns, 0);
   for (const auto& p : by_cost) {

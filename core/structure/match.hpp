@@ -13,12 +13,12 @@ namespace graft::structure {
 
 // Defaults chosen on the development meshes (PSB 1-5 of seven categories; docs/STRUCTURE.md).
 struct MatchOptions {
-  bool structure = true;         // false: d is the node attributes' distance alone (no St_S, Sz_S)
-  double geometry_weight = 1.0;  // relative L2 distance of the sub-part descriptors
-  double function_weight = 3.0;  // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
-  double structure_weight = 0.3; // St_S
-  double size_weight = 0.3;      // Sz_S
-  double max_cost = 1e300;       // pairs with a larger d are never taken
+  bool structure = true;          // false: d is the node attributes' distance alone (no St_S, Sz_S)
+  double geometry_weight = 1.0;   // relative L2 distance of the sub-part descriptors
+  double function_weight = 3.0;   // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
+  double structure_weight = 0.3;  // St_S
+  double size_weight = 0.3;       // Sz_S
+  double max_cost = 1e300;        // pairs with a larger d are never taken
   // true: a taken pair must keep the arcs among taken nodes identical (a common *induced*
   // subgraph, what Boost's McGregor search finds). false, the default: any one-to-one map is a
   // common subgraph whose arcs are those both graphs have, as the paper's definition (by
@@ -52,12 +52,12 @@ std::vector<char> relevant_nodes(const std::vector<NodeStructure>& s);
 
 struct NodePair {
   int source = 0, target = 0;
-  double cost = 0;                         // d
+  double cost = 0;  // d
   double geometric = 0, structural = 0, size = 0, function = 0;
 };
 
 struct Matching {
-  std::vector<NodePair> pairs;   // in the order taken
+  std::vector<NodePair> pairs;        // in the order taken
   std::vector<int> source_to_target;  // per source node, the target node or -1
   double ms = 0;
 };

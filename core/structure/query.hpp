@@ -22,9 +22,9 @@ struct StructuralRegion {
 };
 
 struct StructuralAnswer {
-  std::vector<int> selected;                   // every vertex of a matched node's faces, ascending
-  std::vector<StructuralRegion> regions;       // `selected` as connected pieces
-  std::vector<std::pair<int, int>> nodes;      // (painted source node, its target node)
+  std::vector<int> selected;               // every vertex of a matched node's faces, ascending
+  std::vector<StructuralRegion> regions;   // `selected` as connected pieces
+  std::vector<std::pair<int, int>> nodes;  // (painted source node, its target node)
   double match_ms = 0.0;
 };
 

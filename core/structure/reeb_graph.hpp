@@ -26,37 +26,37 @@ Function parse_function(const std::string& name);  // "centroid" or "geodesic"; 
 
 struct ReebOptions {
   Function function = Function::Geodesic;  // the function sliced
-  int bands = 12;                 // level bands over the function's range (equal widths)
-  bool equalize = false;          // f -> the share of the area below f (same level sets, bands of
-                                  // equal area; compares across meshes despite a long limb)
-  int geodesic_sources = 24;      // Geodesic: heat-method sources, farthest-point sampled
-  double min_area = 0.004;        // patches below this share of the area merge into a neighbour
-  bool collapse_chains = false;   // merge a node into its only parent when that parent has only it
-  int descriptor_shells = 4;      // spherical harmonic descriptor: concentric shells
-  int descriptor_degree = 7;      // and frequencies 0..degree per shell
-  int descriptor_samples = 512;   // area-weighted surface samples per sub-part
+  int bands = 12;                          // level bands over the function's range (equal widths)
+  bool equalize = false;                   // f -> the share of the area below f (same level sets, bands of
+                                           // equal area; compares across meshes despite a long limb)
+  int geodesic_sources = 24;               // Geodesic: heat-method sources, farthest-point sampled
+  double min_area = 0.004;                 // patches below this share of the area merge into a neighbour
+  bool collapse_chains = false;            // merge a node into its only parent when that parent has only it
+  int descriptor_shells = 4;               // spherical harmonic descriptor: concentric shells
+  int descriptor_degree = 7;               // and frequencies 0..degree per shell
+  int descriptor_samples = 512;            // area-weighted surface samples per sub-part
 };
 
 struct ReebNode {
-  std::vector<int> faces;         // the patch, ascending face indices
-  double f_min = 0, f_max = 0;    // the function's range over the patch's vertices (normalized 0..1)
-  double f_mean = 0;              // area-weighted mean over the patch (orders the arcs)
-  double area = 0;                // the patch, as a share of the mesh's area
-  double subgraph_area = 0;       // the sub-part (the patch and every node it reaches), a share
-  std::vector<double> descriptor; // of the sub-part, scaled on its own
+  std::vector<int> faces;          // the patch, ascending face indices
+  double f_min = 0, f_max = 0;     // the function's range over the patch's vertices (normalized 0..1)
+  double f_mean = 0;               // area-weighted mean over the patch (orders the arcs)
+  double area = 0;                 // the patch, as a share of the mesh's area
+  double subgraph_area = 0;        // the sub-part (the patch and every node it reaches), a share
+  std::vector<double> descriptor;  // of the sub-part, scaled on its own
 };
 
 struct ReebArc {
-  int from = 0, to = 0;           // from the lower f_mean to the higher
-  double contour = 0;             // shared border length over sqrt(mesh area)
+  int from = 0, to = 0;  // from the lower f_mean to the higher
+  double contour = 0;    // shared border length over sqrt(mesh area)
 };
 
 struct ReebGraph {
   std::vector<ReebNode> nodes;
   std::vector<ReebArc> arcs;
-  std::vector<int> face_node;     // face index -> node
-  std::vector<double> vertex_f;   // the normalized function (0..1) per vertex
-  bool plateau = false;           // the function was constant: one node holds the whole mesh
+  std::vector<int> face_node;    // face index -> node
+  std::vector<double> vertex_f;  // the normalized function (0..1) per vertex
+  bool plateau = false;          // the function was constant: one node holds the whole mesh
   std::vector<std::string> warnings;
   double function_ms = 0, graph_ms = 0, descriptor_ms = 0;
 

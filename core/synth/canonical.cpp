@@ -32,8 +32,8 @@ std::string canonical_csv(const CanonicalCoords& coords) {
   char row[256];
   for (const CanonicalPoint& p : coords.vertex) {
     std::snprintf(row, sizeof row, "%d,%s,%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", p.bone,
-                  coords.bone_names.at(p.bone).c_str(), coords.bone_parts.at(p.bone).c_str(), p.t, p.angle,
-                  p.radial, p.cap, p.rest.x(), p.rest.y(), p.rest.z());
+                  coords.bone_names.at(p.bone).c_str(), coords.bone_parts.at(p.bone).c_str(), p.t, p.angle, p.radial,
+                  p.cap, p.rest.x(), p.rest.y(), p.rest.z());
     out += row;
   }
   return out;

@@ -23,13 +23,11 @@ std::uint64_t Rng::next() {
   return z ^ (z >> 31);
 }
 
-double Rng::uniform(double lo, double hi) {
-  return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53;
-}
+double Rng::uniform(double lo, double hi) { return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53; }
 
 namespace {
 
-constexpr double kExtent = 1.8;     // largest bounding-box side of every creature
+constexpr double kExtent = 1.8;      // largest bounding-box side of every creature
 constexpr double kClearance = 0.04;  // minimum gap between non-adjacent limbs (output units)
 
 const Vec3 kX(1, 0, 0), kY(0, 1, 0), kZ(0, 0, 1);
@@ -54,28 +52,28 @@ struct Range {
 };
 
 const std::vector<Range> kBipedProportions = {
-    {"torso_len", 0.48, 0.58, 0.53},     {"torso_width", 0.85, 1.2, 1.0},   {"shoulder_half", 0.15, 0.2, 0.175},
-    {"hip_half", 0.085, 0.105, 0.095},   {"neck_len", 0.05, 0.09, 0.07},    {"head_radius", 0.085, 0.115, 0.1},
-    {"upperarm_len", 0.26, 0.32, 0.29},  {"lowerarm_len", 0.23, 0.28, 0.255}, {"hand_len", 0.08, 0.11, 0.095},
-    {"upperleg_len", 0.40, 0.48, 0.44},  {"lowerleg_len", 0.38, 0.46, 0.42}, {"foot_len", 0.17, 0.22, 0.195},
+    {"torso_len", 0.48, 0.58, 0.53},    {"torso_width", 0.85, 1.2, 1.0},     {"shoulder_half", 0.15, 0.2, 0.175},
+    {"hip_half", 0.085, 0.105, 0.095},  {"neck_len", 0.05, 0.09, 0.07},      {"head_radius", 0.085, 0.115, 0.1},
+    {"upperarm_len", 0.26, 0.32, 0.29}, {"lowerarm_len", 0.23, 0.28, 0.255}, {"hand_len", 0.08, 0.11, 0.095},
+    {"upperleg_len", 0.40, 0.48, 0.44}, {"lowerleg_len", 0.38, 0.46, 0.42},  {"foot_len", 0.17, 0.22, 0.195},
     {"limb_thickness", 0.8, 1.25, 1.0}};
 const std::vector<Range> kBipedPose = {
-    {"arm_raise_l", 0.35, 1.9, 0.8}, {"arm_raise_r", 0.35, 1.9, 0.8}, {"arm_swing_l", -0.35, 0.6, 0.0},
-    {"arm_swing_r", -0.35, 0.6, 0.0}, {"elbow_l", 0.0, 1.2, 0.0},     {"elbow_r", 0.0, 1.2, 0.0},
+    {"arm_raise_l", 0.35, 1.9, 0.8},  {"arm_raise_r", 0.35, 1.9, 0.8},  {"arm_swing_l", -0.35, 0.6, 0.0},
+    {"arm_swing_r", -0.35, 0.6, 0.0}, {"elbow_l", 0.0, 1.2, 0.0},       {"elbow_r", 0.0, 1.2, 0.0},
     {"hip_swing_l", -0.35, 0.6, 0.0}, {"hip_swing_r", -0.35, 0.6, 0.0}, {"hip_spread", 0.04, 0.2, 0.1},
-    {"knee_l", 0.0, 1.1, 0.0},        {"knee_r", 0.0, 1.1, 0.0},       {"neck_pitch", -0.3, 0.3, 0.0},
+    {"knee_l", 0.0, 1.1, 0.0},        {"knee_r", 0.0, 1.1, 0.0},        {"neck_pitch", -0.3, 0.3, 0.0},
     {"head_yaw", -0.5, 0.5, 0.0},     {"spine_lean", -0.15, 0.2, 0.0}};
 const std::vector<Range> kQuadrupedProportions = {
-    {"body_len", 0.7, 1.0, 0.85},      {"body_thickness", 0.85, 1.2, 1.0}, {"neck_len", 0.2, 0.38, 0.29},
-    {"head_len", 0.16, 0.26, 0.21},    {"head_size", 0.85, 1.2, 1.0},      {"earhorn_len", 0.07, 0.16, 0.11},
-    {"leg_upper_len", 0.22, 0.32, 0.27}, {"leg_lower_len", 0.2, 0.3, 0.25}, {"paw_len", 0.06, 0.09, 0.075},
-    {"leg_thickness", 0.8, 1.2, 1.0},  {"tail_len", 0.2, 0.45, 0.32},      {"tail_thickness", 0.8, 1.2, 1.0}};
+    {"body_len", 0.7, 1.0, 0.85},        {"body_thickness", 0.85, 1.2, 1.0}, {"neck_len", 0.2, 0.38, 0.29},
+    {"head_len", 0.16, 0.26, 0.21},      {"head_size", 0.85, 1.2, 1.0},      {"earhorn_len", 0.07, 0.16, 0.11},
+    {"leg_upper_len", 0.22, 0.32, 0.27}, {"leg_lower_len", 0.2, 0.3, 0.25},  {"paw_len", 0.06, 0.09, 0.075},
+    {"leg_thickness", 0.8, 1.2, 1.0},    {"tail_len", 0.2, 0.45, 0.32},      {"tail_thickness", 0.8, 1.2, 1.0}};
 const std::vector<Range> kQuadrupedPose = {
-    {"neck_angle", 0.15, 1.0, 0.5},    {"head_pitch", -0.2, 0.6, 0.2},    {"head_yaw", -0.4, 0.4, 0.0},
-    {"tail_angle", -0.9, 0.9, 0.0},    {"tail_curl", -0.6, 0.6, 0.0},      {"front_swing_l", -0.3, 0.3, 0.0},
-    {"front_swing_r", -0.3, 0.3, 0.0}, {"hind_swing_l", -0.3, 0.3, 0.0},   {"hind_swing_r", -0.3, 0.3, 0.0},
-    {"front_knee_l", 0.0, 0.7, 0.0},   {"front_knee_r", 0.0, 0.7, 0.0},    {"hind_knee_l", 0.0, 0.7, 0.0},
-    {"hind_knee_r", 0.0, 0.7, 0.0},    {"leg_spread", 0.02, 0.12, 0.06},   {"earhorn_spread", 0.2, 0.7, 0.45}};
+    {"neck_angle", 0.15, 1.0, 0.5},    {"head_pitch", -0.2, 0.6, 0.2},   {"head_yaw", -0.4, 0.4, 0.0},
+    {"tail_angle", -0.9, 0.9, 0.0},    {"tail_curl", -0.6, 0.6, 0.0},    {"front_swing_l", -0.3, 0.3, 0.0},
+    {"front_swing_r", -0.3, 0.3, 0.0}, {"hind_swing_l", -0.3, 0.3, 0.0}, {"hind_swing_r", -0.3, 0.3, 0.0},
+    {"front_knee_l", 0.0, 0.7, 0.0},   {"front_knee_r", 0.0, 0.7, 0.0},  {"hind_knee_l", 0.0, 0.7, 0.0},
+    {"hind_knee_r", 0.0, 0.7, 0.0},    {"leg_spread", 0.02, 0.12, 0.06}, {"earhorn_spread", 0.2, 0.7, 0.45}};
 
 void check_family(const std::string& family) {
   if (family != "biped" && family != "quadruped")
@@ -120,18 +118,17 @@ Skeleton build_biped(const CreatureParams& p) {
   const double tw = P("torso_width"), lt = P("limb_thickness"), hr = P("head_radius");
   Builder b("biped");
   const Mat3 lean = rot(kX, Q("spine_lean"));
-  const int pelvis = b.add("pelvis", "torso", -1, Vec3::Zero(), lean * kUp, 0.42 * P("torso_len"), 0.14 * tw,
-                           0.10 * tw, 0.12 * tw, 0.085 * tw);
+  const int pelvis = b.add("pelvis", "torso", -1, Vec3::Zero(), lean * kUp, 0.42 * P("torso_len"), 0.14 * tw, 0.10 * tw,
+                           0.12 * tw, 0.085 * tw);
   const int chest = b.add("chest", "torso", pelvis, b[pelvis].b, lean * kUp, 0.58 * P("torso_len"), 0.12 * tw,
                           0.085 * tw, 0.155 * tw, 0.10 * tw);
   const Mat3 neck_rot = lean * rot(kX, Q("neck_pitch"));
   const Vec3 chest_axis = b[chest].frame.col(2);
-  const int neck = b.add("neck", "torso", chest, b[chest].b - 0.02 * chest_axis, neck_rot * kUp,
-                         P("neck_len") + 0.02, 0.045 * std::sqrt(tw), 0.045 * std::sqrt(tw), 0.042 * std::sqrt(tw),
-                         0.042 * std::sqrt(tw));
+  const int neck = b.add("neck", "torso", chest, b[chest].b - 0.02 * chest_axis, neck_rot * kUp, P("neck_len") + 0.02,
+                         0.045 * std::sqrt(tw), 0.045 * std::sqrt(tw), 0.042 * std::sqrt(tw), 0.042 * std::sqrt(tw));
   const Mat3 head_rot = neck_rot * rot(kY, Q("head_yaw"));
-  b.add("head", "head", neck, b[neck].b + b[neck].frame.col(2) * (0.55 * hr), head_rot * kUp, 0.55 * hr,
-        0.82 * hr, 0.95 * hr, 0.78 * hr, 0.9 * hr);
+  b.add("head", "head", neck, b[neck].b + b[neck].frame.col(2) * (0.55 * hr), head_rot * kUp, 0.55 * hr, 0.82 * hr,
+        0.95 * hr, 0.78 * hr, 0.9 * hr);
   const Vec3 shoulder_base = b[chest].b - 0.05 * chest_axis;
   for (int side = 0; side < 2; ++side) {
     const double s = side == 0 ? 1.0 : -1.0;  // left is +X
@@ -151,8 +148,7 @@ Skeleton build_biped(const CreatureParams& p) {
     const double s = side == 0 ? 1.0 : -1.0;
     const std::string lr = side == 0 ? "_l" : "_r";
     const int hip = b.add("hip" + lr, "torso", pelvis, Vec3(0, 0.03, 0), side == 0 ? kLeft : kRight,
-                          P("hip_half") * (0.5 + 0.5 * lt) + 0.01,
-                          0.095 * tw, 0.095 * tw, 0.075 * lt, 0.075 * lt);
+                          P("hip_half") * (0.5 + 0.5 * lt) + 0.01, 0.095 * tw, 0.095 * tw, 0.075 * lt, 0.075 * lt);
     const Mat3 upper = rot(kZ, s * Q("hip_spread")) * rot(kX, -Q(("hip_swing" + lr).c_str()));
     const int ul = b.add("upperleg" + lr, "upperleg", hip, b[hip].b, upper * kDown, P("upperleg_len"), 0.075 * lt,
                          0.075 * lt, 0.05 * lt, 0.05 * lt);
@@ -171,10 +167,10 @@ Skeleton build_quadruped(const CreatureParams& p) {
   const double tw = P("body_thickness"), hs = P("head_size"), lt = P("leg_thickness"), tt = P("tail_thickness");
   const double len = P("body_len");
   Builder b("quadruped");
-  const int rear = b.add("torso_rear", "torso", -1, Vec3(0, 0, -0.5 * len), kForward, 0.5 * len, 0.12 * tw,
-                         0.14 * tw, 0.13 * tw, 0.155 * tw);
-  const int front = b.add("torso_front", "torso", rear, b[rear].b, kForward, 0.5 * len, 0.13 * tw, 0.155 * tw,
-                          0.125 * tw, 0.15 * tw);
+  const int rear = b.add("torso_rear", "torso", -1, Vec3(0, 0, -0.5 * len), kForward, 0.5 * len, 0.12 * tw, 0.14 * tw,
+                         0.13 * tw, 0.155 * tw);
+  const int front =
+      b.add("torso_front", "torso", rear, b[rear].b, kForward, 0.5 * len, 0.13 * tw, 0.155 * tw, 0.125 * tw, 0.15 * tw);
   const int neck = b.add("neck", "neck", front, b[front].b + Vec3(0, 0.06 * tw, -0.04), rot(kX, -Q("neck_angle")),
                          P("neck_len"), 0.07 * hs, 0.08 * hs, 0.055 * hs, 0.06 * hs);
   const Mat3 head_rot = rot(kY, Q("head_yaw")) * rot(kX, Q("head_pitch"));
@@ -185,8 +181,7 @@ Skeleton build_quadruped(const CreatureParams& p) {
     const std::string lr = side == 0 ? "_l" : "_r";
     const Vec3 base = b[head].a + head_rot * Vec3(s * 0.035 * hs, 0.05 * hs, -0.01);
     const Mat3 frame = head_rot * rot(kZ, -s * Q("earhorn_spread")) * rot(kX, -0.3) * kUp;
-    b.add("earhorn" + lr, "earhorn", head, base, frame, P("earhorn_len"), 0.03 * hs, 0.03 * hs, 0.019 * hs,
-          0.019 * hs);
+    b.add("earhorn" + lr, "earhorn", head, base, frame, P("earhorn_len"), 0.03 * hs, 0.03 * hs, 0.019 * hs, 0.019 * hs);
   }
   for (int end = 0; end < 2; ++end) {
     const bool is_front = end == 0;
@@ -207,15 +202,14 @@ Skeleton build_quadruped(const CreatureParams& p) {
       const Mat3 lower = upper * rot(kX, knee);
       const int ll = b.add("leg_lower" + suffix, "leg", ul, b[ul].b, lower * kDown, P("leg_lower_len"), 0.045 * lt,
                            0.045 * lt, 0.035 * lt, 0.035 * lt);
-      b.add("paw" + suffix, "leg", ll, b[ll].b, kForward, P("paw_len"), 0.04 * lt, 0.028 * lt, 0.038 * lt,
-            0.022 * lt);
+      b.add("paw" + suffix, "leg", ll, b[ll].b, kForward, P("paw_len"), 0.04 * lt, 0.028 * lt, 0.038 * lt, 0.022 * lt);
     }
   }
   const Mat3 tail_rot = rot(kX, Q("tail_angle"));
   const int t1 = b.add("tail_base", "tail", rear, b[rear].a + Vec3(0, 0.06 * tw, 0.03), tail_rot * kBack,
                        0.55 * P("tail_len"), 0.04 * tt, 0.04 * tt, 0.03 * tt, 0.03 * tt);
-  b.add("tail_tip", "tail", t1, b[t1].b, tail_rot * rot(kX, Q("tail_curl")) * kBack, 0.45 * P("tail_len"),
-        0.03 * tt, 0.03 * tt, 0.021 * tt, 0.021 * tt);
+  b.add("tail_tip", "tail", t1, b[t1].b, tail_rot * rot(kX, Q("tail_curl")) * kBack, 0.45 * P("tail_len"), 0.03 * tt,
+        0.03 * tt, 0.021 * tt, 0.021 * tt);
   return b.skeleton;
 }
 
@@ -306,7 +300,7 @@ const std::vector<std::string>& families() {
 }
 
 const std::vector<std::string>& family_labels(const std::string& family) {
-  static const std::vector<std::string> biped{"head", "torso", "upperarm", "lowerarm",
+  static const std::vector<std::string> biped{"head", "torso",    "upperarm", "lowerarm",
                                               "hand", "upperleg", "lowerleg", "foot"};
   static const std::vector<std::string> quadruped{"head", "neck", "torso", "leg", "tail", "earhorn"};
   check_family(family);
@@ -681,8 +675,8 @@ void annotate(Creature& c, const SkeletonField& field) {
   if (!check.closed_manifold() || check.components != 1 || check.euler != 2 || check.degenerate_faces > 0)
     throw InputError(params.family + ": meshing gave an invalid surface (" + std::to_string(check.boundary_edges) +
                      " boundary edges, " + std::to_string(check.components) + " components, Euler characteristic " +
-                     std::to_string(check.euler) + ", " +
-                     std::to_string(check.degenerate_faces) + " degenerate faces)");
+                     std::to_string(check.euler) + ", " + std::to_string(check.degenerate_faces) +
+                     " degenerate faces)");
 }
 
 }  // namespace

@@ -82,17 +82,15 @@ CreatureParams random_valid_params(const std::string& family, Rng& rng);
 // Topology summary used by the checks: a closed 2-manifold has every edge in exactly two
 // faces, once in each direction.
 struct SurfaceCheck {
-  int boundary_edges = 0;       // edges with one face
-  int nonmanifold_edges = 0;    // edges with more than two faces, or two faces in one direction
-  int nonmanifold_vertices = 0; // vertices whose faces form more than one fan
+  int boundary_edges = 0;        // edges with one face
+  int nonmanifold_edges = 0;     // edges with more than two faces, or two faces in one direction
+  int nonmanifold_vertices = 0;  // vertices whose faces form more than one fan
   int components = 0;
-  int euler = 0;                // V - E + F
-  int degenerate_faces = 0;     // area below 1e-12 or an angle below 0.5 degree
+  int euler = 0;             // V - E + F
+  int degenerate_faces = 0;  // area below 1e-12 or an angle below 0.5 degree
   double min_angle_deg = 0;
   double mean_edge = 0;
-  bool closed_manifold() const {
-    return boundary_edges == 0 && nonmanifold_edges == 0 && nonmanifold_vertices == 0;
-  }
+  bool closed_manifold() const { return boundary_edges == 0 && nonmanifold_edges == 0 && nonmanifold_vertices == 0; }
 };
 SurfaceCheck check_surface(const Surface& surface);
 

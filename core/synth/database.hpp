@@ -34,9 +34,9 @@ struct DatabaseOptions {
 // One mesh of the plan: which creature, which resolution.
 struct PlannedMesh {
   std::string family;
-  int creature = 0;           // index within the family
-  std::string name;           // e.g. biped_03_hi
-  std::string resolution;     // "lo" or "hi"
+  int creature = 0;        // index within the family
+  std::string name;        // e.g. biped_03_hi
+  std::string resolution;  // "lo" or "hi"
   int target_vertices = 0;
 };
 

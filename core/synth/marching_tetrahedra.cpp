@@ -13,8 +13,7 @@ namespace {
 
 // The six tetrahedra of the Freudenthal split of a cube: corner bits are (x, y, z); each walks
 // from corner 0 to corner 7 along the axes in one of the six orders.
-constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
-                             {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
+constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
 
 }  // namespace
 

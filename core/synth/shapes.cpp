@@ -11,7 +11,8 @@ Surface bumpy_torus(int nu, int nv) {
     for (int j = 0; j < nv; ++j) {
       const double u = pi2 * i / nu, v = pi2 * j / nv;
       const double r = 0.35 + 0.02 * std::sin(9 * u) * std::sin(7 * v);
-      s.vertices.emplace_back((1 + r * std::cos(v)) * std::cos(u), r * std::sin(v), (1 + r * std::cos(v)) * std::sin(u));
+      s.vertices.emplace_back((1 + r * std::cos(v)) * std::cos(u), r * std::sin(v),
+                              (1 + r * std::cos(v)) * std::sin(u));
     }
   }
   auto id = [&](int i, int j) { return (i % nu) * nv + (j % nv); };

@@ -12,8 +12,7 @@ double lerp(double x0, double x1, double t) { return x0 + (x1 - x0) * t; }
 
 // Closest points of segments [p0,p1] and [q0,q1]: parameters (s, t) in [0,1]. The textbook
 // clamped solution of the 2x2 normal equations; no library offers it for plain Eigen vectors.
-void closest_segment_params(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
-                            double& s, double& t) {
+void closest_segment_params(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1, double& s, double& t) {
   const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
   const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
   const double eps = 1e-14;

@@ -15,9 +15,9 @@ namespace graft::synth {
 using Mat3 = Eigen::Matrix3d;
 
 struct Bone {
-  std::string name;  // unique within the family, e.g. "upperarm_l"
-  std::string part;  // the face label, shared by left and right, e.g. "upperarm"
-  int parent = -1;   // bone index, -1 for the root
+  std::string name;       // unique within the family, e.g. "upperarm_l"
+  std::string part;       // the face label, shared by left and right, e.g. "upperarm"
+  int parent = -1;        // bone index, -1 for the root
   Vec3 a = Vec3::Zero();  // start (the end nearer the root)
   Vec3 b = Vec3::Zero();  // end
   // Columns: fx, fy (the cross-section axes) and the unit axis a -> b. Carried from the rest
@@ -31,11 +31,11 @@ struct Bone {
 
 // A bone-local description of a point: what the canonical coordinates are made of.
 struct BoneLocal {
-  double s = 0;       // (x - a) . axis / length, unclamped (< 0 or > 1 on the end caps)
-  double t = 0;       // s clamped to [0, 1]
-  double u = 0;       // lateral offset along fx divided by the semi-axis rx(t)
-  double v = 0;       // lateral offset along fy divided by ry(t)
-  double cap = 0;     // axial offset beyond the clamped end divided by the cap radius
+  double s = 0;         // (x - a) . axis / length, unclamped (< 0 or > 1 on the end caps)
+  double t = 0;         // s clamped to [0, 1]
+  double u = 0;         // lateral offset along fx divided by the semi-axis rx(t)
+  double v = 0;         // lateral offset along fy divided by ry(t)
+  double cap = 0;       // axial offset beyond the clamped end divided by the cap radius
   double distance = 0;  // approximate signed distance to the capsule surface
 };
 

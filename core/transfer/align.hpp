@@ -26,10 +26,10 @@ struct MatchWeights {
 };
 
 struct AlignOptions {
-  MatchWeights weights;      // Eq. 8
-  bool scale = true;         // ICP estimates a uniform scale too (Umeyama); the coarse scale always applies
-  int max_iterations = 50;   // ICP stops earlier when the correspondences stop changing
-  int ring = -1;             // force this ring; -1: Eq. 5-6 (ring 0 for the geometric variant)
+  MatchWeights weights;         // Eq. 8
+  bool scale = true;            // ICP estimates a uniform scale too (Umeyama); the coarse scale always applies
+  int max_iterations = 50;      // ICP stops earlier when the correspondences stop changing
+  int ring = -1;                // force this ring; -1: Eq. 5-6 (ring 0 for the geometric variant)
   double max_ring_depth = 0.5;  // candidate rings go at most this fraction of the patch depth in
   // The rim ICP starts from the whole-region fit (region_fit.hpp) and is kept when it rotates the
   // part by at most `max_turn_deg` from it (the region fixes the direction and roll, the rim the
@@ -47,8 +47,8 @@ struct AlignOptions {
 // Per-vertex quantities Eq. 8 compares, for one whole mesh.
 struct Features {
   std::vector<Vec3> position;
-  std::vector<Vec3> normal;       // area-weighted, unit
-  std::vector<double> curvature;  // Gaussian curvature: angle defect over vertex area
+  std::vector<Vec3> normal;                     // area-weighted, unit
+  std::vector<double> curvature;                // Gaussian curvature: angle defect over vertex area
   const Eigen::MatrixXd* descriptor = nullptr;  // vertices x label space, normalized; not owned
 };
 // `descriptor` must outlive the result and have one row per vertex.
@@ -68,18 +68,18 @@ struct Similarity {
 
 // The input without the selection.
 struct Hole {
-  std::vector<int> loop;   // boundary loop, vertices of Cut::kept, in boundary-halfedge order
-  std::vector<int> faces;  // the input faces removed for this hole
-  double area = 0.0;       // their area
+  std::vector<int> loop;         // boundary loop, vertices of Cut::kept, in boundary-halfedge order
+  std::vector<int> faces;        // the input faces removed for this hole
+  double area = 0.0;             // their area
   Vec3 centroid = Vec3::Zero();  // their area-weighted centroid
 };
 struct Cut {
-  const Mesh* input = nullptr;   // the mesh cut (not owned: it must outlive the Cut)
-  std::vector<char> removed;     // per input face: removed by some hole
+  const Mesh* input = nullptr;     // the mesh cut (not owned: it must outlive the Cut)
+  std::vector<char> removed;       // per input face: removed by some hole
   std::vector<int> removed_faces;  // the same faces, ascending
   std::vector<int> removed_edges;  // input edges with both faces removed, ascending
-  std::vector<int> source;       // kept vertex -> input vertex
-  std::vector<Hole> holes;       // one per connected component of the selection
+  std::vector<int> source;         // kept vertex -> input vertex
+  std::vector<Hole> holes;         // one per connected component of the selection
 };
 // Removes every face touching a selected vertex, grown so that each hole is a disk with one
 // manifold boundary loop (faces at pinched vertices and ears go too; pieces the selection
@@ -96,11 +96,11 @@ Mesh kept_mesh(const Cut& cut);
 // One connected component of the target region, as its own mesh.
 struct Patch {
   const Mesh* target = nullptr;  // the mesh the faces belong to (not owned: it must outlive the Patch)
-  std::vector<int> faces;   // the target faces of the component, ascending
-  std::vector<Tri> tris;    // the same faces in patch vertex indices
-  std::vector<int> source;  // patch vertex -> target vertex (numbered by first use in `faces`)
-  std::vector<int> loop;    // its boundary loop (patch vertices), boundary-halfedge order
-  std::vector<int> ring;    // per patch vertex: edges from the loop (ring 0 = the loop)
+  std::vector<int> faces;        // the target faces of the component, ascending
+  std::vector<Tri> tris;         // the same faces in patch vertex indices
+  std::vector<int> source;       // patch vertex -> target vertex (numbered by first use in `faces`)
+  std::vector<int> loop;         // its boundary loop (patch vertices), boundary-halfedge order
+  std::vector<int> ring;         // per patch vertex: edges from the loop (ring 0 = the loop)
   double area = 0.0;
   Vec3 centroid = Vec3::Zero();
   int num_vertices() const { return static_cast<int>(source.size()); }
@@ -122,21 +122,21 @@ std::vector<int> pair_patches(const Cut& cut, const std::vector<Patch>& patches,
                               const Features& target);
 
 struct Alignment {
-  Similarity transform;       // patch (target) coordinates -> input coordinates
-  int ring = 0;               // the ring chosen by Eq. 5-6
+  Similarity transform;           // patch (target) coordinates -> input coordinates
+  int ring = 0;                   // the ring chosen by Eq. 5-6
   std::vector<double> ring_cost;  // Eq. 6 per candidate ring
-  int iterations = 0;         // ICP iterations of the kept start
-  double residual = 0.0;      // mean wd of the final correspondences
-  double rms = 0.0;           // RMS distance of the final correspondences, mesh units
+  int iterations = 0;             // ICP iterations of the kept start
+  double residual = 0.0;          // mean wd of the final correspondences
+  double rms = 0.0;               // RMS distance of the final correspondences, mesh units
   // Offset of the aligned patch (inside the chosen ring, area centroid) from the hole loop's
   // plane, in loop radii, positive on the removed part's side.
   double side = 0.0;
-  bool turned = false;        // the ICP starts were turned half round to reach that side
-  bool from_region = false;   // started from the whole-region fit
+  bool turned = false;       // the ICP starts were turned half round to reach that side
+  bool from_region = false;  // started from the whole-region fit
   // Angle between the part's direction (rim centre to part centroid) after the rim ICP and after
   // the whole-region fit, degrees; -1 when the rim ICP ran alone.
   double turn_deg = -1.0;
-  bool rim_refined = true;    // false: the rim ICP rotated too far from the region's fit: clamped to the bound
+  bool rim_refined = true;  // false: the rim ICP rotated too far from the region's fit: clamped to the bound
 };
 
 // Aligns one patch onto one hole: ring choice, coarse translate + scale, rigid ICP.

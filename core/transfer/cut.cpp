@@ -82,6 +82,9 @@ Mesh kept_mesh(const Cut& cut) {
   return out;
 }
 
+// The cut's passes (pieces, boundary loops, removed vertices), marked below, share the per-face and
+// per-vertex marks and number everything as OpenMesh's garbage collection would.
+// NOLINTNEXTLINE(readability-function-size): see above.
 Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   const TriMesh& tri = input.tri();
   if (selection.empty()) throw InputError(input.origin + ": the selection is empty");
@@ -165,9 +168,10 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
   }
   for (int p = 0; p < static_cast<int>(pieces.size()); ++p) {
     if (rim_piece_count[p] > 0) continue;
-    throw InputError(input.origin + (static_cast<int>(pieces[p].size()) == input.num_faces()
-                                         ? std::string(": the selection covers the whole mesh")
-                                         : ": the selection covers a whole connected component") +
+    throw InputError(input.origin +
+                     (static_cast<int>(pieces[p].size()) == input.num_faces()
+                          ? std::string(": the selection covers the whole mesh")
+                          : ": the selection covers a whole connected component") +
                      "; there is no rim left to attach the new part to");
   }
   cut.removed_faces = members;
@@ -210,7 +214,8 @@ Cut cut_selection(const Mesh& input, const std::vector<int>& selection) {
       // Edge-connected pieces meeting at a vertex would have been merged by the cleaning; this
       // is a selection that is not a disk (a band around a handle).
       throw InputError(input.origin + ": a connected component of the selection (near vertex " +
-                       std::to_string(vh.idx()) + ") leaves a hole with several boundary loops; select disk-like regions");
+                       std::to_string(vh.idx()) +
+                       ") leaves a hole with several boundary loops; select disk-like regions");
     }
     hole_of_piece[piece] = static_cast<int>(cut.holes.size());
     Hole hole;

@@ -22,7 +22,8 @@ inline std::array<TriMesh::HalfedgeHandle, 3> halfedges_of(const TriMesh& tri, i
 // halfedge_handle on), without a circulator.
 inline std::array<int, 3> face_vertices(const TriMesh& tri, int f) {
   const auto h = halfedges_of(tri, f);
-  std::array<int, 3> v{tri.to_vertex_handle(h[0]).idx(), tri.to_vertex_handle(h[1]).idx(), tri.to_vertex_handle(h[2]).idx()};
+  std::array<int, 3> v{tri.to_vertex_handle(h[0]).idx(), tri.to_vertex_handle(h[1]).idx(),
+                       tri.to_vertex_handle(h[2]).idx()};
   return v;
 }
 // Ascending, each once. Long lists of indices that are dense in their range (a face set's
@@ -92,7 +93,7 @@ class Scratch {
 
  private:
   struct Storage {
-    std::vector<int> buf;      // -1 where unset
+    std::vector<int> buf;            // -1 where unset
     std::unique_ptr<int[]> touched;  // the entries set (the first `count_`), room for every entry
   };
   static std::vector<std::unique_ptr<Storage>>& free_list() {

@@ -46,6 +46,9 @@ std::string part_problem(const Mesh& mesh, const std::string& key) {
 
 }  // namespace
 
+// One loop over the pairs of a split, each swap measured as the docs describe it (direction, gap,
+// clean surface, timings), the measurements side by side.
+// NOLINTNEXTLINE(readability-function-size): see above.
 TransferEvaluation evaluate_transfer(const select::QueryIndex& index, const std::vector<std::string>& group,
                                      const TransferEvalOptions& o, const std::function<void(int, int)>& progress) {
   const auto& entries = index.database().entries();
@@ -109,9 +112,8 @@ TransferEvaluation evaluate_transfer(const select::QueryIndex& index, const std:
     const Mesh& tg = *entries[c.target].mesh;
     const std::vector<int> selection = in.label_vertices(in.labels().find(c.label));
     c.vertices_in = in.num_vertices();
-    std::vector<int> region =
-        o.query_region ? select::donor_region(index, c.source, selection, c.target, o.fit)
-                       : tg.label_vertices(tg.labels().find(c.label));
+    std::vector<int> region = o.query_region ? select::donor_region(index, c.source, selection, c.target, o.fit)
+                                             : tg.label_vertices(tg.labels().find(c.label));
     try {
       if (region.empty()) throw InputError("the query found no region on the target");
       const SwapResult result =

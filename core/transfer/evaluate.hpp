@@ -16,27 +16,27 @@ struct TransferCase {
   int source = -1, target = -1;  // database entries
   int pair = 0;                  // index of the (source, target) pair within its label
   int holes = 0;
-  bool refused = false;          // the swap threw, or its result intersects itself
-  std::string reason;            // why refused
-  bool clean = false;            // one closed manifold per input component, no self-intersection
-  bool in_place = false;         // clean, and every hole's direction error within the bound
+  bool refused = false;               // the swap threw, or its result intersects itself
+  std::string reason;                 // why refused
+  bool clean = false;                 // one closed manifold per input component, no self-intersection
+  bool in_place = false;              // clean, and every hole's direction error within the bound
   std::vector<double> direction_deg;  // per hole (SeamReport::direction_deg)
   int components = 0, boundary_loops = 0, self_intersections = 0;
   bool manifold = false;
-  double max_gap = 0.0;          // mesh units
-  double gap_ratio = 0.0;        // max_gap over the largest hole rim's mean radius
+  double max_gap = 0.0;    // mesh units
+  double gap_ratio = 0.0;  // max_gap over the largest hole rim's mean radius
   double align_ms = 0.0, fuse_ms = 0.0;
   int vertices_in = 0, vertices_out = 0;
-  int attempt = 1, tries = 1;    // SwapReport::attempts, tries
-  int made_intersections = 0;    // intersecting pairs with a face the fusion made or moved
+  int attempt = 1, tries = 1;  // SwapReport::attempts, tries
+  int made_intersections = 0;  // intersecting pairs with a face the fusion made or moved
 };
 
 struct TransferEvalOptions {
-  int pairs = 4;                 // (source, target) pairs per category and label
+  int pairs = 4;  // (source, target) pairs per category and label
   // Which pairs run: "all", "dev" (even pair indices, for tuning) or "test" (odd ones, reported).
   std::string split = "all";
-  double in_place_deg = 40.0;    // METHOD §5
-  bool query_region = true;      // the donor from the query (as `graft swap`); false: the target's label
+  double in_place_deg = 40.0;       // METHOD §5
+  bool query_region = true;         // the donor from the query (as `graft swap`); false: the target's label
   std::vector<std::string> labels;  // only these labels (keys); empty: every part label
   SwapOptions swap;
   select::FitOptions fit;

@@ -27,7 +27,8 @@ int find_root(std::vector<int>& parent, int x) {
 }
 }  // namespace
 
-std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces, std::vector<int>* component) {
+std::vector<std::vector<int>> face_components(const Mesh& mesh, const std::vector<int>& faces,
+                                              std::vector<int>* component) {
   const TriMesh& tri = mesh.tri();
   std::vector<int> sorted = faces;
   sort_unique(sorted);
@@ -88,6 +89,9 @@ namespace {
 // component with marked faces borders a marked face. `seeds`: the marked faces that may have an
 // unmarked edge neighbour (every such face, others allowed), in the order of the marked set's
 // list (the floods are numbered as a walk over the whole list would number them).
+// The floods and their per-component choice share the flood numbering, which must match a scan
+// over the whole list (see above).
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in, const std::vector<int>& seeds) {
   std::vector<int> out;
   Scratch owner(tri.n_faces());  // unmarked face -> the flood that claimed it
@@ -249,6 +253,9 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
 
 }  // namespace
 
+// The cleaning loop and its incremental state (the border, the places in `members`, the pieces),
+// marked below, which separate functions would all have to pass along.
+// NOLINTNEXTLINE(readability-function-size): see above.
 void clean_face_set(const Mesh& mesh, std::vector<char>& in, std::vector<int>& members, bool grow) {
   const TriMesh& tri = mesh.tri();
   const char target = grow ? 1 : 0;

@@ -41,7 +41,8 @@ double loop_gap(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
     double worst = 0.0;
     for (const Vec3& p : from) {
       double best = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < to.size(); ++k) best = std::min(best, point_segment(p, to[k], to[(k + 1) % to.size()]));
+      for (std::size_t k = 0; k < to.size(); ++k)
+        best = std::min(best, point_segment(p, to[k], to[(k + 1) % to.size()]));
       worst = std::max(worst, best);
     }
     return worst;
@@ -95,11 +96,11 @@ struct Side {
   std::vector<Vec3> normal;          // per vertex, in input coordinates
   std::vector<int> feature;          // per vertex, index into the Features of its mesh
   const Features* features = nullptr;
-  std::vector<int> loop;             // seam loop (vertex indices of this side)
-  std::vector<double> dist;          // edge distance from the loop, input units
-  std::vector<int> nearest;          // nearest loop position
-  std::vector<int> band;             // vertices that take part in the snapping
-  std::vector<int> overlap;          // vertices past the seam that overlay the other part
+  std::vector<int> loop;     // seam loop (vertex indices of this side)
+  std::vector<double> dist;  // edge distance from the loop, input units
+  std::vector<int> nearest;  // nearest loop position
+  std::vector<int> band;     // vertices that take part in the snapping
+  std::vector<int> overlap;  // vertices past the seam that overlay the other part
   std::vector<char> is_overlap;
 };
 
@@ -303,7 +304,8 @@ void measure_seam(const Mesh& mesh, const std::vector<char>& band, Fused& result
 
 }  // namespace
 
-std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>& b, const std::vector<Vec3>& positions) {
+std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>& b,
+                              const std::vector<Vec3>& positions) {
   std::vector<Tri> out;
   if (a.size() < 2 || b.size() < 2) return out;
   std::vector<int> r(b.rbegin(), b.rend());  // runs along `a`
@@ -348,7 +350,7 @@ std::vector<Tri> bridge_loops(const std::vector<int>& a, const std::vector<int>&
 // the kept edges of the input, visited in the order the kept mesh's circulators would give
 // (around a hole's loop vertex, from its boundary halfedge on).
 static void kept_dijkstra(const Cut& cut, const detail::KeptNumbering& kn, const std::vector<int>& sources,
-                   std::vector<double>& dist, std::vector<int>& nearest, double limit) {
+                          std::vector<double>& dist, std::vector<int>& nearest, double limit) {
   const TriMesh& tri = cut.input->tri();
   const int n = static_cast<int>(cut.source.size());
   dist.assign(n, std::numeric_limits<double>::infinity());
@@ -388,6 +390,10 @@ static void kept_dijkstra(const Cut& cut, const detail::KeptNumbering& kn, const
   }
 }
 
+// The fusion in its order (the kept part, labels, per patch its mesh, soft ICP, seam and bridge; the
+// band, its re-meshing and the repair), marked below, over the one index space of the result that
+// every step writes into.
+// NOLINTNEXTLINE(readability-function-size): see above.
 Fused fuse(const Cut& cut, const Features& input, const Features& target, const std::vector<Part>& parts,
            const FuseOptions& o) {
   Fused result;
@@ -491,7 +497,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     for (int v : pc_loops[0]) pside.loop.push_back(pc_source[v]);
     std::vector<char> in_pc(patch_surface.num_vertices(), 0);
     for (int u : pc_source) in_pc[u] = 1;
-    detail::edge_dijkstra(patch_surface, pside.loop, pside.dist, pside.nearest, std::numeric_limits<double>::infinity());
+    detail::edge_dijkstra(patch_surface, pside.loop, pside.dist, pside.nearest,
+                          std::numeric_limits<double>::infinity());
     pside.is_overlap.assign(patch_surface.num_vertices(), 0);
     double overlap_width = 0.0;
     for (int u = 0; u < patch_surface.num_vertices(); ++u) {
@@ -510,8 +517,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     double radius = 0.0;
     for (const auto& p : hole_pts) radius += (p - center).norm();
     radius = std::max(radius / static_cast<double>(hole_pts.size()), 1e-12);
-    const double width =
-        o.band > 0 ? o.band : std::clamp(overlap_width, 3.0 * edge, std::max(3.0 * edge, radius));
+    const double width = o.band > 0 ? o.band : std::clamp(overlap_width, 3.0 * edge, std::max(3.0 * edge, radius));
     report.band_width = width;
 
     kside.loop = hole.loop;
@@ -626,7 +632,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
 
   result.timings.join_ms = ms_since(t_step);
   std::vector<char> seam_face = bridge_face;  // the band of the result (re-meshed, or the bridge)
-  std::vector<char> changed_faces;  // faces the fusion made or moved (after the re-meshing)
+  std::vector<char> changed_faces;            // faces the fusion made or moved (after the re-meshing)
   if (o.remesh) {
     // The band: each seam's bridge and `rings` rings on either side. A band too narrow to undo a
     // fold (faces crossing near the seam) is widened, twice at most, from the un-remeshed

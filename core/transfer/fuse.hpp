@@ -11,17 +11,17 @@
 namespace graft::transfer {
 
 struct FuseOptions {
-  double elasticity = 0.5;   // 0..1: support of the partial transforms shrinks by (1 - e) per iteration
-  int iterations = 5;        // soft ICP iterations, the two parts moving alternately (author's code: 5)
-  double band = 0.0;         // snapping band width in mesh units; 0: the measured overlap width
-  int window = 0;            // seam vertices each local rigid transform is fitted over; 0: loop / 6
-  MatchWeights weights;      // Eq. 8 for the snapping correspondences
-  bool remesh = true;        // isotropic re-meshing + fairing of the seam band (CGAL)
-  int remesh_iterations = 3; // CGAL isotropic_remeshing iterations
-  int seam_rings = 2;        // the re-meshed band: the bridge plus this many rings on each side; doubled
-                             // (twice at most) while the result intersects itself
-  bool repair = true;        // then, while it still does, CGAL's local self-intersection removal,
-  int repair_most = 64;      // when the fusion made at most this many crossing pairs (more: a tangle)
+  double elasticity = 0.5;    // 0..1: support of the partial transforms shrinks by (1 - e) per iteration
+  int iterations = 5;         // soft ICP iterations, the two parts moving alternately (author's code: 5)
+  double band = 0.0;          // snapping band width in mesh units; 0: the measured overlap width
+  int window = 0;             // seam vertices each local rigid transform is fitted over; 0: loop / 6
+  MatchWeights weights;       // Eq. 8 for the snapping correspondences
+  bool remesh = true;         // isotropic re-meshing + fairing of the seam band (CGAL)
+  int remesh_iterations = 3;  // CGAL isotropic_remeshing iterations
+  int seam_rings = 2;         // the re-meshed band: the bridge plus this many rings on each side; doubled
+                              // (twice at most) while the result intersects itself
+  bool repair = true;         // then, while it still does, CGAL's local self-intersection removal,
+  int repair_most = 64;       // when the fusion made at most this many crossing pairs (more: a tangle)
 };
 
 // One hole and the aligned patch that fills it.
@@ -33,12 +33,12 @@ struct Part {
 
 struct SeamReport {
   int hole = 0;
-  int ring = 0;               // the ring of Eq. 5-6 the patch was cut at
-  double gap_before = 0.0;    // largest distance between the two boundary loops after alignment
-  double max_gap = 0.0;       // the same after the soft ICP, just before bridging
-  double band_width = 0.0;    // snapping band width used, mesh units
+  int ring = 0;             // the ring of Eq. 5-6 the patch was cut at
+  double gap_before = 0.0;  // largest distance between the two boundary loops after alignment
+  double max_gap = 0.0;     // the same after the soft ICP, just before bridging
+  double band_width = 0.0;  // snapping band width used, mesh units
   int bridge_faces = 0;
-  int loop_vertices = 0;      // hole boundary vertices
+  int loop_vertices = 0;  // hole boundary vertices
   // METHOD §5's direction error: the angle between rim centre -> removed part's centroid and rim
   // centre -> new part's centroid (after the soft ICP), degrees; the rim is the hole's border in
   // the input. A swap is in place at 40 degrees or less.
@@ -46,17 +46,17 @@ struct SeamReport {
 };
 
 struct Fused {
-  Mesh mesh;                  // one surface: the input outside the holes, the patches inside
+  Mesh mesh;  // one surface: the input outside the holes, the patches inside
   std::vector<SeamReport> seams;
   int faired_vertices = 0;
-  int seam_rings = 0;         // rings re-meshed on each side (widened when the seam folded)
+  int seam_rings = 0;  // rings re-meshed on each side (widened when the seam folded)
   // Intersecting face pairs after the last re-meshing with at least one face the fusion made or
   // moved (pairs of two untouched input faces are the input's own); -1: not re-meshed.
   int self_intersections = -1;
   // Of those, about how many the donor's parts bring with them: intersecting pairs within each
   // part as cut from the donor (rigid motion keeps them); counted only when self_intersections > 0.
   int donor_self_intersections = 0;
-  int repaired = 0;           // pairs the local repair removed
+  int repaired = 0;  // pairs the local repair removed
   // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed
   // faces, or the bridge without re-meshing), and the mean over the rest of the surface.
   double seam_max_dihedral_deg = 0.0;

@@ -18,9 +18,13 @@
 
 namespace graft::transfer {
 
+// The region's faces, their pieces and each patch's rings are found in one pass over shared
+// per-vertex marks, marked below.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& region, int min_faces) {
   const TriMesh& tri = target.tri();
-  if (region.empty()) throw InputError(target.origin + ": the target region is empty (no part of it matches the selection)");
+  if (region.empty())
+    throw InputError(target.origin + ": the target region is empty (no part of it matches the selection)");
   std::vector<char> inside(tri.n_vertices(), 0);
   for (int v : region) {
     if (v < 0 || v >= target.num_vertices()) {
@@ -154,8 +158,8 @@ std::vector<Patch> extract_patches(const Mesh& target, const std::vector<int>& r
     patches.push_back(std::move(p));
   }
   if (patches.empty()) {
-    throw InputError(target.origin + ": the target region holds no usable piece (at least " + std::to_string(min_faces) +
-                     " faces forming a disk)");
+    throw InputError(target.origin + ": the target region holds no usable piece (at least " +
+                     std::to_string(min_faces) + " faces forming a disk)");
   }
   return patches;
 }

@@ -16,10 +16,10 @@ namespace {
 // descriptor rows, and the distance of each from the part's rim along its edges. Built from the
 // faces alone, so the rest of the mesh (often 20x larger) is never walked.
 struct RegionPart {
-  std::vector<int> feature;     // local vertex -> row of the mesh's Features
+  std::vector<int> feature;  // local vertex -> row of the mesh's Features
   std::vector<Vec3> position;
   std::vector<double> area;
-  std::vector<double> depth;    // from the rim, as a fraction of the deepest vertex
+  std::vector<double> depth;  // from the rim, as a fraction of the deepest vertex
   double total_area = 0.0;
 };
 
@@ -190,9 +190,10 @@ class NearestInCloud {
 // steps.
 // `pairs_src`, `pairs_dst`, `pairs_w`: the fit's weighted pairs (bands and kept descriptor pairs),
 // whose residual under each run says how well it keeps the meaning in place.
-Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const std::vector<Vec3>& loop_pts, const Similarity& start,
-                     double scale, const RegionFitOptions& o, const std::vector<Vec3>& pairs_src,
-                     const std::vector<Vec3>& pairs_dst, const std::vector<double>& pairs_w, RegionFit& fit) {
+Similarity shape_icp(const RegionPart& removed, const RegionPart& added, const std::vector<Vec3>& loop_pts,
+                     const Similarity& start, double scale, const RegionFitOptions& o,
+                     const std::vector<Vec3>& pairs_src, const std::vector<Vec3>& pairs_dst,
+                     const std::vector<double>& pairs_w, RegionFit& fit) {
   const std::vector<Vec3> a = spread(removed, o.shape_samples);  // input coordinates
   const std::vector<Vec3> b = spread(added, o.shape_samples);    // target coordinates
   const Vec3 rim = rim_center(loop_pts);
@@ -315,6 +316,9 @@ Similarity weighted_rigid(const std::vector<Vec3>& src, const std::vector<Vec3>&
   return out;
 }
 
+// The fit in its order (the two parts, the bands, the descriptor pairs, the trimmed rounds), marked
+// below, over the samples and standardization every step shares.
+// NOLINTNEXTLINE(readability-function-size): see above.
 RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
                      int ring, double scale, const RegionFitOptions& o) {
   RegionFit fit;
@@ -392,7 +396,8 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
   std::vector<int> columns;
   for (Eigen::Index c = 0; c < din.cols() && c < dtg.cols(); ++c) {
     bool finite = true;
-    for (std::size_t u = 0; finite && u < removed.feature.size(); ++u) finite = std::isfinite(din(removed.feature[u], c));
+    for (std::size_t u = 0; finite && u < removed.feature.size(); ++u)
+      finite = std::isfinite(din(removed.feature[u], c));
     for (std::size_t u = 0; finite && u < added.feature.size(); ++u) finite = std::isfinite(dtg(added.feature[u], c));
     if (finite) columns.push_back(static_cast<int>(c));
   }
@@ -428,7 +433,8 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
     const double sd = std::sqrt(std::max(var_d / samples.size(), 1e-24));
     const double sz = std::sqrt(std::max(var_z / samples.size(), 1e-24));
     for (auto* f : {&fs, &fc}) {
-      for (std::size_t i = 0; i < f->size(); ++i) (*f)[i] /= (i % (dims + 1) == static_cast<std::size_t>(dims)) ? sz : sd;
+      for (std::size_t i = 0; i < f->size(); ++i)
+        (*f)[i] /= (i % (dims + 1) == static_cast<std::size_t>(dims)) ? sz : sd;
     }
   }
   double sample_area = 0.0;

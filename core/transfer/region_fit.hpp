@@ -20,22 +20,22 @@
 namespace graft::transfer {
 
 struct RegionFit {
-  bool ok = false;             // false: a part too small to say anything (fewer than 4 vertices)
-  Similarity transform;        // patch (target) coordinates -> input coordinates
-  int band_pairs = 0;          // depth bands present on both sides
-  int descriptor_pairs = 0;    // descriptor pairs kept after trimming
-  double rms = 0.0;            // RMS distance of the kept pairs after the fit, mesh units
-  double shape_distance = 0.0; // mean nearest-point distance of the parts after the shape ICP
-  int twist = 0;               // the twist step whose shape ICP was kept
+  bool ok = false;              // false: a part too small to say anything (fewer than 4 vertices)
+  Similarity transform;         // patch (target) coordinates -> input coordinates
+  int band_pairs = 0;           // depth bands present on both sides
+  int descriptor_pairs = 0;     // descriptor pairs kept after trimming
+  double rms = 0.0;             // RMS distance of the kept pairs after the fit, mesh units
+  double shape_distance = 0.0;  // mean nearest-point distance of the parts after the shape ICP
+  int twist = 0;                // the twist step whose shape ICP was kept
 };
 
 struct RegionFitOptions {
-  int bands = 8;               // depth bins from the rim to the tip
-  int max_samples = 256;       // removed vertices paired by descriptor (a stride over the part)
-  int max_candidates = 2048;   // new-part vertices they are matched against
-  double keep = 0.6;           // share of descriptor pairs kept by each trimming round
-  int rounds = 4;              // fit, trim, refit
-  double band_weight = 0.5;    // the bands' share of the total pair weight
+  int bands = 8;              // depth bins from the rim to the tip
+  int max_samples = 256;      // removed vertices paired by descriptor (a stride over the part)
+  int max_candidates = 2048;  // new-part vertices they are matched against
+  double keep = 0.6;          // share of descriptor pairs kept by each trimming round
+  int rounds = 4;             // fit, trim, refit
+  double band_weight = 0.5;   // the bands' share of the total pair weight
   // Then the shape: a rigid ICP of the removed part's points onto the new part's (nearest points,
   // both ways, trimmed), from the fit above turned round the part's axis in `twists` steps. Of
   // the runs that still point within `max_turn_deg` of the fit, the best shape fit is kept, its
@@ -43,7 +43,7 @@ struct RegionFitOptions {
   // descriptors leave free (a hand's flat side).
   int twists = 6;
   int shape_iterations = 8;
-  int shape_samples = 160;     // points of each part in the shape ICP
+  int shape_samples = 160;  // points of each part in the shape ICP
   double max_turn_deg = 25.0;
   double shape_tolerance = 0.05;  // runs this close to the best shape fit are told apart by their pairs
 };

@@ -55,7 +55,8 @@ struct IcpRun {
 // Descriptor rows copied out contiguously (the descriptor matrix is column-major: a row is
 // strided), for the many row distances of the ring choice and the ICP's fixed costs.
 struct Rows {
-  Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) : dims(static_cast<int>(m.cols())), data(rows.size() * m.cols()) {
+  Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows)
+      : dims(static_cast<int>(m.cols())), data(rows.size() * m.cols()) {
     for (std::size_t r = 0; r < rows.size(); ++r) {
       for (int c = 0; c < dims; ++c) data[r * dims + c] = m(rows[r], c);
     }
@@ -187,9 +188,11 @@ std::vector<double> nearest_distances(const Rows& a, const Rows& b) {
 // The terms of Eq. 8 that do not move with the transform (curvature, descriptor), for every
 // (hole-boundary vertex, ring vertex) pair: computed once, shared by every ICP iteration and
 // start. `distance` holds the descriptor distances of those pairs.
-Eigen::MatrixXd static_costs(const MatchWeights& w, double radius, const Features& input, const std::vector<int>& loop_in,
-                             const Features& target, const std::vector<int>& ring_tg, const Eigen::MatrixXd& distance) {
-  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring_tg.size()));
+Eigen::MatrixXd static_costs(const MatchWeights& w, double radius, const Features& input,
+                             const std::vector<int>& loop_in, const Features& target, const std::vector<int>& ring_tg,
+                             const Eigen::MatrixXd& distance) {
+  Eigen::MatrixXd c =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring_tg.size()));
   if (w.curvature == 0 && w.semantic == 0) return c;
   for (std::size_t i = 0; i < loop_in.size(); ++i) {
     for (std::size_t k = 0; k < ring_tg.size(); ++k) {
@@ -312,6 +315,9 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
 
 }  // namespace
 
+// The alignment in its order (ring choice, coarse fit, the side, the two alignments compared, the
+// clamp), marked below, over the hole's and the patch's frames every step shares.
+// NOLINTNEXTLINE(readability-function-size): see above.
 Alignment align_patch(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
                       const AlignOptions& o) {
   const Hole& h = cut.holes.at(hole);
@@ -363,8 +369,10 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     if (patch.ring[t[0]] >= out.ring && patch.ring[t[1]] >= out.ring && patch.ring[t[2]] >= out.ring) {
       const double a = pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
       inner_area += a;
-      inner_centroid += a * (target.position[patch.source[t[0]]] + target.position[patch.source[t[1]]] +
-                             target.position[patch.source[t[2]]]) / 3.0;
+      inner_centroid += a *
+                        (target.position[patch.source[t[0]]] + target.position[patch.source[t[1]]] +
+                         target.position[patch.source[t[2]]]) /
+                        3.0;
     }
   }
   if (inner_area > 0) inner_centroid /= inner_area;
@@ -429,8 +437,8 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
         const Vec3 ring_center = mean_of(ring_pts);
         const Vec3 landed = best.transform.apply(ring_center);
         Similarity clamped = best.transform;
-        clamped.rotation =
-            Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() * region.transform.rotation;
+        clamped.rotation = Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() *
+                           region.transform.rotation;
         clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
         best.transform = clamped;
         best.rms = region.rms;

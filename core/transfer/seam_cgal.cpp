@@ -84,6 +84,9 @@ class NearestSeamLabel {
 };
 }  // namespace
 
+// The local re-meshing and its fallback (marked below) share the local surface, the patch map and
+// the labels carried back; CGAL's calls are a few lines each.
+// NOLINTNEXTLINE(readability-function-size): see above.
 int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vector<char>& band,
                 const SeamRemeshOptions& options, std::vector<char>* band_out, std::vector<int>* origin_out) {
   // Only the band and the ring of faces around it go to CGAL: the band is re-meshed, the ring
@@ -258,8 +261,8 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
 }
 
 namespace {
-constexpr int kRepairSteps = 3;         // growth steps of the repaired neighbourhoods (CGAL's default: 7)
-constexpr int kRepairBudgetMs = 1500;   // no new repair step after this
+constexpr int kRepairSteps = 3;        // growth steps of the repaired neighbourhoods (CGAL's default: 7)
+constexpr int kRepairBudgetMs = 1500;  // no new repair step after this
 }  // namespace
 
 int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
@@ -412,8 +415,8 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
   };
   // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: on the bench's
   // cases it ran fewer instructions than PMP's cutoff of 2000.
-  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback, std::ptrdiff_t(10),
-                           CGAL::Box_intersection_d::CLOSED);
+  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback,
+                           std::ptrdiff_t(10), CGAL::Box_intersection_d::CLOSED);
   return finish();
 }
 

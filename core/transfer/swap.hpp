@@ -52,11 +52,11 @@ struct SwapReport {
   int made_self_intersections() const {
     return self_intersections < 0 ? 0 : std::max(0, self_intersections - donor_self_intersections);
   }
-  double seam_max_dihedral_deg = 0.0;   // seam smoothness: dihedral angles across the seam band's edges
+  double seam_max_dihedral_deg = 0.0;  // seam smoothness: dihedral angles across the seam band's edges
   double seam_mean_dihedral_deg = 0.0;
-  double mean_dihedral_deg = 0.0;       // the same mean over the rest of the surface, for comparison
-  int attempts = 1;           // which try this result is (1: the options as given; see SwapOptions::retries)
-  int tries = 1;              // tries run before it was kept
+  double mean_dihedral_deg = 0.0;  // the same mean over the rest of the surface, for comparison
+  int attempts = 1;                // which try this result is (1: the options as given; see SwapOptions::retries)
+  int tries = 1;                   // tries run before it was kept
 };
 
 struct SwapResult {

@@ -20,8 +20,8 @@ const std::string kTmp = ".tmp.";
 std::filesystem::path temporary_beside(const std::filesystem::path& path) {
   static std::atomic<unsigned> counter{0};
   std::random_device rd;
-  const std::string suffix = kTmp + std::to_string(::getpid()) + "." +
-                             std::to_string(counter++) + "." + std::to_string(rd() % 100000);
+  const std::string suffix =
+      kTmp + std::to_string(::getpid()) + "." + std::to_string(counter++) + "." + std::to_string(rd() % 100000);
   return path.parent_path() / ("." + path.filename().string() + suffix);
 }
 
@@ -85,8 +85,8 @@ void remove_stale_temporaries(const std::filesystem::path& path) {
   }
 }
 
-void write_file_atomically(const std::filesystem::path& path,
-                           const std::function<void(std::ostream&)>& write, bool binary) {
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write,
+                           bool binary) {
   write_files_atomically({{path, write, binary}});
 }
 

@@ -13,8 +13,8 @@ namespace graft {
 // Calls write(stream) on a temporary file beside `path`, then renames it to `path`.
 // Throws InputError naming the path if the folder is not writable or the write fails;
 // on failure the temporary file is removed and `path` is untouched.
-void write_file_atomically(const std::filesystem::path& path,
-                           const std::function<void(std::ostream&)>& write, bool binary = false);
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write,
+                           bool binary = false);
 
 // Convenience for text that is already in memory.
 void write_text_atomically(const std::filesystem::path& path, const std::string& text);

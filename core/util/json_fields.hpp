@@ -17,8 +17,7 @@ inline std::string describe(const nlohmann::json& v) {
 }
 
 // The member `key` of object `j`; `name` is its dotted name for messages.
-inline const nlohmann::json& member(const nlohmann::json& j, const char* key,
-                                    const std::string& name) {
+inline const nlohmann::json& member(const nlohmann::json& j, const char* key, const std::string& name) {
   if (!j.is_object()) throw InputError(name.substr(0, name.rfind('.')) + " is not an object");
   const auto it = j.find(key);
   if (it == j.end()) throw InputError(name + " is missing");
@@ -30,48 +29,45 @@ inline double number(const nlohmann::json& v, const std::string& name, double lo
   if (!v.is_number()) throw InputError(name + " is " + describe(v) + ", not a number");
   const double x = v.get<double>();
   if (!(x >= lo && x <= hi)) {
-    throw InputError(name + " = " + describe(v) + " is out of range (" + nlohmann::json(lo).dump() +
-                     " to " + nlohmann::json(hi).dump() + ")");
+    throw InputError(name + " = " + describe(v) + " is out of range (" + nlohmann::json(lo).dump() + " to " +
+                     nlohmann::json(hi).dump() + ")");
   }
   return x;
 }
 
 // An integer in [lo, hi] (a float with an integral value is accepted).
-inline long long integer(const nlohmann::json& v, const std::string& name, long long lo,
-                         long long hi) {
+inline long long integer(const nlohmann::json& v, const std::string& name, long long lo, long long hi) {
   if (!v.is_number()) throw InputError(name + " is " + describe(v) + ", not an integer");
   if (v.is_number_unsigned()) {
     const auto u = v.get<unsigned long long>();
     if (u > static_cast<unsigned long long>(hi) || static_cast<long long>(u) < lo) {
-      throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) +
-                       " to " + std::to_string(hi) + ")");
+      throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) + " to " +
+                       std::to_string(hi) + ")");
     }
     return static_cast<long long>(u);
   }
   if (v.is_number_integer()) {
     const auto x = v.get<long long>();
     if (x < lo || x > hi) {
-      throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) +
-                       " to " + std::to_string(hi) + ")");
+      throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) + " to " +
+                       std::to_string(hi) + ")");
     }
     return x;
   }
   const double d = v.get<double>();
   if (!(d >= static_cast<double>(lo) && d <= static_cast<double>(hi))) {
-    throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) +
-                     " to " + std::to_string(hi) + ")");
+    throw InputError(name + " = " + describe(v) + " is out of range (" + std::to_string(lo) + " to " +
+                     std::to_string(hi) + ")");
   }
   if (d != std::floor(d)) throw InputError(name + " = " + describe(v) + " is not an integer");
   return static_cast<long long>(d);
 }
 
-inline int integer_field(const nlohmann::json& j, const char* key, const std::string& name, int lo,
-                         int hi) {
+inline int integer_field(const nlohmann::json& j, const char* key, const std::string& name, int lo, int hi) {
   return static_cast<int>(integer(member(j, key, name), name, lo, hi));
 }
 
-inline double number_field(const nlohmann::json& j, const char* key, const std::string& name,
-                           double lo, double hi) {
+inline double number_field(const nlohmann::json& j, const char* key, const std::string& name, double lo, double hi) {
   return number(member(j, key, name), name, lo, hi);
 }
 

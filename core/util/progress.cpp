@@ -16,8 +16,8 @@ ProgressFn stderr_progress(const std::string& task) {
     if (tty) {
       const int width = 30;
       const int filled = total ? static_cast<int>(width * done / total) : width;
-      std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu %-40.40s", task.c_str(), filled,
-                   "##############################", width - filled, "", done, total, what.c_str());
+      std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu %-40.40s", task.c_str(), filled, "##############################",
+                   width - filled, "", done, total, what.c_str());
       if (done >= total) std::fprintf(stderr, "\n");
     } else {
       std::fprintf(stderr, "%s: %zu/%zu %s\n", task.c_str(), done, total, what.c_str());

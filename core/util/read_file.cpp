@@ -47,8 +47,7 @@ std::string read_regular_file(const std::filesystem::path& path) {
   } closer{fd};
   struct stat st {};
   if (::fstat(fd, &st) != 0) throw InputError(errno_problem(path, errno));
-  if (const std::string problem = kind_problem(path, st.st_mode); !problem.empty())
-    throw InputError(problem);
+  if (const std::string problem = kind_problem(path, st.st_mode); !problem.empty()) throw InputError(problem);
   std::string data;
   if (st.st_size > 0) data.reserve(static_cast<std::size_t>(st.st_size));
   char buf[1 << 16];

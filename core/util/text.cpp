@@ -75,8 +75,7 @@ std::string quote_excerpt(std::string_view text, std::size_t max_bytes) {
   std::size_t cut = max_bytes;
   // Back up over the continuation bytes of a character cut in two (at most 3; in binary junk a
   // run of continuation bytes is no character, and is escaped byte by byte).
-  while (cut > 0 && max_bytes - cut < 3 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80)
-    --cut;
+  while (cut > 0 && max_bytes - cut < 3 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
   return escape_text(text.substr(0, cut)) + "...";
 }
 

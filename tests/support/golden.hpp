@@ -18,9 +18,9 @@ namespace graft::test {
 
 struct ImageDiff {
   bool same_size = false;
-  long bad_pixels = 0;      // pixels without a match, counted over both directions
+  long bad_pixels = 0;  // pixels without a match, counted over both directions
   long total_pixels = 0;
-  int max_difference = 0;   // largest unmatched channel difference
+  int max_difference = 0;  // largest unmatched channel difference
   double bad_fraction() const { return total_pixels ? double(bad_pixels) / double(total_pixels) : 1.0; }
 };
 

@@ -116,7 +116,8 @@ std::string q(const fs::path& path) { return "'" + path.string() + "'"; }
 RunResult run_graft(const std::string& args) {
   const fs::path dir = temp_dir("run_graft_io");
   const fs::path out = dir / "out.txt", err = dir / "err.txt";
-  const std::string cmd = std::string("'") + GRAFT_EXE + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string cmd =
+      std::string("'") + GRAFT_EXE + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -31,17 +31,15 @@ void folder_picker(App& app) {
   ImGui::BeginChild("folders", ImVec2(0, 0), true);
   std::vector<fs::path> folders;
   std::error_code ec;
-  for (fs::directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
-       !ec && it != end; it.increment(ec)) {
+  for (fs::directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end; !ec && it != end;
+       it.increment(ec)) {
     std::error_code e2;
-    if (it->is_directory(e2) && it->path().filename().string().rfind('.', 0) != 0)
-      folders.push_back(it->path());
+    if (it->is_directory(e2) && it->path().filename().string().rfind('.', 0) != 0) folders.push_back(it->path());
   }
   std::sort(folders.begin(), folders.end());
   fs::path next;
   for (const fs::path& f : folders) {
-    if (ImGui::Selectable((f.filename().string() + "/").c_str(), false,
-                          ImGuiSelectableFlags_AllowDoubleClick)) {
+    if (ImGui::Selectable((f.filename().string() + "/").c_str(), false, ImGuiSelectableFlags_AllowDoubleClick)) {
       next = f;
     }
   }
@@ -59,13 +57,12 @@ void mesh_list(App& app) {
   for (std::size_t i = 0; i < app.scan.entries.size(); ++i) {
     const DatabaseEntry& e = app.scan.entries[i];
     const fs::path absolute = fs::absolute(e.path);
-    const bool current = app.session.has_mesh() && !app.session.mesh_path().empty() &&
-                         absolute == app.session.mesh_path();
+    const bool current =
+        app.session.has_mesh() && !app.session.mesh_path().empty() && absolute == app.session.mesh_path();
     // The index knows labels inside the mesh file too (PLY); the quick scan only label files.
     const auto* indexed = db.database() ? db.database()->find(absolute) : nullptr;
     const bool labeled = indexed ? indexed->labeled() : e.labeled;
-    std::string label =
-        e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
+    std::string label = e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
     const ImVec2 start = ImGui::GetCursorPos();
     if (ImGui::Selectable(label.c_str(), current, 0, ImVec2(0, kThumbRow))) app.open(e.path);
     const ImVec2 end = ImGui::GetCursorPos();

@@ -17,8 +17,8 @@ void results_panel(App& app) {
   // the most similar core, loose takes in more around it. Requeries when released.
   float scale = float(session.answer.scale);
   ImGui::SetNextItemWidth(150.0f);
-  ImGui::SliderFloat("precise - loose", &scale, float(kMinAnswerScale), float(kMaxAnswerScale),
-                     "%.2fx", ImGuiSliderFlags_Logarithmic);
+  ImGui::SliderFloat("precise - loose", &scale, float(kMinAnswerScale), float(kMaxAnswerScale), "%.2fx",
+                     ImGuiSliderFlags_Logarithmic);
   session.answer.scale = scale;
   if (ImGui::IsItemDeactivatedAfterEdit()) app.query_now();
   // By the parts' structure (Reeb graphs) instead of their labels: for databases nobody labeled.
@@ -43,11 +43,9 @@ void results_panel(App& app) {
     const ImVec2 end = ImGui::GetCursorPos();
     // The retrieved region in magenta on its mesh, to the right.
     if (ImGui::IsItemVisible()) {
-      const auto& entry =
-          session.database().database()->entries()[static_cast<std::size_t>(h.entry)];
-      if (const GLuint tex = app.thumbnail(
-              "r:" + std::to_string(app.ui.results_generation) + ":" + std::to_string(i),
-              entry.mesh, &h.vertices)) {
+      const auto& entry = session.database().database()->entries()[static_cast<std::size_t>(h.entry)];
+      if (const GLuint tex = app.thumbnail("r:" + std::to_string(app.ui.results_generation) + ":" + std::to_string(i),
+                                           entry.mesh, &h.vertices)) {
         ImGui::SetCursorPos(ImVec2(ImGui::GetWindowContentRegionMax().x - kThumbRow, start.y));
         thumb_image(tex, kThumbRow);
         ImGui::SetCursorPos(end);
@@ -86,20 +84,14 @@ void ellipsoid_panel(App& app) {
     }
     const ImVec2 p = ImGui::GetCursorScreenPos();
     const float w = std::max(40.0f, ImGui::GetContentRegionAvail().x - 4.0f);
-    auto x_of = [&](double v) {
-      return p.x + static_cast<float>(std::clamp(v / top, 0.0, 1.0)) * w;
-    };
-    const float lo = x_of(e.center[d] - e.axes[d]),
-                hi = std::max(x_of(e.center[d] + e.axes[d]), lo + 1.0f);
-    draw->AddRectFilled(ImVec2(p.x, p.y + 3), ImVec2(p.x + w, p.y + 3 + bar_h),
-                        IM_COL32(215, 215, 220, 255));
-    draw->AddRectFilled(ImVec2(lo, p.y + 3), ImVec2(hi, p.y + 3 + bar_h),
-                        IM_COL32(240, 0, 210, 200));
+    auto x_of = [&](double v) { return p.x + static_cast<float>(std::clamp(v / top, 0.0, 1.0)) * w; };
+    const float lo = x_of(e.center[d] - e.axes[d]), hi = std::max(x_of(e.center[d] + e.axes[d]), lo + 1.0f);
+    draw->AddRectFilled(ImVec2(p.x, p.y + 3), ImVec2(p.x + w, p.y + 3 + bar_h), IM_COL32(215, 215, 220, 255));
+    draw->AddRectFilled(ImVec2(lo, p.y + 3), ImVec2(hi, p.y + 3 + bar_h), IM_COL32(240, 0, 210, 200));
     draw->AddLine(ImVec2(x_of(e.center[d]), p.y + 1), ImVec2(x_of(e.center[d]), p.y + 5 + bar_h),
                   IM_COL32(30, 30, 30, 255), 2.0f);
     ImGui::Dummy(ImVec2(w, bar_h + 6));
-    if (ImGui::IsItemHovered())
-      ImGui::SetTooltip("%s: center %.3f, axis %.3f", name.c_str(), e.center[d], e.axes[d]);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s: center %.3f, axis %.3f", name.c_str(), e.center[d], e.axes[d]);
   }
   ImGui::TextDisabled("%d COBYLA evaluations", e.evaluations);
 }

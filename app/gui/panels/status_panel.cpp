@@ -14,9 +14,9 @@ void status_bar(App& app) {
   ImGui::SetNextWindowPos(ImVec2(0, io.DisplaySize.y - kStatusHeight));
   ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, kStatusHeight));
   ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(8, 5));
-  ImGui::Begin("status", nullptr,
-               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
-                   ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
+  ImGui::Begin(
+      "status", nullptr,
+      ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings | kPanelFlags);
   if (app.status.error) {
     ImGui::TextColored(kErrorText, "error: %s", app.status.text.c_str());
   } else {
@@ -38,10 +38,9 @@ void status_bar(App& app) {
 void help_window(App& app) {
   if (!app.ui.show_help) return;
   ImGuiIO& io = ImGui::GetIO();
-  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, io.DisplaySize.y * 0.4f),
-                          ImGuiCond_Always, ImVec2(0.5f, 0.5f));
-  ImGui::Begin("Shortcuts", &app.ui.show_help,
-               ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
+  ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x * 0.5f, io.DisplaySize.y * 0.4f), ImGuiCond_Always,
+                          ImVec2(0.5f, 0.5f));
+  ImGui::Begin("Shortcuts", &app.ui.show_help, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings);
   const char* rows[][2] = {{"left drag on mesh", "paint"},
                            {"shift / right drag", "erase"},
                            {"E", "toggle erase mode"},
