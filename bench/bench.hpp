@@ -15,6 +15,9 @@ struct Context {
 };
 
 // One printed row: what was measured, on what (sizes), the median, and the target if any.
+// bugprone-exception-escape flags the implicitly generated noexcept move of the nlohmann::json
+// members; nothing here throws.
+// NOLINTNEXTLINE(bugprone-exception-escape): see above.
 struct Row {
   std::string name;        // e.g. "descriptor/exact/psb-human"
   nlohmann::json sizes;    // e.g. {"vertices": 15k, "labels": 8}
