@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include "core/mesh/io.hpp"
@@ -256,6 +258,38 @@ TEST(SemanticStore, ATruncatedSegmentIsRebuilt) {
   EXPECT_EQ(segment_files(again).size(), 1u);  // the damaged one is gone
 }
 
+// A store written by an older Graft (another layout behind the same magic) is not read as this
+// one: it is dropped with a note and indexed again.
+TEST(SemanticStore, ASegmentOfAnotherFormatVersionIsRebuilt) {
+  const fs::path dir = copy_bipeds("store_version", 3);
+  const StoreOptions o = store_options(test::temp_dir("store_version_cache"));
+  const Store first = Store::update(dir, o);
+  const auto segments = segment_files(first);
+  ASSERT_EQ(segments.size(), 1u);
+  {
+    // The version field (bytes 8-11) set back by one, the header's checksum made right again,
+    // so that only the version tells.
+    std::fstream f(segments[0], std::ios::in | std::ios::out | std::ios::binary);
+    char head[64];
+    f.read(head, 64);
+    const std::uint32_t older = semantic::kStoreFormatVersion - 1;
+    std::memcpy(head + 8, &older, 4);
+    std::memset(head + 56, 0, 8);
+    const std::uint64_t sum = semantic::store_checksum(head, 64);
+    std::memcpy(head + 56, &sum, 8);
+    f.seekp(0);
+    f.write(head, 64);
+  }
+  StoreReport r;
+  EXPECT_EQ(Store::open(dir, o, &r).num_ready(), 0);
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes[0].find("another format version"), std::string::npos) << r.notes[0];
+  const Store again = Store::update(dir, o, &r);
+  EXPECT_EQ(r.indexed.size(), 3u);
+  EXPECT_EQ(again.num_ready(), 3);
+  EXPECT_EQ(segment_files(again).size(), 1u);
+}
+
 TEST(SemanticStore, AKilledUpdateKeepsWhatItFinished) {
   const fs::path dir = copy_bipeds("store_killed", 8);
   StoreOptions o = store_options(test::temp_dir("store_killed_cache"));
@@ -313,6 +347,32 @@ TEST(SemanticStore, EntryDecodingRejectsDamage) {
   ASSERT_TRUE(semantic::decode_stored_mesh(data, bytes.size(), m));
   EXPECT_EQ(m.num_vertices, mesh.num_vertices());
   EXPECT_EQ(m.labels.size(), descriptor.labels.size());
+  // Rows in cluster order: slot k holds vertex cluster_vertices[k]'s values, and each cluster's
+  // bounds are those of its contiguous rows.
+  const int n = m.num_vertices;
+  const Eigen::MatrixXd aligned = semantic::aligned_descriptor(descriptor, m.labels, semantic::kDefaultNormalization);
+  for (int v = 0; v < n; v += 97) {
+    const int k = m.vertex_slot[v];
+    EXPECT_EQ(m.cluster_vertices[k], v);
+    for (std::size_t l = 0; l < m.labels.size(); ++l) {
+      const double want = std::isfinite(aligned(v, static_cast<long>(l))) ? aligned(v, static_cast<long>(l)) : m.far;
+      EXPECT_EQ(m.values[l * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)], static_cast<float>(want));
+    }
+  }
+  float lo0 = m.values[0];
+  for (int k = 0; k < std::min(n, semantic::kStoreClusterSize); ++k) lo0 = std::min(lo0, m.values[k]);
+  EXPECT_EQ(m.cluster_lo[0], lo0);
+  {
+    // Two vertices sharing a slot: the slot map is no longer the clusters' inverse.
+    std::vector<std::uint64_t> copy = buffer;
+    char* c = reinterpret_cast<char*>(copy.data());
+    const std::size_t at = static_cast<std::size_t>(reinterpret_cast<const char*>(m.vertex_slot) - data);
+    std::memcpy(c + at + 4, c + at, 4);
+    semantic::StoredMesh bad;
+    std::string why;
+    EXPECT_FALSE(semantic::decode_stored_mesh(c, bytes.size(), bad, &why));
+    EXPECT_EQ(why, "clusters not a permutation");
+  }
   EXPECT_FALSE(semantic::decode_stored_mesh(data, bytes.size() - 8, m));  // truncated
   // A cluster bound changed (what the pruning trusts) is caught by the checks, not only the checksum.
   const std::size_t bound = static_cast<std::size_t>(reinterpret_cast<const char*>(m.cluster_lo) - data);
@@ -320,6 +380,24 @@ TEST(SemanticStore, EntryDecodingRejectsDamage) {
   std::string why;
   EXPECT_FALSE(semantic::decode_stored_mesh(data, bytes.size(), m, &why));
   EXPECT_FALSE(why.empty());
+}
+
+// The fuzzer starts from this seed: when the format changes it must be written anew, or every
+// mutation stops at the version check and the entry checks behind it go unfuzzed.
+TEST(SemanticStore, TheFuzzSeedIsASegmentOfTheCurrentFormat) {
+  const fs::path seed = fs::path(GRAFT_SOURCE_DIR) / "fuzz" / "corpus" / "store_segment" / "two_meshes.gst";
+  std::ifstream f(seed, std::ios::binary);
+  ASSERT_TRUE(f) << seed;
+  const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::vector<std::uint64_t> buffer(bytes.size() / 8 + 1, 0);
+  std::memcpy(buffer.data(), bytes.data(), bytes.size());
+  std::uint64_t sequence = 0;
+  int rejected = 0;
+  std::string why;
+  const auto meshes = semantic::decode_store_segment(reinterpret_cast<const char*>(buffer.data()), bytes.size(),
+                                                     geodesic::Method::Heat, &sequence, &rejected, &why);
+  EXPECT_EQ(meshes.size(), 2u) << why;
+  EXPECT_EQ(rejected, 0) << why;
 }
 
 }  // namespace

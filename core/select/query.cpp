@@ -323,11 +323,23 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     }
     p.cluster_vertices = semantic::descriptor_cluster_order(view.column, static_cast<int>(n));
     view.cluster_vertices = p.cluster_vertices.data();
+    p.vertex_slot.resize(static_cast<std::size_t>(n));
+    for (long k = 0; k < n; ++k)
+      p.vertex_slot[static_cast<std::size_t>(p.cluster_vertices[static_cast<std::size_t>(k)])] = static_cast<int>(k);
+    view.vertex_slot = p.vertex_slot.data();
+    {
+      Eigen::MatrixXf slotted(n, dims);
+      for (int i = 0; i < dims; ++i) {
+        for (long k = 0; k < n; ++k) slotted(k, i) = p.values(p.cluster_vertices[static_cast<std::size_t>(k)], i);
+      }
+      p.values = std::move(slotted);
+      for (int i = 0; i < dims; ++i) view.column[static_cast<std::size_t>(i)] = p.values.col(i).data();
+    }
     for (int i = 0; i < dims; ++i) {
       const float* col = view.column[static_cast<std::size_t>(i)];
       for (long k = 0; k < n; ++k) {
         const std::size_t c = static_cast<std::size_t>(i * view.clusters + k / kBlock);
-        const float x = col[p.cluster_vertices[static_cast<std::size_t>(k)]];
+        const float x = col[k];
         p.cluster_lo[c] = std::min(p.cluster_lo[c], x);
         p.cluster_hi[c] = std::max(p.cluster_hi[c], x);
       }
@@ -527,6 +539,7 @@ void StoreIndex::rebuild_views() {
     v.far = m->far;
     v.clusters = m->num_clusters;
     v.cluster_vertices = m->cluster_vertices;
+    v.vertex_slot = m->vertex_slot;
     v.column.assign(dims, nullptr);
     v.cluster_lo.assign(dims, nullptr);
     v.cluster_hi.assign(dims, nullptr);

@@ -112,15 +112,18 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::fu
 // One labeled mesh as a query scans it, wherever its arrays live (a QueryIndex's own memory or a
 // mapped store): a column of floats per dimension of the label space, the ranges that let the
 // query skip the mesh or a block of its vertices, vertex areas and adjacency for the regions.
+// The columns hold their rows in cluster order (slot k is vertex cluster_vertices[k]), so that
+// one block's values are contiguous; areas and adjacency are by vertex.
 struct MeshView {
   int entry = -1;
   long n = 0;
-  std::vector<const float*> column;  // per dimension; null: the mesh lacks the label (every value `far`)
+  std::vector<const float*> column;  // per dimension, by slot; null: the mesh lacks the label (every value `far`)
   float far = 1.0f;
   std::vector<char> present;                         // per dimension: the mesh has a finite value there
   std::vector<double> lo, hi;                        // per dimension: range of the column
   long clusters = 0;                                 // blocks of semantic::kStoreClusterSize vertices
-  const int* cluster_vertices = nullptr;             // semantic::descriptor_cluster_order: block c's vertices
+  const int* cluster_vertices = nullptr;             // semantic::descriptor_cluster_order: slot -> vertex
+  const int* vertex_slot = nullptr;                  // its inverse: vertex -> slot
   std::vector<const float*> cluster_lo, cluster_hi;  // per dimension (null with `column`): per block
   const double* areas = nullptr;
   double total_area = 0.0;
@@ -190,9 +193,10 @@ class QueryIndex {
  private:
   struct Prepared {
     int entry = -1;
-    Eigen::MatrixXd descriptor;         // +inf where absent or unreachable (what a fit on this mesh sees)
-    Eigen::MatrixXf values;             // the same, infinities replaced by the mesh's "far" value: what queries scan
-    std::vector<int> cluster_vertices;  // semantic::descriptor_cluster_order
+    Eigen::MatrixXd descriptor;  // +inf where absent or unreachable (what a fit on this mesh sees)
+    Eigen::MatrixXf values;  // the same, infinities replaced by the mesh's "far" value, rows by slot: what queries scan
+    std::vector<int> cluster_vertices;          // semantic::descriptor_cluster_order
+    std::vector<int> vertex_slot;               // its inverse
     std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
     std::vector<double> areas;
     std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions

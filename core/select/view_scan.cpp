@@ -50,9 +50,10 @@ bool view_may_intersect(const MeshView& p, const ScanTerms& t) {
 
 double view_q(const MeshView& p, const ScanTerms& t, int v) {
   double q = 0.0;
+  const int slot = p.vertex_slot[v];
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
     const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
-    const double d = static_cast<double>(col ? col[v] : p.far) - t.center[k];
+    const double d = static_cast<double>(col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
   return q;
@@ -73,7 +74,7 @@ double cluster_floor(const MeshView& p, const ScanTerms& t, long c) {
   return q * (1.0 - 1e-4) - 1e-30;
 }
 
-// Every q of vertices [b, b + len) into q[0..len), in float, one column at a time (vectorized).
+// Every q of slots [b, b + len) into q[0..len), in float, one column at a time (vectorized).
 void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) {
   for (long j = 0; j < len; ++j) q[j] = 0.0f;
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
@@ -92,30 +93,13 @@ void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) 
   }
 }
 
-// The same for the vertices `members[0..len)` (a cluster), into q[0..len): the same float
-// operations per vertex, so the same q.
-void gathered_q(const MeshView& p, const ScanTerms& t, const int* members, long len, float* q) {
-  for (long j = 0; j < len; ++j) q[j] = 0.0f;
-  for (std::size_t k = 0; k < t.dims.size(); ++k) {
-    const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
-    const float c = t.center[k], w = t.inv2[k];
-    if (col) {
-      for (long j = 0; j < len; ++j) {
-        const float d = col[members[j]] - c;
-        q[j] += d * d * w;
-      }
-    } else {
-      const float d = p.far - c;
-      for (long j = 0; j < len; ++j) q[j] += d * d * w;
-    }
-  }
-}
-
+// The same float operations per vertex as block_q, so the same q.
 float single_q(const MeshView& p, const ScanTerms& t, int v) {
   float q = 0.0f;
+  const int slot = p.vertex_slot[v];
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
     const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
-    const float d = (col ? col[v] : p.far) - t.center[k];
+    const float d = (col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
   return q;
@@ -136,19 +120,11 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
     const long end = std::min(n, (chunk + 1) * kChunk);
     for (long b = chunk * kChunk; b < end; b += kBlock) {
       const long len = std::min(kBlock, end - b);
-      if (prune) {
-        // Cluster by cluster, each in its vertices' own order.
-        if (cluster_floor(p, t, b / kBlock) >= 1.0) continue;
-        const int* members = p.cluster_vertices + b;
-        gathered_q(p, t, members, len, q);
-        for (long j = 0; j < len; ++j) {
-          if (q[j] < 1.0f) out.push_back(members[j]);
-        }
-      } else {
-        block_q(p, t, b, len, q);
-        for (long j = 0; j < len; ++j) {
-          if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
-        }
+      if (prune && cluster_floor(p, t, b / kBlock) >= 1.0) continue;
+      block_q(p, t, b, len, q);
+      const int* members = p.cluster_vertices + b;
+      for (long j = 0; j < len; ++j) {
+        if (q[j] < 1.0f) out.push_back(members[j]);
       }
     }
   };
@@ -163,7 +139,7 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
   } else {
     for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
   }
-  if (prune) std::sort(out.begin(), out.end());
+  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -260,16 +236,13 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   std::vector<long> computed;
   std::vector<int> singles;  // vertices computed one by one (neighbours the growth reaches)
   alignas(64) float block[kBlock];
-  // Block c: with pruning a cluster (its vertices scattered), else consecutive vertices.
-  auto members_of = [&](long c, long j) {
-    return prune ? p.cluster_vertices[c * kBlock + j] : static_cast<int>(c * kBlock + j);
-  };
+  auto members_of = [&](long c, long j) { return p.cluster_vertices[c * kBlock + j]; };
   // keep_to_labels: a vertex off every painted label is taken last.
   const bool keep = o.keep_to_labels && !painted.labels.empty();
   auto off_labels = [&](int v) {
     for (int l : painted.labels) {
       const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
-      if (col && col[v] <= 0.0f) return false;
+      if (col && col[p.vertex_slot[v]] <= 0.0f) return false;
     }
     return true;
   };
@@ -278,13 +251,12 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     s.block_done[static_cast<std::size_t>(c)] = 1;
     computed.push_back(c);
     const long len = std::min(kBlock, n - c * kBlock);
-    if (prune) {
-      gathered_q(p, t, p.cluster_vertices + c * kBlock, len, block);
-      for (long j = 0; j < len; ++j) q[p.cluster_vertices[c * kBlock + j]] = block[j];
-    } else {
-      block_q(p, t, c * kBlock, len, q + c * kBlock);
+    block_q(p, t, c * kBlock, len, block);
+    for (long j = 0; j < len; ++j) {
+      const int v = members_of(c, j);
+      q[v] = block[j];
+      s.known[static_cast<std::size_t>(v)] = 1;
     }
-    for (long j = 0; j < len; ++j) s.known[static_cast<std::size_t>(members_of(c, j))] = 1;
     if (keep) {
       for (long j = 0; j < len; ++j) {
         const int v = members_of(c, j);
@@ -477,7 +449,7 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       for (int v = 0; v < static_cast<int>(p.n); ++v) {
         for (int l : painted.whole) {
           const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
-          if (col && col[v] <= 0.0f) {
+          if (col && col[p.vertex_slot[v]] <= 0.0f) {
             own.push_back(v);
             break;
           }

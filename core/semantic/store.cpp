@@ -152,16 +152,22 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   std::vector<const float*> columns;
   for (int l = 0; l < labels; ++l) columns.push_back(values.col(l).data());
   const std::vector<std::int32_t> members = descriptor_cluster_order(columns, n);
+  std::vector<std::int32_t> slot_of(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) slot_of[static_cast<std::size_t>(members[static_cast<std::size_t>(k)])] = k;
+  Eigen::MatrixXf slotted(n, labels);
+  for (int l = 0; l < labels; ++l) {
+    for (int k = 0; k < n; ++k) slotted(k, l) = values(members[static_cast<std::size_t>(k)], l);
+  }
   std::vector<float> lo(labels), hi(labels), clo(static_cast<std::size_t>(labels) * clusters),
       chi(static_cast<std::size_t>(labels) * clusters);
   for (int l = 0; l < labels; ++l) {
-    const float* col = values.col(l).data();
+    const float* col = slotted.col(l).data();
     lo[l] = std::numeric_limits<float>::infinity();
     hi[l] = -std::numeric_limits<float>::infinity();
     for (int c = 0; c < clusters; ++c) {
       float a = std::numeric_limits<float>::infinity(), b = -a;
       for (int i = c * kStoreClusterSize; i < std::min(n, (c + 1) * kStoreClusterSize); ++i) {
-        const float x = col[members[static_cast<std::size_t>(i)]];
+        const float x = col[i];
         a = std::min(a, x);
         b = std::max(b, x);
       }
@@ -202,7 +208,7 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   // Every array starts 8-byte aligned, as decode_stored_mesh maps them.
   w.put_bytes(areas.data(), areas.size() * sizeof(double));
   w.align();
-  w.put_bytes(values.data(), static_cast<std::size_t>(values.size()) * sizeof(float));
+  w.put_bytes(slotted.data(), static_cast<std::size_t>(slotted.size()) * sizeof(float));
   w.align();
   w.put_bytes(lo.data(), lo.size() * sizeof(float));
   w.align();
@@ -211,6 +217,8 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   w.put_bytes(present.data(), present.size());
   w.align();
   w.put_bytes(members.data(), members.size() * sizeof(std::int32_t));
+  w.align();
+  w.put_bytes(slot_of.data(), slot_of.size() * sizeof(std::int32_t));
   w.align();
   w.put_bytes(clo.data(), clo.size() * sizeof(float));
   w.align();

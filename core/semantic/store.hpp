@@ -2,9 +2,9 @@
 // The database store (docs/STORE.md): what a query over a database reads, kept in a few large
 // memory-mapped segment files so that opening a database of thousands of meshes reads no mesh
 // and builds no index. Per mesh: the descriptor normalized the default way (float32, +inf
-// replaced by the mesh's "far" value: exactly the values the query scans), its per-label range,
-// per-cluster ranges (descriptor_cluster_order) for pruning, vertex areas
-// and the vertex adjacency (for the answer's connected regions).
+// replaced by the mesh's "far" value: exactly the values the query scans) stored cluster by
+// cluster (descriptor_cluster_order), its per-label range, per-cluster ranges for pruning, vertex
+// areas and the vertex adjacency (for the answer's connected regions).
 //
 // Segments are immutable once written (atomically); an update writes new segments for the meshes
 // that are new or changed and, when most of an old segment is dead, copies its live entries into a
@@ -22,8 +22,9 @@
 
 namespace graft::semantic {
 
-// Bumped whenever the segment layout or what an entry holds changes.
-inline constexpr std::uint32_t kStoreFormatVersion = 1;
+// Bumped whenever the segment layout or what an entry holds changes (segments of another version
+// are dropped and indexed again). 2: values in cluster order, with the vertex -> slot map.
+inline constexpr std::uint32_t kStoreFormatVersion = 2;
 // The first eight bytes of an entry ("GRFTMESH").
 inline constexpr std::uint64_t kStoreEntryMagic = 0x4853454d54465247ull;
 // Vertices per cluster: one block of the query's scan.
@@ -51,12 +52,16 @@ struct StoredMesh {
   float far = 1.0f;                 // what +inf became
   double total_area = 0.0;
   const double* areas = nullptr;  // num_vertices
-  const float* values = nullptr;  // num_vertices x labels, column-major
-  const float* lo = nullptr;      // per label: range of the column
+  // num_vertices x labels, column-major, rows in cluster order: row k is vertex
+  // cluster_vertices[k], so that a cluster's values are contiguous and a query that computes a
+  // few clusters reads only those (in vertex order it touched nearly every cache line).
+  const float* values = nullptr;
+  const float* lo = nullptr;  // per label: range of the column
   const float* hi = nullptr;
   const std::uint8_t* present = nullptr;           // per label: some vertex has a finite distance to it
   int num_clusters = 0;                            // ceil(num_vertices / kStoreClusterSize)
   const std::int32_t* cluster_vertices = nullptr;  // descriptor_cluster_order: cluster c is [c * size, (c + 1) * size)
+  const std::int32_t* vertex_slot = nullptr;       // its inverse: the row of vertex v in `values`
   const float* cluster_lo = nullptr;               // labels x clusters: [l * num_clusters + c]
   const float* cluster_hi = nullptr;
   const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1

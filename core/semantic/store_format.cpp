@@ -134,13 +134,14 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   m.hi = r.array<float>(labels);
   m.present = r.array<std::uint8_t>(labels);
   m.cluster_vertices = r.array<std::int32_t>(n);
+  m.vertex_slot = r.array<std::int32_t>(n);
   m.cluster_lo = r.array<float>(ccells);
   m.cluster_hi = r.array<float>(ccells);
   m.adjacency_offset = r.array<std::int32_t>(static_cast<std::size_t>(n) + 1);
   m.adjacency = r.array<std::int32_t>(adjacency);
   r.align();
-  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.cluster_lo || !m.cluster_hi ||
-      !m.adjacency_offset || !m.adjacency) {
+  if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.vertex_slot || !m.cluster_lo ||
+      !m.cluster_hi || !m.adjacency_offset || !m.adjacency) {
     return fail("truncated arrays");
   }
   if (r.pos != size) return fail("trailing bytes");
@@ -156,13 +157,12 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   for (std::size_t k = 0; k < cells; ++k) {
     if (!(m.values[k] >= 0.0f && m.values[k] <= m.far)) return fail("a descriptor value out of range");
   }
-  {
-    std::vector<char> seen(n, 0);
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const std::int32_t v = m.cluster_vertices[i];
-      if (v < 0 || static_cast<std::uint32_t>(v) >= n || seen[static_cast<std::size_t>(v)])
-        return fail("clusters not a permutation");
-      seen[static_cast<std::size_t>(v)] = 1;
+  // Each vertex once in the clusters, and vertex_slot its inverse: a vertex's slot maps back to it
+  // (n slots each taken by a distinct vertex, so both are permutations).
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const std::int32_t k = m.vertex_slot[v];
+    if (k < 0 || static_cast<std::uint32_t>(k) >= n || m.cluster_vertices[k] != static_cast<std::int32_t>(v)) {
+      return fail("clusters not a permutation");
     }
   }
   for (std::uint32_t l = 0; l < labels; ++l) {
@@ -171,7 +171,7 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
     for (std::uint32_t c = 0; c < clusters; ++c) {
       float ca = std::numeric_limits<float>::infinity(), cb = -ca;
       for (std::uint32_t i = c * kStoreClusterSize; i < std::min<std::uint32_t>(n, (c + 1) * kStoreClusterSize); ++i) {
-        const float x = col[m.cluster_vertices[i]];
+        const float x = col[i];
         ca = std::min(ca, x);
         cb = std::max(cb, x);
       }
