@@ -359,6 +359,15 @@ TEST(SemanticStore, EntryDecodingRejectsDamage) {
       EXPECT_EQ(m.values[l * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)], static_cast<float>(want));
     }
   }
+  // The neighbour lists by slot too, each the mesh's vv list of that slot's vertex, in order.
+  for (int v = 0; v < n; v += 89) {
+    const int k = m.vertex_slot[v];
+    std::vector<int> got, want;
+    for (int a = m.adjacency_offset[k]; a < m.adjacency_offset[k + 1]; ++a)
+      got.push_back(m.cluster_vertices[m.adjacency[a]]);
+    for (auto w : mesh.tri().vv_range(TriMesh::VertexHandle(v))) want.push_back(w.idx());
+    EXPECT_EQ(got, want) << "vertex " << v;
+  }
   float lo0 = m.values[0];
   for (int k = 0; k < std::min(n, semantic::kStoreClusterSize); ++k) lo0 = std::min(lo0, m.values[k]);
   EXPECT_EQ(m.cluster_lo[0], lo0);

@@ -349,21 +349,15 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     p.areas = graft::vertex_areas(*e.mesh);
     for (double a : p.areas) view.total_area += a;
     view.areas = p.areas.data();
+    // Slot -> neighbouring slots, each list in OpenMesh's vv order (the store's layout).
     const TriMesh& tri = e.mesh->tri();
     p.adjacency_offset.assign(static_cast<std::size_t>(n) + 1, 0);
-    for (auto vh : tri.vertices()) {
-      int k = 0;
-      for (auto w : tri.vv_range(vh)) {
-        (void)w;
-        ++k;
+    p.adjacency.clear();
+    for (long k = 0; k < n; ++k) {
+      for (auto w : tri.vv_range(TriMesh::VertexHandle(p.cluster_vertices[static_cast<std::size_t>(k)]))) {
+        p.adjacency.push_back(p.vertex_slot[static_cast<std::size_t>(w.idx())]);
       }
-      p.adjacency_offset[static_cast<std::size_t>(vh.idx()) + 1] = k;
-    }
-    for (long v = 0; v < n; ++v) p.adjacency_offset[v + 1] += p.adjacency_offset[v];
-    p.adjacency.resize(static_cast<std::size_t>(p.adjacency_offset.back()));
-    for (auto vh : tri.vertices()) {
-      int at = p.adjacency_offset[static_cast<std::size_t>(vh.idx())];
-      for (auto w : tri.vv_range(vh)) p.adjacency[static_cast<std::size_t>(at++)] = w.idx();
+      p.adjacency_offset[static_cast<std::size_t>(k) + 1] = static_cast<int>(p.adjacency.size());
     }
     view.adjacency_offset = p.adjacency_offset.data();
     view.adjacency = p.adjacency.data();

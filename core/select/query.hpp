@@ -113,7 +113,8 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::fu
 // mapped store): a column of floats per dimension of the label space, the ranges that let the
 // query skip the mesh or a block of its vertices, vertex areas and adjacency for the regions.
 // The columns hold their rows in cluster order (slot k is vertex cluster_vertices[k]), so that
-// one block's values are contiguous; areas and adjacency are by vertex.
+// one block's values are contiguous, and so does the adjacency (slot -> neighbouring slots);
+// areas are by vertex.
 struct MeshView {
   int entry = -1;
   long n = 0;
@@ -199,7 +200,7 @@ class QueryIndex {
     std::vector<int> vertex_slot;               // its inverse
     std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
     std::vector<double> areas;
-    std::vector<int> adjacency_offset, adjacency;  // vertex -> neighbours (CSR), for sized regions
+    std::vector<int> adjacency_offset, adjacency;  // slot -> neighbouring slots (CSR), for sized regions
     MeshView view;                                 // over the arrays above
   };
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,

@@ -93,10 +93,9 @@ void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) 
   }
 }
 
-// The same float operations per vertex as block_q, so the same q.
-float single_q(const MeshView& p, const ScanTerms& t, int v) {
+// The q of one slot, with the same float operations as block_q, so the same q.
+float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
   float q = 0.0f;
-  const int slot = p.vertex_slot[v];
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
     const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
     const float d = (col ? col[slot] : p.far) - t.center[k];
@@ -152,13 +151,14 @@ bool view_has_meaning(const MeshView& p, const Painted& painted) {
 }
 
 // connected_regions over the view's adjacency (the mesh's vv order, so the same regions in the
-// same order).
+// same order). `vertices` and the regions are vertex indices; the walk is over slots.
 std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<int>& vertices) {
-  std::vector<int> region(static_cast<std::size_t>(p.n), -2);  // -2: not in the set
-  for (int v : vertices) region[static_cast<std::size_t>(v)] = -1;
+  std::vector<int> region(static_cast<std::size_t>(p.n), -2);  // by slot; -2: not in the set
+  for (int v : vertices) region[static_cast<std::size_t>(p.vertex_slot[v])] = -1;
   std::vector<std::vector<int>> out;
   std::vector<int> stack;
-  for (int start : vertices) {
+  for (int first : vertices) {
+    const int start = p.vertex_slot[first];
     if (region[static_cast<std::size_t>(start)] != -1) continue;
     const int id = static_cast<int>(out.size());
     out.emplace_back();
@@ -167,7 +167,7 @@ std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<
     while (!stack.empty()) {
       const int v = stack.back();
       stack.pop_back();
-      out[static_cast<std::size_t>(id)].push_back(v);
+      out[static_cast<std::size_t>(id)].push_back(p.cluster_vertices[v]);
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
         const int w = p.adjacency[k];
         if (region[static_cast<std::size_t>(w)] == -1) {
@@ -181,9 +181,9 @@ std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<
   return out;
 }
 
-// Per-thread arrays of the sweep, kept between meshes at their defaults (parent -1, area 0, no
-// group, no block computed) and reset only where a sweep touched them, so that a mesh costs what
-// its answer touches, not its size.
+// Per-thread arrays of the sweep, by slot, kept between meshes at their defaults (parent -1, area
+// 0, no group, no block computed) and reset only where a sweep touched them, so that a mesh costs
+// what its answer touches, not its size.
 struct SweepScratch {
   std::vector<int> parent, group_of;
   std::vector<double> area;
@@ -225,6 +225,9 @@ SweepScratch& sweep_scratch() {
 // NOLINTNEXTLINE(readability-function-size): see above.
 std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
                                          const AnswerOptions& o, bool prune) {
+  // Everything below is by slot (a block's slots are consecutive, and so are their values and
+  // neighbour lists); the vertex index of slot k is p.cluster_vertices[k], used to break ties in q
+  // as the vertex order does, and for the answer.
   const long n = p.n;
   if (n == 0) return {};
   constexpr long kBlock = semantic::kStoreClusterSize;
@@ -233,16 +236,15 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   const long blocks = (n + kBlock - 1) / kBlock;
   s.reserve(n, blocks);
   float* q = s.q.data();
+  const int* vertex_of = p.cluster_vertices;
   std::vector<long> computed;
-  std::vector<int> singles;  // vertices computed one by one (neighbours the growth reaches)
-  alignas(64) float block[kBlock];
-  auto members_of = [&](long c, long j) { return p.cluster_vertices[c * kBlock + j]; };
+  std::vector<int> singles;  // slots computed one by one (neighbours the growth reaches)
   // keep_to_labels: a vertex off every painted label is taken last.
   const bool keep = o.keep_to_labels && !painted.labels.empty();
-  auto off_labels = [&](int v) {
+  auto off_labels = [&](int k) {
     for (int l : painted.labels) {
       const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
-      if (col && col[p.vertex_slot[v]] <= 0.0f) return false;
+      if (col && col[k] <= 0.0f) return false;
     }
     return true;
   };
@@ -250,31 +252,26 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     if (s.block_done[static_cast<std::size_t>(c)]) return false;
     s.block_done[static_cast<std::size_t>(c)] = 1;
     computed.push_back(c);
-    const long len = std::min(kBlock, n - c * kBlock);
-    block_q(p, t, c * kBlock, len, block);
-    for (long j = 0; j < len; ++j) {
-      const int v = members_of(c, j);
-      q[v] = block[j];
-      s.known[static_cast<std::size_t>(v)] = 1;
-    }
+    const long b = c * kBlock, len = std::min(kBlock, n - b);
+    block_q(p, t, b, len, q + b);
+    std::memset(s.known.data() + b, 1, static_cast<std::size_t>(len));
     if (keep) {
-      for (long j = 0; j < len; ++j) {
-        const int v = members_of(c, j);
-        if (off_labels(v)) q[v] = std::numeric_limits<float>::infinity();
+      for (long k = b; k < b + len; ++k) {
+        if (off_labels(static_cast<int>(k))) q[k] = std::numeric_limits<float>::infinity();
       }
     }
     return true;
   };
-  auto ensure_q = [&](int v) {
-    if (s.known[static_cast<std::size_t>(v)]) return;
-    s.known[static_cast<std::size_t>(v)] = 1;
-    singles.push_back(v);
-    q[v] = keep && off_labels(v) ? std::numeric_limits<float>::infinity() : single_q(p, t, v);
+  auto ensure_q = [&](int k) {
+    if (s.known[static_cast<std::size_t>(k)]) return;
+    s.known[static_cast<std::size_t>(k)] = 1;
+    singles.push_back(k);
+    q[k] = keep && off_labels(k) ? std::numeric_limits<float>::infinity() : slot_q(p, t, k);
   };
-  auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && a < b); };
+  auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && vertex_of[a] < vertex_of[b]); };
   // Blocks by their lower bound; without pruning every block is computed at once.
   std::vector<std::pair<double, long>> floors;
-  std::vector<int> pool;  // computed vertices not yet taken
+  std::vector<int> pool;  // computed slots not yet taken
   if (prune) {
     floors.reserve(static_cast<std::size_t>(blocks));
     for (long c = 0; c < blocks; ++c) floors.emplace_back(cluster_floor(p, t, c), c);
@@ -282,14 +279,14 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   } else {
     for (long c = 0; c < blocks; ++c) compute(c);
     pool.resize(static_cast<std::size_t>(n));
-    for (long v = 0; v < n; ++v) pool[static_cast<std::size_t>(v)] = static_cast<int>(v);
+    for (long k = 0; k < n; ++k) pool[static_cast<std::size_t>(k)] = static_cast<int>(k);
   }
   std::size_t next = 0;  // next block of `floors`
   auto add_block = [&](long c) {
     if (!compute(c)) return;
-    for (long j = 0; j < std::min(kBlock, n - c * kBlock); ++j) pool.push_back(members_of(c, j));
+    for (long k = c * kBlock; k < std::min(n, (c + 1) * kBlock); ++k) pool.push_back(static_cast<int>(k));
   };
-  std::vector<int> order;  // the vertices taken, lowest q first
+  std::vector<int> order;  // the slots taken, lowest q first
   auto find = [&](int v) {
     while (s.parent[v] != v) {
       s.parent[v] = s.parent[s.parent[v]];
@@ -325,30 +322,22 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     order.insert(order.end(), pool.begin(), pool.begin() + static_cast<long>(want));
     pool.erase(pool.begin(), pool.begin() + static_cast<long>(want));
     for (; added < m && core < 0; ++added) {
-      // The vertices come in order of q, scattered over the mesh's arrays, and the sweep waited
-      // on memory for each one's area and neighbours (perf: most of its time on the query
-      // benchmark). Fetch them a few vertices ahead: the same work, overlapped.
+      // The vertices come in order of q, and the sweep waits on memory for each one's area and
+      // neighbours. Fetch them a few vertices ahead: the same work, overlapped. (Neighbour lists
+      // and the scratch are by slot, so those of one block share cache lines.)
       constexpr long kAhead = 16;
       if (added + kAhead < static_cast<long>(order.size())) {
         const int u = order[static_cast<std::size_t>(added + kAhead)];
-        __builtin_prefetch(p.areas + u);
+        __builtin_prefetch(p.areas + vertex_of[u]);
         __builtin_prefetch(p.adjacency_offset + u);
-        __builtin_prefetch(&s.parent[static_cast<std::size_t>(u)]);
-        __builtin_prefetch(&s.area[static_cast<std::size_t>(u)]);
       }
       if (added + kAhead / 2 < static_cast<long>(order.size())) {
         const int u = order[static_cast<std::size_t>(added + kAhead / 2)];
         __builtin_prefetch(p.adjacency + p.adjacency_offset[u]);
       }
-      if (added + kAhead / 4 < static_cast<long>(order.size())) {
-        const int u = order[static_cast<std::size_t>(added + kAhead / 4)];
-        for (int k = p.adjacency_offset[u]; k < p.adjacency_offset[u + 1]; ++k) {
-          __builtin_prefetch(&s.parent[static_cast<std::size_t>(p.adjacency[k])]);
-        }
-      }
       const int v = order[static_cast<std::size_t>(added)];
       s.parent[v] = v;
-      s.area[v] = p.areas[v];
+      s.area[v] = p.areas[vertex_of[v]];
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
         const int w = p.adjacency[k];
         if (s.parent[w] < 0) continue;
@@ -383,31 +372,32 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
     if (it == roots.end()) continue;
     const std::size_t g = static_cast<std::size_t>(it - roots.begin());
     groups[g].push_back(v);
-    group_area[g] += p.areas[v];
+    group_area[g] += p.areas[vertex_of[v]];
   }
   for (std::size_t g = 0; g < groups.size(); ++g) {
     for (int v : groups[g]) s.group_of[v] = static_cast<int>(g);
   }
-  // Grow each further occurrence to the needed area through its lowest-q neighbours.
+  // Grow each further occurrence to the needed area through its lowest-q neighbours (ties by
+  // vertex index, as the vertex order gives them).
   for (std::size_t g = 1; g < groups.size(); ++g) {
-    using Item = std::pair<float, int>;
+    using Item = std::pair<float, int>;  // q, vertex index
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> frontier;
     auto push_neighbours = [&](int v) {
       for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
         const int w = p.adjacency[k];
         if (s.group_of[w] >= 0) continue;
         ensure_q(w);
-        frontier.emplace(q[w], w);
+        frontier.emplace(q[w], vertex_of[w]);
       }
     };
     for (int v : groups[g]) push_neighbours(v);
     while (group_area[g] < need && !frontier.empty()) {
-      const int v = frontier.top().second;
+      const int v = p.vertex_slot[frontier.top().second];
       frontier.pop();
       if (s.group_of[v] >= 0) continue;
       s.group_of[v] = static_cast<int>(g);
       groups[g].push_back(v);
-      group_area[g] += p.areas[v];
+      group_area[g] += p.areas[vertex_of[v]];
       push_neighbours(v);
     }
   }
@@ -421,10 +411,14 @@ std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, 
   }
   for (long c : computed) {
     s.block_done[static_cast<std::size_t>(c)] = 0;
-    for (long j = 0; j < std::min(kBlock, n - c * kBlock); ++j) s.known[static_cast<std::size_t>(members_of(c, j))] = 0;
+    const long b = c * kBlock;
+    std::memset(s.known.data() + b, 0, static_cast<std::size_t>(std::min(kBlock, n - b)));
   }
   for (int v : singles) s.known[static_cast<std::size_t>(v)] = 0;
-  for (auto& g : groups) std::sort(g.begin(), g.end());
+  for (auto& g : groups) {
+    for (int& v : g) v = vertex_of[v];
+    std::sort(g.begin(), g.end());
+  }
   return groups;
 }
 

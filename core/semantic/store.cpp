@@ -183,10 +183,14 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   if (mesh) {
     areas = vertex_areas(*mesh);
     for (double a : areas) total += a;
+    // By slot, like the values: the neighbour lists of one cluster are one run, and the sweep of a
+    // query walks a few clusters.
     const TriMesh& tri = mesh->tri();
-    for (auto vh : tri.vertices()) {
-      for (auto w : tri.vv_range(vh)) adjacency.push_back(w.idx());
-      offset[static_cast<std::size_t>(vh.idx()) + 1] = static_cast<std::int32_t>(adjacency.size());
+    for (int k = 0; k < n; ++k) {
+      for (auto w : tri.vv_range(TriMesh::VertexHandle(members[static_cast<std::size_t>(k)]))) {
+        adjacency.push_back(slot_of[static_cast<std::size_t>(w.idx())]);
+      }
+      offset[static_cast<std::size_t>(k) + 1] = static_cast<std::int32_t>(adjacency.size());
     }
   }
   StoreWriter w;

@@ -23,7 +23,8 @@
 namespace graft::semantic {
 
 // Bumped whenever the segment layout or what an entry holds changes (segments of another version
-// are dropped and indexed again). 2: values in cluster order, with the vertex -> slot map.
+// are dropped and indexed again). 2: values and adjacency in cluster order, with the vertex ->
+// slot map.
 inline constexpr std::uint32_t kStoreFormatVersion = 2;
 // The first eight bytes of an entry ("GRFTMESH").
 inline constexpr std::uint64_t kStoreEntryMagic = 0x4853454d54465247ull;
@@ -64,8 +65,8 @@ struct StoredMesh {
   const std::int32_t* vertex_slot = nullptr;       // its inverse: the row of vertex v in `values`
   const float* cluster_lo = nullptr;               // labels x clusters: [l * num_clusters + c]
   const float* cluster_hi = nullptr;
-  const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1
-  const std::int32_t* adjacency = nullptr;         // neighbours in OpenMesh's vv order
+  const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1, by slot
+  const std::int32_t* adjacency = nullptr;         // by slot: the slots of the neighbours, in OpenMesh's vv order
 
   bool labeled() const { return status == Labeled; }
   std::size_t bytes = 0;          // the encoded entry's size
