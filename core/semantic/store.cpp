@@ -120,6 +120,9 @@ std::vector<std::int32_t> descriptor_cluster_order(const std::vector<const float
   return order;
 }
 
+// The record's arrays made, then every field written in file order: the mirror of
+// decode_stored_mesh, which reads them in the same order.
+// NOLINTNEXTLINE(readability-function-size): see above.
 std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std::uint64_t key, const Mesh* mesh,
                                const Descriptor* descriptor, StoredMesh::Status status, const std::string& message) {
   if (status == StoredMesh::Labeled && (!mesh || !descriptor)) status = StoredMesh::Broken;
