@@ -203,6 +203,51 @@ TEST(TransferCheck, LocalSelfIntersectionCountIsTheWholeCountOfPairsWithAChanged
   }
 }
 
+// The count with groups leaves out exactly the pairs of two faces of one group: checked against
+// every crossing pair CGAL reports, with some faces ungrouped and the rest in three groups.
+TEST(TransferCheck, GroupedCountLeavesOutExactlyThePairsWithinOneGroup) {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    std::vector<char> in_b;
+    const Surface both = crossed_spheres(30, 30, seed + 200, &in_b);
+    const std::vector<std::pair<int, int>> pairs = self_intersecting_pairs(both);
+    ASSERT_EQ(static_cast<int>(pairs.size()), count_self_intersections(both)) << seed;
+    const std::vector<char> all(both.faces.size(), 1);
+    const std::vector<char>* const which[] = {&all, &in_b};
+    for (const std::vector<char>* changed : which) {
+      std::vector<int> group(both.faces.size(), -1);
+      for (std::size_t f = 0; f < group.size(); ++f) {
+        if ((*changed)[f] && f % 4 != 3) group[f] = static_cast<int>(f % 3);
+      }
+      int expected = 0, within = 0;
+      for (const auto& [a, b] : pairs) {
+        if (!(*changed)[a] && !(*changed)[b]) continue;
+        if (group[a] >= 0 && group[a] == group[b]) {
+          ++within;
+        } else {
+          ++expected;
+        }
+      }
+      EXPECT_GT(within, 0) << seed;  // the groups do leave pairs out
+      EXPECT_GT(expected, 0) << seed;
+      std::vector<int> faces;
+      EXPECT_EQ(count_self_intersections(both, *changed, group, &faces), expected) << seed;
+      // The faces listed are those of the pairs counted.
+      std::vector<int> want;
+      for (const auto& [a, b] : pairs) {
+        if (((*changed)[a] || (*changed)[b]) && !(group[a] >= 0 && group[a] == group[b])) {
+          want.push_back(a);
+          want.push_back(b);
+        }
+      }
+      std::sort(want.begin(), want.end());
+      want.erase(std::unique(want.begin(), want.end()), want.end());
+      EXPECT_EQ(faces, want) << seed;
+      // No groups: every pair with a changed face.
+      EXPECT_EQ(count_self_intersections(both, *changed, std::vector<int>{}), expected + within) << seed;
+    }
+  }
+}
+
 TEST(TransferCut, OneHolePerComponentAndClearErrors) {
   const Mesh m = quadrant_sphere(3);
   const Cut cut = cut_selection(m, label_vertices(m, "head"));

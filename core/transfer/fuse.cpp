@@ -23,6 +23,11 @@ namespace graft::transfer {
 
 namespace {
 
+constexpr int kRepairRings = 6;  // rings of faces around the crossing faces that CGAL's repair checks
+// This many crossing pairs or fewer are repaired before the band is widened; it is widened only
+// when that repair does not leave the surface clean (a wider band can fold anew).
+constexpr int kRepairBeforeWidening = 8;
+
 double smooth(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3.0 - 2.0 * x);
@@ -434,6 +439,11 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   std::vector<int> bridge_seam;  // per face: the seam (part) of a bridge face, -1 otherwise (grown lazily)
   std::vector<std::vector<Vec3>> part_pos(parts.size());
   std::vector<Surface> new_parts;  // each part as cut from the donor, for its own intersections
+  // Faces of the new parts numbered across the parts (part pi's faces from part_face_offset[pi]),
+  // and per face of the joined surface that id where the face is its part's face carried rigidly
+  // (every vertex where the alignment put it, untouched by the soft ICP), -1 elsewhere.
+  std::vector<int> part_face_offset{0};
+  std::vector<int> joined_rigid;
   std::vector<std::vector<int>> part_offset_vertices(parts.size());
 
   Side kside;
@@ -494,6 +504,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       ppos[u] = tr.apply(target.position[patch.source[u]]);
       pside.normal.push_back(tr.rotation * target.normal[patch.source[u]]);
     }
+    const std::vector<Vec3> rigid_pos = ppos;
     for (int v : pc_loops[0]) pside.loop.push_back(pc_source[v]);
     std::vector<char> in_pc(patch_surface.num_vertices(), 0);
     for (int u : pc_source) in_pc[u] = 1;
@@ -591,12 +602,19 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     const bool flip = vector_area(loop_points(kpos, kside.loop)).dot(vector_area(loop_points(ppos, pside.loop))) > 0;
     const TriMesh& pt = pc.tri();
     int seam_label = Labels::kNone;
+    joined_rigid.resize(out.faces.size(), -1);
     for (auto fh : pt.faces()) {
       Tri t{};
       int k = 0;
-      for (auto vh : pt.fv_range(fh)) t[k++] = offset + vh.idx();
+      bool rigid = true;
+      for (auto vh : pt.fv_range(fh)) {
+        t[k++] = offset + vh.idx();
+        const int u = pc_source[vh.idx()];
+        rigid = rigid && ppos[u] == rigid_pos[u];
+      }
       if (flip) std::swap(t[1], t[2]);
       out.faces.push_back(t);
+      joined_rigid.push_back(rigid ? part_face_offset.back() + fh.idx() : -1);
       const int l = pc.has_labels() ? pc.face_label(fh.idx()) : Labels::kNone;
       const int mapped = l == Labels::kNone ? Labels::kNone : label_index(pc.label_names()[l]);
       labels.face.push_back(mapped);
@@ -620,6 +638,7 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     }
     report.bridge_faces = static_cast<int>(strip.size());
     result.seams.push_back(report);
+    part_face_offset.push_back(part_face_offset.back() + pc.num_faces());
   }
   // Final positions: the kept part as snapped, then each patch's.
   for (int v = 0; v < n_kept; ++v) out.vertices[v] = kpos[v];
@@ -633,6 +652,103 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
   result.timings.join_ms = ms_since(t_step);
   std::vector<char> seam_face = bridge_face;  // the band of the result (re-meshed, or the bridge)
   std::vector<char> changed_faces;            // faces the fusion made or moved (after the re-meshing)
+  joined_rigid.resize(out.faces.size(), -1);
+  std::vector<int> rigid_faces;  // per face: joined_rigid's id where it still is that face, else -1
+  // The part a rigid face belongs to: the count leaves out pairs within one part's rigid faces.
+  auto groups_of = [&](const std::vector<int>& rigid) {
+    std::vector<int> group(rigid.size(), -1);
+    for (std::size_t f = 0; f < rigid.size(); ++f) {
+      if (rigid[f] < 0) continue;
+      group[f] = static_cast<int>(std::upper_bound(part_face_offset.begin(), part_face_offset.end(), rigid[f]) -
+                                  part_face_offset.begin()) -
+                 1;
+    }
+    return group;
+  };
+  // The donor's own crossings (fingers that touch, a tail through a leg) come with the part. The
+  // count leaves out the pairs of faces one part carries rigidly (they cross where the donor's
+  // do), so of the donor's pairs only those with a face no longer carried rigidly are among the
+  // counted ones.
+  std::vector<std::vector<std::pair<int, int>>> donor_pairs;
+  auto donor_outside_groups = [&](const std::vector<int>& rigid) {
+    if (donor_pairs.empty()) {
+      for (const Surface& s : new_parts) donor_pairs.push_back(self_intersecting_pairs(s));
+    }
+    std::vector<char> present(part_face_offset.back(), 0);
+    for (int id : rigid) {
+      if (id >= 0) present[id] = 1;
+    }
+    int n = 0;
+    for (std::size_t pi = 0; pi < donor_pairs.size(); ++pi) {
+      for (const auto& [a, b] : donor_pairs[pi]) {
+        n += !(present[part_face_offset[pi] + a] && present[part_face_offset[pi] + b]);
+      }
+    }
+    return n;
+  };
+  std::vector<int> crossing_faces;  // faces of the crossing pairs of the last count
+  // The local repair of the crossings the fusion made (at most `repair_most`), on a copy: kept
+  // when it leaves fewer (with `only_clean`, only when it leaves none). CGAL looks for crossings
+  // among the crossing faces and a few rings around them (it re-checks its range at every step,
+  // so the whole changed surface there would cost more than the repair itself); the count
+  // afterwards covers every changed face. True when the result is clean.
+  auto repair = [&](const std::vector<int>& crossing, bool only_clean) {
+    if (!o.repair || result.self_intersections <= 0) return result.self_intersections == 0;
+    result.donor_self_intersections = donor_outside_groups(rigid_faces);
+    const int made = result.self_intersections - result.donor_self_intersections;
+    if (made <= 0) return true;
+    if (made > o.repair_most) return false;
+    const auto t_repair = std::chrono::steady_clock::now();
+    struct AddTime {
+      std::chrono::steady_clock::time_point t0;
+      double& to;
+      ~AddTime() { to += ms_since(t0); }
+    } add_time{t_repair, result.timings.repair_ms};
+    const int nf = static_cast<int>(out.faces.size());
+    std::vector<char> around(nf, 0);
+    {
+      const Csr incident = vertex_faces(out.faces, static_cast<int>(out.vertices.size()));
+      std::vector<int> frontier;
+      for (int f : crossing) {
+        if (!around[f]) frontier.push_back(f);
+        around[f] = 1;
+      }
+      for (int r = 0; r < kRepairRings && !frontier.empty(); ++r) {
+        std::vector<int> next;
+        for (int f : frontier) {
+          for (int v : out.faces[f]) {
+            for (int g : incident[v]) {
+              if (!around[g]) {
+                around[g] = 1;
+                next.push_back(g);
+              }
+            }
+          }
+        }
+        frontier = std::move(next);
+      }
+    }
+    Surface s = out;
+    std::vector<int> l = labels.face, rigid = rigid_faces;
+    std::vector<char> band = seam_face, changed = changed_faces;
+    try {
+      repair_self_intersections(s, l, band, changed, rigid, around);
+    } catch (const InputError&) {
+      return false;  // the repair gave no manifold surface to count on: the fusion's result stays
+    }
+    const int left = count_self_intersections(s, changed, groups_of(rigid));
+    const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
+    if (left - donor >= made || (only_clean && left - donor > 0)) return false;
+    result.repaired = result.self_intersections - left;
+    result.self_intersections = left;
+    result.donor_self_intersections = donor;
+    out = std::move(s);
+    labels.face = std::move(l);
+    rigid_faces = std::move(rigid);
+    seam_face = std::move(band);
+    changed_faces = std::move(changed);
+    return left - donor <= 0;
+  };
   if (o.remesh) {
     // The band: each seam's bridge and `rings` rings on either side. A band too narrow to undo a
     // fold (faces crossing near the seam) is widened, twice at most, from the un-remeshed
@@ -717,22 +833,30 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       // and only if they did in the input; nothing the fusion does, and no wider band, changes
       // such a pair. So the count is every pair the fusion can have made, and the surface is
       // free of intersections when this is 0 and the input was (check_surface counts all pairs).
+      // A new part's face carried rigidly and left as it was by the re-meshing keeps its id.
       std::vector<char>& changed = changed_faces;
       changed.assign(out.faces.size(), 1);
+      rigid_faces.assign(out.faces.size(), -1);
       for (std::size_t f = 0; f < out.faces.size(); ++f) {
         const int g = origin[f];
-        if (g < 0 || joined_new[g]) continue;
+        if (g < 0 || (joined_new[g] && joined_rigid[g] < 0)) continue;
         bool same = true;
         for (int k = 0; k < 3; ++k) {
           same = same && out.vertices[out.faces[f][k]] == joined_surface.vertices[joined_surface.faces[g][k]];
         }
-        changed[f] = !same;
+        if (!joined_new[g]) {
+          changed[f] = !same;
+        } else if (same) {
+          rigid_faces[f] = joined_rigid[g];
+        }
       }
       t_step = std::chrono::steady_clock::now();
       std::vector<int> crossing;
-      result.self_intersections = count_self_intersections(out, changed, &crossing);
+      result.self_intersections = count_self_intersections(out, changed, groups_of(rigid_faces), &crossing);
       result.timings.intersections_ms += ms_since(t_step);
+      crossing_faces = crossing;
       if (attempt >= 2 || rings == 0 || result.self_intersections == 0) break;
+      if (result.self_intersections <= kRepairBeforeWidening && repair(crossing, true)) break;
       // Each crossing face widens the seam whose bridge is nearest to it.
       std::vector<char> widen(parts.size(), 0);
       for (int f : crossing) {
@@ -754,24 +878,8 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
       }
     }
   }
-  t_step = std::chrono::steady_clock::now();
-  if (result.self_intersections > 0) {
-    // The donor's own (fingers that touch, a tail through a leg): they come with the part.
-    result.donor_self_intersections = 0;
-    for (const Surface& s : new_parts) result.donor_self_intersections += count_self_intersections(s);
-  }
-  if (o.repair && result.self_intersections > result.donor_self_intersections &&
-      result.self_intersections - result.donor_self_intersections <= o.repair_most) {
-    // What the widest band left: repaired locally (the faces around each crossing re-filled).
-    const int before = result.self_intersections;
-    try {
-      result.self_intersections = repair_self_intersections(out, labels.face, seam_face, changed_faces);
-      result.repaired = before - result.self_intersections;
-    } catch (const InputError&) {
-      // The repair gave no manifold surface to count on: the fusion's result stays as it was.
-    }
-  }
-  result.timings.repair_ms = ms_since(t_step);
+  // What the widest band left: repaired locally (the faces around each crossing re-filled).
+  if (result.self_intersections > 0) repair(crossing_faces, false);
   t_step = std::chrono::steady_clock::now();
   Mesh joined = Mesh::from_surface(out, "fused mesh");
   if (!labels.names.empty()) {

@@ -20,7 +20,8 @@ struct FuseOptions {
   int remesh_iterations = 3;  // CGAL isotropic_remeshing iterations
   int seam_rings = 2;         // the re-meshed band: the bridge plus this many rings on each side; doubled
                               // (twice at most) while the result intersects itself
-  bool repair = true;         // then, while it still does, CGAL's local self-intersection removal,
+  bool repair = true;         // then, while it still does, CGAL's local self-intersection removal
+                              // (a few crossings are repaired before the band is widened),
   int repair_most = 64;       // when the fusion made at most this many crossing pairs (more: a tangle)
 };
 
@@ -50,11 +51,14 @@ struct Fused {
   std::vector<SeamReport> seams;
   int faired_vertices = 0;
   int seam_rings = 0;  // rings re-meshed on each side (widened when the seam folded)
-  // Intersecting face pairs after the last re-meshing with at least one face the fusion made or
-  // moved (pairs of two untouched input faces are the input's own); -1: not re-meshed.
+  // Intersecting face pairs after the last re-meshing (and repair) with at least one face the
+  // fusion made or moved (pairs of two untouched input faces are the input's own), other than
+  // pairs of two faces that one new part carries rigidly (they cross where the donor's faces
+  // do); -1: not re-meshed.
   int self_intersections = -1;
   // Of those, about how many the donor's parts bring with them: intersecting pairs within each
-  // part as cut from the donor (rigid motion keeps them); counted only when self_intersections > 0.
+  // part as cut from the donor (rigid motion keeps them) that the count above includes; counted
+  // only when self_intersections > 0.
   int donor_self_intersections = 0;
   int repaired = 0;  // pairs the local repair removed
   // Seam smoothness (METHOD §5): dihedral angles across the edges of the seam band (re-meshed

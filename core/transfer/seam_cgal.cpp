@@ -265,13 +265,17 @@ constexpr int kRepairSteps = 3;        // growth steps of the repaired neighbour
 constexpr int kRepairBudgetMs = 1500;  // no new repair step after this
 }  // namespace
 
-int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
-                              std::vector<char>& changed) {
+void repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
+                               std::vector<char>& changed, std::vector<int>& tag, const std::vector<char>& around) {
   SurfaceMesh sm = to_cgal(surface);
   constexpr int kUnset = -2;  // Labels::kNone is -1
   auto label = sm.add_property_map<FaceIndex, int>("f:label", kUnset).first;
   auto in_band = sm.add_property_map<FaceIndex, char>("f:band", 1).first;  // new faces: band, changed
   auto is_changed = sm.add_property_map<FaceIndex, char>("f:changed", 1).first;
+  auto tag_of = sm.add_property_map<FaceIndex, int>("f:tag", -1).first;
+  // Where each old vertex was: a tagged face keeps its tag only while its vertices stay put.
+  auto was = sm.add_property_map<VertexIndex, Kernel::Point_3>("v:was").first;
+  for (VertexIndex v : sm.vertices()) was[v] = sm.point(v);
   std::vector<FaceIndex> range;
   std::vector<Vec3> old_centroid;
   std::vector<int> old_label;
@@ -280,8 +284,9 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
     label[fi] = face_label[f];
     in_band[fi] = band[f];
     is_changed[fi] = changed[f];
+    if (!tag.empty()) tag_of[fi] = tag[f];
+    if (around[f]) range.push_back(fi);
     if (changed[f]) {
-      range.push_back(fi);
       old_centroid.push_back(centroid(sm, fi));
       old_label.push_back(face_label[f]);
     }
@@ -311,6 +316,8 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
   face_label.clear();
   band.clear();
   changed.clear();
+  const bool tagged = !tag.empty();
+  tag.clear();
   for (FaceIndex f : sm.faces()) {
     Tri t{};
     int k = 0;
@@ -318,75 +325,96 @@ int repair_self_intersections(Surface& surface, std::vector<int>& face_label, st
     out.faces.push_back(t);
     face_label.push_back(label[f]);
     band.push_back(in_band[f]);
-    changed.push_back(is_changed[f]);
+    // A face whose vertex the repair's smoothing moved is changed, whatever it was.
+    bool still = true;
+    for (VertexIndex v : sm.vertices_around_face(sm.halfedge(f))) still = still && sm.point(v) == was[v];
+    changed.push_back(is_changed[f] || !still);
+    if (tagged) tag.push_back(still ? tag_of[f] : -1);
   }
   surface = std::move(out);
-  return count_self_intersections(surface, changed);
 }
 
 int count_self_intersections(const Surface& surface) {
+  return static_cast<int>(self_intersecting_pairs(surface).size());
+}
+
+std::vector<std::pair<int, int>> self_intersecting_pairs(const Surface& surface) {
   const SurfaceMesh sm = to_cgal(surface);
   std::vector<std::pair<FaceIndex, FaceIndex>> pairs;
   PMP::self_intersections(sm.faces(), sm, std::back_inserter(pairs));
-  return static_cast<int>(pairs.size());
+  std::vector<std::pair<int, int>> out;
+  out.reserve(pairs.size());
+  for (const auto& [a, b] : pairs) out.emplace_back(static_cast<int>(a.idx()), static_cast<int>(b.idx()));
+  return out;
 }
 
 int count_self_intersections(const Surface& surface, const std::vector<char>& changed, std::vector<int>* faces) {
+  return count_self_intersections(surface, changed, {}, faces);
+}
+
+namespace {
+// The pair test of PMP::self_intersections (internal::do_faces_intersect), on vertex indices:
+// faces sharing an edge intersect only when they fold onto each other (coplanar, the third
+// vertices on the same side of the edge), faces sharing a vertex when the edge of one opposite
+// that vertex meets the other, other faces when the triangles meet.
+bool seam_faces_cross(const Surface& surface, const std::vector<Kernel::Point_3>& pts, int a, int b) {
+  using Point = Kernel::Point_3;
+  const Tri& ta = surface.faces[a];
+  const Tri& tb = surface.faces[b];
+  int shared_a[3], shared_b[3], n = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (ta[i] == tb[j] && n < 3) {
+        shared_a[n] = i;
+        shared_b[n] = j;
+        ++n;
+      }
+    }
+  }
+  if (n >= 2) {  // a shared edge (p, q); r, s the third vertices
+    const int i0 = shared_a[0], i1 = shared_a[1], j0 = shared_b[0], j1 = shared_b[1];
+    const int r = ta[3 - i0 - i1], s = tb[3 - j0 - j1];
+    const Point &p = pts[ta[i0]], &q = pts[ta[i1]];
+    return CGAL::coplanar(p, q, pts[r], pts[s]) && CGAL::coplanar_orientation(p, q, pts[r], pts[s]) == CGAL::POSITIVE;
+  }
+  const Kernel::Triangle_3 t1(pts[ta[0]], pts[ta[1]], pts[ta[2]]), t2(pts[tb[0]], pts[tb[1]], pts[tb[2]]);
+  if (n == 1) {  // a shared vertex: the opposite edges against the other triangle
+    const int i = shared_a[0], j = shared_b[0];
+    const Kernel::Segment_3 s1(pts[ta[(i + 1) % 3]], pts[ta[(i + 2) % 3]]);
+    const Kernel::Segment_3 s2(pts[tb[(j + 1) % 3]], pts[tb[(j + 2) % 3]]);
+    return CGAL::do_intersect(t1, s2) || CGAL::do_intersect(t2, s1);
+  }
+  return CGAL::do_intersect(t1, t2);
+}
+}  // namespace
+
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed, const std::vector<int>& group,
+                             std::vector<int>* faces) {
   if (faces) faces->clear();
-  // The pair test of PMP::self_intersections (internal::do_faces_intersect), on vertex indices:
-  // faces sharing an edge intersect only when they fold onto each other (coplanar, the third
-  // vertices on the same side of the edge), faces sharing a vertex when the edge of one opposite
-  // that vertex meets the other, other faces when the triangles meet.
   using Point = Kernel::Point_3;
   const int nf = surface.num_faces();
+  auto group_of = [&](int f) { return group.empty() ? -1 : group[f]; };
   std::vector<Point> pts;
   pts.reserve(surface.vertices.size());
   for (const Vec3& p : surface.vertices) pts.emplace_back(p.x(), p.y(), p.z());
-  auto pair_intersects = [&](int a, int b) {
-    const Tri& ta = surface.faces[a];
-    const Tri& tb = surface.faces[b];
-    int shared_a[3], shared_b[3], n = 0;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        if (ta[i] == tb[j] && n < 3) {
-          shared_a[n] = i;
-          shared_b[n] = j;
-          ++n;
-        }
-      }
-    }
-    if (n >= 2) {  // a shared edge (p, q); r, s the third vertices
-      const int i0 = shared_a[0], i1 = shared_a[1], j0 = shared_b[0], j1 = shared_b[1];
-      const int r = ta[3 - i0 - i1], s = tb[3 - j0 - j1];
-      const Point &p = pts[ta[i0]], &q = pts[ta[i1]];
-      return CGAL::coplanar(p, q, pts[r], pts[s]) && CGAL::coplanar_orientation(p, q, pts[r], pts[s]) == CGAL::POSITIVE;
-    }
-    const Kernel::Triangle_3 t1(pts[ta[0]], pts[ta[1]], pts[ta[2]]), t2(pts[tb[0]], pts[tb[1]], pts[tb[2]]);
-    if (n == 1) {  // a shared vertex: the opposite edges against the other triangle
-      const int i = shared_a[0], j = shared_b[0];
-      const Kernel::Segment_3 s1(pts[ta[(i + 1) % 3]], pts[ta[(i + 2) % 3]]);
-      const Kernel::Segment_3 s2(pts[tb[(j + 1) % 3]], pts[tb[(j + 2) % 3]]);
-      return CGAL::do_intersect(t1, s2) || CGAL::do_intersect(t2, s1);
-    }
-    return CGAL::do_intersect(t1, t2);
-  };
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, int, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
-  std::vector<Box> mine, all;
+  // Boxes of the non-degenerate faces, in face order.
+  std::vector<Box> boxes;
+  boxes.reserve(nf);
   int count = 0;
-  all.reserve(nf);
+  int groups = 0;
   for (int f = 0; f < nf; ++f) {
     const Tri& t = surface.faces[f];
     const Point &p = pts[t[0]], &q = pts[t[1]], &r = pts[t[2]];
+    if (changed[f]) groups = std::max(groups, group_of(f) + 1);
     if (CGAL::collinear(p, q, r)) {  // CGAL reports a degenerate face as the pair (f, f), boxes it not
-      if (changed[f]) {
+      if (changed[f] && group_of(f) < 0) {
         ++count;
         if (faces) faces->push_back(f);
       }
       continue;
     }
-    const Box box(p.bbox() + q.bbox() + r.bbox(), f);
-    all.push_back(box);
-    if (changed[f]) mine.push_back(box);
+    boxes.emplace_back(p.bbox() + q.bbox() + r.bbox(), f);
   }
   auto finish = [&] {
     if (faces) {
@@ -395,17 +423,8 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
     }
     return count;
   };
-  if (mine.empty()) return finish();
-  // Boxes by pointer (their id is their address, which sorting would change otherwise).
-  std::vector<const Box*> mine_ptr, all_ptr;
-  for (const Box& b : mine) mine_ptr.push_back(&b);
-  for (const Box& b : all) all_ptr.push_back(&b);
-  // Every pair with a changed face is met from that face's box; a pair of two changed faces is
-  // met twice (once from each) and counted from the lower index.
-  auto callback = [&](const Box* a, const Box* b) {
-    const int fa = a->info(), fb = b->info();
-    if (fa == fb || (changed[fb] && fb < fa)) return;
-    if (pair_intersects(fa, fb)) {
+  auto test = [&](int fa, int fb) {
+    if (seam_faces_cross(surface, pts, fa, fb)) {
       ++count;
       if (faces) {
         faces->push_back(fa);
@@ -413,10 +432,51 @@ int count_self_intersections(const Surface& surface, const std::vector<char>& ch
       }
     }
   };
-  // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: on the bench's
-  // cases it ran fewer instructions than PMP's cutoff of 2000.
-  CGAL::box_intersection_d(mine_ptr.begin(), mine_ptr.end(), all_ptr.begin(), all_ptr.end(), callback,
-                           std::ptrdiff_t(10), CGAL::Box_intersection_d::CLOSED);
+  // Boxes by pointer (their id is their address, which sorting would change otherwise).
+  // First the changed faces outside every group against all faces: a pair of two such faces is
+  // met twice (once from each) and counted from the lower index.
+  std::vector<const Box*> mine, other;
+  auto free_changed = [&](int f) { return changed[f] && group_of(f) < 0; };
+  for (const Box& b : boxes) {
+    if (free_changed(b.info())) mine.push_back(&b);
+  }
+  if (!mine.empty()) {
+    for (const Box& b : boxes) other.push_back(&b);
+    auto callback = [&](const Box* a, const Box* b) {
+      const int fa = a->info(), fb = b->info();
+      if (fa == fb || (free_changed(fb) && fb < fa)) return;
+      test(fa, fb);
+    };
+    // Closed boxes (faces touching at a point are tested), CGAL's default cutoff: on the bench's
+    // cases it ran fewer instructions than PMP's cutoff of 2000.
+    CGAL::box_intersection_d(mine.begin(), mine.end(), other.begin(), other.end(), callback, std::ptrdiff_t(10),
+                             CGAL::Box_intersection_d::CLOSED);
+  }
+  // Then each group's faces against the unchanged faces and the later groups' faces whose boxes
+  // meet the group's bounding box: never against their own group (those pairs are not asked
+  // for), nor against the free changed faces (met above).
+  for (int g = 0; g < groups; ++g) {
+    mine.clear();
+    CGAL::Bbox_3 extent;
+    for (const Box& b : boxes) {
+      const int f = b.info();
+      if (changed[f] && group_of(f) == g) {
+        mine.push_back(&b);
+        extent += b.bbox();
+      }
+    }
+    if (mine.empty()) continue;
+    other.clear();
+    for (const Box& b : boxes) {
+      const int f = b.info();
+      const bool candidate = !changed[f] || group_of(f) > g;
+      if (candidate && CGAL::do_overlap(extent, b.bbox())) other.push_back(&b);
+    }
+    if (other.empty()) continue;
+    auto callback = [&](const Box* a, const Box* b) { test(a->info(), b->info()); };
+    CGAL::box_intersection_d(mine.begin(), mine.end(), other.begin(), other.end(), callback, std::ptrdiff_t(10),
+                             CGAL::Box_intersection_d::CLOSED);
+  }
   return finish();
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The CGAL side of the transfer room (CGAL translation units compile slowly: this is the only
 // one here): local re-meshing and fairing of the seam band, and the self-intersection check.
+#include <utility>
 #include <vector>
 
 #include "core/mesh/surface.hpp"
@@ -25,16 +26,22 @@ int remesh_seam(Surface& surface, std::vector<int>& face_label, const std::vecto
                 const SeamRemeshOptions& options, std::vector<char>* band_out = nullptr,
                 std::vector<int>* origin_out = nullptr);
 
-// Local repair of self-intersections among the faces marked in `changed` (CGAL's
+// Local repair of self-intersections among the faces marked in `around` (CGAL's
 // experimental::remove_self_intersections: the faces around each intersection are removed and
-// the holes filled and smoothed, the genus kept). `face_label`, `band` and `changed` follow the
-// faces (a new face takes the label of the nearest old changed face, is in the band and is
-// changed). Returns the intersecting pairs with a changed face left afterwards.
-int repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
-                              std::vector<char>& changed);
+// the holes filled and smoothed, the genus kept; CGAL looks for intersections among those faces
+// and the faces it makes, at every step, so `around` is best the crossing faces and a few rings
+// about them). `face_label`, `band` and `changed` follow the faces (a new face takes the label
+// of the nearest old changed face, is in the band and is changed; a face whose vertex the repair
+// moved is changed).
+// `tag` (empty, or one per face) follows the faces too: a new face, or an old one with a vertex
+// the repair moved, gets -1. The caller counts what is left.
+void repair_self_intersections(Surface& surface, std::vector<int>& face_label, std::vector<char>& band,
+                               std::vector<char>& changed, std::vector<int>& tag, const std::vector<char>& around);
 
 // Number of pairs of faces that intersect (CGAL::Polygon_mesh_processing::self_intersections).
 int count_self_intersections(const Surface& surface);
+// Those pairs themselves (faces of `surface`).
+std::vector<std::pair<int, int>> self_intersecting_pairs(const Surface& surface);
 
 // The intersecting face pairs with at least one face marked in `changed` (one char per face):
 // each changed face is tested against every face whose bounding box meets its own (a box
@@ -46,6 +53,13 @@ int count_self_intersections(const Surface& surface);
 // vertices, such a pair intersects now if and only if it did there.
 // With `faces`: the faces of those pairs, each once, ascending.
 int count_self_intersections(const Surface& surface, const std::vector<char>& changed,
+                             std::vector<int>* faces = nullptr);
+// The same with faces in groups: `group` holds per face -1 or a group id (>= 0) of changed
+// faces, and pairs of two faces of one group are not looked at. Faces that one donor part carries
+// rigidly form a group: they cross each other exactly where the donor's own faces do, so those
+// pairs are the donor's, and leaving them out spares the bulk of the tests (a part's faces
+// against their own neighbours). Empty `group`: no groups.
+int count_self_intersections(const Surface& surface, const std::vector<char>& changed, const std::vector<int>& group,
                              std::vector<int>* faces = nullptr);
 
 }  // namespace graft::transfer
