@@ -2,6 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -27,6 +29,34 @@ constexpr int kRepairRings = 6;  // rings of faces around the crossing faces tha
 // This many crossing pairs or fewer are repaired before the band is widened; it is widened only
 // when that repair does not leave the surface clean (a wider band can fold anew).
 constexpr int kRepairBeforeWidening = 8;
+
+// A face by its corners' positions, from the corner whose position is least (coordinates in
+// order), so that a face keeps its key when the vertices and faces are renumbered.
+using FaceCorners = std::array<double, 9>;
+FaceCorners corners_of(const Surface& s, std::size_t f) {
+  const Tri& t = s.faces[f];
+  auto less = [&](int a, int b) {
+    const Vec3 &p = s.vertices[a], &q = s.vertices[b];
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+  };
+  int first = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (less(t[k], t[first])) first = k;
+  }
+  FaceCorners c{};
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& p = s.vertices[t[(first + k) % 3]];
+    for (int d = 0; d < 3; ++d) c[3 * k + d] = p[d];
+  }
+  return c;
+}
+struct FaceCornersHash {
+  std::size_t operator()(const FaceCorners& c) const {
+    std::size_t h = 0;
+    for (double x : c) h = h * 1000003u ^ std::hash<double>()(x);
+    return h;
+  }
+};
 
 double smooth(double x) {
   x = std::clamp(x, 0.0, 1.0);
@@ -736,7 +766,23 @@ Fused fuse(const Cut& cut, const Features& input, const Features& target, const 
     } catch (const InputError&) {
       return false;  // the repair gave no manifold surface to count on: the fusion's result stays
     }
-    const int left = count_self_intersections(s, changed, groups_of(rigid));
+    // Every crossing pair left that the count takes (one face changed) has a face the repair made
+    // or moved, or is a pair that crossed before and that the repair left as it was, with a
+    // changed face among the old crossing faces: counting the pairs of those faces finds all of
+    // them, and nothing else.
+    std::vector<char> recount(s.faces.size(), 1);
+    {
+      std::unordered_map<FaceCorners, char, FaceCornersHash> before;
+      before.reserve(2 * out.faces.size());
+      std::vector<char> was_crossing(out.faces.size(), 0);
+      for (int f : crossing) was_crossing[f] = 1;
+      for (std::size_t f = 0; f < out.faces.size(); ++f) before.emplace(corners_of(out, f), was_crossing[f]);
+      for (std::size_t f = 0; f < s.faces.size(); ++f) {
+        const auto it = before.find(corners_of(s, f));
+        recount[f] = it == before.end() || (it->second && changed[f]);
+      }
+    }
+    const int left = count_self_intersections(s, recount, groups_of(rigid));
     const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
     if (left - donor >= made || (only_clean && left - donor > 0)) return false;
     result.repaired = result.self_intersections - left;
