@@ -1,8 +1,10 @@
-// core/correspond: the LAP against brute force, LLE weights, the input graph, the refinement,
-// the model file, a tiny network that must learn a toy correspondence, and the same path at a
-// size the sanitizer run can afford.
+// core/correspond: the LAP against brute force, LLE weights, the input graph and its Graclus
+// coarsening, the refinement, the model file (and its version 1), a tiny network that must learn
+// a toy correspondence, the same path at a size the sanitizer run can afford (single and multi
+// scale), and a resumed training that takes the steps of an uninterrupted one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -15,6 +17,8 @@
 #include "core/correspond/graph.hpp"
 #include "core/correspond/model.hpp"
 #include "core/correspond/network.hpp"
+#include "core/mesh/adjacency.hpp"
+#include "core/mesh/mesh.hpp"
 #include "core/util/error.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -355,12 +359,214 @@ TEST(CorrespondModelFile, RoundTripsAndRefusesBadFiles) {
   refused(bytes.substr(0, bytes.size() / 2), "checksum");
   refused(bytes.substr(0, 10), "truncated");
   std::string other = bytes;
-  other[8] = 2;  // version 2
-  refused(other, "version 2");
+  other[8] = 3;  // a version after this build's
+  refused(other, "version 3");
+  other[8] = 0;
+  refused(other, "version 0");
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x40;
   refused(flipped, "checksum");
   refused("not a model at all", "signature");
+
+  // A header whose network is not the one the weights belong to, and one no network is built
+  // with: refused at load, before a network is made of them.
+  cr::CorrespondModel wider = m;
+  wider.shape.widths[4] = 300;
+  cr::save_correspond_model(wider, dir / "wider.gcm");
+  refused(test::read_file(dir / "wider.gcm"), "do not match");
+  cr::CorrespondModel huge = m;
+  huge.shape.widths[4] = 1 << 20;
+  cr::save_correspond_model(huge, dir / "huge.gcm");
+  refused(test::read_file(dir / "huge.gcm"), "bad shape");
+  cr::CorrespondModel multi = m;
+  multi.shape.architecture = cr::Architecture::MultiScale;
+  cr::save_correspond_model(multi, dir / "multi.gcm");
+  refused(test::read_file(dir / "multi.gcm"), "bad shape");  // a single-scale widths list
+}
+
+// A version-1 file (single scale, no architecture, no optimizer state; the fuzz seed written the
+// way the first writer did) still loads and runs.
+TEST(CorrespondModelFile, ReadsVersionOne) {
+  const fs::path path = fs::path(GRAFT_SOURCE_DIR) / "fuzz/corpus/correspond_model/single_labels_v1.gcm";
+  const std::string bytes = test::read_file(path);
+  ASSERT_GE(bytes.size(), 12u);
+  ASSERT_EQ(bytes[8], 1) << "the seed is not a version-1 file";
+  const cr::CorrespondModel m = cr::load_correspond_model(path);
+  EXPECT_EQ(m.shape.architecture, cr::Architecture::SingleScale);
+  EXPECT_TRUE(m.optimizer.empty());
+  EXPECT_EQ(m.weights.size(), cr::expected_weight_shapes(m.shape).size());
+  ASSERT_EQ(m.label_names.size(), 2u);
+  const cr::Network net = cr::network_from_model(m);
+  Mesh mesh = Mesh::from_surface(m.reference);
+  Labels labels;
+  labels.names = m.label_names;
+  labels.face.assign(m.reference.faces.size(), 0);
+  labels.face[0] = 1;
+  mesh.set_labels(labels);
+  cr::MapOptions o;
+  const cr::ReferenceMap r = cr::map_to_reference(net, m, mesh, o);
+  ASSERT_EQ(static_cast<int>(r.map.size()), m.reference.num_vertices());
+  for (int v : r.map) {
+    EXPECT_GE(v, 0);
+    EXPECT_LT(v, m.reference.num_vertices());
+  }
+}
+
+// Graclus pairs neighbours: every cluster is one node or two adjacent ones, each node in exactly
+// one, the level about half the size, and the clusters' graph symmetric and without self-loops.
+TEST(CorrespondGraph, GraclusPairsNeighboursAndHalvesTheGraph) {
+  const Surface s = test::icosphere(3);  // 642 vertices
+  const Csr adj = vertex_neighbours(s.faces, s.num_vertices());
+  const cr::CoarseLevel c = cr::graclus_coarsen(adj, s.vertices);
+  ASSERT_EQ(static_cast<int>(c.parent.size()), s.num_vertices());
+  ASSERT_EQ(static_cast<int>(c.members.size()), c.nodes);
+  std::vector<int> seen(s.num_vertices(), 0);
+  int pairs = 0;
+  for (int k = 0; k < c.nodes; ++k) {
+    const auto [a, b] = c.members[k];
+    EXPECT_EQ(c.parent[a], k);
+    EXPECT_EQ(c.parent[b], k);
+    ++seen[a];
+    if (b != a) {
+      ++seen[b], ++pairs;
+      const auto row = adj[a];
+      EXPECT_NE(std::find(row.begin(), row.end(), b), row.end()) << a << " and " << b << " are not neighbours";
+    }
+    EXPECT_LT((c.points[k] - 0.5 * (s.vertices[a] + s.vertices[b])).norm(), 1e-12);
+  }
+  for (int v = 0; v < s.num_vertices(); ++v) EXPECT_EQ(seen[v], 1) << v;
+  // A greedy matching on a triangulated sphere pairs most nodes.
+  EXPECT_GT(pairs, s.num_vertices() * 2 / 5);
+  EXPECT_LT(c.nodes, s.num_vertices() * 3 / 5);
+  for (int k = 0; k < c.nodes; ++k)
+    for (int j : c.adjacency[k]) {
+      EXPECT_NE(j, k);
+      const auto back = c.adjacency[j];
+      EXPECT_NE(std::find(back.begin(), back.end(), k), back.end());
+    }
+  const cr::Neighbourhoods nb = cr::nearest_along_graph(c.adjacency, c.points, 6);
+  EXPECT_EQ(nb.rows, c.nodes);
+  for (int k = 0; k < c.nodes; ++k)
+    for (int j = 0; j < 6; ++j) EXPECT_NE(nb.row(k)[j], k);
+}
+
+// The multi-scale network's path at a sanitizer-affordable size: its input carries two coarser
+// levels, a few steps lower the loss, and the map it gives is valid.
+TEST(CorrespondNetwork, MultiScaleLowersTheLossAndGivesAValidMap) {
+  cr::set_torch_threads(1);
+  std::mt19937 rng(7);
+  const Surface reference = test::icosphere(2);  // 162 vertices
+  cr::CorrespondModel model = tiny_correspond_model(reference, cr::FeatureKind::Xyz);
+  model.shape.architecture = cr::Architecture::MultiScale;
+  model.shape.widths = cr::multi_scale_widths();
+  std::vector<cr::TrainSample> train;
+  for (int i = 0; i < 3; ++i) {
+    const Surface s = deformed_correspond_sphere(rng, 2);
+    cr::TrainSample t;
+    t.input = cr::prepare_input(Mesh::from_surface(s), s, model);
+    t.target.resize(s.num_vertices());
+    for (int v = 0; v < s.num_vertices(); ++v) t.target[v] = v;
+    train.push_back(std::move(t));
+  }
+  ASSERT_EQ(train[0].input.coarse.size(), static_cast<std::size_t>(cr::kMultiScaleLevels));
+  EXPECT_LT(train[0].input.coarse[0].neighbours.rows, reference.num_vertices() * 3 / 5);
+  EXPECT_LT(train[0].input.coarse[1].neighbours.rows, train[0].input.coarse[0].neighbours.rows * 3 / 5);
+  cr::Network net(model.shape, 1);
+  cr::TrainOptions o;
+  o.steps = 40;
+  o.learning_rate = 3e-3;
+  std::vector<cr::StepLoss> log;
+  net.train(train, o, [&](const cr::StepLoss& s) {
+    log.push_back(s);
+    return true;
+  });
+  ASSERT_EQ(static_cast<int>(log.size()), o.steps);
+  double first = 0, last = 0;
+  for (int i = 0; i < 5; ++i) first += log[i].classification, last += log[log.size() - 1 - i].classification;
+  EXPECT_LT(last, 0.9 * first) << first / 5 << " -> " << last / 5;
+
+  model.weights = net.weights();
+  const auto dir = test::temp_dir("correspond_multi");
+  cr::save_correspond_model(model, dir / "multi.gcm");
+  const cr::CorrespondModel back = cr::load_correspond_model(dir / "multi.gcm");
+  EXPECT_EQ(back.shape.architecture, cr::Architecture::MultiScale);
+  const cr::Network loaded = cr::network_from_model(back);
+  const Surface s = deformed_correspond_sphere(rng, 2);
+  const cr::ReferenceMap m = cr::map_to_reference(loaded, back, Mesh::from_surface(s));
+  ASSERT_EQ(static_cast<int>(m.map.size()), s.num_vertices());
+  for (int v : m.map) {
+    ASSERT_GE(v, 0);
+    ASSERT_LT(v, reference.num_vertices());
+  }
+  // The same weights give the same probabilities after the round trip through the file.
+  const cr::NetInput in = cr::prepare_input(Mesh::from_surface(s), s, back);
+  const cr::Candidates a = net.predict(in, 4), b = loaded.predict(in, 4);
+  EXPECT_EQ(a.column, b.column);
+}
+
+// A run stopped after 3 steps and resumed from its checkpoint (weights and Adam's state through
+// the model file) ends with the weights of an uninterrupted 6-step run; restarting Adam's moments
+// instead ends elsewhere.
+TEST(CorrespondNetwork, ResumeKeepsAdamsStateAndMatchesAnUninterruptedRun) {
+  cr::set_torch_threads(1);
+  std::mt19937 rng(9);
+  const Surface reference = test::icosphere(1);  // 42 vertices
+  cr::CorrespondModel model = tiny_correspond_model(reference, cr::FeatureKind::Xyz);
+  std::vector<cr::TrainSample> train;
+  for (int i = 0; i < 3; ++i) {
+    const Surface s = deformed_correspond_sphere(rng, 1);
+    cr::TrainSample t;
+    t.input = cr::prepare_input(Mesh::from_surface(s), s, model);
+    t.target.resize(s.num_vertices());
+    for (int v = 0; v < s.num_vertices(); ++v) t.target[v] = v;
+    train.push_back(std::move(t));
+  }
+  cr::TrainOptions o;
+  o.steps = 6;
+  o.learning_rate = 3e-3;
+  cr::Network whole(model.shape, 2);
+  whole.train(train, o, nullptr);
+
+  cr::Network first(model.shape, 2);
+  cr::TrainOptions half = o;
+  half.steps = 3;
+  first.train(train, half, nullptr);
+  cr::CorrespondModel checkpoint = model;
+  checkpoint.weights = first.weights();
+  checkpoint.optimizer = first.optimizer_state();
+  EXPECT_EQ(checkpoint.optimizer.size(), 3 * checkpoint.weights.size());
+  const auto dir = test::temp_dir("correspond_resume");
+  cr::save_correspond_model(checkpoint, dir / "m.checkpoint");
+  const cr::CorrespondModel ck = cr::load_correspond_model(dir / "m.checkpoint");
+
+  auto resumed = [&](bool with_state) {
+    cr::Network net(model.shape, 99);  // other initial weights: all must come from the checkpoint
+    net.set_weights(ck.weights);
+    if (with_state) net.set_optimizer_state(ck.optimizer);
+    cr::TrainOptions rest = o;
+    rest.first_step = 3;
+    net.train(train, rest, nullptr);
+    return net.weights();
+  };
+  auto largest_difference = [](const std::vector<cr::NamedTensor>& a, const std::vector<cr::NamedTensor>& b) {
+    float d = 0;
+    for (std::size_t t = 0; t < a.size(); ++t)
+      for (std::size_t i = 0; i < a[t].data.size(); ++i) d = std::max(d, std::abs(a[t].data[i] - b[t].data[i]));
+    return d;
+  };
+  const std::vector<cr::NamedTensor> reference_weights = whole.weights();
+  const float kept = largest_difference(resumed(true), reference_weights);
+  const float restarted = largest_difference(resumed(false), reference_weights);
+  EXPECT_LT(kept, 1e-6f) << "restarted moments differ by " << restarted;
+  // Adam's first steps move every weight by about the learning rate; restarted moments repeat them.
+  EXPECT_GT(restarted, 1e-4f);
+
+  // A state that names another network is refused.
+  std::vector<cr::NamedTensor> bad = ck.optimizer;
+  bad[1].shape = {1};
+  bad[1].data = {0.f};
+  cr::Network other(model.shape, 3);
+  EXPECT_THROW(other.set_optimizer_state(bad), InputError);
 }
 
 }  // namespace

@@ -32,7 +32,7 @@ struct Args {
   bool no_refine = false;
   int candidates = cr::MapOptions{}.candidates;
   // train
-  std::string db, reference, features = "labels", log;
+  std::string db, reference, features = "labels", log, architecture = "single";
   int steps = cr::TrainOptions{}.steps, batch = cr::TrainOptions{}.batch, checkpoint_every = 200;
   double lr = cr::TrainOptions{}.learning_rate, topo_lambda = cr::TrainOptions{}.topo_lambda;
   std::uint64_t seed = 1;
@@ -143,6 +143,7 @@ int run_train(const Args& a) {
   const cr::GroundTruthMesh reference = a.reference.empty() ? meshes.front() : cr::load_ground_truth_mesh(a.reference);
   cr::CorrespondTrainOptions o;
   o.features = cr::parse_feature_kind(a.features);
+  o.architecture = cr::parse_architecture(a.architecture);
   o.net.steps = a.steps;
   o.net.batch = a.batch;
   o.net.learning_rate = a.lr;
@@ -295,13 +296,18 @@ const Registration reg{
       train->add_option("--features", a->features, "labels (distances to each label) or xyz (the paper's)")
           ->check(CLI::IsMember({"labels", "xyz"}))
           ->capture_default_str();
+      train
+          ->add_option("--architecture", a->architecture,
+                       "single (the paper's single scale) or multi (Graclus pooling, two levels)")
+          ->check(CLI::IsMember({"single", "multi"}))
+          ->capture_default_str();
       train->add_option("--steps", a->steps, "Adam steps")->capture_default_str();
       train->add_option("--batch", a->batch, "meshes per step")->capture_default_str();
       train->add_option("--lr", a->lr, "Adam's learning rate")->capture_default_str();
       train->add_option("--topo-lambda", a->topo_lambda, "weight of the Topo-Loss (0: off)")->capture_default_str();
       train->add_option("--seed", a->seed, "initial weights and mesh order")->capture_default_str();
       train->add_option("--checkpoint-every", a->checkpoint_every, "steps between checkpoints")->capture_default_str();
-      train->add_flag("--resume", a->resume, "continue from MODEL.checkpoint if present");
+      train->add_flag("--resume", a->resume, "continue from MODEL.checkpoint if present (weights, step, Adam's state)");
       train->add_option("--log", a->log, "JSON log of the losses (default: MODEL.log.json)");
       train->add_option("--threads", a->threads, "libtorch threads (0: every core)")->capture_default_str();
 

@@ -20,6 +20,20 @@ NetInput prepare_input(const Mesh& mesh, const Surface& surface, const Correspon
   in.features = input_features(mesh, surface, model.features, model.label_names);
   in.neighbours = nearest_along_surface(surface, model.neighbours);
   in.lle = lle_weights(surface.vertices, in.neighbours);
+  if (model.shape.architecture == Architecture::MultiScale) {
+    Csr adjacency = vertex_neighbours(surface.faces, surface.num_vertices());
+    std::vector<Vec3> points = surface.vertices;
+    for (int l = 0; l < kMultiScaleLevels; ++l) {
+      CoarseLevel c = graclus_coarsen(adjacency, points);
+      NetLevel level;
+      level.members = std::move(c.members);
+      level.parent = std::move(c.parent);
+      level.neighbours = nearest_along_graph(c.adjacency, c.points, model.neighbours);
+      in.coarse.push_back(std::move(level));
+      adjacency = std::move(c.adjacency);
+      points = std::move(c.points);
+    }
+  }
   return in;
 }
 

@@ -12,8 +12,11 @@
 namespace graft::correspond {
 
 Neighbourhoods nearest_along_surface(const Surface& surface, int k) {
-  const int n = surface.num_vertices();
-  const Csr nbr = vertex_neighbours(surface.faces, n);
+  return nearest_along_graph(vertex_neighbours(surface.faces, surface.num_vertices()), surface.vertices, k);
+}
+
+Neighbourhoods nearest_along_graph(const Csr& nbr, const std::vector<Vec3>& points, int k) {
+  const int n = static_cast<int>(points.size());
   Neighbourhoods out;
   out.rows = n;
   out.k = k;
@@ -41,7 +44,7 @@ Neighbourhoods nearest_along_surface(const Surface& surface, int k) {
       done.push_back(u);
       if (u != v) settled.push_back(u);
       for (int w : nbr[u]) {
-        const double nd = d + (surface.vertices[u] - surface.vertices[w]).norm();
+        const double nd = d + (points[u] - points[w]).norm();
         double* b = best(w);
         if (!b) {
           seen.push_back({w, nd});
@@ -56,6 +59,54 @@ Neighbourhoods nearest_along_surface(const Surface& surface, int k) {
       const int fill = settled.empty() ? v : settled.back();
       out.index[static_cast<std::size_t>(v) * k + j] = j < static_cast<int>(settled.size()) ? settled[j] : fill;
     }
+  }
+  return out;
+}
+
+CoarseLevel graclus_coarsen(const Csr& adj, const std::vector<Vec3>& points) {
+  const int n = static_cast<int>(points.size());
+  double total = 0;
+  long edges = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j : adj[i]) total += (points[i] - points[j]).norm(), ++edges;
+  const double mean = edges > 0 && total > 0 ? total / static_cast<double>(edges) : 1.0;
+  auto weight = [&](int i, int j) {
+    const double r = (points[i] - points[j]).norm() / mean;
+    return std::exp(-r * r);
+  };
+  std::vector<double> degree(n, 0.0);
+  for (int i = 0; i < n; ++i)
+    for (int j : adj[i]) degree[i] += weight(i, j);
+  CoarseLevel out;
+  out.parent.assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (out.parent[i] >= 0) continue;
+    int best = -1;
+    double best_cut = -1;
+    for (int j : adj[i]) {
+      if (j == i || out.parent[j] >= 0) continue;
+      const double cut = weight(i, j) * (1.0 / std::max(degree[i], 1e-300) + 1.0 / std::max(degree[j], 1e-300));
+      if (cut > best_cut) best_cut = cut, best = j;
+    }
+    const int c = out.nodes++;
+    out.parent[i] = c;
+    if (best >= 0) out.parent[best] = c;
+    out.members.push_back({i, best >= 0 ? best : i});
+    out.points.push_back(best >= 0 ? Vec3(0.5 * (points[i] + points[best])) : points[i]);
+  }
+  // The clusters' adjacency, each neighbour once, in the order its finer edges are met.
+  std::vector<int> mark(out.nodes, -1);
+  out.adjacency.first.assign(1, 0);
+  out.adjacency.items.clear();
+  for (int c = 0; c < out.nodes; ++c) {
+    for (int m : out.members[c])
+      for (int j : adj[m]) {
+        const int d = out.parent[j];
+        if (d == c || mark[d] == c) continue;
+        mark[d] = c;
+        out.adjacency.items.push_back(d);
+      }
+    out.adjacency.first.push_back(static_cast<int>(out.adjacency.items.size()));
   }
   return out;
 }

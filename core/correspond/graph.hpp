@@ -3,8 +3,10 @@
 // "Topology Constrained Shape Correspondence", TC-NET, Sec. 3.2 and 4): each vertex's k nearest
 // vertices and the LLE weights that reconstruct it from them (Roweis and Saul 2000, "Nonlinear
 // dimensionality reduction by locally linear embedding").
+#include <array>
 #include <vector>
 
+#include "core/mesh/adjacency.hpp"
 #include "core/mesh/surface.hpp"
 
 namespace graft::correspond {
@@ -23,6 +25,24 @@ struct Neighbourhoods {
 // pose. A component with fewer than k + 1 vertices repeats its farthest vertex (or the vertex
 // itself when alone).
 Neighbourhoods nearest_along_surface(const Surface& surface, int k);
+// The same on any graph: `adjacency` rows are each node's neighbours, edge lengths the distances
+// between `points`.
+Neighbourhoods nearest_along_graph(const Csr& adjacency, const std::vector<Vec3>& points, int k);
+
+// One coarsening step of the multi-scale network (FeaStNet's pooling, after Dhillon et al. 2007,
+// "Weighted graph cuts without eigenvectors", Graclus): nodes visited in index order, each
+// unmatched node paired with the unmatched neighbour that maximizes the normalized cut
+// w_ij (1/d_i + 1/d_j), w_ij = exp(-(|x_i - x_j| / mean edge length)^2), d_i = sum_j w_ij; a node
+// with no unmatched neighbour stays alone. Deterministic, and the same for meshes that share a
+// connectivity and nearly the same edge lengths, so a pose does not change the hierarchy much.
+struct CoarseLevel {
+  int nodes = 0;                            // clusters
+  std::vector<std::array<int, 2>> members;  // per cluster, its finer nodes (a singleton twice)
+  std::vector<int> parent;                  // per finer node, its cluster
+  std::vector<Vec3> points;                 // per cluster, its members' mean
+  Csr adjacency;                            // clusters joined by a finer edge
+};
+CoarseLevel graclus_coarsen(const Csr& adjacency, const std::vector<Vec3>& points);
 
 // LLE reconstruction weights of each vertex from its neighbours (Eq. 1-2 of TC-NET): minimize
 // |x_i - sum_j w_ij x_j|^2 subject to sum_j w_ij = 1, with the local Gram matrix regularized by

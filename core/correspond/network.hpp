@@ -10,13 +10,22 @@
 // of Eq. 3 on GConv(128)'s output F: 1/(N d) sum_i |F_i - sum_j W_ij F_j|^2 with the input's LLE
 // weights W (graph.hpp).
 //
+// The multi-scale variant (Sec. 3.5 and Fig. 2, after FeaStNet's): MLP(16) - GConv(32) - pool -
+// GConv(64) - pool - GConv(128) - unpool - GConv(64) - unpool - GConv(32) - MLP(256) - MLP(N),
+// each unpooled layer concatenated with the layer of the same resolution on the way down before
+// its convolution; pooling is the max over a Graclus pair (graph.hpp), unpooling copies a
+// cluster's feature to its members, and the Topo-Loss applies to the last convolution, the last
+// up-sampling layer as in Sec. 4.2.
+//
 // This header keeps libtorch out of everything that includes it: the network lives behind a
 // pointer, its weights cross the boundary as plain float arrays.
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/correspond/assignment.hpp"
@@ -24,12 +33,26 @@
 
 namespace graft::correspond {
 
+enum class Architecture { SingleScale, MultiScale };
+const char* to_string(Architecture architecture);
+Architecture parse_architecture(const std::string& name);  // "single" | "multi"; throws InputError
+
 struct NetShape {
+  Architecture architecture = Architecture::SingleScale;
   int input_dim = 3;                             // per-vertex input features
   int reference_vertices = 0;                    // N, the classes
   int kernels = 32;                              // M, the FeaStNet weight matrices per convolution (the paper's 32)
   std::vector<int> widths{8, 32, 64, 128, 256};  // MLP, GConv x3, MLP: the paper's single scale
 };
+// The multi-scale layer widths: MLP, GConv down x3, GConv up x2, MLP.
+std::vector<int> multi_scale_widths();
+// Graclus levels below the input of the multi-scale network.
+inline constexpr int kMultiScaleLevels = 2;
+
+// The weight tensors a network of `shape` has, by name and shape, in the order weights() lists
+// them. Throws InputError for a shape no network is built with (widths of the wrong count or out
+// of range), so that a model file cannot make the constructor allocate what it likes.
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> expected_weight_shapes(const NetShape& shape);
 
 // One weight tensor, by name, row-major.
 struct NamedTensor {
@@ -38,11 +61,19 @@ struct NamedTensor {
   std::vector<float> data;
 };
 
+// A coarser level of the multi-scale network's input.
+struct NetLevel {
+  std::vector<std::array<int, 2>> members;  // per node, the finer level's nodes pooled into it
+  std::vector<int> parent;                  // per finer node, its node here
+  Neighbourhoods neighbours;                // the convolutions' neighbours at this level
+};
+
 // What the network sees of one mesh.
 struct NetInput {
-  Eigen::MatrixXf features;   // vertices x input_dim
-  Neighbourhoods neighbours;  // the graph convolutions' neighbours (the vertex itself is added)
-  std::vector<float> lle;     // LLE weights over `neighbours` (for the Topo-Loss)
+  Eigen::MatrixXf features;      // vertices x input_dim
+  Neighbourhoods neighbours;     // the graph convolutions' neighbours (the vertex itself is added)
+  std::vector<float> lle;        // LLE weights over `neighbours` (for the Topo-Loss)
+  std::vector<NetLevel> coarse;  // multi scale: kMultiScaleLevels levels, finest first; else empty
 };
 
 struct TrainSample {
@@ -90,6 +121,14 @@ class Network {
   std::vector<NamedTensor> weights() const;
   // Throws InputError if a name is missing or a shape differs.
   void set_weights(const std::vector<NamedTensor>& weights);
+
+  // Adam's state after train() (per weight tensor its step count and both moments, named
+  // "adam.<weight>.step|exp_avg|exp_avg_sq"); empty before any training. A later train() on this
+  // network continues with it, so a run resumed from a checkpoint takes the steps an
+  // uninterrupted one would.
+  std::vector<NamedTensor> optimizer_state() const;
+  // Throws InputError if a tensor is unknown or of the wrong shape.
+  void set_optimizer_state(const std::vector<NamedTensor>& state);
 
  private:
   struct Impl;

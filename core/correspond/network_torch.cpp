@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <random>
+#include <stdexcept>
+#include <thread>
 
 #include "core/correspond/network.hpp"
 #include "core/util/error.hpp"
@@ -39,27 +42,55 @@ struct FeaStConvImpl : torch::nn::Module {
 };
 TORCH_MODULE(FeaStConv);
 
+// The graph of one resolution of a batch: the convolutions' neighbours and, below the input, the
+// pooling pairs and the unpooling parents (indices offset per mesh, the meshes one graph).
+struct LevelTensors {
+  torch::Tensor nbr;            // n x (k + 1)
+  torch::Tensor first, second;  // n each: the pooled pair, indices into the finer level
+  torch::Tensor parent;         // finer n, indices into this level
+};
+
 struct TcNetImpl : torch::nn::Module {
-  explicit TcNetImpl(const NetShape& s) {
+  explicit TcNetImpl(const NetShape& s) : multi(s.architecture == Architecture::MultiScale) {
     const auto& w = s.widths;
     mlp0 = register_module("mlp0", torch::nn::Linear(s.input_dim, w[0]));
     conv1 = register_module("conv1", FeaStConv(w[0], w[1], s.kernels));
     conv2 = register_module("conv2", FeaStConv(w[1], w[2], s.kernels));
     conv3 = register_module("conv3", FeaStConv(w[2], w[3], s.kernels));
-    mlp4 = register_module("mlp4", torch::nn::Linear(w[3], w[4]));
-    mlp5 = register_module("mlp5", torch::nn::Linear(w[4], s.reference_vertices));
+    if (!multi) {
+      mlp_hidden = register_module("mlp4", torch::nn::Linear(w[3], w[4]));
+      mlp_out = register_module("mlp5", torch::nn::Linear(w[4], s.reference_vertices));
+      return;
+    }
+    conv4 = register_module("conv4", FeaStConv(w[3] + w[2], w[4], s.kernels));
+    conv5 = register_module("conv5", FeaStConv(w[4] + w[1], w[5], s.kernels));
+    mlp_hidden = register_module("mlp6", torch::nn::Linear(w[5], w[6]));
+    mlp_out = register_module("mlp7", torch::nn::Linear(w[6], s.reference_vertices));
   }
-  // Returns the logits and F, GConv(128)'s output, where the Topo-Loss applies.
-  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x, const torch::Tensor& nbr) {
+  // Returns the logits and F, the features the Topo-Loss applies to (GConv(128) single scale, the
+  // last up-sampling convolution multi-scale). `levels[0]` is the input's resolution.
+  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x, const std::vector<LevelTensors>& levels) {
     torch::Tensor h = torch::relu(mlp0(x));
-    h = torch::relu(conv1(h, nbr));
-    h = torch::relu(conv2(h, nbr));
-    const torch::Tensor f = torch::relu(conv3(h, nbr));
-    h = torch::relu(mlp4(f));
-    return {mlp5(h), f};
+    if (!multi) {
+      h = torch::relu(conv1(h, levels[0].nbr));
+      h = torch::relu(conv2(h, levels[0].nbr));
+      const torch::Tensor f = torch::relu(conv3(h, levels[0].nbr));
+      return {mlp_out(torch::relu(mlp_hidden(f))), f};
+    }
+    auto pool = [](const torch::Tensor& t, const LevelTensors& l) {
+      return torch::max(t.index_select(0, l.first), t.index_select(0, l.second));
+    };
+    auto unpool = [](const torch::Tensor& t, const LevelTensors& l) { return t.index_select(0, l.parent); };
+    const torch::Tensor d0 = torch::relu(conv1(h, levels[0].nbr));
+    const torch::Tensor d1 = torch::relu(conv2(pool(d0, levels[1]), levels[1].nbr));
+    const torch::Tensor d2 = torch::relu(conv3(pool(d1, levels[2]), levels[2].nbr));
+    const torch::Tensor u1 = torch::relu(conv4(torch::cat({unpool(d2, levels[2]), d1}, 1), levels[1].nbr));
+    const torch::Tensor f = torch::relu(conv5(torch::cat({unpool(u1, levels[1]), d0}, 1), levels[0].nbr));
+    return {mlp_out(torch::relu(mlp_hidden(f))), f};
   }
-  torch::nn::Linear mlp0{nullptr}, mlp4{nullptr}, mlp5{nullptr};
-  FeaStConv conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
+  bool multi;
+  torch::nn::Linear mlp0{nullptr}, mlp_hidden{nullptr}, mlp_out{nullptr};
+  FeaStConv conv1{nullptr}, conv2{nullptr}, conv3{nullptr}, conv4{nullptr}, conv5{nullptr};
 };
 TORCH_MODULE(TcNet);
 
@@ -82,17 +113,68 @@ torch::Tensor feature_tensor(const Eigen::MatrixXf& f) {
   return t;
 }
 
+torch::Tensor index_tensor(const std::vector<int>& v, std::int64_t base) {
+  torch::Tensor t = torch::empty({static_cast<std::int64_t>(v.size())}, torch::kLong);
+  auto a = t.accessor<std::int64_t, 1>();
+  for (std::size_t i = 0; i < v.size(); ++i) a[static_cast<std::int64_t>(i)] = base + v[i];
+  return t;
+}
+
+torch::Tensor pair_tensor(const std::vector<std::array<int, 2>>& v, std::int64_t base) {
+  torch::Tensor t = torch::empty({static_cast<std::int64_t>(v.size()), 2}, torch::kLong);
+  auto a = t.accessor<std::int64_t, 2>();
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int j = 0; j < 2; ++j) a[static_cast<std::int64_t>(i)][j] = base + v[i][j];
+  return t;
+}
+
+// The levels of one or more inputs, concatenated (each mesh's indices offset by the nodes before
+// it at the same level).
+std::vector<LevelTensors> level_tensors(const std::vector<const NetInput*>& inputs, bool multi) {
+  const std::size_t count = multi ? 1 + kMultiScaleLevels : 1;
+  for (const NetInput* in : inputs)
+    if (multi && in->coarse.size() != static_cast<std::size_t>(kMultiScaleLevels))
+      throw InputError("correspondence network: a multi-scale network needs " + std::to_string(kMultiScaleLevels) +
+                       " coarser levels of its input, got " + std::to_string(in->coarse.size()));
+  std::vector<LevelTensors> out(count);
+  for (std::size_t l = 0; l < count; ++l) {
+    std::vector<torch::Tensor> nbr, members, parent;
+    std::int64_t base = 0, finer_base = 0;
+    for (const NetInput* in : inputs) {
+      const Neighbourhoods& nb = l == 0 ? in->neighbours : in->coarse[l - 1].neighbours;
+      nbr.push_back(convolution_neighbours(nb, base));
+      if (l > 0) {
+        const NetLevel& lv = in->coarse[l - 1];
+        members.push_back(pair_tensor(lv.members, finer_base));
+        parent.push_back(index_tensor(lv.parent, base));
+        finer_base += static_cast<std::int64_t>(lv.parent.size());
+      }
+      base += nb.rows;
+    }
+    out[l].nbr = torch::cat(nbr);
+    if (l > 0) {
+      const torch::Tensor m = torch::cat(members);
+      out[l].first = m.select(1, 0).contiguous();
+      out[l].second = m.select(1, 1).contiguous();
+      out[l].parent = torch::cat(parent);
+    }
+  }
+  return out;
+}
+
 struct Batch {
-  torch::Tensor x, nbr, lle_index, lle_weight, target;
+  torch::Tensor x, lle_index, lle_weight, target;
+  std::vector<LevelTensors> levels;
 };
 
-Batch make_batch(const std::vector<const TrainSample*>& samples) {
-  std::vector<torch::Tensor> x, nbr, li, lw, tg;
+Batch make_batch(const std::vector<const TrainSample*>& samples, bool multi) {
+  std::vector<torch::Tensor> x, li, lw, tg;
+  std::vector<const NetInput*> inputs;
   std::int64_t base = 0;
   for (const TrainSample* s : samples) {
     const NetInput& in = s->input;
+    inputs.push_back(&in);
     x.push_back(feature_tensor(in.features));
-    nbr.push_back(convolution_neighbours(in.neighbours, base));
     torch::Tensor idx = torch::empty({in.neighbours.rows, in.neighbours.k}, torch::kLong);
     auto a = idx.accessor<std::int64_t, 2>();
     for (int i = 0; i < in.neighbours.rows; ++i)
@@ -101,12 +183,10 @@ Batch make_batch(const std::vector<const TrainSample*>& samples) {
     lw.push_back(
         torch::from_blob(const_cast<float*>(in.lle.data()), {in.neighbours.rows, in.neighbours.k}, torch::kFloat)
             .clone());
-    torch::Tensor t = torch::empty({static_cast<std::int64_t>(s->target.size())}, torch::kLong);
-    for (std::size_t i = 0; i < s->target.size(); ++i) t[static_cast<std::int64_t>(i)] = s->target[i];
-    tg.push_back(t);
+    tg.push_back(index_tensor(s->target, 0));
     base += in.neighbours.rows;
   }
-  return {torch::cat(x), torch::cat(nbr), torch::cat(li), torch::cat(lw), torch::cat(tg)};
+  return {torch::cat(x), torch::cat(li), torch::cat(lw), torch::cat(tg), level_tensors(inputs, multi)};
 }
 
 }  // namespace torch_detail
@@ -116,19 +196,79 @@ using namespace torch_detail;
 struct Network::Impl {
   NetShape shape;
   TcNet net{nullptr};
+  // Kept across train() calls and restored from a checkpoint: Adam's step counts and moments.
+  std::unique_ptr<torch::optim::Adam> adam;
+  std::vector<NamedTensor> pending_state;  // set before the optimizer exists, applied on creation
 };
+
+namespace torch_detail {
+
+std::string adam_state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
+
+NamedTensor tensor_to_named(const std::string& name, const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().contiguous().to(torch::kFloat);
+  NamedTensor nt;
+  nt.name = name;
+  nt.shape.assign(c.sizes().begin(), c.sizes().end());
+  nt.data.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  return nt;
+}
+
+torch::Tensor named_to_tensor(const NamedTensor& nt) {
+  return torch::from_blob(const_cast<float*>(nt.data.data()), nt.shape, torch::kFloat).clone();
+}
+
+// Installs `state` (optimizer_state()'s tensors) into a freshly made Adam over `net`.
+void install_adam_state(torch::optim::Adam& adam, TcNet& net, const std::vector<NamedTensor>& state) {
+  if (state.empty()) return;
+  std::map<std::string, const NamedTensor*> by_name;
+  for (const NamedTensor& t : state) by_name[t.name] = &t;
+  std::size_t used = 0;
+  for (const auto& item : net->named_parameters()) {
+    const std::string base = "adam." + item.key() + ".";
+    const auto step = by_name.find(base + "step");
+    const auto m1 = by_name.find(base + "exp_avg");
+    const auto m2 = by_name.find(base + "exp_avg_sq");
+    const bool any = step != by_name.end() || m1 != by_name.end() || m2 != by_name.end();
+    if (!any) continue;
+    if (step == by_name.end() || m1 == by_name.end() || m2 == by_name.end())
+      throw InputError("correspondence optimizer state: '" + item.key() + "' lacks its step or a moment");
+    const std::vector<std::int64_t> want(item.value().sizes().begin(), item.value().sizes().end());
+    if (step->second->data.size() != 1 || m1->second->shape != want || m2->second->shape != want ||
+        static_cast<std::int64_t>(m1->second->data.size()) != item.value().numel() ||
+        static_cast<std::int64_t>(m2->second->data.size()) != item.value().numel())
+      throw InputError("correspondence optimizer state: '" + item.key() + "' has the wrong shape");
+    auto ps = std::make_unique<torch::optim::AdamParamState>();
+    ps->step(static_cast<std::int64_t>(step->second->data[0]));
+    ps->exp_avg(named_to_tensor(*m1->second));
+    ps->exp_avg_sq(named_to_tensor(*m2->second));
+    adam.state()[adam_state_key(item.value())] = std::move(ps);
+    used += 3;
+  }
+  if (used != state.size())
+    throw InputError("correspondence optimizer state: " + std::to_string(state.size() - used) +
+                     " tensors name no weight of the network");
+}
+
+}  // namespace torch_detail
 
 void set_torch_threads(int threads) {
   torch::set_num_threads(threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
 }
 
 Network::Network(const NetShape& shape, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
-  if (shape.reference_vertices < 1 || shape.input_dim < 1 || shape.widths.size() != 5)
-    throw InputError("correspondence network: bad shape (input " + std::to_string(shape.input_dim) + ", classes " +
-                     std::to_string(shape.reference_vertices) + ")");
+  const auto expected = expected_weight_shapes(shape);  // throws for a shape no network has
   torch::manual_seed(seed);
   impl_->shape = shape;
   impl_->net = TcNet(shape);
+  const auto params = impl_->net->named_parameters();
+  bool same = params.size() == expected.size();
+  for (std::size_t i = 0; same && i < params.size(); ++i) {
+    const auto& p = params[i];
+    same = p.key() == expected[i].first &&
+           std::vector<std::int64_t>(p.value().sizes().begin(), p.value().sizes().end()) == expected[i].second;
+  }
+  if (!same) throw std::logic_error("correspondence network: expected_weight_shapes disagrees with the modules");
 }
 Network::~Network() = default;
 Network::Network(Network&&) noexcept = default;
@@ -141,8 +281,17 @@ void Network::train(const std::vector<TrainSample>& samples, const TrainOptions&
   if (samples.empty()) throw InputError("correspondence training: no training meshes");
   torch::manual_seed(o.seed + static_cast<std::uint64_t>(o.first_step));
   TcNet& net = impl_->net;
+  const bool multi = impl_->shape.architecture == Architecture::MultiScale;
   net->train();
-  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
+  if (!impl_->adam) {
+    impl_->adam = std::make_unique<torch::optim::Adam>(
+        net->parameters(), torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
+    install_adam_state(*impl_->adam, net, impl_->pending_state);
+    impl_->pending_state.clear();
+  }
+  torch::optim::Adam& adam = *impl_->adam;
+  for (auto& group : adam.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).weight_decay(o.weight_decay);
   // The order of the meshes: a fresh permutation per pass, from the seed alone, so that a resumed
   // run sees the same sequence as an uninterrupted one.
   std::mt19937_64 rng(o.seed);
@@ -164,8 +313,8 @@ void Network::train(const std::vector<TrainSample>& samples, const TrainOptions&
     for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     std::vector<const TrainSample*> chosen;
     for (int b = 0; b < batch; ++b) chosen.push_back(&samples[draw()]);
-    const Batch bt = make_batch(chosen);
-    auto [logits, f] = net->forward(bt.x, bt.nbr);
+    const Batch bt = make_batch(chosen, multi);
+    auto [logits, f] = net->forward(bt.x, bt.levels);
     const torch::Tensor cls = torch::nn::functional::cross_entropy(
         logits, bt.target, torch::nn::functional::CrossEntropyFuncOptions().ignore_index(-1));
     const auto n = f.size(0), d = f.size(1), k = bt.lle_index.size(1);
@@ -191,13 +340,46 @@ void Network::train(const std::vector<TrainSample>& samples, const TrainOptions&
   }
 }
 
+std::vector<NamedTensor> Network::optimizer_state() const {
+  if (!impl_->adam) return impl_->pending_state;
+  std::vector<NamedTensor> out;
+  const auto& state = impl_->adam->state();
+  for (const auto& item : impl_->net->named_parameters()) {
+    const auto it = state.find(adam_state_key(item.value()));
+    if (it == state.end()) continue;
+    const auto& ps = static_cast<const torch::optim::AdamParamState&>(*it->second);
+    NamedTensor step;
+    step.name = "adam." + item.key() + ".step";
+    step.shape = {1};
+    step.data = {static_cast<float>(ps.step())};
+    out.push_back(std::move(step));
+    out.push_back(tensor_to_named("adam." + item.key() + ".exp_avg", ps.exp_avg()));
+    out.push_back(tensor_to_named("adam." + item.key() + ".exp_avg_sq", ps.exp_avg_sq()));
+  }
+  return out;
+}
+
+void Network::set_optimizer_state(const std::vector<NamedTensor>& state) {
+  // Checked now against a throwaway optimizer, so that a bad checkpoint is refused when it is
+  // loaded rather than at the first step.
+  TcNet& net = impl_->net;
+  torch::optim::Adam probe(net->parameters(), torch::optim::AdamOptions(1e-3));
+  install_adam_state(probe, net, state);
+  if (impl_->adam) {
+    impl_->adam->state().clear();
+    install_adam_state(*impl_->adam, net, state);
+  } else {
+    impl_->pending_state = state;
+  }
+}
+
 Candidates Network::predict(const NetInput& input, int top_k) const {
   torch::NoGradGuard guard;
   TcNet& net = impl_->net;
   net->eval();
   const torch::Tensor x = feature_tensor(input.features);
-  const torch::Tensor nbr = convolution_neighbours(input.neighbours, 0);
-  const torch::Tensor logits = net->forward(x, nbr).first;
+  const torch::Tensor logits =
+      net->forward(x, level_tensors({&input}, impl_->shape.architecture == Architecture::MultiScale)).first;
   const int k = std::min<int>(top_k, static_cast<int>(logits.size(1)));
   const auto [values, indices] = torch::softmax(logits, 1).topk(k, 1, true, true);
   Candidates c;

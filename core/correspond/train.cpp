@@ -1,5 +1,7 @@
 #include "core/correspond/train.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 
 #include "core/correspond/correspond.hpp"
@@ -54,6 +56,8 @@ CorrespondModel train_correspond_model(const std::vector<GroundTruthMesh>& train
       throw InputError(reference.path.string() + ": the reference has no labels, and the features are label distances");
     model.label_names = reference.mesh.label_names();
   }
+  model.shape.architecture = o.architecture;
+  if (o.architecture == Architecture::MultiScale) model.shape.widths = multi_scale_widths();
   model.shape.reference_vertices = model.reference.num_vertices();
   model.shape.kernels = o.kernels;
   model.shape.input_dim = o.features == FeatureKind::Xyz ? 3 : static_cast<int>(model.label_names.size());
@@ -70,7 +74,17 @@ CorrespondModel train_correspond_model(const std::vector<GroundTruthMesh>& train
   nlohmann::json log = nlohmann::json::array();
   if (o.resume && !o.checkpoint.empty() && fs::is_regular_file(o.checkpoint)) {
     const CorrespondModel ck = load_correspond_model(o.checkpoint);
+    if (ck.shape.architecture != model.shape.architecture || ck.shape.input_dim != model.shape.input_dim ||
+        ck.shape.reference_vertices != model.shape.reference_vertices || ck.shape.widths != model.shape.widths ||
+        ck.shape.kernels != model.shape.kernels)
+      throw InputError(o.checkpoint.string() + ": the checkpoint's network differs from the one asked for (" +
+                       to_string(ck.shape.architecture) + " scale, " + std::to_string(ck.shape.reference_vertices) +
+                       " classes); remove it or resume with its options");
     net.set_weights(ck.weights);
+    if (ck.optimizer.empty())
+      spdlog::warn("{}: no optimizer state in the checkpoint; Adam's moments restart", o.checkpoint.string());
+    else
+      net.set_optimizer_state(ck.optimizer);
     to.first_step = ck.training.value("steps_done", 0);
     if (ck.training.contains("log")) log = ck.training["log"];
   }
@@ -83,13 +97,15 @@ CorrespondModel train_correspond_model(const std::vector<GroundTruthMesh>& train
                       {"topo_lambda", to.topo_lambda},
                       {"seed", to.seed},
                       {"features", to_string(o.features)},
+                      {"architecture", to_string(o.architecture)},
                       {"neighbours", o.neighbours},
                       {"kernels", o.kernels},
                       {"meshes", static_cast<int>(train.size())}}},
                     {"resumed_from", to.first_step}};
-  auto snapshot = [&](int steps_done) {
+  auto snapshot = [&](int steps_done, bool with_optimizer) {
     CorrespondModel m = model;
     m.weights = net.weights();
+    if (with_optimizer) m.optimizer = net.optimizer_state();
     m.training["steps_done"] = steps_done;
     m.training["log"] = log;
     return m;
@@ -98,10 +114,10 @@ CorrespondModel train_correspond_model(const std::vector<GroundTruthMesh>& train
     log.push_back({{"step", s.step}, {"classification", s.classification}, {"topo", s.topo}, {"accuracy", s.accuracy}});
     if (o.on_step) o.on_step(s);
     if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s.step % o.checkpoint_every == 0)
-      save_correspond_model(snapshot(s.step), o.checkpoint);
+      save_correspond_model(snapshot(s.step, true), o.checkpoint);
     return true;
   });
-  return snapshot(to.steps);
+  return snapshot(to.steps, false);
 }
 
 }  // namespace graft::correspond

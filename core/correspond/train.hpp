@@ -31,11 +31,14 @@ std::vector<fs::path> ground_truth_meshes(const fs::path& dir);
 struct CorrespondTrainOptions {
   TrainOptions net;  // steps, rate, Topo-Loss lambda, ...
   FeatureKind features = FeatureKind::Labels;
+  Architecture architecture = Architecture::SingleScale;
   int neighbours = 6;   // the paper's 6
   int kernels = 32;     // M
   fs::path checkpoint;  // written every checkpoint_every steps (empty: none)
   int checkpoint_every = 200;
-  bool resume = false;  // continue from `checkpoint` if it exists
+  // Continue from `checkpoint` if it exists: its weights, step and Adam state (a version-1
+  // checkpoint has no Adam state; its moments restart, with a warning).
+  bool resume = false;
   std::function<void(const StepLoss&)> on_step;
 };
 
