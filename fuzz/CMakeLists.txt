@@ -38,12 +38,13 @@ set(FUZZ_READER_SOURCES
   core/mesh/io.cpp core/mesh/io_detail.cpp core/mesh/io_labels.cpp core/mesh/io_off_obj_stl.cpp core/mesh/io_ply.cpp core/mesh/mesh.cpp core/mesh/topology.cpp
   core/util/atomic_file.cpp core/util/progress.cpp core/util/read_file.cpp core/util/text.cpp
   core/semantic/cache.cpp core/semantic/store_format.cpp core/label/model_file.cpp core/label/model_types.cpp core/label/gentle_boost.cpp core/label/context.cpp
-  core/label/assignment.cpp app/gui/settings.cpp app/gui/replay_script.cpp fuzz/harness.cpp)
+  core/label/assignment.cpp core/correspond/model_file.cpp core/correspond/network_shape.cpp
+  core/correspond/features.cpp app/gui/settings.cpp app/gui/replay_script.cpp fuzz/harness.cpp)
 set(FUZZ_LINK_ONLY_SOURCES
   core/label/features.cpp core/label/aabb_cgal.cpp core/label/face_graph.cpp core/label/graph_cut.cpp
   core/label/train.cpp core/label/apply.cpp
   core/label/joint.cpp core/geodesic/heat_solver.cpp core/geodesic/intrinsic_triangulation.cpp
-  core/geodesic/mesh_topology.cpp core/mesh/adjacency.cpp)
+  core/geodesic/mesh_topology.cpp core/mesh/adjacency.cpp core/correspond/graph.cpp)
 list(TRANSFORM FUZZ_READER_SOURCES PREPEND "${GRAFT_ROOT}/")
 list(TRANSFORM FUZZ_LINK_ONLY_SOURCES PREPEND "${GRAFT_ROOT}/")
 set(FUZZ_DEPENDENCIES Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb
@@ -60,7 +61,8 @@ target_compile_options(fuzz_core PRIVATE ${GRAFT_FUZZ_SANITIZE})
 target_link_libraries(fuzz_core PUBLIC fuzz_link_only)
 
 # One executable per harness of fuzz/harness.cpp.
-set(GRAFT_FUZZ_TARGETS off obj ply stl psb_labels seg_labels selection cache_entry store_segment model settings replay_script)
+set(GRAFT_FUZZ_TARGETS off obj ply stl psb_labels seg_labels selection cache_entry store_segment model correspond_model
+                       settings replay_script)
 foreach(target ${GRAFT_FUZZ_TARGETS})
   add_executable(fuzz_${target} fuzzer.cpp)
   set_target_properties(fuzz_${target} PROPERTIES UNITY_BUILD OFF)

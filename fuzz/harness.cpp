@@ -11,6 +11,7 @@
 
 #include "app/gui/replay_script.hpp"
 #include "app/gui/settings.hpp"
+#include "core/correspond/model.hpp"
 #include "core/label/model.hpp"
 #include "core/mesh/io.hpp"
 #include "core/semantic/cache.hpp"
@@ -177,6 +178,34 @@ void model(const std::uint8_t* data, std::size_t size) {
   expect_input_errors_only([&] { label::load_model(p); });
 }
 
+// The correspondence model file. Each input is read twice: as it is, and with its last 8 bytes
+// replaced by the FNV-1a checksum of the bytes before them, so that a mutated header or weight
+// reaches the parser instead of stopping at the checksum. What loads must hold what the network
+// and the map rely on without checking again.
+void correspond_model(const std::uint8_t* data, std::size_t size) {
+  auto check = [](const fs::path& p) {
+    const correspond::CorrespondModel m = correspond::load_correspond_model(p);
+    const auto expected = correspond::expected_weight_shapes(m.shape);
+    if (expected.size() != m.weights.size()) std::abort();
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      std::size_t count = 1;
+      for (auto d : m.weights[i].shape) count *= static_cast<std::size_t>(d);
+      if (expected[i].second != m.weights[i].shape || count != m.weights[i].data.size()) std::abort();
+    }
+    const int n = m.reference.num_vertices();
+    if (n != m.shape.reference_vertices) std::abort();
+    for (const Tri& t : m.reference.faces)
+      for (int v : t)
+        if (v < 0 || v >= n) std::abort();
+  };
+  expect_input_errors_only([&] { check(put("model.gcm", data, size)); });
+  if (size < 8) return;
+  std::vector<std::uint8_t> fixed(data, data + size);
+  const std::uint64_t sum = correspond::fnv1a64(fixed.data(), size - 8);
+  std::memcpy(fixed.data() + size - 8, &sum, 8);
+  expect_input_errors_only([&] { check(put("model_fixed.gcm", fixed.data(), size)); });
+}
+
 // Settings never fail: a bad file is the defaults and a warning.
 void settings(const std::uint8_t* data, std::size_t size) {
   const fs::path p = put("settings.json", data, size);
@@ -208,10 +237,19 @@ void replay_script(const std::uint8_t* data, std::size_t size) {
 
 const std::vector<Target>& targets() {
   static const std::vector<Target> all = {
-      {"off", mesh<kOff>},      {"obj", mesh<kObj>},          {"ply", mesh<kPly>},
-      {"stl", mesh<kStl>},      {"psb_labels", psb_labels},   {"seg_labels", seg_labels},
-      {"selection", selection}, {"cache_entry", cache_entry}, {"store_segment", store_segment},
-      {"model", model},         {"settings", settings},       {"replay_script", replay_script},
+      {"off", mesh<kOff>},
+      {"obj", mesh<kObj>},
+      {"ply", mesh<kPly>},
+      {"stl", mesh<kStl>},
+      {"psb_labels", psb_labels},
+      {"seg_labels", seg_labels},
+      {"selection", selection},
+      {"cache_entry", cache_entry},
+      {"store_segment", store_segment},
+      {"model", model},
+      {"correspond_model", correspond_model},
+      {"settings", settings},
+      {"replay_script", replay_script},
   };
   return all;
 }

@@ -118,7 +118,8 @@ CorrespondModel load_correspond_model(const fs::path& path) {
         const std::uint64_t left = (bytes.size() - 8 - offset) / 4;
         std::uint64_t count = 1;
         for (auto s : nt.shape) {
-          if (s < 0 || s > (1 << 26))
+          // No network has an empty tensor: a zero dimension is damage, as is a huge one.
+          if (s < 1 || s > (1 << 26))
             throw InputError(where + ": correspondence model tensor '" + nt.name + "' has a bad shape");
           // Checked per dimension, so that the product cannot overflow past the file's size.
           count *= static_cast<std::uint64_t>(s);
