@@ -171,5 +171,33 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
                             out, "no labels");
 }
 
+// --resume continues a checkpoint's step count and loss log (here a finished 2-step model put
+// where the checkpoint goes, so without Adam's state: a warning, not an error); a checkpoint of
+// another network is one error line, and no model is written.
+TEST(CliCorrespond, ResumesACheckpointAndRefusesAnotherNetworks) {
+  const auto& f = correspond_split_fixture();
+  const fs::path model = trained_correspond_model(2);
+  const fs::path dir = test::temp_dir("cli_correspond_resume");
+  const std::string train = "correspond train --db " + q(f.dir / "split" / "train") + " --features xyz --threads 1 ";
+  fs::copy_file(model, dir / "r.gcm.checkpoint");
+  // Another rate than the checkpoint's 3e-3: a run that ignored the checkpoint would log another
+  // loss at step 2.
+  const auto r = run_graft(train + "--out " + q(dir / "r.gcm") + " --steps 4 --lr 1e-3 --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE((r.out + r.err).find("Adam's moments restart"), std::string::npos) << r.out << r.err;
+  // Steps 1-2 are the checkpoint's log (its losses), 3-4 the resumed run's.
+  const auto log = nlohmann::json::parse(test::read_file(dir / "r.gcm.log.json"));
+  const auto before = nlohmann::json::parse(test::read_file(model.string() + ".log.json"));
+  ASSERT_EQ(log["steps"].size(), 4u);
+  ASSERT_EQ(before["steps"].size(), 2u);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(log["steps"][i], before["steps"][i]) << i;
+  EXPECT_EQ(log["steps"][3]["step"], 4);
+  EXPECT_FALSE(fs::exists(dir / "r.gcm.checkpoint"));
+
+  fs::copy_file(model, dir / "m.gcm.checkpoint");
+  expect_correspond_refused(train + "--out " + q(dir / "m.gcm") + " --steps 4 --resume --architecture multi",
+                            dir / "m.gcm", "the checkpoint's network differs");
+}
+
 }  // namespace
 }  // namespace graft
