@@ -1,4 +1,4 @@
-// Descriptor benchmarks (issue 2): the whole per-label descriptor of a mesh, exact and heat,
+// Descriptor benchmarks (docs/DESCRIPTOR.md): the whole per-label descriptor of a mesh, exact and heat,
 // with the heat method's error against exact beside it.
 #include <cmath>
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Hostile input through the real executable (issue 21): every file, cache, model and script a
+// Hostile input through the real executable (docs/INPUT.md): every file, cache, model and script a
 // hostile user can hand Graft gets one quick `error: ...` line naming the file (and the element),
 // never a hang, a crash, an allocation the file's size does not justify, or library text.
 #include <gtest/gtest.h>
@@ -126,7 +126,7 @@ TEST(HostileInput, FifosAndFoldersAreNotFiles) {
   ASSERT_EQ(::mkfifo((dir / "x_labels.txt").c_str(), 0600), 0);
   fs::create_directories(dir / "folder.off");
   test::write_file(dir / "t.off", kTetra);
-  // Without the fix these block forever on the FIFO's open.
+  // A blocking open would hang here forever on the FIFO.
   auto t = run_limited("descriptor " + q(dir / "x.off") + " --out " + q(dir / "d.csv"));
   expect_one_error(t.r, {"x.off", "not a regular file"});
   t = run_limited("render " + q(dir / "x.off") + " --out " + q(dir / "x.png"));
@@ -386,11 +386,11 @@ TEST(HostileInput, SelectionFilesHoldOneIndexPerLine) {
   expect_one_error(run_graft(render + q(dir / "empty.txt")), {"empty.txt", "the selection is empty"});
 }
 
-// A killed writer must leave a mesh and labels that agree. Before, the labels were written after
-// the mesh was renamed into place, so a kill during that whole write left a new mesh beside old
-// labels; now both are written first and only the two renames remain between them (labels
-// first, the mesh last), a window of microseconds that at most one of 40 kills may hit. The
-// temporaries of killed writers are removed by the next write beside them.
+// A killed writer must leave a mesh and labels that agree. Both are written first and only the
+// two renames remain between them (labels first, the mesh last), a window of microseconds that
+// at most one of 40 kills may hit; labels written after the mesh's rename would leave the whole
+// label write as the window (docs/INPUT.md). The temporaries of killed writers are removed by the
+// next write beside them.
 TEST(HostileInput, MeshAndLabelsAreSavedAsOneUnit) {
   const auto dir = test::temp_dir("hostile_swap_kill");
   const fs::path out = dir / "x.off";

@@ -1,5 +1,5 @@
-// Issue 6 end to end through the real executable: labels learned from the generated bipeds make
-// an unlabeled biped usable for `graft query` and `graft swap`.
+// Learned labeling (docs/LABELING.md) end to end through the real executable: labels learned from
+// the generated bipeds make an unlabeled biped usable for `graft query` and `graft swap`.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -89,8 +89,8 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
   const std::string stem = held.stem().string();
   const auto dir = test::temp_dir("cli_label_e2e");
 
-  // 1. Train on every other biped (fewer rounds and faces than the defaults 250 and 4000: the same
-  // accuracy here, 0.947 vs 0.949 correct faces, at less than half the CPU time).
+  // 1. Train on every other biped (fewer rounds and faces than the defaults 250 and 4000: about the
+  // same accuracy here at less than half the CPU time).
   for (std::size_t i = 0; i + 1 < bipeds.size(); ++i) copy_labeled(bipeds[i], dir / "train");
   auto r = run_graft("label train --db " + q(dir / "train") + " --out " + q(dir / "biped.model.json") +
                      " --rounds 100 --faces-per-mesh 1500");
@@ -111,7 +111,7 @@ TEST(CliLabelEndToEnd, LearnedLabelsOfAHeldOutBipedServeQueryAndSwap) {
 
   // Against its true labels: the area-weighted fraction of correct faces, and Eq. 5 of van Kaick
   // et al. 2011 for the pair (held-out, held-out) -- whether two faces share a predicted label exactly when
-  // they share a true one. Measured: 0.947 correct faces, Eq. 5 0.964 (3252 faces).
+  // they share a true one. The measured figures: docs/LABELING.md, "End to end".
   std::map<std::string, int> space;
   const std::vector<int> want = keyed(truth.labels(), space), got = keyed(labeled.labels(), space);
   const std::vector<double> area = face_areas(truth);

@@ -409,7 +409,7 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
 }
 
 // The window lists what `graft index` would take and says what it leaves out: a FIFO named like a
-// mesh (which once was dropped without a word) and a dangling link, in the status line and in
+// mesh (which must not be dropped without a word) and a dangling link, in the status line and in
 // the database panel.
 TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
   if (!have_default_db()) GTEST_SKIP() << "no default database";

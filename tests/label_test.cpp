@@ -340,8 +340,8 @@ TEST(LabelSplit, CreatureKeysComeFromTheManifest) {
   EXPECT_NE(warnings[0].find("manifest.json"), std::string::npos) << warnings[0];
 }
 
-// The label space of a split is its training meshes' own: a label only a test mesh has is not
-// in the model (it was, from the whole category, before), and its faces count as wrong.
+// The label space of a split is its training meshes' own, not the whole category's: a label only
+// a test mesh has is not in the model, and its faces count as wrong.
 TEST(LabelSplit, EachSplitsModelKnowsOnlyItsTrainingMeshesLabels) {
   SplitOptions o;
   o.splits = 1;

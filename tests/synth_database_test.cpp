@@ -181,7 +181,8 @@ TEST(SynthDefaultDatabase, EveryMeshIsCleanAndFreeOfSelfIntersections) {
 }
 
 // Other seeds: creature 0 of each family at both resolutions (the high-resolution meshes are
-// where folds used to appear). Fewer seeds under the sanitizers, which make meshing slow.
+// where remeshing can fold thin tips: core/synth/creature.cpp). Fewer seeds under the
+// sanitizers, which make meshing slow.
 TEST(SynthDatabase, OtherSeedsGiveCleanMeshesAtBothResolutions) {
   const int last = std::getenv("GRAFT_SANITIZED") ? 2 : 5;
   for (int seed = 2; seed <= last; ++seed) {

@@ -1,4 +1,4 @@
-// The one translation unit that includes libtorch (about 20 s to compile): the network of
+// The one translation unit that includes libtorch (slow to compile): the network of
 // network.hpp, its training and its inference.
 #include <torch/torch.h>
 

@@ -20,15 +20,15 @@ namespace graft::geodesic {
 
 enum class Method {
   Exact,      // our window propagation (ExactSolver): the exact polyhedral distance
-  Heat,       // the heat method (HeatSolver): fast; on PSB Human 1 its mean error per label is
-              // 0.5-1.6 % of the largest distance (max 2-5.5 %; tests/geodesic_heat_test.cpp)
+  Heat,       // the heat method (HeatSolver): fast, approximate (its error against Exact:
+              // docs/DESCRIPTOR.md, tests/geodesic_heat_test.cpp)
   ExactCgal,  // CGAL's Surface_mesh_shortest_path (ExactReferenceSolver): slow reference
 };
 
 // Exact polyhedral geodesics by window propagation (Chen-Han / Xin-Wang style: windows carry an
 // unfolded source, are pruned against the best vertex distances found so far, and saddle or
 // boundary vertices become pseudo-sources). No such solver is packaged in Debian 12 (CGAL's is
-// correct but about 5x slower on many sources), hence our own.
+// correct but slower on many sources: `graft bench --filter geodesic`), hence our own.
 class ExactSolver {
  public:
   explicit ExactSolver(const Surface& surface);

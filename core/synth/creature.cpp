@@ -596,7 +596,7 @@ std::vector<Creature> make_creature_resolutions(const CreatureParams& params, co
       source = &refined;
     }
     // A subdivision whose edges are about the target is as isotropic as the coarser mesh and
-    // needs no remeshing, which also was what folded the thin tips of the finer meshes: CGAL
+    // needs no remeshing, which would also fold the thin tips of the finer meshes: CGAL
     // projects its relaxed vertices onto the nearest input face, and around a tip a few edges
     // round that can be a face of the far side.
     if (subdivided && source_edge < 1.2 * edge)
