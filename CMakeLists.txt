@@ -94,17 +94,28 @@ target_link_libraries(graft_core
 target_compile_definitions(graft_core PUBLIC _USE_MATH_DEFINES)
 target_precompile_headers(graft_core PRIVATE ${GRAFT_PCH_COMMON})
 
-# ---------------------------------------------------------------- graft_correspond
+# ---------------------------------------------------------------- graft_correspond, graft_torch
 # Dense correspondence (TC-NET, core/correspond/). Only the *_torch.cpp files include libtorch
-# (about 20 s a file to compile); the others see the network through network.hpp, which does not.
+# (about 20 s a file to compile); they form the module libgraft_torch.so, which network.cpp loads
+# when the first network is made, so that no executable links libtorch's ~290 libraries and pays
+# for them at every start (network_backend.hpp). The others see the network through network.hpp.
 find_package(Torch REQUIRED)
+add_library(graft_torch MODULE core/correspond/network_torch.cpp core/correspond/network_shape.cpp)
+set_target_properties(graft_torch PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}" UNITY_BUILD OFF)
+target_include_directories(graft_torch PRIVATE ${CMAKE_SOURCE_DIR})
+# Torch's headers are not warning-clean under -Wpedantic: include them as system headers.
+target_include_directories(graft_torch SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graft_torch PRIVATE graft_warnings Eigen3::Eigen "${TORCH_LIBRARIES}")
+
 file(GLOB GRAFT_CORRESPOND_SOURCES CONFIGURE_DEPENDS core/correspond/*.cpp)
+list(FILTER GRAFT_CORRESPOND_SOURCES EXCLUDE REGEX "_torch\\.cpp$")
 add_library(graft_correspond STATIC ${GRAFT_CORRESPOND_SOURCES})
 target_include_directories(graft_correspond PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(graft_correspond PUBLIC graft_core PRIVATE graft_warnings "${TORCH_LIBRARIES}")
-# Torch's headers are not warning-clean under -Wpedantic: include them as system headers.
-target_include_directories(graft_correspond SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(graft_correspond PUBLIC graft_core ${CMAKE_DL_LIBS} PRIVATE graft_warnings)
+target_compile_definitions(graft_correspond PRIVATE GRAFT_TORCH_MODULE_DIR="${CMAKE_BINARY_DIR}")
 target_precompile_headers(graft_correspond PRIVATE ${GRAFT_PCH_COMMON})
+# Whatever links the network gets the module built beside it.
+add_dependencies(graft_correspond graft_torch)
 
 # ---------------------------------------------------------------- glad (OpenGL 3.3 core loader)
 # Generated at build time by Debian's python3-glad; --reproducible keeps it offline.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -169,6 +170,31 @@ TEST(CliCorrespond, RefusesBadModelsHugeMeshesAndMissingLabels) {
   expect_correspond_refused("correspond --source " + q(dir / "bare.off") + " --target " + q(b) + " --out " + q(out) +
                                 " --model " + q(labels_model),
                             out, "no labels");
+}
+
+// libtorch lives in the module libgraft_torch.so (core/correspond/network_backend.hpp): a command
+// that makes no network does not load it (the dynamic loader's own log says what it maps), one
+// that trains does, and without the module the network's commands end in one error line naming it.
+TEST(CliCorrespond, LoadsLibtorchOnlyForTheNetwork) {
+  const auto& f = correspond_split_fixture();
+  const fs::path dir = test::temp_dir("cli_correspond_module");
+  const std::string train =
+      "correspond train --db " + q(f.dir / "split" / "train") + " --features xyz --steps 1 --threads 1 --out ";
+  ::setenv("LD_DEBUG", "files", 1);
+  const auto version = run_graft("--version");
+  const auto trained = run_graft(train + q(dir / "one_step.gcm"));
+  ::unsetenv("LD_DEBUG");
+  ASSERT_EQ(version.exit_code, 0) << version.err;
+  ASSERT_NE(version.err.find("file="), std::string::npos) << "the loader's log is missing: " << version.err;
+  EXPECT_EQ(version.err.find("libtorch"), std::string::npos) << version.err;
+  ASSERT_EQ(trained.exit_code, 0) << trained.err.substr(0, 4000);
+  EXPECT_NE(trained.err.find("libgraft_torch.so"), std::string::npos);
+  EXPECT_NE(trained.err.find("libtorch_cpu"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "one_step.gcm"));
+
+  ::setenv("GRAFT_TORCH_MODULE", (dir / "nowhere" / "libgraft_torch.so").c_str(), 1);
+  expect_correspond_refused(train + q(dir / "refused.gcm"), dir / "refused.gcm", "cannot load libgraft_torch.so");
+  ::unsetenv("GRAFT_TORCH_MODULE");
 }
 
 // --resume continues a checkpoint's step count and loss log (here a finished 2-step model put

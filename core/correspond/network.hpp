@@ -18,7 +18,9 @@
 // up-sampling layer as in Sec. 4.2.
 //
 // This header keeps libtorch out of everything that includes it: the network lives behind a
-// pointer, its weights cross the boundary as plain float arrays.
+// pointer, its weights cross the boundary as plain float arrays, and its code is in the module
+// libgraft_torch.so, loaded when the first network is made (network_backend.hpp); a missing module
+// is a std::runtime_error naming where it was looked for.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -99,7 +101,8 @@ struct StepLoss {
   double accuracy = 0;        // share of the batch's vertices whose argmax is their target
 };
 
-// Sets libtorch's intra-op threads (it starts with one here). 0: the machine's cores.
+// Sets libtorch's intra-op threads (it starts with one here). 0: the machine's cores. Loads the
+// module.
 void set_torch_threads(int threads);
 
 class Network {

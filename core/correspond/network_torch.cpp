@@ -1,5 +1,6 @@
 // The one translation unit that includes libtorch (slow to compile): the network of
-// network.hpp, its training and its inference.
+// network.hpp, its training and its inference. It is built as the module libgraft_torch.so, which
+// network.cpp loads the first time a network is made (network_backend.hpp says why).
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -11,11 +12,10 @@
 #include <thread>
 
 #include "core/correspond/network.hpp"
+#include "core/correspond/network_backend.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::correspond {
-// A named namespace, not an anonymous one: Network::Impl (declared in the header) holds a TcNet,
-// and GCC refuses a member whose type has internal linkage when a unity batch includes this file.
 namespace torch_detail {
 
 // FeaStNet's feature-steered convolution (Verma et al. 2018, Eq. 3-4), over fixed-size
@@ -189,20 +189,6 @@ Batch make_batch(const std::vector<const TrainSample*>& samples, bool multi) {
   return {torch::cat(x), torch::cat(li), torch::cat(lw), torch::cat(tg), level_tensors(inputs, multi)};
 }
 
-}  // namespace torch_detail
-
-using namespace torch_detail;
-
-struct Network::Impl {
-  NetShape shape;
-  TcNet net{nullptr};
-  // Kept across train() calls and restored from a checkpoint: Adam's step counts and moments.
-  std::unique_ptr<torch::optim::Adam> adam;
-  std::vector<NamedTensor> pending_state;  // set before the optimizer exists, applied on creation
-};
-
-namespace torch_detail {
-
 std::string adam_state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
 
 NamedTensor tensor_to_named(const std::string& name, const torch::Tensor& t) {
@@ -250,18 +236,31 @@ void install_adam_state(torch::optim::Adam& adam, TcNet& net, const std::vector<
                      " tensors name no weight of the network");
 }
 
-}  // namespace torch_detail
+class TorchNetwork final : public NetworkBackend {
+ public:
+  TorchNetwork(const NetShape& shape, std::uint64_t seed);
+  void train(const std::vector<TrainSample>& samples, const TrainOptions& options,
+             const std::function<bool(const StepLoss&)>& on_step) override;
+  Candidates predict(const NetInput& input, int top_k) override;
+  std::vector<NamedTensor> weights() const override;
+  void set_weights(const std::vector<NamedTensor>& weights) override;
+  std::vector<NamedTensor> optimizer_state() const override;
+  void set_optimizer_state(const std::vector<NamedTensor>& state) override;
 
-void set_torch_threads(int threads) {
-  torch::set_num_threads(threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
-}
+ private:
+  NetShape shape_;
+  TcNet net_{nullptr};
+  // Kept across train() calls and restored from a checkpoint: Adam's step counts and moments.
+  std::unique_ptr<torch::optim::Adam> adam_;
+  std::vector<NamedTensor> pending_state_;  // set before the optimizer exists, applied on creation
+};
 
-Network::Network(const NetShape& shape, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
+TorchNetwork::TorchNetwork(const NetShape& shape, std::uint64_t seed) {
   const auto expected = expected_weight_shapes(shape);  // throws for a shape no network has
   torch::manual_seed(seed);
-  impl_->shape = shape;
-  impl_->net = TcNet(shape);
-  const auto params = impl_->net->named_parameters();
+  shape_ = shape;
+  net_ = TcNet(shape);
+  const auto params = net_->named_parameters();
   bool same = params.size() == expected.size();
   for (std::size_t i = 0; same && i < params.size(); ++i) {
     const auto& p = params[i];
@@ -270,26 +269,21 @@ Network::Network(const NetShape& shape, std::uint64_t seed) : impl_(std::make_un
   }
   if (!same) throw std::logic_error("correspondence network: expected_weight_shapes disagrees with the modules");
 }
-Network::~Network() = default;
-Network::Network(Network&&) noexcept = default;
-Network& Network::operator=(Network&&) noexcept = default;
 
-const NetShape& Network::shape() const { return impl_->shape; }
-
-void Network::train(const std::vector<TrainSample>& samples, const TrainOptions& o,
-                    const std::function<bool(const StepLoss&)>& on_step) {
+void TorchNetwork::train(const std::vector<TrainSample>& samples, const TrainOptions& o,
+                         const std::function<bool(const StepLoss&)>& on_step) {
   if (samples.empty()) throw InputError("correspondence training: no training meshes");
   torch::manual_seed(o.seed + static_cast<std::uint64_t>(o.first_step));
-  TcNet& net = impl_->net;
-  const bool multi = impl_->shape.architecture == Architecture::MultiScale;
+  TcNet& net = net_;
+  const bool multi = shape_.architecture == Architecture::MultiScale;
   net->train();
-  if (!impl_->adam) {
-    impl_->adam = std::make_unique<torch::optim::Adam>(
+  if (!adam_) {
+    adam_ = std::make_unique<torch::optim::Adam>(
         net->parameters(), torch::optim::AdamOptions(o.learning_rate).weight_decay(o.weight_decay));
-    install_adam_state(*impl_->adam, net, impl_->pending_state);
-    impl_->pending_state.clear();
+    install_adam_state(*adam_, net, pending_state_);
+    pending_state_.clear();
   }
-  torch::optim::Adam& adam = *impl_->adam;
+  torch::optim::Adam& adam = *adam_;
   for (auto& group : adam.param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).weight_decay(o.weight_decay);
   // The order of the meshes: a fresh permutation per pass, from the seed alone, so that a resumed
@@ -340,11 +334,11 @@ void Network::train(const std::vector<TrainSample>& samples, const TrainOptions&
   }
 }
 
-std::vector<NamedTensor> Network::optimizer_state() const {
-  if (!impl_->adam) return impl_->pending_state;
+std::vector<NamedTensor> TorchNetwork::optimizer_state() const {
+  if (!adam_) return pending_state_;
   std::vector<NamedTensor> out;
-  const auto& state = impl_->adam->state();
-  for (const auto& item : impl_->net->named_parameters()) {
+  const auto& state = adam_->state();
+  for (const auto& item : net_->named_parameters()) {
     const auto it = state.find(adam_state_key(item.value()));
     if (it == state.end()) continue;
     const auto& ps = static_cast<const torch::optim::AdamParamState&>(*it->second);
@@ -359,27 +353,27 @@ std::vector<NamedTensor> Network::optimizer_state() const {
   return out;
 }
 
-void Network::set_optimizer_state(const std::vector<NamedTensor>& state) {
+void TorchNetwork::set_optimizer_state(const std::vector<NamedTensor>& state) {
   // Checked now against a throwaway optimizer, so that a bad checkpoint is refused when it is
   // loaded rather than at the first step.
-  TcNet& net = impl_->net;
+  TcNet& net = net_;
   torch::optim::Adam probe(net->parameters(), torch::optim::AdamOptions(1e-3));
   install_adam_state(probe, net, state);
-  if (impl_->adam) {
-    impl_->adam->state().clear();
-    install_adam_state(*impl_->adam, net, state);
+  if (adam_) {
+    adam_->state().clear();
+    install_adam_state(*adam_, net, state);
   } else {
-    impl_->pending_state = state;
+    pending_state_ = state;
   }
 }
 
-Candidates Network::predict(const NetInput& input, int top_k) const {
+Candidates TorchNetwork::predict(const NetInput& input, int top_k) {
   torch::NoGradGuard guard;
-  TcNet& net = impl_->net;
+  TcNet& net = net_;
   net->eval();
   const torch::Tensor x = feature_tensor(input.features);
   const torch::Tensor logits =
-      net->forward(x, level_tensors({&input}, impl_->shape.architecture == Architecture::MultiScale)).first;
+      net->forward(x, level_tensors({&input}, shape_.architecture == Architecture::MultiScale)).first;
   const int k = std::min<int>(top_k, static_cast<int>(logits.size(1)));
   const auto [values, indices] = torch::softmax(logits, 1).topk(k, 1, true, true);
   Candidates c;
@@ -397,9 +391,9 @@ Candidates Network::predict(const NetInput& input, int top_k) const {
   return c;
 }
 
-std::vector<NamedTensor> Network::weights() const {
+std::vector<NamedTensor> TorchNetwork::weights() const {
   std::vector<NamedTensor> out;
-  for (const auto& item : impl_->net->named_parameters()) {
+  for (const auto& item : net_->named_parameters()) {
     const torch::Tensor t = item.value().detach().contiguous().to(torch::kFloat);
     NamedTensor nt;
     nt.name = item.key();
@@ -410,9 +404,9 @@ std::vector<NamedTensor> Network::weights() const {
   return out;
 }
 
-void Network::set_weights(const std::vector<NamedTensor>& weights) {
+void TorchNetwork::set_weights(const std::vector<NamedTensor>& weights) {
   torch::NoGradGuard guard;
-  auto params = impl_->net->named_parameters();
+  auto params = net_->named_parameters();
   if (weights.size() != params.size())
     throw InputError("correspondence model: " + std::to_string(weights.size()) + " weight tensors, the network has " +
                      std::to_string(params.size()));
@@ -426,4 +420,15 @@ void Network::set_weights(const std::vector<NamedTensor>& weights) {
   }
 }
 
+}  // namespace torch_detail
 }  // namespace graft::correspond
+
+// The module's entry points (network_backend.hpp), found by name.
+extern "C" graft::correspond::NetworkBackend* graft_torch_make_network(const graft::correspond::NetShape* shape,
+                                                                       std::uint64_t seed) {
+  return new graft::correspond::torch_detail::TorchNetwork(*shape, seed);
+}
+
+extern "C" void graft_torch_set_threads(int threads) {
+  torch::set_num_threads(threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+}
