@@ -14,7 +14,7 @@ struct FuseOptions {
   double elasticity = 0.5;    // 0..1: support of the partial transforms shrinks by (1 - e) per iteration
   int iterations = 5;         // soft ICP iterations, the two parts moving alternately (author's code: 5)
   double band = 0.0;          // snapping band width in mesh units; 0: the measured overlap width
-  int window = 0;             // seam vertices each local rigid transform is fitted over; 0: loop / 6
+  int window = 0;             // seam vertices each local rigid transform is fitted over; 0: loop / 12
   MatchWeights weights;       // Eq. 8 for the snapping correspondences
   bool remesh = true;         // isotropic re-meshing + fairing of the seam band (CGAL)
   int remesh_iterations = 3;  // CGAL isotropic_remeshing iterations

@@ -313,27 +313,47 @@ IcpRun run_icp(const Features& input, const std::vector<int>& loop_in, const Fea
   return run;
 }
 
-}  // namespace
-
-// The alignment in its order (ring choice, coarse fit, the side, the two alignments compared, the
-// clamp), marked below, over the hole's and the patch's frames every step shares.
-// NOLINTNEXTLINE(readability-function-size): see above.
-Alignment align_patch(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
-                      const AlignOptions& o) {
-  const Hole& h = cut.holes.at(hole);
-  std::vector<int> loop_in;
+// What every step of one alignment shares: the hole's loop and frame, the ring chosen, the coarse
+// start and the terms of Eq. 8 that do not move with the transform.
+struct AlignFrame {
+  std::vector<int> loop_in;  // the hole's loop, input vertices
   std::vector<Vec3> loop_pts;
-  for (int v : h.loop) {
-    loop_in.push_back(cut.source[v]);
-    loop_pts.push_back(input.position[cut.source[v]]);
-  }
-  const Vec3 loop_center = mean_of(loop_pts);
-  double radius = 0.0;
-  for (const auto& p : loop_pts) radius += (p - loop_center).norm();
-  radius = std::max(radius / static_cast<double>(loop_pts.size()), 1e-12);
+  Vec3 loop_center = Vec3::Zero();
+  double radius = 0.0;    // the loop's mean radius (Eq. 8's unit)
+  std::vector<int> ring;  // the ring chosen, target vertices
+  std::vector<Vec3> ring_pts;
+  Vec3 inner_centroid = Vec3::Zero();  // area-weighted centroid of the patch inside the ring, target coordinates
+  double coarse_scale = 1.0;
+  Similarity coarse;
+  Eigen::MatrixXd distance;  // descriptor distances, loop vertex x ring vertex
+  Eigen::MatrixXd fixed;     // static_costs over those
+  // The hole's side: the loop's normal (vector area), signed towards the removed part's centroid,
+  // and how far that centroid stands off the loop's plane, in loop radii.
+  Vec3 hole_normal = Vec3::Zero();
+  double hole_side = 0.0;
 
-  Alignment out;
-  // Eq. 5-6: the ring whose descriptors are closest to the hole boundary's.
+  // How far a transformed patch's centroid stands on the removed part's side, in loop radii.
+  double side(const Similarity& t) const { return (t.apply(inner_centroid) - loop_center).dot(hole_normal) / radius; }
+  IcpRun icp(const Features& input, const Features& target, const Similarity& start, const AlignOptions& o) const {
+    return run_icp(input, loop_in, target, ring, radius, coarse_scale, start, o, fixed);
+  }
+};
+
+void frame_loop(const Features& input, const Cut& cut, const Hole& h, AlignFrame& f) {
+  for (int v : h.loop) {
+    f.loop_in.push_back(cut.source[v]);
+    f.loop_pts.push_back(input.position[cut.source[v]]);
+  }
+  f.loop_center = mean_of(f.loop_pts);
+  double radius = 0.0;
+  for (const auto& p : f.loop_pts) radius += (p - f.loop_center).norm();
+  f.radius = std::max(radius / static_cast<double>(f.loop_pts.size()), 1e-12);
+}
+
+// Eq. 5-6: the ring whose descriptors are closest to the hole boundary's (into out.ring and
+// out.ring_cost); returns the patch's rings, target vertices.
+std::vector<std::vector<int>> choose_ring(const Features& input, const Features& target, const Patch& patch,
+                                          const AlignOptions& o, const AlignFrame& f, Alignment& out) {
   const int depth = *std::max_element(patch.ring.begin(), patch.ring.end());
   const int last = std::max(0, static_cast<int>(std::floor(o.max_ring_depth * depth)));
   std::vector<std::vector<int>> rings(depth + 1);
@@ -344,7 +364,7 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     out.ring = std::min(o.ring, last);
   } else if (o.weights.semantic > 0) {
     double best = std::numeric_limits<double>::infinity();
-    const Rows loop_rows(*input.descriptor, loop_in);
+    const Rows loop_rows(*input.descriptor, f.loop_in);
     for (int i = 0; i <= last; ++i) {
       if (rings[i].size() < 3) break;
       // Per loop vertex, the least distance to the ring.
@@ -357,16 +377,18 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
       }
     }
   }
-  const std::vector<int>& ring = rings[out.ring];
+  return rings;
+}
 
-  // Coarse: scale by the areas the selection and the patch inside the chosen ring cover,
-  // translate the ring's centroid onto the hole boundary's.
+// Coarse: scale by the areas the selection and the patch inside the chosen ring cover, translate
+// the ring's centroid onto the hole boundary's.
+void coarse_fit(const Features& target, const Patch& patch, const Hole& h, int chosen, AlignFrame& f) {
   double inner_area = 0.0;
-  Vec3 inner_centroid = Vec3::Zero();  // area-weighted, target coordinates
+  Vec3 inner_centroid = Vec3::Zero();
   const TriMesh& pt = patch.target->tri();
   for (std::size_t k = 0; k < patch.tris.size(); ++k) {
     const Tri& t = patch.tris[k];
-    if (patch.ring[t[0]] >= out.ring && patch.ring[t[1]] >= out.ring && patch.ring[t[2]] >= out.ring) {
+    if (patch.ring[t[0]] >= chosen && patch.ring[t[1]] >= chosen && patch.ring[t[2]] >= chosen) {
       const double a = pt.calc_face_area(TriMesh::FaceHandle(patch.faces[k]));
       inner_area += a;
       inner_centroid += a *
@@ -376,147 +398,169 @@ Alignment align_patch(const Features& input, const Cut& cut, int hole, const Fea
     }
   }
   if (inner_area > 0) inner_centroid /= inner_area;
-  const double coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
-  std::vector<Vec3> ring_pts;
-  for (int x : ring) ring_pts.push_back(target.position[x]);
-  Similarity coarse;
-  coarse.scale = coarse_scale;
-  coarse.translation = loop_center - coarse_scale * mean_of(ring_pts);
+  f.inner_centroid = inner_centroid;
+  f.coarse_scale = std::sqrt(h.area / std::max(inner_area, 1e-300));
+  for (int x : f.ring) f.ring_pts.push_back(target.position[x]);
+  f.coarse.scale = f.coarse_scale;
+  f.coarse.translation = f.loop_center - f.coarse_scale * mean_of(f.ring_pts);
+}
 
-  Eigen::MatrixXd distance;
+void frame_costs_and_side(const Features& input, const Features& target, const Hole& h, const AlignOptions& o,
+                          AlignFrame& f) {
   if (o.weights.semantic != 0) {
-    distance = row_distances(Rows(*input.descriptor, loop_in), Rows(*target.descriptor, ring));
+    f.distance = row_distances(Rows(*input.descriptor, f.loop_in), Rows(*target.descriptor, f.ring));
   } else {
-    distance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(loop_in.size()), static_cast<Eigen::Index>(ring.size()));
+    f.distance =
+        Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(f.loop_in.size()), static_cast<Eigen::Index>(f.ring.size()));
   }
-  const Eigen::MatrixXd fixed = static_costs(o.weights, radius, input, loop_in, target, ring, distance);
-  // The hole's side: the loop's normal (vector area), signed towards the removed part's centroid.
+  f.fixed = static_costs(o.weights, f.radius, input, f.loop_in, target, f.ring, f.distance);
   Vec3 hole_normal = Vec3::Zero();
+  const std::vector<Vec3>& loop_pts = f.loop_pts;
   for (std::size_t k = 0; k < loop_pts.size(); ++k) {
-    hole_normal += (loop_pts[k] - loop_center).cross(loop_pts[(k + 1) % loop_pts.size()] - loop_center);
+    hole_normal += (loop_pts[k] - f.loop_center).cross(loop_pts[(k + 1) % loop_pts.size()] - f.loop_center);
   }
   if (hole_normal.norm() > 0) hole_normal.normalize();
-  double hole_side = (h.centroid - loop_center).dot(hole_normal) / radius;
+  double hole_side = (h.centroid - f.loop_center).dot(hole_normal) / f.radius;
   if (hole_side < 0) {
     hole_normal = -hole_normal;
     hole_side = -hole_side;
   }
-  auto side = [&](const Similarity& t) { return (t.apply(inner_centroid) - loop_center).dot(hole_normal) / radius; };
+  f.hole_normal = hole_normal;
+  f.hole_side = hole_side;
+}
 
-  // A part that stands off its rim (a head, a leg) has a direction to keep; a shallow patch (a
-  // disk painted on a cheek) has none, and its seam is all there is to fit.
-  auto from_region = [&](Alignment& r) {
-    const RegionFit region = fit_region(input, cut, hole, target, patch, r.ring, coarse_scale);
-    if (region.ok) {
-      r.from_region = true;
-      // The part's direction under a transform: rim centre to the new part's centroid.
-      auto direction = [&](const Similarity& t) {
-        const Vec3 d = t.apply(inner_centroid) - loop_center;
-        return d.norm() > 0 ? Vec3(d.normalized()) : d;
-      };
-      const Vec3 goal = direction(region.transform);
-      auto turn = [&](const Similarity& t) {
-        return std::acos(std::clamp(direction(t).dot(goal), -1.0, 1.0)) * 180.0 / M_PI;
-      };
-      // The rim ICP refines the seam from the region's fit, and is kept only within a bounded
-      // rotation of it: every rotation the rim leaves free (a round rim's twist and tilts) stays
-      // the region's.
-      bool found = false;
-      IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, region.transform, o, fixed);
-      const double rotated =
-          Eigen::AngleAxisd(best.transform.rotation * region.transform.rotation.transpose()).angle() * 180.0 / M_PI;
-      if (rotated <= o.max_turn_deg) {
-        r.turn_deg = turn(best.transform);
-        found = true;
-      }
-      if (!found) {
-        // The rim fit turns the part further than allowed: its rotation clamped to the bound (the
-        // same axis, `max_turn_deg` of angle from the region's), its scale kept, and the ring's
-        // centre put where the rim fit put it. The seam's soft ICP closes the rest.
-        const Eigen::AngleAxisd delta(best.transform.rotation * region.transform.rotation.transpose());
-        const Vec3 ring_center = mean_of(ring_pts);
-        const Vec3 landed = best.transform.apply(ring_center);
-        Similarity clamped = best.transform;
-        clamped.rotation = Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() *
-                           region.transform.rotation;
-        clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
-        best.transform = clamped;
-        best.rms = region.rms;
-        r.turn_deg = turn(best.transform);
-        r.rim_refined = false;
-      }
-      r.side = side(best.transform);
-      r.transform = best.transform;
-      r.iterations = best.iterations;
-      r.residual = best.residual;
-      r.rms = best.rms;
-      return true;
-    }
-    return false;
+// A part that stands off its rim (a head, a leg) has a direction to keep: the whole-region fit
+// gives it, and the rim ICP refines the seam from there, kept only within a bounded rotation of
+// it (every rotation the rim leaves free, a round rim's twist and tilts, stays the region's).
+// False when the region gives no fit.
+bool align_from_region(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
+                       const AlignOptions& o, const AlignFrame& f, Alignment& r) {
+  const RegionFit region = fit_region(input, cut, hole, target, patch, r.ring, f.coarse_scale);
+  if (!region.ok) return false;
+  r.from_region = true;
+  // The part's direction under a transform: rim centre to the new part's centroid.
+  auto direction = [&](const Similarity& t) {
+    const Vec3 d = t.apply(f.inner_centroid) - f.loop_center;
+    return d.norm() > 0 ? Vec3(d.normalized()) : d;
   };
-  const bool deep = hole_side >= o.min_region_depth;
-  if (o.whole_region && deep && from_region(out)) return out;
+  const Vec3 goal = direction(region.transform);
+  auto turn = [&](const Similarity& t) {
+    return std::acos(std::clamp(direction(t).dot(goal), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  IcpRun best = f.icp(input, target, region.transform, o);
+  const double rotated =
+      Eigen::AngleAxisd(best.transform.rotation * region.transform.rotation.transpose()).angle() * 180.0 / M_PI;
+  if (rotated <= o.max_turn_deg) {
+    r.turn_deg = turn(best.transform);
+  } else {
+    // The rim fit turns the part further than allowed: its rotation clamped to the bound (the
+    // same axis, `max_turn_deg` of angle from the region's), its scale kept, and the ring's
+    // centre put where the rim fit put it. The seam's soft ICP closes the rest.
+    const Eigen::AngleAxisd delta(best.transform.rotation * region.transform.rotation.transpose());
+    const Vec3 ring_center = mean_of(f.ring_pts);
+    const Vec3 landed = best.transform.apply(ring_center);
+    Similarity clamped = best.transform;
+    clamped.rotation =
+        Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() * region.transform.rotation;
+    clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
+    best.transform = clamped;
+    best.rms = region.rms;
+    r.turn_deg = turn(best.transform);
+    r.rim_refined = false;
+  }
+  r.side = f.side(best.transform);
+  r.transform = best.transform;
+  r.iterations = best.iterations;
+  r.residual = best.residual;
+  r.rms = best.rms;
+  return true;
+}
 
-  IcpRun best = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, o, fixed);
-  std::vector<Similarity> starts{coarse};
+// The new part replaces the removed one, so it lies on the removed part's side of the hole
+// loop. Rim-to-ring matching cannot tell the sides apart (a tube's loop and a ring fit each
+// other as well turned over, normals included): a patch turned over lies inside the kept part.
+// Then each start is tried again turned half round an axis in the loop's plane, and the best run
+// on the removed part's side is kept (none: `best` as it was). True when turned.
+bool turn_to_removed_side(const Features& input, const Features& target, const AlignOptions& o, const AlignFrame& f,
+                          const std::vector<Similarity>& starts, IcpRun& best) {
+  // Half turn about the axis from the loop's centre towards its first vertex (in the plane).
+  Vec3 axis = f.loop_pts[0] - f.loop_center;
+  axis -= axis.dot(f.hole_normal) * f.hole_normal;
+  if (axis.norm() <= 0) return false;
+  axis.normalize();
+  const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, axis).toRotationMatrix();
+  bool found = false;
+  IcpRun turned_best;
+  for (const Similarity& s0 : starts) {
+    Similarity t = s0;
+    t.rotation = half * s0.rotation;
+    t.translation = half * (s0.translation - f.loop_center) + f.loop_center;
+    const IcpRun run = f.icp(input, target, t, o);
+    if (f.side(run.transform) > 0 && (!found || run.residual < turned_best.residual)) {
+      turned_best = run;
+      found = true;
+    }
+  }
+  if (found) best = turned_best;
+  return found;
+}
+
+// The rim alone (the paper's Sec. 6.1): ICP from the coarse start and, with descriptors, from a
+// start whose first pairs come from the descriptors alone; then the removed part's side.
+void align_by_rim(const Features& input, const Features& target, const AlignOptions& o, const AlignFrame& f,
+                  Alignment& out) {
+  IcpRun best = f.icp(input, target, f.coarse, o);
+  std::vector<Similarity> starts{f.coarse};
   if (o.weights.semantic > 0) {
-    // A second start whose first pairs come from the descriptors alone: it finds the rotation
-    // when the coarse start is far off (a target in another pose or orientation).
+    // The descriptor-only start finds the rotation when the coarse start is far off (a target in
+    // another pose or orientation).
     AlignOptions semantic_only = o;
     semantic_only.weights = {0.0, 0.0, 0.0, 1.0};
     semantic_only.max_iterations = 1;
-    const IcpRun seed = run_icp(input, loop_in, target, ring, radius, coarse_scale, coarse, semantic_only,
-                                static_costs(semantic_only.weights, radius, input, loop_in, target, ring, distance));
-    const IcpRun other = run_icp(input, loop_in, target, ring, radius, coarse_scale, seed.transform, o, fixed);
+    const IcpRun seed =
+        run_icp(input, f.loop_in, target, f.ring, f.radius, f.coarse_scale, f.coarse, semantic_only,
+                static_costs(semantic_only.weights, f.radius, input, f.loop_in, target, f.ring, f.distance));
+    const IcpRun other = f.icp(input, target, seed.transform, o);
     if (other.residual < best.residual) best = other;
     starts.push_back(seed.transform);
   }
-  // The new part replaces the removed one, so it lies on the removed part's side of the hole
-  // loop. Rim-to-ring matching cannot tell the sides apart (a tube's loop and a ring fit each
-  // other as well turned over, normals included): a patch turned over lies inside the kept
-  // part. Then each start is tried again turned half round an axis in the loop's plane, and the
-  // best run on the removed part's side is kept (none: the best run, as before).
-  out.side = side(best.transform);
-  if (hole_side > kSideMargin && out.side < 0) {
-    // Half turn about the axis from the loop's centre towards its first vertex (in the plane).
-    Vec3 axis = loop_pts[0] - loop_center;
-    axis -= axis.dot(hole_normal) * hole_normal;
-    if (axis.norm() > 0) {
-      axis.normalize();
-      const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, axis).toRotationMatrix();
-      bool found = false;
-      IcpRun turned_best;
-      for (const Similarity& s0 : starts) {
-        Similarity t = s0;
-        t.rotation = half * s0.rotation;
-        t.translation = half * (s0.translation - loop_center) + loop_center;
-        const IcpRun run = run_icp(input, loop_in, target, ring, radius, coarse_scale, t, o, fixed);
-        if (side(run.transform) > 0 && (!found || run.residual < turned_best.residual)) {
-          turned_best = run;
-          found = true;
-        }
-      }
-      if (found) {
-        best = turned_best;
-        out.side = side(best.transform);
-        out.turned = true;
-      }
-    }
+  out.side = f.side(best.transform);
+  if (f.hole_side > kSideMargin && out.side < 0 && turn_to_removed_side(input, target, o, f, starts, best)) {
+    out.side = f.side(best.transform);
+    out.turned = true;
   }
   out.transform = best.transform;
   out.iterations = best.iterations;
   out.residual = best.residual;
   out.rms = best.rms;
+}
+
+}  // namespace
+
+Alignment align_patch(const Features& input, const Cut& cut, int hole, const Features& target, const Patch& patch,
+                      const AlignOptions& o) {
+  const Hole& h = cut.holes.at(hole);
+  AlignFrame f;
+  frame_loop(input, cut, h, f);
+  Alignment out;
+  const std::vector<std::vector<int>> rings = choose_ring(input, target, patch, o, f, out);
+  f.ring = rings[out.ring];
+  coarse_fit(target, patch, h, out.ring, f);
+  frame_costs_and_side(input, target, h, o, f);
+
+  const bool deep = f.hole_side >= o.min_region_depth;
+  if (o.whole_region && deep && align_from_region(input, cut, hole, target, patch, o, f, out)) return out;
+  align_by_rim(input, target, o, f, out);
   // Between a cap and a part (a short thick leg, a stub of a fin) neither fit is sure to hold: both
   // are made, and the one whose part points closer to where the removed part did is kept.
-  if (o.whole_region && !deep && hole_side >= o.min_compared_depth) {
-    const Vec3 removed = (h.centroid - loop_center).normalized();
+  if (o.whole_region && !deep && f.hole_side >= o.min_compared_depth) {
+    const Vec3 removed = (h.centroid - f.loop_center).normalized();
     auto off = [&](const Alignment& r) {
-      const Vec3 d = r.transform.apply(inner_centroid) - loop_center;
+      const Vec3 d = r.transform.apply(f.inner_centroid) - f.loop_center;
       return d.norm() > 0 ? std::acos(std::clamp(d.normalized().dot(removed), -1.0, 1.0)) : M_PI;
     };
     Alignment alt = out;
-    if (from_region(alt) && off(alt) < off(out)) return alt;
+    if (align_from_region(input, cut, hole, target, patch, o, f, alt) && off(alt) < off(out)) return alt;
   }
   return out;
 }
