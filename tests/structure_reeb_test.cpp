@@ -2,6 +2,7 @@
 // (genus one, several components, a plateau), and the sub-part descriptor's invariances.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -101,6 +102,30 @@ TEST(StructureReeb, PlusStarHasACentreAndFourArms) {
   EXPECT_EQ(out[1], 1);
   EXPECT_EQ(out[2], 4);
   EXPECT_NEAR(g.nodes[0].area, g.nodes[1].area, 0.01);
+}
+
+// Where the window draws each node: the plus star's centre node sits at the origin, each arm's
+// node out along its own arm (tips at +-1 on x and y), one per arm.
+TEST(StructureReeb, NodeCentroidsSitOnTheirPatches) {
+  const Surface s = test::plus_star();
+  const Mesh mesh = Mesh::from_surface(s);
+  const auto g = graph_of(s, Function::Geodesic, true);
+  ASSERT_EQ(g.nodes.size(), 5u);
+  const std::vector<Vec3> c = structure::node_centroids(mesh, g);
+  ASSERT_EQ(c.size(), 5u);
+  EXPECT_LT(c[0].norm(), 0.05);
+  std::vector<int> arms;  // 0: +x, 1: -x, 2: +y, 3: -y
+  for (int k = 1; k < 5; ++k) {
+    EXPECT_GT(c[k].head<2>().norm(), 0.4) << k;
+    EXPECT_LT(c[k].head<2>().norm(), 1.0) << k;
+    EXPECT_LT(std::abs(c[k].z()), 0.05) << k;
+    arms.push_back(std::abs(c[k].x()) > std::abs(c[k].y()) ? (c[k].x() > 0 ? 0 : 1) : (c[k].y() > 0 ? 2 : 3));
+  }
+  std::sort(arms.begin(), arms.end());
+  EXPECT_EQ(arms, (std::vector<int>{0, 1, 2, 3}));
+  // A graph of another mesh is refused, not read out of bounds.
+  const Mesh small = Mesh::from_surface(test::capsule(0.5, 0.3, 0.15));
+  EXPECT_THROW(structure::node_centroids(small, g), InputError);
 }
 
 TEST(StructureReeb, TorusOfGenusOneGivesAValidGraph) {

@@ -360,6 +360,7 @@ void App::collect_jobs() {
   handle_drops();
   if (session.poll_swap()) report_swap();
   if (session.poll_labeling()) report_labeling();
+  if (session.poll_label_from()) report_label_from();
   if (session.poll_query()) {
     ++ui.results_generation;
     thumbs->drop("r:");
@@ -426,6 +427,7 @@ void App::draw_panels() {
   ImGui::SetNextWindowSize(ImVec2(kRightWidth, io.DisplaySize.y - kStatusHeight));
   ImGui::Begin("Results", nullptr, kDockedFlags);
   results_panel(*this);
+  structure_panel(*this);
   ellipsoid_panel(*this);
   ImGui::Separator();
   swap_panel(*this);
@@ -435,6 +437,7 @@ void App::draw_panels() {
 
   help_window(*this);
   status_bar(*this);
+  structure_overlay(*this);
 }
 
 void App::draw_frame() {

@@ -65,6 +65,9 @@ class App {
   void start_labeling(const std::string& model);
   void report_labeling();
   void relabel(const std::string& name);
+  // "Label from this mesh" (the picked result's, through the structural matching; panels/structure_panel.cpp).
+  void start_label_from();
+  void report_label_from();
   void export_mesh();  // to ui.export_path
   void save_session(const fs::path& file);
   void save_screenshot(const fs::path& path) { render::write_png(read_frame(), path); }

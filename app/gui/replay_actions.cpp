@@ -180,6 +180,28 @@ const std::map<std::string, Action>& actions() {
          if (v != "on" && v != "off") throw InputError("structural takes on or off, not '" + v + "'");
          app.session.structural = v == "on";
        }},
+      // graph on|off: the Reeb graph over the meshes; on waits for the open mesh's graph, so that
+      // a screenshot after it shows the graph.
+      {"graph",
+       [](App& app, Line& line) {
+         std::string v;
+         line.need(v, "on|off");
+         if (v != "on" && v != "off") throw InputError("graph takes on or off, not '" + v + "'");
+         app.ui.show_graph = v == "on";
+         if (!app.ui.show_graph) return;
+         if (!app.session.has_mesh()) throw InputError("graph: no mesh is open");
+         app.session.wait_mesh_graph();
+         if (!app.session.mesh_graph_error().empty()) throw InputError("graph: " + app.session.mesh_graph_error());
+       }},
+      // label_from: the picked result's mesh labels the open one through the structural matching.
+      {"label_from",
+       [](App& app, Line&) {
+         app.start_label_from();
+         if (app.status.error) throw InputError(app.status.text);
+         app.session.wait_label_from();
+         app.report_label_from();
+         if (app.status.error) throw InputError(app.status.text);
+       }},
       {"clear", [](App& app, Line&) { app.session.clear_selection(); }},
       {"wait_index", [](App& app, Line&) { app.session.database().wait(); }},
       {"query",

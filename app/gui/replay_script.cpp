@@ -89,7 +89,8 @@ void optional_radius(Args& a) {
 
 // Actions whose argument is the rest of the line (a path may hold spaces; label's may be empty).
 const char* const kRestOfLine[] = {"open", "drop", "label"};
-const char* const kNoArguments[] = {"clear", "wait_index", "query", "accept", "cancel", "undo", "redo", "help", "quit"};
+const char* const kNoArguments[] = {"clear", "wait_index", "query",      "accept", "cancel",
+                                    "undo",  "redo",       "label_from", "help",   "quit"};
 
 // The actions with arguments, each with the checks of its arguments (`erase` takes paint's). A
 // new action of the window (app/gui/replay_actions.cpp) needs its entry here or in the lists
@@ -124,6 +125,12 @@ const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
        [](Args& a) {
          const std::string& v = a.word("on|off");
          if (v != "on" && v != "off") throw InputError("`structural`: '" + quote_excerpt(v) + "' is not on or off");
+       }},
+      // The Reeb graph drawn over the meshes (the structural panel's "Reeb graph" box).
+      {"graph",
+       [](Args& a) {
+         const std::string& v = a.word("on|off");
+         if (v != "on" && v != "off") throw InputError("`graph`: '" + quote_excerpt(v) + "' is not on or off");
        }},
       // The results' precise - loose slider.
       {"answer_scale", [](Args& a) { a.number("S", kMinAnswerScale, kMaxAnswerScale); }},

@@ -53,6 +53,14 @@ class Scene {
   render::Viewport draw(GLuint fbo, int fw, int fh, float sx, float sy);
 
   render::OrbitCamera& camera() { return camera_; }
+  const render::OrbitCamera& camera() const { return camera_; }
+  // The picked result's (or the swap preview's) camera and part of the view; null without one.
+  const render::OrbitCamera* target_camera() const { return target_ ? &target_camera_ : nullptr; }
+  Rect target_rect() const {
+    Rect r = source_rect();
+    r.x += r.w;
+    return r;
+  }
   const render::DrawOptions& draw_options() const { return draw_; }
 
  private:

@@ -303,6 +303,7 @@ void Session::start_structural_query() {
           hit.area = a.regions[k].area;
           hit.share = mesh_area > 0 ? hit.area / mesh_area : 0.0;
           hit.vertices = a.regions[k].vertices;
+          hit.nodes = a.nodes;
           out.hits.push_back(std::move(hit));
         }
       }

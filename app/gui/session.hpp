@@ -99,6 +99,7 @@ struct QueryOutcome {
     double mean_q = 0.0;
     double share = 0.0;  // area / the mesh's area
     std::vector<int> vertices;
+    std::vector<std::pair<int, int>> nodes;  // structural: (painted node, its match on this mesh)
   };
   std::vector<Hit> hits;   // every region of every mesh, ranked by select::rank_hits
   double share = 0.0;      // the painted share of its mesh the answers were sized to
@@ -194,6 +195,26 @@ class Session {
   void save(const fs::path& file) const;
   void restore(const fs::path& file);  // throws InputError
 
+  // ---- The structural mode's graph and labels (session_structure.cpp)
+  // The open mesh's Reeb graph, or null until it is built: the first call for a mesh state starts
+  // the build on a worker (0.1-0.6 s for a PSB mesh), a later one returns it once done.
+  std::shared_ptr<const structure::ReebGraph> mesh_graph();
+  void wait_mesh_graph();  // blocks until the open mesh's graph is there (scripts)
+  const std::string& mesh_graph_error() const { return mesh_graph_error_; }
+  // A database mesh's graph, built once and kept (shared with the structural query).
+  std::shared_ptr<const structure::ReebGraph> entry_graph(int entry);
+  // "Label from this mesh": every face of the open mesh gets the label that most of its Reeb
+  // node's matched node on the picked result's mesh carries (structure::transfer_labels; the open
+  // mesh's own labels are never read), as a "label" history entry, on a worker. start_label_from()
+  // checks the inputs (throws InputError: no pick, or the picked mesh has no labels);
+  // poll_label_from() each frame collects it, or the error in label_from_error().
+  void start_label_from();
+  bool label_from_running() const { return label_from_job_.running(); }
+  bool poll_label_from();  // true when the job just ended
+  void wait_label_from();
+  const std::string& label_from_error() const { return label_from_error_; }
+  const std::string& label_from_report() const { return label_from_report_; }  // what the last one did
+
   // How the answers are sized (select::AnswerOptions: scale below 1 precise, above 1 loose).
   select::AnswerOptions answer;
   // Match by structure (core/structure: Reeb graphs of the painted mesh and of each database
@@ -252,6 +273,23 @@ class Session {
   // Last: it is destroyed first, so the labeling worker ends before the members its progress
   // callback writes.
   BackgroundJob<LabelOutcome> label_job_;
+
+  struct GraphOutcome {
+    std::shared_ptr<const Mesh> mesh;  // the state it is the graph of
+    std::shared_ptr<const structure::ReebGraph> graph;
+    std::string error;
+  };
+  GraphOutcome mesh_graph_;
+  std::string mesh_graph_error_;
+  BackgroundJob<GraphOutcome> mesh_graph_job_;
+  struct LabelFromOutcome {
+    std::optional<Labels> labels;
+    std::string error, report;
+  };
+  BackgroundJob<LabelFromOutcome> label_from_job_;
+  std::string label_from_error_, label_from_report_;
+  bool take_mesh_graph(std::optional<GraphOutcome> out);
+  bool take_label_from(std::optional<LabelFromOutcome> out);
 
   // Collect a finished job's result (nothing: still running); true when one was collected.
   bool take_query(std::optional<QueryOutcome> out);

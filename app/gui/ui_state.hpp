@@ -12,6 +12,7 @@ struct UiState {
   std::string database_text;         // the database field (rescanned on Enter)
   std::filesystem::path picker_dir;  // the folder the Browse... dialog lists
   int heat_dim = -1;                 // the descriptor dimension shown as a heat map (-1: off)
+  bool show_graph = false;           // the Reeb graph drawn over the meshes (structure_overlay)
   bool erase_mode = false;           // E: left drag erases
   bool show_help = false;            // F1: the shortcuts window
   bool quit = false;                 // the replay's `quit`

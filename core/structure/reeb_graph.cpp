@@ -442,6 +442,22 @@ ReebGraph build_reeb_graph(const Mesh& mesh, const ReebOptions& options) {
   return g;
 }
 
+std::vector<Vec3> node_centroids(const Mesh& mesh, const ReebGraph& graph) {
+  const ReebFaceGeometry geo = reeb_face_geometry(mesh);
+  std::vector<Vec3> out(graph.nodes.size(), Vec3::Zero());
+  for (std::size_t k = 0; k < graph.nodes.size(); ++k) {
+    double w = 0.0;
+    for (int f : graph.nodes[k].faces) {
+      if (f < 0 || f >= static_cast<int>(geo.area.size()))
+        throw InputError("node_centroids: the graph is not this mesh's");
+      out[k] += geo.area[f] * geo.centroid[f];
+      w += geo.area[f];
+    }
+    if (w > 0.0) out[k] /= w;
+  }
+  return out;
+}
+
 nlohmann::json ReebGraph::to_json() const {
   nlohmann::json j;
   j["plateau"] = plateau;

@@ -76,6 +76,10 @@ ReebGraph build_reeb_graph(const Mesh& mesh, const ReebOptions& options = {});
 // Nodes reachable from each node along the arcs, the node itself included (ascending).
 std::vector<std::vector<int>> descendants(const ReebGraph& graph);
 
+// Each node's patch's area-weighted centroid (where the window draws the node). Throws
+// InputError when a node names a face the mesh lacks.
+std::vector<Vec3> node_centroids(const Mesh& mesh, const ReebGraph& graph);
+
 // The rotation-invariant spherical harmonic descriptor (Kazhdan, Funkhouser and Rusinkiewicz
 // 2003) of a set of faces, on area-weighted surface samples instead of a voxel grid: the samples
 // are centred on their centroid and scaled by their largest radius (each sub-part on its own),
