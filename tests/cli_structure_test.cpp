@@ -36,6 +36,52 @@ nlohmann::json reeb_json(const fs::path& mesh, const std::string& extra, int* ex
   return r.exit_code == 0 ? nlohmann::json::parse(test::read_file(out)) : nlohmann::json();
 }
 
+// The graph cache through the executable: a second run reads the entry (the same graph), a
+// corrupted entry is recomputed and written again, --no-cache neither reads nor writes.
+TEST(CliStructure, ReebGraphsAreCachedAndACorruptEntryIsRecomputed) {
+  const auto dir = test::temp_dir("cli_reeb_cache");
+  const auto mesh = save_surface(test::capsule(), dir / "capsule.off");
+  const fs::path cache = dir / "cache";
+  int code = 0;
+  std::string err;
+  const std::string flags = "--cache-dir " + q(cache);
+  const auto first = reeb_json(mesh, flags, &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_FALSE(first["cached"].get<bool>());
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(cache)) entries.push_back(e.path());
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].extension(), ".greeb");
+  const auto second = reeb_json(mesh, flags, &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_TRUE(second["cached"].get<bool>());
+  EXPECT_EQ(second["nodes"], first["nodes"]);
+  EXPECT_EQ(second["arcs"], first["arcs"]);
+  const std::string good = test::read_file(entries[0]);
+  std::string bad = good;
+  bad[bad.size() / 2] ^= 0x21;
+  test::write_file(entries[0], bad);
+  const auto third = reeb_json(mesh, flags, &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_FALSE(third["cached"].get<bool>());
+  EXPECT_EQ(third["nodes"], first["nodes"]);
+  const auto fourth = reeb_json(mesh, flags, &code, &err);  // the entry was written again
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_TRUE(fourth["cached"].get<bool>());
+  fs::remove_all(cache);
+  const auto off = reeb_json(mesh, flags + " --no-cache", &code, &err);
+  ASSERT_EQ(code, 0) << err;
+  EXPECT_FALSE(off["cached"].get<bool>());
+  EXPECT_FALSE(fs::exists(cache));
+  // match reports which graph came from the cache.
+  const auto r =
+      run_graft("match --source " + q(mesh) + " --target " + q(mesh) + " --json " + q(dir / "m.json") + " " + flags);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto m = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_FALSE(m["cached"]["source"].get<bool>());
+  EXPECT_TRUE(m["cached"]["target"].get<bool>()) << "the source's graph, stored a moment before";
+}
+
 TEST(CliStructure, ReebWritesNodesArcsAndTimings) {
   const auto dir = test::temp_dir("cli_reeb");
   const auto mesh = save_surface(test::capsule(), dir / "capsule.off");

@@ -89,7 +89,7 @@ std::vector<EvalStructureMesh> load_eval_structure_meshes(const EvalStructureArg
       ReebFlags flags = a.flags;
       flags.function = fn;
       const auto t0 = std::chrono::steady_clock::now();
-      m.graph[fn] = structure::build_reeb_graph(m.mesh, flags.resolve());
+      m.graph[fn] = flags.graph(m.mesh);
       m.reeb_ms[fn] = ms_since(t0);
     }
     std::cerr << "eval structure: " << category << " " << p.filename().string() << " (" << m.mesh.num_vertices()

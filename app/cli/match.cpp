@@ -32,12 +32,12 @@ int run_match(const MatchArgs& a) {
   const Mesh target = load_mesh(a.target, lo_target);
   for (const Mesh* m : {&source, &target})
     for (const auto& w : m->warnings) std::cerr << "warning: " << w << "\n";
-  const auto options = a.flags.resolve();
+  bool cached_source = false, cached_target = false;
   auto t0 = std::chrono::steady_clock::now();
-  const structure::ReebGraph gs = structure::build_reeb_graph(source, options);
+  const structure::ReebGraph gs = a.flags.graph(source, &cached_source);
   const double reeb_source = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const structure::ReebGraph gt = structure::build_reeb_graph(target, options);
+  const structure::ReebGraph gt = a.flags.graph(target, &cached_target);
   const double reeb_target = ms_since(t0);
   for (const auto* g : {&gs, &gt})
     for (const auto& w : g->warnings) std::cerr << "warning: " << w << "\n";
@@ -48,6 +48,7 @@ int run_match(const MatchArgs& a) {
   j["function"] = a.flags.function;
   j["structure"] = a.match.structure;
   j["timings_ms"] = {{"reeb_source", reeb_source}, {"reeb_target", reeb_target}, {"match", m.ms}};
+  j["cached"] = {{"source", cached_source}, {"target", cached_target}};  // graphs read from the cache
   if (transfer) {
     const Labels labels = structure::transfer_labels(gs, gt, target, m);
     // Labels first, then the JSON that reports them, each atomically.

@@ -39,7 +39,8 @@ double ms(std::chrono::steady_clock::time_point t0) {
 // lines over core/select that adds its fields to the one JSON object.
 // NOLINTNEXTLINE(readability-function-size): see above.
 int run(const Args& a) {
-  if (a.mode == "structural") return query_structural::run(a.db, a.mesh, a.selection, a.json, a.function);
+  if (a.mode == "structural")
+    return query_structural::run(a.db, a.mesh, a.selection, a.json, a.function, {!a.flags.no_cache, a.flags.cache_dir});
   LoadOptions lo;
   if (!a.labels.empty()) lo.labels = a.labels;
   auto mesh = std::make_shared<Mesh>(load_mesh(a.mesh, lo));

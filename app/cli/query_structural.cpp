@@ -23,7 +23,7 @@ namespace graft::cli::query_structural {
 namespace fs = std::filesystem;
 
 int run(const std::string& db, const std::string& mesh_path, const std::string& selection_path, const std::string& json,
-        const std::string& function) {
+        const std::string& function, const structure::GraphCacheUse& cache) {
   if (!fs::is_directory(db)) throw InputError(db + ": not a folder");
   LoadOptions no_labels;
   no_labels.load_labels = false;
@@ -33,7 +33,7 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
   structure::ReebOptions options;
   options.function = structure::parse_function(function);
   auto t0 = std::chrono::steady_clock::now();
-  const structure::ReebGraph gs = structure::build_reeb_graph(source, options);
+  const structure::ReebGraph gs = structure::cached_reeb_graph(source, options, cache);
   const double reeb_source_ms = ms_since(t0);
   const std::vector<int> painted = structure::painted_nodes(source, gs, selection);
 
@@ -53,7 +53,7 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
       continue;
     }
     t0 = std::chrono::steady_clock::now();
-    const structure::ReebGraph gt = structure::build_reeb_graph(target, options);
+    const structure::ReebGraph gt = structure::cached_reeb_graph(target, options, cache);
     reeb_ms += ms_since(t0);
     const structure::StructuralAnswer a = structure::answer_on(gs, painted, target, gt);
     match_ms += a.match_ms;

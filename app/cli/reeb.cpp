@@ -20,13 +20,15 @@ int run_reeb(const ReebArgs& a) {
   lo.load_labels = false;  // the structure needs none
   const Mesh mesh = load_mesh(a.mesh, lo);
   for (const auto& w : mesh.warnings) std::cerr << "warning: " << w << "\n";
-  const structure::ReebGraph g = structure::build_reeb_graph(mesh, a.flags.resolve());
+  bool cached = false;
+  const structure::ReebGraph g = a.flags.graph(mesh, &cached);
   for (const auto& w : g.warnings) std::cerr << "warning: " << w << "\n";
   nlohmann::json j = g.to_json();
   j["mesh"] = a.mesh;
   j["function"] = a.flags.function;
   j["vertices"] = mesh.num_vertices();
   j["faces_total"] = mesh.num_faces();
+  j["cached"] = cached;  // timings_ms are then those of the stored computation
   if (!a.node_labels.empty()) {
     // The decomposition as a labels file, one label a node, so that `graft render` can show it.
     Labels l;

@@ -8,6 +8,12 @@ structure::ReebOptions ReebFlags::resolve() const {
   return o;
 }
 
+structure::GraphCacheUse ReebFlags::cache() const { return {!no_cache, cache_dir}; }
+
+structure::ReebGraph ReebFlags::graph(const Mesh& mesh, bool* from_cache) const {
+  return structure::cached_reeb_graph(mesh, resolve(), cache(), from_cache);
+}
+
 void add_reeb_flags(CLI::App& cmd, ReebFlags& f) {
   cmd.add_option("--function", f.function, "function sliced: geodesic (integral geodesic) or centroid")
       ->check(CLI::IsMember({"geodesic", "centroid"}))
@@ -22,6 +28,8 @@ void add_reeb_flags(CLI::App& cmd, ReebFlags& f) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd.add_flag("--collapse-chains", f.options.collapse_chains, "merge chains of regular nodes into one");
+  cmd.add_option("--cache-dir", f.cache_dir, "Reeb graph cache folder (default: the descriptor cache's)");
+  cmd.add_flag("--no-cache", f.no_cache, "neither read nor write the Reeb graph cache");
 }
 
 void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {

@@ -279,7 +279,7 @@ void Session::start_structural_query() {
     out.structural = true;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      const structure::ReebGraph source = structure::build_reeb_graph(*mesh, graphs->options());
+      const structure::ReebGraph source = structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk());
       const std::vector<int> painted = structure::painted_nodes(*mesh, source, sel);
       const std::vector<double> areas = vertex_areas(*mesh);
       double painted_area = 0.0, total = 0.0;

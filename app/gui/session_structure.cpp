@@ -17,11 +17,12 @@ std::shared_ptr<const structure::ReebGraph> Session::mesh_graph() {
   // Another state's graph is on its way: this one starts when it has arrived.
   if (mesh_graph_job_.running()) return nullptr;
   const structure::ReebOptions options = graphs_->options();
-  mesh_graph_job_.start(history_.key(), [mesh, options] {
+  const structure::GraphCacheUse disk = graphs_->disk();
+  mesh_graph_job_.start(history_.key(), [mesh, options, disk] {
     GraphOutcome out;
     out.mesh = mesh;
     try {
-      out.graph = std::make_shared<const structure::ReebGraph>(structure::build_reeb_graph(*mesh, options));
+      out.graph = std::make_shared<const structure::ReebGraph>(structure::cached_reeb_graph(*mesh, options, disk));
     } catch (const std::exception& e) {
       out.error = e.what();
     }
@@ -73,8 +74,9 @@ void Session::start_label_from() {
   label_from_job_.start(history_.key(), [mesh, target, source, name, key = e.path.string(), graphs = graphs_] {
     LabelFromOutcome out;
     try {
-      auto src =
-          source ? source : std::make_shared<const structure::ReebGraph>(build_reeb_graph(*mesh, graphs->options()));
+      auto src = source ? source
+                        : std::make_shared<const structure::ReebGraph>(
+                              structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk()));
       const auto tgt = graphs->get(key, *target);
       const structure::Matching m = structure::match_graphs(*src, *tgt);
       out.labels = structure::transfer_labels(*src, *tgt, *target, m);

@@ -39,7 +39,7 @@ std::shared_ptr<const ReebGraph> GraphCache::get(const std::string& key, const M
     std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = graphs_.find(key); it != graphs_.end()) return it->second;
   }
-  auto graph = std::make_shared<const ReebGraph>(build_reeb_graph(mesh, options_));
+  auto graph = std::make_shared<const ReebGraph>(cached_reeb_graph(mesh, options_, disk_));
   std::lock_guard<std::mutex> lock(mutex_);
   return graphs_.emplace(key, std::move(graph)).first->second;
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/mesh/mesh.hpp"
+#include "core/structure/cache.hpp"
 #include "core/structure/match.hpp"
 #include "core/structure/reeb_graph.hpp"
 
@@ -33,16 +34,19 @@ StructuralAnswer answer_on(const ReebGraph& source, const std::vector<int>& pain
                            const ReebGraph& target_graph, const MatchOptions& options = {});
 
 // Reeb graphs by key (a mesh's path), built once: a database's graphs take about 0.3 s each for
-// 15k vertices, and a structural query needs every one of them. Thread-safe; a graph is built
-// outside the lock, so two threads asking for one key may both build it (the first one kept).
+// 15k vertices, and a structural query needs every one of them. Kept in memory, and read from
+// (or written to) the disk cache `disk` the first time. Thread-safe; a graph is built outside
+// the lock, so two threads asking for one key may both build it (the first one kept).
 class GraphCache {
  public:
-  explicit GraphCache(ReebOptions options = {}) : options_(options) {}
+  explicit GraphCache(ReebOptions options = {}, GraphCacheUse disk = {}) : options_(options), disk_(std::move(disk)) {}
   std::shared_ptr<const ReebGraph> get(const std::string& key, const Mesh& mesh);
   const ReebOptions& options() const { return options_; }
+  const GraphCacheUse& disk() const { return disk_; }
 
  private:
   ReebOptions options_;
+  GraphCacheUse disk_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const ReebGraph>> graphs_;
 };
