@@ -3,9 +3,6 @@
 // served the old graph; a folder that cannot be written still gives the graph.
 #include <gtest/gtest.h>
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <fstream>
 
 #include "core/structure/cache.hpp"
@@ -170,17 +167,16 @@ TEST_F(StructureCache, AChangedMeshOrOptionIsAnotherEntry) {
   EXPECT_EQ(g.vertex_f.size(), static_cast<std::size_t>(mesh_.num_vertices()));
 }
 
-TEST_F(StructureCache, AReadOnlyFolderStillGivesTheGraph) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only folders";
-  const fs::path ro = dir_ / "ro";
-  fs::create_directories(ro);
-  ::chmod(ro.c_str(), 0555);
+// A cache folder that cannot be made (its parent is a file; as root a read-only folder would still
+// be written): the graph still comes, the failure only logged.
+TEST_F(StructureCache, AnUnwritableFolderStillGivesTheGraph) {
+  test::write_file(dir_ / "file", "not a folder");
+  const fs::path bad = dir_ / "file" / "cache";
   bool hit = true;
-  const auto g = structure::cached_reeb_graph(mesh_, options_, GraphCacheUse{true, ro}, &hit);
+  const auto g = structure::cached_reeb_graph(mesh_, options_, GraphCacheUse{true, bad}, &hit);
   EXPECT_FALSE(hit);
   EXPECT_FALSE(g.nodes.empty());
-  EXPECT_TRUE(fs::is_empty(ro));
-  ::chmod(ro.c_str(), 0755);
+  EXPECT_EQ(test::read_file(dir_ / "file"), "not a folder");
 }
 
 }  // namespace
