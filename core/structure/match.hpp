@@ -1,8 +1,9 @@
 #pragma once
 // Sub-part correspondence by an approximate maximal common subgraph of two Reeb graphs
 // (Biasotti et al. 2006, Sec. 3.2, specializing the framework of Marini, Spagnuolo and Falcidieno
-// 2005): relevant nodes seed the candidate pairs, the pair of smallest distance d is taken while
-// the mapping stays a common subgraph, and the children of each taken pair join the candidates.
+// 2005, "From exact to approximate maximum common subgraph"): relevant nodes seed the candidate pairs, the pair of
+// smallest distance d is taken while the mapping stays a common subgraph, and the children of each taken pair join the
+// candidates.
 #include <nlohmann/json.hpp>
 
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
-// The structural answer on one mesh (Biasotti et al. 2006, "Sub-part correspondence by structural
-// descriptors of 3D shapes"): the painted region's Reeb-graph nodes, matched onto the target's
+// The structural answer on one mesh (Biasotti et al. 2006, "Sub-part correspondence using structure
+// and geometry"): the painted region's Reeb-graph nodes, matched onto the target's
 // graph, and the target faces of the matched nodes, as connected regions. Labels are read on
 // neither side. Used by `graft query --mode structural` and by the window's structural mode.
 #include <map>
