@@ -173,7 +173,7 @@ std::function<int()> add_subcommand(CLI::App& eval, CLI::App*& sub) {
   sub->add_option("--in-place-deg", a->eval.in_place_deg, "largest direction error of a swap in place")
       ->capture_default_str();
   sub->add_flag("--label-region", a->label_region, "the donor is the target's label (default: the query's answer)");
-  sub->add_flag("--rim-only", a->rim_only, "align by the rim alone (the paper's Sec. 6.1)");
+  sub->add_flag("--rim-only", a->rim_only, "align by the rim alone (Léon et al. 2016, Sec. 6.1)");
   sub->add_option("--max-turn", a->eval.swap.align.max_turn_deg,
                   "largest rotation the rim ICP may add to the whole-region fit, degrees")
       ->capture_default_str();

@@ -211,7 +211,7 @@ const Registration reg{
       cmd.add_option("--scale", a->swap.adjust.scale, "scale the new part about its rim's centre")
           ->capture_default_str();
       cmd.add_flag("--rim-only", a->rim_only,
-                   "align by the rim alone (the paper's Sec. 6.1), without the whole-region fit");
+                   "align by the rim alone (Léon et al. 2016, Sec. 6.1), without the whole-region fit");
       cmd.add_flag("--no-scale", a->no_scale, "ICP without scale (the coarse scale still applies)");
       cmd.add_flag("--no-remesh", a->no_remesh, "skip the seam re-meshing and fairing");
       cmd.add_flag("--allow-self-intersections", a->allow_self_intersections,
