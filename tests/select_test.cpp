@@ -248,6 +248,38 @@ TEST(SelectEllipsoid, BalancedFitSeparatesABeltInFewEvaluations) {
   EXPECT_THROW(parse_energy("nope"), InputError);
 }
 
+// The extent prior: no fitted axis beyond the prior times the spread of the painting and its
+// ring in that dimension plus the floor, where without it the dimensions that do not separate
+// the belt from its ring grow to their bound.
+TEST(SelectEllipsoid, ExtentPriorBoundsEveryAxisByThePaintingsSpread) {
+  const Mesh m = banded(4);
+  semantic::Database db;
+  db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
+  const QueryIndex index(db);
+  const Surface s = m.to_surface();
+  std::vector<int> selection;
+  for (int v = 0; v < s.num_vertices(); ++v) {
+    if (std::abs(s.vertices[v].z() - 0.3) < 0.15) selection.push_back(v);
+  }
+  const auto& d = index.descriptor(0);
+  std::vector<int> rows = selection;
+  for (int v : k_ring(m, selection, 3)) rows.push_back(v);
+  FitOptions opt;
+  const Ellipsoid free_fit = fit_ellipsoid(m, d, selection, opt);
+  opt.extent_prior = 1.0;
+  opt.extent_floor = 0.01;
+  const Ellipsoid e = fit_ellipsoid(m, d, selection, opt);
+  int loosened = 0;
+  for (int i = 0; i < e.dims(); ++i) {
+    if (!std::isfinite(e.axes[i])) continue;
+    double spread = 0.0;
+    for (int v : rows) spread = std::max(spread, std::abs(d(v, i) - e.center[i]));
+    EXPECT_LE(e.axes[i], spread + opt.extent_floor + 1e-6) << "dimension " << i;
+    loosened += free_fit.axes[i] > spread + opt.extent_floor + 1e-6;
+  }
+  EXPECT_GT(loosened, 0) << "the unconstrained fit should leave some axis beyond the prior";
+}
+
 // A target without one of the ellipsoid's labels: Skip leaves the dimension out, Far counts it as
 // far away; a target with none of the ellipsoid's labels retrieves nothing either way.
 TEST(SelectQuery, AbsentLabelsSkipOrFar) {

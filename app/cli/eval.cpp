@@ -244,7 +244,9 @@ int run_retrieval(const Args& a) {
                      {"k_ring", a.k_ring},
                      {"margin", fit.margin},
                      {"growth", fit.growth},
-                     {"fit_center", fit.fit_center}};
+                     {"fit_center", fit.fit_center},
+                     {"extent_prior", fit.extent_prior},
+                     {"extent_floor", fit.extent_floor}};
   // The generator's twins (manifest.json's same_creature_as) are never each other's targets.
   std::vector<std::string> creature(db.entries().size());
   if (subpart) {
@@ -263,9 +265,17 @@ int run_retrieval(const Args& a) {
                                             {"tips", Extra::Tips},
                                             {"balls", Extra::Balls},
                                             {"part", Extra::Part},
-                                            {"part+mesh", Extra::PartBoth}};
+                                            {"part+mesh", Extra::PartBoth},
+                                            {"agd", Extra::Agd},
+                                            {"mirror", Extra::Mirror},
+                                            {"midline", Extra::Midline},
+                                            {"tips+agd", Extra::TipsAgd},
+                                            {"tips+mirror", Extra::TipsMirror},
+                                            {"tips+midline", Extra::TipsMidline}};
   if (!extras.count(extra_name)) {
-    throw InputError("unknown --extra-dims '" + extra_name + "' (use none, tips, balls, part or part+mesh)");
+    throw InputError("unknown --extra-dims '" + extra_name +
+                     "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror or "
+                     "tips+midline)");
   }
   const Extra extra = extras.at(extra_name);
   std::set<std::string> categories;
@@ -312,7 +322,9 @@ const Registration reg{
       r->add_option("--extra-dims", a->extra_dims,
                     "experiment: dimensions beside the label distances (none; tips; balls, the area "
                     "of edge-distance balls at two scales; part, the distances normalized per "
-                    "part instead; part+mesh, both)")
+                    "part instead; part+mesh, both; agd, the average geodesic distance; mirror, the "
+                    "symmetry plane's distance and normal angle; midline, the distance to the symmetry "
+                    "plane's midline; tips+agd, tips+mirror, tips+midline)")
           ->capture_default_str();
       r->add_option("--worst", a->worst,
                     "landmarks: write the disk, answer and truth of this many worst answers "
@@ -336,6 +348,12 @@ const Registration reg{
       r->add_option("--margin", a->fit.margin, "balanced energy: margin around q = 1")->capture_default_str();
       r->add_option("--growth", a->fit.growth, "balanced energy: reward for larger axes")->capture_default_str();
       r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")->capture_default_str();
+      r->add_option("--extent-prior", a->fit.extent_prior,
+                    "experiment, balanced: no axis beyond this times the painting and ring's spread in "
+                    "its dimension, plus --extent-floor (0 = off)")
+          ->capture_default_str();
+      r->add_option("--extent-floor", a->fit.extent_floor, "experiment: see --extent-prior (normalized units)")
+          ->capture_default_str();
       add_indexing_flags(*r, a->flags);
       CLI::App* t = nullptr;
       auto transfer = eval_transfer::add_subcommand(cmd, t);

@@ -187,7 +187,7 @@ struct FixedCenterProblem {
   // Coordinate sweeps: each axis in turn set to the best value of a grid of log axes, the others
   // fixed (q updated by one column per candidate). Ties go to the larger axis: a dimension that
   // does not separate the classes should constrain as little as possible.
-  void sweep(std::vector<double>& x, double lo, double hi, double step, int sweeps) {
+  void sweep(std::vector<double>& x, double lo, const std::vector<double>& hi, double step, int sweeps) {
     const long nd = sq.cols();
     for (long k = 0; k < nd; ++k) inv2[k] = static_cast<float>(std::exp(-2.0 * x[k]) / (r0 * r0));
     q.noalias() = sq * inv2;
@@ -196,7 +196,7 @@ struct FixedCenterProblem {
       for (long k = 0; k < nd; ++k) {
         base = q - sq.col(k) * inv2[k];
         double best = std::numeric_limits<double>::infinity(), best_x = x[k];
-        for (double v = hi; v >= lo - 1e-9; v -= step) {
+        for (double v = hi[static_cast<std::size_t>(k)]; v >= lo - 1e-9; v -= step) {
           const float c = static_cast<float>(std::exp(-2.0 * v) / (r0 * r0));
           trial = base + sq.col(k) * c;
           const double e = hinge(trial);
@@ -337,13 +337,26 @@ Ellipsoid fit_ellipsoid(const Mesh& mesh, const Eigen::MatrixXd& descriptor, con
       f.w = b.w.cast<float>().array();
       f.sq = (b.d.rowwise() - b.p0.transpose()).array().square().matrix().cast<float>();
       f.inv2.resize(nd);
-      const double lo = std::log(options.min_axis / r0), hi = std::log(std::max(options.max_axis_factor, 1.0));
+      const double lo = std::log(options.min_axis / r0);
+      std::vector<double> hi(static_cast<std::size_t>(nd), std::log(std::max(options.max_axis_factor, 1.0)));
+      if (options.extent_prior > 0.0) {
+        // The prior on the axes (docs/RETRIEVAL.md): no axis beyond `extent_prior` times the
+        // spread of the painting and its ring in that dimension (plus `extent_floor`), so that a
+        // dimension flat over both still constrains the answer instead of growing to its bound.
+        for (long k = 0; k < nd; ++k) {
+          const double spread = std::sqrt(static_cast<double>(f.sq.col(k).maxCoeff()));
+          const double cap = options.extent_prior * spread + options.extent_floor;
+          hi[static_cast<std::size_t>(k)] =
+              std::max(lo, std::min(hi[static_cast<std::size_t>(k)], std::log(std::max(cap, 1e-300) / r0)));
+        }
+      }
       std::vector<double> x(static_cast<std::size_t>(nd), 0.0);
+      for (long k = 0; k < nd; ++k) x[static_cast<std::size_t>(k)] = std::min(0.0, hi[static_cast<std::size_t>(k)]);
       if (options.start_sweeps > 0) f.sweep(x, lo, hi, options.start_grid, options.start_sweeps);
       const double step = options.start_sweeps > 0 ? options.polish_step : 0.5;
       nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(nd));
       opt.set_lower_bounds(std::vector<double>(nd, lo));
-      opt.set_upper_bounds(std::vector<double>(nd, hi));
+      opt.set_upper_bounds(hi);
       opt.set_min_objective(fixed_center_objective, &f);
       const bool swept = options.start_sweeps > 0;
       opt.set_xtol_abs(std::vector<double>(nd, swept ? options.polish_xtol : options.xtol_log));

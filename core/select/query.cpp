@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "core/mesh/topology.hpp"
+#include "core/select/extra_dims.hpp"
 #include "core/select/landmarks.hpp"
 #include "core/select/view_scan.hpp"
 #include "core/util/error.hpp"
@@ -239,6 +240,30 @@ Eigen::MatrixXd query_part_relative(const Mesh& mesh, const Eigen::MatrixXd& d) 
 
 }  // namespace
 
+int QueryIndex::extra_columns(Extra extra, int labels) {
+  switch (extra) {
+    case Extra::None:
+    case Extra::Part:
+      return 0;
+    case Extra::Tips:
+    case Extra::PartBoth:
+      return labels;
+    case Extra::Balls:
+      return kBallScales;
+    case Extra::Agd:
+    case Extra::Midline:
+      return 1;
+    case Extra::Mirror:
+      return 2;
+    case Extra::TipsAgd:
+    case Extra::TipsMidline:
+      return labels + 1;
+    case Extra::TipsMirror:
+      return labels + 2;
+  }
+  return 0;
+}
+
 // Every mesh's view is filled in one pass over the database, the columns in the order the scan
 // reads them; the extra dimensions are a few lines each.
 // NOLINTNEXTLINE(readability-function-size): see above.
@@ -270,7 +295,13 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       both << p.descriptor, balls;
       p.descriptor = std::move(both);
     }
-    if (extra == Extra::Tips) {
+    const bool tips =
+        extra == Extra::Tips || extra == Extra::TipsAgd || extra == Extra::TipsMirror || extra == Extra::TipsMidline;
+    Eigen::MatrixXd label_free;
+    if (extra == Extra::Agd || extra == Extra::TipsAgd) label_free = agd_column(*e.mesh);
+    if (extra == Extra::Mirror || extra == Extra::TipsMirror) label_free = mirror_columns(*e.mesh);
+    if (extra == Extra::Midline || extra == Extra::TipsMidline) label_free = midline_column(*e.mesh);
+    if (tips) {
       const long labels = p.descriptor.cols();
       Eigen::MatrixXd tips =
           Eigen::MatrixXd::Constant(p.descriptor.rows(), labels, std::numeric_limits<double>::infinity());
@@ -286,6 +317,11 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       }
       Eigen::MatrixXd both(p.descriptor.rows(), 2 * labels);
       both << p.descriptor, tips;
+      p.descriptor = std::move(both);
+    }
+    if (label_free.size() > 0) {
+      Eigen::MatrixXd both(p.descriptor.rows(), p.descriptor.cols() + label_free.cols());
+      both << p.descriptor, label_free;
       p.descriptor = std::move(both);
     }
     const int dims = static_cast<int>(p.descriptor.cols());

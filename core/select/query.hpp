@@ -156,7 +156,18 @@ class QueryIndex {
     // `PartBoth` keeps the mesh-normalized distances beside them.
     Part,
     PartBoth,
+    // core/select/extra_dims.hpp: the approximate average geodesic distance (1 more), the
+    // symmetry plane's distance and normal angle (2 more), the edge distance to the symmetry
+    // plane's midline (1 more), and each of them beside `Tips`.
+    Agd,
+    Mirror,
+    Midline,
+    TipsAgd,
+    TipsMirror,
+    TipsMidline,
   };
+  // The dimensions beside `labels` label distances that `extra` adds.
+  static int extra_columns(Extra extra, int labels);
   static constexpr int kBallScales = 2;
   static constexpr double kBallRadii[kBallScales] = {0.05, 0.1};
   QueryIndex(const semantic::Database& db, semantic::Normalization normalization = semantic::kDefaultNormalization,
@@ -187,8 +198,7 @@ class QueryIndex {
   AbsentLabel absent() const { return absent_; }
   int dims() const {
     const int labels = static_cast<int>(db_.label_space().size());
-    if (extra_ == Extra::Tips || extra_ == Extra::PartBoth) return 2 * labels;
-    return extra_ == Extra::Balls ? labels + kBallScales : labels;
+    return labels + extra_columns(extra_, labels);
   }
 
  private:
