@@ -271,11 +271,13 @@ int run_retrieval(const Args& a) {
                                             {"midline", Extra::Midline},
                                             {"tips+agd", Extra::TipsAgd},
                                             {"tips+mirror", Extra::TipsMirror},
-                                            {"tips+midline", Extra::TipsMidline}};
+                                            {"tips+midline", Extra::TipsMidline},
+                                            {"second", Extra::Second},
+                                            {"tips+second", Extra::TipsSecond}};
   if (!extras.count(extra_name)) {
     throw InputError("unknown --extra-dims '" + extra_name +
-                     "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror or "
-                     "tips+midline)");
+                     "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror, "
+                     "tips+midline, second or tips+second)");
   }
   const Extra extra = extras.at(extra_name);
   std::set<std::string> categories;
@@ -324,7 +326,8 @@ const Registration reg{
                     "of edge-distance balls at two scales; part, the distances normalized per "
                     "part instead; part+mesh, both; agd, the average geodesic distance; mirror, the "
                     "symmetry plane's distance and normal angle; midline, the distance to the symmetry "
-                    "plane's midline; tips+agd, tips+mirror, tips+midline)")
+                    "plane's midline; second, each label's distance to its second-nearest part; tips+agd, "
+                    "tips+mirror, tips+midline, tips+second)")
           ->capture_default_str();
       r->add_option("--worst", a->worst,
                     "landmarks: write the disk, answer and truth of this many worst answers "
@@ -349,10 +352,10 @@ const Registration reg{
       r->add_option("--growth", a->fit.growth, "balanced energy: reward for larger axes")->capture_default_str();
       r->add_option("--fit-center", a->fit.fit_center, "balanced energy: fit the center too")->capture_default_str();
       r->add_option("--extent-prior", a->fit.extent_prior,
-                    "experiment, balanced: no axis beyond this times the painting and ring's spread in "
-                    "its dimension, plus --extent-floor (0 = off)")
+                    "balanced: no axis beyond this times the painting and ring's spread in its "
+                    "dimension, plus --extent-floor (0 = off, the fit before issue 15)")
           ->capture_default_str();
-      r->add_option("--extent-floor", a->fit.extent_floor, "experiment: see --extent-prior (normalized units)")
+      r->add_option("--extent-floor", a->fit.extent_floor, "see --extent-prior (normalized units)")
           ->capture_default_str();
       add_indexing_flags(*r, a->flags);
       CLI::App* t = nullptr;

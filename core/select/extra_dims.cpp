@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <vector>
 
 #include "core/label/face_graph.hpp"
 #include "core/label/features.hpp"
+#include "core/mesh/topology.hpp"
 #include "core/select/landmarks.hpp"
 
 namespace graft::select {
@@ -117,6 +119,53 @@ Eigen::MatrixXd midline_column(const Mesh& mesh) {
   if (midline.empty()) return out;
   const std::vector<double> d = edge_distances(mesh, midline);
   for (int v = 0; v < n; ++v) out(v, 0) = d[static_cast<std::size_t>(v)];
+  extra_normalize_by_max(out);
+  return out;
+}
+
+Eigen::MatrixXd second_part_columns(const Mesh& mesh, const std::vector<std::string>& label_space) {
+  const int n = mesh.num_vertices();
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(n, static_cast<long>(label_space.size()), inf);
+  if (!mesh.has_labels()) return out;
+  const TriMesh& tri = mesh.tri();
+  std::vector<std::string> key_of_label;
+  for (const auto& name : mesh.label_names()) key_of_label.push_back(label_key(name));
+  std::map<std::string, std::vector<int>> vertices_of_key;
+  for (auto fh : tri.faces()) {
+    const int l = mesh.face_label(fh.idx());
+    if (l < 0) continue;
+    for (auto vh : tri.fv_range(fh)) vertices_of_key[key_of_label[static_cast<std::size_t>(l)]].push_back(vh.idx());
+  }
+  for (auto& entry : vertices_of_key) {
+    const auto it = std::lower_bound(label_space.begin(), label_space.end(), entry.first);
+    if (it == label_space.end() || *it != entry.first) continue;
+    std::vector<int>& verts = entry.second;
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    std::vector<std::vector<int>> parts;
+    for (auto& part : connected_regions(mesh, verts)) {
+      // Stray faces of a label (labeling noise) are no part.
+      if (static_cast<double>(part.size()) >= kSecondPartShare * static_cast<double>(verts.size()))
+        parts.push_back(std::move(part));
+    }
+    if (parts.size() < 2) continue;
+    std::vector<double> first(static_cast<std::size_t>(n), inf), second(static_cast<std::size_t>(n), inf);
+    for (const auto& part : parts) {
+      const std::vector<double> d = edge_distances(mesh, part);
+      for (int v = 0; v < n; ++v) {
+        const double x = d[static_cast<std::size_t>(v)];
+        if (x < first[static_cast<std::size_t>(v)]) {
+          second[static_cast<std::size_t>(v)] = first[static_cast<std::size_t>(v)];
+          first[static_cast<std::size_t>(v)] = x;
+        } else if (x < second[static_cast<std::size_t>(v)]) {
+          second[static_cast<std::size_t>(v)] = x;
+        }
+      }
+    }
+    const long c = it - label_space.begin();
+    for (int v = 0; v < n; ++v) out(v, c) = second[static_cast<std::size_t>(v)];
+  }
   extra_normalize_by_max(out);
   return out;
 }

@@ -2,6 +2,8 @@
 // Label-free dimensions the retrieval evaluation can put beside the label distances
 // (QueryIndex::Extra; docs/RETRIEVAL.md says what each scored). Experiments: not cached or stored.
 #include <Eigen/Core>
+#include <string>
+#include <vector>
 
 #include "core/mesh/mesh.hpp"
 
@@ -25,5 +27,14 @@ Eigen::MatrixXd mirror_columns(const Mesh& mesh);
 // n x 1: the edge distance to the midline (the vertices of the edges the symmetry plane crosses),
 // over its largest value: intrinsic once the midline is found. Zero when there is no plane.
 Eigen::MatrixXd midline_column(const Mesh& mesh);
+
+// n x labels: for each label of `label_space` (sorted label keys) with two or more parts on the
+// mesh (connected pieces of its faces, each at least kSecondPartShare of the label's vertices),
+// the edge distance to its second-nearest part over the largest one on the mesh; +inf (absent)
+// for a label with fewer parts. The nearest part's distance is the label distance itself; the
+// second one tells the inner side of a leg (near the other leg) from the outer one, and the
+// middle of the chest (as near one arm as the other) from its sides, and it is mirror-invariant.
+inline constexpr double kSecondPartShare = 0.05;
+Eigen::MatrixXd second_part_columns(const Mesh& mesh, const std::vector<std::string>& label_space);
 
 }  // namespace graft::select

@@ -260,6 +260,10 @@ int QueryIndex::extra_columns(Extra extra, int labels) {
       return labels + 1;
     case Extra::TipsMirror:
       return labels + 2;
+    case Extra::Second:
+      return labels;
+    case Extra::TipsSecond:
+      return 2 * labels;
   }
   return 0;
 }
@@ -295,12 +299,14 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       both << p.descriptor, balls;
       p.descriptor = std::move(both);
     }
-    const bool tips =
-        extra == Extra::Tips || extra == Extra::TipsAgd || extra == Extra::TipsMirror || extra == Extra::TipsMidline;
+    const bool tips = extra == Extra::Tips || extra == Extra::TipsAgd || extra == Extra::TipsMirror ||
+                      extra == Extra::TipsMidline || extra == Extra::TipsSecond;
     Eigen::MatrixXd label_free;
     if (extra == Extra::Agd || extra == Extra::TipsAgd) label_free = agd_column(*e.mesh);
     if (extra == Extra::Mirror || extra == Extra::TipsMirror) label_free = mirror_columns(*e.mesh);
     if (extra == Extra::Midline || extra == Extra::TipsMidline) label_free = midline_column(*e.mesh);
+    if (extra == Extra::Second || extra == Extra::TipsSecond)
+      label_free = second_part_columns(*e.mesh, db.label_space());
     if (tips) {
       const long labels = p.descriptor.cols();
       Eigen::MatrixXd tips =

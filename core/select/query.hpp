@@ -165,6 +165,9 @@ class QueryIndex {
     TipsAgd,
     TipsMirror,
     TipsMidline,
+    // second_part_columns: per label, the distance to its second-nearest part (labels more).
+    Second,
+    TipsSecond,
   };
   // The dimensions beside `labels` label distances that `extra` adds.
   static int extra_columns(Extra extra, int labels);
