@@ -265,6 +265,7 @@ TEST(SelectEllipsoid, ExtentPriorBoundsEveryAxisByThePaintingsSpread) {
   std::vector<int> rows = selection;
   for (int v : k_ring(m, selection, 3)) rows.push_back(v);
   FitOptions opt;
+  opt.extent_prior = 0.0;
   const Ellipsoid free_fit = fit_ellipsoid(m, d, selection, opt);
   opt.extent_prior = 1.0;
   opt.extent_floor = 0.01;

@@ -195,6 +195,30 @@ std::vector<select::Retriever> compared_retrievers(const std::vector<std::string
   return retrievers;
 }
 
+// --extra-dims, an experiment of the evaluation (QueryIndex::Extra).
+select::QueryIndex::Extra parse_extra_dims(const std::string& extra_name) {
+  using Extra = select::QueryIndex::Extra;
+  const std::map<std::string, Extra> extras{{"none", Extra::None},
+                                            {"tips", Extra::Tips},
+                                            {"balls", Extra::Balls},
+                                            {"part", Extra::Part},
+                                            {"part+mesh", Extra::PartBoth},
+                                            {"agd", Extra::Agd},
+                                            {"mirror", Extra::Mirror},
+                                            {"midline", Extra::Midline},
+                                            {"tips+agd", Extra::TipsAgd},
+                                            {"tips+mirror", Extra::TipsMirror},
+                                            {"tips+midline", Extra::TipsMidline},
+                                            {"second", Extra::Second},
+                                            {"tips+second", Extra::TipsSecond}};
+  if (!extras.count(extra_name)) {
+    throw InputError("unknown --extra-dims '" + extra_name +
+                     "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror, "
+                     "tips+midline, second or tips+second)");
+  }
+  return extras.at(extra_name);
+}
+
 int run_retrieval(const Args& a) {
   const auto options = database_options(a.flags, "index");
   const semantic::Database db = semantic::Database::open(a.db, options);
@@ -259,27 +283,7 @@ int run_retrieval(const Args& a) {
     }
     out["twins_kept_apart"] = !keys.empty();
   }
-  using Extra = select::QueryIndex::Extra;
-  const std::string extra_name = a.tip_dims ? "tips" : a.extra_dims;
-  const std::map<std::string, Extra> extras{{"none", Extra::None},
-                                            {"tips", Extra::Tips},
-                                            {"balls", Extra::Balls},
-                                            {"part", Extra::Part},
-                                            {"part+mesh", Extra::PartBoth},
-                                            {"agd", Extra::Agd},
-                                            {"mirror", Extra::Mirror},
-                                            {"midline", Extra::Midline},
-                                            {"tips+agd", Extra::TipsAgd},
-                                            {"tips+mirror", Extra::TipsMirror},
-                                            {"tips+midline", Extra::TipsMidline},
-                                            {"second", Extra::Second},
-                                            {"tips+second", Extra::TipsSecond}};
-  if (!extras.count(extra_name)) {
-    throw InputError("unknown --extra-dims '" + extra_name +
-                     "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror, "
-                     "tips+midline, second or tips+second)");
-  }
-  const Extra extra = extras.at(extra_name);
+  const select::QueryIndex::Extra extra = parse_extra_dims(a.tip_dims ? "tips" : a.extra_dims);
   std::set<std::string> categories;
   for (const auto& n : a.normalizations) {
     const select::QueryIndex index(db, semantic::parse_normalization(n), absent, extra);

@@ -60,11 +60,14 @@ struct FitOptions {
   double polish_step = 0.125;    // COBYLA's initial step after the sweeps (0.5 from the hypersphere)
   double polish_xtol = 1e-2;     // and its tolerance on the log axes (xtol_log without the sweeps)
   int polish_evaluations = 600;  // and its budget (max_evaluations without the sweeps)
-  // Balanced, fixed center, an experiment (0 = off): a prior on the axes from the painting's
-  // own extent, no axis beyond extent_prior x (the largest |d_i - p_i| over the painting and its
-  // ring) + extent_floor (normalized units).
-  double extent_prior = 0.0;
-  double extent_floor = 0.05;
+  // Balanced, fixed center: a prior on the axes from the painting's own extent, no axis beyond
+  // extent_prior x (the largest |d_i - p_i| over the painting and its ring) + extent_floor
+  // (normalized units; 0 = off, the fit before issue 15). Without it a dimension flat over the
+  // painting and its ring (d_tail = 0 all over a disk on a tail) grows to its bound and stops
+  // constraining the answer. 2 and 0.02 chosen on the generated database, checked on PSB
+  // (docs/RETRIEVAL.md).
+  double extent_prior = 2.0;
+  double extent_floor = 0.02;
 };
 
 // Eq. 2: p = mean descriptor of S, every axis r = the largest distance from p to a descriptor
