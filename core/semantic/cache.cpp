@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "core/util/atomic_file.hpp"
+#include "core/util/byte_record.hpp"
 #include "core/util/error.hpp"
 #include "core/util/read_file.hpp"
 
@@ -16,38 +17,10 @@ namespace {
 
 constexpr char kMagic[8] = {'G', 'R', 'F', 'T', 'D', 'S', 'C', '\n'};
 
-struct Fnv {
-  std::uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= b[i];
-      h *= 1099511628211ull;
-    }
-  }
-  template <class T>
-  void value(const T& v) {
-    bytes(&v, sizeof v);
-  }
-};
-
-template <class T>
-void put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
-
-template <class T>
-bool get(const std::string& in, std::size_t& pos, T& v) {
-  if (pos + sizeof v > in.size()) return false;
-  std::memcpy(&v, in.data() + pos, sizeof v);
-  pos += sizeof v;
-  return true;
-}
-
 }  // namespace
 
 std::uint64_t descriptor_key(const Mesh& mesh, geodesic::Method method) {
-  Fnv f;
+  Fnv1a f;
   f.value(kCacheFormatVersion);
   f.value(static_cast<int>(method));
   const TriMesh& tri = mesh.tri();
@@ -105,17 +78,17 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   std::uint64_t stored_key = 0;
   std::int32_t rows = 0, cols = 0;
   double area = 0;
-  if (!get(data, pos, version) || version != kCacheFormatVersion) return reject("another format version");
-  if (!get(data, pos, stored_key) || stored_key != key) return reject("another key");
-  if (!get(data, pos, rows) || !get(data, pos, cols) || !get(data, pos, area) || rows != num_vertices || cols < 0 ||
-      static_cast<std::size_t>(cols) > (data.size() - pos) / 4) {
+  if (!get_value(data, pos, version) || version != kCacheFormatVersion) return reject("another format version");
+  if (!get_value(data, pos, stored_key) || stored_key != key) return reject("another key");
+  if (!get_value(data, pos, rows) || !get_value(data, pos, cols) || !get_value(data, pos, area) ||
+      rows != num_vertices || cols < 0 || static_cast<std::size_t>(cols) > (data.size() - pos) / 4) {
     return reject("wrong size");
   }
   Descriptor d;
   d.area = area;
   for (int l = 0; l < cols; ++l) {
     std::uint32_t len = 0;
-    if (!get(data, pos, len) || pos + len > data.size()) return reject("truncated");
+    if (!get_value(data, pos, len) || pos + len > data.size()) return reject("truncated");
     d.labels.emplace_back(data.data() + pos, len);
     pos += len;
   }
@@ -124,11 +97,11 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   if (rows == 0 || cols == 0) return reject("no distances");  // nothing a labeled mesh can have
   d.distance.resize(rows, cols);
   std::memcpy(d.distance.data(), data.data() + pos, payload);
-  Fnv check;
+  Fnv1a check;
   check.bytes(data.data(), pos + payload);
   std::uint64_t sum = 0;
   pos += payload;
-  get(data, pos, sum);
+  get_value(data, pos, sum);
   if (sum != check.h) return reject("checksum mismatch (corrupt)");
   // The checksum catches accidents, not a crafted file: the values must still be distances.
   if (!(std::isfinite(d.area) && d.area >= 0)) return reject("area out of range");
@@ -141,19 +114,19 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
 void DescriptorCache::store(std::uint64_t key, const Descriptor& d) const {
   std::string out;
   out.append(kMagic, sizeof kMagic);
-  put(out, kCacheFormatVersion);
-  put(out, key);
-  put(out, static_cast<std::int32_t>(d.num_vertices()));
-  put(out, static_cast<std::int32_t>(d.num_labels()));
-  put(out, d.area);
+  put_value(out, kCacheFormatVersion);
+  put_value(out, key);
+  put_value(out, static_cast<std::int32_t>(d.num_vertices()));
+  put_value(out, static_cast<std::int32_t>(d.num_labels()));
+  put_value(out, d.area);
   for (const auto& name : d.labels) {
-    put(out, static_cast<std::uint32_t>(name.size()));
+    put_value(out, static_cast<std::uint32_t>(name.size()));
     out += name;
   }
   out.append(reinterpret_cast<const char*>(d.distance.data()), d.distance.size() * sizeof(double));
-  Fnv check;
+  Fnv1a check;
   check.bytes(out.data(), out.size());
-  put(out, check.h);
+  put_value(out, check.h);
   try {
     std::error_code ec;
     fs::create_directories(dir_, ec);
