@@ -27,21 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Runs `graft gui --replay` headless from the folder holding the default database, so that the
-// database field shows the same text whatever the checkout.
-int replay(const fs::path& dir, const std::string& script, std::string& err) {
-  test::write_file(dir / "script.txt", script);
-  const fs::path db = GRAFT_DEFAULT_DB;
-  const std::string cmd = "cd '" + db.parent_path().string() + "' && '" + GRAFT_EXE + "' gui --db '" +
-                          db.filename().string() + "' --headless --replay '" + (dir / "script.txt").string() +
-                          "' --screenshot-dir '" + dir.string() + "' 2>'" + (dir / "err.txt").string() + "'";
-  const int status = std::system(cmd.c_str());
-  err = test::read_file(dir / "err.txt");
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-bool have_default_db() { return fs::exists(fs::path(GRAFT_DEFAULT_DB) / "biped" / "biped_00_lo.off"); }
-
 render::Image crop(const render::Image& im, int x0, int y0, int w, int h) {
   render::Image out;
   out.width = w;
@@ -73,27 +58,27 @@ render::Image view_of(const render::Image& im) { return crop(im, 320, 0, 1280 - 
 class GuiReplay : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    if (!have_default_db()) return;
+    if (!test::have_default_db()) return;
     dir_ = new fs::path(test::temp_dir("gui_replay"));
-    code_ = replay(*dir_,
-                   "open biped/biped_00_lo.off\n"
-                   "view front\n"
-                   "wait_index\n"
-                   "screenshot default\n"
-                   "stroke 640 220 670 250 0.08\n"
-                   "screenshot painted\n"
-                   "query\n"
-                   "pick_result 0\n"
-                   "screenshot results\n"
-                   "panels " +
-                       (*dir_ / "panels.json").string() +
-                       "\n"
-                       "save_session " +
-                       (*dir_ / "session.json").string() + "\n",
-                   err_);
+    code_ = test::replay_gui(*dir_,
+                             "open biped/biped_00_lo.off\n"
+                             "view front\n"
+                             "wait_index\n"
+                             "screenshot default\n"
+                             "stroke 640 220 670 250 0.08\n"
+                             "screenshot painted\n"
+                             "query\n"
+                             "pick_result 0\n"
+                             "screenshot results\n"
+                             "panels " +
+                                 (*dir_ / "panels.json").string() +
+                                 "\n"
+                                 "save_session " +
+                                 (*dir_ / "session.json").string() + "\n",
+                             err_);
   }
   void SetUp() override {
-    if (!have_default_db()) GTEST_SKIP() << "no default database at " << GRAFT_DEFAULT_DB;
+    if (!test::have_default_db()) GTEST_SKIP() << "no default database at " << GRAFT_DEFAULT_DB;
     ASSERT_EQ(code_, 0) << err_;
   }
   static render::Image shot(const std::string& name) { return render::read_png(*dir_ / (name + ".png")); }
@@ -206,19 +191,19 @@ constexpr const char* kPaintedHead =
 // The swap preview's twist, tilt and scale through the replay verbs: the picture changes with an
 // adjustment and comes back when it is undone.
 TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_adjust");
   std::string err;
-  ASSERT_EQ(replay(dir,
-                   std::string(kPaintedHead) + "query\n"
-                                               "pick_result 0\n"
-                                               "swap 0.5 10 0.3\n"
-                                               "screenshot plain\n"
-                                               "adjust 0 40 1.5\n"
-                                               "screenshot adjusted\n"
-                                               "undo_adjust\n"
-                                               "screenshot undone\n",
-                   err),
+  ASSERT_EQ(test::replay_gui(dir,
+                             std::string(kPaintedHead) + "query\n"
+                                                         "pick_result 0\n"
+                                                         "swap 0.5 10 0.3\n"
+                                                         "screenshot plain\n"
+                                                         "adjust 0 40 1.5\n"
+                                                         "screenshot adjusted\n"
+                                                         "undo_adjust\n"
+                                                         "screenshot undone\n",
+                             err),
             0)
       << err;
   const render::Image plain = render::read_png(dir / "plain.png");
@@ -228,29 +213,29 @@ TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
   EXPECT_TRUE(test::images_match(view_of(plain), view_of(undone)))
       << test::compare_images(view_of(plain), view_of(undone)).bad_fraction();
   // Without a preview there is nothing to adjust.
-  EXPECT_NE(replay(dir, "open biped/biped_00_lo.off\nadjust 10 0 1\n", err), 0);
+  EXPECT_NE(test::replay_gui(dir, "open biped/biped_00_lo.off\nadjust 10 0 1\n", err), 0);
   EXPECT_NE(err.find("adjust"), std::string::npos) << err;
 }
 
 TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_swap");
   std::string err;
-  ASSERT_EQ(replay(dir,
-                   std::string(kPaintedHead) +
-                       "screenshot before\n"
-                       "query\n"
-                       "pick_result 0\n"
-                       "swap 0.5 10 0.3\n"
-                       "screenshot swap_preview\n"
-                       "accept\n"
-                       "screenshot swapped\n"
-                       "undo\n"
-                       "screenshot undone\n"
-                       "redo\n"
-                       "export " +
-                       (dir / "out.off").string() + "\n",
-                   err),
+  ASSERT_EQ(test::replay_gui(dir,
+                             std::string(kPaintedHead) +
+                                 "screenshot before\n"
+                                 "query\n"
+                                 "pick_result 0\n"
+                                 "swap 0.5 10 0.3\n"
+                                 "screenshot swap_preview\n"
+                                 "accept\n"
+                                 "screenshot swapped\n"
+                                 "undo\n"
+                                 "screenshot undone\n"
+                                 "redo\n"
+                                 "export " +
+                                 (dir / "out.off").string() + "\n",
+                             err),
             0)
       << err;
   const render::Image before = render::read_png(dir / "before.png");
@@ -280,26 +265,26 @@ TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
 // are the panels when ImGui draws the same as before (render/picture_cache.hpp): the copy is
 // the same picture, and every change shows at once.
 TEST(GuiReplayViewCache, AStillViewIsTheSamePictureAndEveryChangeShows) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_view_cache");
   std::string err;
-  ASSERT_EQ(replay(dir,
-                   "open biped/biped_00_lo.off\n"
-                   "view front\n"
-                   "wait_index\n"
-                   "screenshot drawn\n"
-                   "frames 3\n"
-                   "screenshot kept\n"
-                   "paint 655 80 0.12\n"
-                   "screenshot painted\n"
-                   "undo\n"
-                   "screenshot undone\n"
-                   "heatmap 0\n"
-                   "screenshot heat\n"
-                   "heatmap -1\n"
-                   "view side\n"
-                   "screenshot side\n",
-                   err),
+  ASSERT_EQ(test::replay_gui(dir,
+                             "open biped/biped_00_lo.off\n"
+                             "view front\n"
+                             "wait_index\n"
+                             "screenshot drawn\n"
+                             "frames 3\n"
+                             "screenshot kept\n"
+                             "paint 655 80 0.12\n"
+                             "screenshot painted\n"
+                             "undo\n"
+                             "screenshot undone\n"
+                             "heatmap 0\n"
+                             "screenshot heat\n"
+                             "heatmap -1\n"
+                             "view side\n"
+                             "screenshot side\n",
+                             err),
             0)
       << err;
   const render::Image drawn_frame = render::read_png(dir / "drawn.png");
@@ -323,17 +308,18 @@ TEST(GuiReplayViewCache, AStillViewIsTheSamePictureAndEveryChangeShows) {
 }
 
 TEST(GuiReplayErrors, UnknownActionsAndBadPicksFailTheRunNotTheProcess) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_errors");
   std::string err;
-  EXPECT_EQ(replay(dir, "open nowhere.off\nfly away\npaint 10 10\nswap\nundo\nscreenshot still_alive\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, "open nowhere.off\nfly away\npaint 10 10\nswap\nundo\nscreenshot still_alive\n", err),
+            1);
   EXPECT_NE(err.find("unknown action `fly`"), std::string::npos) << err;
   EXPECT_TRUE(fs::exists(dir / "still_alive.png"));
 }
 
 // Killing the application while it saves its session leaves the old file or the new one.
 TEST(GuiSessionFile, SigkillWhileSavingLeavesAParsableFile) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_kill_save");
   const fs::path session = dir / "session.json";
   const fs::path db = GRAFT_DEFAULT_DB;
@@ -373,7 +359,7 @@ bool have(const char* tool) {
 // A folder dropped on the window becomes the database (indexed in the background); a dropped
 // mesh file is opened; a dropped path that does not exist is an error in the status bar.
 TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_drop");
   const fs::path db2 = dir / "other_db";
   fs::create_directories(db2);
@@ -384,27 +370,27 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
     }
   }
   std::string err;
-  ASSERT_EQ(replay(dir,
-                   "drop " + db2.string() +
-                       "\n"
-                       "wait_index\n"
-                       "open biped_02_lo.off\n"
-                       "save_session " +
-                       (dir / "s.json").string() +
-                       "\n"
-                       "drop " +
-                       (db2 / "biped_01_lo.off").string() +
-                       "\n"
-                       "save_session " +
-                       (dir / "t.json").string() + "\n",
-                   err),
+  ASSERT_EQ(test::replay_gui(dir,
+                             "drop " + db2.string() +
+                                 "\n"
+                                 "wait_index\n"
+                                 "open biped_02_lo.off\n"
+                                 "save_session " +
+                                 (dir / "s.json").string() +
+                                 "\n"
+                                 "drop " +
+                                 (db2 / "biped_01_lo.off").string() +
+                                 "\n"
+                                 "save_session " +
+                                 (dir / "t.json").string() + "\n",
+                             err),
             0)
       << err;
   const auto s = nlohmann::json::parse(test::read_file(dir / "s.json"));
   EXPECT_EQ(fs::path(s["history"][0]["mesh"].get<std::string>()).parent_path(), fs::absolute(db2));
   const auto t = nlohmann::json::parse(test::read_file(dir / "t.json"));
   EXPECT_EQ(fs::path(t["history"].back()["mesh"].get<std::string>()).filename(), "biped_01_lo.off");
-  EXPECT_EQ(replay(dir, "drop " + (dir / "nothing_here").string() + "\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, "drop " + (dir / "nothing_here").string() + "\n", err), 1);
   EXPECT_NE(err.find("neither a folder nor a file"), std::string::npos) << err;
 }
 
@@ -412,7 +398,7 @@ TEST(GuiReplayDrop, DroppedFolderBecomesTheDatabase) {
 // mesh (which must not be dropped without a word) and a dangling link, in the status line and in
 // the database panel.
 TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_skipped");
   const fs::path db2 = dir / "db";
   fs::create_directories(db2);
@@ -422,7 +408,8 @@ TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
   ASSERT_EQ(::mkfifo((db2 / "fifo.off").c_str(), 0600), 0);
   fs::create_symlink(db2 / "nowhere.off", db2 / "dangling.off");
   std::string err;
-  ASSERT_EQ(replay(dir, "drop " + db2.string() + "\npanels " + (dir / "p.json").string() + "\n", err), 0) << err;
+  ASSERT_EQ(test::replay_gui(dir, "drop " + db2.string() + "\npanels " + (dir / "p.json").string() + "\n", err), 0)
+      << err;
   const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
   // The status line says it when the folder is read (echoed to stderr; the indexing's own
   // message may have replaced it by the time the panels are written).
@@ -438,7 +425,7 @@ TEST(GuiReplayDrop, AFolderWithAFifoSaysWhatItSkipped) {
 // A database nobody labeled: the semantic query has nothing to work with and says so; the
 // structural mode (Reeb graphs on both sides) answers on the other meshes, in the same browser.
 TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_structural");
   const fs::path db2 = dir / "bare";
   fs::create_directories(db2);
@@ -448,9 +435,10 @@ TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
   const std::string start = "drop " + db2.string() + "\nwait_index\nopen " + (db2 / "biped_00_lo.off").string() +
                             "\nview front\nstroke 640 220 670 250 0.08\n";
   std::string err;
-  EXPECT_EQ(replay(dir, start + "query\n", err), 1) << err;
+  EXPECT_EQ(test::replay_gui(dir, start + "query\n", err), 1) << err;
   EXPECT_NE(err.find("no labels"), std::string::npos) << err;
-  ASSERT_EQ(replay(dir, start + "structural on\nquery\npick_result 0\npanels " + (dir / "p.json").string() + "\n", err),
+  ASSERT_EQ(test::replay_gui(
+                dir, start + "structural on\nquery\npick_result 0\npanels " + (dir / "p.json").string() + "\n", err),
             0)
       << err;
   const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
@@ -469,7 +457,7 @@ TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
     meshes.insert(name);
   }
   EXPECT_EQ(meshes, (std::set<std::string>{"biped_01_lo", "biped_02_lo"})) << j.dump(1);
-  EXPECT_EQ(replay(dir, "structural maybe\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, "structural maybe\n", err), 1);
   EXPECT_NE(err.find("not on or off"), std::string::npos) << err;
 }
 
@@ -477,7 +465,7 @@ TEST(GuiReplayStructural, AnUnlabeledDatabaseIsAnsweredByStructure) {
 // database's labeled bipeds (in the background, as the Label button does), the labels are
 // corrected with the brush, and the correction is undone; every state exported and compared.
 TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_label");
   const fs::path db = dir / "db";
   fs::create_directories(db / "biped");
@@ -488,28 +476,28 @@ TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
   }
   fs::copy_file(src / "biped_05_lo.off", db / "biped" / "biped_05_lo.off");  // its labels stay out
   std::string err;
-  ASSERT_EQ(replay(dir,
-                   "drop " + db.string() +
-                       "\n"
-                       "wait_index\n"
-                       "open " +
-                       (db / "biped" / "biped_05_lo.off").string() +
-                       "\n"
-                       "label\n"
-                       "export " +
-                       (dir / "labeled.off").string() +
-                       "\n"
-                       "view front\n"
-                       "paint 640 300 0.15\n"
-                       "relabel head\n"
-                       "export " +
-                       (dir / "relabeled.off").string() +
-                       "\n"
-                       "undo\n"
-                       "undo\n"
-                       "export " +
-                       (dir / "undone.off").string() + "\n",
-                   err),
+  ASSERT_EQ(test::replay_gui(dir,
+                             "drop " + db.string() +
+                                 "\n"
+                                 "wait_index\n"
+                                 "open " +
+                                 (db / "biped" / "biped_05_lo.off").string() +
+                                 "\n"
+                                 "label\n"
+                                 "export " +
+                                 (dir / "labeled.off").string() +
+                                 "\n"
+                                 "view front\n"
+                                 "paint 640 300 0.15\n"
+                                 "relabel head\n"
+                                 "export " +
+                                 (dir / "relabeled.off").string() +
+                                 "\n"
+                                 "undo\n"
+                                 "undo\n"
+                                 "export " +
+                                 (dir / "undone.off").string() + "\n",
+                             err),
             0)
       << err;
   EXPECT_NE(err.find("labeled "), std::string::npos) << err;
@@ -550,7 +538,7 @@ TEST(GuiReplayLabel, LearnedLabelsThenBrushCorrectionAndUndo) {
 // key callback queue (ImGui 1.86 alone drops a press and release within one frame).
 TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
   if (!have("xvfb-run") || !have("xdotool")) GTEST_SKIP() << "needs xvfb-run and xdotool";
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_xdotool");
   const fs::path session = dir / "session.json";
   const fs::path db = GRAFT_DEFAULT_DB;
@@ -598,7 +586,7 @@ TEST(GuiXvfb, ClickDragAndKeyThroughXdotool) {
 // starts from them and writes them back unchanged.
 TEST(GuiXvfb, SettingsPersistBetweenRuns) {
   if (!have("xvfb-run") || !have("xdotool")) GTEST_SKIP() << "needs xvfb-run and xdotool";
-  if (!have_default_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_settings_runs");
   const fs::path config = dir / "config";
   const fs::path db = GRAFT_DEFAULT_DB;

@@ -19,21 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// `graft gui --headless --replay` run from the default database's parent (so that the database
-// field reads the same whatever the checkout), screenshots into `dir`.
-int structure_replay(const fs::path& dir, const std::string& script, std::string& err) {
-  test::write_file(dir / "script.txt", script);
-  const fs::path db = GRAFT_DEFAULT_DB;
-  const std::string cmd = "cd '" + db.parent_path().string() + "' && '" + GRAFT_EXE + "' gui --db '" +
-                          db.filename().string() + "' --headless --replay '" + (dir / "script.txt").string() +
-                          "' --screenshot-dir '" + dir.string() + "' 2>'" + (dir / "err.txt").string() + "'";
-  const int status = std::system(cmd.c_str());
-  err = test::read_file(dir / "err.txt");
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-bool structure_have_db() { return fs::exists(fs::path(GRAFT_DEFAULT_DB) / "biped" / "biped_00_lo.off"); }
-
 // The drawn graph's colors, unshaded (ImGui draws them flat over the mesh): a plain node's white
 // fill, and the yellow of the painted region's nodes and of their matches.
 bool is_node_white(const std::uint8_t* p) { return p[0] > 246 && p[1] > 246 && p[2] > 246; }
@@ -62,10 +47,10 @@ PixelCount count_in(const render::Image& im, int x0, int x1, bool (*pred)(const 
 
 // The 3D view runs from x = 320 to 980 (between the panels); split, the target is from 650.
 TEST(GuiStructure, TheReebGraphIsDrawnOverTheMeshAndThePaintedNodesAreLit) {
-  if (!structure_have_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_structure_graph");
   std::string err;
-  ASSERT_EQ(structure_replay(dir,
+  ASSERT_EQ(test::replay_gui(dir,
                              "open biped/biped_00_lo.off\n"
                              "view front\n"
                              "wait_index\n"
@@ -108,16 +93,16 @@ TEST(GuiStructure, TheReebGraphIsDrawnOverTheMeshAndThePaintedNodesAreLit) {
   EXPECT_GT(count_in(matched, 650, 980, is_node_yellow).n, 30);
   EXPECT_GT(count_in(matched, 650, 980, is_node_white).n, 100);
   // `graph` takes on or off, and needs a mesh.
-  EXPECT_EQ(structure_replay(dir, "graph sideways\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, "graph sideways\n", err), 1);
   EXPECT_NE(err.find("is not on or off"), std::string::npos) << err;
-  EXPECT_EQ(structure_replay(dir, "graph on\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, "graph on\n", err), 1);
   EXPECT_NE(err.find("no mesh is open"), std::string::npos) << err;
 }
 
 // An unlabeled biped labeled from a labeled one of the database through the structural match,
 // then undone; the errors first (nothing picked; a picked mesh without labels).
 TEST(GuiStructure, LabelFromThisMeshCarriesTheLabelsOverAndUndoes) {
-  if (!structure_have_db()) GTEST_SKIP() << "no default database";
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_structure_label_from");
   const fs::path src = fs::path(GRAFT_DEFAULT_DB) / "biped", db = dir / "db";
   fs::create_directories(db);
@@ -128,10 +113,10 @@ TEST(GuiStructure, LabelFromThisMeshCarriesTheLabelsOverAndUndoes) {
   const std::string start = "drop " + db.string() + "\nwait_index\nopen " + (db / "biped_00_lo.off").string() +
                             "\nview front\nstroke 640 220 670 250 0.08\nstructural on\n";
   std::string err;
-  EXPECT_EQ(structure_replay(dir, start + "label_from\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, start + "label_from\n", err), 1);
   EXPECT_NE(err.find("pick a retrieved region first"), std::string::npos) << err;
   // The answers on the two others, each a row; biped_02's rows name a mesh without labels.
-  ASSERT_EQ(structure_replay(dir, start + "query\npanels " + (dir / "p.json").string() + "\n", err), 0) << err;
+  ASSERT_EQ(test::replay_gui(dir, start + "query\npanels " + (dir / "p.json").string() + "\n", err), 0) << err;
   const auto j = nlohmann::json::parse(test::read_file(dir / "p.json"));
   int labeled_row = -1, bare_row = -1;
   for (std::size_t i = 0; i < j["results"].size(); ++i) {
@@ -141,9 +126,9 @@ TEST(GuiStructure, LabelFromThisMeshCarriesTheLabelsOverAndUndoes) {
   }
   ASSERT_GE(labeled_row, 0) << j.dump(1);
   ASSERT_GE(bare_row, 0) << j.dump(1);
-  EXPECT_EQ(structure_replay(dir, start + "query\npick_result " + std::to_string(bare_row) + "\nlabel_from\n", err), 1);
+  EXPECT_EQ(test::replay_gui(dir, start + "query\npick_result " + std::to_string(bare_row) + "\nlabel_from\n", err), 1);
   EXPECT_NE(err.find("biped_02_lo.off has no labels to give"), std::string::npos) << err;
-  ASSERT_EQ(structure_replay(dir,
+  ASSERT_EQ(test::replay_gui(dir,
                              start + "query\npick_result " + std::to_string(labeled_row) +
                                  "\n"
                                  "label_from\n"

@@ -126,6 +126,19 @@ RunResult run_graft(const std::string& args) {
   return r;
 }
 
+int replay_gui(const fs::path& dir, const std::string& script, std::string& err) {
+  write_file(dir / "script.txt", script);
+  const fs::path db = GRAFT_DEFAULT_DB;
+  const std::string cmd = "cd '" + db.parent_path().string() + "' && '" + GRAFT_EXE + "' gui --db '" +
+                          db.filename().string() + "' --headless --replay '" + (dir / "script.txt").string() +
+                          "' --screenshot-dir '" + dir.string() + "' 2>'" + (dir / "err.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  err = read_file(dir / "err.txt");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+bool have_default_db() { return fs::exists(fs::path(GRAFT_DEFAULT_DB) / "biped" / "biped_00_lo.off"); }
+
 std::unique_ptr<IndexedPair> index_pair(const Mesh& a, const Mesh& b) {
   auto p = std::make_unique<IndexedPair>();
   semantic::DatabaseOptions o;

@@ -42,6 +42,12 @@ struct RunResult {
   std::string err;
 };
 RunResult run_graft(const std::string& args);
+// `graft gui --headless --replay SCRIPT` (the script's text, written into `dir`) run from the default
+// database's parent, so that the database field reads the same whatever the checkout; screenshots
+// go into `dir`. The exit code; stderr in `err`.
+int replay_gui(const fs::path& dir, const std::string& script, std::string& err);
+// The generated default database is there (GRAFT_DEFAULT_DB).
+bool have_default_db();
 // `path` in single quotes, for the command lines given to run_graft.
 std::string q(const fs::path& path);
 
