@@ -1,5 +1,6 @@
 // The `graft` executable: one front door for the desktop application and every subcommand.
 #include <nlohmann/json.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -33,6 +34,9 @@ namespace {
 // The command line parsed and the chosen command run; main() turns what it throws into one line.
 int run_graft(int argc, char** argv) {
   using namespace graft::cli;
+  // spdlog's default logger writes to stdout, where machine output goes (`--json` defaults to
+  // stdout): a warning there would corrupt the JSON a script reads. CLI.md keeps stdout for results.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("graft"));
   spdlog::set_pattern("%^%l%$: %v");
   spdlog::set_level(spdlog::level::warn);
   if (const char* lvl = std::getenv("GRAFT_LOG"); lvl) spdlog::set_level(spdlog::level::from_str(lvl));

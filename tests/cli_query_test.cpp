@@ -63,6 +63,26 @@ TEST(CliQuery, WritesTheDocumentedJson) {
   EXPECT_NE(r.err.find("plain.off has no labels"), std::string::npos) << r.err;
 }
 
+// Results go to stdout and only there (CLI.md): a warning about a broken database mesh must not
+// land in the JSON a script reads from stdout, and it is said once, on stderr.
+TEST(CliQuery, WarningsGoToStderrAndTheJsonOnStdoutStaysJson) {
+  const auto db = make_query_db("cli_query_stdout");
+  test::write_file(db / "broken.off", "OFF\n3 1 0\n0 0 0\n");
+  const Mesh m0 = load_mesh(db / "m0.off");
+  save_selection(m0.label_vertices(0), db / "sel.txt");
+  const auto r = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " + q(db / "sel.txt") +
+                           " --method heat --cache-dir " + q(db / "cache"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out.substr(0, 400);
+  EXPECT_EQ(j["results"].size(), 2u);
+  const std::string named = (db / "broken.off").string();
+  const auto first = r.err.find(named);
+  ASSERT_NE(first, std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(named, first + named.size()), std::string::npos) << "said twice:\n" << r.err;
+  EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+}
+
 TEST(CliQuery, BadInputsAreExitOneAndWriteNothing) {
   const auto db = make_query_db("cli_query_bad");
   const auto out = db / "never.json";

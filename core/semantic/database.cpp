@@ -1,6 +1,5 @@
 #include "core/semantic/database.hpp"
 
-#include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -132,9 +131,6 @@ Database Database::open(const fs::path& dir, const DatabaseOptions& options) {
     const std::size_t n = ++done;
     if (options.progress) options.progress(n, files.size(), e.path.filename().string());
   });
-  for (const auto& e : db.entries_) {
-    if (!e.error.empty()) spdlog::warn("skipping {}", escape_text(e.error));
-  }
   db.rebuild_label_space();
   return db;
 }
