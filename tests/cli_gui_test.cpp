@@ -84,9 +84,12 @@ TEST(CliGui, NoSubcommandOpensTheGui) {
   const fs::path dir = test::temp_dir("cli_gui_default");
   write_db(dir / "db");
   int code = -1;
-  const std::string err = run_shell("GRAFT_GUI_QUIT_AFTER_FRAMES=3 GRAFT_DEFAULT_DB='" + (dir / "db").string() + "' " +
-                                        xvfb() + "'" + GRAFT_EXE + "'",
-                                    code, dir);
+  // A settings folder of its own: the window reopens the database it last had, so one that an
+  // earlier test in this process remembered would win over GRAFT_DEFAULT_DB.
+  const std::string err =
+      run_shell("GRAFT_GUI_QUIT_AFTER_FRAMES=3 GRAFT_CONFIG_DIR='" + (dir / "config").string() +
+                    "' GRAFT_DEFAULT_DB='" + (dir / "db").string() + "' " + xvfb() + "'" + GRAFT_EXE + "'",
+                code, dir);
   EXPECT_EQ(code, 0) << err;
   // It is the window, on the default database GRAFT_DEFAULT_DB names (its scan in the status
   // bar), not the help or another subcommand.
