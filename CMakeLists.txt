@@ -215,4 +215,10 @@ if(GRAFT_BUILD_TESTS)
   set_property(TARGET graft_tests APPEND PROPERTY LINK_DEPENDS
     "$<TARGET_FILE:graft>" ${GRAFT_DEFAULT_DB_STAMP})
   gtest_discover_tests(graft_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Mutated files of every kind through the executable, checked against CLI.md's error contract
+  # (scripts/hostile; a fixed seed and a small share of the full run, which docs/INPUT.md reports).
+  add_test(NAME HostileInput.MutatedFilesThroughTheExecutable
+           COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/hostile --graft $<TARGET_FILE:graft> --scale 0.03 --seed 7
+                   --jobs 1 --out ${CMAKE_BINARY_DIR}/hostile_test)
+  set_tests_properties(HostileInput.MutatedFilesThroughTheExecutable PROPERTIES TIMEOUT 900)
 endif()
