@@ -199,7 +199,8 @@ TEST(CliCorrespond, LoadsLibtorchOnlyForTheNetwork) {
 
 // --resume continues a checkpoint's step count and loss log (here a finished 2-step model put
 // where the checkpoint goes, so without Adam's state: a warning, not an error); a checkpoint of
-// another network is one error line, and no model is written.
+// another network is one error line, and no model is written. A finished model with no checkpoint
+// beside it is trained further.
 TEST(CliCorrespond, ResumesACheckpointAndRefusesAnotherNetworks) {
   const auto& f = correspond_split_fixture();
   const fs::path model = trained_correspond_model(2);
@@ -219,6 +220,23 @@ TEST(CliCorrespond, ResumesACheckpointAndRefusesAnotherNetworks) {
   for (int i = 0; i < 2; ++i) EXPECT_EQ(log["steps"][i], before["steps"][i]) << i;
   EXPECT_EQ(log["steps"][3]["step"], 4);
   EXPECT_FALSE(fs::exists(dir / "r.gcm.checkpoint"));
+
+  // A finished model, no checkpoint: --resume trains it further (2 steps on to 3).
+  fs::copy_file(model, dir / "f.gcm");
+  const auto more = run_graft(train + "--out " + q(dir / "f.gcm") + " --steps 3 --resume");
+  ASSERT_EQ(more.exit_code, 0) << more.err;
+  EXPECT_NE((more.out + more.err).find("a finished model; Adam's moments restart"), std::string::npos) << more.err;
+  const auto further = nlohmann::json::parse(test::read_file(dir / "f.gcm.log.json"));
+  ASSERT_EQ(further["steps"].size(), 3u);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(further["steps"][i], before["steps"][i]) << i;
+  EXPECT_EQ(further["steps"][2]["step"], 3);
+  EXPECT_NE(test::read_file(dir / "f.gcm"), test::read_file(model));
+  // Asking a finished model for no more steps than it has is refused, and the model kept.
+  const std::string kept = test::read_file(dir / "f.gcm");
+  const auto none = run_graft(train + "--out " + q(dir / "f.gcm") + " --steps 3 --resume");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find("already trained for 3 steps"), std::string::npos) << none.err;
+  EXPECT_EQ(test::read_file(dir / "f.gcm"), kept);
 
   fs::copy_file(model, dir / "m.gcm.checkpoint");
   expect_correspond_refused(train + "--out " + q(dir / "m.gcm") + " --steps 4 --resume --architecture multi",

@@ -152,6 +152,7 @@ int run_train(const Args& a) {
   o.checkpoint = a.out + ".checkpoint";
   o.checkpoint_every = a.checkpoint_every;
   o.resume = a.resume;
+  o.finished = a.out;
   const ProgressFn progress = stderr_progress("correspond train");
   o.on_step = [&](const cr::StepLoss& s) {
     if (s.step % 10 == 0 || s.step == a.steps) {
@@ -307,7 +308,9 @@ const Registration reg{
       train->add_option("--topo-lambda", a->topo_lambda, "weight of the Topo-Loss (0: off)")->capture_default_str();
       train->add_option("--seed", a->seed, "initial weights and mesh order")->capture_default_str();
       train->add_option("--checkpoint-every", a->checkpoint_every, "steps between checkpoints")->capture_default_str();
-      train->add_flag("--resume", a->resume, "continue from MODEL.checkpoint if present (weights, step, Adam's state)");
+      train->add_flag("--resume", a->resume,
+                      "continue from MODEL.checkpoint if present (weights, step, Adam's state), else from a finished "
+                      "MODEL (--steps above its own)");
       train->add_option("--log", a->log, "JSON log of the losses (default: MODEL.log.json)");
       train->add_option("--threads", a->threads, "libtorch threads (0: every core)")->capture_default_str();
 

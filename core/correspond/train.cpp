@@ -72,20 +72,32 @@ CorrespondModel train_correspond_model(const std::vector<GroundTruthMesh>& train
   Network net(model.shape, o.net.seed);
   TrainOptions to = o.net;
   nlohmann::json log = nlohmann::json::array();
+  // What --resume continues: the checkpoint of an interrupted run, else the finished model (a
+  // model trained for 600 steps trained on to 1,200), whose Adam moments were not kept.
+  fs::path from;
   if (o.resume && !o.checkpoint.empty() && fs::is_regular_file(o.checkpoint)) {
-    const CorrespondModel ck = load_correspond_model(o.checkpoint);
+    from = o.checkpoint;
+  } else if (o.resume && !o.finished.empty() && fs::is_regular_file(o.finished)) {
+    from = o.finished;
+  }
+  if (!from.empty()) {
+    const CorrespondModel ck = load_correspond_model(from);
     if (ck.shape.architecture != model.shape.architecture || ck.shape.input_dim != model.shape.input_dim ||
         ck.shape.reference_vertices != model.shape.reference_vertices || ck.shape.widths != model.shape.widths ||
         ck.shape.kernels != model.shape.kernels)
-      throw InputError(o.checkpoint.string() + ": the checkpoint's network differs from the one asked for (" +
+      throw InputError(from.string() + ": the checkpoint's network differs from the one asked for (" +
                        to_string(ck.shape.architecture) + " scale, " + std::to_string(ck.shape.reference_vertices) +
                        " classes); remove it or resume with its options");
+    to.first_step = ck.training.value("steps_done", 0);
+    if (from == o.finished && to.first_step >= to.steps)
+      throw InputError(from.string() + ": already trained for " + std::to_string(to.first_step) +
+                       " steps; ask for more with --steps to train it further");
     net.set_weights(ck.weights);
     if (ck.optimizer.empty())
-      spdlog::warn("{}: no optimizer state in the checkpoint; Adam's moments restart", o.checkpoint.string());
+      spdlog::warn("{}: no optimizer state in {}; Adam's moments restart", from.string(),
+                   from == o.checkpoint ? "the checkpoint" : "a finished model");
     else
       net.set_optimizer_state(ck.optimizer);
-    to.first_step = ck.training.value("steps_done", 0);
     if (ck.training.contains("log")) log = ck.training["log"];
   }
   model.training = {{"recipe",

@@ -39,6 +39,9 @@ struct CorrespondTrainOptions {
   // Continue from `checkpoint` if it exists: its weights, step and Adam state (a version-1
   // checkpoint has no Adam state; its moments restart, with a warning).
   bool resume = false;
+  // With resume and no checkpoint: continue this finished model (its weights, step and loss log;
+  // Adam's moments restart, with a warning). Empty: none.
+  fs::path finished;
   std::function<void(const StepLoss&)> on_step;
 };
 
