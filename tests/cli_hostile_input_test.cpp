@@ -287,6 +287,19 @@ TEST(HostileInput, ReplayScriptsFailWithOneErrorLine) {
       << p.err;
 }
 
+TEST(HostileInput, AReplayScriptMayStartWithAByteOrderMark) {
+  const auto dir = test::temp_dir("hostile_replay_bom");
+  test::write_file(dir / "s.txt",
+                   "\xEF\xBB\xBF"
+                   "frames 2\n# a comment\nquit\n");
+  const auto lines = gui::read_replay_script(dir / "s.txt");
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0].number, 1);
+  EXPECT_EQ(lines[0].text, "frames 2");
+  EXPECT_NO_THROW(gui::check_replay_line(lines[0].text));
+  EXPECT_EQ(lines[1].text, "quit");
+}
+
 TEST(HostileInput, ScreenshotNamesStayInTheirFolder) {
   EXPECT_EQ(gui::screenshot_path("shots", "a"), fs::path("shots/a.png"));
   EXPECT_EQ(gui::screenshot_path("shots", "sub/b.png"), fs::path("shots/sub/b.png"));

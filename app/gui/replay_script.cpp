@@ -179,7 +179,9 @@ std::vector<ScriptLine> read_replay_script(const fs::path& path) {
   }
   if (data.find('\0') != std::string::npos) throw InputError(path.string() + ": not a text file (it holds a NUL byte)");
   std::vector<ScriptLine> lines;
-  std::istringstream in(data);
+  // A UTF-8 byte order mark, as some editors write, is not part of the first action (as in
+  // selection files).
+  std::istringstream in(data.compare(0, 3, "\xEF\xBB\xBF") == 0 ? data.substr(3) : data);
   int number = 0;
   for (std::string line; std::getline(in, line);) {
     ++number;
