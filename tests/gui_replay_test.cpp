@@ -217,6 +217,27 @@ TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
   EXPECT_NE(err.find("adjust"), std::string::npos) << err;
 }
 
+// A model that lacks a label of a swap's result (which has no file yet) is refused with a message
+// that names the mesh as the window shows it, not an empty path.
+TEST(GuiReplaySwap, AModelThatDoesNotFitASwapResultIsRefusedByName) {
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path dir = test::temp_dir("gui_replay_label_swapped");
+  const fs::path model = fs::path(GRAFT_SOURCE_DIR) / "fuzz/corpus/model/biped_version1.json";
+  std::string err;
+  EXPECT_NE(test::replay_gui(dir,
+                             std::string(kPaintedHead) +
+                                 "query\n"
+                                 "pick_result 0\n"
+                                 "swap 0.5 10 0.3\n"
+                                 "accept\n"
+                                 "label " +
+                                 model.string() + "\n",
+                             err),
+            0);
+  EXPECT_NE(err.find("the open mesh: the model was trained for other labels"), std::string::npos) << err;
+  EXPECT_EQ(err.find(": : "), std::string::npos) << err;
+}
+
 TEST(GuiReplaySwap, SwapPreviewAcceptAndUndo) {
   if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_swap");

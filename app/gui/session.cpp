@@ -454,7 +454,9 @@ void Session::start_labeling(const fs::path& model_file) {
     key = fs::absolute(train_dir).lexically_normal().string() + "|" + (categories.empty() ? "" : categories[0]);
     if (const auto found = trained_models_.find(key); found != trained_models_.end()) model = found->second;
   }
-  if (model && mesh().has_labels()) label::model_labels_of(*model, mesh().labels(), mesh_path().string());
+  // A swap's result has no file yet: the message then names the mesh as the window shows it.
+  if (model && mesh().has_labels())
+    label::model_labels_of(*model, mesh().labels(), mesh_path().empty() ? "the open mesh" : mesh_path().string());
   label_error_.clear();
   label_progress_ = 0.0f;
   auto mesh = mesh_ptr();
