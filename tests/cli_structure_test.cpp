@@ -1,5 +1,7 @@
 // `graft reeb`, `graft match` and `graft eval structure` through the real executable.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "core/mesh/io.hpp"
@@ -242,6 +244,29 @@ TEST(CliStructure, StructuralQueryFindsThePaintedArmsElsewhere) {
                       q(dir / "sel.txt"))
                 .exit_code,
             1);
+}
+
+// A painted head tip: its Reeb node is a leaf that the common subgraph need not take (on the
+// generated bipeds it takes none), and the extended matching still answers on every mesh.
+TEST(CliStructure, APaintedTipAnswersOnEveryMesh) {
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path db = fs::path(GRAFT_DEFAULT_DB);
+  const fs::path mesh = db / "biped" / "biped_00_lo.off";
+  const auto dir = test::temp_dir("cli_query_structural_tip");
+  const Mesh m = load_mesh(mesh);
+  std::vector<int> order(m.num_vertices());
+  for (int v = 0; v < m.num_vertices(); ++v) order[v] = v;
+  auto height = [&](int v) { return m.tri().point(TriMesh::VertexHandle(v))[1]; };
+  std::sort(order.begin(), order.end(), [&](int x, int y) { return height(x) > height(y); });
+  std::string sel;
+  for (int k = 0; k < 30; ++k) sel += std::to_string(order[k]) + "\n";
+  test::write_file(dir / "sel.txt", sel);
+  const auto r = run_graft("query --mode structural --db " + q(db) + " --mesh " + q(mesh) + " --selection " +
+                           q(dir / "sel.txt") + " --cache-dir " + q(dir / "cache") + " --json " + q(dir / "q.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "q.json"));
+  ASSERT_GE(j["results"].size(), 2u);
+  for (const auto& res : j["results"]) EXPECT_FALSE(res["selected"].empty()) << res["mesh"];
 }
 
 TEST(CliStructure, PsbHumansTransferLabels) {

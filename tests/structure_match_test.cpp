@@ -156,6 +156,12 @@ TEST(StructureMatch, MaxCostLeavesDissimilarNodesUnmatched) {
   const auto m = structure::match_graphs(a, b, o);
   EXPECT_EQ(m.pairs.size(), 2u);
   EXPECT_EQ(m.source_to_target[2], -1);
+  // Extended, the left-out child of the root goes to the root's image's child that no node holds.
+  ASSERT_EQ(m.reach.size(), 3u);
+  EXPECT_EQ(m.reach[0], m.source_to_target[0]);
+  EXPECT_EQ(m.reach[2], 2);
+  o.extend = false;
+  EXPECT_EQ(structure::match_graphs(a, b, o).reach[2], -1);
 }
 
 TEST(StructureMatch, AMeshMatchedToItselfTransfersItsOwnLabels) {
@@ -171,6 +177,8 @@ TEST(StructureMatch, AMeshMatchedToItselfTransfersItsOwnLabels) {
     // Every node is reached but roots that are not relevant (a small local minimum).
     EXPECT_GE(match.pairs.size(), g.nodes.size() * 9 / 10);
     for (const NodePair& p : match.pairs) EXPECT_EQ(p.source, p.target);
+    // The nodes the matching left out are reached along the graph, each onto itself.
+    for (std::size_t v = 0; v < g.nodes.size(); ++v) EXPECT_EQ(match.reach[v], static_cast<int>(v)) << v;
     const Labels out = structure::transfer_labels(g, g, m, match);
     EXPECT_GT(structure::labeled_area_share(m, out, labels), 0.95);
   }

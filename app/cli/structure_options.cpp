@@ -42,6 +42,9 @@ void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
   cmd.add_option("--structure-weight", o.structure_weight, "weight of St_S in d")->capture_default_str();
   cmd.add_option("--size-weight", o.size_weight, "weight of Sz_S in d")->capture_default_str();
   cmd.add_option("--max-cost", o.max_cost, "pairs with a larger d are never matched");
+  cmd.add_flag(
+      "--no-extend", [&o](std::int64_t) { o.extend = false; },
+      "nodes the matching left out get no target node (their label: the nearest matched node's)");
 }
 
 }  // namespace graft::cli

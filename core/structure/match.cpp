@@ -22,6 +22,68 @@ struct MatchCandidate {
   }
 };
 
+// d of Sec. 3.2 for a pair of nodes, with the per-node structure computed once.
+class PairCost {
+ public:
+  PairCost(const ReebGraph& a, const ReebGraph& b, const MatchOptions& o)
+      : ga_(a), gb_(b), o_(o), sa_(node_structure(a)), sb_(node_structure(b)) {}
+  NodePair operator()(int a, int b) const {
+    NodePair p{a, b, 0, 0, 0, 0, 0};
+    p.geometric = descriptor_distance(ga_.nodes[a].descriptor, gb_.nodes[b].descriptor);
+    p.function = std::abs(ga_.nodes[a].f_mean - gb_.nodes[b].f_mean);
+    p.structural = structural_term(sa_[a], sb_[b]);
+    p.size = size_term(sa_[a], sb_[b]);
+    p.cost = o_.geometry_weight * p.geometric + o_.function_weight * p.function;
+    if (o_.structure) p.cost += o_.structure_weight * p.structural + o_.size_weight * p.size;
+    return p;
+  }
+  const std::vector<NodeStructure>& source_structure() const { return sa_; }
+  const std::vector<NodeStructure>& target_structure() const { return sb_; }
+
+ private:
+  const ReebGraph& ga_;
+  const ReebGraph& gb_;
+  const MatchOptions& o_;
+  std::vector<NodeStructure> sa_, sb_;
+};
+
+// Matching::reach: breadth-first from every matched node at once (in cost order, so that of two
+// equally near matched nodes the cheaper pair leads), each step taken in the source graph is
+// taken in the target graph from the image of where it started: to a child for a child, a parent
+// for a parent, the cheapest by d among those no node holds yet, else the cheapest of all; where
+// the target node has no neighbour that way, the step stays on it.
+std::vector<int> extend_reach(const ReebGraph& ga, const ReebGraph& gb, const Matching& m, const PairCost& cost) {
+  std::vector<int> reach = m.source_to_target;
+  std::vector<char> held(gb.nodes.size(), 0);
+  for (int t : reach)
+    if (t >= 0) held[t] = 1;
+  const auto ca = ga.children(), pa = ga.parents(), cb = gb.children(), pb = gb.parents();
+  std::vector<NodePair> by_cost = m.pairs;
+  std::stable_sort(by_cost.begin(), by_cost.end(),
+                   [](const NodePair& x, const NodePair& y) { return x.cost < y.cost; });
+  std::deque<int> queue;
+  for (const NodePair& p : by_cost) queue.push_back(p.source);
+  auto step = [&](int w, const std::vector<int>& options_in_target, int from) {
+    int best = -1, best_free = -1;
+    double c_best = 0, c_free = 0;
+    for (int y : options_in_target) {
+      const double c = cost(w, y).cost;
+      if (best < 0 || c < c_best) best = y, c_best = c;
+      if (!held[y] && (best_free < 0 || c < c_free)) best_free = y, c_free = c;
+    }
+    return best_free >= 0 ? best_free : best >= 0 ? best : from;
+  };
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (int w : ca[v])
+      if (reach[w] < 0) reach[w] = step(w, cb[reach[v]], reach[v]), held[reach[w]] = 1, queue.push_back(w);
+    for (int w : pa[v])
+      if (reach[w] < 0) reach[w] = step(w, pb[reach[v]], reach[v]), held[reach[w]] = 1, queue.push_back(w);
+  }
+  return reach;
+}
+
 std::set<std::pair<int, int>> match_arc_set(const ReebGraph& g) {
   std::set<std::pair<int, int>> s;
   for (const auto& arc : g.arcs) s.insert({arc.from, arc.to});
@@ -84,20 +146,10 @@ std::vector<char> relevant_nodes(const std::vector<NodeStructure>& s) {
 Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const int na = static_cast<int>(ga.nodes.size()), nb = static_cast<int>(gb.nodes.size());
-  const auto sa = node_structure(ga), sb = node_structure(gb);
-  const auto ra = relevant_nodes(sa), rb = relevant_nodes(sb);
+  const PairCost pair_of(ga, gb, o);
+  const auto ra = relevant_nodes(pair_of.source_structure()), rb = relevant_nodes(pair_of.target_structure());
   const auto ca = ga.children(), cb = gb.children();
   const auto arcs_a = match_arc_set(ga), arcs_b = match_arc_set(gb);
-  auto pair_of = [&](int a, int b) {
-    NodePair p{a, b, 0, 0, 0, 0, 0};
-    p.geometric = descriptor_distance(ga.nodes[a].descriptor, gb.nodes[b].descriptor);
-    p.function = std::abs(ga.nodes[a].f_mean - gb.nodes[b].f_mean);
-    p.structural = structural_term(sa[a], sb[b]);
-    p.size = size_term(sa[a], sb[b]);
-    p.cost = o.geometry_weight * p.geometric + o.function_weight * p.function;
-    if (o.structure) p.cost += o.structure_weight * p.structural + o.size_weight * p.size;
-    return p;
-  };
   std::priority_queue<MatchCandidate, std::vector<MatchCandidate>, std::greater<>> candidates;
   for (int a = 0; a < na; ++a)
     for (int b = 0; b < nb; ++b)
@@ -129,6 +181,7 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
         if (m.source_to_target[x] < 0 && target_to_source[y] < 0)
           candidates.push({o.expand_first ? 0 : 1, pair_of(x, y).cost, x, y});
   }
+  m.reach = o.extend ? extend_reach(ga, gb, m, pair_of) : std::vector<int>(na, -1);
   m.ms = ms_since(t0);
   return m;
 }
@@ -182,11 +235,14 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
                    [](const NodePair& x, const NodePair& y) { return x.cost < y.cost; });
   std::deque<int> queue;
   std::vector<char> seen(ns, 0);
+  auto label_of = [&](int t) { return node_label[t] == Labels::kNone ? fallback : node_label[t]; };
   for (const auto& p : by_cost) {
-    label[p.source] = node_label[p.target] == Labels::kNone ? fallback : node_label[p.target];
+    label[p.source] = label_of(p.target);
     seen[p.source] = 1;
     queue.push_back(p.source);
   }
+  for (int v = 0; v < ns && v < static_cast<int>(matching.reach.size()); ++v)
+    if (!seen[v] && matching.reach[v] >= 0) label[v] = label_of(matching.reach[v]), seen[v] = 1;
   while (!queue.empty()) {
     const int v = queue.front();
     queue.pop_front();

@@ -28,6 +28,11 @@ struct MatchOptions {
   // true: pairs from the expansion of taken pairs are taken before any further seed pair of
   // relevant nodes (grow one common subgraph as far as it goes, then start the next).
   bool expand_first = false;
+  // true: every source node the matching left out but reaches through the graph gets a target
+  // node too (Matching::reach): the path from its nearest matched node, followed step by step in
+  // the target graph (a child to the cheapest free child, a parent to the cheapest free parent).
+  // A painted head tip whose node the common subgraph never took then still finds a head tip.
+  bool extend = true;
 };
 
 // The per-node numbers St_S and Sz_S compare: degrees, and over the node's sub-graph (the node
@@ -60,6 +65,9 @@ struct NodePair {
 struct Matching {
   std::vector<NodePair> pairs;        // in the order taken
   std::vector<int> source_to_target;  // per source node, the target node or -1
+  // Per source node: source_to_target, and with MatchOptions::extend the node its path from the
+  // nearest matched node leads to for the others (-1: not reached, or extend off).
+  std::vector<int> reach;
   double ms = 0;
 };
 
@@ -70,9 +78,10 @@ Matching match_graphs(const ReebGraph& source, const ReebGraph& target, const Ma
 bool is_common_subgraph(const ReebGraph& a, const ReebGraph& b, const std::vector<NodePair>& pairs);
 
 // Each face of the source gets the label that carries most of the area of its node's target
-// patch. A node left unmatched takes the label of the nearest matched node in its own graph
-// (fewest arcs, either direction; ties to the smaller cost); with no match at all, the target's
-// largest label. Returns labels in the target's names; A's own labels are never read.
+// patch (its reached node, Matching::reach, where the matching was extended). A node left without
+// one takes the label of the nearest matched node in its own graph (fewest arcs, either
+// direction; ties to the smaller cost); with no match at all, the target's largest label. Returns labels in the
+// target's names; A's own labels are never read.
 Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const Mesh& target_mesh,
                        const Matching& matching);
 

@@ -13,7 +13,7 @@ StructuralAnswer answer_on(const ReebGraph& source, const std::vector<int>& pain
   out.match_ms = m.ms;
   std::vector<char> face_on(target.num_faces(), 0);
   for (int v : painted) {
-    const int t = m.source_to_target[v];
+    const int t = m.reach.empty() ? m.source_to_target[v] : m.reach[v];
     if (t < 0) continue;
     out.nodes.emplace_back(v, t);
     for (int f : target_graph.nodes[t].faces) face_on[f] = 1;
