@@ -102,6 +102,45 @@ TEST(TransferDirection, AShallowLegIsAlignedBothWaysAndKeepsTheRightOne) {
   EXPECT_TRUE(check.manifold);
 }
 
+// Where the rim ICP turns a part further than its bound from the whole-region fit, the clamped
+// fit keeps the ring's centre where the rim put it; that shift alone turned FourLeg/381's second
+// ear (the pig's ear where the cow has ear and horn) 24 degrees further off the region's direction
+// in the benchmark (49 degrees off the removed part's). Such a part is turned back about that
+// centre to the rim ICP's bound now: every part of the swap points within it of the region's
+// direction, which the clamped fit alone does not (so the test shows what it guards), and the
+// new parts point no further from the removed ones than the clamped fit's.
+TEST(TransferDirection, AClampedRimFitKeepsTheRegionsDirection) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const Mesh input = load_mesh(psb / "FourLeg/381.off");
+  const Mesh target = load_mesh(psb / "FourLeg/383.off");
+  const auto p = test::index_pair(input, target);
+  const std::vector<int> selection = input.label_vertices(input.labels().find("earhorn"));
+  const std::vector<int> region = select::donor_region(*p->index, 0, selection, 1);
+  SwapOptions o;
+  const SwapResult turned = swap_region(input, p->da(), selection, target, p->db_(), region, o);
+  o.align.keep_region_direction = false;
+  const SwapResult clamped = swap_region(input, p->da(), selection, target, p->db_(), region, o);
+  auto worst_turn = [](const SwapResult& r) {
+    double worst = 0.0;
+    for (const Alignment& a : r.report.alignments) worst = std::max(worst, a.turn_deg);
+    return worst;
+  };
+  std::printf(
+      "[earhorn] worst direction: turned back %.1f deg, clamped only %.1f deg; off the region's: %.2f, %.2f deg\n",
+      worst_direction(turned), worst_direction(clamped), worst_turn(turned), worst_turn(clamped));
+  ASSERT_EQ(turned.report.components, 2);
+  EXPECT_GT(worst_turn(clamped), o.align.max_turn_deg + 2.0) << "the clamped fit no longer turns the part here";
+  EXPECT_LE(worst_turn(turned), o.align.max_turn_deg + 1.0);
+  EXPECT_LE(worst_direction(turned), worst_direction(clamped));
+  EXPECT_LE(worst_direction(turned), 40.0);
+  EXPECT_EQ(turned.report.made_self_intersections(), 0);
+  const SurfaceCheck check = check_surface(turned.mesh);
+  EXPECT_EQ(check.components, 1);
+  EXPECT_EQ(check.boundary_loops, 0);
+  EXPECT_TRUE(check.manifold);
+}
+
 // The measure itself: a swap of a part for a copy of itself is in place (a few degrees at most,
 // from the seam's re-fit), and the user's tilt turns the new part by about as much.
 TEST(TransferDirection, TiltAroundTheRimTurnsTheNewPartByItsAngle) {

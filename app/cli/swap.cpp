@@ -127,7 +127,8 @@ int run(Args a) {
                      {"direction_deg", s.direction_deg},
                      {"from_region", al.from_region},
                      {"turn_deg", al.turn_deg},
-                     {"rim_refined", al.rim_refined}});
+                     {"rim_refined", al.rim_refined},
+                     {"turned_back", al.turned_back}});
   }
   nlohmann::json out{
       {"out", a.out},

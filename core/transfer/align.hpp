@@ -36,6 +36,11 @@ struct AlignOptions {
   // seam). false: the rim alone (the paper's Sec. 6.1), with the coarse and descriptor-only starts.
   bool whole_region = true;
   double max_turn_deg = 8.0;
+  // Where the rim ICP is clamped, its ring's centre stays where the rim put it, and a part that
+  // this shift turns more than `max_turn_deg` off the region's direction (seen from the rim's
+  // centre) is turned back about that centre until it is `max_turn_deg` off. false: the clamped
+  // fit as it is (the swap's second try when the first intersects itself).
+  bool keep_region_direction = true;
   // The whole-region fit applies to parts whose removed centroid stands at least this far off the
   // rim's plane, in rim radii; shallower patches are aligned by the rim alone.
   double min_region_depth = 0.5;
@@ -136,7 +141,8 @@ struct Alignment {
   // Angle between the part's direction (rim centre to part centroid) after the rim ICP and after
   // the whole-region fit, degrees; -1 when the rim ICP ran alone.
   double turn_deg = -1.0;
-  bool rim_refined = true;  // false: the rim ICP rotated too far from the region's fit: clamped to the bound
+  bool rim_refined = true;   // false: the rim ICP rotated too far from the region's fit: clamped to the bound
+  bool turned_back = false;  // the clamped part turned back towards the region's direction (keep_region_direction)
 };
 
 // Aligns one patch onto one hole: ring choice, coarse translate + scale, rigid ICP.

@@ -429,6 +429,36 @@ void frame_costs_and_side(const Features& input, const Features& target, const H
   f.hole_side = hole_side;
 }
 
+// Moving the ring's centre to where the rim fit put it turns the part about the rim's centre (a
+// centre moved sideways by a tenth of a leg's length turns it by several degrees). A rotation
+// about the landed centre, a share of the least one that points the part back along `goal` (seen
+// from the rim's centre), brings it back to `max_turn_deg` off: the seam stays where the rim put
+// it, and the direction within the rim ICP's bound of the region's. True when it turned.
+bool restore_direction(const AlignFrame& f, const Vec3& ring_center, const Vec3& goal, double max_turn_deg,
+                       Similarity& t) {
+  const Vec3 landed = t.apply(ring_center);
+  const Vec3 tip = t.apply(f.inner_centroid) - landed;
+  const double length = tip.norm();
+  if (length <= 0 || goal.norm() <= 0) return false;
+  // The point at `length` from the landed centre on the ray from the rim's centre along `goal`.
+  const Vec3 off = f.loop_center - landed;
+  const double b = off.dot(goal), disc = b * b - (off.squaredNorm() - length * length);
+  if (disc < 0) return false;
+  const double along = -b + std::sqrt(disc);
+  if (along <= 0) return false;
+  const Vec3 want = off + along * goal;
+  // Only as far as the bound: a part within `max_turn_deg` of the region's direction is left as the
+  // rim put it (each degree turned back tilts its ring off the rim, a wider gap for the soft ICP).
+  const Eigen::AngleAxisd back(Eigen::Quaterniond::FromTwoVectors(tip, want));
+  const double off_deg =
+      std::acos(std::clamp((tip + landed - f.loop_center).normalized().dot(goal), -1.0, 1.0)) * 180.0 / M_PI;
+  if (off_deg <= max_turn_deg) return false;
+  const double share = (off_deg - max_turn_deg) / off_deg;
+  t.rotation = Eigen::AngleAxisd(share * back.angle(), back.axis()).toRotationMatrix() * t.rotation;
+  t.translation = landed - t.scale * (t.rotation * ring_center);
+  return true;
+}
+
 // A part that stands off its rim (a head, a leg) has a direction to keep: the whole-region fit
 // gives it, and the rim ICP refines the seam from there, kept only within a bounded rotation of
 // it (every rotation the rim leaves free, a round rim's twist and tilts, stays the region's).
@@ -463,6 +493,7 @@ bool align_from_region(const Features& input, const Cut& cut, int hole, const Fe
     clamped.rotation =
         Eigen::AngleAxisd(o.max_turn_deg * M_PI / 180.0, delta.axis()).toRotationMatrix() * region.transform.rotation;
     clamped.translation = landed - clamped.scale * (clamped.rotation * ring_center);
+    if (o.keep_region_direction) r.turned_back = restore_direction(f, ring_center, goal, o.max_turn_deg, clamped);
     best.transform = clamped;
     best.rms = region.rms;
     r.turn_deg = turn(best.transform);

@@ -137,6 +137,25 @@ std::vector<Patch> split_by_label(const Cut& cut, const Mesh& target, const std:
   return out;
 }
 
+// The connected pieces of the faces with every vertex in `region` (before any cleaning).
+std::size_t swap_region_pieces(const Mesh& target, const std::vector<int>& region) {
+  const TriMesh& tri = target.tri();
+  std::vector<char> inside(tri.n_vertices(), 0), seen(tri.n_faces(), 0);
+  for (int v : region) inside[v] = 1;
+  std::vector<int> faces;
+  for (int v : region) {
+    for (auto fh : tri.vf_range(TriMesh::VertexHandle(v))) {
+      if (seen[fh.idx()]) continue;
+      seen[fh.idx()] = 1;
+      bool all = true;
+      for (auto vh : tri.fv_range(fh)) all = all && inside[vh.idx()];
+      if (all) faces.push_back(fh.idx());
+    }
+  }
+  std::sort(faces.begin(), faces.end());
+  return detail::face_components(target, faces, nullptr).size();
+}
+
 }  // namespace
 
 Similarity adjust_around_rim(const Similarity& t, const std::vector<Vec3>& rim, const Vec3& removed_centroid,
@@ -237,13 +256,25 @@ AlignedParts align_parts(const Cut& cut, const Features& fin, const Mesh& target
   AlignedParts out;
   const std::vector<int> grown = grow_region(target, region, options.overlap);
   auto& patches = out.patches;
-  patches = extract_patches(target, grown);
-  if (patches.size() < cut.holes.size()) {
-    // Fewer pieces than holes: a region component may span several holes' worth (a query that
-    // joins two legs near the belly). Split it: first by meaning (the pieces of the removed
-    // parts' label within the region), then by place.
+  // Fewer pieces than holes: a region component may span several holes' worth (a query that
+  // joins two legs near the belly). Split it: first by meaning (the pieces of the removed
+  // parts' label within the region), then by place. Whether the grown region's faces form
+  // fewer pieces than holes is known before they are cut into patches (cleaning them into disks,
+  // most of the cut's cost, only drops or pinches off pieces): then the label split comes first
+  // and the whole region is cut only if it fails.
+  const std::size_t holes = cut.holes.size();
+  bool split = false;
+  if (swap_region_pieces(target, grown) < holes) {
     auto by_label = split_by_label(cut, target, region, options.overlap);
-    if (by_label.size() >= cut.holes.size()) {
+    if (by_label.size() >= holes) {
+      patches = std::move(by_label);
+      split = true;
+    }
+  }
+  if (!split) patches = extract_patches(target, grown);
+  if (!split && patches.size() < holes) {
+    auto by_label = split_by_label(cut, target, region, options.overlap);
+    if (by_label.size() >= holes) {
       patches = std::move(by_label);
     } else {
       try {
@@ -315,20 +346,32 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
   const Cut cut = cut_selection(input, selection);
   const double prepare_ms = ms_since(t0);
   // A fused surface that intersects itself (or a try that fails) is tried again with other
-  // settings before the user gets it: a narrower then a wider snapping band (the overlap decides
-  // how far the new part reaches over the old surface), the patch cut at its border ring instead
-  // of Eq. 5-6's, a wider re-meshed seam band.
+  // settings before the user gets it: a part the first try turned back to the region's direction
+  // left as the clamped rim fit put it (its ring closer to the rim: a narrower gap to close), a
+  // narrower then a wider snapping band (the overlap decides how far the new part reaches over
+  // the old surface), the patch cut at its border ring instead of Eq. 5-6's, a wider re-meshed
+  // seam band.
   // The first clean try wins; none: the try with the fewest intersecting pairs.
   const SwapOptions& first = options;
   std::vector<SwapOptions> tries{first};
+  const bool unturned_try = options.fuse.remesh && options.retries > 0 && first.align.keep_region_direction;
+  if (unturned_try) {
+    SwapOptions unturned = first;
+    unturned.align.keep_region_direction = false;
+    tries.push_back(unturned);
+  }
   if (options.fuse.remesh && options.retries > 0) {
-    SwapOptions narrow = first;
+    // The later tries start from the unturned fit: they widen what closes a seam, and its seam
+    // is the closer one.
+    SwapOptions base = first;
+    base.align.keep_region_direction = false;
+    SwapOptions narrow = base;
     narrow.overlap = 0.5 * options.overlap;
-    SwapOptions wide = first;
+    SwapOptions wide = base;
     wide.overlap = 2.0 * options.overlap;
-    SwapOptions border = first;
+    SwapOptions border = base;
     border.align.ring = 0;
-    SwapOptions band = first;
+    SwapOptions band = base;
     band.fuse.seam_rings = 2 * std::max(1, options.fuse.seam_rings);
     for (const SwapOptions& o : {narrow, wide, border, band}) {
       if (static_cast<int>(tries.size()) <= options.retries) tries.push_back(o);
@@ -353,6 +396,13 @@ SwapResult swap_region(const Mesh& input, const Eigen::MatrixXd& input_descripto
     spent_align += r.report.align_ms;
     spent_fuse += r.report.fuse_ms;
     r.report.attempts = static_cast<int>(k) + 1;
+    if (k == 0 && unturned_try) {
+      // The unturned try differs from the first only where the first turned a part back: else
+      // it is the same try, and is left out.
+      bool turned_back = false;
+      for (const Alignment& a : r.report.alignments) turned_back = turned_back || a.turned_back;
+      if (!turned_back) tries.erase(tries.begin() + 1);
+    }
     if (!have || r.report.made_self_intersections() < best.report.made_self_intersections()) {
       best = std::move(r);
       have = true;

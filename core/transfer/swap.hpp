@@ -29,7 +29,7 @@ struct SwapOptions {
   AlignOptions align;    // ring choice, Eq. 8 weights, ICP
   FuseOptions fuse;      // soft ICP, bridge, seam re-meshing
   Adjustment adjust;     // applied to every hole's new part
-  int retries = 4;       // further tries with other settings while the fused surface intersects itself
+  int retries = 5;       // further tries with other settings while the fused surface intersects itself
   double overlap = 0.3;  // the target region grows ring by ring until its area is (1 + overlap) times the
                          // region's: the snapping band beyond the ellipsoid (Sec. 7's overlap size)
 };
