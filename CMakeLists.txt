@@ -40,6 +40,8 @@ find_package(OpenMesh CONFIG REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(TBB REQUIRED)
 find_package(CGAL REQUIRED)
+# Sparse symmetric eigensolver (shift-invert Lanczos) for the spectral signatures (core/semantic).
+find_package(Spectra 1.0 CONFIG REQUIRED)
 include(CGAL_Eigen3_support)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -89,7 +91,7 @@ target_include_directories(graft_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(graft_core
   PUBLIC Eigen3::Eigen OpenMeshCore OpenMeshTools nlohmann_json::nlohmann_json spdlog::spdlog
          TBB::tbb Threads::Threads
-  PRIVATE graft_warnings NLopt::nlopt CGAL::CGAL CGAL::Eigen3_support)
+  PRIVATE graft_warnings NLopt::nlopt CGAL::CGAL CGAL::Eigen3_support Spectra::Spectra)
 # OpenMesh headers define M_PI on their own; keep its math constants available.
 target_compile_definitions(graft_core PUBLIC _USE_MATH_DEFINES)
 target_precompile_headers(graft_core PRIVATE ${GRAFT_PCH_COMMON})

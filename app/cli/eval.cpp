@@ -210,11 +210,15 @@ select::QueryIndex::Extra parse_extra_dims(const std::string& extra_name) {
                                             {"tips+mirror", Extra::TipsMirror},
                                             {"tips+midline", Extra::TipsMidline},
                                             {"second", Extra::Second},
-                                            {"tips+second", Extra::TipsSecond}};
+                                            {"tips+second", Extra::TipsSecond},
+                                            {"hks", Extra::Hks},
+                                            {"wks", Extra::Wks},
+                                            {"tips+hks", Extra::TipsHks},
+                                            {"tips+wks", Extra::TipsWks}};
   if (!extras.count(extra_name)) {
     throw InputError("unknown --extra-dims '" + extra_name +
                      "' (use none, tips, balls, part, part+mesh, agd, mirror, midline, tips+agd, tips+mirror, "
-                     "tips+midline, second or tips+second)");
+                     "tips+midline, second, tips+second, hks, wks, tips+hks or tips+wks)");
   }
   return extras.at(extra_name);
 }
@@ -331,7 +335,8 @@ const Registration reg{
                     "part instead; part+mesh, both; agd, the average geodesic distance; mirror, the "
                     "symmetry plane's distance and normal angle; midline, the distance to the symmetry "
                     "plane's midline; second, each label's distance to its second-nearest part; tips+agd, "
-                    "tips+mirror, tips+midline, tips+second)")
+                    "tips+mirror, tips+midline, tips+second; hks, wks, the heat or wave kernel signature "
+                    "at 4 scales; tips+hks, tips+wks)")
           ->capture_default_str();
       r->add_option("--worst", a->worst,
                     "landmarks: write the disk, answer and truth of this many worst answers "

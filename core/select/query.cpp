@@ -13,6 +13,7 @@
 
 #include "core/mesh/topology.hpp"
 #include "core/select/extra_dims.hpp"
+#include "core/semantic/descriptor_spectral.hpp"
 #include "core/select/landmarks.hpp"
 #include "core/select/view_scan.hpp"
 #include "core/util/error.hpp"
@@ -264,6 +265,12 @@ int QueryIndex::extra_columns(Extra extra, int labels) {
       return labels;
     case Extra::TipsSecond:
       return 2 * labels;
+    case Extra::Hks:
+    case Extra::Wks:
+      return semantic::SpectralOptions{}.scales;
+    case Extra::TipsHks:
+    case Extra::TipsWks:
+      return labels + semantic::SpectralOptions{}.scales;
   }
   return 0;
 }
@@ -300,13 +307,18 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       p.descriptor = std::move(both);
     }
     const bool tips = extra == Extra::Tips || extra == Extra::TipsAgd || extra == Extra::TipsMirror ||
-                      extra == Extra::TipsMidline || extra == Extra::TipsSecond;
+                      extra == Extra::TipsMidline || extra == Extra::TipsSecond || extra == Extra::TipsHks ||
+                      extra == Extra::TipsWks;
     Eigen::MatrixXd label_free;
     if (extra == Extra::Agd || extra == Extra::TipsAgd) label_free = agd_column(*e.mesh);
     if (extra == Extra::Mirror || extra == Extra::TipsMirror) label_free = mirror_columns(*e.mesh);
     if (extra == Extra::Midline || extra == Extra::TipsMidline) label_free = midline_column(*e.mesh);
     if (extra == Extra::Second || extra == Extra::TipsSecond)
       label_free = second_part_columns(*e.mesh, db.label_space());
+    if (extra == Extra::Hks || extra == Extra::TipsHks)
+      label_free = semantic::spectral_signature(e.mesh->to_surface(), semantic::SpectralKind::Heat);
+    if (extra == Extra::Wks || extra == Extra::TipsWks)
+      label_free = semantic::spectral_signature(e.mesh->to_surface(), semantic::SpectralKind::Wave);
     if (tips) {
       const long labels = p.descriptor.cols();
       Eigen::MatrixXd tips =

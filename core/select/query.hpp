@@ -168,6 +168,12 @@ class QueryIndex {
     // second_part_columns: per label, the distance to its second-nearest part (labels more).
     Second,
     TipsSecond,
+    // semantic::spectral_signature (core/semantic/descriptor_spectral.hpp): the heat or the wave
+    // kernel signature at SpectralOptions::scales scales (that many more), alone and beside `Tips`.
+    Hks,
+    Wks,
+    TipsHks,
+    TipsWks,
   };
   // The dimensions beside `labels` label distances that `extra` adds.
   static int extra_columns(Extra extra, int labels);
