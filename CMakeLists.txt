@@ -200,7 +200,7 @@ if(GRAFT_BUILD_TESTS)
   file(GLOB_RECURSE GRAFT_TEST_SOURCES CONFIGURE_DEPENDS tests/*_test.cpp tests/support/*.cpp)
   # The GUI's session, settings and replay-script checks (no UI, no OpenGL) and the fuzz harnesses
   # (fuzz/harness.cpp, replayed over their corpus) are tested directly.
-  add_executable(graft_tests ${GRAFT_TEST_SOURCES} app/gui/session.cpp app/gui/session_structure.cpp app/gui/settings.cpp
+  add_executable(graft_tests ${GRAFT_TEST_SOURCES} app/gui/session.cpp app/gui/background_index.cpp app/gui/session_structure.cpp app/gui/settings.cpp
                              app/gui/replay_script.cpp
                              fuzz/harness.cpp)
   target_include_directories(graft_tests PRIVATE ${CMAKE_SOURCE_DIR})

@@ -1,6 +1,8 @@
 // The desktop application's frame (ImGui panels + the 3D view with its overlay), headless
 // through OSMesa at 1280x800, on a ~100k-triangle mesh: orbiting (the view drawn every frame)
 // and still (the view and panels copied from the last frame, not drawn).
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <utility>
@@ -12,6 +14,41 @@
 
 namespace graft::bench::gui_bench {
 namespace {
+
+// The window opened on a big database (GRAFT_BENCH_STORE_DB, e.g. `graft generate --count 1000`;
+// heat descriptors, from the cache when there): the first frame (the folder scanned, its first
+// labeled mesh opened and drawn) and the frames while the meshes are indexed in the background.
+void indexing_rows(const Context& ctx, std::vector<Row>& rows) {
+  const char* env = std::getenv("GRAFT_BENCH_STORE_DB");
+  if (!env || !*env) return;
+  gui::GuiOptions options;
+  options.database = env;
+  options.exact = false;
+  options.width = 1280;
+  options.height = 800;
+  const int frames = std::max(120, ctx.repeats * 60);
+  const gui::IndexingFrames f = gui::bench_indexing_frames(options, frames);
+  std::vector<double> sorted = f.frame_ms;
+  std::sort(sorted.begin(), sorted.end());
+  const auto at = [&](double q) { return sorted[static_cast<std::size_t>(q * double(sorted.size() - 1))]; };
+  const nlohmann::json sizes{{"meshes", f.total}, {"width", 1280}, {"height", 800}};
+  rows.push_back({"gui/big-database/first-frame",
+                  sizes,
+                  f.first_frame_ms,
+                  3000.0,
+                  {{"what", "start to the first frame drawn: the folder scanned, its first labeled mesh opened"},
+                   {"mesh_shown", f.mesh_in_first_frame}}});
+  rows.push_back({"gui/big-database/frame-while-indexing",
+                  sizes,
+                  at(0.5),
+                  16.0,
+                  {{"what", "a frame (panels, the mesh list, the view) while the index loads in the background"},
+                   {"frames", frames},
+                   {"p95_ms", at(0.95)},
+                   {"max_ms", sorted.back()},
+                   {"indexed_after_frames", f.indexed},
+                   {"last_snapshot_s", f.indexed_seconds}}});
+}
 
 const Registration reg{
     "gui", [](const Context& ctx) {
@@ -81,6 +118,7 @@ const Registration reg{
                 {"cpu_ms", timing.cpu_ms}}});
         }
       }
+      indexing_rows(ctx, rows);
       return rows;
     }};
 

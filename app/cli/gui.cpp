@@ -4,6 +4,7 @@
 #include <string>
 
 #include "app/cli/command.hpp"
+#include "app/cli/options.hpp"
 #include "app/gui/replay_script.hpp"
 #include "app/gui/settings.hpp"
 #include "app/gui/viewer_app.hpp"
@@ -17,6 +18,7 @@ struct GuiArgs {
   int quit_after_frames = 0;
   std::string screenshot;
   std::string replay, screenshot_dir, session_out;
+  std::string method = "exact";
   bool headless = false, no_settings = false;
   int width = gui::kDefaultWindowWidth, height = gui::kDefaultWindowHeight;
 };
@@ -25,7 +27,11 @@ const Registration reg{
     "gui", "the desktop application (also the default)", [](CLI::App& cmd) {
       auto a = std::make_shared<GuiArgs>();
       cmd.add_option("--db", a->db, "database folder listed on the left (default: the built-in one)");
-      cmd.add_option("--mesh", a->mesh, "a mesh to show at start");
+      cmd.add_option("--mesh", a->mesh, "a mesh to show at start (default: the database's first labeled one)");
+      cmd.add_option("--method", a->method,
+                     "the database's descriptors: exact (the fast heat ones answer until the exact ones are all "
+                     "there) or heat")
+          ->capture_default_str();
       cmd.add_option("--quit-after-frames", a->quit_after_frames,
                      "close by itself after N frames (scripts and tests; "
                      "also GRAFT_GUI_QUIT_AFTER_FRAMES)")
@@ -59,6 +65,7 @@ const Registration reg{
         options.screenshot_dir = a->screenshot_dir;
         options.headless = a->headless;
         options.session_out = a->session_out;
+        options.exact = parse_method(a->method) == geodesic::Method::Exact;
         options.width = a->width;
         options.height = a->height;
         options.database_given = !a->db.empty();

@@ -17,6 +17,29 @@
 #include "core/util/text.hpp"
 
 namespace graft::gui {
+namespace {
+
+// Opens the folder's first labeled mesh that loads (else its first mesh), adding what it opened to
+// `status_text`; nothing said when none loads.
+void app_open_first(App& app, std::string& status_text) {
+  int tried = 0;
+  for (const bool labeled : {true, false}) {
+    for (const DatabaseEntry& e : app.scan.entries) {
+      if (e.labeled != labeled) continue;
+      if (++tried > 8) return;  // a folder of broken files: the user picks one
+      try {
+        app.session.open(e.path);
+      } catch (const std::exception&) {
+        continue;  // not said: the mesh was not asked for, and the index reports broken files
+      }
+      app.scene->reset_camera(render::View::iso);
+      status_text += "; showing " + e.path.filename().string();
+      return;
+    }
+  }
+}
+
+}  // namespace
 
 App::App(RenderSurface surface_, const GuiOptions& options_, const Settings& settings_)
     : surface(surface_), options(options_), settings(settings_) {
@@ -130,8 +153,16 @@ void App::rescan() {
   if (!scan.skipped.empty())
     text += "; skipped " + std::to_string(scan.skipped.size()) + ": " + scan.skipped.front() +
             (scan.skipped.size() > 1 ? " (and more: see the database panel)" : "");
+  if (scan.entries.empty()) return set_status(text, false);
+  // A script's indexing holds at nothing indexed until the script waits for it (wait_index,
+  // query), so that its screenshots do not depend on how far the worker got.
+  semantic::DatabaseOptions o;
+  o.method = options.exact ? geodesic::Method::Exact : geodesic::Method::Heat;
+  session.start_index(ui.database_text, o, options.replay.empty() ? -1 : 0);
+  // A mesh to work with at once, whatever the indexing has reached: the first labeled one that
+  // loads (scripts open what they show).
+  if (!session.has_mesh() && options.mesh.empty() && options.replay.empty()) app_open_first(*this, text);
   set_status(text, false);
-  if (!scan.entries.empty()) session.database().start(ui.database_text);
 }
 
 void App::open(const fs::path& path) {
@@ -321,6 +352,11 @@ std::string App::result_row(std::size_t i, const QueryOutcome::Hit& h) {
   return text;
 }
 
+std::string App::answers_over(const QueryOutcome& r) {
+  if (r.meshes >= r.total) return {};
+  return "answers over " + count_text(r.meshes) + " of " + count_text(r.total) + " meshes, indexing...";
+}
+
 std::string App::history_row(std::size_t i) const {
   const auto& e = session.history().entries()[i];
   return std::to_string(i + 1) + ". " + e.action + " (" + std::to_string(e.selection.size()) + " v)";
@@ -337,6 +373,11 @@ nlohmann::json App::panel_text() const {
     if (!r->error.empty()) j["results_error"] = r->error;
   }
   j["picked"] = session.picked();
+  j["answers_over"] = session.results() ? answers_over(*session.results()) : std::string();
+  const auto& db = session.database();
+  j["index"] = {{"meshes", db.database() ? db.database()->entries().size() : 0},
+                {"stage", db.stage()},
+                {"complete", db.complete()}};
   j["database_skipped"] = scan.skipped;
   j["history"] = nlohmann::json::array();
   for (std::size_t i = 0; i < session.history().entries().size(); ++i) j["history"].push_back(history_row(i));
@@ -349,9 +390,18 @@ nlohmann::json App::panel_text() const {
 // What the workers finished since the last frame, onto the status bar.
 void App::collect_jobs() {
   if (session.database().poll()) {
-    set_status("database indexed: " + std::to_string(session.database().database()->num_labeled()) + " labeled meshes",
-               false);
+    if (session.database().complete())
+      set_status(
+          "database indexed: " + std::to_string(session.database().database()->num_labeled()) + " labeled meshes",
+          false);
     scene->refresh_heat();
+    // The answers fill in as meshes get ready: asked again over the new snapshot (in the window;
+    // scripts ask with `query`).
+    if (options.replay.empty() && session.results() && !session.selection().empty()) requery_ = true;
+  }
+  if (requery_ && !session.query_running()) {
+    requery_ = false;
+    query_now();
   }
   if (!session.database().error().empty() && !ui.index_error_shown) {
     ui.index_error_shown = true;
@@ -368,6 +418,7 @@ void App::collect_jobs() {
     if (r.error.empty()) {
       std::string text = std::to_string(r.hits.size()) + " regions retrieved" + (r.structural ? " by structure" : "") +
                          " (" + std::to_string(int(r.ms)) + " ms)";
+      if (const std::string over = answers_over(r); !over.empty()) text += "; " + over;
       if (r.meshes_without > 0)
         text += "; " + std::to_string(r.meshes_without) +
                 (r.structural ? " meshes have no node matching the painted ones"

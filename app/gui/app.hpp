@@ -84,6 +84,8 @@ class App {
   // changed line of text).
   static std::string result_row(std::size_t i, const QueryOutcome::Hit& h);
   std::string history_row(std::size_t i) const;
+  // "answers over 812 of 2,668 meshes, indexing..." for results over a part of the database, else empty.
+  static std::string answers_over(const QueryOutcome& r);
   nlohmann::json panel_text() const;
 
   // ------------------------------------------------------------ state
@@ -114,6 +116,7 @@ class App {
   std::optional<HistoryKey> autosaved_;  // the history --save-session last wrote
   int thumb_up_ = -1;                    // the up axis and label colors the thumbnails have
   bool thumb_labels_ = true;
+  bool requery_ = false;  // a new index snapshot came: the results are asked again over it
 };
 
 }  // namespace graft::gui

@@ -203,10 +203,22 @@ const std::map<std::string, Action>& actions() {
          if (app.status.error) throw InputError(app.status.text);
        }},
       {"clear", [](App& app, Line&) { app.session.clear_selection(); }},
-      {"wait_index", [](App& app, Line&) { app.session.database().wait(); }},
+      // A script's indexing holds until it waits (App::rescan), so that its screenshots do not
+      // depend on how far the worker got: `wait_index N` lets it index the first N meshes.
+      {"wait_index",
+       [](App& app, Line& line) {
+         int n = 0;
+         if (line.maybe(n)) {
+           app.session.database().wait_for(n);
+         } else {
+           app.session.database().wait();
+         }
+       }},
+      // Over the meshes indexed so far when the script held the indexing at some (wait_index N),
+      // else over the whole database.
       {"query",
        [](App& app, Line&) {
-         app.session.database().wait();
+         if (!app.session.database().held() || !app.session.database().ready()) app.session.database().wait();
          app.session.start_query();
          app.session.wait_query();
          if (app.session.results() && !app.session.results()->error.empty()) {

@@ -89,8 +89,7 @@ void optional_radius(Args& a) {
 
 // Actions whose argument is the rest of the line (a path may hold spaces; label's may be empty).
 const char* const kRestOfLine[] = {"open", "drop", "label"};
-const char* const kNoArguments[] = {"clear", "wait_index", "query",      "accept", "cancel",
-                                    "undo",  "redo",       "label_from", "help",   "quit"};
+const char* const kNoArguments[] = {"clear", "query", "accept", "cancel", "undo", "redo", "label_from", "help", "quit"};
 
 // The actions with arguments, each with the checks of its arguments (`erase` takes paint's). A
 // new action of the window (app/gui/replay_actions.cpp) needs its entry here or in the lists
@@ -121,6 +120,11 @@ const std::map<std::string, std::function<void(Args&)>>& argument_checks() {
          optional_radius(a);
        }},
       {"pick_result", [](Args& a) { a.integer("N", 0, 1000000); }},
+      // wait_index [N]: the whole index, or the first N meshes (the indexing then holds there).
+      {"wait_index",
+       [](Args& a) {
+         if (a.more()) a.integer("N", 1, 10000000);
+       }},
       {"structural",
        [](Args& a) {
          const std::string& v = a.word("on|off");

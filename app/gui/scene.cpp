@@ -70,8 +70,9 @@ void Scene::sync_heat() {
   std::vector<float> scalar;
   if (ui_.heat_dim >= 0) {
     try {
-      const auto* index = session_.database().index();
-      const auto* e = index ? index->database().find(session_.mesh_path()) : nullptr;
+      const auto snap = session_.database().snapshot();
+      const auto* index = snap ? snap->index.get() : nullptr;
+      const auto* e = snap ? snap->find(session_.mesh_path()) : nullptr;
       if (e && e->labeled() && ui_.heat_dim < index->dims()) {
         const auto& d = index->descriptor(static_cast<int>(e - index->database().entries().data()));
         scalar.resize(static_cast<std::size_t>(d.rows()));
@@ -119,7 +120,7 @@ void Scene::sync_target() {
       target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(session_.swap_preview()->mesh, o));
     } else {
       const auto& hit = results->hits[static_cast<std::size_t>(session_.picked())];
-      const auto& entry = session_.database().database()->entries()[static_cast<std::size_t>(hit.entry)];
+      const auto& entry = session_.database().database()->entries().at(static_cast<std::size_t>(hit.entry));
       target_ = std::make_unique<render::DrawableMesh>(scene::render_mesh_data(*entry.mesh, o));
       std::vector<render::Rgba8> overlay(static_cast<std::size_t>(entry.mesh->num_vertices()),
                                          render::Rgba8{0, 0, 0, 0});

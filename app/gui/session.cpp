@@ -43,68 +43,6 @@ void History::set_position(int p) {
   position_ = p;
 }
 
-// ---------------------------------------------------------------- BackgroundIndex
-
-BackgroundIndex::~BackgroundIndex() { join(); }
-
-void BackgroundIndex::join() {
-  if (thread_.joinable()) thread_.join();
-}
-
-void BackgroundIndex::start(const fs::path& dir, semantic::DatabaseOptions options) {
-  join();
-  finished_ = false;
-  done_ = 0;
-  total_ = 1;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    error_.clear();
-  }
-  options.progress = [this](std::size_t done, std::size_t total, const std::string&) {
-    done_ = static_cast<int>(done);
-    total_ = static_cast<int>(std::max<std::size_t>(total, 1));
-  };
-  thread_ = std::thread([this, dir, options] {
-    try {
-      auto db = std::make_unique<semantic::Database>(semantic::Database::open(dir, options));
-      auto index = std::make_unique<select::QueryIndex>(*db);
-      std::lock_guard<std::mutex> lock(mutex_);
-      pending_db_ = std::move(db);
-      pending_index_ = std::move(index);
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      error_ = std::string("indexing ") + dir.string() + ": " + e.what();
-    }
-    finished_ = true;
-  });
-}
-
-bool BackgroundIndex::poll() {
-  if (!finished_.load()) return false;
-  join();
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!pending_index_) return false;
-  index_.reset();  // refers to db_
-  db_ = std::move(pending_db_);
-  index_ = std::move(pending_index_);
-  return true;
-}
-
-void BackgroundIndex::wait() {
-  join();
-  poll();
-}
-
-float BackgroundIndex::progress() const {
-  if (ready() && !running()) return 1.0f;
-  return static_cast<float>(done_.load()) / static_cast<float>(std::max(1, total_.load()));
-}
-
-std::string BackgroundIndex::error() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return error_;
-}
-
 // ---------------------------------------------------------------- Session
 
 Session::Session() = default;
@@ -200,22 +138,35 @@ void Session::goto_history(int position) {
   history_.set_position(position);
 }
 
-Eigen::MatrixXd Session::source_descriptor(int* entry) const {
-  const select::QueryIndex* index = db_.index();
-  if (!index) throw InputError("the database is not indexed yet");
-  const semantic::Database& db = index->database();
+Eigen::MatrixXd Session::source_descriptor(const IndexSnapshot& snap, int* entry) const {
+  const select::QueryIndex& index = *snap.index;
+  const semantic::Database& db = snap.db;
   if (!mesh_path().empty()) {
-    if (const auto* e = db.find(mesh_path()); e && e->labeled()) {
+    if (const auto* e = snap.find(mesh_path()); e && e->labeled()) {
       const int k = static_cast<int>(e - db.entries().data());
       if (entry) *entry = k;
-      return index->descriptor(k);
+      return index.descriptor(k);
     }
   }
   if (entry) *entry = -1;
   if (!mesh().has_labels()) throw InputError("the mesh has no labels, so no semantic descriptor");
+  // A mesh the index has not reached yet (or outside the folder): its descriptor by the method
+  // of the snapshot's, so that the two compare.
   semantic::DatabaseOptions options;
+  options.method = snap.method;
   const auto d = semantic::cached_descriptor(mesh(), options);
-  return semantic::aligned_descriptor(*d, db.label_space(), index->normalization());
+  return semantic::aligned_descriptor(*d, db.label_space(), index.normalization());
+}
+
+void Session::start_index(const fs::path& dir, semantic::DatabaseOptions options, int hold) {
+  ++index_run_;
+  if (results_) {
+    results_.reset();
+    picked_ = -1;
+    drop_swap_preview();
+    changed_answer();
+  }
+  db_.start(dir, std::move(options), hold);
 }
 
 void Session::start_query() {
@@ -224,14 +175,20 @@ void Session::start_query() {
   if (!db_.index()) throw InputError("the database is not indexed yet");
   query_.wait();  // a result still on its way is dropped for the new one
   if (structural) return start_structural_query();
+  // The worker holds the snapshot: a newer one may replace it in the window meanwhile.
+  const std::shared_ptr<const IndexSnapshot> snap = db_.snapshot();
   int entry = -1;
-  Eigen::MatrixXd descriptor = source_descriptor(&entry);
+  Eigen::MatrixXd descriptor = source_descriptor(*snap, &entry);
   auto mesh = mesh_ptr();
   std::vector<int> sel = selection();
-  const select::QueryIndex* index = db_.index();
   const select::AnswerOptions answer = this->answer;
-  query_.start(history_.key(), [mesh, sel, index, entry, answer, descriptor = std::move(descriptor)] {
+  const int run = index_run_;
+  query_.start(history_.key(), [mesh, sel, snap, entry, answer, run, descriptor = std::move(descriptor)] {
+    const select::QueryIndex* index = snap->index.get();
     QueryOutcome out;
+    out.run = run;
+    out.meshes = static_cast<int>(snap->db.entries().size());
+    out.total = snap->total;
     const auto t0 = std::chrono::steady_clock::now();
     try {
       out.ellipsoid = select::fit_ellipsoid(*mesh, descriptor, sel);
@@ -269,14 +226,19 @@ void Session::start_query() {
 void Session::start_structural_query() {
   auto mesh = mesh_ptr();
   std::vector<int> sel = selection();
-  const semantic::Database* database = &db_.index()->database();
+  const std::shared_ptr<const IndexSnapshot> snap = db_.snapshot();
   int entry = -1;
   if (!mesh_path().empty()) {
-    if (const auto* e = database->find(mesh_path())) entry = static_cast<int>(e - database->entries().data());
+    if (const auto* e = snap->find(mesh_path())) entry = static_cast<int>(e - snap->db.entries().data());
   }
-  query_.start(history_.key(), [mesh, sel, database, entry, graphs = graphs_] {
+  const int run = index_run_;
+  query_.start(history_.key(), [mesh, sel, snap, entry, run, graphs = graphs_] {
+    const semantic::Database* database = &snap->db;
     QueryOutcome out;
     out.structural = true;
+    out.run = run;
+    out.meshes = static_cast<int>(database->entries().size());
+    out.total = snap->total;
     const auto t0 = std::chrono::steady_clock::now();
     try {
       const structure::ReebGraph source = structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk());
@@ -328,6 +290,7 @@ void Session::wait_query() { take_query(query_.wait()); }
 
 bool Session::take_query(std::optional<QueryOutcome> out) {
   if (!out) return false;
+  if (out->run != index_run_) return false;  // asked over the folder before the last start_index
   results_ = std::move(out);
   picked_ = results_->hits.empty() ? -1 : 0;
   swap_.reset();
@@ -351,9 +314,12 @@ void Session::start_swap(const SwapParams& params) {
   if (swap_job_.running()) throw InputError("a swap is already running");
   if (!results_ || picked_ < 0) throw InputError("pick a retrieved region first");
   if (params.elasticity < 0 || params.elasticity > 1) throw InputError("elasticity must be within [0, 1]");
-  const select::QueryIndex* index = db_.index();
-  if (!index) throw InputError("the database is not indexed yet");
+  const std::shared_ptr<const IndexSnapshot> snap = db_.snapshot();
+  if (!snap) throw InputError("the database is not indexed yet");
+  const select::QueryIndex* index = snap->index.get();
   const auto& hit = results_->hits[static_cast<std::size_t>(picked_)];
+  if (hit.entry < 0 || hit.entry >= static_cast<int>(snap->db.entries().size()))
+    throw InputError("the picked region's mesh is not in the index");
   const auto& target = index->database().entries()[static_cast<std::size_t>(hit.entry)];
   transfer::SwapOptions options;
   options.fuse.elasticity = params.elasticity;
@@ -367,7 +333,7 @@ void Session::start_swap(const SwapParams& params) {
   options.adjust = {params.twist_deg, params.tilt_deg, params.scale};
   // Everything the worker reads is its own copy or shared ownership: the user may paint, undo or
   // rescan the database while it runs.
-  Eigen::MatrixXd source = source_descriptor(nullptr);
+  Eigen::MatrixXd source = source_descriptor(*snap, nullptr);
   Eigen::MatrixXd target_descriptor = index->descriptor(hit.entry);
   std::shared_ptr<const Mesh> input = mesh_ptr(), target_mesh = target.mesh;
   std::vector<int> sel = selection(), region = hit.vertices;

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/gui/background_index.hpp"
 #include "app/gui/background_job.hpp"
 #include "app/gui/settings.hpp"
 #include "core/label/model.hpp"
@@ -61,33 +62,6 @@ class History {
   int position_ = -1;
 };
 
-// Database::open on a worker thread, with progress the UI polls.
-class BackgroundIndex {
- public:
-  BackgroundIndex() = default;
-  ~BackgroundIndex();
-  void start(const fs::path& dir, semantic::DatabaseOptions options = {});
-  bool running() const { return thread_.joinable() && !finished_.load(); }
-  bool ready() const { return index_ != nullptr; }
-  // Moves a finished result in; call once per frame. True when it just became ready.
-  bool poll();
-  void wait();             // blocks until the worker is done (scripts)
-  float progress() const;  // 0..1
-  std::string error() const;
-  const semantic::Database* database() const { return db_.get(); }
-  const select::QueryIndex* index() const { return index_.get(); }
-
- private:
-  void join();
-  std::thread thread_;
-  std::atomic<bool> finished_{false};
-  std::atomic<int> done_{0}, total_{1};
-  mutable std::mutex mutex_;
-  std::string error_;
-  std::unique_ptr<semantic::Database> pending_db_, db_;
-  std::unique_ptr<select::QueryIndex> pending_index_, index_;
-};
-
 struct QueryOutcome {
   std::string error;
   select::Ellipsoid ellipsoid;
@@ -106,6 +80,9 @@ struct QueryOutcome {
   int meshes_without = 0;  // meshes searched that lack the painted meaning (nothing retrieved there)
   double ms = 0.0;
   bool structural = false;  // answered by Reeb-graph matching (Session::structural)
+  // The meshes it was answered over: `meshes` of the folder's `total` (fewer while indexing).
+  int meshes = 0, total = 0;
+  int run = 0;  // Session::index_run() it was asked in (a result over another folder is dropped)
 };
 
 class Session {
@@ -141,9 +118,13 @@ class Session {
   const History& history() const { return history_; }
   void goto_history(int position);
 
-  // The database (indexed in the background).
+  // The database (indexed in the background). Every snapshot's entries are a prefix of the
+  // folder's meshes in the same order, so a result's entry numbers stay valid in later snapshots
+  // of the same folder; start_index() (a new folder) drops the results.
   BackgroundIndex& database() { return db_; }
   const BackgroundIndex& database() const { return db_; }
+  void start_index(const fs::path& dir, semantic::DatabaseOptions options = {}, int hold = -1);
+  int index_run() const { return index_run_; }
 
   // Fit + query on a worker thread; poll_query() each frame collects it.
   void start_query();
@@ -235,14 +216,15 @@ class Session {
     ++answer_revision_;
   }
   void drop_swap_preview();  // and marks the change, if there was one
-  // The current mesh's descriptor in the database's label space.
-  Eigen::MatrixXd source_descriptor(int* entry) const;
+  // The current mesh's descriptor in the label space of `index` (a snapshot's).
+  Eigen::MatrixXd source_descriptor(const IndexSnapshot& index, int* entry) const;
 
   History history_;
   std::optional<select::Selection> stroke_;
   bool stroke_erase_ = false;
   std::vector<int> stroke_view_;
   BackgroundIndex db_;
+  int index_run_ = 0;
   std::uint64_t revision_ = 0, answer_revision_ = 0;
   BackgroundJob<QueryOutcome> query_;
   // The database meshes' Reeb graphs, kept across structural queries (by path).

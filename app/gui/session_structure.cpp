@@ -62,6 +62,8 @@ void Session::start_label_from() {
   const semantic::Database* db = db_.database();
   if (!db || !results_ || picked_ < 0) throw InputError("pick a retrieved region first: its mesh gives the labels");
   const auto& hit = results_->hits[static_cast<std::size_t>(picked_)];
+  if (hit.entry < 0 || hit.entry >= static_cast<int>(db->entries().size()))
+    throw InputError("the picked region's mesh is not in the index");
   const auto& e = db->entries()[static_cast<std::size_t>(hit.entry)];
   const std::string name = e.path.filename().string();
   if (!e.mesh) throw InputError(name + " is not loaded");

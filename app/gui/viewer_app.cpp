@@ -6,6 +6,7 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
+#include <chrono>
 #include <iostream>
 
 #include "core/util/error.hpp"
@@ -52,6 +53,30 @@ void bench_frames(const GuiOptions& options, const std::function<void(const std:
     app.frame(orbit_radians_per_frame);
     glFinish();
   });
+}
+
+IndexingFrames bench_indexing_frames(const GuiOptions& options, int frames) {
+  using Clock = std::chrono::steady_clock;
+  IndexingFrames out;
+  const auto t0 = Clock::now();
+  HeadlessSession session(options);
+  App app(session.surface(), options);
+  app.frame();
+  glFinish();
+  out.first_frame_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  out.mesh_in_first_frame = app.session.has_mesh();
+  for (int k = 0; k < frames; ++k) {
+    const auto t1 = Clock::now();
+    app.frame();
+    glFinish();
+    out.frame_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t1).count());
+    const auto* db = app.session.database().database();
+    const int indexed = db ? static_cast<int>(db->entries().size()) : 0;
+    if (indexed != out.indexed) out.indexed_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    out.indexed = indexed;
+  }
+  if (const auto snap = app.session.database().snapshot()) out.total = snap->total;
+  return out;
 }
 
 }  // namespace graft::gui

@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "app/gui/settings.hpp"
 
@@ -11,7 +12,8 @@ namespace graft::gui {
 
 struct GuiOptions {
   std::filesystem::path database;    // folder listed in the left panel
-  std::filesystem::path mesh;        // shown at start if not empty
+  std::filesystem::path mesh;        // shown at start (empty: the database's first labeled mesh)
+  bool exact = true;                 // exact descriptors after the heat ones (false: heat only)
   int quit_after_frames = 0;         // > 0: close by itself after this many frames (tests)
   std::filesystem::path screenshot;  // if set: the last frame is written there as PNG
   int width = kDefaultWindowWidth;   // window size in screen coordinates
@@ -34,5 +36,16 @@ int run_gui(const GuiOptions& options);
 // frame first turns the camera by that much, as dragging in the view does.
 void bench_frames(const GuiOptions& options, const std::function<void(const std::function<void()>& frame)>& time_it,
                   float orbit_radians_per_frame = 0.0f);
+
+// Headless, for benchmarks: the window opened on `options.database` (indexed in the background as
+// in the window, no replay hold), then `frames` frames drawn while the indexing goes on.
+struct IndexingFrames {
+  double first_frame_ms = 0.0;  // from the start to the first frame drawn (the scan, the first mesh)
+  bool mesh_in_first_frame = false;
+  std::vector<double> frame_ms;  // each later frame, glFinish included
+  int indexed = 0, total = 0;    // meshes in the index snapshot after the last frame, of the folder's
+  double indexed_seconds = 0.0;  // when the last snapshot came (0: it did not within the frames)
+};
+IndexingFrames bench_indexing_frames(const GuiOptions& options, int frames);
 
 }  // namespace graft::gui

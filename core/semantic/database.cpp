@@ -111,26 +111,41 @@ Database Database::open(const fs::path& dir, const DatabaseOptions& options) {
   // One task per mesh; each descriptor parallelizes over its labels inside (TBB nests them).
   tbb::parallel_for(std::size_t{0}, files.size(), [&](std::size_t i) {
     DatabaseEntry& e = db.entries_[i];
-    e.path = files[i];
-    try {
-      const auto t0 = std::chrono::steady_clock::now();
-      auto mesh = std::make_shared<Mesh>(load_mesh(files[i]));
-      e.load_ms = ms_since(t0);
-      e.warnings = mesh->warnings;
-      if (mesh->has_labels()) {
-        const auto t1 = std::chrono::steady_clock::now();
-        e.descriptor = cached_descriptor(*mesh, options, &e.from_cache);
-        e.descriptor_ms = e.from_cache ? 0.0 : ms_since(t1);
-      } else {
-        e.warnings.push_back("no labels: listed as unlabeled and skipped by queries");
-      }
-      e.mesh = std::move(mesh);
-    } catch (const std::exception& ex) {
-      e.error = ex.what();
-    }
+    e = load_entry(files[i], options);
     const std::size_t n = ++done;
     if (options.progress) options.progress(n, files.size(), e.path.filename().string());
   });
+  db.rebuild_label_space();
+  return db;
+}
+
+DatabaseEntry Database::load_entry(const fs::path& file, const DatabaseOptions& options) {
+  DatabaseEntry e;
+  e.path = file;
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto mesh = std::make_shared<Mesh>(load_mesh(file));
+    e.load_ms = ms_since(t0);
+    e.warnings = mesh->warnings;
+    if (mesh->has_labels()) {
+      const auto t1 = std::chrono::steady_clock::now();
+      e.descriptor = cached_descriptor(*mesh, options, &e.from_cache);
+      e.descriptor_ms = e.from_cache ? 0.0 : ms_since(t1);
+    } else {
+      e.warnings.push_back("no labels: listed as unlabeled and skipped by queries");
+    }
+    e.mesh = std::move(mesh);
+  } catch (const std::exception& ex) {
+    e.error = ex.what();
+  }
+  return e;
+}
+
+Database Database::from_entries(fs::path dir, std::vector<DatabaseEntry> entries, std::vector<std::string> skipped) {
+  Database db;
+  db.dir_ = std::move(dir);
+  db.entries_ = std::move(entries);
+  db.skipped_ = std::move(skipped);
   db.rebuild_label_space();
   return db;
 }

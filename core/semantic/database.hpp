@@ -46,6 +46,13 @@ class Database {
   // warning), never an exception; a folder without meshes is an InputError.
   static Database open(const fs::path& dir, const DatabaseOptions& options = {});
 
+  // One mesh file loaded and its descriptor taken from the cache or computed (what `open` does
+  // for each file): a broken file comes back with `error` set, never an exception.
+  static DatabaseEntry load_entry(const fs::path& file, const DatabaseOptions& options);
+  // A database of entries loaded already (load_entry), in their order, with its label space: the
+  // window builds one over the meshes indexed so far while the rest are still loading.
+  static Database from_entries(fs::path dir, std::vector<DatabaseEntry> entries, std::vector<std::string> skipped = {});
+
   // Indexes a single mesh already in memory (used for the source of a query when it is not in
   // the database). The entry's label_index refers to this database's label space, extended if
   // the mesh has new labels.

@@ -49,27 +49,32 @@ void folder_picker(App& app) {
   ImGui::EndPopup();
 }
 
-// The scanned meshes, each with its thumbnail once the background index has loaded it.
+// The scanned meshes, each with its thumbnail once the background index has loaded it. Only the
+// visible rows are laid out (ImGuiListClipper): a database of thousands of meshes scrolls at the
+// frame rate of a short one.
 void mesh_list(App& app) {
-  const auto& db = app.session.database();
+  const auto snap = app.session.database().snapshot();
   const float list_height = std::max(100.0f, ImGui::GetContentRegionAvail().y - 380.0f);
   ImGui::BeginChild("meshes", ImVec2(0, list_height), true);
-  for (std::size_t i = 0; i < app.scan.entries.size(); ++i) {
-    const DatabaseEntry& e = app.scan.entries[i];
-    const fs::path absolute = fs::absolute(e.path);
-    const bool current =
-        app.session.has_mesh() && !app.session.mesh_path().empty() && absolute == app.session.mesh_path();
-    // The index knows labels inside the mesh file too (PLY); the quick scan only label files.
-    const auto* indexed = db.database() ? db.database()->find(absolute) : nullptr;
-    const bool labeled = indexed ? indexed->labeled() : e.labeled;
-    std::string label = e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
-    const ImVec2 start = ImGui::GetCursorPos();
-    if (ImGui::Selectable(label.c_str(), current, 0, ImVec2(0, kThumbRow))) app.open(e.path);
-    const ImVec2 end = ImGui::GetCursorPos();
-    // The thumbnail to the right of the name.
-    if (ImGui::IsItemVisible() && db.ready()) {
-      if (const auto* entry = db.database()->find(e.path); entry && entry->mesh) {
-        if (const GLuint tex = app.thumbnail("m:" + e.path.string(), entry->mesh, nullptr)) {
+  ImGuiListClipper clipper;
+  clipper.Begin(static_cast<int>(app.scan.entries.size()));
+  while (clipper.Step()) {
+    for (int row = clipper.DisplayStart; row < clipper.DisplayEnd; ++row) {
+      const auto i = static_cast<std::size_t>(row);
+      const DatabaseEntry& e = app.scan.entries[i];
+      const fs::path absolute = fs::absolute(e.path);
+      const bool current =
+          app.session.has_mesh() && !app.session.mesh_path().empty() && absolute == app.session.mesh_path();
+      // The index knows labels inside the mesh file too (PLY); the quick scan only label files.
+      const auto* indexed = snap ? snap->find(absolute) : nullptr;
+      const bool labeled = indexed ? indexed->labeled() : e.labeled;
+      std::string label = e.display_name + (labeled ? "" : "  (unlabeled)") + "##" + std::to_string(i);
+      const ImVec2 start = ImGui::GetCursorPos();
+      if (ImGui::Selectable(label.c_str(), current, 0, ImVec2(0, kThumbRow))) app.open(e.path);
+      const ImVec2 end = ImGui::GetCursorPos();
+      // The thumbnail to the right of the name, once the index has the mesh.
+      if (indexed && indexed->mesh && ImGui::IsItemVisible()) {
+        if (const GLuint tex = app.thumbnail("m:" + e.path.string(), indexed->mesh, nullptr)) {
           ImGui::SetCursorPos(ImVec2(ImGui::GetWindowContentRegionMax().x - kThumbRow, start.y));
           thumb_image(tex, kThumbRow);
           ImGui::SetCursorPos(end);
@@ -77,6 +82,7 @@ void mesh_list(App& app) {
       }
     }
   }
+  clipper.End();
   if (app.scan.entries.empty()) ImGui::TextDisabled("no meshes (.off .obj .ply .stl)");
   ImGui::EndChild();
 }
@@ -116,7 +122,9 @@ void database_panel(App& app) {
   }
   const auto& db = app.session.database();
   if (db.running()) {
-    ImGui::ProgressBar(db.progress(), ImVec2(-1, 0), "indexing...");
+    // While indexing, the window answers over the meshes ready so far (the results say so).
+    const std::string stage = db.stage();
+    ImGui::ProgressBar(db.progress(), ImVec2(-1, 0), stage.empty() ? "indexing..." : stage.c_str());
   } else if (!db.error().empty()) {
     ImGui::TextColored(kErrorText, "index failed");
   } else if (db.ready()) {

@@ -33,6 +33,8 @@ void results_panel(App& app) {
     return;
   }
   if (!results->error.empty()) ImGui::TextColored(kErrorText, "%s", results->error.c_str());
+  if (const std::string over = App::answers_over(*results); !over.empty()) ImGui::TextDisabled("%s", over.c_str());
+  const auto* db = session.database().database();
   for (std::size_t i = 0; i < results->hits.size(); ++i) {
     const auto& h = results->hits[i];
     const std::string text = App::result_row(i, h) + "##r" + std::to_string(i);
@@ -42,8 +44,9 @@ void results_panel(App& app) {
     }
     const ImVec2 end = ImGui::GetCursorPos();
     // The retrieved region in magenta on its mesh, to the right.
-    if (ImGui::IsItemVisible()) {
-      const auto& entry = session.database().database()->entries()[static_cast<std::size_t>(h.entry)];
+    // Entry numbers stay valid in later snapshots of the folder (Session::database).
+    if (ImGui::IsItemVisible() && db && h.entry >= 0 && h.entry < static_cast<int>(db->entries().size())) {
+      const auto& entry = db->entries()[static_cast<std::size_t>(h.entry)];
       if (const GLuint tex = app.thumbnail("r:" + std::to_string(app.ui.results_generation) + ":" + std::to_string(i),
                                            entry.mesh, &h.vertices)) {
         ImGui::SetCursorPos(ImVec2(ImGui::GetWindowContentRegionMax().x - kThumbRow, start.y));

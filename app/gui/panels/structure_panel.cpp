@@ -125,7 +125,7 @@ void structure_overlay(App& app) {
     const auto target = session.entry_graph(hit.entry);
     const auto* db = session.database().database();
     if (!target || !db) return;
-    const Mesh& target_mesh = *db->entries()[static_cast<std::size_t>(hit.entry)].mesh;
+    const Mesh& target_mesh = *db->entries().at(static_cast<std::size_t>(hit.entry)).mesh;
     const auto& target_points = structure_points(target_cache, target_mesh, target, up);
     std::vector<char> target_mark(target->nodes.size(), 0);
     for (const auto& pair : hit.nodes) target_mark[static_cast<std::size_t>(pair.second)] = 1;
