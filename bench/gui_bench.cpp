@@ -26,7 +26,8 @@ void indexing_rows(const Context& ctx, std::vector<Row>& rows) {
   options.exact = false;
   options.width = 1280;
   options.height = 800;
-  const int frames = std::max(120, ctx.repeats * 60);
+  // About half a minute of frames on this machine: a good part of the indexing, snapshots and thumbnails.
+  const int frames = std::max(2000, ctx.repeats * 400);
   const gui::IndexingFrames f = gui::bench_indexing_frames(options, frames);
   std::vector<double> sorted = f.frame_ms;
   std::sort(sorted.begin(), sorted.end());

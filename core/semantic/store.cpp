@@ -408,9 +408,15 @@ Store Store::load(const fs::path& dir, const StoreOptions& options, bool index, 
       if (pending.empty()) return;
       const std::uint64_t seq = next_seq++;
       const fs::path path = s.folder_ / segment_name(seq);
-      const std::string bytes = encode_store_segment(seq, options.database.method, pending);
-      write_file_atomically(
-          path, [&](std::ostream& o) { o.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); }, true);
+      {
+        // The entries' blobs go as soon as the segment's bytes hold them, and those as soon as they
+        // are written, before the segment is mapped back: at most two copies of a segment in
+        // memory at once, not three (peak memory of `graft index`).
+        std::string bytes = encode_store_segment(seq, options.database.method, pending);
+        std::vector<std::string>().swap(pending);
+        write_file_atomically(
+            path, [&](std::ostream& o) { o.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); }, true);
+      }
       ++rep.segments_written;
       auto seg = std::make_shared<Segment>();
       seg->path = path;
