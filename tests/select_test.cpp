@@ -220,18 +220,28 @@ TEST(SelectEllipsoid, BalancedEnergyHingesAndBalancesTheClasses) {
   EXPECT_LT(balanced_energy(d, w, 2, p, 2 * a, 0.0, 0.1, 1.0), balanced_energy(d, w, 2, p, 2 * a, 0.0, 0.0, 1.0));
 }
 
+// The banded sphere's descriptor and a belt painted around z = 0.3, for the fits below.
+struct PaintedBelt {
+  Mesh m = banded(4);
+  semantic::Database db;
+  std::unique_ptr<QueryIndex> index;
+  std::vector<int> selection;
+  PaintedBelt() {
+    db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
+    index = std::make_unique<QueryIndex>(db);
+    const Surface s = m.to_surface();
+    for (int v = 0; v < s.num_vertices(); ++v) {
+      if (std::abs(s.vertices[v].z() - 0.3) < 0.15) selection.push_back(v);
+    }
+  }
+};
+
 // Balanced fit on a belt: every selected vertex ends inside, and the fit is cheap.
 TEST(SelectEllipsoid, BalancedFitSeparatesABeltInFewEvaluations) {
-  const Mesh m = banded(4);
-  semantic::Database db;
-  db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
-  const QueryIndex index(db);
-  const Surface s = m.to_surface();
-  std::vector<int> selection;
-  for (int v = 0; v < s.num_vertices(); ++v) {
-    if (std::abs(s.vertices[v].z() - 0.3) < 0.15) selection.push_back(v);
-  }
-  const auto& d = index.descriptor(0);
+  const PaintedBelt belt;
+  const Mesh& m = belt.m;
+  const std::vector<int>& selection = belt.selection;
+  const auto& d = belt.index->descriptor(0);
   FitOptions opt;
   opt.energy = Energy::Balanced;
   const Ellipsoid e = fit_ellipsoid(m, d, selection, opt);
@@ -252,16 +262,10 @@ TEST(SelectEllipsoid, BalancedFitSeparatesABeltInFewEvaluations) {
 // ring in that dimension plus the floor, where without it the dimensions that do not separate
 // the belt from its ring grow to their bound.
 TEST(SelectEllipsoid, ExtentPriorBoundsEveryAxisByThePaintingsSpread) {
-  const Mesh m = banded(4);
-  semantic::Database db;
-  db.add(std::make_shared<Mesh>(m), {geodesic::Method::Heat, false, {}, 0, {}});
-  const QueryIndex index(db);
-  const Surface s = m.to_surface();
-  std::vector<int> selection;
-  for (int v = 0; v < s.num_vertices(); ++v) {
-    if (std::abs(s.vertices[v].z() - 0.3) < 0.15) selection.push_back(v);
-  }
-  const auto& d = index.descriptor(0);
+  const PaintedBelt belt;
+  const Mesh& m = belt.m;
+  const std::vector<int>& selection = belt.selection;
+  const auto& d = belt.index->descriptor(0);
   std::vector<int> rows = selection;
   for (int v : k_ring(m, selection, 3)) rows.push_back(v);
   FitOptions opt;
