@@ -243,6 +243,33 @@ TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
   }
 }
 
+// The structural mode scored by the same protocol (`--structural`): its own column, every answer
+// non-empty (a painted disk always has nodes, and every node is reached by the matching), and a
+// clear refusal outside the landmark protocol.
+TEST(CliEval, LandmarkProtocolScoresTheStructuralMode) {
+  const auto db = make_query_db("cli_eval_structural");
+  const auto r = run_graft("eval retrieval --db " + q(db) +
+                           " --protocol landmarks --energy balanced --normalization max --structural geodesic "
+                           "--method heat --cache-dir " +
+                           q(db / "cache") + " --json " + q(db / "eval.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("structural/geodesic"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
+  const auto& per = j["per_radius"]["max"]["structural/geodesic"];
+  for (const char* k : {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.2/hit"}) {
+    ASSERT_TRUE(per.contains(k)) << per.dump();
+    EXPECT_GE(per[k].get<double>(), 0.0);
+    EXPECT_LE(per[k].get<double>(), 1.0);
+  }
+  for (const char* k : {"r=0.05/empty", "r=0.1/empty", "r=0.2/empty"}) EXPECT_EQ(per[k].get<double>(), 0.0) << k;
+  EXPECT_GT(per["r=0.2"].get<double>(), 0.0);
+
+  const auto bad = run_graft("eval retrieval --db " + q(db) + " --protocol part --structural geodesic --method heat " +
+                             "--cache-dir " + q(db / "cache"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--structural needs --protocol landmarks"), std::string::npos) << bad.err;
+}
+
 TEST(CliEval, RetrievalPrintsATableAndWritesScores) {
   const auto db = make_query_db("cli_eval");
   const auto r = run_graft("eval retrieval --db " + q(db) + " --method heat --cache-dir " + q(db / "cache") +

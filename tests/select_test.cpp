@@ -727,7 +727,7 @@ TEST(SelectEvaluate, SizedAnswersBeatTheEllipsoidOnPsbHumanLandmarks) {
   }
   const QueryIndex index(db);
   std::vector<std::string> group(db.entries().size(), "Human");
-  const std::vector<Retriever> balanced{{"balanced", false, Energy::Balanced, false}};
+  const std::vector<Retriever> balanced{{"balanced", false, Energy::Balanced, false, {}}};
   ScoreTable sized, paper;
   const std::vector<double> radii{0.05, 0.2};
   evaluate_landmark_retrieval(index, group, balanced, FitOptions{}, AnswerOptions{}, radii, sized);

@@ -9,6 +9,8 @@
 #include <set>
 #include <tuple>
 
+#include <tbb/parallel_for.h>
+
 #include "app/cli/command.hpp"
 #include "app/cli/eval_structure.hpp"
 #include "app/cli/eval_transfer.hpp"
@@ -16,6 +18,8 @@
 #include "core/label/evaluate.hpp"
 #include "core/mesh/io.hpp"
 #include "core/select/evaluate.hpp"
+#include "core/structure/cache.hpp"
+#include "core/structure/query.hpp"
 #include "core/synth/canonical.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/json_fields.hpp"
@@ -38,6 +42,7 @@ struct Args {
   select::AnswerOptions answer;
   bool tip_dims = false;            // the older spelling of --extra-dims tips
   std::string extra_dims = "none";  // none | tips | balls | part | part+mesh
+  std::string structural;           // landmarks: also the structural mode with this function ("": not)
   int worst = 0;                    // landmarks: write this many of the worst answers
   std::string worst_dir;
   select::SubpartOptions subpart;
@@ -223,6 +228,30 @@ select::QueryIndex::Extra parse_extra_dims(const std::string& extra_name) {
   return extras.at(extra_name);
 }
 
+// The structural mode as a retriever (`--structural FUNCTION`): each mesh's Reeb graph (from
+// the graph cache), the painted disk's nodes matched onto each target, the matched nodes' faces as
+// the answer. No label and no descriptor is read, as in `graft query --mode structural`.
+select::Retriever structural_retriever(const semantic::Database& db, const std::string& function,
+                                       const IndexingFlags& flags) {
+  structure::ReebOptions options;
+  options.function = structure::parse_function(function);
+  const structure::GraphCacheUse cache{!flags.no_cache, flags.cache_dir};
+  const auto& entries = db.entries();
+  auto graphs = std::make_shared<std::vector<structure::ReebGraph>>(entries.size());
+  tbb::parallel_for(std::size_t{0}, entries.size(), [&](std::size_t e) {
+    if (entries[e].mesh) (*graphs)[e] = structure::cached_reeb_graph(*entries[e].mesh, options, cache);
+  });
+  select::Retriever r;
+  r.name = "structural/" + function;
+  r.answer = [graphs, &db](int s, const std::vector<int>& disk, int t) {
+    const auto& entries = db.entries();
+    const auto& gs = (*graphs)[static_cast<std::size_t>(s)];
+    const std::vector<int> painted = structure::painted_nodes(*entries[s].mesh, gs, disk);
+    return structure::answer_on(gs, painted, *entries[t].mesh, (*graphs)[static_cast<std::size_t>(t)]).selected;
+  };
+  return r;
+}
+
 int run_retrieval(const Args& a) {
   const auto options = database_options(a.flags, "index");
   const semantic::Database db = semantic::Database::open(a.db, options);
@@ -231,7 +260,11 @@ int run_retrieval(const Args& a) {
   const std::vector<std::string> group = entry_categories(db, a.db, a.groups);
   select::FitOptions fit = a.fit;
   fit.k_ring = a.k_ring;
-  const std::vector<select::Retriever> retrievers = compared_retrievers(a.energies);
+  std::vector<select::Retriever> retrievers = compared_retrievers(a.energies);
+  if (!a.structural.empty()) {
+    if (a.protocol != "landmarks") throw InputError("--structural needs --protocol landmarks");
+    retrievers.push_back(structural_retriever(db, a.structural, a.flags));
+  }
   const select::AbsentLabel absent = select::parse_absent(a.absent);
   // Sub-part retrieval needs the generator's canonical coordinates next to every mesh.
   std::vector<synth::CanonicalCoords> canonical(db.entries().size());
@@ -338,6 +371,9 @@ const Registration reg{
                     "tips+mirror, tips+midline, tips+second; hks, wks, the heat or wave kernel signature "
                     "at 4 scales; tips+hks, tips+wks)")
           ->capture_default_str();
+      r->add_option("--structural", a->structural,
+                    "landmarks: also score the structural mode (Reeb graphs, no labels read) with this function "
+                    "(geodesic or centroid)");
       r->add_option("--worst", a->worst,
                     "landmarks: write the disk, answer and truth of this many worst answers "
                     "(smallest radius) as selection files")

@@ -36,11 +36,11 @@ double weighted_iou(const std::vector<int>& a, const std::vector<int>& b, const 
 }
 
 std::vector<Retriever> default_retrievers() {
-  return {{"hypersphere", true, Energy::Code, false},
-          {"ellipsoid/code", false, Energy::Code, false},
-          {"ellipsoid/paper", false, Energy::Paper, false},
-          {"ellipsoid/balanced", false, Energy::Balanced, false},
-          {"same-label", false, Energy::Code, true}};
+  return {{"hypersphere", true, Energy::Code, false, {}},
+          {"ellipsoid/code", false, Energy::Code, false, {}},
+          {"ellipsoid/paper", false, Energy::Paper, false, {}},
+          {"ellipsoid/balanced", false, Energy::Balanced, false, {}},
+          {"same-label", false, Energy::Code, true, {}}};
 }
 
 std::string majority_label(const Mesh& mesh, const std::vector<int>& selection) {
@@ -202,7 +202,7 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
         const Painted painted = painted_region(source, index.descriptor(s), disk);
         for (const Retriever& r : retrievers) {
           Ellipsoid e;
-          if (!r.same_label) {
+          if (!r.same_label && !r.answer) {
             e = r.hypersphere ? hypersphere(index.descriptor(s), disk)
                               : fit_ellipsoid(source, index.descriptor(s), disk, [&] {
                                   FitOptions f = fit;
@@ -257,11 +257,15 @@ LandmarkCaseSets landmark_case_sets(const QueryIndex& index, const LandmarkCase&
   out.disk = brush_disk(source, evaluate_point_at_vertex(source, c.at), c.radius * bounding_diagonal(source));
   if (out.disk.empty()) return out;
   const Painted painted = painted_region(source, index.descriptor(c.source), out.disk);
-  FitOptions f = fit;
-  f.energy = r.energy;
-  const Ellipsoid e = r.hypersphere ? hypersphere(index.descriptor(c.source), out.disk)
-                                    : fit_ellipsoid(source, index.descriptor(c.source), out.disk, f);
-  out.answer = index.query_entry(e, c.target, painted, answer);
+  if (r.answer) {
+    out.answer = r.answer(c.source, out.disk, c.target);
+  } else {
+    FitOptions f = fit;
+    f.energy = r.energy;
+    const Ellipsoid e = r.hypersphere ? hypersphere(index.descriptor(c.source), out.disk)
+                                      : fit_ellipsoid(source, index.descriptor(c.source), out.disk, f);
+    out.answer = index.query_entry(e, c.target, painted, answer);
+  }
   for (auto& l : find_landmarks(target)) {
     if (l.name != c.landmark) continue;
     const std::vector<double>& area = index.vertex_areas(c.target);
@@ -303,7 +307,7 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
         const std::string label = majority_label(source, disk);
         for (const Retriever& r : retrievers) {
           Ellipsoid e;
-          if (!r.same_label) {
+          if (!r.same_label && !r.answer) {
             FitOptions f = fit;
             f.energy = r.energy;
             e = r.hypersphere ? hypersphere(index.descriptor(s), disk)
@@ -318,8 +322,9 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
             double total = 0.0;
             for (double a : area) total += a;
             const std::vector<int> truth = grow_by_area(target, area, it->second, painted.share * total, true);
-            const std::vector<int> got =
-                r.same_label ? vertices_with_label(target, label) : index.query_entry(e, t, painted, answer);
+            const std::vector<int> got = r.answer       ? r.answer(s, disk, t)
+                                         : r.same_label ? vertices_with_label(target, label)
+                                                        : index.query_entry(e, t, painted, answer);
             auto& cell = mine[r.name][group_of_entry[s]];
             const double iou = weighted_iou(got, truth, area);
             cell[key].sum += iou;

@@ -1,6 +1,7 @@
 #pragma once
 // The retrieval evaluation of METHOD §5: how well the ellipsoid finds the region of the same
 // meaning on other meshes, scored by area-weighted IoU, beside baselines.
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -19,6 +20,9 @@ struct Retriever {
   bool hypersphere = false;  // stop at the initialization (Eq. 2)
   Energy energy = Energy::Code;
   bool same_label = false;  // baseline: every target vertex of the selection's majority label
+  // Set: the answer comes from elsewhere (the structural mode, which reads no descriptor and no
+  // label): (source entry, painted vertices, target entry) -> ascending target vertices.
+  std::function<std::vector<int>(int, const std::vector<int>&, int)> answer;
 };
 
 // The default set compared: hypersphere, the three energies, and the same-label baseline.
