@@ -110,18 +110,32 @@ const Registration store_case{
         select::AnswerOptions full = pruned;
         full.prune = false;
         std::size_t found = 0;
+        std::vector<select::MeshResult> answer, scanned;
         const Timing t = measure(ctx.repeats, [&] {
           found = 0;
-          for (const auto& r : index.query(e, painted, pruned)) found += r.selected.size();
+          answer = index.query(e, painted, pruned);
+          for (const auto& r : answer) found += r.selected.size();
         });
-        const Timing f = measure(ctx.repeats, [&] { (void)index.query(e, painted, full); });
+        const Timing f = measure(ctx.repeats, [&] { scanned = index.query(e, painted, full); });
+        // The pruned answer is the full scan's (the tests check it on the small databases; this is
+        // the big one's check).
+        bool same = answer.size() == scanned.size();
+        for (std::size_t i = 0; same && i < answer.size(); ++i) {
+          same = answer[i].selected == scanned[i].selected && answer[i].regions.size() == scanned[i].regions.size();
+          for (std::size_t k = 0; same && k < answer[i].regions.size(); ++k) {
+            const auto& a = answer[i].regions[k];
+            const auto& b = scanned[i].regions[k];
+            same = a.vertices == b.vertices && a.area == b.area && a.mean_q == b.mean_q;
+          }
+        }
         Row r;
         r.name = std::string("store/query/") + select::to_string(extent) + "+regions";
         r.sizes = sizes;
         r.sizes["selection"] = sel.size();
         r.median_ms = t.wall_ms;
         r.target_ms = 20.0;
-        r.extra = {{"cpu_ms", t.cpu_ms}, {"full_scan_ms", f.wall_ms}, {"retrieved", found}};
+        r.extra = {
+            {"cpu_ms", t.cpu_ms}, {"full_scan_ms", f.wall_ms}, {"retrieved", found}, {"same_as_full_scan", same}};
         rows.push_back(r);
       }
       if (generated) {

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/mesh/io.hpp"
+#include "core/mesh/topology.hpp"
 #include "core/select/ellipsoid.hpp"
 #include "core/select/query.hpp"
 #include "core/semantic/store.hpp"
@@ -359,6 +360,9 @@ TEST(SemanticStore, EntryDecodingRejectsDamage) {
       EXPECT_EQ(m.values[l * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)], static_cast<float>(want));
     }
   }
+  // The vertex areas by slot too.
+  const std::vector<double> areas = vertex_areas(mesh);
+  for (int v = 0; v < n; v += 97) EXPECT_EQ(m.areas[m.vertex_slot[v]], areas[static_cast<std::size_t>(v)]);
   // The neighbour lists by slot too, each the mesh's vv list of that slot's vertex, in order.
   for (int v = 0; v < n; v += 89) {
     const int k = m.vertex_slot[v];

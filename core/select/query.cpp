@@ -402,7 +402,11 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     }
     p.areas = graft::vertex_areas(*e.mesh);
     for (double a : p.areas) view.total_area += a;
-    view.areas = p.areas.data();
+    p.slot_areas.resize(p.areas.size());
+    for (long k = 0; k < n; ++k)
+      p.slot_areas[static_cast<std::size_t>(k)] =
+          p.areas[static_cast<std::size_t>(p.cluster_vertices[static_cast<std::size_t>(k)])];
+    view.areas = p.slot_areas.data();
     // Slot -> neighbouring slots, each list in OpenMesh's vv order (the store's layout).
     const TriMesh& tri = e.mesh->tri();
     p.adjacency_offset.assign(static_cast<std::size_t>(n) + 1, 0);
@@ -625,8 +629,16 @@ std::vector<MeshResult> StoreIndex::query(const Ellipsoid& e, const Painted& pai
                      std::to_string(dims()));
   }
   std::vector<MeshResult> results(views_.size());
-  tbb::parallel_for(std::size_t{0}, views_.size(), [&](std::size_t k) {
-    results[k] = view_scan::view_result(views_[k], e, painted, options, with_regions, absent_);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, views_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      // The next mesh's block bounds, which its answer reads first, fetched during this one's.
+      if (k + 1 < r.end()) {
+        for (const float* lo : views_[k + 1].cluster_lo) {
+          if (lo) __builtin_prefetch(lo);
+        }
+      }
+      results[k] = view_scan::view_result(views_[k], e, painted, options, with_regions, absent_);
+    }
   });
   return results;
 }

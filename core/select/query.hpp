@@ -113,8 +113,8 @@ std::vector<Hit> rank_hits(const std::vector<MeshResult>& results, const std::fu
 // mapped store): a column of floats per dimension of the label space, the ranges that let the
 // query skip the mesh or a block of its vertices, vertex areas and adjacency for the regions.
 // The columns hold their rows in cluster order (slot k is vertex cluster_vertices[k]), so that
-// one block's values are contiguous, and so does the adjacency (slot -> neighbouring slots);
-// areas are by vertex.
+// one block's values are contiguous, and so do the adjacency (slot -> neighbouring slots) and
+// the vertex areas.
 struct MeshView {
   int entry = -1;
   long n = 0;
@@ -215,10 +215,11 @@ class QueryIndex {
     int entry = -1;
     Eigen::MatrixXd descriptor;  // +inf where absent or unreachable (what a fit on this mesh sees)
     Eigen::MatrixXf values;  // the same, infinities replaced by the mesh's "far" value, rows by slot: what queries scan
-    std::vector<int> cluster_vertices;          // semantic::descriptor_cluster_order
-    std::vector<int> vertex_slot;               // its inverse
-    std::vector<float> cluster_lo, cluster_hi;  // dims x clusters of kStoreClusterSize vertices
-    std::vector<double> areas;
+    std::vector<int> cluster_vertices;             // semantic::descriptor_cluster_order
+    std::vector<int> vertex_slot;                  // its inverse
+    std::vector<float> cluster_lo, cluster_hi;     // dims x clusters of kStoreClusterSize vertices
+    std::vector<double> areas;                     // by vertex
+    std::vector<double> slot_areas;                // by slot, for the view
     std::vector<int> adjacency_offset, adjacency;  // slot -> neighbouring slots (CSR), for sized regions
     MeshView view;                                 // over the arrays above
   };

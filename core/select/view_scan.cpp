@@ -6,8 +6,10 @@
 #include <tbb/parallel_for.h>
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
 #include <limits>
 #include <queue>
 #include <utility>
@@ -19,6 +21,9 @@ namespace graft::select::view_scan {
 
 ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent) {
   ScanTerms t;
+  t.dims.reserve(static_cast<std::size_t>(e.dims()));
+  t.center.reserve(static_cast<std::size_t>(e.dims()));
+  t.inv2.reserve(static_cast<std::size_t>(e.dims()));
   for (int i = 0; i < e.dims(); ++i) {
     if (!std::isfinite(e.axes[i])) continue;
     if (!p.present[i] && absent == AbsentLabel::Skip) continue;
@@ -48,9 +53,10 @@ bool view_may_intersect(const MeshView& p, const ScanTerms& t) {
   return q < 1.0;
 }
 
-double view_q(const MeshView& p, const ScanTerms& t, int v) {
+double view_q(const MeshView& p, const ScanTerms& t, int v) { return view_slot_q(p, t, p.vertex_slot[v]); }
+
+double view_slot_q(const MeshView& p, const ScanTerms& t, int slot) {
   double q = 0.0;
-  const int slot = p.vertex_slot[v];
   for (std::size_t k = 0; k < t.dims.size(); ++k) {
     const float* col = p.column[static_cast<std::size_t>(t.dims[k])];
     const double d = static_cast<double>(col ? col[slot] : p.far) - t.center[k];
@@ -109,7 +115,7 @@ float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
 // large meshes split their blocks over the threads.
 std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) {
   constexpr long kBlock = semantic::kStoreClusterSize;
-  constexpr long kChunk = 32 * kBlock;  // rows per parallel task
+  constexpr long kChunk = 16384;  // rows per parallel task (a whole number of blocks)
   const long n = p.n;
   const long chunks = (n + kChunk - 1) / kChunk;
   std::vector<std::vector<int>> found(static_cast<std::size_t>(chunks));
@@ -183,13 +189,31 @@ std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<
 
 // Per-thread arrays of the sweep, by slot, kept between meshes at their defaults (parent -1, area
 // 0, no group, no block computed) and reset only where a sweep touched them, so that a mesh costs
-// what its answer touches, not its size.
+// what its answer touches, not its size; and the per-mesh lists, cleared but kept allocated.
 struct SweepScratch {
   std::vector<int> parent, group_of;
   std::vector<double> area;
   std::vector<float> q;
   std::vector<char> known;  // q[v] computed
   std::vector<char> block_done;
+  // A computed slot not yet taken: its q's bits above its vertex index (q >= 0, so the bits order
+  // as the floats do, and the keys order as the full scan does: q, then vertex index).
+  struct Item {
+    std::uint64_t key;
+    int slot;
+  };
+  std::vector<Item> pool;
+  std::vector<std::uint64_t> pool_keys;  // the pool's keys alone while blocks join (a loop the compiler vectorizes)
+  std::vector<std::pair<std::uint64_t, int>> frontier;  // a min-heap: key, slot
+  std::vector<std::uint64_t> members;                   // a group's vertex index above its slot, to sort
+  // The occurrences by slot while they grow (only the first `groups` are this mesh's), their
+  // roots and areas.
+  std::vector<std::vector<int>> groups;
+  std::vector<int> roots;
+  std::vector<double> group_area;
+  std::vector<std::pair<double, int>> floors;  // a min-heap of the blocks not computed: bound, block
+  std::vector<double> floor_of;                // by block
+  std::vector<int> order, computed, singles;
   void reserve(long n, long blocks) {
     if (static_cast<long>(parent.size()) < n) {
       parent.resize(static_cast<std::size_t>(n), -1);
@@ -199,12 +223,51 @@ struct SweepScratch {
       known.resize(static_cast<std::size_t>(n), 0);
     }
     if (static_cast<long>(block_done.size()) < blocks) block_done.resize(static_cast<std::size_t>(blocks), 0);
+    pool.clear();
+    pool_keys.clear();
+    floors.clear();
+    order.clear();
+    computed.clear();
+    singles.clear();
   }
 };
 
 SweepScratch& sweep_scratch() {
   thread_local SweepScratch s;
   return s;
+}
+
+inline std::uint64_t sweep_key(float q, int vertex) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &q, sizeof bits);
+  return (static_cast<std::uint64_t>(bits) << 32) | static_cast<std::uint32_t>(vertex);
+}
+
+// The keys below which a vertex's q is below `bound` (a block's floor): the bits of the largest
+// float not above it, 0 when it is not positive (no q is below it).
+std::uint64_t sweep_bound_key(double bound) {
+  if (!(bound > 0.0)) return 0;
+  float f = static_cast<float>(bound);
+  if (static_cast<double>(f) > bound) f = std::nextafter(f, 0.0f);
+  return sweep_key(f, 0);
+}
+
+// cluster_floor of every block into `out`, a dimension at a time over the blocks (the blocks'
+// ranges are contiguous per dimension), with the same double operations, so the same bounds.
+void block_floors(const MeshView& p, const ScanTerms& t, long blocks, std::vector<double>& out) {
+  out.assign(static_cast<std::size_t>(blocks), 0.0);
+  for (std::size_t k = 0; k < t.dims.size(); ++k) {
+    const std::size_t i = static_cast<std::size_t>(t.dims[k]);
+    const double c = t.center[k], w = t.inv2[k];
+    const float* lo = p.cluster_lo[i];
+    const float* hi = p.cluster_hi[i];
+    for (long b = 0; b < blocks; ++b) {
+      const double l = lo ? lo[b] : p.far, h = hi ? hi[b] : p.far;
+      const double d = std::clamp(c, l, h) - c;
+      out[static_cast<std::size_t>(b)] += d * d * w;
+    }
+  }
+  for (double& q : out) q = q * (1.0 - 1e-4) - 1e-30;
 }
 
 // The sub-level sets of q, swept upwards with a union-find over the mesh's edges (a watershed):
@@ -220,206 +283,270 @@ SweepScratch& sweep_scratch() {
 // the vertices the sweep takes are known to be the lowest (the next block's bound lies above
 // them), and for the neighbours the growth reaches. The vertices taken, their order (q, then
 // index) and so the regions are those of the full scan.
-// The sweep and its occurrences (marked below) share the blocks' bounds, the per-vertex q and the
-// scratch arrays that keep a query from allocating.
-// NOLINTNEXTLINE(readability-function-size): see above.
-std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
-                                         const AnswerOptions& o, bool prune) {
-  // Everything below is by slot (a block's slots are consecutive, and so are their values and
-  // neighbour lists); the vertex index of slot k is p.cluster_vertices[k], used to break ties in q
-  // as the vertex order does, and for the answer.
-  const long n = p.n;
-  if (n == 0) return {};
-  constexpr long kBlock = semantic::kStoreClusterSize;
-  const double need = std::clamp(painted.share * o.scale / std::max(painted.pieces, 1), 0.0, 1.0) * p.total_area;
-  SweepScratch& s = sweep_scratch();
-  const long blocks = (n + kBlock - 1) / kBlock;
-  s.reserve(n, blocks);
-  float* q = s.q.data();
-  const int* vertex_of = p.cluster_vertices;
-  std::vector<long> computed;
-  std::vector<int> singles;  // slots computed one by one (neighbours the growth reaches)
+//
+// Everything is by slot (a block's slots are consecutive, and so are their values, areas and
+// neighbour lists); the vertex index of slot k is p.cluster_vertices[k], used to break ties in q
+// as the vertex order does, and for the answer.
+class SizedSweep {
+ public:
+  SizedSweep(const MeshView& p, const ScanTerms& t, const Painted& painted, const AnswerOptions& o)
+      : p_(p), t_(t), painted_(painted), o_(o), s_(sweep_scratch()), n_(p.n), blocks_((p.n + kBlock - 1) / kBlock) {
+    s_.reserve(n_, blocks_);
+    q_ = s_.q.data();
+    keep_ = o.keep_to_labels && !painted.labels.empty();
+  }
+  SizedSweep(const SizedSweep&) = delete;
+  SizedSweep& operator=(const SizedSweep&) = delete;
+  ~SizedSweep() { reset(); }
+
+  SizedGroups run(bool prune) {
+    const double need = std::clamp(painted_.share * o_.scale / std::max(painted_.pieces, 1), 0.0, 1.0) * p_.total_area;
+    if (prune) {
+      block_floors(p_, t_, blocks_, s_.floor_of);
+      for (long c = 0; c < blocks_; ++c) s_.floors.emplace_back(s_.floor_of[static_cast<std::size_t>(c)], c);
+      std::make_heap(s_.floors.begin(), s_.floors.end(), std::greater<>());
+    } else {
+      for (long c = 0; c < blocks_; ++c) add_block(c);
+    }
+    const int core = sweep(need);
+    return occurrences(core, need);
+  }
+
+ private:
+  static constexpr long kBlock = semantic::kStoreClusterSize;
+
   // keep_to_labels: a vertex off every painted label is taken last.
-  const bool keep = o.keep_to_labels && !painted.labels.empty();
-  auto off_labels = [&](int k) {
-    for (int l : painted.labels) {
-      const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
+  bool off_labels(int k) const {
+    for (int l : painted_.labels) {
+      const float* col = l < static_cast<int>(p_.column.size()) ? p_.column[static_cast<std::size_t>(l)] : nullptr;
       if (col && col[k] <= 0.0f) return false;
     }
     return true;
-  };
-  auto compute = [&](long c) {
-    if (s.block_done[static_cast<std::size_t>(c)]) return false;
-    s.block_done[static_cast<std::size_t>(c)] = 1;
-    computed.push_back(c);
-    const long b = c * kBlock, len = std::min(kBlock, n - b);
-    block_q(p, t, b, len, q + b);
-    std::memset(s.known.data() + b, 1, static_cast<std::size_t>(len));
-    if (keep) {
-      for (long k = b; k < b + len; ++k) {
-        if (off_labels(static_cast<int>(k))) q[k] = std::numeric_limits<float>::infinity();
-      }
-    }
-    return true;
-  };
-  auto ensure_q = [&](int k) {
-    if (s.known[static_cast<std::size_t>(k)]) return;
-    s.known[static_cast<std::size_t>(k)] = 1;
-    singles.push_back(k);
-    q[k] = keep && off_labels(k) ? std::numeric_limits<float>::infinity() : slot_q(p, t, k);
-  };
-  auto by_q = [&](int a, int b) { return q[a] < q[b] || (q[a] == q[b] && vertex_of[a] < vertex_of[b]); };
-  // Blocks by their lower bound; without pruning every block is computed at once.
-  std::vector<std::pair<double, long>> floors;
-  std::vector<int> pool;  // computed slots not yet taken
-  if (prune) {
-    floors.reserve(static_cast<std::size_t>(blocks));
-    for (long c = 0; c < blocks; ++c) floors.emplace_back(cluster_floor(p, t, c), c);
-    std::sort(floors.begin(), floors.end());
-  } else {
-    for (long c = 0; c < blocks; ++c) compute(c);
-    pool.resize(static_cast<std::size_t>(n));
-    for (long k = 0; k < n; ++k) pool[static_cast<std::size_t>(k)] = static_cast<int>(k);
   }
-  std::size_t next = 0;  // next block of `floors`
-  auto add_block = [&](long c) {
-    if (!compute(c)) return;
-    for (long k = c * kBlock; k < std::min(n, (c + 1) * kBlock); ++k) pool.push_back(static_cast<int>(k));
-  };
-  std::vector<int> order;  // the slots taken, lowest q first
-  auto find = [&](int v) {
-    while (s.parent[v] != v) {
-      s.parent[v] = s.parent[s.parent[v]];
-      v = s.parent[v];
+  // Computes block c's q and puts its slots in the pool (once).
+  void add_block(long c) {
+    if (s_.block_done[static_cast<std::size_t>(c)]) return;
+    s_.block_done[static_cast<std::size_t>(c)] = 1;
+    s_.computed.push_back(static_cast<int>(c));
+    const long b = c * kBlock, len = std::min(kBlock, n_ - b);
+    // The sweep reads the block's areas and neighbour lists later: fetched now, they arrive while
+    // the other blocks are computed and the pool is sorted.
+    for (long k = b; k < b + len; k += 8) __builtin_prefetch(p_.areas + k);
+    for (long k = b; k < b + len; k += 16) {
+      __builtin_prefetch(p_.adjacency_offset + k);
+      __builtin_prefetch(p_.cluster_vertices + k);
+    }
+    block_q(p_, t_, b, len, q_ + b);
+    std::memset(s_.known.data() + b, 1, static_cast<std::size_t>(len));
+    for (long k = b; k < b + len; ++k) {
+      if (keep_ && off_labels(static_cast<int>(k))) q_[k] = std::numeric_limits<float>::infinity();
+      const std::uint64_t key = sweep_key(q_[k], p_.cluster_vertices[k]);
+      s_.pool.push_back({key, static_cast<int>(k)});
+      s_.pool_keys.push_back(key);
+    }
+    __builtin_prefetch(p_.adjacency + p_.adjacency_offset[b]);
+  }
+  void ensure_q(int k) {
+    if (s_.known[static_cast<std::size_t>(k)]) return;
+    s_.known[static_cast<std::size_t>(k)] = 1;
+    s_.singles.push_back(k);
+    q_[k] = keep_ && off_labels(k) ? std::numeric_limits<float>::infinity() : slot_q(p_, t_, k);
+  }
+  // Blocks join, lowest bound first, until `want` of the pool are below every block left (then
+  // they are the `want` lowest of the mesh); those move from the pool to `order`, lowest first.
+  void take(std::size_t want) {
+    auto& pool = s_.pool;
+    while (!s_.floors.empty()) {
+      if (pool.size() >= want) {
+        const std::uint64_t bound = sweep_bound_key(s_.floors.front().first);
+        std::size_t below = 0;
+        for (const std::uint64_t key : s_.pool_keys) below += key < bound ? 1 : 0;
+        if (below >= want) break;
+      }
+      std::pop_heap(s_.floors.begin(), s_.floors.end(), std::greater<>());
+      const long c = s_.floors.back().second;
+      s_.floors.pop_back();
+      add_block(c);
+    }
+    auto by_key = [](const SweepScratch::Item& a, const SweepScratch::Item& b) { return a.key < b.key; };
+    std::nth_element(pool.begin(), pool.begin() + static_cast<long>(want - 1), pool.end(), by_key);
+    std::sort(pool.begin(), pool.begin() + static_cast<long>(want), by_key);
+    for (std::size_t i = 0; i < want; ++i) s_.order.push_back(pool[i].slot);
+    pool.erase(pool.begin(), pool.begin() + static_cast<long>(want));
+    s_.pool_keys.clear();
+    for (const auto& item : pool) s_.pool_keys.push_back(item.key);
+  }
+  int find(int v) {
+    while (s_.parent[v] != v) {
+      s_.parent[v] = s_.parent[s_.parent[v]];
+      v = s_.parent[v];
     }
     return v;
-  };
-  // Only the lowest-q vertices take part: a count for about one and a half times the needed area,
-  // doubled until the sweep completes. The vertices are taken in the same order whatever the
-  // batches, so the count changes the cost only: a compact core completes within the first batch,
-  // and every vertex counted beyond it is computed, selected and sorted for nothing.
-  long m = std::min<long>(n, static_cast<long>(1.5 * n * need / std::max(p.total_area, 1e-300)) + 64);
-  int core = -1;
-  long added = 0;
-  while (core < 0) {
-    const std::size_t want = static_cast<std::size_t>(m) - order.size();
-    if (prune) {
-      // Blocks join until the `want`-th lowest of the pool is below every block left.
-      // (The `want`-th lowest is below a bound iff `want` of the pool are: a count, cheaper than
-      // a selection after every block.)
-      while (next < floors.size()) {
-        if (pool.size() >= want) {
-          const double bound = floors[next].first;
-          std::size_t below = 0;
-          for (int v : pool) below += q[v] < bound ? 1 : 0;
-          if (below >= want) break;
+  }
+  // Takes the lowest-q vertices into the union-find until a region covers `need`: its root (or,
+  // when the whole mesh is too small a component for the share, the root of its largest part).
+  int sweep(double need) {
+    // Only the lowest-q vertices take part: a count for about one and a half times the needed
+    // area, doubled until the sweep completes. The vertices are taken in the same order whatever
+    // the batches, so the count changes the cost only: a compact core completes within the first
+    // batch, and every vertex counted beyond it is computed, selected and sorted for nothing.
+    long m = std::min<long>(n_, static_cast<long>(1.5 * n_ * need / std::max(p_.total_area, 1e-300)) + 64);
+    int core = -1;
+    const auto& order = s_.order;
+    while (core < 0) {
+      take(static_cast<std::size_t>(m) - order.size());
+      for (; added_ < m && core < 0; ++added_) {
+        // The vertices come in order of q, and the sweep waits on memory for each one's area and
+        // neighbours. Fetch them a few vertices ahead: the same work, overlapped.
+        constexpr long kAhead = 16;
+        if (added_ + kAhead < static_cast<long>(order.size())) {
+          const int u = order[static_cast<std::size_t>(added_ + kAhead)];
+          __builtin_prefetch(p_.areas + u);
+          __builtin_prefetch(p_.adjacency_offset + u);
         }
-        add_block(floors[next++].second);
+        if (added_ + kAhead / 2 < static_cast<long>(order.size())) {
+          const int u = order[static_cast<std::size_t>(added_ + kAhead / 2)];
+          __builtin_prefetch(p_.adjacency + p_.adjacency_offset[u]);
+        }
+        const int v = order[static_cast<std::size_t>(added_)];
+        s_.parent[v] = v;
+        s_.area[v] = p_.areas[v];
+        for (int k = p_.adjacency_offset[v]; k < p_.adjacency_offset[v + 1]; ++k) {
+          const int w = p_.adjacency[k];
+          if (s_.parent[w] < 0) continue;
+          const int a = find(v), b = find(w);
+          if (a == b) continue;
+          s_.parent[a] = b;
+          s_.area[b] += s_.area[a];
+        }
+        if (s_.area[find(v)] >= need) core = find(v);
+      }
+      if (core >= 0 || m == n_) break;
+      m = std::min<long>(n_, 2 * m);
+    }
+    if (core < 0) {
+      for (long i = 0; i < added_; ++i) {
+        const int r = find(order[static_cast<std::size_t>(i)]);
+        if (core < 0 || s_.area[r] > s_.area[core]) core = r;
       }
     }
-    std::nth_element(pool.begin(), pool.begin() + static_cast<long>(want - 1), pool.end(), by_q);
-    std::sort(pool.begin(), pool.begin() + static_cast<long>(want), by_q);
-    order.insert(order.end(), pool.begin(), pool.begin() + static_cast<long>(want));
-    pool.erase(pool.begin(), pool.begin() + static_cast<long>(want));
-    for (; added < m && core < 0; ++added) {
-      // The vertices come in order of q, and the sweep waits on memory for each one's area and
-      // neighbours. Fetch them a few vertices ahead: the same work, overlapped. (Neighbour lists
-      // and the scratch are by slot, so those of one block share cache lines.)
-      constexpr long kAhead = 16;
-      if (added + kAhead < static_cast<long>(order.size())) {
-        const int u = order[static_cast<std::size_t>(added + kAhead)];
-        __builtin_prefetch(p.areas + vertex_of[u]);
-        __builtin_prefetch(p.adjacency_offset + u);
-      }
-      if (added + kAhead / 2 < static_cast<long>(order.size())) {
-        const int u = order[static_cast<std::size_t>(added + kAhead / 2)];
-        __builtin_prefetch(p.adjacency + p.adjacency_offset[u]);
-      }
-      const int v = order[static_cast<std::size_t>(added)];
-      s.parent[v] = v;
-      s.area[v] = p.areas[vertex_of[v]];
-      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
-        const int w = p.adjacency[k];
-        if (s.parent[w] < 0) continue;
-        const int a = find(v), b = find(w);
-        if (a == b) continue;
-        s.parent[a] = b;
-        s.area[b] += s.area[a];
-      }
-      if (s.area[find(v)] >= need) core = find(v);
+    return core;
+  }
+  // The core, then every comparably large region at the core's level, each further one grown to
+  // the needed area through its lowest-q neighbours (ties by vertex index, as the vertex order
+  // gives them); as vertex indices, sorted.
+  SizedGroups occurrences(int core, double need) {
+    const auto& order = s_.order;
+    auto& roots = s_.roots;
+    roots.assign(1, core);
+    for (long i = 0; i < added_; ++i) {
+      const int v = order[static_cast<std::size_t>(i)];
+      if (s_.parent[v] == v && v != core && s_.area[v] >= o_.instance_fraction * need) roots.push_back(v);
     }
-    if (core >= 0 || m == n) break;
-    m = std::min<long>(n, 2 * m);
-  }
-  if (core < 0) {  // the whole mesh is too small a component for the share: take its largest part
-    for (long i = 0; i < added; ++i) {
-      const int r = find(order[static_cast<std::size_t>(i)]);
-      if (core < 0 || s.area[r] > s.area[core]) core = r;
-    }
-  }
-  // The occurrences: the core, then every comparably large region at the core's level.
-  std::vector<int> roots{core};
-  for (long i = 0; i < added; ++i) {
-    const int v = order[static_cast<std::size_t>(i)];
-    if (s.parent[v] == v && v != core && s.area[v] >= o.instance_fraction * need) roots.push_back(v);
-  }
-  std::vector<std::vector<int>> groups(roots.size());
-  std::vector<double> group_area(roots.size(), 0.0);
-  for (long i = 0; i < added; ++i) {
-    const int v = order[static_cast<std::size_t>(i)];
-    const int r = find(v);
-    const auto it = std::find(roots.begin(), roots.end(), r);
-    if (it == roots.end()) continue;
-    const std::size_t g = static_cast<std::size_t>(it - roots.begin());
-    groups[g].push_back(v);
-    group_area[g] += p.areas[vertex_of[v]];
-  }
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    for (int v : groups[g]) s.group_of[v] = static_cast<int>(g);
-  }
-  // Grow each further occurrence to the needed area through its lowest-q neighbours (ties by
-  // vertex index, as the vertex order gives them).
-  for (std::size_t g = 1; g < groups.size(); ++g) {
-    using Item = std::pair<float, int>;  // q, vertex index
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> frontier;
-    auto push_neighbours = [&](int v) {
-      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
-        const int w = p.adjacency[k];
-        if (s.group_of[w] >= 0) continue;
-        ensure_q(w);
-        frontier.emplace(q[w], vertex_of[w]);
-      }
-    };
-    for (int v : groups[g]) push_neighbours(v);
-    while (group_area[g] < need && !frontier.empty()) {
-      const int v = p.vertex_slot[frontier.top().second];
-      frontier.pop();
-      if (s.group_of[v] >= 0) continue;
-      s.group_of[v] = static_cast<int>(g);
+    if (s_.groups.size() < roots.size()) s_.groups.resize(roots.size());
+    groups_ = roots.size();
+    for (std::size_t g = 0; g < groups_; ++g) s_.groups[g].clear();
+    auto& groups = s_.groups;
+    auto& group_area = s_.group_area;
+    group_area.assign(roots.size(), 0.0);
+    for (long i = 0; i < added_; ++i) {
+      const int v = order[static_cast<std::size_t>(i)];
+      const auto it = std::find(roots.begin(), roots.end(), find(v));
+      if (it == roots.end()) continue;
+      const std::size_t g = static_cast<std::size_t>(it - roots.begin());
       groups[g].push_back(v);
-      group_area[g] += p.areas[vertex_of[v]];
-      push_neighbours(v);
+      group_area[g] += p_.areas[v];
     }
+    for (std::size_t g = 0; g < groups_; ++g) {
+      for (int v : groups[g]) s_.group_of[v] = static_cast<int>(g);
+    }
+    auto& frontier = s_.frontier;  // keys order as (q, vertex index) do
+    for (std::size_t g = 1; g < groups_; ++g) {
+      frontier.clear();
+      auto push_neighbours = [&](int v) {
+        for (int k = p_.adjacency_offset[v]; k < p_.adjacency_offset[v + 1]; ++k) {
+          const int w = p_.adjacency[k];
+          if (s_.group_of[w] >= 0) continue;
+          ensure_q(w);
+          frontier.emplace_back(sweep_key(q_[w], p_.cluster_vertices[w]), w);
+          std::push_heap(frontier.begin(), frontier.end(), std::greater<>());
+        }
+      };
+      for (int v : groups[g]) push_neighbours(v);
+      while (group_area[g] < need && !frontier.empty()) {
+        std::pop_heap(frontier.begin(), frontier.end(), std::greater<>());
+        const int v = frontier.back().second;
+        frontier.pop_back();
+        if (s_.group_of[v] >= 0) continue;
+        s_.group_of[v] = static_cast<int>(g);
+        groups[g].push_back(v);
+        group_area[g] += p_.areas[v];
+        push_neighbours(v);
+      }
+    }
+    reset();
+    // Each group by vertex index, with its slots in the same order (the regions' areas and q).
+    SizedGroups out;
+    out.vertices.resize(groups_);
+    out.slots = &s_.groups;
+    for (std::size_t g = 0; g < groups_; ++g) {
+      auto& keys = s_.members;
+      keys.clear();
+      for (int v : groups[g])
+        keys.push_back((static_cast<std::uint64_t>(p_.cluster_vertices[v]) << 32) | static_cast<std::uint32_t>(v));
+      std::sort(keys.begin(), keys.end());
+      std::vector<int>& vertices = out.vertices[g];
+      std::vector<int>& slots = s_.groups[g];
+      vertices.resize(keys.size());
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        vertices[i] = static_cast<int>(keys[i] >> 32);
+        slots[i] = static_cast<int>(keys[i] & 0xffffffffu);
+      }
+    }
+    return out;
   }
-  // Back to the defaults where this sweep wrote.
-  for (const int v : order) {
-    s.parent[v] = -1;
-    s.area[v] = 0.0;
+  // Back to the defaults where this sweep wrote (once).
+  void reset() {
+    if (reset_) return;
+    reset_ = true;
+    for (const int v : s_.order) {
+      s_.parent[v] = -1;
+      s_.area[v] = 0.0;
+    }
+    for (std::size_t g = 0; g < groups_; ++g) {
+      for (int v : s_.groups[g]) s_.group_of[v] = -1;
+    }
+    for (int c : s_.computed) {
+      s_.block_done[static_cast<std::size_t>(c)] = 0;
+      const long b = c * kBlock;
+      std::memset(s_.known.data() + b, 0, static_cast<std::size_t>(std::min(kBlock, n_ - b)));
+    }
+    for (int v : s_.singles) s_.known[static_cast<std::size_t>(v)] = 0;
   }
-  for (const auto& g : groups) {
-    for (int v : g) s.group_of[v] = -1;
-  }
-  for (long c : computed) {
-    s.block_done[static_cast<std::size_t>(c)] = 0;
-    const long b = c * kBlock;
-    std::memset(s.known.data() + b, 0, static_cast<std::size_t>(std::min(kBlock, n - b)));
-  }
-  for (int v : singles) s.known[static_cast<std::size_t>(v)] = 0;
-  for (auto& g : groups) {
-    for (int& v : g) v = vertex_of[v];
-    std::sort(g.begin(), g.end());
-  }
-  return groups;
+
+  const MeshView& p_;
+  const ScanTerms& t_;
+  const Painted& painted_;
+  const AnswerOptions& o_;
+  SweepScratch& s_;
+  const long n_, blocks_;
+  float* q_ = nullptr;
+  bool keep_ = false;
+  long added_ = 0;          // of s_.order, joined the union-find
+  std::size_t groups_ = 0;  // occurrences in s_.groups
+  bool reset_ = false;
+};
+
+SizedGroups view_sized_groups(const MeshView& p, const ScanTerms& t, const Painted& painted, const AnswerOptions& o,
+                              bool prune) {
+  if (p.n == 0) return {};
+  SizedSweep sweep(p, t, painted, o);
+  return sweep.run(prune);
+}
+
+std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
+                                         const AnswerOptions& o, bool prune) {
+  return view_sized_groups(p, t, painted, o, prune).vertices;
 }
 
 // One mesh's answer. `on_label(v, l)`: vertex v lies on label l (d_l = 0).
@@ -428,10 +555,14 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
   MeshResult r;
   r.entry = p.entry;
   r.vertex_count = static_cast<int>(p.n);
+  if (options.extent == Extent::Share && !view_has_meaning(p, painted)) {
+    r.rejected = true;
+    return r;
+  }
   ScanTerms t = scan_terms(p, e, absent);
-  std::vector<std::vector<int>> groups;
+  SizedGroups groups;  // slots empty: the regions look their vertices' slots up
   if (options.extent == Extent::Share) {
-    if (t.dims.empty() || !view_has_meaning(p, painted)) {
+    if (t.dims.empty()) {
       r.rejected = true;
       return r;
     }
@@ -449,12 +580,19 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
           }
         }
       }
-      groups = view_regions(p, own);
+      groups.vertices = view_regions(p, own);
     } else {
-      groups = view_sized(p, t, painted, options, options.prune);
+      groups = view_sized_groups(p, t, painted, options, options.prune);
     }
-    for (const auto& g : groups) r.selected.insert(r.selected.end(), g.begin(), g.end());
-    std::sort(r.selected.begin(), r.selected.end());
+    // The groups are sorted and disjoint: merged, not sorted again.
+    std::size_t total = 0;
+    for (const auto& g : groups.vertices) total += g.size();
+    r.selected.reserve(total);
+    for (const auto& g : groups.vertices) {
+      const auto middle = static_cast<long>(r.selected.size());
+      r.selected.insert(r.selected.end(), g.begin(), g.end());
+      if (middle > 0) std::inplace_merge(r.selected.begin(), r.selected.begin() + middle, r.selected.end());
+    }
   } else {
     if (!view_may_intersect(p, t)) {
       r.rejected = true;
@@ -462,14 +600,18 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
     }
     r.selected = view_inside(p, t, options.prune);
     if (!with_regions) return r;
-    groups = view_regions(p, r.selected);
+    groups.vertices = view_regions(p, r.selected);
   }
   if (!with_regions) return r;
-  for (auto& verts : groups) {
+  r.regions.reserve(groups.vertices.size());
+  for (std::size_t g = 0; g < groups.vertices.size(); ++g) {
+    std::vector<int>& verts = groups.vertices[g];
+    const std::vector<int>* slots = groups.slots ? &(*groups.slots)[g] : nullptr;
     Region region;
-    for (int v : verts) {
-      region.area += p.areas[v];
-      region.mean_q += view_q(p, t, v);
+    for (std::size_t i = 0; i < verts.size(); ++i) {
+      const int slot = slots ? (*slots)[i] : p.vertex_slot[verts[i]];
+      region.area += p.areas[slot];
+      region.mean_q += view_slot_q(p, t, slot);
     }
     region.mean_q /= static_cast<double>(verts.size());
     region.vertices = std::move(verts);

@@ -19,6 +19,7 @@ void cap_scan_axes(ScanTerms& t, double cap);
 // False when no vertex of the mesh can be inside (its bounds are outside the ellipsoid).
 bool view_may_intersect(const MeshView& p, const ScanTerms& t);
 double view_q(const MeshView& p, const ScanTerms& t, int v);
+double view_slot_q(const MeshView& p, const ScanTerms& t, int slot);  // the same by slot
 // The vertices with q < 1; `prune` skips the clusters whose lower bound is 1 or more.
 std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune);
 // Whether the mesh has a label the painting lies on (true when the painting lies on none).
@@ -26,6 +27,15 @@ bool view_has_meaning(const MeshView& p, const Painted& painted);
 // The sized answer (Extent::Share): regions swept by increasing q up to the painted share.
 std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
                                          const AnswerOptions& o, bool prune);
+// The same regions (vertex indices, sorted) with each vertex's slot beside it, in the same order.
+struct SizedGroups {
+  std::vector<std::vector<int>> vertices;
+  // Per region, the slots; the sweep's per-thread scratch (no allocation per mesh), valid until the
+  // next sweep on this thread. Null: look them up (vertex_slot).
+  const std::vector<std::vector<int>>* slots = nullptr;
+};
+SizedGroups view_sized_groups(const MeshView& p, const ScanTerms& t, const Painted& painted, const AnswerOptions& o,
+                              bool prune);
 MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
                        bool with_regions, AbsentLabel absent);
 

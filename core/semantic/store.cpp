@@ -184,8 +184,13 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   std::vector<std::int32_t> offset(static_cast<std::size_t>(n) + 1, 0), adjacency;
   double total = 0.0;
   if (mesh) {
-    areas = vertex_areas(*mesh);
-    for (double a : areas) total += a;
+    const std::vector<double> by_vertex = vertex_areas(*mesh);
+    for (double a : by_vertex) total += a;  // in vertex order: QueryIndex's sum, bit for bit
+    // By slot: the sweep of a query takes a block's vertices together, and their areas share
+    // cache lines (by vertex, each was a miss of its own).
+    areas.resize(by_vertex.size());
+    for (int k = 0; k < n; ++k)
+      areas[static_cast<std::size_t>(k)] = by_vertex[static_cast<std::size_t>(members[static_cast<std::size_t>(k)])];
     // By slot, like the values: the neighbour lists of one cluster are one run, and the sweep of a
     // query walks a few clusters.
     const TriMesh& tri = mesh->tri();

@@ -24,12 +24,13 @@ namespace graft::semantic {
 
 // Bumped whenever the segment layout or what an entry holds changes (segments of another version
 // are dropped and indexed again). 2: values and adjacency in cluster order, with the vertex ->
-// slot map.
-inline constexpr std::uint32_t kStoreFormatVersion = 2;
+// slot map. 3: clusters of 64 vertices (512 before), vertex areas in cluster order too.
+inline constexpr std::uint32_t kStoreFormatVersion = 3;
 // The first eight bytes of an entry ("GRFTMESH").
 inline constexpr std::uint64_t kStoreEntryMagic = 0x4853454d54465247ull;
-// Vertices per cluster: one block of the query's scan.
-inline constexpr int kStoreClusterSize = 512;
+// Vertices per cluster: one block of the query's scan. Small, so that a block's box is tight and
+// a query computes little more than the vertices its answer needs (docs/STORE.md, measured).
+inline constexpr int kStoreClusterSize = 64;
 
 // The clusters of a mesh's vertices: a permutation whose consecutive blocks of kStoreClusterSize
 // are the leaves of a median split in descriptor space (the widest dimension each time), so
@@ -52,7 +53,7 @@ struct StoredMesh {
   std::vector<std::string> labels;  // label keys (lower-cased), sorted: one column each
   float far = 1.0f;                 // what +inf became
   double total_area = 0.0;
-  const double* areas = nullptr;  // num_vertices
+  const double* areas = nullptr;  // num_vertices, by slot (row k is vertex cluster_vertices[k])
   // num_vertices x labels, column-major, rows in cluster order: row k is vertex
   // cluster_vertices[k], so that a cluster's values are contiguous and a query that computes a
   // few clusters reads only those (in vertex order it touched nearly every cache line).
