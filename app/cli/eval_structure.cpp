@@ -33,6 +33,7 @@ struct EvalStructureArgs {
   std::string split = "both";  // dev | test | both
   ReebFlags flags;
   structure::MatchOptions match;
+  structure::RefineOptions refine;
 };
 
 // Numeric stems sort as numbers (PSB: 1, 3, ..., 19), others by name.
@@ -147,7 +148,7 @@ int run_eval_structure(const EvalStructureArgs& a) {
               structure::MatchOptions o = a.match;
               o.structure = with == 1;
               const auto m = structure::match_graphs(gs, gt, o);
-              const Labels out = structure::transfer_labels(gs, gt, meshes[t].mesh, m);
+              const Labels out = structure::transfer_labels(gs, meshes[s].mesh, gt, meshes[t].mesh, m, a.refine);
               const double acc = structure::labeled_area_share(meshes[s].mesh, out, meshes[s].truth);
               sum[with] += acc;
               if (with) match_ms += m.ms;
@@ -215,6 +216,7 @@ std::function<int()> add_subcommand(CLI::App& eval, CLI::App*& sub) {
       ->capture_default_str();
   add_reeb_flags(*sub, a->flags);
   add_match_flags(*sub, a->match);
+  add_refine_flags(*sub, a->refine);
   return [a] { return run_eval_structure(*a); };
 }
 

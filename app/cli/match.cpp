@@ -18,6 +18,7 @@ struct MatchArgs {
   std::string source, target, json, transfer, target_labels;
   ReebFlags flags;
   structure::MatchOptions match;
+  structure::RefineOptions refine;
 };
 
 int run_match(const MatchArgs& a) {
@@ -50,7 +51,10 @@ int run_match(const MatchArgs& a) {
   j["timings_ms"] = {{"reeb_source", reeb_source}, {"reeb_target", reeb_target}, {"match", m.ms}};
   j["cached"] = {{"source", cached_source}, {"target", cached_target}};  // graphs read from the cache
   if (transfer) {
-    const Labels labels = structure::transfer_labels(gs, gt, target, m);
+    t0 = std::chrono::steady_clock::now();
+    const Labels labels = structure::transfer_labels(gs, source, gt, target, m, a.refine);
+    j["timings_ms"]["transfer"] = ms_since(t0);
+    j["refine_reach"] = a.refine.reach;
     // Labels first, then the JSON that reports them, each atomically.
     save_psb_labels(labels, a.transfer);
     j["transfer_labels"] = a.transfer;
@@ -70,6 +74,7 @@ const Registration reg{"match", "structural sub-part matching of two meshes (Ree
                                         "B's label file (default: found next to B)");
                          add_reeb_flags(cmd, a->flags);
                          add_match_flags(cmd, a->match);
+                         add_refine_flags(cmd, a->refine);
                          return [a] { return run_match(*a); };
                        }};
 

@@ -47,4 +47,11 @@ void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
       "nodes the matching left out get no target node (their label: the nearest matched node's)");
 }
 
+void add_refine_flags(CLI::App& cmd, structure::RefineOptions& o) {
+  cmd.add_option("--refine-reach", o.reach,
+                 "transferred labels: borders move to a crease up to this share of sqrt(area) away (0: not moved)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+}
+
 }  // namespace graft::cli

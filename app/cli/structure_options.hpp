@@ -22,5 +22,7 @@ void add_reeb_flags(CLI::App& cmd, ReebFlags& flags);
 
 // --geometry-only, the weights of d and --max-cost.
 void add_match_flags(CLI::App& cmd, structure::MatchOptions& options);
+// --refine-reach: how far transferred label borders may move to a crease.
+void add_refine_flags(CLI::App& cmd, structure::RefineOptions& options);
 
 }  // namespace graft::cli

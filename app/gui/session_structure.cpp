@@ -81,7 +81,7 @@ void Session::start_label_from() {
                               structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk()));
       const auto tgt = graphs->get(key, *target);
       const structure::Matching m = structure::match_graphs(*src, *tgt);
-      out.labels = structure::transfer_labels(*src, *tgt, *target, m);
+      out.labels = structure::transfer_labels(*src, *mesh, *tgt, *target, m, structure::RefineOptions{});
       const auto matched =
           std::count_if(m.source_to_target.begin(), m.source_to_target.end(), [](int t) { return t >= 0; });
       out.report = "labeled " + std::to_string(mesh->num_faces()) + " faces from " + name + " by structure (" +

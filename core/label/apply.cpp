@@ -10,13 +10,6 @@
 #include "core/util/error.hpp"
 
 namespace graft::label {
-namespace {
-
-// Cost of a crease for the dihedral term: full along convex or flat edges, falling off quickly
-// with the fold angle along concave ones (parts meet at concave creases: the minima rule).
-double crease(double angle, bool concave) { return concave ? std::exp(-angle / 0.35) : 1.0; }
-
-}  // namespace
 
 Eigen::MatrixXd stage_probabilities(const std::vector<GentleBoost>& classifiers, const FeatureMatrix& X) {
   const int n = static_cast<int>(X.rows()), K = static_cast<int>(classifiers.size());
@@ -67,7 +60,7 @@ LabelingEnergy labeling_energy(const Model& m, const PreparedMesh& mesh, const E
   E.weight.resize(g.arcs.size());
   for (std::size_t k = 0; k < g.arcs.size(); ++k) {
     const double len = g.length[k] / sqrtA;
-    E.weight[k] = params.lambda * len * crease(g.angle[k], g.concave[k]) + params.mu * len;
+    E.weight[k] = params.lambda * len * crease_weight(g.angle[k], g.concave[k]) + params.mu * len;
   }
   E.compat = m.compat;
   return E;

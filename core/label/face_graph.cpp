@@ -45,4 +45,6 @@ FaceGraph face_graph(const Surface& s) {
   return g;
 }
 
+double crease_weight(double angle, bool concave) { return concave ? std::exp(-angle / 0.35) : 1.0; }
+
 }  // namespace graft::label

@@ -21,4 +21,9 @@ struct FaceGraph {
 
 FaceGraph face_graph(const Surface& surface);
 
+// What cutting the surface along an edge costs, per unit of length: full along convex or flat
+// edges, falling off quickly with the fold angle along concave ones (parts meet at concave
+// creases: the minima rule of Hoffman and Richards 1984, "Parts of recognition").
+double crease_weight(double angle, bool concave);
+
 }  // namespace graft::label

@@ -260,6 +260,13 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
   return out;
 }
 
+Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                       const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine) {
+  const Labels carried = transfer_labels(source, target, target_mesh, matching);
+  if (!(refine.reach > 0) || source_mesh.num_faces() != static_cast<int>(carried.face.size())) return carried;
+  return refine_borders(source_mesh, carried, refine);
+}
+
 double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Labels& truth) {
   const TriMesh& tri = mesh.tri();
   double good = 0, total = 0;

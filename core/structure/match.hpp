@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/structure/reeb_graph.hpp"
+#include "core/structure/refine.hpp"
 
 namespace graft::structure {
 
@@ -84,6 +85,11 @@ bool is_common_subgraph(const ReebGraph& a, const ReebGraph& b, const std::vecto
 // target's names; A's own labels are never read.
 Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const Mesh& target_mesh,
                        const Matching& matching);
+// The same, with the borders then moved to the creases near them on the source mesh
+// (refine_borders; `refine.reach` 0: not moved). What `graft match --transfer-labels`, the
+// evaluation and the window's "label from this mesh" use.
+Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                       const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine);
 
 // The share of `mesh`'s area whose label in `predicted` has the name (case-insensitively) of its
 // label in `truth`.
