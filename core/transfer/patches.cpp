@@ -172,13 +172,19 @@ namespace {
 // where none is finite).
 Eigen::VectorXd mean_row(const Eigen::MatrixXd& d, const std::vector<std::pair<int, double>>& weighted) {
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(d.cols()), total = Eigen::VectorXd::Zero(d.cols());
-  for (const auto& [v, w] : weighted) {
-    for (Eigen::Index c = 0; c < d.cols(); ++c) {
-      if (std::isfinite(d(v, c))) {
-        sum[c] += w * d(v, c);
-        total[c] += w;
+  // Column by column (the matrix is column-major: a column is contiguous), each column's terms
+  // summed in the order of `weighted`.
+  for (Eigen::Index c = 0; c < d.cols(); ++c) {
+    const double* column = d.col(c).data();
+    double s = 0.0, t = 0.0;
+    for (const auto& [v, w] : weighted) {
+      if (std::isfinite(column[v])) {
+        s += w * column[v];
+        t += w;
       }
     }
+    sum[c] = s;
+    total[c] = t;
   }
   for (Eigen::Index c = 0; c < d.cols(); ++c) sum[c] = total[c] > 0 ? sum[c] / total[c] : std::nan("");
   return sum;

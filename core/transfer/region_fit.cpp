@@ -128,16 +128,45 @@ class NearestInCloud {
       : p_(pts), k_(std::min<int>(kListed, std::max<int>(0, static_cast<int>(pts.size()) - 1))) {
     const int n = static_cast<int>(p_.size());
     list_.resize(static_cast<std::size_t>(n) * k_);
-    std::vector<std::pair<double, int>> all(std::max(0, n - 1));
+    // Each point's k_ nearest others, least (squared distance, index) first: the same lists as
+    // sorting every (distance, index) pair, from fewer pairs. The distances are computed once per
+    // pair (the matrix is symmetric). Point i's k_-th distance is at most r_j + |p_i - p_j| for
+    // any j whose k_-th distance r_j is known (the ball around i of that radius holds j's k_
+    // nearest and j itself: k_ others), so only the pairs within the least such bound are
+    // selected from (every pair for the first point).
+    const auto nn = static_cast<std::size_t>(n);
+    std::vector<double> d2(nn * nn, 0.0), d(nn * nn, 0.0), kth(nn, 0.0);
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) {
+        const double s = (p_[i] - p_[j]).squaredNorm();
+        d2[i * nn + j] = d2[j * nn + i] = s;
+        d[i * nn + j] = d[j * nn + i] = std::sqrt(s);
+      }
+    }
+    std::vector<std::pair<double, int>> near(nn);
     for (int i = 0; i < n && k_ > 0; ++i) {
+      const double* si = d2.data() + i * nn;
+      const double* di = d.data() + i * nn;
+      double reach = std::numeric_limits<double>::infinity();
+      for (int j = 0; j < i; ++j) reach = std::min(reach, kth[j] + di[j]);
+      // A relative margin for the rounding of the roots and the sums.
+      reach *= 1.0 + 1e-9;
       int m = 0;
       for (int j = 0; j < n; ++j) {
-        if (j != i) all[m++] = {(p_[i] - p_[j]).squaredNorm(), j};
+        near[m] = {si[j], j};
+        m += (j != i && di[j] <= reach) ? 1 : 0;
       }
-      std::nth_element(all.begin(), all.begin() + (k_ - 1), all.end());
-      std::sort(all.begin(), all.begin() + k_);
+      if (m < k_) {  // not reached with the margin; kept for safety: every pair
+        m = 0;
+        for (int j = 0; j < n; ++j) {
+          if (j != i) near[m++] = {si[j], j};
+        }
+      }
+      std::nth_element(near.begin(), near.begin() + (k_ - 1), near.begin() + m);
+      std::sort(near.begin(), near.begin() + k_);
       auto* l = list_.data() + static_cast<std::ptrdiff_t>(i) * k_;
-      for (int k = 0; k < k_; ++k) l[k] = {std::sqrt(all[k].first), all[k].second};
+      for (int k = 0; k < k_; ++k) l[k] = {std::sqrt(near[k].first), near[k].second};
+      kth[i] = l[k_ - 1].first;
     }
   }
   // The nearest point to `q` (index), its squared distance in `d2`; `guess`: where to start.

@@ -9,6 +9,8 @@
 #include <limits>
 #include <unordered_map>
 
+#include <tbb/parallel_for.h>
+
 #include "core/mesh/topology.hpp"
 #include "core/transfer/detail.hpp"
 #include "core/transfer/seam_cgal.hpp"
@@ -126,8 +128,7 @@ std::vector<Patch> split_by_label(const Cut& cut, const Mesh& target, const std:
     for (int f : piece) {
       for (auto vh : tt.fv_range(TriMesh::FaceHandle(f))) vertices.push_back(vh.idx());
     }
-    std::sort(vertices.begin(), vertices.end());
-    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    detail::sort_unique(vertices);
     try {
       for (auto& p : extract_patches(target, grow_region(target, vertices, overlap))) out.push_back(std::move(p));
     } catch (const InputError&) {
@@ -286,18 +287,24 @@ AlignedParts align_parts(const Cut& cut, const Features& fin, const Mesh& target
     }
   }
   out.patch_of_hole = pair_patches(cut, patches, fin, ftg);
-  for (int h = 0; h < static_cast<int>(cut.holes.size()); ++h) {
-    Part part;
+  // Each hole's alignment reads only the two meshes and its own patch: the holes are aligned in
+  // parallel (the same results in any order).
+  const int nh = static_cast<int>(cut.holes.size());
+  out.parts.resize(nh);
+  tbb::parallel_for(0, nh, [&](int h) {
+    Part& part = out.parts[h];
     part.hole = h;
     part.patch = &patches[out.patch_of_hole[h]];
     part.alignment = align_patch(fin, cut, h, ftg, *part.patch, options.align);
+  });
+  for (int h = 0; h < nh; ++h) {
+    Part& part = out.parts[h];
     if (!options.adjust.identity()) {
       std::vector<Vec3> rim;
       for (int v : cut.holes[h].loop) rim.push_back(fin.position[cut.source[v]]);
       part.alignment.transform =
           adjust_around_rim(part.alignment.transform, rim, cut.holes[h].centroid, options.adjust);
     }
-    out.parts.push_back(std::move(part));
   }
   return out;
 }
