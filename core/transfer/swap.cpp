@@ -153,7 +153,7 @@ std::size_t swap_region_pieces(const Mesh& target, const std::vector<int>& regio
       if (all) faces.push_back(fh.idx());
     }
   }
-  std::sort(faces.begin(), faces.end());
+  detail::sort_unique(faces);  // each face is listed once: only sorted
   return detail::face_components(target, faces, nullptr).size();
 }
 
@@ -242,7 +242,7 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
       }
     }
     if (ring.empty()) break;
-    std::sort(ring.begin(), ring.end());
+    detail::sort_unique(ring);  // each vertex is listed once: only sorted
     for (int v : ring) now += area(v);
     const auto middle = static_cast<long>(out.size());
     out.insert(out.end(), ring.begin(), ring.end());
