@@ -46,6 +46,12 @@ std::vector<std::filesystem::path> module_candidates() {
 }
 
 TorchModule load_torch_module() {
+  // libgomp (torch's intra-op threads; loaded with the module, read at its load) otherwise keeps
+  // its idle threads spinning, and between torch's parallel regions they spin on the cores that
+  // OpenBLAS's own threads need for the products: on 2 cores the 15k-vertex pair's network took
+  // 8.4 s of CPU (16.2 s wall) so, 1.9 s (2.9 s) with passive waiting (docs/CORRESPONDENCE.md).
+  // A value the user set is kept.
+  setenv("OMP_WAIT_POLICY", "PASSIVE", 0);
   std::string tried;
   for (const auto& path : module_candidates()) {
     std::error_code ec;

@@ -30,12 +30,30 @@ struct FeaStConvImpl : torch::nn::Module {
   }
   // x: n x in; nbr: n x K (the vertex first, then its neighbours).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& nbr) {
-    const auto n = x.size(0), k = nbr.size(1);
+    if (!torch::GradMode::is_enabled()) return forward_by_rows(x, nbr);
+    return forward_rows(x, nbr, x);
+  }
+  // The rows of `xi` (their neighbours `nbr`, indices into the whole of `x`).
+  torch::Tensor forward_rows(const torch::Tensor& x, const torch::Tensor& nbr, const torch::Tensor& xi) {
+    const auto n = nbr.size(0), k = nbr.size(1);
     const torch::Tensor xj = x.index_select(0, nbr.reshape({-1})).reshape({n, k, in_});
-    const torch::Tensor q = torch::softmax(torch::matmul(xj - x.unsqueeze(1), u) + c, -1);  // n x K x M
-    const torch::Tensor z = torch::bmm(q.transpose(1, 2), xj);                              // n x M x in
+    const torch::Tensor q = torch::softmax(torch::matmul(xj - xi.unsqueeze(1), u) + c, -1);  // n x K x M
+    const torch::Tensor z = torch::bmm(q.transpose(1, 2), xj);                               // n x M x in
     return torch::matmul(z.reshape({n, static_cast<std::int64_t>(kernels_) * in_}), weight) / static_cast<double>(k) +
            bias;
+  }
+  // Inference: the same rows' arithmetic in blocks of rows, so that the n x K x M and n x M x in
+  // temporaries (130 MB for conv3 on 15.9k vertices) stay a few MB each: on this machine a fresh
+  // large tensor costs more in page faults than its arithmetic.
+  torch::Tensor forward_by_rows(const torch::Tensor& x, const torch::Tensor& nbr) {
+    const std::int64_t n = nbr.size(0), block = 512;
+    if (n <= block) return forward_rows(x, nbr, x);
+    torch::Tensor out = torch::empty({n, out_}, x.options());
+    for (std::int64_t r0 = 0; r0 < n; r0 += block) {
+      const std::int64_t r1 = std::min(n, r0 + block);
+      out.slice(0, r0, r1).copy_(forward_rows(x, nbr.slice(0, r0, r1), x.slice(0, r0, r1)));
+    }
+    return out;
   }
   int in_, out_, kernels_;
   torch::Tensor weight, u, c, bias;
@@ -70,12 +88,18 @@ struct TcNetImpl : torch::nn::Module {
   // Returns the logits and F, the features the Topo-Loss applies to (GConv(128) single scale, the
   // last up-sampling convolution multi-scale). `levels[0]` is the input's resolution.
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x, const std::vector<LevelTensors>& levels) {
+    const torch::Tensor f = features(x, levels);
+    return {mlp_out(hidden(f)), f};
+  }
+  // The input of the last layer (MLP(256)'s output).
+  torch::Tensor hidden(const torch::Tensor& f) { return torch::relu(mlp_hidden(f)); }
+  // F (see forward()).
+  torch::Tensor features(const torch::Tensor& x, const std::vector<LevelTensors>& levels) {
     torch::Tensor h = torch::relu(mlp0(x));
     if (!multi) {
       h = torch::relu(conv1(h, levels[0].nbr));
       h = torch::relu(conv2(h, levels[0].nbr));
-      const torch::Tensor f = torch::relu(conv3(h, levels[0].nbr));
-      return {mlp_out(torch::relu(mlp_hidden(f))), f};
+      return torch::relu(conv3(h, levels[0].nbr));
     }
     auto pool = [](const torch::Tensor& t, const LevelTensors& l) {
       return torch::max(t.index_select(0, l.first), t.index_select(0, l.second));
@@ -85,8 +109,7 @@ struct TcNetImpl : torch::nn::Module {
     const torch::Tensor d1 = torch::relu(conv2(pool(d0, levels[1]), levels[1].nbr));
     const torch::Tensor d2 = torch::relu(conv3(pool(d1, levels[2]), levels[2].nbr));
     const torch::Tensor u1 = torch::relu(conv4(torch::cat({unpool(d2, levels[2]), d1}, 1), levels[1].nbr));
-    const torch::Tensor f = torch::relu(conv5(torch::cat({unpool(u1, levels[1]), d0}, 1), levels[0].nbr));
-    return {mlp_out(torch::relu(mlp_hidden(f))), f};
+    return torch::relu(conv5(torch::cat({unpool(u1, levels[1]), d0}, 1), levels[0].nbr));
   }
   bool multi;
   torch::nn::Linear mlp0{nullptr}, mlp_hidden{nullptr}, mlp_out{nullptr};
@@ -367,26 +390,41 @@ void TorchNetwork::set_optimizer_state(const std::vector<NamedTensor>& state) {
   }
 }
 
+// The last layer (rows x classes logits: 87M for 15.9k vertices onto a 5,450-vertex reference,
+// 350 MB) is never held whole: it is computed a block of rows at a time, each block's softmax and
+// top-k taken at once, as the same torch operations on the same rows as for the whole matrix.
 Candidates TorchNetwork::predict(const NetInput& input, int top_k) {
-  torch::NoGradGuard guard;
+  const c10::InferenceMode guard;
   TcNet& net = net_;
   net->eval();
   const torch::Tensor x = feature_tensor(input.features);
-  const torch::Tensor logits =
-      net->forward(x, level_tensors({&input}, shape_.architecture == Architecture::MultiScale)).first;
-  const int k = std::min<int>(top_k, static_cast<int>(logits.size(1)));
-  const auto [values, indices] = torch::softmax(logits, 1).topk(k, 1, true, true);
+  const torch::Tensor h =
+      net->hidden(net->features(x, level_tensors({&input}, shape_.architecture == Architecture::MultiScale)));
+  const torch::Tensor& w = net->mlp_out->weight;  // classes x width
+  const torch::Tensor& b = net->mlp_out->bias;
+  const std::int64_t rows = h.size(0), classes = w.size(0);
+  const int k = std::min<int>(top_k, static_cast<int>(classes));
   Candidates c;
-  c.rows = static_cast<int>(logits.size(0));
+  c.rows = static_cast<int>(rows);
   c.k = k;
   c.column.resize(static_cast<std::size_t>(c.rows) * k);
   c.prob.resize(c.column.size());
-  const torch::Tensor iv = indices.contiguous(), vv = values.contiguous();
-  const std::int64_t* ip = iv.data_ptr<std::int64_t>();
-  const float* vp = vv.data_ptr<float>();
-  for (std::size_t e = 0; e < c.column.size(); ++e) {
-    c.column[e] = static_cast<int>(ip[e]);
-    c.prob[e] = vp[e];
+  // About 4 MB of logits a block: within the cache's reach, and large enough for the product.
+  const std::int64_t block = std::max<std::int64_t>(64, (std::int64_t{1} << 20) / std::max<std::int64_t>(1, classes));
+  const torch::Tensor wt = w.t();
+  for (std::int64_t r0 = 0; r0 < rows; r0 += block) {
+    const std::int64_t r1 = std::min(rows, r0 + block);
+    // What torch's Linear computes for a 2-D input.
+    const torch::Tensor logits = torch::addmm(b, h.slice(0, r0, r1), wt);
+    const auto [values, indices] = torch::softmax(logits, 1).topk(k, 1, true, true);
+    const torch::Tensor iv = indices.contiguous(), vv = values.contiguous();
+    const std::int64_t* ip = iv.data_ptr<std::int64_t>();
+    const float* vp = vv.data_ptr<float>();
+    const std::size_t base = static_cast<std::size_t>(r0) * static_cast<std::size_t>(k);
+    for (std::int64_t e = 0; e < (r1 - r0) * k; ++e) {
+      c.column[base + static_cast<std::size_t>(e)] = static_cast<int>(ip[e]);
+      c.prob[base + static_cast<std::size_t>(e)] = vp[e];
+    }
   }
   return c;
 }
