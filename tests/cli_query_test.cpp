@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <initializer_list>
+
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
 #include "tests/support/test_support.hpp"
@@ -216,23 +218,34 @@ TEST(CliQuery, WholeMeshAndOneVertexAnswerAndSaySo) {
   EXPECT_LT(selected_area(m1, got), 0.05 * surface_area(m1));
 }
 
+// `graft eval retrieval --protocol landmarks` on `db` (with `extra` flags), checked to exit 0 and
+// to print `printed`; its JSON, whose per-radius figures of `column` are each checked to lie in
+// [0, 1] for the keys `keys`.
+nlohmann::json landmark_eval(const fs::path& db, const std::string& extra, const std::string& printed,
+                             const std::string& column, std::initializer_list<const char*> keys) {
+  const auto r =
+      run_graft("eval retrieval --db " + q(db) + " --protocol landmarks --energy balanced --normalization max " +
+                extra + " --method heat --cache-dir " + q(db / "cache") + " --json " + q(db / "eval.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(printed), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
+  const auto& per = j["per_radius"]["max"][column];
+  for (const char* k : keys) {
+    EXPECT_TRUE(per.contains(k)) << k << " " << per.dump();
+    if (!per.contains(k)) continue;
+    EXPECT_GE(per[k].get<double>(), 0.0);
+    EXPECT_LE(per[k].get<double>(), 1.0);
+  }
+  return j;
+}
+
 // The landmark protocol through the executable: per radius IoU, hit rate, empty answers and
 // distance, each a fraction in [0, 1]; the caps of the two spheres are tip parts.
 TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
   const auto db = make_query_db("cli_eval_landmarks");
-  const auto r = run_graft("eval retrieval --db " + q(db) +
-                           " --protocol landmarks --energy balanced --normalization max "
-                           "--method heat --cache-dir " +
-                           q(db / "cache") + " --json " + q(db / "eval.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("r=0.05/hit"), std::string::npos) << r.out;
-  const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
+  const auto j = landmark_eval(db, "", "r=0.05/hit", "ellipsoid/balanced",
+                               {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.05/empty"});
   const auto& per = j["per_radius"]["max"]["ellipsoid/balanced"];
-  for (const char* k : {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.05/empty"}) {
-    ASSERT_TRUE(per.contains(k)) << per.dump();
-    EXPECT_GE(per[k].get<double>(), 0.0);
-    EXPECT_LE(per[k].get<double>(), 1.0);
-  }
   EXPECT_EQ(per["r=0.05/empty"].get<double>(), 0.0);
   // The poles (the tips of cap and base) are found on the other sphere; points on the equator are
   // not (a sphere has no preferred azimuth: nothing intrinsic can find them).
@@ -248,19 +261,9 @@ TEST(CliEval, LandmarkProtocolReportsHitsAndEmptyAnswers) {
 // clear refusal outside the landmark protocol.
 TEST(CliEval, LandmarkProtocolScoresTheStructuralMode) {
   const auto db = make_query_db("cli_eval_structural");
-  const auto r = run_graft("eval retrieval --db " + q(db) +
-                           " --protocol landmarks --energy balanced --normalization max --structural geodesic "
-                           "--method heat --cache-dir " +
-                           q(db / "cache") + " --json " + q(db / "eval.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("structural/geodesic"), std::string::npos) << r.out;
-  const auto j = nlohmann::json::parse(test::read_file(db / "eval.json"));
+  const auto j = landmark_eval(db, "--structural geodesic", "structural/geodesic", "structural/geodesic",
+                               {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.2/hit"});
   const auto& per = j["per_radius"]["max"]["structural/geodesic"];
-  for (const char* k : {"r=0.05", "r=0.1", "r=0.2", "r=0.05/hit", "r=0.2/hit"}) {
-    ASSERT_TRUE(per.contains(k)) << per.dump();
-    EXPECT_GE(per[k].get<double>(), 0.0);
-    EXPECT_LE(per[k].get<double>(), 1.0);
-  }
   for (const char* k : {"r=0.05/empty", "r=0.1/empty", "r=0.2/empty"}) EXPECT_EQ(per[k].get<double>(), 0.0) << k;
   EXPECT_GT(per["r=0.2"].get<double>(), 0.0);
 
