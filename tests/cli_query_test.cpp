@@ -52,6 +52,9 @@ TEST(CliQuery, WritesTheDocumentedJson) {
   EXPECT_GT(j["ellipsoid"]["evaluations"].get<int>(), 0);
   EXPECT_TRUE(j["timings_ms"].contains("fit"));
   EXPECT_TRUE(j["timings_ms"].contains("query"));
+  // The store's opening, the threads' set-up within it.
+  EXPECT_GE(j["timings_ms"]["prepare"].get<double>(), 0.0);
+  EXPECT_GE(j["timings_ms"]["open"].get<double>(), j["timings_ms"]["prepare"].get<double>());
   // Every labeled mesh, the source included, in a stable (path) order.
   ASSERT_EQ(j["results"].size(), 2u);
   EXPECT_EQ(j["results"][0]["mesh"], (db / "m0.off").string());

@@ -99,6 +99,34 @@ void expect_same_results(const std::vector<select::MeshResult>& a, const std::ve
   }
 }
 
+// The regions of an answer made of connected regions (the ellipsoid extent, whole labels painted)
+// against an independent reference, since the full scan runs the same region code: connected_regions on the mesh over
+// `selected` (the same sets, in its order by least vertex once the answer's largest-first order is undone), each
+// region's area the sum of the mesh's vertex areas in vertex order, bit for bit, and the regions largest first.
+void expect_regions_of_the_mesh(const select::QueryIndex& index, const std::vector<select::MeshResult>& results,
+                                const std::string& what) {
+  for (const auto& r : results) {
+    if (r.rejected || r.selected.empty()) continue;
+    const Mesh& mesh = *index.database().entries()[static_cast<std::size_t>(r.entry)].mesh;
+    const auto want = connected_regions(mesh, r.selected);
+    std::vector<std::vector<int>> got;
+    for (const auto& g : r.regions) got.push_back(g.vertices);
+    std::vector<std::vector<int>> want_sorted = want;
+    std::sort(got.begin(), got.end());
+    std::sort(want_sorted.begin(), want_sorted.end());
+    ASSERT_EQ(got, want_sorted) << what << " entry " << r.entry;
+    const std::vector<double>& areas = index.vertex_areas(r.entry);
+    for (std::size_t g = 0; g < r.regions.size(); ++g) {
+      double area = 0.0;
+      for (int v : r.regions[g].vertices) area += areas[static_cast<std::size_t>(v)];
+      EXPECT_EQ(r.regions[g].area, area) << what << " entry " << r.entry;
+      if (g > 0) {
+        EXPECT_GE(r.regions[g - 1].area, r.regions[g].area) << what << " entry " << r.entry;
+      }
+    }
+  }
+}
+
 // Paints disks (and one whole label) on a few meshes and compares the store's pruned answers with
 // the full scan of an in-memory index, for both answer extents. Returns how many queries ran.
 int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic::Method method, int sources) {
@@ -140,6 +168,8 @@ int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic:
                                  std::to_string(sel.size()) + " painted";
         expect_same_results(want, stored.query(e, painted, pruned), "store, " + what);
         expect_same_results(want, full.query(e, painted, pruned), "in memory, " + what);
+        // The sized sweep's occurrences are grown apart and may touch: not components.
+        if (extent == select::Extent::Ellipsoid || painted.whole_labels) expect_regions_of_the_mesh(full, want, what);
         ++queries;
       }
     }

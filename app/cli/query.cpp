@@ -1,6 +1,7 @@
 // `graft query --db DIR --mesh MESH [--labels FILE] --selection SEL [--k-ring K] [--json FILE]`
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <optional>
@@ -10,6 +11,7 @@
 #include "app/cli/query_structural.hpp"
 #include "core/mesh/io.hpp"
 #include "core/select/query.hpp"
+#include "core/select/view_scan.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/json_fields.hpp"
 #include "core/util/error.hpp"
@@ -72,6 +74,8 @@ int run(const Args& a) {
   int source = -1;
   Eigen::MatrixXd source_descriptor;
   const Mesh* source_mesh = mesh.get();
+  const auto t_open = std::chrono::steady_clock::now();
+  double prepare_ms = 0.0;
   if (use_store) {
     semantic::StoreOptions so;
     so.database = options;
@@ -97,6 +101,18 @@ int run(const Args& a) {
     }
     source_descriptor =
         semantic::aligned_descriptor(*descriptor, store_index->label_space(), semantic::kDefaultNormalization);
+    // The query's threads set up before the query is timed (docs/STORE.md): started, their
+    // scratch sized for the largest mesh, and memory for answers of up to a twentieth of the
+    // database's vertices (8 bytes a vertex: `selected` and the regions' copy) written once.
+    const auto t_prepare = std::chrono::steady_clock::now();
+    long largest = mesh->num_vertices(), vertices = mesh->num_vertices();
+    for (const auto& e : store->entries()) {
+      if (!e.mesh || !e.mesh->labeled()) continue;
+      largest = std::max<long>(largest, e.mesh->num_vertices);
+      vertices += e.mesh->num_vertices;
+    }
+    select::view_scan::prepare_threads(largest, static_cast<std::size_t>(vertices / 20) * 8);
+    prepare_ms = ms(t_prepare);
   } else {
     db = semantic::Database::open(a.db, options);
     warn_about_entries(*db);
@@ -113,6 +129,7 @@ int run(const Args& a) {
     source_descriptor = index->descriptor(source);
   }
   const std::vector<std::string> label_space = store_index ? store_index->label_space() : db->label_space();
+  const double open_ms = ms(t_open);
 
   const auto t0 = std::chrono::steady_clock::now();
   const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*source_mesh, source_descriptor, selection, fit);
@@ -137,7 +154,7 @@ int run(const Args& a) {
       {"labels", label_space},
       {"ellipsoid",
        {{"center", center}, {"axes", axes}, {"evaluations", ellipsoid.evaluations}, {"energy", ellipsoid.energy}}},
-      {"timings_ms", {{"fit", fit_ms}, {"query", query_ms}}},
+      {"timings_ms", {{"open", open_ms}, {"prepare", prepare_ms}, {"fit", fit_ms}, {"query", query_ms}}},
       {"selection_size", selection.size()},
       {"normalization", a.normalization},
       {"energy", a.energy},

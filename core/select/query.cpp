@@ -633,8 +633,15 @@ std::vector<MeshResult> StoreIndex::query(const Ellipsoid& e, const Painted& pai
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
       // The next mesh's block bounds, which its answer reads first, fetched during this one's.
       if (k + 1 < r.end()) {
-        for (const float* lo : views_[k + 1].cluster_lo) {
-          if (lo) __builtin_prefetch(lo);
+        const MeshView& next = views_[k + 1];
+        for (std::size_t d = 0; d < next.cluster_lo.size(); ++d) {
+          const float* lo = next.cluster_lo[d];
+          const float* hi = next.cluster_hi[d];
+          if (!lo) continue;
+          for (long c = 0; c < next.clusters; c += 16) {
+            __builtin_prefetch(lo + c);
+            __builtin_prefetch(hi + c);
+          }
         }
       }
       results[k] = view_scan::view_result(views_[k], e, painted, options, with_regions, absent_);

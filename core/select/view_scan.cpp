@@ -4,14 +4,22 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <queue>
+#include <thread>
 #include <utility>
 #include "core/mesh/topology.hpp"
 #include "core/select/landmarks.hpp"
@@ -113,7 +121,8 @@ float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
 // Blocks of rows (one block per cluster): each block's q lives in L1 while the scanned columns
 // stream through it once; blocks whose bounds keep them outside are not read (with `prune`);
 // large meshes split their blocks over the threads.
-std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) {
+// The slots (rows) of the vertices inside, in no particular order.
+std::vector<int> view_inside_slots(const MeshView& p, const ScanTerms& t, bool prune) {
   constexpr long kBlock = semantic::kStoreClusterSize;
   constexpr long kChunk = 16384;  // rows per parallel task (a whole number of blocks)
   const long n = p.n;
@@ -127,9 +136,8 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
       const long len = std::min(kBlock, end - b);
       if (prune && cluster_floor(p, t, b / kBlock) >= 1.0) continue;
       block_q(p, t, b, len, q);
-      const int* members = p.cluster_vertices + b;
       for (long j = 0; j < len; ++j) {
-        if (q[j] < 1.0f) out.push_back(members[j]);
+        if (q[j] < 1.0f) out.push_back(static_cast<int>(b + j));
       }
     }
   };
@@ -144,6 +152,12 @@ std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) 
   } else {
     for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
   }
+  return out;
+}
+
+std::vector<int> view_inside(const MeshView& p, const ScanTerms& t, bool prune) {
+  std::vector<int> out = view_inside_slots(p, t, prune);
+  for (int& k : out) k = p.cluster_vertices[k];
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -156,35 +170,12 @@ bool view_has_meaning(const MeshView& p, const Painted& painted) {
   return false;
 }
 
-// connected_regions over the view's adjacency (the mesh's vv order, so the same regions in the
-// same order). `vertices` and the regions are vertex indices; the walk is over slots.
-std::vector<std::vector<int>> view_regions(const MeshView& p, const std::vector<int>& vertices) {
-  std::vector<int> region(static_cast<std::size_t>(p.n), -2);  // by slot; -2: not in the set
-  for (int v : vertices) region[static_cast<std::size_t>(p.vertex_slot[v])] = -1;
-  std::vector<std::vector<int>> out;
-  std::vector<int> stack;
-  for (int first : vertices) {
-    const int start = p.vertex_slot[first];
-    if (region[static_cast<std::size_t>(start)] != -1) continue;
-    const int id = static_cast<int>(out.size());
-    out.emplace_back();
-    region[static_cast<std::size_t>(start)] = id;
-    stack.push_back(start);
-    while (!stack.empty()) {
-      const int v = stack.back();
-      stack.pop_back();
-      out[static_cast<std::size_t>(id)].push_back(p.cluster_vertices[v]);
-      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
-        const int w = p.adjacency[k];
-        if (region[static_cast<std::size_t>(w)] == -1) {
-          region[static_cast<std::size_t>(w)] = id;
-          stack.push_back(w);
-        }
-      }
-    }
-    std::sort(out[static_cast<std::size_t>(id)].begin(), out[static_cast<std::size_t>(id)].end());
-  }
-  return out;
+// Per-thread marks by slot for the answer's connected regions, kept at -2 between meshes (reset
+// where written), so that a mesh costs what its answer touches rather than an array of its size.
+std::vector<int>& region_marks(long n) {
+  thread_local std::vector<int> marks;  // by slot; -2: not in the set
+  if (static_cast<long>(marks.size()) < n) marks.resize(static_cast<std::size_t>(n), -2);
+  return marks;
 }
 
 // Per-thread arrays of the sweep, by slot, kept between meshes at their defaults (parent -1, area
@@ -235,6 +226,47 @@ struct SweepScratch {
 SweepScratch& sweep_scratch() {
   thread_local SweepScratch s;
   return s;
+}
+
+// `v` with room for `n` elements, its pages written once (the first write to a page is a fault,
+// about 20 us in this virtual machine), and empty.
+template <class T>
+void scan_touch_capacity(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  v.resize(n);
+  v.clear();
+}
+
+// This thread's scratch sized for meshes of up to `n` vertices, every array written once, and
+// `heap_bytes` of this thread's malloc arena written and freed (kept by malloc: prepare_threads).
+void scan_prepare_this_thread(long n, std::size_t heap_bytes) {
+  region_marks(n);
+  SweepScratch& s = sweep_scratch();
+  const long blocks = (n + semantic::kStoreClusterSize - 1) / semantic::kStoreClusterSize;
+  s.reserve(n, blocks);
+  const auto un = static_cast<std::size_t>(n);
+  scan_touch_capacity(s.pool, un);
+  scan_touch_capacity(s.pool_keys, un);
+  scan_touch_capacity(s.frontier, un);
+  scan_touch_capacity(s.members, un);
+  scan_touch_capacity(s.order, un);
+  scan_touch_capacity(s.singles, un);
+  scan_touch_capacity(s.computed, static_cast<std::size_t>(blocks));
+  scan_touch_capacity(s.floors, static_cast<std::size_t>(blocks));
+  scan_touch_capacity(s.floor_of, static_cast<std::size_t>(blocks));
+  // The occurrences: the core and a second one (both hands) each as large as a mesh.
+  constexpr std::size_t kGroups = 2;
+  if (s.groups.size() < kGroups) s.groups.resize(kGroups);
+  for (auto& g : s.groups) scan_touch_capacity(g, un);
+  // Pieces well below the mmap threshold, so that they come from the arena and, freed, join its
+  // top (which malloc keeps once the trim threshold is above it).
+  constexpr std::size_t kPiece = 32u << 10;
+  std::vector<std::unique_ptr<char[]>> pieces;
+  pieces.reserve(heap_bytes / kPiece + 1);
+  for (std::size_t done = 0; done < heap_bytes; done += kPiece) {
+    pieces.emplace_back(new char[kPiece]);
+    std::memset(pieces.back().get(), 0, kPiece);
+  }
 }
 
 inline std::uint64_t sweep_key(float q, int vertex) {
@@ -537,6 +569,32 @@ class SizedSweep {
   bool reset_ = false;
 };
 
+void prepare_threads(long largest, std::size_t answer_bytes) {
+#if defined(__GLIBC__)
+  // Freed memory stays with malloc (up to 64 MB at an arena's top) instead of going back to the
+  // kernel, and blocks up to 8 MB come from the arenas (a database's answer list is a few hundred
+  // kB, which glibc would map afresh): what was written once here is not faulted in again.
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  mallopt(M_MMAP_THRESHOLD, 8 << 20);
+#endif
+  const int threads = std::max(1, tbb::this_task_arena::max_concurrency());
+  const std::size_t heap_bytes = answer_bytes / static_cast<std::size_t>(threads);
+  // One task per thread: each waits (a bounded time) until every thread has taken one, so that
+  // none takes two and every thread's scratch is prepared, and the workers are started.
+  std::atomic<int> arrived{0};
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, threads, 1),
+      [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i != r.end(); ++i) {
+          scan_prepare_this_thread(largest, heap_bytes);
+          arrived.fetch_add(1);
+          const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+          while (arrived.load() < threads && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+        }
+      },
+      tbb::simple_partitioner());
+}
+
 SizedGroups view_sized_groups(const MeshView& p, const ScanTerms& t, const Painted& painted, const AnswerOptions& o,
                               bool prune) {
   if (p.n == 0) return {};
@@ -547,6 +605,90 @@ SizedGroups view_sized_groups(const MeshView& p, const ScanTerms& t, const Paint
 std::vector<std::vector<int>> view_sized(const MeshView& p, const ScanTerms& t, const Painted& painted,
                                          const AnswerOptions& o, bool prune) {
   return view_sized_groups(p, t, painted, o, prune).vertices;
+}
+
+// The slots of the vertices on any of `labels` (d_l = 0), in slot order. Slot by slot, a cluster at a time; with
+// `prune`, a cluster whose range starts above 0 on each of them has none (the ranges are the
+// exact minima of the floats compared here, so nothing is missed).
+std::vector<int> view_on_labels(const MeshView& p, const std::vector<int>& labels, bool prune) {
+  std::vector<const float*> cols, lows;
+  for (int l : labels) {
+    if (l < 0 || l >= static_cast<int>(p.column.size()) || !p.column[static_cast<std::size_t>(l)]) continue;
+    cols.push_back(p.column[static_cast<std::size_t>(l)]);
+    lows.push_back(p.cluster_lo[static_cast<std::size_t>(l)]);
+  }
+  std::vector<int> own;
+  constexpr long kBlock = semantic::kStoreClusterSize;
+  for (long c = 0; c < p.clusters; ++c) {
+    if (prune) {
+      bool reaches = false;
+      for (const float* lo : lows) reaches = reaches || lo[c] <= 0.0f;
+      if (!reaches) continue;
+    }
+    for (long k = c * kBlock; k < std::min(p.n, (c + 1) * kBlock); ++k) {
+      for (const float* col : cols) {
+        if (col[k] <= 0.0f) {
+          own.push_back(static_cast<int>(k));
+          break;
+        }
+      }
+    }
+  }
+  return own;
+}
+
+// The answer made of the vertices at `slots` (a set): `selected` sorted, and with `with_regions`
+// their connected regions as connected_regions gives them (the mesh's vv order; numbered by their
+// least vertex), each region's area and mean q summed over its vertices in vertex order, the
+// largest region first. Walked by slot, so that no vertex's slot is looked up (a cache miss
+// each), and one sort of the answer orders every region too.
+void answer_of_slots(const MeshView& p, const ScanTerms& t, const std::vector<int>& slots, bool with_regions,
+                     MeshResult& r) {
+  thread_local std::vector<std::uint64_t> keys;  // vertex index above slot: sorted, vertex order
+  thread_local std::vector<int> stack, sizes;
+  keys.clear();
+  for (int k : slots)
+    keys.push_back((static_cast<std::uint64_t>(p.cluster_vertices[k]) << 32) | static_cast<std::uint32_t>(k));
+  std::sort(keys.begin(), keys.end());
+  r.selected.resize(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) r.selected[i] = static_cast<int>(keys[i] >> 32);
+  if (!with_regions) return;
+  // The regions numbered in order of their least vertex (the sorted keys' order).
+  std::vector<int>& mark = region_marks(p.n);  // -1: in the set, not yet in a region
+  for (int k : slots) mark[static_cast<std::size_t>(k)] = -1;
+  sizes.clear();
+  for (const std::uint64_t key : keys) {
+    const int start = static_cast<int>(key & 0xffffffffu);
+    if (mark[static_cast<std::size_t>(start)] != -1) continue;
+    const int id = static_cast<int>(sizes.size());
+    sizes.push_back(0);
+    mark[static_cast<std::size_t>(start)] = id;
+    stack.push_back(start);
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      ++sizes[static_cast<std::size_t>(id)];
+      for (int k = p.adjacency_offset[v]; k < p.adjacency_offset[v + 1]; ++k) {
+        const int w = p.adjacency[k];
+        if (mark[static_cast<std::size_t>(w)] == -1) {
+          mark[static_cast<std::size_t>(w)] = id;
+          stack.push_back(w);
+        }
+      }
+    }
+  }
+  r.regions.resize(sizes.size());
+  for (std::size_t g = 0; g < sizes.size(); ++g) r.regions[g].vertices.reserve(static_cast<std::size_t>(sizes[g]));
+  for (const std::uint64_t key : keys) {
+    const int slot = static_cast<int>(key & 0xffffffffu);
+    Region& region = r.regions[static_cast<std::size_t>(mark[static_cast<std::size_t>(slot)])];
+    region.vertices.push_back(static_cast<int>(key >> 32));
+    region.area += p.areas[slot];
+    region.mean_q += view_slot_q(p, t, slot);
+  }
+  for (int k : slots) mark[static_cast<std::size_t>(k)] = -2;
+  for (Region& region : r.regions) region.mean_q /= static_cast<double>(region.vertices.size());
+  std::sort(r.regions.begin(), r.regions.end(), [](const Region& a, const Region& b) { return a.area > b.area; });
 }
 
 // One mesh's answer. `on_label(v, l)`: vertex v lies on label l (d_l = 0).
@@ -570,20 +712,10 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
     if (painted.whole_labels) {
       // Whole parts painted ask for those parts: each mesh answers with its own vertices of the
       // same labels (d_l = 0), whatever their share of it (a pig's legs are shorter than a cow's).
-      std::vector<int> own;
-      for (int v = 0; v < static_cast<int>(p.n); ++v) {
-        for (int l : painted.whole) {
-          const float* col = l < static_cast<int>(p.column.size()) ? p.column[static_cast<std::size_t>(l)] : nullptr;
-          if (col && col[p.vertex_slot[v]] <= 0.0f) {
-            own.push_back(v);
-            break;
-          }
-        }
-      }
-      groups.vertices = view_regions(p, own);
-    } else {
-      groups = view_sized_groups(p, t, painted, options, options.prune);
+      answer_of_slots(p, t, view_on_labels(p, painted.whole, options.prune), with_regions, r);
+      return r;
     }
+    groups = view_sized_groups(p, t, painted, options, options.prune);
     // The groups are sorted and disjoint: merged, not sorted again.
     std::size_t total = 0;
     for (const auto& g : groups.vertices) total += g.size();
@@ -598,9 +730,8 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       r.rejected = true;
       return r;
     }
-    r.selected = view_inside(p, t, options.prune);
-    if (!with_regions) return r;
-    groups.vertices = view_regions(p, r.selected);
+    answer_of_slots(p, t, view_inside_slots(p, t, options.prune), with_regions, r);
+    return r;
   }
   if (!with_regions) return r;
   r.regions.reserve(groups.vertices.size());

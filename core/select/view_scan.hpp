@@ -1,6 +1,7 @@
 #pragma once
 // The scan of one mesh's prepared arrays (MeshView) by an ellipsoid, shared by QueryIndex (an
 // in-memory database) and StoreIndex (the memory-mapped store): core/select/query.cpp.
+#include <cstddef>
 #include <vector>
 
 #include "core/select/query.hpp"
@@ -36,6 +37,12 @@ struct SizedGroups {
 };
 SizedGroups view_sized_groups(const MeshView& p, const ScanTerms& t, const Painted& painted, const AnswerOptions& o,
                               bool prune);
+// One-time set-up of the query's threads, so that the first query of a process does not pay for
+// it: starts TBB's workers, sizes every thread's sweep scratch for meshes of up to `largest`
+// vertices and writes it once, and writes `answer_bytes` (over all threads) of malloc's memory
+// that the answers will reuse. Page faults are dear (about 20 us each in this virtual machine),
+// so a first query that touched all of this afresh took several milliseconds more.
+void prepare_threads(long largest, std::size_t answer_bytes);
 MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
                        bool with_regions, AbsentLabel absent);
 
