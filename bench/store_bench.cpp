@@ -101,12 +101,26 @@ const Registration store_case{
       const select::StoreIndex index(store);
       const Eigen::MatrixXd aligned =
           semantic::aligned_descriptor(*descriptor, index.label_space(), semantic::kDefaultNormalization);
-      const std::vector<int> sel = hand_disk(mesh);
-      const select::Ellipsoid e = select::fit_ellipsoid(mesh, aligned, sel);
-      const select::Painted painted = select::painted_region(mesh, aligned, sel);
-      for (const select::Extent extent : {select::Extent::Share, select::Extent::Ellipsoid}) {
+      // The disk with both extents, and the whole hand label painted (each mesh answers with its
+      // own part of the labels: Painted::whole_labels).
+      const std::vector<int> disk = hand_disk(mesh);
+      const int hand = mesh.labels().find("hand");
+      const std::vector<int> whole = hand >= 0 ? mesh.label_vertices(hand) : std::vector<int>{};
+      struct QueryCase {
+        const char* name;
+        const std::vector<int>* selection;
+        select::Extent extent;
+      };
+      const QueryCase cases[] = {{"share", &disk, select::Extent::Share},
+                                 {"ellipsoid", &disk, select::Extent::Ellipsoid},
+                                 {"whole-label", &whole, select::Extent::Share}};
+      for (const QueryCase& c : cases) {
+        const std::vector<int>& sel = *c.selection;
+        if (sel.empty()) continue;
+        const select::Ellipsoid e = select::fit_ellipsoid(mesh, aligned, sel);
+        const select::Painted painted = select::painted_region(mesh, aligned, sel);
         select::AnswerOptions pruned;
-        pruned.extent = extent;
+        pruned.extent = c.extent;
         select::AnswerOptions full = pruned;
         full.prune = false;
         std::size_t found = 0;
@@ -129,13 +143,16 @@ const Registration store_case{
           }
         }
         Row r;
-        r.name = std::string("store/query/") + select::to_string(extent) + "+regions";
+        r.name = std::string("store/query/") + c.name + "+regions";
         r.sizes = sizes;
         r.sizes["selection"] = sel.size();
         r.median_ms = t.wall_ms;
         r.target_ms = 20.0;
-        r.extra = {
-            {"cpu_ms", t.cpu_ms}, {"full_scan_ms", f.wall_ms}, {"retrieved", found}, {"same_as_full_scan", same}};
+        r.extra = {{"cpu_ms", t.cpu_ms},
+                   {"full_scan_ms", f.wall_ms},
+                   {"retrieved", found},
+                   {"same_as_full_scan", same},
+                   {"whole_labels", painted.whole_labels}};
         rows.push_back(r);
       }
       if (generated) {
