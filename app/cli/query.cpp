@@ -102,7 +102,7 @@ int run(const Args& a) {
     source_descriptor =
         semantic::aligned_descriptor(*descriptor, store_index->label_space(), semantic::kDefaultNormalization);
     // The query's threads set up before the query is timed (docs/STORE.md): started, their
-    // scratch sized for the largest mesh, and memory for answers of up to a twentieth of the
+    // scratch sized for the largest mesh, and memory for answers of up to an eighth of the
     // database's vertices (8 bytes a vertex: `selected` and the regions' copy) written once.
     const auto t_prepare = std::chrono::steady_clock::now();
     long largest = mesh->num_vertices(), vertices = mesh->num_vertices();
@@ -111,7 +111,7 @@ int run(const Args& a) {
       largest = std::max<long>(largest, e.mesh->num_vertices);
       vertices += e.mesh->num_vertices;
     }
-    select::view_scan::prepare_threads(largest, static_cast<std::size_t>(vertices / 20) * 8);
+    select::view_scan::prepare_threads(largest, static_cast<std::size_t>(vertices / 8) * 8);
     prepare_ms = ms(t_prepare);
   } else {
     db = semantic::Database::open(a.db, options);
