@@ -40,7 +40,10 @@ const Registration reg{
           structure::MatchOptions mo;
           mo.structure = with;
           structure::Matching m;
-          const Timing tm = measure(ctx.repeats, [&] { m = structure::match_graphs(ga, gb, mo); });
+          // As `graft match` runs it: the node placements (one pass over each mesh's faces) included.
+          const Timing tm = measure(ctx.repeats, [&] {
+            m = structure::match_graphs(ga, gb, mo, structure::node_placement(a, ga), structure::node_placement(b, gb));
+          });
           rows.push_back(Row{"structure/match/" + fn + (with ? "" : "/geometry-only") + "/psb-human-19-17",
                              {{"source_nodes", ga.nodes.size()},
                               {"target_nodes", gb.nodes.size()},

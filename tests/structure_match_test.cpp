@@ -6,7 +6,10 @@
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/mcgregor_common_subgraphs.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
+#include <string>
 
 #include "core/mesh/io.hpp"
 #include "core/structure/match.hpp"
@@ -199,6 +202,88 @@ TEST(StructureMatch, StarArmsMatchAcrossPoseAndScale) {
   const auto m = structure::match_graphs(ga, gb, {});
   EXPECT_EQ(m.pairs.size(), 5u);
   EXPECT_EQ(m.source_to_target[0], 0);
+}
+
+// Faces named by the arm (origin to tip) their centroid lies nearest, "body" within 0.45 of
+// the centre: the labels of a star built from `tips`.
+Labels star_arm_labels(const Surface& s, const std::vector<Vec3>& tips, const std::vector<std::string>& names) {
+  Labels l;
+  l.names = names;
+  l.names.push_back("body");
+  for (const auto& f : s.faces) {
+    const Vec3 c = (s.vertices[f[0]] + s.vertices[f[1]] + s.vertices[f[2]]) / 3.0;
+    int best = static_cast<int>(tips.size());
+    double bd = 1e300;
+    for (std::size_t k = 0; k < tips.size(); ++k) {
+      const double t = std::clamp(c.dot(tips[k]) / tips[k].squaredNorm(), 0.0, 1.0);
+      if (const double d = (c - t * tips[k]).norm(); d < bd) bd = d, best = static_cast<int>(k);
+    }
+    l.face.push_back(c.norm() < 0.45 ? static_cast<int>(tips.size()) : best);
+  }
+  return l;
+}
+
+TEST(StructureMatch, PlacementTellsAlikeArmsApartByWhereTheySit) {
+  // Four arms of one length and radius at uneven angles in a plane, and a short one out of it: the
+  // four look alike to the descriptors and to St_S, so only where they sit tells them apart (five
+  // fingers around a palm). B is the star turned, scaled and built again (other faces, other node
+  // order), and also mirrored (a left hand against a right one).
+  std::vector<Vec3> tips;
+  for (double deg : {0.0, 75.0, 165.0, 250.0})
+    tips.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
+  tips.emplace_back(0.2, 0.1, 0.55);
+  const std::vector<std::string> names = {"a", "b", "c", "d", "e"};
+  const Surface sa = test::capsule_star(tips, 0.2, 0.07);
+  Mesh a = Mesh::from_surface(sa);
+  const Labels truth = star_arm_labels(sa, tips, names);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(2.0, Vec3(0.2, 0.4, 1).normalized()).toRotationMatrix();
+  for (bool mirror : {false, true}) {
+    SCOPED_TRACE(mirror ? "mirrored" : "turned");
+    // B's arms listed in another order, so that its mesh and graph come out in another order too.
+    std::vector<Vec3> tb;
+    std::vector<std::string> nb;
+    for (int k : {2, 0, 4, 3, 1}) {
+      Vec3 t = rot * tips[k];
+      if (mirror) t.x() = -t.x();
+      tb.push_back(t), nb.push_back(names[k]);
+    }
+    const Surface sb = test::capsule_star(tb, 0.2, 0.07);
+    Surface sb2 = sb;
+    for (Vec3& p : sb2.vertices) p = 1.5 * p + Vec3(0.3, -2, 1);
+    Mesh b = Mesh::from_surface(sb2);
+    b.set_labels(star_arm_labels(sb, tb, nb));
+    const auto ga = structure::build_reeb_graph(a), gb = structure::build_reeb_graph(b);
+    structure::MatchOptions off;
+    off.placement_weight = 0;
+    const structure::RefineOptions keep{0.0, 0};
+    const auto placed =
+        structure::match_graphs(ga, gb, {}, structure::node_placement(a, ga), structure::node_placement(b, gb));
+    const auto blind =
+        structure::match_graphs(ga, gb, off, structure::node_placement(a, ga), structure::node_placement(b, gb));
+    const double with = structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, placed, keep), truth);
+    const double without =
+        structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, blind, keep), truth);
+    std::printf("%s: %.3f of the area right with placements, %.3f without\n", mirror ? "mirrored" : "turned", with,
+                without);
+    EXPECT_GT(with, 0.9);
+    EXPECT_GT(with, without);  // 0.79 and 0.64 without when written: the ties go by node order
+  }
+}
+
+TEST(StructureMatch, NodePlacementIgnoresWhereAndHowLargeTheMeshIs) {
+  const Surface s = test::capsule_star({Vec3(1, 0, 0), Vec3(-0.7, 0.6, 0), Vec3(0, -0.8, 0.4)}, 0.25);
+  Surface moved = s;
+  for (Vec3& p : moved.vertices) p = 3.0 * p + Vec3(5, -1, 2);
+  const Mesh m = Mesh::from_surface(s), mm = Mesh::from_surface(moved);
+  const auto g = structure::build_reeb_graph(m);
+  const auto p = structure::node_placement(m, g), pm = structure::node_placement(mm, g);
+  ASSERT_EQ(p.size(), g.nodes.size());
+  Vec3 centre = Vec3::Zero();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    EXPECT_LT((p[k] - pm[k]).norm(), 1e-9) << k;
+    centre += g.nodes[k].area * p[k];
+  }
+  EXPECT_LT(centre.norm(), 1e-9);  // centred on the area centroid
 }
 
 TEST(StructureMatch, LabeledAreaShareComparesNamesCaseInsensitively) {

@@ -238,16 +238,21 @@ select::Retriever structural_retriever(const semantic::Database& db, const std::
   const structure::GraphCacheUse cache{!flags.no_cache, flags.cache_dir};
   const auto& entries = db.entries();
   auto graphs = std::make_shared<std::vector<structure::ReebGraph>>(entries.size());
+  auto placements = std::make_shared<std::vector<std::vector<Vec3>>>(entries.size());
   tbb::parallel_for(std::size_t{0}, entries.size(), [&](std::size_t e) {
-    if (entries[e].mesh) (*graphs)[e] = structure::cached_reeb_graph(*entries[e].mesh, options, cache);
+    if (!entries[e].mesh) return;
+    (*graphs)[e] = structure::cached_reeb_graph(*entries[e].mesh, options, cache);
+    (*placements)[e] = structure::node_placement(*entries[e].mesh, (*graphs)[e]);
   });
   select::Retriever r;
   r.name = "structural/" + function;
-  r.answer = [graphs, &db](int s, const std::vector<int>& disk, int t) {
+  r.answer = [graphs, placements, &db](int s, const std::vector<int>& disk, int t) {
     const auto& entries = db.entries();
     const auto& gs = (*graphs)[static_cast<std::size_t>(s)];
     const std::vector<int> painted = structure::painted_nodes(*entries[s].mesh, gs, disk);
-    return structure::answer_on(gs, painted, *entries[t].mesh, (*graphs)[static_cast<std::size_t>(t)]).selected;
+    return structure::answer_on(gs, (*placements)[static_cast<std::size_t>(s)], painted, *entries[t].mesh,
+                                (*graphs)[static_cast<std::size_t>(t)], {}, &(*placements)[static_cast<std::size_t>(t)])
+        .selected;
   };
   return r;
 }

@@ -147,7 +147,8 @@ int run_eval_structure(const EvalStructureArgs& a) {
             for (int with = 0; with < 2; ++with) {
               structure::MatchOptions o = a.match;
               o.structure = with == 1;
-              const auto m = structure::match_graphs(gs, gt, o);
+              const auto m = structure::match_graphs(gs, gt, o, structure::node_placement(meshes[s].mesh, gs),
+                                                     structure::node_placement(meshes[t].mesh, gt));
               const Labels out = structure::transfer_labels(gs, meshes[s].mesh, gt, meshes[t].mesh, m, a.refine);
               const double acc = structure::labeled_area_share(meshes[s].mesh, out, meshes[s].truth);
               sum[with] += acc;

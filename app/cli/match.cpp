@@ -42,7 +42,8 @@ int run_match(const MatchArgs& a) {
   const double reeb_target = ms_since(t0);
   for (const auto* g : {&gs, &gt})
     for (const auto& w : g->warnings) std::cerr << "warning: " << w << "\n";
-  const structure::Matching m = structure::match_graphs(gs, gt, a.match);
+  const structure::Matching m = structure::match_graphs(gs, gt, a.match, structure::node_placement(source, gs),
+                                                        structure::node_placement(target, gt));
   nlohmann::json j = structure::to_json(m, gs, gt);
   j["source"] = a.source;
   j["target"] = a.target;

@@ -36,6 +36,7 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
   const structure::ReebGraph gs = structure::cached_reeb_graph(source, options, cache);
   const double reeb_source_ms = ms_since(t0);
   const std::vector<int> painted = structure::painted_nodes(source, gs, selection);
+  const std::vector<Vec3> placement = structure::node_placement(source, gs);
 
   // The database's own walk: what it leaves out (a FIFO, an unreadable folder) is said.
   std::vector<std::string> skipped;
@@ -55,7 +56,7 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
     t0 = std::chrono::steady_clock::now();
     const structure::ReebGraph gt = structure::cached_reeb_graph(target, options, cache);
     reeb_ms += ms_since(t0);
-    const structure::StructuralAnswer a = structure::answer_on(gs, painted, target, gt);
+    const structure::StructuralAnswer a = structure::answer_on(gs, placement, painted, target, gt);
     match_ms += a.match_ms;
     nlohmann::json nodes = nlohmann::json::array();
     for (const auto& [v, t] : a.nodes) nodes.push_back({{"source_node", v}, {"target_node", t}});

@@ -42,6 +42,16 @@ void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
   cmd.add_option("--structure-weight", o.structure_weight, "weight of St_S in d")->capture_default_str();
   cmd.add_option("--size-weight", o.size_weight, "weight of Sz_S in d")->capture_default_str();
   cmd.add_option("--max-cost", o.max_cost, "pairs with a larger d are never matched");
+  cmd.add_option("--placement-weight", o.placement_weight,
+                 "weight in d of where a node sits once a first matching has oriented the meshes (0: not used)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  cmd.add_option("--placement-rounds", o.placement_rounds, "refits of that orientation, each with a new matching")
+      ->check(CLI::Range(0, 10))
+      ->capture_default_str();
+  cmd.add_flag(
+      "--no-placement-starts", [&o](std::int64_t) { o.placement_starts = false; },
+      "orient the meshes by the first matching alone (not also by their principal axes)");
   cmd.add_flag(
       "--no-extend", [&o](std::int64_t) { o.extend = false; },
       "nodes the matching left out get no target node (their label: the nearest matched node's)");

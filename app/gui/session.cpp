@@ -243,6 +243,7 @@ void Session::start_structural_query() {
     try {
       const structure::ReebGraph source = structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk());
       const std::vector<int> painted = structure::painted_nodes(*mesh, source, sel);
+      const std::vector<Vec3> placement = structure::node_placement(*mesh, source);
       const std::vector<double> areas = vertex_areas(*mesh);
       double painted_area = 0.0, total = 0.0;
       for (int v : sel) painted_area += areas[static_cast<std::size_t>(v)];
@@ -253,7 +254,7 @@ void Session::start_structural_query() {
         const auto& e = entries[i];
         if (!e.mesh || static_cast<int>(i) == entry) continue;
         const auto graph = graphs->get(e.path.string(), *e.mesh);
-        const structure::StructuralAnswer a = structure::answer_on(source, painted, *e.mesh, *graph);
+        const structure::StructuralAnswer a = structure::answer_on(source, placement, painted, *e.mesh, *graph);
         if (a.regions.empty()) ++out.meshes_without;
         double mesh_area = 0.0;
         for (double x : vertex_areas(*e.mesh)) mesh_area += x;

@@ -80,7 +80,8 @@ void Session::start_label_from() {
                         : std::make_shared<const structure::ReebGraph>(
                               structure::cached_reeb_graph(*mesh, graphs->options(), graphs->disk()));
       const auto tgt = graphs->get(key, *target);
-      const structure::Matching m = structure::match_graphs(*src, *tgt);
+      const structure::Matching m = structure::match_graphs(*src, *tgt, {}, structure::node_placement(*mesh, *src),
+                                                            structure::node_placement(*target, *tgt));
       out.labels = structure::transfer_labels(*src, *mesh, *tgt, *target, m, structure::RefineOptions{});
       const auto matched =
           std::count_if(m.source_to_target.begin(), m.source_to_target.end(), [](int t) { return t >= 0; });

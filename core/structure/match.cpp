@@ -8,6 +8,9 @@
 #include <set>
 #include <tuple>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
 #include "core/util/timing.hpp"
 
 namespace graft::structure {
@@ -22,19 +25,28 @@ struct MatchCandidate {
   }
 };
 
-// d of Sec. 3.2 for a pair of nodes, with the per-node structure computed once.
+// d of Sec. 3.2 for a pair of nodes, with the per-node structure computed once. With placements
+// (the source's already carried by the fitted rotation), the placement term too.
 class PairCost {
  public:
   PairCost(const ReebGraph& a, const ReebGraph& b, const MatchOptions& o)
       : ga_(a), gb_(b), o_(o), sa_(node_structure(a)), sb_(node_structure(b)) {}
+  void place(std::vector<Vec3> carried_a, const std::vector<Vec3>* pb) {
+    carried_a_ = std::move(carried_a);
+    pb_ = pb;
+  }
   NodePair operator()(int a, int b) const {
-    NodePair p{a, b, 0, 0, 0, 0, 0};
+    NodePair p{a, b, 0, 0, 0, 0, 0, 0};
     p.geometric = descriptor_distance(ga_.nodes[a].descriptor, gb_.nodes[b].descriptor);
     p.function = std::abs(ga_.nodes[a].f_mean - gb_.nodes[b].f_mean);
     p.structural = structural_term(sa_[a], sb_[b]);
     p.size = size_term(sa_[a], sb_[b]);
     p.cost = o_.geometry_weight * p.geometric + o_.function_weight * p.function;
     if (o_.structure) p.cost += o_.structure_weight * p.structural + o_.size_weight * p.size;
+    if (pb_ != nullptr) {
+      p.placement = (carried_a_[a] - (*pb_)[b]).norm();
+      p.cost += o_.placement_weight * p.placement;
+    }
     return p;
   }
   const std::vector<NodeStructure>& source_structure() const { return sa_; }
@@ -45,6 +57,8 @@ class PairCost {
   const ReebGraph& gb_;
   const MatchOptions& o_;
   std::vector<NodeStructure> sa_, sb_;
+  std::vector<Vec3> carried_a_;
+  const std::vector<Vec3>* pb_ = nullptr;
 };
 
 // Matching::reach: breadth-first from every matched node at once (in cost order, so that of two
@@ -88,6 +102,124 @@ std::set<std::pair<int, int>> match_arc_set(const ReebGraph& g) {
   std::set<std::pair<int, int>> s;
   for (const auto& arc : g.arcs) s.insert({arc.from, arc.to});
   return s;
+}
+
+// The rotation or reflection R minimizing sum w |R x - y|^2 (orthogonal Procrustes by an SVD; the
+// placements are centred on their meshes already, and scaled by them). det +1 or -1: only that
+// kind; 0: whichever fits better (a mirror is allowed: a left hand against a right one).
+Eigen::Matrix3d match_procrustes(const std::vector<Vec3>& x, const std::vector<Vec3>& y, const std::vector<double>& w,
+                                 int det) {
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < x.size(); ++k) cov += w[k] * x[k] * y[k].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  if (det != 0 && (svd.matrixV() * svd.matrixU().transpose()).determinant() * det < 0) d(2, 2) = -1.0;
+  return svd.matrixV() * d * svd.matrixU().transpose();
+}
+
+// R from the matched pairs, w the smaller patch area of a pair (the body and the palm weigh more
+// than a fingertip), refitted once without the pairs farther than twice the weighted median
+// residual (a swapped finger must not turn the fit).
+Eigen::Matrix3d match_fit_orientation(const ReebGraph& ga, const ReebGraph& gb, const std::vector<NodePair>& pairs,
+                                      const std::vector<Vec3>& pa, const std::vector<Vec3>& pb) {
+  if (pairs.empty()) return Eigen::Matrix3d::Identity();
+  std::vector<Vec3> x(pairs.size()), y(pairs.size());
+  std::vector<double> w(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    x[k] = pa[pairs[k].source], y[k] = pb[pairs[k].target];
+    w[k] = std::min(ga.nodes[pairs[k].source].area, gb.nodes[pairs[k].target].area);
+  }
+  const Eigen::Matrix3d r = match_procrustes(x, y, w, 0);
+  std::vector<std::pair<double, double>> sorted(pairs.size());  // (residual, weight)
+  double total = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) sorted[k] = {(r * x[k] - y[k]).norm(), w[k]}, total += w[k];
+  std::sort(sorted.begin(), sorted.end());
+  double acc = 0, median = sorted.back().first;
+  for (const auto& [res, wt] : sorted)
+    if ((acc += wt) >= 0.5 * total) {
+      median = res;
+      break;
+    }
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    if ((r * x[k] - y[k]).norm() > 2.0 * median) w[k] = 0;
+  return match_procrustes(x, y, w, 0);
+}
+
+// Rigid ICP of the two node clouds (each node weighted by its patch's area; every node of either
+// side paired with its nearest on the other), keeping r's kind (rotation or reflection). Returns
+// the final mean distance of those pairs, which ranks the starts.
+double match_cloud_icp(const ReebGraph& ga, const ReebGraph& gb, const std::vector<Vec3>& pa,
+                       const std::vector<Vec3>& pb, Eigen::Matrix3d& r) {
+  const int det = r.determinant() < 0 ? -1 : 1;
+  std::vector<Vec3> x, y;
+  std::vector<double> w;
+  double score = 0;
+  for (int it = 0; it < 12; ++it) {
+    x.clear(), y.clear(), w.clear();
+    double sum = 0, total = 0;
+    auto nearest = [](const Vec3& p, const std::vector<Vec3>& cloud, const Eigen::Matrix3d& m) {
+      std::size_t best = 0;
+      double bd = 1e300;
+      for (std::size_t k = 0; k < cloud.size(); ++k)
+        if (const double d = (m * cloud[k] - p).squaredNorm(); d < bd) bd = d, best = k;
+      return std::pair<std::size_t, double>{best, std::sqrt(bd)};
+    };
+    const Eigen::Matrix3d id = Eigen::Matrix3d::Identity();
+    for (std::size_t a = 0; a < pa.size(); ++a) {
+      const auto [b, d] = nearest(r * pa[a], pb, id);
+      x.push_back(pa[a]), y.push_back(pb[b]), w.push_back(ga.nodes[a].area);
+      sum += ga.nodes[a].area * d, total += ga.nodes[a].area;
+    }
+    for (std::size_t b = 0; b < pb.size(); ++b) {
+      const auto [a, d] = nearest(pb[b], pa, r);
+      x.push_back(pa[a]), y.push_back(pb[b]), w.push_back(gb.nodes[b].area);
+      sum += gb.nodes[b].area * d, total += gb.nodes[b].area;
+    }
+    score = total > 0 ? sum / total : 0;
+    r = match_procrustes(x, y, w, det);
+  }
+  return score;
+}
+
+// The matching of Sec. 3.2 under a given d.
+Matching match_with(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o, const PairCost& pair_of) {
+  const int na = static_cast<int>(ga.nodes.size()), nb = static_cast<int>(gb.nodes.size());
+  const auto ra = relevant_nodes(pair_of.source_structure()), rb = relevant_nodes(pair_of.target_structure());
+  const auto ca = ga.children(), cb = gb.children();
+  const auto arcs_a = match_arc_set(ga), arcs_b = match_arc_set(gb);
+  std::priority_queue<MatchCandidate, std::vector<MatchCandidate>, std::greater<>> candidates;
+  for (int a = 0; a < na; ++a)
+    for (int b = 0; b < nb; ++b)
+      if (ra[a] && rb[b]) candidates.push({1, pair_of(a, b).cost, a, b});
+
+  Matching m;
+  m.source_to_target.assign(na, -1);
+  std::vector<int> target_to_source(nb, -1);
+  while (!candidates.empty()) {
+    const MatchCandidate c = candidates.top();
+    candidates.pop();
+    if (m.source_to_target[c.a] >= 0 || target_to_source[c.b] >= 0 || c.cost > o.max_cost) continue;
+    if (o.induced) {
+      bool consistent = true;
+      for (const NodePair& p : m.pairs) {
+        if (arcs_a.count({p.source, c.a}) != arcs_b.count({p.target, c.b}) ||
+            arcs_a.count({c.a, p.source}) != arcs_b.count({c.b, p.target})) {
+          consistent = false;
+          break;
+        }
+      }
+      if (!consistent) continue;
+    }
+    m.pairs.push_back(pair_of(c.a, c.b));
+    m.source_to_target[c.a] = c.b;
+    target_to_source[c.b] = c.a;
+    for (int x : ca[c.a])
+      for (int y : cb[c.b])
+        if (m.source_to_target[x] < 0 && target_to_source[y] < 0)
+          candidates.push({o.expand_first ? 0 : 1, pair_of(x, y).cost, x, y});
+  }
+  m.reach = o.extend ? extend_reach(ga, gb, m, pair_of) : std::vector<int>(na, -1);
+  return m;
 }
 
 }  // namespace
@@ -145,45 +277,86 @@ std::vector<char> relevant_nodes(const std::vector<NodeStructure>& s) {
 
 Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  const int na = static_cast<int>(ga.nodes.size()), nb = static_cast<int>(gb.nodes.size());
   const PairCost pair_of(ga, gb, o);
-  const auto ra = relevant_nodes(pair_of.source_structure()), rb = relevant_nodes(pair_of.target_structure());
-  const auto ca = ga.children(), cb = gb.children();
-  const auto arcs_a = match_arc_set(ga), arcs_b = match_arc_set(gb);
-  std::priority_queue<MatchCandidate, std::vector<MatchCandidate>, std::greater<>> candidates;
-  for (int a = 0; a < na; ++a)
-    for (int b = 0; b < nb; ++b)
-      if (ra[a] && rb[b]) candidates.push({1, pair_of(a, b).cost, a, b});
-
-  Matching m;
-  m.source_to_target.assign(na, -1);
-  std::vector<int> target_to_source(nb, -1);
-  while (!candidates.empty()) {
-    const MatchCandidate c = candidates.top();
-    candidates.pop();
-    if (m.source_to_target[c.a] >= 0 || target_to_source[c.b] >= 0 || c.cost > o.max_cost) continue;
-    if (o.induced) {
-      bool consistent = true;
-      for (const NodePair& p : m.pairs) {
-        if (arcs_a.count({p.source, c.a}) != arcs_b.count({p.target, c.b}) ||
-            arcs_a.count({c.a, p.source}) != arcs_b.count({c.b, p.target})) {
-          consistent = false;
-          break;
-        }
-      }
-      if (!consistent) continue;
-    }
-    m.pairs.push_back(pair_of(c.a, c.b));
-    m.source_to_target[c.a] = c.b;
-    target_to_source[c.b] = c.a;
-    for (int x : ca[c.a])
-      for (int y : cb[c.b])
-        if (m.source_to_target[x] < 0 && target_to_source[y] < 0)
-          candidates.push({o.expand_first ? 0 : 1, pair_of(x, y).cost, x, y});
-  }
-  m.reach = o.extend ? extend_reach(ga, gb, m, pair_of) : std::vector<int>(na, -1);
+  Matching m = match_with(ga, gb, o, pair_of);
   m.ms = ms_since(t0);
   return m;
+}
+
+namespace {
+
+// The matching's own mean d, each source node weighted by its patch's area, a node left out
+// counting 1: it ranks the orientations tried.
+double match_mean_cost(const ReebGraph& ga, const Matching& m) {
+  std::vector<double> cost(ga.nodes.size(), 1.0);
+  for (const NodePair& p : m.pairs) cost[p.source] = p.cost;
+  double sum = 0, total = 0;
+  for (std::size_t k = 0; k < ga.nodes.size(); ++k) sum += ga.nodes[k].area * cost[k], total += ga.nodes[k].area;
+  return total > 0 ? sum / total : 0.0;
+}
+
+// The orientations tried: the fit to the first matching's pairs, and the eight ways to lay one
+// mesh's principal axes (of its node placements, area-weighted) on the other's, each axis either
+// way (rotations and reflections), each refined by ICP of the node clouds.
+std::vector<Eigen::Matrix3d> match_orientation_starts(const ReebGraph& ga, const ReebGraph& gb,
+                                                      const std::vector<NodePair>& pairs, const std::vector<Vec3>& pa,
+                                                      const std::vector<Vec3>& pb, bool principal) {
+  std::vector<Eigen::Matrix3d> starts{match_fit_orientation(ga, gb, pairs, pa, pb)};
+  if (!principal) return starts;
+  auto axes = [](const ReebGraph& g, const std::vector<Vec3>& p) {
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    for (std::size_t k = 0; k < p.size(); ++k) c += g.nodes[k].area * p[k] * p[k].transpose();
+    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvectors();
+  };
+  const Eigen::Matrix3d ea = axes(ga, pa), eb = axes(gb, pb);
+  for (int signs = 0; signs < 8; ++signs) {
+    const Eigen::Vector3d s((signs & 1) ? -1.0 : 1.0, (signs & 2) ? -1.0 : 1.0, (signs & 4) ? -1.0 : 1.0);
+    Eigen::Matrix3d r = eb * s.asDiagonal() * ea.transpose();
+    match_cloud_icp(ga, gb, pa, pb, r);
+    starts.push_back(r);
+  }
+  return starts;
+}
+
+}  // namespace
+
+Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o, const std::vector<Vec3>& pa,
+                      const std::vector<Vec3>& pb) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PairCost pair_of(ga, gb, o);
+  Matching m = match_with(ga, gb, o, pair_of);
+  if (o.placement_weight > 0 && pa.size() == ga.nodes.size() && pb.size() == gb.nodes.size()) {
+    double best_score = 1e300;
+    Matching best;
+    for (const Eigen::Matrix3d& start : match_orientation_starts(ga, gb, m.pairs, pa, pb, o.placement_starts)) {
+      Eigen::Matrix3d r = start;
+      Matching mr;
+      for (int round = 0; round <= o.placement_rounds; ++round) {
+        if (round > 0) r = match_fit_orientation(ga, gb, mr.pairs, pa, pb);
+        std::vector<Vec3> carried(pa.size());
+        for (std::size_t k = 0; k < pa.size(); ++k) carried[k] = r * pa[k];
+        pair_of.place(std::move(carried), &pb);
+        mr = match_with(ga, gb, o, pair_of);
+      }
+      if (const double score = match_mean_cost(ga, mr); score < best_score) best_score = score, best = std::move(mr);
+    }
+    m = std::move(best);
+  }
+  m.ms = ms_since(t0);
+  return m;
+}
+
+std::vector<Vec3> node_placement(const Mesh& mesh, const ReebGraph& graph) {
+  std::vector<Vec3> c = node_centroids(mesh, graph);
+  double area = 0;
+  for (auto fh : mesh.tri().faces()) area += mesh.tri().calc_face_area(fh);
+  Vec3 centre = Vec3::Zero();
+  double total = 0;
+  for (std::size_t k = 0; k < c.size(); ++k) centre += graph.nodes[k].area * c[k], total += graph.nodes[k].area;
+  if (total > 0) centre /= total;
+  const double scale = area > 0 ? 1.0 / std::sqrt(area) : 1.0;
+  for (Vec3& p : c) p = (p - centre) * scale;
+  return c;
 }
 
 bool is_common_subgraph(const ReebGraph& a, const ReebGraph& b, const std::vector<NodePair>& pairs) {
@@ -326,6 +499,7 @@ nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGra
                           {"function", p.function},
                           {"structural", p.structural},
                           {"size", p.size},
+                          {"placement", p.placement},
                           {"source_faces", source.nodes[p.source].faces},
                           {"target_faces", target.nodes[p.target].faces}});
   }

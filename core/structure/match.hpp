@@ -34,7 +34,23 @@ struct MatchOptions {
   // the target graph (a child to the cheapest free child, a parent to the cheapest free parent).
   // A painted head tip whose node the common subgraph never took then still finds a head tip.
   bool extend = true;
+  // With node placements (match_graphs' second form): after a first matching, the rotation or
+  // reflection that best carries the matched source nodes onto their targets (weighted, trimmed
+  // orthogonal Procrustes on the placements) is fitted, and the matching is run again with this
+  // weight times the distance between a source node, so carried, and the target node added to d.
+  // The descriptors and St_S are blind to where a sub-part sits: five fingers look alike, and so
+  // do an armadillo's head and the top of its shell; their places around the palm or the body do
+  // not. 0: placements are not used. Chosen on the dev meshes (docs/STRUCTURE.md).
+  double placement_weight = 2.0;
+  int placement_rounds = 1;  // refits of the rotation, each followed by a new matching
+  // true: the principal-axes starts are tried too, and the orientation whose matching has the
+  // lowest mean d is kept; false: only the first matching's fit.
+  bool placement_starts = true;
 };
+
+// Where each node sits, comparable across meshes: its patch's area-weighted centroid, minus the
+// mesh's area centroid, over sqrt(mesh area). Throws InputError when the graph is not the mesh's.
+std::vector<Vec3> node_placement(const Mesh& mesh, const ReebGraph& graph);
 
 // The per-node numbers St_S and Sz_S compare: degrees, and over the node's sub-graph (the node
 // and every node it reaches) the node count, the sums of in- and out-degrees, and sub_s, the sum
@@ -61,6 +77,7 @@ struct NodePair {
   int source = 0, target = 0;
   double cost = 0;  // d
   double geometric = 0, structural = 0, size = 0, function = 0;
+  double placement = 0;  // with placements: the carried source node's distance to the target node
 };
 
 struct Matching {
@@ -73,6 +90,10 @@ struct Matching {
 };
 
 Matching match_graphs(const ReebGraph& source, const ReebGraph& target, const MatchOptions& options = {});
+// The same, with MatchOptions::placement_weight applied to these node placements (node_placement
+// of each mesh); without a weight, or with placements of other sizes, the first form's matching.
+Matching match_graphs(const ReebGraph& source, const ReebGraph& target, const MatchOptions& options,
+                      const std::vector<Vec3>& source_placement, const std::vector<Vec3>& target_placement);
 
 // True when the pairs form a common subgraph: one-to-one, and an arc joins two taken source nodes
 // exactly when one joins their targets, in the same direction.

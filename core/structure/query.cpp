@@ -6,10 +6,14 @@
 
 namespace graft::structure {
 
-StructuralAnswer answer_on(const ReebGraph& source, const std::vector<int>& painted, const Mesh& target,
-                           const ReebGraph& target_graph, const MatchOptions& options) {
+StructuralAnswer answer_on(const ReebGraph& source, const std::vector<Vec3>& source_placement,
+                           const std::vector<int>& painted, const Mesh& target, const ReebGraph& target_graph,
+                           const MatchOptions& options, const std::vector<Vec3>* target_placement) {
   StructuralAnswer out;
-  const Matching m = match_graphs(source, target_graph, options);
+  const Matching m = source_placement.empty()
+                         ? match_graphs(source, target_graph, options)
+                         : match_graphs(source, target_graph, options, source_placement,
+                                        target_placement ? *target_placement : node_placement(target, target_graph));
   out.match_ms = m.ms;
   std::vector<char> face_on(target.num_faces(), 0);
   for (int v : painted) {

@@ -29,9 +29,12 @@ struct StructuralAnswer {
   double match_ms = 0.0;
 };
 
-// `painted`: painted_nodes() of the source graph for the selection.
-StructuralAnswer answer_on(const ReebGraph& source, const std::vector<int>& painted, const Mesh& target,
-                           const ReebGraph& target_graph, const MatchOptions& options = {});
+// `painted`: painted_nodes() of the source graph for the selection. `source_placement`:
+// node_placement() of the source (empty: the matching without placements);
+// `target_placement`: the target's, computed here when null.
+StructuralAnswer answer_on(const ReebGraph& source, const std::vector<Vec3>& source_placement,
+                           const std::vector<int>& painted, const Mesh& target, const ReebGraph& target_graph,
+                           const MatchOptions& options = {}, const std::vector<Vec3>* target_placement = nullptr);
 
 // Reeb graphs by key (a mesh's path), built once: a database's graphs take about 0.3 s each for
 // 15k vertices, and a structural query needs every one of them. Kept in memory, and read from
