@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "app/gui/session.hpp"
 #include "core/mesh/io.hpp"
@@ -98,6 +100,78 @@ TEST(GuiStructureSession, TheGraphFollowsTheMeshAndLabelsComeFromThePickedMesh) 
   EXPECT_NE(s.label_from_error().find("changed"), std::string::npos) << s.label_from_error();
   EXPECT_EQ(s.history().entries().size(), painted);
   EXPECT_EQ(s.history().current().action, "paint");
+}
+
+// A dab on a biped's fingertips: the hits come ranked by their matching's cost, and the first four
+// are the other bipeds' hands (4 of 4 when written; ranked by their share of their meshes alone, a
+// quadruped's leg came third).
+TEST(GuiStructureSession, StructuralHitsAreRankedByTheirMatchingCost) {
+  const fs::path db = GRAFT_DEFAULT_DB;
+  if (!fs::exists(db / "biped" / "biped_00_lo.off")) GTEST_SKIP() << "no default database";
+  gui::Session s;
+  semantic::DatabaseOptions options;
+  options.method = geodesic::Method::Heat;
+  s.database().start(db, options);
+  s.database().wait();
+  s.open(db / "biped" / "biped_00_lo.off");
+  const Mesh& m = s.mesh();
+  const Labels& l = m.labels();
+  const int hand = static_cast<int>(std::find(l.names.begin(), l.names.end(), "hand") - l.names.begin());
+  ASSERT_LT(hand, static_cast<int>(l.names.size()));
+  // The hand's face farthest from the mesh's centre: the fingertips, away from the wrist.
+  const TriMesh& tri = m.tri();
+  auto centre_of = [&](TriMesh::FaceHandle fh) {
+    Vec3 c = Vec3::Zero();
+    for (auto vh : tri.fv_range(fh)) c += Vec3(tri.point(vh)[0], tri.point(vh)[1], tri.point(vh)[2]) / 3.0;
+    return c;
+  };
+  Vec3 mean = Vec3::Zero();
+  for (auto fh : tri.faces()) mean += centre_of(fh) / double(m.num_faces());
+  int face = -1;
+  double far = -1;
+  for (auto fh : tri.faces())
+    if (l.face[static_cast<std::size_t>(fh.idx())] == hand && (centre_of(fh) - mean).norm() > far)
+      far = (centre_of(fh) - mean).norm(), face = fh.idx();
+  s.paint({face, Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)}, 0.04 * s.diagonal(), false);
+  s.structural = true;
+  s.start_query();
+  s.wait_query();
+  ASSERT_TRUE(s.results());
+  ASSERT_TRUE(s.results()->error.empty()) << s.results()->error;
+  const auto& hits = s.results()->hits;
+  ASSERT_GE(hits.size(), 4u);
+  for (std::size_t k = 1; k < hits.size(); ++k) EXPECT_LE(hits[k - 1].cost, hits[k].cost) << k;
+  const auto& entries = s.database().snapshot()->db.entries();
+  // The label holding most of a hit's faces (those with all three vertices in it).
+  auto mostly = [&](const gui::QueryOutcome::Hit& h) {
+    const Mesh& t = *entries[static_cast<std::size_t>(h.entry)].mesh;
+    std::vector<int> votes(t.labels().names.size(), 0);
+    const TriMesh& tt = t.tri();
+    std::vector<char> on(static_cast<std::size_t>(t.num_vertices()), 0);
+    for (int v : h.vertices) on[static_cast<std::size_t>(v)] = 1;
+    for (auto fh : tt.faces()) {
+      bool all = true;
+      for (auto vh : tt.fv_range(fh)) all = all && on[static_cast<std::size_t>(vh.idx())];
+      const int lab = t.labels().face[static_cast<std::size_t>(fh.idx())];
+      if (all && lab >= 0) ++votes[static_cast<std::size_t>(lab)];
+    }
+    return t.labels().names[static_cast<std::size_t>(std::max_element(votes.begin(), votes.end()) - votes.begin())];
+  };
+  // The same hits ranked by their share's closeness to the painted share alone.
+  auto by_share = hits;
+  const double share = s.results()->share;
+  std::stable_sort(by_share.begin(), by_share.end(), [share](const auto& a, const auto& b) {
+    return std::abs(std::log(a.share / share)) < std::abs(std::log(b.share / share));
+  });
+  int hands = 0, hands_by_share = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    std::printf("hit %zu: %s, d %.3f, mostly %s; by share: %s, mostly %s\n", k + 1, hits[k].name.c_str(), hits[k].cost,
+                mostly(hits[k]).c_str(), by_share[k].name.c_str(), mostly(by_share[k]).c_str());
+    hands += mostly(hits[k]) == "hand";
+    hands_by_share += mostly(by_share[k]) == "hand";
+  }
+  EXPECT_GE(hands, 3);
+  EXPECT_GT(hands, hands_by_share);
 }
 
 }  // namespace

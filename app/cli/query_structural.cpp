@@ -68,6 +68,7 @@ int run(const std::string& db, const std::string& mesh_path, const std::string& 
                        {"selected", vertices},
                        {"regions", regions},
                        {"nodes", nodes},
+                       {"cost", a.cost},
                        {"is_source", fs::weakly_canonical(p) == source_abs}});
   }
   nlohmann::json out{{"source", mesh_path},

@@ -347,6 +347,13 @@ GLuint App::thumbnail(const std::string& key, std::shared_ptr<const Mesh> mesh, 
 
 std::string App::result_row(std::size_t i, const QueryOutcome::Hit& h) {
   char text[256];
+  if (!h.nodes.empty()) {
+    // A structural hit says its matching's cost, the key it is ranked by (kept short: the
+    // thumbnail takes the row's right end).
+    std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%%, d %.2f", i + 1, h.name.c_str(), h.vertices.size(),
+                  100.0 * h.share, h.cost);
+    return text;
+  }
   std::snprintf(text, sizeof text, "%2zu  %s\n    %zu v, %.1f%% of its mesh", i + 1, h.name.c_str(), h.vertices.size(),
                 100.0 * h.share);
   return text;

@@ -222,7 +222,8 @@ void Session::start_query() {
 
 // The structural answer on every other database mesh, labeled or not: the painted region's
 // Reeb-graph nodes matched onto each mesh's graph (graphs cached across queries), each matched
-// piece a hit, ranked by how close its share of its mesh is to the painted share.
+// piece a hit, ranked by its matching's cost (StructuralAnswer::cost, lowest first), then by how
+// close its share of its mesh is to the painted share.
 void Session::start_structural_query() {
   auto mesh = mesh_ptr();
   std::vector<int> sel = selection();
@@ -267,11 +268,13 @@ void Session::start_structural_query() {
           hit.share = mesh_area > 0 ? hit.area / mesh_area : 0.0;
           hit.vertices = a.regions[k].vertices;
           hit.nodes = a.nodes;
+          hit.cost = a.cost;
           out.hits.push_back(std::move(hit));
         }
       }
       const double share = std::max(out.share, 1e-12);
       std::stable_sort(out.hits.begin(), out.hits.end(), [share](const auto& a, const auto& b) {
+        if (a.cost != b.cost) return a.cost < b.cost;
         return std::abs(std::log(std::max(a.share, 1e-12) / share)) <
                std::abs(std::log(std::max(b.share, 1e-12) / share));
       });

@@ -74,6 +74,7 @@ struct QueryOutcome {
     double share = 0.0;  // area / the mesh's area
     std::vector<int> vertices;
     std::vector<std::pair<int, int>> nodes;  // structural: (painted node, its match on this mesh)
+    double cost = 0.0;                       // structural: StructuralAnswer::cost (ranks the hits)
   };
   std::vector<Hit> hits;   // every region of every mesh, ranked by select::rank_hits
   double share = 0.0;      // the painted share of its mesh the answers were sized to

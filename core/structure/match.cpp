@@ -66,8 +66,11 @@ class PairCost {
 // taken in the target graph from the image of where it started: to a child for a child, a parent
 // for a parent, the cheapest by d among those no node holds yet, else the cheapest of all; where
 // the target node has no neighbour that way, the step stays on it.
-std::vector<int> extend_reach(const ReebGraph& ga, const ReebGraph& gb, const Matching& m, const PairCost& cost) {
+std::vector<int> extend_reach(const ReebGraph& ga, const ReebGraph& gb, const Matching& m, const PairCost& cost,
+                              std::vector<double>& reach_cost) {
   std::vector<int> reach = m.source_to_target;
+  reach_cost.assign(reach.size(), 0.0);
+  for (const NodePair& p : m.pairs) reach_cost[p.source] = p.cost;
   std::vector<char> held(gb.nodes.size(), 0);
   for (int t : reach)
     if (t >= 0) held[t] = 1;
@@ -95,6 +98,8 @@ std::vector<int> extend_reach(const ReebGraph& ga, const ReebGraph& gb, const Ma
     for (int w : pa[v])
       if (reach[w] < 0) reach[w] = step(w, pb[reach[v]], reach[v]), held[reach[w]] = 1, queue.push_back(w);
   }
+  for (std::size_t w = 0; w < reach.size(); ++w)
+    if (reach[w] >= 0 && m.source_to_target[w] < 0) reach_cost[w] = cost(static_cast<int>(w), reach[w]).cost;
   return reach;
 }
 
@@ -218,7 +223,13 @@ Matching match_with(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions
         if (m.source_to_target[x] < 0 && target_to_source[y] < 0)
           candidates.push({o.expand_first ? 0 : 1, pair_of(x, y).cost, x, y});
   }
-  m.reach = o.extend ? extend_reach(ga, gb, m, pair_of) : std::vector<int>(na, -1);
+  if (o.extend) {
+    m.reach = extend_reach(ga, gb, m, pair_of, m.reach_cost);
+  } else {
+    m.reach.assign(na, -1);
+    m.reach_cost.assign(na, 0.0);
+    for (const NodePair& p : m.pairs) m.reach_cost[p.source] = p.cost;
+  }
   return m;
 }
 

@@ -86,6 +86,8 @@ struct Matching {
   // Per source node: source_to_target, and with MatchOptions::extend the node its path from the
   // nearest matched node leads to for the others (-1: not reached, or extend off).
   std::vector<int> reach;
+  // Per source node, d of its pair (matched) or of the step that reached it; 0 for the others.
+  std::vector<double> reach_cost;
   double ms = 0;
 };
 

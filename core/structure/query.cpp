@@ -16,12 +16,15 @@ StructuralAnswer answer_on(const ReebGraph& source, const std::vector<Vec3>& sou
                                         target_placement ? *target_placement : node_placement(target, target_graph));
   out.match_ms = m.ms;
   std::vector<char> face_on(target.num_faces(), 0);
+  double cost = 0, weight = 0;
   for (int v : painted) {
     const int t = m.reach.empty() ? m.source_to_target[v] : m.reach[v];
     if (t < 0) continue;
     out.nodes.emplace_back(v, t);
+    cost += source.nodes[v].area * m.reach_cost[v], weight += source.nodes[v].area;
     for (int f : target_graph.nodes[t].faces) face_on[f] = 1;
   }
+  if (weight > 0) out.cost = cost / weight;
   const TriMesh& tri = target.tri();
   for (auto fh : tri.faces())
     if (face_on[fh.idx()])

@@ -26,6 +26,9 @@ struct StructuralAnswer {
   std::vector<int> selected;               // every vertex of a matched node's faces, ascending
   std::vector<StructuralRegion> regions;   // `selected` as connected pieces
   std::vector<std::pair<int, int>> nodes;  // (painted source node, its target node)
+  // The mean d of those pairs, each painted node weighted by its patch's area: how alike the
+  // answer is to the painting (lower first in the window's ranking). 1 when nothing matched.
+  double cost = 1.0;
   double match_ms = 0.0;
 };
 
