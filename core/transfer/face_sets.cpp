@@ -175,11 +175,15 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     std::size_t claimed = 0, finished = 0;
   };
   std::map<int, Tally> tally;  // group -> growing floods, claimed by the growing one, largest finished
+  // The floods still roots, ascending: a merged flood never is one again, and the rounds below
+  // walk only these (in the order a walk over every flood would take them).
+  std::vector<int> live(floods.size());
+  std::iota(live.begin(), live.end(), 0);
   for (int round = 0;; ++round) {
     // Stop when each component has at most one growing piece, larger than its finished ones.
     tally.clear();
-    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
-      if (flood_root(k) != k) continue;
+    live.erase(std::remove_if(live.begin(), live.end(), [&](int k) { return flood_root(k) != k; }), live.end());
+    for (int k : live) {
       Tally& t = tally[group_of(k)];
       if (floods[k].growing()) {
         ++t.growing;
@@ -196,7 +200,7 @@ std::vector<int> enclosed_pieces(const TriMesh& tri, const std::vector<char>& in
     if (done) break;
     // Growing pieces that have not met after a while may lie on different components.
     if (several && group_parent.empty() && round >= 16) find_groups();
-    for (int k = 0; k < static_cast<int>(floods.size()); ++k) {
+    for (int k : live) {
       if (flood_root(k) != k || !floods[k].growing()) continue;
       int r = k;
       const int f = floods[r].queue[floods[r].head++];
