@@ -209,7 +209,10 @@ class NearestInCloud {
   }
 
  private:
-  static constexpr int kListed = 32;  // neighbours listed per point
+  // Neighbours listed per point. The walk is exact with any list (a list that ends inside the
+  // bound falls back to a scan); a shorter list is cheaper to select, its walks a little longer:
+  // of 8, 12, 16 and 32, 12 gave the least time on fourleg-legs' fits.
+  static constexpr int kListed = 12;
   std::vector<Vec3> p_;
   int k_;
   std::vector<std::pair<double, int>> list_;  // per point, its k_ nearest others: (distance, index)
