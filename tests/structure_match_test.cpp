@@ -255,7 +255,7 @@ TEST(StructureMatch, PlacementTellsAlikeArmsApartByWhereTheySit) {
     const auto ga = structure::build_reeb_graph(a), gb = structure::build_reeb_graph(b);
     structure::MatchOptions off;
     off.placement_weight = 0;
-    const structure::RefineOptions keep{0.0, 0};
+    const structure::RefineOptions keep{0.0, 0, false};
     const auto placed =
         structure::match_graphs(ga, gb, {}, structure::node_placement(a, ga), structure::node_placement(b, gb));
     const auto blind =
@@ -268,6 +268,49 @@ TEST(StructureMatch, PlacementTellsAlikeArmsApartByWhereTheySit) {
     EXPECT_GT(with, 0.9);
     EXPECT_GT(with, without);  // 0.79 and 0.64 without when written: the ties go by node order
   }
+}
+
+TEST(StructureMatch, NearestFacesKeepTwoLabelsOfOnePatchApart) {
+  // The star above, its body labeled in two halves (z above and below 0): one body patch holds
+  // both, so a patch-by-patch transfer gives all of it one half's name. B is the star turned,
+  // scaled and rebuilt.
+  std::vector<Vec3> tips;
+  for (double deg : {0.0, 75.0, 165.0, 250.0})
+    tips.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
+  tips.emplace_back(0.2, 0.1, 0.55);
+  const std::vector<std::string> names = {"a", "b", "c", "d", "e"};
+  auto halves = [](const Surface& s, Labels l, const Vec3& up) {
+    l.names.push_back("under");
+    const int body = static_cast<int>(l.names.size()) - 2, under = body + 1;
+    for (std::size_t f = 0; f < s.faces.size(); ++f) {
+      const auto& t = s.faces[f];
+      const Vec3 c = (s.vertices[t[0]] + s.vertices[t[1]] + s.vertices[t[2]]) / 3.0;
+      if (l.face[f] == body && c.dot(up) < 0) l.face[f] = under;
+    }
+    return l;
+  };
+  const Surface sa = test::capsule_star(tips, 0.2, 0.07);
+  const Mesh a = Mesh::from_surface(sa);
+  const Labels truth = halves(sa, star_arm_labels(sa, tips, names), Vec3::UnitZ());
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(2.0, Vec3(0.2, 0.4, 1).normalized()).toRotationMatrix();
+  std::vector<Vec3> tb;
+  for (const Vec3& t : tips) tb.push_back(rot * t);
+  const Surface sb = test::capsule_star(tb, 0.2, 0.07);
+  Surface sb2 = sb;
+  for (Vec3& p : sb2.vertices) p = 1.5 * p + Vec3(0.3, -2, 1);
+  Mesh b = Mesh::from_surface(sb2);
+  b.set_labels(halves(sb, star_arm_labels(sb, tb, names), rot * Vec3::UnitZ()));
+  const auto ga = structure::build_reeb_graph(a), gb = structure::build_reeb_graph(b);
+  const auto m =
+      structure::match_graphs(ga, gb, {}, structure::node_placement(a, ga), structure::node_placement(b, gb));
+  ASSERT_TRUE(m.oriented);
+  const double nearest =
+      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, true}), truth);
+  const double majority =
+      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, false}), truth);
+  std::printf("nearest faces %.3f of the area right, majority per patch %.3f\n", nearest, majority);
+  EXPECT_GT(nearest, 0.9);
+  EXPECT_GT(nearest, majority + 0.05);
 }
 
 TEST(StructureMatch, NodePlacementIgnoresWhereAndHowLargeTheMeshIs) {

@@ -62,6 +62,9 @@ void add_refine_flags(CLI::App& cmd, structure::RefineOptions& o) {
                  "transferred labels: borders move to a crease up to this share of sqrt(area) away (0: not moved)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd.add_flag(
+      "--no-nearest", [&o](std::int64_t) { o.nearest = false; },
+      "transferred labels: each patch its target patch's majority label (not each face its nearest face's)");
 }
 
 }  // namespace graft::cli

@@ -349,6 +349,8 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
         pair_of.place(std::move(carried), &pb);
         mr = match_with(ga, gb, o, pair_of);
       }
+      mr.orientation = r;
+      mr.oriented = true;
       if (const double score = match_mean_cost(ga, mr); score < best_score) best_score = score, best = std::move(mr);
     }
     m = std::move(best);
@@ -444,9 +446,74 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
   return out;
 }
 
+namespace {
+
+// Face centroids, minus the mesh's area centroid, over sqrt(area): node_placement's frame.
+std::vector<Vec3> match_face_places(const Mesh& mesh) {
+  const TriMesh& tri = mesh.tri();
+  std::vector<Vec3> c(tri.n_faces());
+  std::vector<double> a(tri.n_faces());
+  Vec3 centre = Vec3::Zero();
+  double total = 0;
+  for (auto fh : tri.faces()) {
+    Vec3 p = Vec3::Zero();
+    for (auto vh : tri.fv_range(fh)) p += Vec3(tri.point(vh)[0], tri.point(vh)[1], tri.point(vh)[2]) / 3.0;
+    c[fh.idx()] = p, a[fh.idx()] = tri.calc_face_area(fh);
+    centre += a[fh.idx()] * p, total += a[fh.idx()];
+  }
+  if (total > 0) centre /= total;
+  const double scale = total > 0 ? 1.0 / std::sqrt(total) : 1.0;
+  for (Vec3& p : c) p = (p - centre) * scale;
+  return c;
+}
+
+// Each face of a matched (or reached) source node takes the label of the nearest face of its
+// target node, the source face carried by the matching's orientation about its node's centroid
+// onto the target node's centroid.
+Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                              const Mesh& target_mesh, const Matching& m, const Labels& carried) {
+  Labels out = carried;
+  const Labels tl = target_mesh.labels();
+  if (tl.face.empty()) return out;
+  const auto fa = match_face_places(source_mesh), fb = match_face_places(target_mesh);
+  const auto pa = node_placement(source_mesh, source), pb = node_placement(target_mesh, target);
+  for (std::size_t v = 0; v < source.nodes.size(); ++v) {
+    const int t = v < m.reach.size() && m.reach[v] >= 0 ? m.reach[v] : m.source_to_target[v];
+    if (t < 0) continue;
+    // The target patch's faces sorted by x: a query scans outwards from its own x and stops
+    // where x alone is farther than the nearest found (exact; a patch has up to a few thousand
+    // faces, too few to be worth a tree).
+    std::vector<std::pair<double, int>> by_x;
+    for (int g : target.nodes[static_cast<std::size_t>(t)].faces) by_x.emplace_back(fb[g].x(), g);
+    std::sort(by_x.begin(), by_x.end());
+    for (int f : source.nodes[v].faces) {
+      const Vec3 q = m.orientation * (fa[f] - pa[v]) + pb[t];
+      int best = -1;
+      double bd = 1e300;
+      const auto start = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, int>{q.x(), -1});
+      auto consider = [&](const std::pair<double, int>& e) {
+        const double dx = e.first - q.x();
+        if (dx * dx >= bd) return false;
+        if (const double d = (fb[e.second] - q).squaredNorm(); d < bd) bd = d, best = e.second;
+        return true;
+      };
+      for (auto it = start; it != by_x.end() && consider(*it); ++it) {
+      }
+      for (auto it = start; it != by_x.begin() && consider(*(it - 1)); --it) {
+      }
+      if (best >= 0 && tl.face[best] != Labels::kNone) out.face[f] = tl.face[best];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
                        const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine) {
-  const Labels carried = transfer_labels(source, target, target_mesh, matching);
+  Labels carried = transfer_labels(source, target, target_mesh, matching);
+  if (refine.nearest && matching.oriented && source_mesh.num_faces() == static_cast<int>(carried.face.size()))
+    carried = match_nearest_transfer(source, source_mesh, target, target_mesh, matching, carried);
   if (!(refine.reach > 0) || source_mesh.num_faces() != static_cast<int>(carried.face.size())) return carried;
   return refine_borders(source_mesh, carried, refine);
 }

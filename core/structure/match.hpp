@@ -88,6 +88,10 @@ struct Matching {
   std::vector<int> reach;
   // Per source node, d of its pair (matched) or of the step that reached it; 0 for the others.
   std::vector<double> reach_cost;
+  // With placements: the rotation or reflection that carries the source's placements onto the
+  // target's (the one the kept matching was run with).
+  Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();
+  bool oriented = false;
   double ms = 0;
 };
 

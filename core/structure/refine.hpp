@@ -19,6 +19,12 @@ struct RefineOptions {
   // 0 leaves the borders as they are.
   double reach = 0.1;
   int sweeps = 3;  // alpha-beta swap sweeps at most
+  // Before the borders move: with an oriented matching (Matching::oriented), each source face
+  // takes the label of the nearest face of its node's target patch, the face carried by the
+  // matching's orientation about its node's centroid onto the target node's centroid, instead of
+  // the patch's majority label. A band across the body then keeps its chest and its back apart.
+  // Chosen on the development meshes (docs/STRUCTURE.md).
+  bool nearest = true;
 };
 
 // `labels` on `mesh`'s faces (every face labeled); the same names, the borders moved. A labeling
