@@ -223,15 +223,21 @@ Labels star_arm_labels(const Surface& s, const std::vector<Vec3>& tips, const st
   return l;
 }
 
+// Four arms of one length at uneven angles in the z = 0 plane, and a short fifth out of it.
+std::vector<Vec3> uneven_star_tips() {
+  std::vector<Vec3> tips;
+  for (double deg : {0.0, 75.0, 165.0, 250.0})
+    tips.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
+  tips.emplace_back(0.2, 0.1, 0.55);
+  return tips;
+}
+
 TEST(StructureMatch, PlacementTellsAlikeArmsApartByWhereTheySit) {
   // Four arms of one length and radius at uneven angles in a plane, and a short one out of it: the
   // four look alike to the descriptors and to St_S, so only where they sit tells them apart (five
   // fingers around a palm). B is the star turned, scaled and built again (other faces, other node
   // order), and also mirrored (a left hand against a right one).
-  std::vector<Vec3> tips;
-  for (double deg : {0.0, 75.0, 165.0, 250.0})
-    tips.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
-  tips.emplace_back(0.2, 0.1, 0.55);
+  const std::vector<Vec3> tips = uneven_star_tips();
   const std::vector<std::string> names = {"a", "b", "c", "d", "e"};
   const Surface sa = test::capsule_star(tips, 0.2, 0.07);
   Mesh a = Mesh::from_surface(sa);
@@ -274,10 +280,7 @@ TEST(StructureMatch, NearestFacesKeepTwoLabelsOfOnePatchApart) {
   // The star above, its body labeled in two halves (z above and below 0): one body patch holds
   // both, so a patch-by-patch transfer gives all of it one half's name. B is the star turned,
   // scaled and rebuilt.
-  std::vector<Vec3> tips;
-  for (double deg : {0.0, 75.0, 165.0, 250.0})
-    tips.emplace_back(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
-  tips.emplace_back(0.2, 0.1, 0.55);
+  const std::vector<Vec3> tips = uneven_star_tips();
   const std::vector<std::string> names = {"a", "b", "c", "d", "e"};
   auto halves = [](const Surface& s, Labels l, const Vec3& up) {
     l.names.push_back("under");
