@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <numeric>
 #include <queue>
 #include <set>
 #include <tuple>
@@ -467,17 +468,23 @@ std::vector<Vec3> match_face_places(const Mesh& mesh) {
   return c;
 }
 
-// Each face of a matched (or reached) source node takes the label of the nearest face of its
-// target node, the source face carried by the matching's orientation about its node's centroid
-// onto the target node's centroid.
-Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
-                              const Mesh& target_mesh, const Matching& m, const Labels& carried) {
-  Labels out = carried;
-  const Labels tl = target_mesh.labels();
-  if (tl.face.empty()) return out;
+}  // namespace
+
+std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                                      const Mesh& target_mesh, const Matching& m, const std::vector<int>& faces) {
+  std::vector<int> out(faces.size(), -1);
+  if (!m.oriented || source.face_node.size() != static_cast<std::size_t>(source_mesh.num_faces()) ||
+      target.face_node.size() != static_cast<std::size_t>(target_mesh.num_faces()))
+    return out;
   const auto fa = match_face_places(source_mesh), fb = match_face_places(target_mesh);
   const auto pa = node_placement(source_mesh, source), pb = node_placement(target_mesh, target);
+  // The asked faces by node, so that each target patch is sorted once.
+  std::vector<std::vector<std::size_t>> by_node(source.nodes.size());
+  for (std::size_t k = 0; k < faces.size(); ++k)
+    if (faces[k] >= 0 && faces[k] < static_cast<int>(source.face_node.size()))
+      by_node[static_cast<std::size_t>(source.face_node[faces[k]])].push_back(k);
   for (std::size_t v = 0; v < source.nodes.size(); ++v) {
+    if (by_node[v].empty()) continue;
     const int t = v < m.reach.size() && m.reach[v] >= 0 ? m.reach[v] : m.source_to_target[v];
     if (t < 0) continue;
     // The target patch's faces sorted by x: a query scans outwards from its own x and stops
@@ -486,8 +493,8 @@ Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, 
     std::vector<std::pair<double, int>> by_x;
     for (int g : target.nodes[static_cast<std::size_t>(t)].faces) by_x.emplace_back(fb[g].x(), g);
     std::sort(by_x.begin(), by_x.end());
-    for (int f : source.nodes[v].faces) {
-      const Vec3 q = m.orientation * (fa[f] - pa[v]) + pb[t];
+    for (std::size_t k : by_node[v]) {
+      const Vec3 q = m.orientation * (fa[faces[k]] - pa[v]) + pb[t];
       int best = -1;
       double bd = 1e300;
       const auto start = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, int>{q.x(), -1});
@@ -501,9 +508,26 @@ Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, 
       }
       for (auto it = start; it != by_x.begin() && consider(*(it - 1)); --it) {
       }
-      if (best >= 0 && tl.face[best] != Labels::kNone) out.face[f] = tl.face[best];
+      out[k] = best;
     }
   }
+  return out;
+}
+
+namespace {
+
+// Each face of a matched (or reached) source node takes the label of the nearest face of its
+// target node (nearest_target_faces).
+Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                              const Mesh& target_mesh, const Matching& m, const Labels& carried) {
+  Labels out = carried;
+  const Labels tl = target_mesh.labels();
+  if (tl.face.empty()) return out;
+  std::vector<int> faces(static_cast<std::size_t>(source_mesh.num_faces()));
+  std::iota(faces.begin(), faces.end(), 0);
+  const std::vector<int> near = nearest_target_faces(source, source_mesh, target, target_mesh, m, faces);
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (near[f] >= 0 && tl.face[near[f]] != Labels::kNone) out.face[f] = tl.face[near[f]];
   return out;
 }
 

@@ -118,6 +118,12 @@ Labels transfer_labels(const ReebGraph& source, const ReebGraph& target, const M
 Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
                        const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine);
 
+// For each of `faces` (source faces), the nearest face of the target patch its node is matched to
+// (or reached), the face carried by the matching's orientation about its node's placement onto
+// the target node's; -1 where the node has no target, or the matching is not oriented.
+std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
+                                      const Mesh& target_mesh, const Matching& matching, const std::vector<int>& faces);
+
 // The share of `mesh`'s area whose label in `predicted` has the name (case-insensitively) of its
 // label in `truth`.
 double labeled_area_share(const Mesh& mesh, const Labels& predicted, const Labels& truth);
