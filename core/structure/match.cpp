@@ -163,21 +163,23 @@ double match_cloud_icp(const ReebGraph& ga, const ReebGraph& gb, const std::vect
   for (int it = 0; it < 12; ++it) {
     x.clear(), y.clear(), w.clear();
     double sum = 0, total = 0;
-    auto nearest = [](const Vec3& p, const std::vector<Vec3>& cloud, const Eigen::Matrix3d& m) {
+    // The source cloud carried once a round, not once a comparison.
+    std::vector<Vec3> carried(pa.size());
+    for (std::size_t a = 0; a < pa.size(); ++a) carried[a] = r * pa[a];
+    auto nearest = [](const Vec3& p, const std::vector<Vec3>& cloud) {
       std::size_t best = 0;
       double bd = 1e300;
       for (std::size_t k = 0; k < cloud.size(); ++k)
-        if (const double d = (m * cloud[k] - p).squaredNorm(); d < bd) bd = d, best = k;
+        if (const double d = (cloud[k] - p).squaredNorm(); d < bd) bd = d, best = k;
       return std::pair<std::size_t, double>{best, std::sqrt(bd)};
     };
-    const Eigen::Matrix3d id = Eigen::Matrix3d::Identity();
     for (std::size_t a = 0; a < pa.size(); ++a) {
-      const auto [b, d] = nearest(r * pa[a], pb, id);
+      const auto [b, d] = nearest(carried[a], pb);
       x.push_back(pa[a]), y.push_back(pb[b]), w.push_back(ga.nodes[a].area);
       sum += ga.nodes[a].area * d, total += ga.nodes[a].area;
     }
     for (std::size_t b = 0; b < pb.size(); ++b) {
-      const auto [a, d] = nearest(pb[b], pa, r);
+      const auto [a, d] = nearest(pb[b], carried);
       x.push_back(pa[a]), y.push_back(pb[b]), w.push_back(gb.nodes[b].area);
       sum += gb.nodes[b].area * d, total += gb.nodes[b].area;
     }
