@@ -100,6 +100,44 @@ class PartBuilder {
   RegionPart part_;
 };
 
+// The first index k of the least a[k] + b[k] over n > 0 entries (what adding b to a and taking
+// Eigen's minCoeff index gives: the same sums, the first of equal least ones). Four interleaved
+// runs, each keeping its own first least, then the least of the four (the lowest index on a tie):
+// one run's compare-and-select chain waits on the last compare, four overlap. This is most of the
+// descriptor pairs' cost (2048 candidates for each of 256 samples per part).
+Eigen::Index first_least_sum(const double* a, const double* b, Eigen::Index n) {
+  constexpr int kRuns = 4;
+  double least[kRuns];
+  Eigen::Index at[kRuns];
+  const Eigen::Index head = std::min<Eigen::Index>(kRuns, n);
+  for (Eigen::Index r = 0; r < head; ++r) {
+    least[r] = a[r] + b[r];
+    at[r] = r;
+  }
+  Eigen::Index k = head;
+  for (; k + kRuns <= n; k += kRuns) {
+    for (int r = 0; r < kRuns; ++r) {
+      const double s = a[k + r] + b[k + r];
+      if (s < least[r]) {
+        least[r] = s;
+        at[r] = k + r;
+      }
+    }
+  }
+  for (int r = 0; k < n; ++k, ++r) {
+    const double s = a[k] + b[k];
+    if (s < least[r]) {
+      least[r] = s;
+      at[r] = k;
+    }
+  }
+  Eigen::Index best = 0;
+  for (Eigen::Index r = 1; r < head; ++r) {
+    if (least[r] < least[best] || (least[r] == least[best] && at[r] < at[best])) best = r;
+  }
+  return at[best];
+}
+
 Vec3 rim_center(const std::vector<Vec3>& pts) {
   Vec3 c = Vec3::Zero();
   for (const auto& p : pts) c += p;
@@ -476,11 +514,11 @@ RegionFit fit_region(const Features& input, const Cut& cut, int hole, const Feat
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const Eigen::Map<const RowMajor> fs_rows(fs.data(), static_cast<Eigen::Index>(samples.size()), dims + 1);
   const Eigen::Map<const RowMajor> fc_rows(fc.data(), static_cast<Eigen::Index>(candidates.size()), dims + 1);
-  Eigen::MatrixXd order = -2.0 * fc_rows * fs_rows.transpose();  // candidates x samples
-  order.colwise() += fc_rows.rowwise().squaredNorm();
+  const Eigen::MatrixXd order = -2.0 * fc_rows * fs_rows.transpose();  // candidates x samples
+  const Eigen::VectorXd norms = fc_rows.rowwise().squaredNorm();
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    Eigen::Index arg = 0;
-    order.col(static_cast<Eigen::Index>(i)).minCoeff(&arg);
+    const Eigen::Index arg =
+        first_least_sum(order.col(static_cast<Eigen::Index>(i)).data(), norms.data(), norms.size());
     src.push_back(added.position[candidates[arg]]);
     dst.push_back(removed.position[samples[i]]);
     weight.push_back((1.0 - o.band_weight) * removed.area[samples[i]] / std::max(sample_area, 1e-300));

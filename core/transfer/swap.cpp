@@ -211,7 +211,13 @@ std::vector<int> grow_region(const Mesh& mesh, const std::vector<int>& region, d
         h = tri.next_halfedge_handle(tri.opposite_halfedge_handle(h));
       } while (h != start);
     }
-    std::sort(faces.begin(), faces.end());
+    // A handful of faces: sorted by insertion (std::sort's setup costs more at this size).
+    for (std::size_t i = 1; i < faces.size(); ++i) {
+      const int f = faces[i];
+      std::size_t j = i;
+      for (; j > 0 && faces[j - 1] > f; --j) faces[j] = faces[j - 1];
+      faces[j] = f;
+    }
     double a = 0.0;
     for (int f : faces) {
       if (slot[f] < 0) {
