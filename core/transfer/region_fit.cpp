@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <queue>
 
 namespace graft::transfer {
@@ -160,6 +161,12 @@ std::vector<Vec3> spread(const RegionPart& p, int most) {
 // more than twice the best distance from the current point (by the triangle inequality, none
 // beyond can be nearer). The ICP asks a few hundred points thousands of times; a scan costs
 // each query the whole set, and a tree's descent costs more than this walk at these sizes.
+// A query far from the set (twice its nearest distance beyond the whole list: a part's points
+// that the other part does not cover, the early rounds) is answered by a scan, over blocks of 16
+// points (sorted along the set's longest extent) whose boxes skip the far ones: half
+// the walks' time went to those scans over every point. Hand-written rather than CGAL's k-d tree
+// (Orthogonal_k_neighbor_search) because the answers must be exactly a scan's, ties included
+// (the lowest index of equal distances), and these sets are 160 points.
 class NearestInCloud {
  public:
   explicit NearestInCloud(const std::vector<Vec3>& pts)
@@ -206,6 +213,7 @@ class NearestInCloud {
       for (int k = 0; k < k_; ++k) l[k] = {std::sqrt(near[k].first), near[k].second};
       kth[i] = l[k_ - 1].first;
     }
+    build_blocks();
   }
   // The nearest point to `q` (index), its squared distance in `d2`; `guess`: where to start.
   int nearest(const Vec3& q, int guess, double& d2) const {
@@ -232,25 +240,86 @@ class NearestInCloud {
         at = step;
         continue;
       }
-      if (!bounded && k_ + 1 < static_cast<int>(p_.size())) {
-        // The list ended inside the bound: points beyond it may still be nearer.
-        for (std::size_t j = 0; j < p_.size(); ++j) {
-          const double d = (p_[j] - q).squaredNorm();
-          if (d < d2) {
-            d2 = d;
-            at = static_cast<int>(j);
-          }
-        }
-      }
+      if (!bounded && k_ + 1 < static_cast<int>(p_.size())) scan(q, at, d2);
       return at;
     }
   }
 
  private:
+  // The points in blocks of kBlock along the axis of their box's largest extent, each block with
+  // its box, for the scan below.
+  void build_blocks() {
+    const std::size_t n = p_.size();
+    if (n == 0) return;
+    Vec3 lo = p_[0], hi = p_[0];
+    for (const auto& p : p_) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(),
+              [&](int u, int v) { return p_[u][axis] < p_[v][axis] || (p_[u][axis] == p_[v][axis] && u < v); });
+    for (std::size_t base = 0; base < n; base += kBlock) {
+      Block b;
+      b.first = static_cast<int>(base);
+      b.last = static_cast<int>(std::min(n, base + kBlock));
+      b.lo = b.hi = p_[order[b.first]];
+      for (int k = b.first; k < b.last; ++k) {
+        b.lo = b.lo.cwiseMin(p_[order[k]]);
+        b.hi = b.hi.cwiseMax(p_[order[k]]);
+      }
+      blocks_.push_back(b);
+    }
+    for (int u : order) {
+      index_.push_back(u);
+      x_.push_back(p_[u][0]);
+      y_.push_back(p_[u][1]);
+      z_.push_back(p_[u][2]);
+    }
+  }
+  // What a scan over every point in index order gives, started at (at, d2) and taking each
+  // strictly nearer point: the lowest index of the least distance below d2, else `at`. A block
+  // whose box lies farther than the best distance so far (with a margin for the rounding) holds
+  // no point that could be taken, and is skipped. The distances are summed in squaredNorm's
+  // order: the same values as the scan's.
+  void scan(const Vec3& q, int& at, double& d2) const {
+    const int start = at;
+    for (const Block& b : blocks_) {
+      // The squared distance from q to the block's box: no point of it is nearer.
+      double gap = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        const double below = b.lo[c] - q[c], above = q[c] - b.hi[c];
+        const double g = below > 0 ? below : (above > 0 ? above : 0.0);
+        gap += g * g;
+      }
+      if (gap * (1.0 - 1e-9) > d2) continue;
+      for (int k = b.first; k < b.last; ++k) {
+        const double dx = x_[k] - q[0], dy = y_[k] - q[1], dz = z_[k] - q[2];
+        const double d = (dx * dx + dy * dy) + dz * dz;
+        const int j = index_[k];
+        if (d < d2 || (d == d2 && at != start && j < at)) {
+          d2 = d;
+          at = j;
+        }
+      }
+    }
+  }
+  struct Block {
+    Vec3 lo, hi;              // its points' box
+    int first = 0, last = 0;  // its points' places in index_
+  };
+  static constexpr std::size_t kBlock = 16;
+  std::vector<Block> blocks_;
+  std::vector<int> index_;         // the points in block order
+  std::vector<double> x_, y_, z_;  // their coordinates, by column
   // Neighbours listed per point. The walk is exact with any list (a list that ends inside the
-  // bound falls back to a scan); a shorter list is cheaper to select, its walks a little longer:
-  // of 8, 12, 16 and 32, 12 gave the least time on fourleg-legs' fits.
-  static constexpr int kListed = 12;
+  // bound falls back to the blocks' scan); a shorter list is cheaper to select, its walks fall
+  // back more often. On fourleg-legs' 4 fits (CPU): 16 listed 9.3 ms, 12 listed 9.4 (blocks of
+  // 16 both); blocks of 8, 9.9.
+  static constexpr int kListed = 16;
   std::vector<Vec3> p_;
   int k_;
   std::vector<std::pair<double, int>> list_;  // per point, its k_ nearest others: (distance, index)
