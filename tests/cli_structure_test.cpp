@@ -285,5 +285,32 @@ TEST(CliStructure, PsbHumansTransferLabels) {
   EXPECT_GT(share, 0.7);  // measured 0.80 (docs/STRUCTURE.md)
 }
 
+TEST(CliStructure, PsbNodesTakeLabelsFromTheirCheapestTargetNode) {
+  // Human 1 labeled from Human 7: the two graphs cut the bodies in different numbers of bands, so
+  // the one-to-one matching must pair some of 1's nodes with nodes elsewhere on 7; each node's
+  // cheapest target under the orientation puts them back (0.64 of the area right with
+  // --no-cheapest, 0.83 without, when written).
+  const fs::path psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no ../shared PSB data";
+  const auto dir = test::temp_dir("cli_match_cheapest");
+  LoadOptions lo;
+  lo.require_labels = true;
+  const Mesh a = load_mesh(psb / "Human" / "1.off", lo);
+  double share[2] = {0, 0};
+  for (int paired = 0; paired < 2; ++paired) {
+    const auto out = dir / (paired ? "paired_labels.txt" : "cheapest_labels.txt");
+    const auto r =
+        run_graft("match --source " + q(psb / "Human" / "1.off") + " --target " + q(psb / "Human" / "7.off") +
+                  " --json " + q(dir / "m.json") + " --transfer-labels " + q(out) + (paired ? " --no-cheapest" : ""));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    share[paired] = structure::labeled_area_share(a, read_psb_labels(out, a.num_faces()), a.labels());
+  }
+  std::cout << "Human 1 from Human 7: " << share[0] << " cheapest, " << share[1] << " paired\n";
+  EXPECT_GT(share[0], 0.75);
+  EXPECT_GT(share[0], share[1] + 0.1);
+  const auto j = nlohmann::json::parse(test::read_file(dir / "m.json"));
+  EXPECT_EQ(j["cheapest_target_nodes"].size(), j["source_nodes"].get<std::size_t>());
+}
+
 }  // namespace
 }  // namespace graft

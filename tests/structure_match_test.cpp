@@ -261,7 +261,11 @@ TEST(StructureMatch, PlacementTellsAlikeArmsApartByWhereTheySit) {
     const auto ga = structure::build_reeb_graph(a), gb = structure::build_reeb_graph(b);
     structure::MatchOptions off;
     off.placement_weight = 0;
-    const structure::RefineOptions keep{0.0, 0, false};
+    // The borders kept where the patches end; each face its label through the default transfer
+    // (the nearest face of its cheapest target node, where the matching is oriented). Through
+    // the patches' majority labels alone, the area term swaps one pair of alike arms of the
+    // turned star (0.874 of the area right).
+    const structure::RefineOptions keep{0.0, 0, true, true};
     const auto placed =
         structure::match_graphs(ga, gb, {}, structure::node_placement(a, ga), structure::node_placement(b, gb));
     const auto blind =
@@ -308,9 +312,9 @@ TEST(StructureMatch, NearestFacesKeepTwoLabelsOfOnePatchApart) {
       structure::match_graphs(ga, gb, {}, structure::node_placement(a, ga), structure::node_placement(b, gb));
   ASSERT_TRUE(m.oriented);
   const double nearest =
-      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, true}), truth);
+      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, true, true}), truth);
   const double majority =
-      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, false}), truth);
+      structure::labeled_area_share(a, structure::transfer_labels(ga, a, gb, b, m, {0.0, 0, false, true}), truth);
   std::printf("nearest faces %.3f of the area right, majority per patch %.3f\n", nearest, majority);
   EXPECT_GT(nearest, 0.9);
   EXPECT_GT(nearest, majority + 0.05);

@@ -100,6 +100,23 @@ std::vector<EvalStructureMesh> load_eval_structure_meshes(const EvalStructureArg
   return meshes;
 }
 
+// The settings a run was made with, beside its scores.
+nlohmann::json eval_structure_options(const EvalStructureArgs& a) {
+  return {{"bands", a.flags.options.bands},
+          {"sources", a.flags.options.geodesic_sources},
+          {"min_area", a.flags.options.min_area},
+          {"collapse_chains", a.flags.options.collapse_chains},
+          {"geometry_weight", a.match.geometry_weight},
+          {"function_weight", a.match.function_weight},
+          {"structure_weight", a.match.structure_weight},
+          {"size_weight", a.match.size_weight},
+          {"area_weight", a.match.area_weight},
+          {"placement_weight", a.match.placement_weight},
+          {"refine_reach", a.refine.reach},
+          {"nearest", a.refine.nearest},
+          {"cheapest", a.refine.cheapest}};
+}
+
 int run_eval_structure(const EvalStructureArgs& a) {
   if (!fs::is_directory(a.db)) throw InputError(a.db + ": not a folder");
   if (a.split != "dev" && a.split != "test" && a.split != "both")
@@ -190,14 +207,7 @@ int run_eval_structure(const EvalStructureArgs& a) {
     j["means"][key] = v.first / v.second;
     std::printf("mean %-32s %.3f\n", key.c_str(), v.first / v.second);
   }
-  j["options"] = {{"bands", a.flags.options.bands},
-                  {"sources", a.flags.options.geodesic_sources},
-                  {"min_area", a.flags.options.min_area},
-                  {"collapse_chains", a.flags.options.collapse_chains},
-                  {"geometry_weight", a.match.geometry_weight},
-                  {"function_weight", a.match.function_weight},
-                  {"structure_weight", a.match.structure_weight},
-                  {"size_weight", a.match.size_weight}};
+  j["options"] = eval_structure_options(a);
   if (!a.json.empty()) write_text_atomically(a.json, json_fields::dump(j, 1));
   return 0;
 }

@@ -41,6 +41,8 @@ void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
       ->capture_default_str();
   cmd.add_option("--structure-weight", o.structure_weight, "weight of St_S in d")->capture_default_str();
   cmd.add_option("--size-weight", o.size_weight, "weight of Sz_S in d")->capture_default_str();
+  cmd.add_option("--area-weight", o.area_weight, "weight in d of the two patches' areas, barred (0: not used)")
+      ->capture_default_str();
   cmd.add_option("--max-cost", o.max_cost, "pairs with a larger d are never matched");
   cmd.add_option("--placement-weight", o.placement_weight,
                  "weight in d of where a node sits once a first matching has oriented the meshes (0: not used)")
@@ -65,6 +67,10 @@ void add_refine_flags(CLI::App& cmd, structure::RefineOptions& o) {
   cmd.add_flag(
       "--no-nearest", [&o](std::int64_t) { o.nearest = false; },
       "transferred labels: each patch its target patch's majority label (not each face its nearest face's)");
+  cmd.add_flag(
+      "--no-cheapest", [&o](std::int64_t) { o.cheapest = false; },
+      "transferred labels: each node's faces look in the target node the matching paired it with (not its cheapest "
+      "target node under the orientation)");
 }
 
 }  // namespace graft::cli

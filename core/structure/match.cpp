@@ -37,12 +37,13 @@ class PairCost {
     pb_ = pb;
   }
   NodePair operator()(int a, int b) const {
-    NodePair p{a, b, 0, 0, 0, 0, 0, 0};
+    NodePair p{a, b, 0, 0, 0, 0, 0, 0, 0};
     p.geometric = descriptor_distance(ga_.nodes[a].descriptor, gb_.nodes[b].descriptor);
     p.function = std::abs(ga_.nodes[a].f_mean - gb_.nodes[b].f_mean);
     p.structural = structural_term(sa_[a], sb_[b]);
     p.size = size_term(sa_[a], sb_[b]);
-    p.cost = o_.geometry_weight * p.geometric + o_.function_weight * p.function;
+    p.area = relative_difference(ga_.nodes[a].area, gb_.nodes[b].area);
+    p.cost = o_.geometry_weight * p.geometric + o_.function_weight * p.function + o_.area_weight * p.area;
     if (o_.structure) p.cost += o_.structure_weight * p.structural + o_.size_weight * p.size;
     if (pb_ != nullptr) {
       p.placement = (carried_a_[a] - (*pb_)[b]).norm();
@@ -332,6 +333,22 @@ std::vector<Eigen::Matrix3d> match_orientation_starts(const ReebGraph& ga, const
   return starts;
 }
 
+// Matching::cheapest: each source node's target of least d under orientation r.
+std::vector<int> match_cheapest(const ReebGraph& ga, const ReebGraph& gb, const Eigen::Matrix3d& r,
+                                const std::vector<Vec3>& pa, const std::vector<Vec3>& pb, PairCost& pair_of) {
+  std::vector<Vec3> carried(pa.size());
+  for (std::size_t k = 0; k < pa.size(); ++k) carried[k] = r * pa[k];
+  pair_of.place(std::move(carried), &pb);
+  std::vector<int> out(ga.nodes.size(), -1);
+  for (std::size_t v = 0; v < ga.nodes.size(); ++v) {
+    double best = 1e300;
+    for (std::size_t t = 0; t < gb.nodes.size(); ++t)
+      if (const double c = pair_of(static_cast<int>(v), static_cast<int>(t)).cost; c < best)
+        best = c, out[v] = static_cast<int>(t);
+  }
+  return out;
+}
+
 }  // namespace
 
 Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o, const std::vector<Vec3>& pa,
@@ -357,6 +374,7 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
       if (const double score = match_mean_cost(ga, mr); score < best_score) best_score = score, best = std::move(mr);
     }
     m = std::move(best);
+    m.cheapest = match_cheapest(ga, gb, m.orientation, pa, pb, pair_of);
   }
   m.ms = ms_since(t0);
   return m;
@@ -473,7 +491,8 @@ std::vector<Vec3> match_face_places(const Mesh& mesh) {
 }  // namespace
 
 std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
-                                      const Mesh& target_mesh, const Matching& m, const std::vector<int>& faces) {
+                                      const Mesh& target_mesh, const Matching& m, const std::vector<int>& faces,
+                                      bool cheapest) {
   std::vector<int> out(faces.size(), -1);
   if (!m.oriented || source.face_node.size() != static_cast<std::size_t>(source_mesh.num_faces()) ||
       target.face_node.size() != static_cast<std::size_t>(target_mesh.num_faces()))
@@ -487,7 +506,9 @@ std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& sourc
       by_node[static_cast<std::size_t>(source.face_node[faces[k]])].push_back(k);
   for (std::size_t v = 0; v < source.nodes.size(); ++v) {
     if (by_node[v].empty()) continue;
-    const int t = v < m.reach.size() && m.reach[v] >= 0 ? m.reach[v] : m.source_to_target[v];
+    const int t = cheapest && v < m.cheapest.size() && m.cheapest[v] >= 0 ? m.cheapest[v]
+                  : v < m.reach.size() && m.reach[v] >= 0                 ? m.reach[v]
+                                                                          : m.source_to_target[v];
     if (t < 0) continue;
     // The target patch's faces sorted by x: a query scans outwards from its own x and stops
     // where x alone is farther than the nearest found (exact; a patch has up to a few thousand
@@ -519,15 +540,15 @@ std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& sourc
 namespace {
 
 // Each face of a matched (or reached) source node takes the label of the nearest face of its
-// target node (nearest_target_faces).
+// target node, or of its cheapest one (nearest_target_faces).
 Labels match_nearest_transfer(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
-                              const Mesh& target_mesh, const Matching& m, const Labels& carried) {
+                              const Mesh& target_mesh, const Matching& m, const Labels& carried, bool cheapest) {
   Labels out = carried;
   const Labels tl = target_mesh.labels();
   if (tl.face.empty()) return out;
   std::vector<int> faces(static_cast<std::size_t>(source_mesh.num_faces()));
   std::iota(faces.begin(), faces.end(), 0);
-  const std::vector<int> near = nearest_target_faces(source, source_mesh, target, target_mesh, m, faces);
+  const std::vector<int> near = nearest_target_faces(source, source_mesh, target, target_mesh, m, faces, cheapest);
   for (std::size_t f = 0; f < faces.size(); ++f)
     if (near[f] >= 0 && tl.face[near[f]] != Labels::kNone) out.face[f] = tl.face[near[f]];
   return out;
@@ -539,7 +560,7 @@ Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const R
                        const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine) {
   Labels carried = transfer_labels(source, target, target_mesh, matching);
   if (refine.nearest && matching.oriented && source_mesh.num_faces() == static_cast<int>(carried.face.size()))
-    carried = match_nearest_transfer(source, source_mesh, target, target_mesh, matching, carried);
+    carried = match_nearest_transfer(source, source_mesh, target, target_mesh, matching, carried, refine.cheapest);
   if (!(refine.reach > 0) || source_mesh.num_faces() != static_cast<int>(carried.face.size())) return carried;
   return refine_borders(source_mesh, carried, refine);
 }
@@ -604,6 +625,7 @@ nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGra
                           {"structural", p.structural},
                           {"size", p.size},
                           {"placement", p.placement},
+                          {"area", p.area},
                           {"source_faces", source.nodes[p.source].faces},
                           {"target_faces", target.nodes[p.target].faces}});
   }
@@ -611,6 +633,7 @@ nlohmann::json to_json(const Matching& m, const ReebGraph& source, const ReebGra
   for (std::size_t v = 0; v < m.source_to_target.size(); ++v)
     if (m.source_to_target[v] < 0) unmatched.push_back(static_cast<int>(v));
   j["unmatched_source_nodes"] = unmatched;
+  if (!m.cheapest.empty()) j["cheapest_target_nodes"] = m.cheapest;  // per source node
   j["source_nodes"] = source.nodes.size();
   j["target_nodes"] = target.nodes.size();
   return j;

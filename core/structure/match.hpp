@@ -20,7 +20,11 @@ struct MatchOptions {
   double function_weight = 3.0;   // |f_mean(v1) - f_mean(v2)| (f normalized 0..1 on each mesh)
   double structure_weight = 0.3;  // St_S
   double size_weight = 0.3;       // Sz_S
-  double max_cost = 1e300;        // pairs with a larger d are never taken
+  // The patches' own areas (shares of their meshes), barred: Sz_S compares the sub-parts below
+  // two nodes, not the patches themselves, so a wide band of a cow's torso could pair with a thin
+  // ring of a dog's thigh. 1 chosen on the dev meshes (docs/STRUCTURE.md); 0: not used.
+  double area_weight = 1.0;
+  double max_cost = 1e300;  // pairs with a larger d are never taken
   // true: a taken pair must keep the arcs among taken nodes identical (a common *induced*
   // subgraph, what Boost's McGregor search finds). false, the default: any one-to-one map is a
   // common subgraph whose arcs are those both graphs have, as the paper's definition (by
@@ -78,6 +82,7 @@ struct NodePair {
   double cost = 0;  // d
   double geometric = 0, structural = 0, size = 0, function = 0;
   double placement = 0;  // with placements: the carried source node's distance to the target node
+  double area = 0;       // the two patches' areas, barred
 };
 
 struct Matching {
@@ -92,6 +97,11 @@ struct Matching {
   // target's (the one the kept matching was run with).
   Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();
   bool oriented = false;
+  // With placements: per source node, the target node of least d under that orientation, whether
+  // or not the one-to-one matching paired them. The function may cut one torso in five bands and
+  // another in two; a one-to-one matching must then give three bands some other node (a thigh),
+  // while their cheapest node is a band of the other torso. Empty without an orientation.
+  std::vector<int> cheapest;
   double ms = 0;
 };
 
@@ -119,10 +129,12 @@ Labels transfer_labels(const ReebGraph& source, const Mesh& source_mesh, const R
                        const Mesh& target_mesh, const Matching& matching, const RefineOptions& refine);
 
 // For each of `faces` (source faces), the nearest face of the target patch its node is matched to
-// (or reached), the face carried by the matching's orientation about its node's placement onto
-// the target node's; -1 where the node has no target, or the matching is not oriented.
+// (or reached; with `cheapest`, its node's Matching::cheapest where there is one), the face
+// carried by the matching's orientation about its node's placement onto the target node's; -1
+// where the node has no target, or the matching is not oriented.
 std::vector<int> nearest_target_faces(const ReebGraph& source, const Mesh& source_mesh, const ReebGraph& target,
-                                      const Mesh& target_mesh, const Matching& matching, const std::vector<int>& faces);
+                                      const Mesh& target_mesh, const Matching& matching, const std::vector<int>& faces,
+                                      bool cheapest = false);
 
 // The share of `mesh`'s area whose label in `predicted` has the name (case-insensitively) of its
 // label in `truth`.

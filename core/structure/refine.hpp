@@ -25,6 +25,10 @@ struct RefineOptions {
   // the patch's majority label. A band across the body then keeps its chest and its back apart.
   // Chosen on the development meshes (docs/STRUCTURE.md).
   bool nearest = true;
+  // With the nearest faces: each source node looks in the patch of its cheapest target node
+  // under the orientation (Matching::cheapest), not only the node the one-to-one matching gave
+  // it. Chosen on the development meshes (docs/STRUCTURE.md).
+  bool cheapest = true;
 };
 
 // `labels` on `mesh`'s faces (every face labeled); the same names, the borders moved. A labeling
