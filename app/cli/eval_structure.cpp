@@ -112,6 +112,7 @@ nlohmann::json eval_structure_options(const EvalStructureArgs& a) {
           {"size_weight", a.match.size_weight},
           {"area_weight", a.match.area_weight},
           {"placement_weight", a.match.placement_weight},
+          {"rank_cheapest", a.match.rank_cheapest},
           {"refine_reach", a.refine.reach},
           {"nearest", a.refine.nearest},
           {"cheapest", a.refine.cheapest}};

@@ -55,6 +55,10 @@ void add_match_flags(CLI::App& cmd, structure::MatchOptions& o) {
       "--no-placement-starts", [&o](std::int64_t) { o.placement_starts = false; },
       "orient the meshes by the first matching alone (not also by their principal axes)");
   cmd.add_flag(
+      "--no-rank-cheapest", [&o](std::int64_t) { o.rank_cheapest = false; },
+      "rank the orientations tried by their matching's mean d alone (not also by the mean d of each node's cheapest "
+      "target)");
+  cmd.add_flag(
       "--no-extend", [&o](std::int64_t) { o.extend = false; },
       "nodes the matching left out get no target node (their label: the nearest matched node's)");
 }

@@ -349,6 +349,19 @@ std::vector<int> match_cheapest(const ReebGraph& ga, const ReebGraph& gb, const 
   return out;
 }
 
+// The cheapest targets' mean d under orientation r, each source node weighted by its patch's area.
+double match_mean_cheapest(const ReebGraph& ga, const ReebGraph& gb, const Eigen::Matrix3d& r,
+                           const std::vector<Vec3>& pa, const std::vector<Vec3>& pb, PairCost& pair_of) {
+  const std::vector<int> cheapest = match_cheapest(ga, gb, r, pa, pb, pair_of);
+  double sum = 0, total = 0;
+  for (std::size_t k = 0; k < ga.nodes.size(); ++k) {
+    if (cheapest[k] < 0) continue;
+    sum += ga.nodes[k].area * pair_of(static_cast<int>(k), cheapest[k]).cost;
+    total += ga.nodes[k].area;
+  }
+  return total > 0 ? sum / total : 0.0;
+}
+
 }  // namespace
 
 Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptions& o, const std::vector<Vec3>& pa,
@@ -371,7 +384,9 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
       }
       mr.orientation = r;
       mr.oriented = true;
-      if (const double score = match_mean_cost(ga, mr); score < best_score) best_score = score, best = std::move(mr);
+      double score = match_mean_cost(ga, mr);
+      if (o.rank_cheapest) score = 0.5 * (score + match_mean_cheapest(ga, gb, r, pa, pb, pair_of));
+      if (score < best_score) best_score = score, best = std::move(mr);
     }
     m = std::move(best);
     m.cheapest = match_cheapest(ga, gb, m.orientation, pa, pb, pair_of);

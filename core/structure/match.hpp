@@ -48,8 +48,12 @@ struct MatchOptions {
   double placement_weight = 2.0;
   int placement_rounds = 1;  // refits of the rotation, each followed by a new matching
   // true: the principal-axes starts are tried too, and the orientation whose matching has the
-  // lowest mean d is kept; false: only the first matching's fit.
+  // lowest mean d (an unmatched source node counting 1) is kept; false: only the first matching's fit.
   bool placement_starts = true;
+  // true: an orientation is ranked by the mean of that d and the mean d of each source node's
+  // cheapest target (Matching::cheapest, what the labels are carried by), both area-weighted;
+  // false: by the matching's own mean d alone. Chosen on the dev meshes (docs/STRUCTURE.md).
+  bool rank_cheapest = true;
 };
 
 // Where each node sits, comparable across meshes: its patch's area-weighted centroid, minus the
