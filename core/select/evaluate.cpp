@@ -275,6 +275,31 @@ LandmarkCaseSets landmark_case_sets(const QueryIndex& index, const LandmarkCase&
   return out;
 }
 
+namespace {
+
+// How far the placement prior puts the painted place from the landmark's nearest occurrence on
+// target `t` (normalized units; the frame alone, whatever the weight), where there is a prior;
+// and how often there is none.
+void evaluate_placement_error(const QueryIndex& index, const Painted& painted, const AnswerOptions& answer, int t,
+                              const std::vector<int>& occurrences, const std::string& key, const std::string& name,
+                              std::map<std::string, Score>& cell) {
+  const auto mapped = map_placement(painted.placement, index.placement_frame(t), answer.placement_from);
+  double error = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& m : mapped) {
+    for (int v : occurrences) error = std::min(error, (index.normalized_position(t, v) - m).norm());
+  }
+  if (std::isfinite(error)) {
+    cell[key + "/placement_error"].sum += error;
+    ++cell[key + "/placement_error"].count;
+    cell[key + "/placement_error/at/" + name].sum += error;
+    ++cell[key + "/placement_error/at/" + name].count;
+  }
+  cell[key + "/placement_none"].sum += mapped.empty() ? 1.0 : 0.0;
+  ++cell[key + "/placement_none"].count;
+}
+
+}  // namespace
+
 void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std::string>& group_of_entry,
                                  const std::vector<Retriever>& retrievers, const FitOptions& fit,
                                  const AnswerOptions& answer, const std::vector<double>& radii, ScoreTable& scores,
@@ -339,6 +364,8 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
             cell[key + "/hit"].sum += hit ? 1.0 : 0.0;
             ++cell[key + "/hit"].count;
             if (cases) my_cases.push_back({r.name, name, s, t, at, radius, iou, hit});
+            if (!r.same_label && !r.answer)
+              evaluate_placement_error(index, painted, answer, t, it->second, key, name, cell);
             if (!got.empty()) {
               const std::vector<double> d = edge_distances(target, got);
               double best = std::numeric_limits<double>::infinity();

@@ -108,6 +108,35 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   for (int l : out.labels) {
     out.whole_labels = out.whole_labels && std::binary_search(out.whole.begin(), out.whole.end(), l);
   }
+  // Where it sits: its area centroid, the label holding most of it, that label's nearest part.
+  PaintedPlacement& place = out.placement;
+  Eigen::MatrixX3d x;
+  place.frame = placement_frame(mesh, descriptor, static_cast<int>(descriptor.cols()), &x);
+  double weight = 0.0;
+  for (int v : selection) {
+    place.at += area[static_cast<std::size_t>(v)] * x.row(v).transpose();
+    weight += area[static_cast<std::size_t>(v)];
+  }
+  if (weight > 0.0) {
+    place.at /= weight;
+  } else {
+    for (int v : selection) place.at += x.row(v).transpose() / static_cast<double>(selection.size());
+  }
+  place.radius = std::sqrt(out.share / 3.14159265358979323846);
+  const auto top = std::max_element(on.begin(), on.end());
+  if (top != on.end() && *top > 0.0) {
+    place.label = static_cast<int>(top - on.begin());
+    const auto& parts = place.frame.parts[static_cast<std::size_t>(place.label)];
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const double d = (parts[k].centroid - place.at).squaredNorm();
+      if (d < nearest) {
+        nearest = d;
+        place.part = static_cast<int>(k);
+      }
+    }
+  }
+  place.valid = true;
   return out;
 }
 
@@ -419,6 +448,13 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
     }
     view.adjacency_offset = p.adjacency_offset.data();
     view.adjacency = p.adjacency.data();
+    Eigen::MatrixX3d x;
+    p.frame = select::placement_frame(*e.mesh, p.descriptor, static_cast<int>(db.label_space().size()), &x);
+    p.position.resize(n, 3);
+    for (long k = 0; k < n; ++k)
+      p.position.row(k) = x.row(p.cluster_vertices[static_cast<std::size_t>(k)]).cast<float>();
+    view.frame = &p.frame;
+    for (int i = 0; i < 3; ++i) view.position[i] = p.position.col(i).data();
   });
 }
 
@@ -432,6 +468,19 @@ const std::vector<double>& QueryIndex::vertex_areas(int entry) const {
   const int s = slot_of_entry_.at(entry);
   if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
   return prepared_[s].areas;
+}
+
+const PlacementFrame& QueryIndex::placement_frame(int entry) const {
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
+  return prepared_[s].frame;
+}
+
+Eigen::Vector3d QueryIndex::normalized_position(int entry, int v) const {
+  const int s = slot_of_entry_.at(entry);
+  if (s < 0) throw InputError(db_.entries()[entry].path.string() + " has no labels");
+  const Prepared& p = prepared_[s];
+  return p.position.row(p.vertex_slot.at(static_cast<std::size_t>(v))).transpose().cast<double>();
 }
 
 double QueryIndex::total_area(int entry) const {
@@ -483,6 +532,7 @@ std::vector<int> QueryIndex::query_entry(const Ellipsoid& e, int entry, const Pa
   view_scan::ScanTerms t = view_scan::scan_terms(p, e, absent_);
   if (t.dims.empty() || !view_scan::view_has_meaning(p, painted)) return {};
   view_scan::cap_scan_axes(t, options.axis_cap);
+  view_scan::add_placement(p, t, painted, options);
   std::vector<int> out;
   for (auto& g : view_scan::view_sized(p, t, painted, options, options.prune))
     out.insert(out.end(), g.begin(), g.end());

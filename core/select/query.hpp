@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/select/ellipsoid.hpp"
+#include "core/select/placement.hpp"
 #include "core/semantic/database.hpp"
 #include "core/semantic/store.hpp"
 
@@ -38,6 +39,8 @@ struct Painted {
   // Every label painted whole, those holding less than a fifth of the painting too (the whole
   // mesh painted: all of them, so that each mesh answers with all of itself).
   std::vector<int> whole;
+  // Where it sits on its mesh (core/select/placement.hpp), for the placement prior.
+  PaintedPlacement placement;
 };
 // `descriptor` is the source's normalized descriptor in the database's label space.
 Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection);
@@ -74,6 +77,16 @@ struct AnswerOptions {
   // Skip the meshes' vertex blocks whose descriptor ranges cannot reach the answer (the same
   // answer; off only to measure the full scan against it).
   bool prune = true;
+  // Share only: the placement prior (core/select/placement.hpp). Each target vertex is ranked by
+  // q + w |x - p|^2 / s^2, x its normalized position, p the painted placement mapped onto the
+  // target (the nearer of the mapped points), s^2 the painted radius squared plus the floor
+  // squared (normalized units). 0 = off; meshes without a frame (a store's) get no prior.
+  double placement_weight = 0.0;
+  double placement_floor = 0.0;
+  // No vertex pays more than w cap^2 / s^2 (0 = no cap): far places all pay alike, so that the
+  // prior tells near from far without ranking the far ones.
+  double placement_cap = 0.0;
+  PlacementFrom placement_from = PlacementFrom::Part;
 };
 
 // What a label the target mesh lacks means for a query (a FourLeg without a tail, a Human
@@ -130,6 +143,10 @@ struct MeshView {
   double total_area = 0.0;
   const int* adjacency_offset = nullptr;
   const int* adjacency = nullptr;
+  // For the placement prior (null: none): the mesh's label frame and its normalized vertex
+  // positions, x, y and z by slot.
+  const PlacementFrame* frame = nullptr;
+  const float* position[3] = {nullptr, nullptr, nullptr};
 };
 
 // Every labeled mesh of a database prepared for fast queries: descriptors laid out in the
@@ -202,6 +219,9 @@ class QueryIndex {
   const Eigen::MatrixXd& descriptor(int entry) const;
   const std::vector<double>& vertex_areas(int entry) const;
   double total_area(int entry) const;
+  // The placement prior's frame of an entry, and its vertex v's normalized position.
+  const PlacementFrame& placement_frame(int entry) const;
+  Eigen::Vector3d normalized_position(int entry, int v) const;
   const semantic::Database& database() const { return db_; }
   semantic::Normalization normalization() const { return normalization_; }
   AbsentLabel absent() const { return absent_; }
@@ -221,6 +241,8 @@ class QueryIndex {
     std::vector<double> areas;                     // by vertex
     std::vector<double> slot_areas;                // by slot, for the view
     std::vector<int> adjacency_offset, adjacency;  // slot -> neighbouring slots (CSR), for sized regions
+    PlacementFrame frame;                          // the placement prior's
+    Eigen::MatrixX3f position;                     // normalized, by slot
     MeshView view;                                 // over the arrays above
   };
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,

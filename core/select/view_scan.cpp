@@ -42,6 +42,33 @@ ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent) 
   return t;
 }
 
+void add_placement(const MeshView& p, ScanTerms& t, const Painted& painted, const AnswerOptions& o) {
+  if (!(o.placement_weight > 0.0) || !painted.placement.valid || !p.frame || !p.position[0]) return;
+  const std::vector<Eigen::Vector3d> at = map_placement(painted.placement, *p.frame, o.placement_from);
+  if (at.empty()) return;
+  const double s2 = painted.placement.radius * painted.placement.radius + o.placement_floor * o.placement_floor;
+  const auto w = static_cast<float>(o.placement_weight / std::max(s2, 1e-300));
+  const float cap2 = o.placement_cap > 0.0 ? static_cast<float>(o.placement_cap * o.placement_cap)
+                                           : std::numeric_limits<float>::infinity();
+  t.extra.resize(static_cast<std::size_t>(p.n));
+  for (long k = 0; k < p.n; ++k) {
+    float best = std::numeric_limits<float>::infinity();
+    for (const Eigen::Vector3d& c : at) {
+      const float dx = p.position[0][k] - static_cast<float>(c.x());
+      const float dy = p.position[1][k] - static_cast<float>(c.y());
+      const float dz = p.position[2][k] - static_cast<float>(c.z());
+      best = std::min(best, dx * dx + dy * dy + dz * dz);
+    }
+    t.extra[static_cast<std::size_t>(k)] = w * std::min(best, cap2);
+  }
+  constexpr long kBlock = semantic::kStoreClusterSize;
+  t.extra_floor.assign(static_cast<std::size_t>((p.n + kBlock - 1) / kBlock), std::numeric_limits<double>::infinity());
+  for (long k = 0; k < p.n; ++k) {
+    double& f = t.extra_floor[static_cast<std::size_t>(k / kBlock)];
+    f = std::min(f, static_cast<double>(t.extra[static_cast<std::size_t>(k)]));
+  }
+}
+
 void cap_scan_axes(ScanTerms& t, double cap) {
   if (cap <= 0.0) return;
   for (float& w : t.inv2) w = std::max(w, static_cast<float>(1.0 / (cap * cap)));
@@ -70,6 +97,7 @@ double view_slot_q(const MeshView& p, const ScanTerms& t, int slot) {
     const double d = static_cast<double>(col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
+  if (!t.extra.empty()) q += t.extra[static_cast<std::size_t>(slot)];
   return q;
 }
 
@@ -85,6 +113,7 @@ double cluster_floor(const MeshView& p, const ScanTerms& t, long c) {
     const double d = std::clamp(static_cast<double>(t.center[k]), lo, hi) - t.center[k];
     q += d * d * t.inv2[k];
   }
+  if (!t.extra_floor.empty()) q += t.extra_floor[static_cast<std::size_t>(c)];
   return q * (1.0 - 1e-4) - 1e-30;
 }
 
@@ -105,6 +134,10 @@ void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) 
       for (long j = 0; j < len; ++j) q[j] += d * d * w;
     }
   }
+  if (!t.extra.empty()) {
+    const float* x = t.extra.data() + b;
+    for (long j = 0; j < len; ++j) q[j] += x[j];
+  }
 }
 
 // The q of one slot, with the same float operations as block_q, so the same q.
@@ -115,6 +148,7 @@ float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
     const float d = (col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
+  if (!t.extra.empty()) q += t.extra[static_cast<std::size_t>(slot)];
   return q;
 }
 
@@ -299,6 +333,7 @@ void block_floors(const MeshView& p, const ScanTerms& t, long blocks, std::vecto
       out[static_cast<std::size_t>(b)] += d * d * w;
     }
   }
+  for (std::size_t b = 0; b < t.extra_floor.size() && b < out.size(); ++b) out[b] += t.extra_floor[b];
   for (double& q : out) q = q * (1.0 - 1e-4) - 1e-30;
 }
 
@@ -715,6 +750,7 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       answer_of_slots(p, t, view_on_labels(p, painted.whole, options.prune), with_regions, r);
       return r;
     }
+    add_placement(p, t, painted, options);
     groups = view_sized_groups(p, t, painted, options, options.prune);
     // The groups are sorted and disjoint: merged, not sorted again.
     std::size_t total = 0;

@@ -12,9 +12,16 @@ namespace graft::select::view_scan {
 struct ScanTerms {
   std::vector<int> dims;
   std::vector<float> center, inv2;
+  // The placement prior (empty: none): a term added to every slot's q, and its least value per
+  // block of kStoreClusterSize slots (the blocks' bounds stay bounds).
+  std::vector<float> extra;
+  std::vector<double> extra_floor;
 };
 
 ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent);
+// Adds the placement prior of `o` to `t` (nothing when it is off, the painting has no placement
+// or the mesh no frame, or the two share too few labels).
+void add_placement(const MeshView& p, ScanTerms& t, const Painted& painted, const AnswerOptions& o);
 // Every scanned axis at most `cap` long, in descriptor units (0: no cap).
 void cap_scan_axes(ScanTerms& t, double cap);
 // False when no vertex of the mesh can be inside (its bounds are outside the ellipsoid).

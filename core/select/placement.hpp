@@ -1,0 +1,65 @@
+#pragma once
+// The placement prior of sized answers (docs/RETRIEVAL.md): where a painted region sits on its
+// mesh, in a frame that the source and a target share, tells apart places the label distances
+// see alike (the chest and the back). The frame comes from the labels: each label's area centroid
+// and those of its main connected parts (the two hands), laid on the target's by a weighted
+// orthogonal Procrustes fit (Schoenemann 1966, "A generalized solution of the orthogonal
+// Procrustes problem"), reflections allowed, since the protocols count a mirror partner as the
+// same place and a left hand may answer a right one.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace graft {
+class Mesh;
+}
+
+namespace graft::select {
+
+struct PlacedPart {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // normalized coordinates (placement_frame)
+  double area = 0.0;                                   // over the mesh's area
+};
+
+// One mesh's labels in normalized coordinates (minus the mesh's area centroid, over the square
+// root of its area), per label-space column: the label's faces (d_l = 0 at their three corners)
+// as a whole, and their connected parts that hold a tenth of the label's area or more, largest
+// first. A column the mesh lacks has area 0 and no parts.
+struct PlacementFrame {
+  std::vector<PlacedPart> label;
+  std::vector<std::vector<PlacedPart>> parts;
+};
+// `descriptor`: the mesh's label distances in the label space (its first `labels` columns are
+// read). With `normalized`, the vertices' normalized coordinates (n x 3) too.
+PlacementFrame placement_frame(const Mesh& mesh, const Eigen::MatrixXd& descriptor, int labels,
+                               Eigen::MatrixX3d* normalized = nullptr);
+
+// Where a painted region sits: its area centroid (normalized), the label holding most of its
+// painted area and the part of it nearest that centroid, the radius of a disk of its area.
+struct PaintedPlacement {
+  bool valid = false;
+  Eigen::Vector3d at = Eigen::Vector3d::Zero();
+  int label = -1;  // label-space column
+  int part = -1;   // into frame.parts[label]; -1: the label as a whole
+  double radius = 0.0;
+  PlacementFrame frame;  // the source's
+};
+
+// How the placement is carried to the target.
+enum class PlacementFrom {
+  Mesh,  // the centroid mapped by the fitted rotation or reflection
+  Part,  // relative to its part (or label): the offset from the part's centroid, mapped by the
+         // rotation, scaled by the square root of the two parts' area ratio, added to the matched
+         // part's centroid on the target (articulated meshes: a hand moves with its arm)
+};
+const char* to_string(PlacementFrom f);
+PlacementFrom parse_placement_from(const std::string& name);  // "mesh" | "part"; throws InputError
+
+// The painted placement on a target, in the target's normalized coordinates: one point per
+// alignment kept (the best assignment of paired parts, left and right, and its mirror swap, which
+// a symmetric mesh fits as well; both stand for the place and its mirror partner). Empty when the
+// two meshes share fewer than three labels or the fit is degenerate: no prior.
+std::vector<Eigen::Vector3d> map_placement(const PaintedPlacement& painted, const PlacementFrame& target,
+                                           PlacementFrom from);
+
+}  // namespace graft::select
