@@ -56,7 +56,7 @@ TEST(SelectPlacement, ThePaintedPlaceMapsOntoAMovedReflectedCopy) {
     for (auto vh : source.tri().fv_range(fh)) c.bary[corner++] = vh.idx() == at ? 1.0 : 0.0;
     const std::vector<int> disk = brush_disk(source, c, 0.4);
     ASSERT_GT(disk.size(), 3u);
-    const Painted painted = painted_region(source, index.descriptor(0), disk);
+    const Painted painted = painted_region(source, index.descriptor(0), disk, true);
     ASSERT_TRUE(painted.placement.valid);
     for (PlacementFrom from : {PlacementFrom::Mesh, PlacementFrom::Part}) {
       const auto mapped = map_placement(painted.placement, frame, from);

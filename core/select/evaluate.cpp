@@ -77,7 +77,8 @@ void evaluate_part_retrieval(const QueryIndex& index, const std::vector<std::str
       const std::vector<int> selection = source.label_vertices(l);
       if (selection.empty()) continue;
       const std::string key = label_key(source.label_names()[l]);
-      const Painted painted = painted_region(source, index.descriptor(static_cast<int>(s)), selection);
+      const Painted painted =
+          painted_region(source, index.descriptor(static_cast<int>(s)), selection, answer.placement_weight > 0.0);
       for (const Retriever& r : retrievers) {
         Ellipsoid e;
         if (!r.same_label) {
@@ -199,7 +200,7 @@ void evaluate_subpart_retrieval(const QueryIndex& index, const std::vector<std::
         std::vector<char> in(source.num_vertices(), 0);
         for (int v : disk) in[v] = 1;
         const std::string label = majority_label(source, disk);
-        const Painted painted = painted_region(source, index.descriptor(s), disk);
+        const Painted painted = painted_region(source, index.descriptor(s), disk, true);
         for (const Retriever& r : retrievers) {
           Ellipsoid e;
           if (!r.same_label && !r.answer) {
@@ -256,7 +257,7 @@ LandmarkCaseSets landmark_case_sets(const QueryIndex& index, const LandmarkCase&
   LandmarkCaseSets out;
   out.disk = brush_disk(source, evaluate_point_at_vertex(source, c.at), c.radius * bounding_diagonal(source));
   if (out.disk.empty()) return out;
-  const Painted painted = painted_region(source, index.descriptor(c.source), out.disk);
+  const Painted painted = painted_region(source, index.descriptor(c.source), out.disk, true);
   if (r.answer) {
     out.answer = r.answer(c.source, out.disk, c.target);
   } else {
@@ -328,7 +329,7 @@ void evaluate_landmark_retrieval(const QueryIndex& index, const std::vector<std:
         const std::string key = radius_key(radius);
         const std::vector<int> disk = brush_disk(source, c, radius * diagonal);
         if (disk.empty()) continue;
-        const Painted painted = painted_region(source, index.descriptor(s), disk);
+        const Painted painted = painted_region(source, index.descriptor(s), disk, true);
         const std::string label = majority_label(source, disk);
         for (const Retriever& r : retrievers) {
           Ellipsoid e;

@@ -41,7 +41,8 @@ namespace {
 constexpr double kWholeLabel = 0.9;
 }  // namespace
 
-Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection) {
+Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection,
+                       bool with_placement) {
   if (selection.empty()) throw InputError("the selection is empty");
   if (descriptor.rows() != mesh.num_vertices()) {
     throw InputError("the descriptor has " + std::to_string(descriptor.rows()) + " rows, the mesh " +
@@ -108,6 +109,7 @@ Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, cons
   for (int l : out.labels) {
     out.whole_labels = out.whole_labels && std::binary_search(out.whole.begin(), out.whole.end(), l);
   }
+  if (!with_placement) return out;
   // Where it sits: its area centroid, the label holding most of it, that label's nearest part.
   PaintedPlacement& place = out.placement;
   Eigen::MatrixX3d x;

@@ -39,11 +39,15 @@ struct Painted {
   // Every label painted whole, those holding less than a fifth of the painting too (the whole
   // mesh painted: all of them, so that each mesh answers with all of itself).
   std::vector<int> whole;
-  // Where it sits on its mesh (core/select/placement.hpp), for the placement prior.
+  // Where it sits on its mesh (core/select/placement.hpp), for the placement prior; invalid
+  // unless painted_region was asked for it.
   PaintedPlacement placement;
 };
-// `descriptor` is the source's normalized descriptor in the database's label space.
-Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection);
+// `descriptor` is the source's normalized descriptor in the database's label space. With
+// `with_placement`, the painting's placement too (a pass over the mesh's faces and its labels'
+// parts: asked for only where the placement prior is used, not on every brush stroke).
+Painted painted_region(const Mesh& mesh, const Eigen::MatrixXd& descriptor, const std::vector<int>& selection,
+                       bool with_placement = false);
 
 // How large an answer is on each mesh.
 enum class Extent {
