@@ -333,33 +333,25 @@ std::vector<Eigen::Matrix3d> match_orientation_starts(const ReebGraph& ga, const
   return starts;
 }
 
-// Matching::cheapest: each source node's target of least d under orientation r.
+// Matching::cheapest: each source node's target of least d under orientation r, and those d's
+// mean, each source node weighted by its patch's area.
 std::vector<int> match_cheapest(const ReebGraph& ga, const ReebGraph& gb, const Eigen::Matrix3d& r,
-                                const std::vector<Vec3>& pa, const std::vector<Vec3>& pb, PairCost& pair_of) {
+                                const std::vector<Vec3>& pa, const std::vector<Vec3>& pb, PairCost& pair_of,
+                                double& mean_cost) {
   std::vector<Vec3> carried(pa.size());
   for (std::size_t k = 0; k < pa.size(); ++k) carried[k] = r * pa[k];
   pair_of.place(std::move(carried), &pb);
   std::vector<int> out(ga.nodes.size(), -1);
+  double sum = 0, total = 0;
   for (std::size_t v = 0; v < ga.nodes.size(); ++v) {
     double best = 1e300;
     for (std::size_t t = 0; t < gb.nodes.size(); ++t)
       if (const double c = pair_of(static_cast<int>(v), static_cast<int>(t)).cost; c < best)
         best = c, out[v] = static_cast<int>(t);
+    if (out[v] >= 0) sum += ga.nodes[v].area * best, total += ga.nodes[v].area;
   }
+  mean_cost = total > 0 ? sum / total : 0.0;
   return out;
-}
-
-// The cheapest targets' mean d under orientation r, each source node weighted by its patch's area.
-double match_mean_cheapest(const ReebGraph& ga, const ReebGraph& gb, const Eigen::Matrix3d& r,
-                           const std::vector<Vec3>& pa, const std::vector<Vec3>& pb, PairCost& pair_of) {
-  const std::vector<int> cheapest = match_cheapest(ga, gb, r, pa, pb, pair_of);
-  double sum = 0, total = 0;
-  for (std::size_t k = 0; k < ga.nodes.size(); ++k) {
-    if (cheapest[k] < 0) continue;
-    sum += ga.nodes[k].area * pair_of(static_cast<int>(k), cheapest[k]).cost;
-    total += ga.nodes[k].area;
-  }
-  return total > 0 ? sum / total : 0.0;
 }
 
 }  // namespace
@@ -384,12 +376,13 @@ Matching match_graphs(const ReebGraph& ga, const ReebGraph& gb, const MatchOptio
       }
       mr.orientation = r;
       mr.oriented = true;
+      double cheapest_cost = 0;
+      mr.cheapest = match_cheapest(ga, gb, r, pa, pb, pair_of, cheapest_cost);
       double score = match_mean_cost(ga, mr);
-      if (o.rank_cheapest) score = 0.5 * (score + match_mean_cheapest(ga, gb, r, pa, pb, pair_of));
+      if (o.rank_cheapest) score = 0.5 * (score + cheapest_cost);
       if (score < best_score) best_score = score, best = std::move(mr);
     }
     m = std::move(best);
-    m.cheapest = match_cheapest(ga, gb, m.orientation, pa, pb, pair_of);
   }
   m.ms = ms_since(t0);
   return m;
