@@ -81,7 +81,7 @@ std::optional<Descriptor> DescriptorCache::load(std::uint64_t key, int num_verti
   if (!get_value(data, pos, version) || version != kCacheFormatVersion) return reject("another format version");
   if (!get_value(data, pos, stored_key) || stored_key != key) return reject("another key");
   if (!get_value(data, pos, rows) || !get_value(data, pos, cols) || !get_value(data, pos, area) ||
-      rows != num_vertices || cols < 0 || static_cast<std::size_t>(cols) > (data.size() - pos) / 4) {
+      rows != num_vertices || rows < 0 || cols < 0 || static_cast<std::size_t>(cols) > (data.size() - pos) / 4) {
     return reject("wrong size");
   }
   Descriptor d;
