@@ -108,8 +108,11 @@ const Registration query_case{
       const select::QueryIndex source_index(*human);
       const std::vector<int> sel = brush(mesh, 16.0);
       const select::Ellipsoid e = select::fit_ellipsoid(mesh, source_index.descriptor(s), sel);
-      const select::Painted painted = select::painted_region(mesh, source_index.descriptor(s), sel);
-      const select::AnswerOptions sized;  // the default answer: regions of the painted share
+      // The default answer: regions of the painted share, ranked with the placement prior.
+      const select::AnswerOptions sized;
+      const select::Painted painted = select::painted_region(mesh, source_index.descriptor(s), sel, true);
+      select::AnswerOptions unplaced;
+      unplaced.placement_weight = 0.0;
       const select::AnswerOptions paper{select::Extent::Ellipsoid};
       for (long target : {long{human->total_labeled_vertices()}, 200000L, 1000000L}) {
         semantic::Database db;
@@ -130,6 +133,7 @@ const Registration query_case{
           found = 0;
           for (const auto& r : index.query(e, painted, sized)) found += r.selected.size();
         });
+        const Timing no_placement = measure(ctx.repeats, [&] { (void)index.query(e, painted, unplaced); });
         const double with = median_ms(ctx.repeats, [&] {
           found_paper = 0;
           for (const auto& r : index.query(e, painted, paper)) found_paper += r.selected.size();
@@ -144,6 +148,9 @@ const Registration query_case{
         r.median_ms = share.wall_ms;
         r.target_ms = total <= 250000 ? kQueryTargetMs : 0.0;  // the goal: 5 ms for a database of about 200k vertices
         r.extra = {{"cpu_ms", share.cpu_ms},
+                   {"placement_weight", sized.placement_weight},
+                   {"no_placement_ms", no_placement.wall_ms},
+                   {"no_placement_cpu_ms", no_placement.cpu_ms},
                    {"retrieved", found},
                    {"ellipsoid_retrieved", found_paper},
                    {"ellipsoid+regions_ms", with},
@@ -164,14 +171,16 @@ const Registration frame_case{
       const Mesh& mesh = *db->entries()[s].mesh;
       const select::QueryIndex index(*db);
       const std::vector<int> sel = brush(mesh, 16.0);
-      // What the window runs after a stroke: fit, the painted share, the sized query with regions.
+      // What the window runs after a stroke: fit, the painted share and placement, the sized query
+      // with regions and the placement prior.
       const Timing with = measure(ctx.repeats, [&] {
         const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
-        (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel), select::AnswerOptions{});
+        (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel, true), select::AnswerOptions{});
       });
       const Timing without = measure(ctx.repeats, [&] {
         const select::Ellipsoid e = select::fit_ellipsoid(mesh, index.descriptor(s), sel);
-        (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel), select::AnswerOptions{}, false);
+        (void)index.query(e, select::painted_region(mesh, index.descriptor(s), sel, true), select::AnswerOptions{},
+                          false);
       });
       Row r;
       r.name = "select/frame/refit+share-requery";

@@ -110,17 +110,20 @@ const Registration store_case{
         const char* name;
         const std::vector<int>* selection;
         select::Extent extent;
+        bool placement;  // the placement prior (the default) or not
       };
-      const QueryCase cases[] = {{"share", &disk, select::Extent::Share},
-                                 {"ellipsoid", &disk, select::Extent::Ellipsoid},
-                                 {"whole-label", &whole, select::Extent::Share}};
+      const QueryCase cases[] = {{"share", &disk, select::Extent::Share, true},
+                                 {"share-no-placement", &disk, select::Extent::Share, false},
+                                 {"ellipsoid", &disk, select::Extent::Ellipsoid, true},
+                                 {"whole-label", &whole, select::Extent::Share, true}};
       for (const QueryCase& c : cases) {
         const std::vector<int>& sel = *c.selection;
         if (sel.empty()) continue;
         const select::Ellipsoid e = select::fit_ellipsoid(mesh, aligned, sel);
-        const select::Painted painted = select::painted_region(mesh, aligned, sel);
         select::AnswerOptions pruned;
         pruned.extent = c.extent;
+        if (!c.placement) pruned.placement_weight = 0.0;
+        const select::Painted painted = select::painted_region(mesh, aligned, sel, pruned.placement_weight > 0.0);
         select::AnswerOptions full = pruned;
         full.prune = false;
         std::size_t found = 0;
@@ -152,6 +155,7 @@ const Registration store_case{
                    {"full_scan_ms", f.wall_ms},
                    {"retrieved", found},
                    {"same_as_full_scan", same},
+                   {"placement_weight", pruned.placement_weight},
                    {"whole_labels", painted.whole_labels}};
         rows.push_back(r);
       }

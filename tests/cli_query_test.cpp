@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <initializer_list>
 
 #include "core/mesh/io.hpp"
@@ -167,6 +168,55 @@ TEST(CliQuery, AnswersAreSizedLikeThePaintedShare) {
   const auto bad = run_graft("query --db " + q(db) + " --mesh " + q(db / "m0.off") + " --selection " +
                              q(db / "top.txt") + " --method heat --cache-dir " + q(db / "cache") + " --scale 0");
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
+}
+
+// The placement prior is the default answer's, and the JSON says where it ranked: the store's
+// answers (the default path) are the in-memory index's (`--no-cache`) with it, vertex for vertex;
+// `--placement-weight 0` turns it off and says so; a negative weight is refused by name.
+TEST(CliQuery, ThePlacementPriorIsTheDefaultOnBothPathsAndSaysSo) {
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
+  const fs::path db = GRAFT_DEFAULT_DB;
+  const fs::path dir = test::temp_dir("cli_query_placement");
+  const fs::path mesh = db / "biped" / "biped_00_lo.off";
+  const Mesh m = load_mesh(mesh);
+  // Two rings around a torso vertex: a disk, not a whole label (whole labels need no prior).
+  std::vector<int> disk{m.label_vertices(m.labels().find("torso"))[0]};
+  for (int ring = 0; ring < 2; ++ring) {
+    std::vector<int> next = disk;
+    for (int v : disk) {
+      for (auto w : m.tri().vv_range(TriMesh::VertexHandle(v))) next.push_back(w.idx());
+    }
+    std::sort(next.begin(), next.end());
+    next.erase(std::unique(next.begin(), next.end()), next.end());
+    disk = next;
+  }
+  save_selection(disk, dir / "disk.txt");
+  auto query = [&](const std::string& extra, const std::string& out) {
+    const auto r = run_graft("query --db " + q(db) + " --mesh " + q(mesh) + " --selection " + q(dir / "disk.txt") +
+                             " --method heat --cache-dir " + q(dir / "cache") + " --json " + q(dir / out) + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(test::read_file(dir / out));
+  };
+  const auto stored = query("", "stored.json");
+  EXPECT_EQ(stored["placement"]["weight"], 2.0);
+  EXPECT_EQ(stored["placement"]["cap"], 0.1);
+  EXPECT_EQ(stored["placement"]["from"], "part");
+  EXPECT_TRUE(stored["placement"]["applied"].get<bool>());
+  // The seven other bipeds; a quadruped shares two labels with a biped (head, torso), too few to
+  // lay one frame on the other.
+  EXPECT_EQ(stored["placement"]["meshes"], 7);
+  const auto memory = query(" --no-cache", "memory.json");
+  EXPECT_EQ(memory["placement"], stored["placement"]);
+  EXPECT_EQ(memory["results"], stored["results"]);
+  EXPECT_EQ(memory["ranked"], stored["ranked"]);
+  const auto off = query(" --placement-weight 0", "off.json");
+  EXPECT_FALSE(off["placement"]["applied"].get<bool>());
+  EXPECT_EQ(off["placement"]["meshes"], 0);
+  EXPECT_NE(off["results"], stored["results"]) << "the prior changed no answer";
+  const auto bad = run_graft("query --db " + q(db) + " --mesh " + q(mesh) + " --selection " + q(dir / "disk.txt") +
+                             " --method heat --cache-dir " + q(dir / "cache") + " --placement-weight -1");
+  EXPECT_EQ(bad.exit_code, 1) << bad.err;
+  EXPECT_NE(bad.err.find("--placement-weight must be 0 or more"), std::string::npos) << bad.err;
 }
 
 // A selection on labels no database mesh has: the answer says so and retrieves nothing there.

@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 #include <limits>
 
+#include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
 #include "core/select/brush.hpp"
 #include "core/select/placement.hpp"
@@ -106,5 +110,124 @@ TEST(SelectPlacement, TooFewSharedLabelsMeanNoPrior) {
   EXPECT_EQ(map_placement(painted, target, PlacementFrom::Mesh).size(), 1u);
 }
 
+// The chest and the back of a human, told apart by the mesh's own landmarks, independently of
+// the placement frame: up from the feet to the head, front from the ankles to the feet (toes
+// point forward), levels measured from the torso's centroid towards the neck (the head's border).
+struct HumanAxes {
+  Eigen::Vector3d up, front, torso, neck;
+};
+
+Eigen::Vector3d placement_test_point(const Mesh& m, int v) {
+  const auto& p = m.tri().point(TriMesh::VertexHandle(v));
+  return {p[0], p[1], p[2]};
+}
+
+Eigen::Vector3d placement_test_mean(const Mesh& m, const std::vector<int>& vs) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int v : vs) c += placement_test_point(m, v);
+  return c / std::max<double>(1.0, static_cast<double>(vs.size()));
+}
+
+std::vector<int> placement_test_label(const Mesh& m, const char* name) {
+  const int k = m.labels().find(name);
+  return k == Labels::kNone ? std::vector<int>{} : m.label_vertices(k);
+}
+
+HumanAxes human_axes(const Mesh& m) {
+  const std::vector<int> foot = placement_test_label(m, "foot"), leg = placement_test_label(m, "lowerleg");
+  const std::vector<int> head = placement_test_label(m, "head"), torso = placement_test_label(m, "torso");
+  std::vector<int> ankle, neck;
+  std::set_intersection(foot.begin(), foot.end(), leg.begin(), leg.end(), std::back_inserter(ankle));
+  std::set_intersection(head.begin(), head.end(), torso.begin(), torso.end(), std::back_inserter(neck));
+  HumanAxes a;
+  a.up = (placement_test_mean(m, head) - placement_test_mean(m, foot)).normalized();
+  const Eigen::Vector3d toes = placement_test_mean(m, foot) - placement_test_mean(m, ankle);
+  a.front = (toes - toes.dot(a.up) * a.up).normalized();
+  a.torso = placement_test_mean(m, torso);
+  a.neck = placement_test_mean(m, neck);
+  return a;
+}
+
+// Where `at` lies between the back (0) and the front (1) of the torso, at its own level: among
+// the torso's vertices within a tenth of the centroid-to-neck height of that level.
+double front_of_torso(const Mesh& m, const HumanAxes& a, const Eigen::Vector3d& at) {
+  const double slab = 0.1 * (a.neck - a.torso).dot(a.up);
+  const double level = (at - a.torso).dot(a.up);
+  double back = std::numeric_limits<double>::infinity(), front = -back;
+  for (int v : placement_test_label(m, "torso")) {
+    const Eigen::Vector3d y = placement_test_point(m, v) - a.torso;
+    if (std::abs(y.dot(a.up) - level) > slab) continue;
+    back = std::min(back, y.dot(a.front));
+    front = std::max(front, y.dot(a.front));
+  }
+  return ((at - a.torso).dot(a.front) - back) / std::max(front - back, 1e-12);
+}
+
+// A disk on the chest of one PSB human (its torso's front-most vertex half-way up from the
+// torso's centroid to the neck, radius 0.08 of the bounding diagonal) queried on the nine other
+// humans: with the placement prior (the default) the deepest answer region's area centroid lies
+// off the back quarter of the torso on every one of them. The label distances alone see the chest
+// and the back alike: without the prior (measured when this was written) the answers on 11 and 19
+// lie on the back (0.13 and 0.14 of the way from back to front; 0.90 and 0.79 with the prior),
+// 4 of 9 on the back half (1 of 9 with the prior: 9, the side below the armpit, 0.37).
+TEST(SelectPlacement, AChestDiskRetrievesTheChestNotTheBackOnOtherPsbHumans) {
+  const fs::path psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data in ../shared";
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_placement_psb_cache");
+  semantic::Database db;
+  for (const char* name : {"1", "3", "5", "7", "9", "11", "13", "15", "17", "19"}) {
+    db.add(std::make_shared<Mesh>(load_mesh(psb / "Human" / (std::string(name) + ".off"))), opt);
+  }
+  const QueryIndex index(db);
+  const Mesh& source = *db.entries()[0].mesh;
+  const HumanAxes sa = human_axes(source);
+  int chest = -1;
+  double most = -std::numeric_limits<double>::infinity();
+  for (int v : placement_test_label(source, "torso")) {
+    const Eigen::Vector3d x = placement_test_point(source, v) - sa.torso;
+    const double level = x.dot(sa.up) / std::max((sa.neck - sa.torso).dot(sa.up), 1e-12);
+    if (level < 0.35 || level > 0.65 || x.dot(sa.front) <= most) continue;
+    most = x.dot(sa.front);
+    chest = v;
+  }
+  ASSERT_GE(chest, 0);
+  EXPECT_GT(front_of_torso(source, sa, placement_test_point(source, chest)), 0.99);
+  SurfacePoint c;
+  const auto fh = *source.tri().vf_range(TriMesh::VertexHandle(chest)).begin();
+  c.face = fh.idx();
+  int corner = 0;
+  for (auto vh : source.tri().fv_range(fh)) c.bary[corner++] = vh.idx() == chest ? 1.0 : 0.0;
+  Eigen::Vector3d lo = placement_test_point(source, 0), hi = lo;
+  for (int v = 0; v < source.num_vertices(); ++v) {
+    lo = lo.cwiseMin(placement_test_point(source, v));
+    hi = hi.cwiseMax(placement_test_point(source, v));
+  }
+  const std::vector<int> disk = brush_disk(source, c, 0.08 * (hi - lo).norm());
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(0), disk);
+  const Painted painted = painted_region(source, index.descriptor(0), disk, true);
+  ASSERT_TRUE(painted.placement.valid);
+  const AnswerOptions o;  // the default: with the prior
+  ASSERT_GT(o.placement_weight, 0.0);
+  for (const auto& r : index.query(e, painted, o)) {
+    if (r.entry == 0) continue;
+    const Mesh& target = *db.entries()[static_cast<std::size_t>(r.entry)].mesh;
+    ASSERT_FALSE(r.regions.empty()) << target.origin;
+    EXPECT_TRUE(r.placement) << target.origin;
+    // The deepest region: the one the ranked list puts first among regions of the same size.
+    const auto best = std::min_element(r.regions.begin(), r.regions.end(),
+                                       [](const Region& a, const Region& b) { return a.mean_q < b.mean_q; });
+    const std::vector<double> area = vertex_areas(target);
+    Eigen::Vector3d at = Eigen::Vector3d::Zero();
+    double total = 0.0;
+    for (int v : best->vertices) {
+      at += area[static_cast<std::size_t>(v)] * placement_test_point(target, v);
+      total += area[static_cast<std::size_t>(v)];
+    }
+    EXPECT_GT(front_of_torso(target, human_axes(target), at / total), 0.25)
+        << target.origin << ": the chest's answer lies on the back";
+  }
+}
 }  // namespace
 }  // namespace graft::select

@@ -89,6 +89,7 @@ void expect_same_results(const std::vector<select::MeshResult>& a, const std::ve
     EXPECT_EQ(a[i].entry, b[i].entry) << what;
     EXPECT_EQ(a[i].vertex_count, b[i].vertex_count) << what;
     EXPECT_EQ(a[i].rejected, b[i].rejected) << what << " mesh " << i;
+    EXPECT_EQ(a[i].placement, b[i].placement) << what << " mesh " << i;
     EXPECT_EQ(a[i].selected, b[i].selected) << what << " mesh " << i;
     ASSERT_EQ(a[i].regions.size(), b[i].regions.size()) << what << " mesh " << i;
     for (std::size_t r = 0; r < a[i].regions.size(); ++r) {
@@ -128,8 +129,11 @@ void expect_regions_of_the_mesh(const select::QueryIndex& index, const std::vect
 }
 
 // Paints disks (and one whole label) on a few meshes and compares the store's pruned answers with
-// the full scan of an in-memory index, for both answer extents. Returns how many queries ran.
-int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic::Method method, int sources) {
+// the full scan of an in-memory index, for both answer extents, the share extent with the placement
+// prior (the default) and without. Returns how many queries ran; `placed` counts the answers the
+// prior ranked (the comparison would not test it if none were).
+int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic::Method method, int sources,
+                           int* placed) {
   semantic::DatabaseOptions dopt;
   dopt.method = method;
   dopt.cache_dir = cache;
@@ -156,16 +160,22 @@ int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic:
     if (!label.empty()) paintings.push_back(label);
     for (const auto& sel : paintings) {
       const select::Ellipsoid e = select::fit_ellipsoid(mesh, full.descriptor(s), sel);
-      const select::Painted painted = select::painted_region(mesh, full.descriptor(s), sel);
-      for (const auto extent : {select::Extent::Share, select::Extent::Ellipsoid}) {
+      const select::Painted painted = select::painted_region(mesh, full.descriptor(s), sel, true);
+      const std::pair<select::Extent, double> variants[] = {
+          {select::Extent::Share, select::AnswerOptions{}.placement_weight},  // the default prior
+          {select::Extent::Share, 0.0},
+          {select::Extent::Ellipsoid, 0.0}};
+      for (const auto& [extent, weight] : variants) {
         select::AnswerOptions scan;
         scan.extent = extent;
         scan.prune = false;
+        scan.placement_weight = weight;
         select::AnswerOptions pruned = scan;
         pruned.prune = true;
         const auto want = full.query(e, painted, scan);
-        const std::string what = db.entries()[s].path.filename().string() + " " + select::to_string(extent) + " " +
-                                 std::to_string(sel.size()) + " painted";
+        const std::string what = db.entries()[s].path.filename().string() + " " + select::to_string(extent) + " w " +
+                                 std::to_string(weight) + " " + std::to_string(sel.size()) + " painted";
+        for (const auto& r : want) *placed += r.placement ? 1 : 0;
         expect_same_results(want, stored.query(e, painted, pruned), "store, " + what);
         expect_same_results(want, full.query(e, painted, pruned), "in memory, " + what);
         // The sized sweep's occurrences are grown apart and may touch: not components.
@@ -179,7 +189,9 @@ int compare_with_full_scan(const fs::path& dir, const fs::path& cache, geodesic:
 
 TEST(SemanticStore, AnswersLikeTheFullScanOnTheGeneratedDatabase) {
   const fs::path cache = test::temp_dir("store_same_cache");
-  EXPECT_GE(compare_with_full_scan(fs::path(GRAFT_DEFAULT_DB), cache, geodesic::Method::Heat, 4), 16);
+  int placed = 0;
+  EXPECT_GE(compare_with_full_scan(fs::path(GRAFT_DEFAULT_DB), cache, geodesic::Method::Heat, 4, &placed), 24);
+  EXPECT_GT(placed, 0);
 }
 
 TEST(SemanticStore, AnswersLikeTheFullScanOnPsb) {
@@ -203,7 +215,9 @@ TEST(SemanticStore, AnswersLikeTheFullScanOnPsb) {
                     dir / category / (m.stem().string() + "_labels.txt"));
     }
   }
-  EXPECT_GE(compare_with_full_scan(dir, test::temp_dir("store_psb_cache"), geodesic::Method::Heat, 3), 6);
+  int placed = 0;
+  EXPECT_GE(compare_with_full_scan(dir, test::temp_dir("store_psb_cache"), geodesic::Method::Heat, 3, &placed), 9);
+  EXPECT_GT(placed, 0);
 }
 
 TEST(SemanticStore, UpdatesOnlyWhatChanged) {

@@ -39,7 +39,7 @@ struct Args {
   int k_ring = 3;
   std::string protocol = "auto";  // part | subpart | landmarks | auto (subpart when the db has canonical coordinates)
   std::string extent = select::to_string(select::kDefaultExtent);
-  std::string placement_from = select::to_string(select::AnswerOptions{}.placement_from);
+  std::string placement_from;  // add_placement_flags
   select::AnswerOptions answer;
   bool tip_dims = false;            // the older spelling of --extra-dims tips
   std::string extra_dims = "none";  // none | tips | balls | part | part+mesh
@@ -293,10 +293,7 @@ int run_retrieval(const Args& a) {
                      ": no <stem>_canonical.csv beside the meshes (sub-part retrieval needs a generated database)");
   select::AnswerOptions answer = a.answer;
   answer.extent = select::parse_extent(a.extent);
-  answer.placement_from = select::parse_placement_from(a.placement_from);
-  if (!(answer.placement_weight >= 0.0)) throw InputError("--placement-weight must be 0 or more");
-  if (!(answer.placement_floor >= 0.0)) throw InputError("--placement-floor must be 0 or more");
-  if (!(answer.placement_cap >= 0.0)) throw InputError("--placement-cap must be 0 or more");
+  apply_placement_flags(answer, a.placement_from);
   if (!(answer.scale > 0.0)) throw InputError("--scale must be above 0");
   const bool per_radius = subpart || landmarks;
   nlohmann::json out{{"db", a.db},
@@ -398,19 +395,7 @@ const Registration reg{
       r->add_option("--axis-cap", a->answer.axis_cap,
                     "share: longest axis when ranking by q (normalized units; 0 = off)")
           ->capture_default_str();
-      r->add_option("--placement-weight", a->answer.placement_weight,
-                    "share: weight w of the placement prior, q + w |x - p|^2 / s^2 (0 = off)")
-          ->capture_default_str();
-      r->add_option("--placement-floor", a->answer.placement_floor,
-                    "share: s^2 is the painted radius squared plus this squared (normalized units)")
-          ->capture_default_str();
-      r->add_option(
-           "--placement-cap", a->answer.placement_cap,
-           "share: no vertex pays more than at this distance from the placement (normalized units; 0 = no cap)")
-          ->capture_default_str();
-      r->add_option("--placement-from", a->placement_from,
-                    "share: the placement carried as the mesh's centroid (mesh) or relative to its part (part)")
-          ->capture_default_str();
+      add_placement_flags(*r, a->answer, a->placement_from);
       r->add_option("--instance-fraction", a->answer.instance_fraction,
                     "share: size a further occurrence must reach to be kept")
           ->capture_default_str();

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "core/select/query.hpp"
 #include "core/util/error.hpp"
 #include "core/util/text.hpp"
 
@@ -33,6 +34,29 @@ semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std
   o.threads = flags.threads;
   o.progress = stderr_progress(task);
   return o;
+}
+
+void add_placement_flags(CLI::App& cmd, select::AnswerOptions& answer, std::string& from) {
+  from = select::to_string(answer.placement_from);
+  cmd.add_option("--placement-weight", answer.placement_weight,
+                 "share: weight w of the placement prior, q + w |x - p|^2 / s^2 (0 = off)")
+      ->capture_default_str();
+  cmd.add_option("--placement-floor", answer.placement_floor,
+                 "share: s^2 is the painted radius squared plus this squared (normalized units)")
+      ->capture_default_str();
+  cmd.add_option("--placement-cap", answer.placement_cap,
+                 "share: no vertex pays more than at this distance from the placement (normalized units; 0 = no cap)")
+      ->capture_default_str();
+  cmd.add_option("--placement-from", from,
+                 "share: the placement carried as the mesh's centroid (mesh) or relative to its part (part)")
+      ->capture_default_str();
+}
+
+void apply_placement_flags(select::AnswerOptions& answer, const std::string& from) {
+  answer.placement_from = select::parse_placement_from(from);
+  if (!(answer.placement_weight >= 0.0)) throw InputError("--placement-weight must be 0 or more");
+  if (!(answer.placement_floor >= 0.0)) throw InputError("--placement-floor must be 0 or more");
+  if (!(answer.placement_cap >= 0.0)) throw InputError("--placement-cap must be 0 or more");
 }
 
 void warn_about_entries(const semantic::Database& db) {

@@ -7,6 +7,10 @@
 #include "core/semantic/database.hpp"
 #include "core/semantic/store.hpp"
 
+namespace graft::select {
+struct AnswerOptions;
+}
+
 namespace graft::cli {
 
 struct IndexingFlags {
@@ -21,6 +25,12 @@ void add_indexing_flags(CLI::App& cmd, IndexingFlags& flags);
 geodesic::Method parse_method(const std::string& name);
 // The database options the flags describe, with progress on stderr.
 semantic::DatabaseOptions database_options(const IndexingFlags& flags, const std::string& task);
+
+// Adds the placement prior's --placement-weight, --placement-floor, --placement-cap and
+// --placement-from (into `from`) to `cmd`, defaults from `answer` (the product's).
+void add_placement_flags(CLI::App& cmd, select::AnswerOptions& answer, std::string& from);
+// Checks them (InputError naming the flag) and sets answer.placement_from from `from`.
+void apply_placement_flags(select::AnswerOptions& answer, const std::string& from);
 
 // Prints one `warning:` line per broken or unlabeled database entry on stderr.
 void warn_about_entries(const semantic::Database& db);

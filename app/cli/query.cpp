@@ -30,6 +30,8 @@ struct Args {
   double scale = 1.0;
   std::string mode = "semantic";
   std::string function = "geodesic";
+  select::AnswerOptions answer;  // the placement prior's flags (the rest are set from the above)
+  std::string placement_from;
   IndexingFlags flags;
 };
 
@@ -60,9 +62,10 @@ int run(const Args& a) {
   select::FitOptions fit;
   fit.k_ring = a.k_ring;
   fit.energy = select::parse_energy(a.energy);
-  select::AnswerOptions answer;
+  select::AnswerOptions answer = a.answer;
   answer.extent = select::parse_extent(a.extent);
   answer.scale = a.scale;
+  apply_placement_flags(answer, a.placement_from);
 
   // Two ways to the same answer: the store (mapped, nothing rebuilt; the default normalization)
   // or the database opened in memory (another normalization, or --no-cache).
@@ -134,7 +137,8 @@ int run(const Args& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const select::Ellipsoid ellipsoid = select::fit_ellipsoid(*source_mesh, source_descriptor, selection, fit);
   const double fit_ms = ms(t0);
-  const select::Painted painted = select::painted_region(*source_mesh, source_descriptor, selection);
+  const select::Painted painted =
+      select::painted_region(*source_mesh, source_descriptor, selection, answer.placement_weight > 0.0);
   const auto t1 = std::chrono::steady_clock::now();
   const auto results =
       store_index ? store_index->query(ellipsoid, painted, answer) : index->query(ellipsoid, painted, answer);
@@ -161,6 +165,16 @@ int run(const Args& a) {
       {"extent", a.extent},
       {"scale", a.scale},
       {"painted_share", painted.share}};
+  // Whether the placement prior ranked the answers, and on how many other meshes (a mesh that
+  // shares fewer than three labels with the source, or an answer of whole labels, has none).
+  int placed = 0;
+  for (const auto& r : results) placed += r.entry != source && r.placement ? 1 : 0;
+  out["placement"] = {{"weight", answer.placement_weight},
+                      {"floor", answer.placement_floor},
+                      {"cap", answer.placement_cap},
+                      {"from", select::to_string(answer.placement_from)},
+                      {"applied", placed > 0},
+                      {"meshes", placed}};
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : results) {
     // The source added for this query is reported under its own path like any other mesh.
@@ -233,6 +247,7 @@ const Registration reg{
       cmd.add_option("--scale", a->scale, "share: region size times the painted share (below 1 precise, above 1 loose)")
           ->check(CLI::PositiveNumber)
           ->capture_default_str();
+      add_placement_flags(cmd, a->answer, a->placement_from);
       cmd.add_option("--json", a->json, "write the result here (default: stdout)");
       cmd.add_option("--mode", a->mode,
                      "semantic (the ellipsoid; needs labels) or structural (Reeb-graph matching; "

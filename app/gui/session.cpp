@@ -192,7 +192,7 @@ void Session::start_query() {
     const auto t0 = std::chrono::steady_clock::now();
     try {
       out.ellipsoid = select::fit_ellipsoid(*mesh, descriptor, sel);
-      const select::Painted painted = select::painted_region(*mesh, descriptor, sel);
+      const select::Painted painted = select::painted_region(*mesh, descriptor, sel, answer.placement_weight > 0.0);
       out.share = painted.share;
       const auto results = index->query(out.ellipsoid, painted, answer);
       const auto& entries = index->database().entries();

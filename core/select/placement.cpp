@@ -1,12 +1,11 @@
 #include "core/select/placement.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <limits>
 
-#include "core/mesh/mesh.hpp"
-#include "core/mesh/topology.hpp"
 #include "core/util/error.hpp"
 
 namespace graft::select {
@@ -17,99 +16,6 @@ PlacementFrom parse_placement_from(const std::string& name) {
   if (name == "mesh") return PlacementFrom::Mesh;
   if (name == "part") return PlacementFrom::Part;
   throw InputError("unknown placement frame '" + name + "' (use mesh or part)");
-}
-
-namespace {
-
-// A part holds at least this share of its label's area (a stray face or two is no hand).
-constexpr double kPlacementPartShare = 0.1;
-
-int placement_find(std::vector<int>& parent, int v) {
-  while (parent[static_cast<std::size_t>(v)] != v) {
-    parent[static_cast<std::size_t>(v)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
-    v = parent[static_cast<std::size_t>(v)];
-  }
-  return v;
-}
-
-}  // namespace
-
-PlacementFrame placement_frame(const Mesh& mesh, const Eigen::MatrixXd& descriptor, int labels,
-                               Eigen::MatrixX3d* normalized) {
-  const TriMesh& tri = mesh.tri();
-  const int n = mesh.num_vertices();
-  const std::vector<double> area = vertex_areas(mesh);
-  double total = 0.0;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (auto vh : tri.vertices()) {
-    const auto& p = tri.point(vh);
-    const double a = area[static_cast<std::size_t>(vh.idx())];
-    total += a;
-    center += a * Eigen::Vector3d(p[0], p[1], p[2]);
-  }
-  center /= std::max(total, 1e-300);
-  const double scale = 1.0 / std::sqrt(std::max(total, 1e-300));
-  Eigen::MatrixX3d x(n, 3);
-  for (auto vh : tri.vertices()) {
-    const auto& p = tri.point(vh);
-    x.row(vh.idx()) = ((Eigen::Vector3d(p[0], p[1], p[2]) - center) * scale).transpose();
-  }
-  PlacementFrame frame;
-  const int cols = std::min<int>(labels, static_cast<int>(descriptor.cols()));
-  frame.label.assign(static_cast<std::size_t>(std::max(labels, 0)), PlacedPart{});
-  frame.parts.assign(static_cast<std::size_t>(std::max(labels, 0)), {});
-  std::vector<int> parent(static_cast<std::size_t>(n));
-  struct Face {
-    int corner[3];
-    double area;
-    Eigen::Vector3d centroid;
-  };
-  std::vector<Face> faces;
-  faces.reserve(static_cast<std::size_t>(mesh.num_faces()));
-  for (auto fh : tri.faces()) {
-    Face f{};
-    int k = 0;
-    for (auto vh : tri.fv_range(fh)) f.corner[k++] = vh.idx();
-    f.area = tri.calc_face_area(fh) * scale * scale;
-    f.centroid = (x.row(f.corner[0]) + x.row(f.corner[1]) + x.row(f.corner[2])).transpose() / 3.0;
-    faces.push_back(f);
-  }
-  std::vector<PlacedPart> sums(static_cast<std::size_t>(n));
-  for (int l = 0; l < cols; ++l) {
-    std::iota(parent.begin(), parent.end(), 0);
-    PlacedPart whole;
-    std::vector<int> used;
-    for (const Face& f : faces) {
-      if (descriptor(f.corner[0], l) > 0.0 || descriptor(f.corner[1], l) > 0.0 || descriptor(f.corner[2], l) > 0.0)
-        continue;
-      whole.area += f.area;
-      whole.centroid += f.area * f.centroid;
-      for (int c = 1; c < 3; ++c) {
-        const int a = placement_find(parent, f.corner[0]), b = placement_find(parent, f.corner[c]);
-        if (a != b) parent[static_cast<std::size_t>(a)] = b;
-      }
-    }
-    if (!(whole.area > 0.0)) continue;
-    whole.centroid /= whole.area;
-    frame.label[static_cast<std::size_t>(l)] = whole;
-    for (const Face& f : faces) {
-      if (descriptor(f.corner[0], l) > 0.0 || descriptor(f.corner[1], l) > 0.0 || descriptor(f.corner[2], l) > 0.0)
-        continue;
-      PlacedPart& s = sums[static_cast<std::size_t>(placement_find(parent, f.corner[0]))];
-      if (s.area == 0.0) used.push_back(placement_find(parent, f.corner[0]));
-      s.area += f.area;
-      s.centroid += f.area * f.centroid;
-    }
-    auto& parts = frame.parts[static_cast<std::size_t>(l)];
-    for (int r : used) {
-      PlacedPart& s = sums[static_cast<std::size_t>(r)];
-      if (s.area >= kPlacementPartShare * whole.area) parts.push_back({s.centroid / s.area, s.area});
-      s = PlacedPart{};
-    }
-    std::sort(parts.begin(), parts.end(), [](const PlacedPart& a, const PlacedPart& b) { return a.area > b.area; });
-  }
-  if (normalized) *normalized = std::move(x);
-  return frame;
 }
 
 namespace {
@@ -150,6 +56,38 @@ PlacementFit placement_procrustes(const PlacementPoints& pts) {
   return fit;
 }
 
+// The weighted sums of a set of point pairs that the residual of their best orthogonal fit
+// depends on.
+struct PlacementSums {
+  double w = 0.0, squares = 0.0;  // sum of w, of w (|s|^2 + |t|^2)
+  Eigen::Vector3d s = Eigen::Vector3d::Zero(), t = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d st = Eigen::Matrix3d::Zero();  // sum of w s t^T
+
+  void add(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double weight) {
+    w += weight;
+    squares += weight * (a.squaredNorm() + b.squaredNorm());
+    s += weight * a;
+    t += weight * b;
+    st += weight * a * b.transpose();
+  }
+  void add(const PlacementSums& o) {
+    w += o.w;
+    squares += o.squares;
+    s += o.s;
+    t += o.t;
+    st += o.st;
+  }
+  double residual() const {
+    const double total = std::max(w, 1e-300);
+    const Eigen::Matrix3d h = st - s * t.transpose() / total;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(h.transpose() * h, Eigen::EigenvaluesOnly);
+    double singular = 0.0;
+    for (int i = 0; i < 3; ++i) singular += std::sqrt(std::max(eig.eigenvalues()[i], 0.0));
+    return squares - (s.squaredNorm() + t.squaredNorm()) / total - 2.0 * singular;
+  }
+};
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> map_placement(const PaintedPlacement& painted, const PlacementFrame& target,
@@ -189,15 +127,39 @@ std::vector<Eigen::Vector3d> map_placement(const PaintedPlacement& painted, cons
     }
     return pts;
   };
-  PlacementFit best;
-  bool any = false;
-  const unsigned combos = 1u << pairs.size();
-  for (unsigned s = 0; s < combos; ++s) {
-    PlacementFit f = placement_procrustes(points_for(s));
-    f.swapped = s;
-    if (!any || f.residual < best.residual) best = f;
-    any = true;
+  // The assignment of least residual, found from each point's weighted sums alone (a query
+  // maps the placement onto every mesh, and a biped's six pairs make 64 assignments): the
+  // residual of the best orthogonal fit is the points' spread about their weighted means minus
+  // twice the sum of the singular values of their cross-covariance (Schoenemann 1966), and the
+  // singular values are the square roots of the eigenvalues of H^T H (a closed-form 3 x 3
+  // solve). The chosen assignment is then fitted point by point.
+  PlacementSums base_sums;
+  for (std::size_t i = 0; i < base.weight.size(); ++i) base_sums.add(base.source[i], base.target[i], base.weight[i]);
+  std::vector<PlacementSums> pair_sums(2 * pairs.size());  // [2k + crosswise]
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto l = static_cast<std::size_t>(pairs[k]);
+    for (int cross = 0; cross < 2; ++cross) {
+      for (std::size_t i = 0; i < 2; ++i) {
+        const PlacedPart& a = source.parts[l][i];
+        const PlacedPart& b = target.parts[l][cross ? 1 - i : i];
+        pair_sums[2 * k + static_cast<std::size_t>(cross)].add(a.centroid, b.centroid, std::min(a.area, b.area));
+      }
+    }
   }
+  unsigned chosen = 0;
+  double least = std::numeric_limits<double>::infinity();
+  const unsigned combos = 1u << pairs.size();
+  for (unsigned c = 0; c < combos; ++c) {
+    PlacementSums sum = base_sums;
+    for (std::size_t k = 0; k < pairs.size(); ++k) sum.add(pair_sums[2 * k + ((c >> k) & 1u)]);
+    const double r = sum.residual();
+    if (r < least) {
+      least = r;
+      chosen = c;
+    }
+  }
+  PlacementFit best = placement_procrustes(points_for(chosen));
+  best.swapped = chosen;
   // Collinear correspondences leave a rotation about their line free: no prior.
   if (!(best.singular[0] > 0.0) || best.singular[1] < 1e-6 * best.singular[0]) return {};
   std::vector<PlacementFit> fits{best};

@@ -10,29 +10,14 @@
 #include <string>
 #include <vector>
 
-namespace graft {
-class Mesh;
-}
+#include "core/semantic/placement_frame.hpp"
 
 namespace graft::select {
 
-struct PlacedPart {
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // normalized coordinates (placement_frame)
-  double area = 0.0;                                   // over the mesh's area
-};
-
-// One mesh's labels in normalized coordinates (minus the mesh's area centroid, over the square
-// root of its area), per label-space column: the label's faces (d_l = 0 at their three corners)
-// as a whole, and their connected parts that hold a tenth of the label's area or more, largest
-// first. A column the mesh lacks has area 0 and no parts.
-struct PlacementFrame {
-  std::vector<PlacedPart> label;
-  std::vector<std::vector<PlacedPart>> parts;
-};
-// `descriptor`: the mesh's label distances in the label space (its first `labels` columns are
-// read). With `normalized`, the vertices' normalized coordinates (n x 3) too.
-PlacementFrame placement_frame(const Mesh& mesh, const Eigen::MatrixXd& descriptor, int labels,
-                               Eigen::MatrixX3d* normalized = nullptr);
+// The frame of each mesh (semantic::placement_frame, which the store keeps too).
+using semantic::PlacedPart;
+using semantic::placement_frame;
+using semantic::PlacementFrame;
 
 // Where a painted region sits: its area centroid (normalized), the label holding most of its
 // painted area and the part of it nearest that centroid, the radius of a disk of its area.

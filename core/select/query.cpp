@@ -457,6 +457,13 @@ QueryIndex::QueryIndex(const semantic::Database& db, semantic::Normalization nor
       p.position.row(k) = x.row(p.cluster_vertices[static_cast<std::size_t>(k)]).cast<float>();
     view.frame = &p.frame;
     for (int i = 0; i < 3; ++i) view.position[i] = p.position.col(i).data();
+    p.position_lo.resize(3 * static_cast<std::size_t>(view.clusters));
+    p.position_hi.resize(3 * static_cast<std::size_t>(view.clusters));
+    semantic::position_boxes(view.position, static_cast<int>(n), p.position_lo.data(), p.position_hi.data());
+    for (int i = 0; i < 3; ++i) {
+      view.position_lo[i] = p.position_lo.data() + i * view.clusters;
+      view.position_hi[i] = p.position_hi.data() + i * view.clusters;
+    }
   });
 }
 
@@ -591,8 +598,9 @@ std::vector<int> donor_region(const QueryIndex& index, int source, const std::ve
   const auto t0 = std::chrono::steady_clock::now();
   const Ellipsoid ellipsoid = fit_ellipsoid(mesh, index.descriptor(source), selection, fit);
   const auto t1 = std::chrono::steady_clock::now();
-  const Painted painted = painted_region(mesh, index.descriptor(source), selection);
-  auto answer = index.query_one(ellipsoid, goal, painted, AnswerOptions{});
+  const AnswerOptions options;
+  const Painted painted = painted_region(mesh, index.descriptor(source), selection, options.placement_weight > 0.0);
+  auto answer = index.query_one(ellipsoid, goal, painted, options);
   std::sort(answer.regions.begin(), answer.regions.end(),
             [](const auto& x, const auto& y) { return x.mean_q < y.mean_q; });
   std::vector<int> region;
@@ -633,7 +641,11 @@ int StoreIndex::add(const Mesh& mesh, const semantic::Descriptor& descriptor) {
 
 void StoreIndex::rebuild_views() {
   views_.clear();
+  frames_.clear();
   const std::size_t dims = label_space_.size();
+  std::size_t labeled = 0;
+  for (const semantic::StoredMesh* m : meshes_) labeled += m && m->labeled() ? 1 : 0;
+  frames_.reserve(labeled);  // the views point into it
   for (std::size_t i = 0; i < meshes_.size(); ++i) {
     const semantic::StoredMesh* m = meshes_[i];
     if (!m || !m->labeled()) continue;
@@ -650,9 +662,19 @@ void StoreIndex::rebuild_views() {
     v.present.assign(dims, 0);
     v.lo.assign(dims, static_cast<double>(m->far));
     v.hi.assign(dims, static_cast<double>(m->far));
+    // The stored frame per label, into the label space (a column the mesh lacks: no area, no
+    // parts, as placement_frame leaves it).
+    PlacementFrame& frame = frames_.emplace_back();
+    frame.label.assign(dims, PlacedPart{});
+    frame.parts.assign(dims, {});
+    const double* part = m->frame_part;
     for (std::size_t l = 0; l < m->labels.size(); ++l) {
       const auto it = std::lower_bound(label_space_.begin(), label_space_.end(), m->labels[l]);
       const std::size_t d = static_cast<std::size_t>(it - label_space_.begin());
+      const double* whole = m->frame_label + 4 * l;
+      frame.label[d] = PlacedPart{Eigen::Vector3d(whole[0], whole[1], whole[2]), whole[3]};
+      for (std::uint32_t k = 0; k < m->frame_part_count[l]; ++k, part += 4)
+        frame.parts[d].push_back(PlacedPart{Eigen::Vector3d(part[0], part[1], part[2]), part[3]});
       v.column[d] = m->values + l * static_cast<std::size_t>(m->num_vertices);
       v.cluster_lo[d] = m->cluster_lo + l * static_cast<std::size_t>(m->num_clusters);
       v.cluster_hi[d] = m->cluster_hi + l * static_cast<std::size_t>(m->num_clusters);
@@ -664,6 +686,12 @@ void StoreIndex::rebuild_views() {
     v.total_area = m->total_area;
     v.adjacency_offset = m->adjacency_offset;
     v.adjacency = m->adjacency;
+    v.frame = &frame;
+    for (std::size_t i = 0; i < 3; ++i) {
+      v.position[i] = m->position + i * static_cast<std::size_t>(m->num_vertices);
+      v.position_lo[i] = m->position_lo + i * static_cast<std::size_t>(m->num_clusters);
+      v.position_hi[i] = m->position_hi + i * static_cast<std::size_t>(m->num_clusters);
+    }
     views_.push_back(std::move(v));
   }
 }

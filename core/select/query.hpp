@@ -24,6 +24,7 @@ struct MeshResult {
   std::vector<int> selected;    // every retrieved vertex, sorted
   std::vector<Region> regions;  // connected components of `selected`, largest first
   bool rejected = false;        // nothing retrieved: outside the ellipsoid, or the mesh lacks the meaning
+  bool placement = false;       // the placement prior ranked this mesh's answer (AnswerOptions)
 };
 
 // What the query knows of the painted region besides its ellipsoid: how much of its mesh it
@@ -84,12 +85,15 @@ struct AnswerOptions {
   // Share only: the placement prior (core/select/placement.hpp). Each target vertex is ranked by
   // q + w |x - p|^2 / s^2, x its normalized position, p the painted placement mapped onto the
   // target (the nearer of the mapped points), s^2 the painted radius squared plus the floor
-  // squared (normalized units). 0 = off; meshes without a frame (a store's) get no prior.
-  double placement_weight = 0.0;
+  // squared (normalized units). 0 = off; a mesh that shares fewer than three labels with the
+  // painting's gets no prior (map_placement).
+  // The default (w = 2, cap 0.1, the part frame) was chosen on PSB Human + FourLeg and the
+  // generated database (docs/RETRIEVAL.md).
+  double placement_weight = 2.0;
   double placement_floor = 0.0;
   // No vertex pays more than w cap^2 / s^2 (0 = no cap): far places all pay alike, so that the
   // prior tells near from far without ranking the far ones.
-  double placement_cap = 0.0;
+  double placement_cap = 0.1;
   PlacementFrom placement_from = PlacementFrom::Part;
 };
 
@@ -148,9 +152,12 @@ struct MeshView {
   const int* adjacency_offset = nullptr;
   const int* adjacency = nullptr;
   // For the placement prior (null: none): the mesh's label frame and its normalized vertex
-  // positions, x, y and z by slot.
+  // positions, x, y and z by slot, with each block's box per axis (semantic::position_boxes),
+  // which bounds the prior over a block without reading its positions.
   const PlacementFrame* frame = nullptr;
   const float* position[3] = {nullptr, nullptr, nullptr};
+  const float* position_lo[3] = {nullptr, nullptr, nullptr};
+  const float* position_hi[3] = {nullptr, nullptr, nullptr};
 };
 
 // Every labeled mesh of a database prepared for fast queries: descriptors laid out in the
@@ -247,6 +254,7 @@ class QueryIndex {
     std::vector<int> adjacency_offset, adjacency;  // slot -> neighbouring slots (CSR), for sized regions
     PlacementFrame frame;                          // the placement prior's
     Eigen::MatrixX3f position;                     // normalized, by slot
+    std::vector<float> position_lo, position_hi;   // 3 x clusters
     MeshView view;                                 // over the arrays above
   };
   MeshResult result_of(const Prepared& p, const Ellipsoid& e, const Painted& painted, const AnswerOptions& options,
@@ -292,6 +300,7 @@ class StoreIndex {
   std::vector<std::unique_ptr<semantic::StoredMesh>> added_meshes_;
   std::vector<std::string> label_space_;
   std::vector<MeshView> views_;
+  std::vector<PlacementFrame> frames_;  // per view: its stored frame laid into the label space
 };
 
 // The donor of a swap: a selection painted on database entry `source` queried on entry `goal`,

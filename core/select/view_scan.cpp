@@ -43,29 +43,36 @@ ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent) 
 }
 
 void add_placement(const MeshView& p, ScanTerms& t, const Painted& painted, const AnswerOptions& o) {
-  if (!(o.placement_weight > 0.0) || !painted.placement.valid || !p.frame || !p.position[0]) return;
+  if (!(o.placement_weight > 0.0) || !painted.placement.valid || !p.frame || !p.position[0] || !p.position_lo[0])
+    return;
   const std::vector<Eigen::Vector3d> at = map_placement(painted.placement, *p.frame, o.placement_from);
   if (at.empty()) return;
   const double s2 = painted.placement.radius * painted.placement.radius + o.placement_floor * o.placement_floor;
-  const auto w = static_cast<float>(o.placement_weight / std::max(s2, 1e-300));
-  const float cap2 = o.placement_cap > 0.0 ? static_cast<float>(o.placement_cap * o.placement_cap)
-                                           : std::numeric_limits<float>::infinity();
-  t.extra.resize(static_cast<std::size_t>(p.n));
-  for (long k = 0; k < p.n; ++k) {
-    float best = std::numeric_limits<float>::infinity();
-    for (const Eigen::Vector3d& c : at) {
-      const float dx = p.position[0][k] - static_cast<float>(c.x());
-      const float dy = p.position[1][k] - static_cast<float>(c.y());
-      const float dz = p.position[2][k] - static_cast<float>(c.z());
-      best = std::min(best, dx * dx + dy * dy + dz * dz);
-    }
-    t.extra[static_cast<std::size_t>(k)] = w * std::min(best, cap2);
+  t.place_weight = static_cast<float>(o.placement_weight / std::max(s2, 1e-300));
+  t.place_cap2 = o.placement_cap > 0.0 ? static_cast<float>(o.placement_cap * o.placement_cap)
+                                       : std::numeric_limits<float>::infinity();
+  for (const Eigen::Vector3d& c : at) {
+    for (int i = 0; i < 3; ++i) t.places.push_back(static_cast<float>(c[i]));
   }
-  constexpr long kBlock = semantic::kStoreClusterSize;
-  t.extra_floor.assign(static_cast<std::size_t>((p.n + kBlock - 1) / kBlock), std::numeric_limits<double>::infinity());
-  for (long k = 0; k < p.n; ++k) {
-    double& f = t.extra_floor[static_cast<std::size_t>(k / kBlock)];
-    f = std::min(f, static_cast<double>(t.extra[static_cast<std::size_t>(k)]));
+  // Each block's bound: the squared distance from the nearest place to the block's box, in
+  // double (at most the float distance of any of its slots but for the float's rounding, which
+  // the floors' relative margin covers).
+  const long blocks = (p.n + semantic::kStoreClusterSize - 1) / semantic::kStoreClusterSize;
+  t.extra_floor.assign(static_cast<std::size_t>(blocks), 0.0);
+  const double w = t.place_weight, cap2 = t.place_cap2;
+  for (long b = 0; b < blocks; ++b) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c + 2 < t.places.size(); c += 3) {
+      double d2 = 0.0;
+      for (int i = 0; i < 3; ++i) {
+        const double x = t.places[c + static_cast<std::size_t>(i)];
+        const double d =
+            std::clamp(x, static_cast<double>(p.position_lo[i][b]), static_cast<double>(p.position_hi[i][b])) - x;
+        d2 += d * d;
+      }
+      best = std::min(best, d2);
+    }
+    t.extra_floor[static_cast<std::size_t>(b)] = w * std::min(best, cap2);
   }
 }
 
@@ -97,7 +104,7 @@ double view_slot_q(const MeshView& p, const ScanTerms& t, int slot) {
     const double d = static_cast<double>(col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
-  if (!t.extra.empty()) q += t.extra[static_cast<std::size_t>(slot)];
+  q += placement_term(p, t, slot);
   return q;
 }
 
@@ -134,9 +141,8 @@ void block_q(const MeshView& p, const ScanTerms& t, long b, long len, float* q) 
       for (long j = 0; j < len; ++j) q[j] += d * d * w;
     }
   }
-  if (!t.extra.empty()) {
-    const float* x = t.extra.data() + b;
-    for (long j = 0; j < len; ++j) q[j] += x[j];
+  if (!t.places.empty()) {
+    for (long j = 0; j < len; ++j) q[j] += placement_term(p, t, b + j);
   }
 }
 
@@ -148,7 +154,7 @@ float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
     const float d = (col ? col[slot] : p.far) - t.center[k];
     q += d * d * t.inv2[k];
   }
-  if (!t.extra.empty()) q += t.extra[static_cast<std::size_t>(slot)];
+  q += placement_term(p, t, slot);
   return q;
 }
 
@@ -751,6 +757,7 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       return r;
     }
     add_placement(p, t, painted, options);
+    r.placement = !t.places.empty();
     groups = view_sized_groups(p, t, painted, options, options.prune);
     // The groups are sorted and disjoint: merged, not sorted again.
     std::size_t total = 0;

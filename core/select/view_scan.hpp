@@ -1,7 +1,9 @@
 #pragma once
 // The scan of one mesh's prepared arrays (MeshView) by an ellipsoid, shared by QueryIndex (an
 // in-memory database) and StoreIndex (the memory-mapped store): core/select/query.cpp.
+#include <algorithm>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "core/select/query.hpp"
@@ -12,11 +14,26 @@ namespace graft::select::view_scan {
 struct ScanTerms {
   std::vector<int> dims;
   std::vector<float> center, inv2;
-  // The placement prior (empty: none): a term added to every slot's q, and its least value per
-  // block of kStoreClusterSize slots (the blocks' bounds stay bounds).
-  std::vector<float> extra;
+  // The placement prior (places empty: none): w min(|x - p|^2, cap2) added to a slot's q, p the
+  // nearest of `places` (float x, y, z each), computed where q is (placement_term), and its
+  // least value over each block's position box per block of kStoreClusterSize slots (the blocks'
+  // bounds stay bounds, and a query reads the positions of the blocks it computes alone).
+  std::vector<float> places;
+  float place_weight = 0.0f, place_cap2 = 0.0f;
   std::vector<double> extra_floor;
 };
+// The prior's term of one slot (0 without a prior), the same float operations everywhere.
+inline float placement_term(const MeshView& p, const ScanTerms& t, long slot) {
+  if (t.places.empty()) return 0.0f;
+  float best = std::numeric_limits<float>::infinity();
+  for (std::size_t c = 0; c + 2 < t.places.size(); c += 3) {
+    const float dx = p.position[0][slot] - t.places[c];
+    const float dy = p.position[1][slot] - t.places[c + 1];
+    const float dz = p.position[2][slot] - t.places[c + 2];
+    best = std::min(best, dx * dx + dy * dy + dz * dz);
+  }
+  return t.place_weight * std::min(best, t.place_cap2);
+}
 
 ScanTerms scan_terms(const MeshView& p, const Ellipsoid& e, AbsentLabel absent);
 // Adds the placement prior of `o` to `t` (nothing when it is off, the painting has no placement

@@ -19,6 +19,7 @@
 
 #include "core/mesh/io.hpp"
 #include "core/mesh/topology.hpp"
+#include "core/semantic/placement_frame.hpp"
 #include "core/util/atomic_file.hpp"
 #include "core/util/error.hpp"
 
@@ -138,8 +139,13 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   Eigen::MatrixXf values(n, labels);
   std::vector<std::uint8_t> present(static_cast<std::size_t>(labels), 0);
   double far = 0.0;
+  // The placement prior's: positions by vertex (then by slot, below) and the label frame, from
+  // the same normalized distances as the values (only their zeros matter), as QueryIndex does.
+  Eigen::MatrixX3d normalized;
+  PlacementFrame frame;
   if (status == StoredMesh::Labeled) {
     const Eigen::MatrixXd aligned = aligned_descriptor(*descriptor, keys, kDefaultNormalization);
+    frame = placement_frame(*mesh, aligned, labels, &normalized);
     for (long k = 0; k < aligned.size(); ++k) {
       if (!std::isfinite(aligned.data()[k])) continue;
       far = std::max(far, aligned.data()[k]);
@@ -201,6 +207,26 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
       offset[static_cast<std::size_t>(k) + 1] = static_cast<std::int32_t>(adjacency.size());
     }
   }
+  // By slot, like the values; float, as the query reads them (QueryIndex casts the same doubles).
+  const int placed = status == StoredMesh::Labeled ? n : 0;
+  Eigen::MatrixXf position(placed, 3);
+  for (int k = 0; k < placed; ++k) position.row(k) = normalized.row(members[static_cast<std::size_t>(k)]).cast<float>();
+  const int placed_clusters = (placed + kStoreClusterSize - 1) / kStoreClusterSize;
+  std::vector<float> position_lo(3 * static_cast<std::size_t>(placed_clusters)),
+      position_hi(3 * static_cast<std::size_t>(placed_clusters));
+  {
+    const float* const cols[3] = {position.col(0).data(), position.col(1).data(), position.col(2).data()};
+    position_boxes(cols, placed, position_lo.data(), position_hi.data());
+  }
+  std::vector<std::uint32_t> part_count(frame.label.size());
+  std::vector<double> frame_label, frame_part;
+  for (std::size_t l = 0; l < frame.label.size(); ++l) {
+    const PlacedPart& whole = frame.label[l];
+    frame_label.insert(frame_label.end(), {whole.centroid.x(), whole.centroid.y(), whole.centroid.z(), whole.area});
+    part_count[l] = static_cast<std::uint32_t>(frame.parts[l].size());
+    for (const PlacedPart& q : frame.parts[l])
+      frame_part.insert(frame_part.end(), {q.centroid.x(), q.centroid.y(), q.centroid.z(), q.area});
+  }
   StoreWriter w;
   w.put(kStoreEntryMagic);
   w.put(stamp);
@@ -217,6 +243,7 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   w.put(static_cast<std::uint32_t>(clusters));
   w.put(total);
   w.put(static_cast<std::uint64_t>(adjacency.size()));
+  w.put(static_cast<std::uint64_t>(frame_part.size() / 4));
   // Every array starts 8-byte aligned, as decode_stored_mesh maps them.
   w.put_bytes(areas.data(), areas.size() * sizeof(double));
   w.align();
@@ -239,6 +266,18 @@ std::string encode_stored_mesh(const std::string& path, std::uint64_t stamp, std
   w.put_bytes(offset.data(), offset.size() * sizeof(std::int32_t));
   w.align();
   w.put_bytes(adjacency.data(), adjacency.size() * sizeof(std::int32_t));
+  w.align();
+  w.put_bytes(position.data(), static_cast<std::size_t>(position.size()) * sizeof(float));
+  w.align();
+  w.put_bytes(position_lo.data(), position_lo.size() * sizeof(float));
+  w.align();
+  w.put_bytes(position_hi.data(), position_hi.size() * sizeof(float));
+  w.align();
+  w.put_bytes(part_count.data(), part_count.size() * sizeof(std::uint32_t));
+  w.align();
+  w.put_bytes(frame_label.data(), frame_label.size() * sizeof(double));
+  w.align();
+  w.put_bytes(frame_part.data(), frame_part.size() * sizeof(double));
   w.align();
   return std::move(w.out);
 }

@@ -24,8 +24,10 @@ namespace graft::semantic {
 
 // Bumped whenever the segment layout or what an entry holds changes (segments of another version
 // are dropped and indexed again). 2: values and adjacency in cluster order, with the vertex ->
-// slot map. 3: clusters of 64 vertices (512 before), vertex areas in cluster order too.
-inline constexpr std::uint32_t kStoreFormatVersion = 3;
+// slot map. 3: clusters of 64 vertices (512 before), vertex areas in cluster order too. 4: the
+// placement prior's data (normalized vertex positions by slot, their per-cluster boxes, the
+// label frame).
+inline constexpr std::uint32_t kStoreFormatVersion = 4;
 // The first eight bytes of an entry ("GRFTMESH").
 inline constexpr std::uint64_t kStoreEntryMagic = 0x4853454d54465247ull;
 // Vertices per cluster: one block of the query's scan. Small, so that a block's box is tight and
@@ -68,11 +70,28 @@ struct StoredMesh {
   const float* cluster_hi = nullptr;
   const std::int32_t* adjacency_offset = nullptr;  // num_vertices + 1, by slot
   const std::int32_t* adjacency = nullptr;         // by slot: the slots of the neighbours, in OpenMesh's vv order
+  // The placement prior's (labeled entries; core/semantic/placement_frame.hpp): the normalized
+  // vertex positions, 3 x num_vertices column-major (x, y, z), by slot; per cluster their box,
+  // 3 x num_clusters ([axis * num_clusters + c]); the label frame, per label its part count,
+  // its centroid and area (labels x 4 doubles: x, y, z, area), and the parts of every label in
+  // label order (num_frame_parts x 4), largest first within a label.
+  const float* position = nullptr;
+  const float* position_lo = nullptr;
+  const float* position_hi = nullptr;
+  const std::uint32_t* frame_part_count = nullptr;
+  const double* frame_label = nullptr;
+  const double* frame_part = nullptr;
+  std::uint32_t num_frame_parts = 0;
 
   bool labeled() const { return status == Labeled; }
   std::size_t bytes = 0;          // the encoded entry's size
   const char* encoded = nullptr;  // and where it starts
 };
+
+// The box of each block of kStoreClusterSize consecutive slots of `x` (3 columns of n floats):
+// lo and hi hold 3 x clusters, [axis * clusters + c]. The store keeps them and the in-memory
+// query computes them, with this one function, so that both prune alike.
+void position_boxes(const float* const x[3], int n, float* lo, float* hi);
 
 // The checksum of entries and tables: word-at-a-time in four lanes, since the store is checked at
 // every open and must be checked near memory speed (the cache's FNV-1a goes byte by byte).

@@ -45,6 +45,21 @@ std::uint64_t store_checksum(const char* p, std::size_t n) {
   return out;
 }
 
+void position_boxes(const float* const x[3], int n, float* lo, float* hi) {
+  const int clusters = (n + kStoreClusterSize - 1) / kStoreClusterSize;
+  for (int i = 0; i < 3; ++i) {
+    for (int c = 0; c < clusters; ++c) {
+      float a = std::numeric_limits<float>::infinity(), b = -a;
+      for (int k = c * kStoreClusterSize; k < std::min(n, (c + 1) * kStoreClusterSize); ++k) {
+        a = std::min(a, x[i][k]);
+        b = std::max(b, x[i][k]);
+      }
+      lo[i * clusters + c] = a;
+      hi[i * clusters + c] = b;
+    }
+  }
+}
+
 namespace {
 
 struct SegmentWriter {
@@ -88,6 +103,46 @@ struct StoreReader {
 
 }  // namespace
 
+namespace {
+
+// The placement prior's arrays: finite positions whose cluster boxes are the stored ones (the
+// pruning trusts them, as it trusts the descriptor's), a frame of finite centroids and areas
+// whose part counts add up.
+bool placement_checks(const StoredMesh& m, std::uint32_t placed, std::uint32_t labels, std::string* why) {
+  auto fail = [&](const char* what) {
+    if (why) *why = what;
+    return false;
+  };
+  for (std::size_t k = 0; k < 3 * static_cast<std::size_t>(placed); ++k) {
+    if (!std::isfinite(m.position[k])) return fail("a vertex position out of range");
+  }
+  const std::size_t clusters = (placed + kStoreClusterSize - 1) / kStoreClusterSize;
+  std::vector<float> lo(3 * clusters), hi(3 * clusters);
+  const float* const cols[3] = {m.position, m.position + placed, m.position + 2 * static_cast<std::size_t>(placed)};
+  position_boxes(cols, static_cast<int>(placed), lo.data(), hi.data());
+  if (!std::equal(lo.begin(), lo.end(), m.position_lo) || !std::equal(hi.begin(), hi.end(), m.position_hi))
+    return fail("position bounds wrong");
+  std::uint64_t parts = 0;
+  for (std::uint32_t l = 0; l < labels; ++l) {
+    if (m.frame_part_count[l] > 10) return fail("frame parts out of range");
+    parts += m.frame_part_count[l];
+  }
+  if (parts != m.num_frame_parts) return fail("frame part counts wrong");
+  auto finite = [](const double* x, std::size_t count) {
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!std::isfinite(x[k]) || (k % 4 == 3 && !(x[k] >= 0.0))) return false;
+    }
+    return true;
+  };
+  if (!finite(m.frame_label, 4 * static_cast<std::size_t>(labels)) ||
+      !finite(m.frame_part, 4 * static_cast<std::size_t>(parts))) {
+    return fail("a frame value out of range");
+  }
+  return true;
+}
+
+}  // namespace
+
 // The record's fields in file order, each checked where it is read, so that the format is read in
 // one place.
 // NOLINTNEXTLINE(readability-function-size): see above.
@@ -121,10 +176,14 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   }
   r.align();
   std::uint32_t clusters = 0;
-  std::uint64_t adjacency = 0;
-  if (!r.get(m.far) || !r.get(clusters) || !r.get(m.total_area) || !r.get(adjacency)) return fail("truncated");
+  std::uint64_t adjacency = 0, frame_parts = 0;
+  if (!r.get(m.far) || !r.get(clusters) || !r.get(m.total_area) || !r.get(adjacency) || !r.get(frame_parts))
+    return fail("truncated");
   if (clusters != (n + kStoreClusterSize - 1) / kStoreClusterSize) return fail("wrong cluster count");
   if (adjacency > 64ull * n) return fail("adjacency out of range");
+  // A part holds a tenth of its label's area or more: ten a label at most.
+  if (frame_parts > 10ull * labels) return fail("frame parts out of range");
+  m.num_frame_parts = static_cast<std::uint32_t>(frame_parts);
   m.num_clusters = static_cast<int>(clusters);
   const std::size_t cells = static_cast<std::size_t>(n) * labels;
   const std::size_t ccells = static_cast<std::size_t>(clusters) * labels;
@@ -139,9 +198,19 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   m.cluster_hi = r.array<float>(ccells);
   m.adjacency_offset = r.array<std::int32_t>(static_cast<std::size_t>(n) + 1);
   m.adjacency = r.array<std::int32_t>(adjacency);
+  // The placement prior's arrays: labeled entries only.
+  const std::uint32_t placed = m.status == StoredMesh::Labeled ? n : 0;
+  const std::size_t placed_clusters = (placed + kStoreClusterSize - 1) / kStoreClusterSize;
+  m.position = r.array<float>(3 * static_cast<std::size_t>(placed));
+  m.position_lo = r.array<float>(3 * placed_clusters);
+  m.position_hi = r.array<float>(3 * placed_clusters);
+  m.frame_part_count = r.array<std::uint32_t>(labels);
+  m.frame_label = r.array<double>(4 * static_cast<std::size_t>(labels));
+  m.frame_part = r.array<double>(4 * static_cast<std::size_t>(frame_parts));
   r.align();
   if (!m.areas || !m.values || !m.lo || !m.hi || !m.present || !m.cluster_vertices || !m.vertex_slot || !m.cluster_lo ||
-      !m.cluster_hi || !m.adjacency_offset || !m.adjacency) {
+      !m.cluster_hi || !m.adjacency_offset || !m.adjacency || !m.position || !m.position_lo || !m.position_hi ||
+      !m.frame_part_count || !m.frame_label || !m.frame_part) {
     return fail("truncated arrays");
   }
   if (r.pos != size) return fail("trailing bytes");
@@ -193,6 +262,7 @@ bool decode_stored_mesh(const char* data, std::size_t size, StoredMesh& m, std::
   for (std::uint64_t k = 0; k < adjacency; ++k) {
     if (m.adjacency[k] < 0 || static_cast<std::uint32_t>(m.adjacency[k]) >= n) return fail("a neighbour off the mesh");
   }
+  if (!placement_checks(m, placed, labels, why)) return false;
   m.bytes = size;
   m.encoded = data;
   return true;
