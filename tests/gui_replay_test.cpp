@@ -218,19 +218,23 @@ TEST(GuiReplaySwap, AdjustmentsMoveThePreviewAndUndoBringsItBack) {
 }
 
 // A model that lacks a label of a swap's result (which has no file yet) is refused with a message
-// that names the mesh as the window shows it, not an empty path.
+// that names the mesh as the window shows it, not an empty path. The swap is made on a quadruped
+// (vertex 99 lies on its head), so its result keeps labels that a biped model lacks, whichever
+// head the list puts first.
 TEST(GuiReplaySwap, AModelThatDoesNotFitASwapResultIsRefusedByName) {
   if (!test::have_default_db()) GTEST_SKIP() << "no default database";
   const fs::path dir = test::temp_dir("gui_replay_label_swapped");
   const fs::path model = fs::path(GRAFT_SOURCE_DIR) / "fuzz/corpus/model/biped_version1.json";
   std::string err;
   EXPECT_NE(test::replay_gui(dir,
-                             std::string(kPaintedHead) +
-                                 "query\n"
-                                 "pick_result 0\n"
-                                 "swap 0.5 10 0.3\n"
-                                 "accept\n"
-                                 "label " +
+                             "open quadruped/quadruped_00_lo.off\n"
+                             "wait_index\n"
+                             "paint_vertex 99 0.12\n"
+                             "query\n"
+                             "pick_result 0\n"
+                             "swap 0.5 10 0.3\n"
+                             "accept\n"
+                             "label " +
                                  model.string() + "\n",
                              err),
             0);

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iterator>
 #include <limits>
 
@@ -227,6 +228,57 @@ TEST(SelectPlacement, AChestDiskRetrievesTheChestNotTheBackOnOtherPsbHumans) {
     EXPECT_GT(front_of_torso(target, human_axes(target), at / total), 0.25)
         << target.origin << ": the chest's answer lies on the back";
   }
+}
+
+// Bipeds and quadrupeds share two labels, too few for a frame, so the prior places no answer of one
+// family for a painting on the other. Mean q ranks answers across meshes; an unplaced answer must
+// not outrank the placed ones by the whole prior term: a biped's painted head lists the other
+// bipeds' heads first (without the unplaced term, every quadruped came first).
+TEST(SelectPlacement, AnswersThePriorCannotPlaceDoNotOutrankPlacedOnes) {
+  namespace fs = std::filesystem;
+  if (!test::have_default_db()) GTEST_SKIP() << "no default database";
+  semantic::DatabaseOptions opt;
+  opt.method = geodesic::Method::Heat;
+  opt.cache_dir = test::temp_dir("select_placement_unplaced_cache");
+  const auto db = semantic::Database::open(fs::path(GRAFT_DEFAULT_DB), opt);
+  const QueryIndex index(db);
+  int s = -1;
+  for (std::size_t i = 0; i < db.entries().size(); ++i)
+    if (db.entries()[i].path.stem() == "biped_00_lo") s = static_cast<int>(i);
+  ASSERT_GE(s, 0);
+  const Mesh& source = *db.entries()[static_cast<std::size_t>(s)].mesh;
+  int top = -1;  // the head's highest vertex
+  for (int v : placement_test_label(source, "head"))
+    if (top < 0 || source.tri().point(TriMesh::VertexHandle(v))[1] > source.tri().point(TriMesh::VertexHandle(top))[1])
+      top = v;
+  ASSERT_GE(top, 0);
+  SurfacePoint c;
+  const auto fh = *source.tri().vf_range(TriMesh::VertexHandle(top)).begin();
+  c.face = fh.idx();
+  int corner = 0;
+  for (auto vh : source.tri().fv_range(fh)) c.bary[corner++] = vh.idx() == top ? 1.0 : 0.0;
+  const std::vector<int> disk = brush_disk(source, c, 0.08 * bounding_diagonal(source));
+  const Ellipsoid e = fit_ellipsoid(source, index.descriptor(s), disk);
+  const Painted painted = painted_region(source, index.descriptor(s), disk, true);
+  ASSERT_TRUE(painted.placement.valid);
+  const AnswerOptions o;
+  const double unplaced = unplaced_rank_term(painted.placement, o.placement_weight, o.placement_floor, o.placement_cap);
+  EXPECT_GT(unplaced, 0.0);
+  const auto results = index.query(e, painted, o);
+  auto family = [&](int entry) { return db.entries()[static_cast<std::size_t>(entry)].path.parent_path().filename(); };
+  int placed = 0, unplaced_meshes = 0;
+  for (const MeshResult& r : results) {
+    if (r.entry == s || r.rejected) continue;
+    EXPECT_EQ(r.placement, family(r.entry) == "biped") << db.entries()[static_cast<std::size_t>(r.entry)].path;
+    (r.placement ? placed : unplaced_meshes) += 1;
+    for (const Region& g : r.regions)
+      if (!r.placement) EXPECT_GE(g.mean_q, unplaced);
+  }
+  EXPECT_GT(placed, 0);
+  EXPECT_GT(unplaced_meshes, 0);
+  const auto hits = rank_hits(results, index, painted.share, s);
+  ASSERT_FALSE(hits.empty());
+  EXPECT_EQ(family(hits.front().entry), "biped") << db.entries()[static_cast<std::size_t>(hits.front().entry)].path;
 }
 }  // namespace
 }  // namespace graft::select

@@ -190,4 +190,10 @@ std::vector<Eigen::Vector3d> map_placement(const PaintedPlacement& painted, cons
   return out;
 }
 
+double unplaced_rank_term(const PaintedPlacement& painted, double weight, double floor, double cap) {
+  if (!painted.valid || !(weight > 0.0) || !(cap > 0.0)) return 0.0;
+  const double s2 = painted.radius * painted.radius + floor * floor;
+  return weight / std::max(s2, 1e-300) * cap * cap;
+}
+
 }  // namespace graft::select

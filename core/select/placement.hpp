@@ -47,4 +47,10 @@ PlacementFrom parse_placement_from(const std::string& name);  // "mesh" | "part"
 std::vector<Eigen::Vector3d> map_placement(const PaintedPlacement& painted, const PlacementFrame& target,
                                            PlacementFrom from);
 
+// What an answer the prior could not place adds to its regions' mean q: the capped term, as if it
+// lay beyond the cap. Mean q ranks answers across meshes, and an unplaced answer (a mesh sharing
+// too few labels with the painted one) would otherwise outrank every placed one. 0 without a
+// prior or without a cap.
+double unplaced_rank_term(const PaintedPlacement& painted, double weight, double floor, double cap);
+
 }  // namespace graft::select

@@ -158,10 +158,9 @@ float slot_q(const MeshView& p, const ScanTerms& t, int slot) {
   return q;
 }
 
-// Blocks of rows (one block per cluster): each block's q lives in L1 while the scanned columns
-// stream through it once; blocks whose bounds keep them outside are not read (with `prune`);
-// large meshes split their blocks over the threads.
-// The slots (rows) of the vertices inside, in no particular order.
+// The slots (rows) of the vertices inside, in no particular order. Blocks of rows (one block per
+// cluster): each block's q lives in L1 while the scanned columns stream through it once; blocks
+// whose bounds keep them outside are not read (with `prune`); large meshes split them over threads.
 std::vector<int> view_inside_slots(const MeshView& p, const ScanTerms& t, bool prune) {
   constexpr long kBlock = semantic::kStoreClusterSize;
   constexpr long kChunk = 16384;  // rows per parallel task (a whole number of blocks)
@@ -777,6 +776,9 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
     return r;
   }
   if (!with_regions) return r;
+  const double unplaced = t.places.empty() ? unplaced_rank_term(painted.placement, options.placement_weight,
+                                                                options.placement_floor, options.placement_cap)
+                                           : 0.0;
   r.regions.reserve(groups.vertices.size());
   for (std::size_t g = 0; g < groups.vertices.size(); ++g) {
     std::vector<int>& verts = groups.vertices[g];
@@ -787,7 +789,7 @@ MeshResult view_result(const MeshView& p, const Ellipsoid& e, const Painted& pai
       region.area += p.areas[slot];
       region.mean_q += view_slot_q(p, t, slot);
     }
-    region.mean_q /= static_cast<double>(verts.size());
+    region.mean_q = region.mean_q / static_cast<double>(verts.size()) + unplaced;
     region.vertices = std::move(verts);
     r.regions.push_back(std::move(region));
   }
