@@ -441,6 +441,40 @@ TEST(TransferSwap, PsbSwapsAreOneManifoldClosedSurfaceWithoutSelfIntersections) 
   }
 }
 
+// What the seam band and CGAL's repair leave is re-meshed round the crossings. Octopus/129's eight
+// legs on Octopus/127 (the benchmark's test swap, every leg label painted, the donor's legs): the
+// first try's band leaves crossings in funnels into the narrow new legs that CGAL's repair only
+// partly removes; re-meshing the crossing faces and their rings removes most of the rest (with
+// the step switched off more are left, so the test shows what it guards). The result stays one
+// closed manifold surface, and the report's count is the whole surface's (both inputs are clean).
+TEST(TransferSwap, WhatTheRepairLeavesIsReMeshedRoundTheCrossings) {
+  const auto psb = test::psb_dir();
+  if (psb.empty()) GTEST_SKIP() << "no PSB data";
+  const Mesh input = load_mesh(psb / "Octopus/127.off");
+  const Mesh target = load_mesh(psb / "Octopus/129.off");
+  auto p = index_pair(input, target);
+  SwapOptions o;
+  o.retries = 0;  // the first try alone: the step works within each try
+  auto swap = [&] {
+    return swap_region(input, p->da(), label_vertices(input, "leg"), target, p->db_(), label_vertices(target, "leg"),
+                       o);
+  };
+  o.fuse.remesh_crossings = false;
+  const SwapResult repaired_only = swap();
+  o.fuse.remesh_crossings = true;
+  const SwapResult remeshed = swap();
+  std::printf("[octopus legs] crossing pairs made: repair alone %d, re-meshed round them %d\n",
+              repaired_only.report.made_self_intersections(), remeshed.report.made_self_intersections());
+  ASSERT_EQ(remeshed.report.components, 8);
+  EXPECT_GT(repaired_only.report.made_self_intersections(), 0) << "the repair alone no longer leaves crossings here";
+  EXPECT_LT(2 * remeshed.report.made_self_intersections(), repaired_only.report.made_self_intersections());
+  const SurfaceCheck check = check_surface(remeshed.mesh);
+  EXPECT_EQ(check.components, 1);
+  EXPECT_EQ(check.boundary_loops, 0);
+  EXPECT_TRUE(check.manifold);
+  EXPECT_EQ(check.self_intersections, remeshed.report.self_intersections);
+}
+
 // The new part replaces the removed one, so it must lie on the removed part's side of the hole
 // loop. A hand on a forearm loop fits as well turned over (a tube's rim and a ring match either
 // way round, normals included): Human/5's hands on Human/17 (the benchmark's case) used to land

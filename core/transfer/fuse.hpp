@@ -23,6 +23,8 @@ struct FuseOptions {
   bool repair = true;         // then, while it still does, CGAL's local self-intersection removal
                               // (a few crossings are repaired before the band is widened),
   int repair_most = 64;       // when the fusion made at most this many crossing pairs (more: a tangle)
+  // Then what the repair leaves: the crossing faces and a few rings of faces around them re-meshed.
+  bool remesh_crossings = true;
 };
 
 // One hole and the aligned patch that fills it.

@@ -23,6 +23,9 @@ constexpr int kRepairRings = 6;  // rings of faces around the crossing faces tha
 // This many crossing pairs or fewer are repaired before the band is widened; it is widened only
 // when that repair does not leave the surface clean (a wider band can fold anew).
 constexpr int kRepairBeforeWidening = 8;
+// What CGAL's repair leaves is re-meshed with these many rings of faces around the crossing faces
+// (the smaller first).
+constexpr std::array<int, 2> kCrossingRemeshRings{2, 4};
 
 // A face by its corners' positions, from the corner whose position is least (coordinates in
 // order), so that a face keeps its key when the vertices and faces are renumbered.
@@ -98,10 +101,11 @@ struct BandState {
     return n;
   }
   bool repair(const std::vector<int>& crossing, bool only_clean);
+  bool remesh_crossings();
 };
 
-// The crossing faces and `kRepairRings` rings of faces around them.
-std::vector<char> faces_around(const Surface& out, const std::vector<int>& crossing) {
+// The crossing faces and `rings` rings of faces around them.
+std::vector<char> faces_around(const Surface& out, const std::vector<int>& crossing, int rings = kRepairRings) {
   const int nf = static_cast<int>(out.faces.size());
   std::vector<char> around(nf, 0);
   const Csr incident = vertex_faces(out.faces, static_cast<int>(out.vertices.size()));
@@ -110,7 +114,7 @@ std::vector<char> faces_around(const Surface& out, const std::vector<int>& cross
     if (!around[f]) frontier.push_back(f);
     around[f] = 1;
   }
-  for (int r = 0; r < kRepairRings && !frontier.empty(); ++r) {
+  for (int r = 0; r < rings && !frontier.empty(); ++r) {
     std::vector<int> next;
     for (int f : frontier) {
       for (int v : out.faces[f]) {
@@ -176,10 +180,11 @@ bool BandState::repair(const std::vector<int>& crossing, bool only_clean) {
     return false;  // the repair gave no manifold surface to count on: the fusion's result stays
   }
   const std::vector<char> recount = faces_to_recount(out, crossing, s, changed);
-  const int left = count_self_intersections(s, recount, groups_of(rigid));
+  std::vector<int> left_faces;
+  const int left = count_self_intersections(s, recount, groups_of(rigid), &left_faces);
   const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
   if (left - donor >= made || (only_clean && left - donor > 0)) return false;
-  result.repaired = result.self_intersections - left;
+  result.repaired += result.self_intersections - left;
   result.self_intersections = left;
   result.donor_self_intersections = donor;
   out = std::move(s);
@@ -187,7 +192,82 @@ bool BandState::repair(const std::vector<int>& crossing, bool only_clean) {
   rigid_faces = std::move(rigid);
   seam_face = std::move(band);
   changed_faces = std::move(changed);
+  crossing_faces = std::move(left_faces);
   return left - donor <= 0;
+}
+
+// What the band and CGAL's repair left (at most `repair_most` pairs made): the crossing faces and
+// a few rings around them re-meshed at the region's own mean edge length
+// (PMP::isotropic_remeshing, the region's border kept), on a copy, kept when it leaves fewer
+// crossings; with 2 rings, then 4 rings round what is left. CGAL's repair fills the faces it
+// removes and keeps the fill only where it is clean; folds in a band of long thin faces (a funnel
+// into a narrow leg) it leaves, and those the re-meshing evens out. True when the result is clean.
+bool BandState::remesh_crossings() {
+  if (!o.repair || !o.remesh_crossings || result.self_intersections <= 0) return result.self_intersections == 0;
+  result.donor_self_intersections = donor_outside_groups(rigid_faces);
+  int made = result.self_intersections - result.donor_self_intersections;
+  if (made <= 0) return true;
+  if (made > o.repair_most || crossing_faces.empty()) return false;
+  struct AddTime {
+    std::chrono::steady_clock::time_point t0;
+    double& to;
+    ~AddTime() { to += ms_since(t0); }
+  } add_time{std::chrono::steady_clock::now(), result.timings.repair_ms};
+  Surface& out = joined.surface;
+  for (int rings : kCrossingRemeshRings) {
+    const std::vector<char> region = faces_around(out, crossing_faces, rings);
+    double length = 0.0;
+    int edges = 0;
+    for (std::size_t f = 0; f < out.faces.size(); ++f) {
+      if (!region[f]) continue;
+      const Tri& t = out.faces[f];
+      for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
+      edges += 3;
+    }
+    Surface s = out;
+    std::vector<int> l = joined.labels.face;
+    std::vector<char> region_out;
+    std::vector<int> origin;
+    SeamRemeshOptions ro;
+    ro.edge_length = length / std::max(edges, 1);
+    ro.iterations = o.remesh_iterations;
+    // Not faired: faired with its border fixed, a region in a funnel into a narrow leg bulged
+    // through the leg (Octopus 127 <- 129's tries: 6 to 100 pairs left faired, 2 to 14 not).
+    ro.fair = false;
+    try {
+      remesh_seam(s, l, region, ro, &region_out, &origin);
+    } catch (const InputError&) {
+      continue;  // a region CGAL cannot re-mesh: the wider one may do
+    }
+    // Faces the re-meshing did not touch keep what they were (their vertices did not move);
+    // the rest is new: changed, in the band, not carried rigidly.
+    const std::size_t nf = s.faces.size();
+    std::vector<char> changed(nf, 1), band(nf, 1);
+    std::vector<int> rigid(nf, -1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const int g = origin[f];
+      if (g < 0) continue;
+      changed[f] = changed_faces[g];
+      band[f] = seam_face[g];
+      rigid[f] = rigid_faces[g];
+    }
+    std::vector<int> left_faces;
+    const int left = count_self_intersections(s, changed, groups_of(rigid), &left_faces);
+    const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
+    if (left - donor >= made) continue;
+    result.repaired += result.self_intersections - left;
+    result.self_intersections = left;
+    result.donor_self_intersections = donor;
+    made = left - donor;
+    out = std::move(s);
+    joined.labels.face = std::move(l);
+    rigid_faces = std::move(rigid);
+    seam_face = std::move(band);
+    changed_faces = std::move(changed);
+    crossing_faces = std::move(left_faces);
+    if (made <= 0) return true;
+  }
+  return false;
 }
 
 // Vertex rings around the bridges, through faces, without building a mesh: grown on demand, each
@@ -373,8 +453,12 @@ void fix_seam_band(const Cut& cut, const Features& input, const FuseOptions& opt
                    std::vector<char>& seam_face, Fused& result) {
   BandState state{options, joined, seam_face, result, {}, {}, {}, {}};
   if (options.remesh) remesh_attempts(state, cut, input, edge);
-  // What the widest band left: repaired locally (the faces around each crossing re-filled).
-  if (result.self_intersections > 0) state.repair(state.crossing_faces, false);
+  // What the widest band left: repaired locally (the faces around each crossing re-filled), and
+  // what that leaves re-meshed round the crossings, then repaired again.
+  if (result.self_intersections > 0 && !state.repair(state.crossing_faces, false)) {
+    const int before = result.self_intersections;
+    if (!state.remesh_crossings() && result.self_intersections < before) state.repair(state.crossing_faces, false);
+  }
 }
 
 }  // namespace graft::transfer::detail
