@@ -271,8 +271,11 @@ TEST(SelectPlacement, AnswersThePriorCannotPlaceDoNotOutrankPlacedOnes) {
     if (r.entry == s || r.rejected) continue;
     EXPECT_EQ(r.placement, family(r.entry) == "biped") << db.entries()[static_cast<std::size_t>(r.entry)].path;
     (r.placement ? placed : unplaced_meshes) += 1;
-    for (const Region& g : r.regions)
-      if (!r.placement) EXPECT_GE(g.mean_q, unplaced);
+    if (!r.placement) {
+      for (const Region& g : r.regions) {
+        EXPECT_GE(g.mean_q, unplaced);
+      }
+    }
   }
   EXPECT_GT(placed, 0);
   EXPECT_GT(unplaced_meshes, 0);
