@@ -57,6 +57,23 @@ struct FaceCornersHash {
 
 // What the re-meshing attempts and the repair share: the surface being made clean (the joined
 // one, re-meshed), per face what the count of crossings needs, and the donor's own crossings.
+// A surface a repair step made on a copy, with the per-face data that goes with it, and what the
+// count found on it.
+struct BandCandidate {
+  Surface surface;
+  std::vector<int> labels, rigid;
+  std::vector<char> band, changed;
+  std::vector<int> crossing;  // faces of the crossing pairs left
+  int left = 0, donor = 0;    // crossing pairs left, of them the donor's own
+};
+
+// Adds the time from its making to its end to `to` (a repair step's several exits).
+struct BandRepairTimer {
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  double& to;
+  ~BandRepairTimer() { to += ms_since(t0); }
+};
+
 struct BandState {
   const FuseOptions& o;
   Joined& joined;
@@ -99,6 +116,18 @@ struct BandState {
       }
     }
     return n;
+  }
+  // The candidate becomes the result.
+  void take(BandCandidate&& c) {
+    result.repaired += result.self_intersections - c.left;
+    result.self_intersections = c.left;
+    result.donor_self_intersections = c.donor;
+    joined.surface = std::move(c.surface);
+    joined.labels.face = std::move(c.labels);
+    rigid_faces = std::move(c.rigid);
+    seam_face = std::move(c.band);
+    changed_faces = std::move(c.changed);
+    crossing_faces = std::move(c.crossing);
   }
   bool repair(const std::vector<int>& crossing, bool only_clean);
   bool remesh_crossings();
@@ -163,37 +192,22 @@ bool BandState::repair(const std::vector<int>& crossing, bool only_clean) {
   const int made = result.self_intersections - result.donor_self_intersections;
   if (made <= 0) return true;
   if (made > o.repair_most) return false;
-  const auto t_repair = std::chrono::steady_clock::now();
-  struct AddTime {
-    std::chrono::steady_clock::time_point t0;
-    double& to;
-    ~AddTime() { to += ms_since(t0); }
-  } add_time{t_repair, result.timings.repair_ms};
-  Surface& out = joined.surface;
+  const BandRepairTimer timer{std::chrono::steady_clock::now(), result.timings.repair_ms};
+  const Surface& out = joined.surface;
   const std::vector<char> around = faces_around(out, crossing);
-  Surface s = out;
-  std::vector<int> l = joined.labels.face, rigid = rigid_faces;
-  std::vector<char> band = seam_face, changed = changed_faces;
+  BandCandidate c{out, joined.labels.face, rigid_faces, seam_face, changed_faces, {}, 0, 0};
   try {
-    repair_self_intersections(s, l, band, changed, rigid, around);
+    repair_self_intersections(c.surface, c.labels, c.band, c.changed, c.rigid, around);
   } catch (const InputError&) {
     return false;  // the repair gave no manifold surface to count on: the fusion's result stays
   }
-  const std::vector<char> recount = faces_to_recount(out, crossing, s, changed);
-  std::vector<int> left_faces;
-  const int left = count_self_intersections(s, recount, groups_of(rigid), &left_faces);
-  const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
-  if (left - donor >= made || (only_clean && left - donor > 0)) return false;
-  result.repaired += result.self_intersections - left;
-  result.self_intersections = left;
-  result.donor_self_intersections = donor;
-  out = std::move(s);
-  joined.labels.face = std::move(l);
-  rigid_faces = std::move(rigid);
-  seam_face = std::move(band);
-  changed_faces = std::move(changed);
-  crossing_faces = std::move(left_faces);
-  return left - donor <= 0;
+  const std::vector<char> recount = faces_to_recount(out, crossing, c.surface, c.changed);
+  c.left = count_self_intersections(c.surface, recount, groups_of(c.rigid), &c.crossing);
+  c.donor = c.left > 0 ? donor_outside_groups(c.rigid) : 0;
+  if (c.left - c.donor >= made || (only_clean && c.left - c.donor > 0)) return false;
+  const bool clean = c.left - c.donor <= 0;
+  take(std::move(c));
+  return clean;
 }
 
 // What the band and CGAL's repair left (at most `repair_most` pairs made): the crossing faces and
@@ -208,13 +222,9 @@ bool BandState::remesh_crossings() {
   int made = result.self_intersections - result.donor_self_intersections;
   if (made <= 0) return true;
   if (made > o.repair_most || crossing_faces.empty()) return false;
-  struct AddTime {
-    std::chrono::steady_clock::time_point t0;
-    double& to;
-    ~AddTime() { to += ms_since(t0); }
-  } add_time{std::chrono::steady_clock::now(), result.timings.repair_ms};
-  Surface& out = joined.surface;
+  const BandRepairTimer timer{std::chrono::steady_clock::now(), result.timings.repair_ms};
   for (int rings : kCrossingRemeshRings) {
+    const Surface& out = joined.surface;
     const std::vector<char> region = faces_around(out, crossing_faces, rings);
     double length = 0.0;
     int edges = 0;
@@ -224,8 +234,7 @@ bool BandState::remesh_crossings() {
       for (int k = 0; k < 3; ++k) length += (out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]).norm();
       edges += 3;
     }
-    Surface s = out;
-    std::vector<int> l = joined.labels.face;
+    BandCandidate c{out, joined.labels.face, {}, {}, {}, {}, 0, 0};
     std::vector<char> region_out;
     std::vector<int> origin;
     SeamRemeshOptions ro;
@@ -235,36 +244,26 @@ bool BandState::remesh_crossings() {
     // through the leg (Octopus 127 <- 129's tries: 6 to 100 pairs left faired, 2 to 14 not).
     ro.fair = false;
     try {
-      remesh_seam(s, l, region, ro, &region_out, &origin);
+      remesh_seam(c.surface, c.labels, region, ro, &region_out, &origin);
     } catch (const InputError&) {
       continue;  // a region CGAL cannot re-mesh: the wider one may do
     }
     // Faces the re-meshing did not touch keep what they were (their vertices did not move);
     // the rest is new: changed, in the band, not carried rigidly.
-    const std::size_t nf = s.faces.size();
-    std::vector<char> changed(nf, 1), band(nf, 1);
-    std::vector<int> rigid(nf, -1);
+    const std::size_t nf = c.surface.faces.size();
+    c.changed.assign(nf, 1), c.band.assign(nf, 1), c.rigid.assign(nf, -1);
     for (std::size_t f = 0; f < nf; ++f) {
       const int g = origin[f];
       if (g < 0) continue;
-      changed[f] = changed_faces[g];
-      band[f] = seam_face[g];
-      rigid[f] = rigid_faces[g];
+      c.changed[f] = changed_faces[g];
+      c.band[f] = seam_face[g];
+      c.rigid[f] = rigid_faces[g];
     }
-    std::vector<int> left_faces;
-    const int left = count_self_intersections(s, changed, groups_of(rigid), &left_faces);
-    const int donor = left > 0 ? donor_outside_groups(rigid) : 0;
-    if (left - donor >= made) continue;
-    result.repaired += result.self_intersections - left;
-    result.self_intersections = left;
-    result.donor_self_intersections = donor;
-    made = left - donor;
-    out = std::move(s);
-    joined.labels.face = std::move(l);
-    rigid_faces = std::move(rigid);
-    seam_face = std::move(band);
-    changed_faces = std::move(changed);
-    crossing_faces = std::move(left_faces);
+    c.left = count_self_intersections(c.surface, c.changed, groups_of(c.rigid), &c.crossing);
+    c.donor = c.left > 0 ? donor_outside_groups(c.rigid) : 0;
+    if (c.left - c.donor >= made) continue;
+    made = c.left - c.donor;
+    take(std::move(c));
     if (made <= 0) return true;
   }
   return false;
